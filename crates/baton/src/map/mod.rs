@@ -1,0 +1,167 @@
+//! Maps: where robots can go and how far apart places are.
+//!
+//! Every map implements [`Map`]: node ids are dense `u32` indices, names are the strings the file
+//! formats use (`"x,y"` on a grid). Three kinds ship: [`GridMap`] (city blocks, Manhattan),
+//! [`EuclideanMap`] (straight lines between points) and [`GraphMap`] (weighted, possibly directed
+//! graphs such as a building's corridors).
+//!
+//! A location may also be the *wildcard* (`None`): zero distance from everywhere, used for the End
+//! action of a robot without a station. [`leg`] handles it.
+
+mod euclid;
+mod graph;
+mod grid;
+
+pub use euclid::EuclideanMap;
+pub use graph::{GraphEdge, GraphMap};
+pub use grid::GridMap;
+
+use crate::units::Dist;
+use std::fmt::Debug;
+
+/// Dense node index into a map.
+pub type NodeId = u32;
+
+/// Relative tolerance used when deciding whether a node lies on a shortest path.
+pub const PATH_EPS: f64 = 1e-9;
+
+/// Which kind of map this is (formats and choosers dispatch on it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MapKind {
+    /// [`GridMap`].
+    Grid,
+    /// [`EuclideanMap`].
+    Euclidean,
+    /// [`GraphMap`].
+    Graph,
+}
+
+/// Distances, shortest paths and node names of one map.
+///
+/// Implementations must be metric on reachable pairs (`dist(a, c) <= dist(a, b) + dist(b, c)`);
+/// the planner's incremental checks rely on it. Unreachable pairs have infinite distance.
+pub trait Map: Send + Sync + Debug {
+    /// Which kind of map.
+    fn kind(&self) -> MapKind;
+    /// Number of nodes; ids are `0..len()`.
+    fn len(&self) -> usize;
+    /// True when the map has no nodes.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The node's name as written in files.
+    fn name(&self, n: NodeId) -> String;
+    /// Looks a node up by name.
+    fn node(&self, name: &str) -> Option<NodeId>;
+    /// The node's coordinates, for drawing and for Euclidean distances.
+    fn coords(&self, n: NodeId) -> (f64, f64);
+    /// Shortest-path distance from `a` to `b` (infinite when unreachable).
+    fn dist(&self, a: NodeId, b: NodeId) -> Dist;
+    /// One shortest path from `a` to `b` as a node sequence, both ends included
+    /// (`[a]` when `a == b`, empty when unreachable). Always the same path for the same pair.
+    fn path(&self, a: NodeId, b: NodeId) -> Vec<NodeId>;
+
+    /// True when `x` lies on *some* shortest path from `a` to `b`.
+    fn on_shortest_path(&self, a: NodeId, b: NodeId, x: NodeId) -> bool {
+        let direct = self.dist(a, b).0;
+        let via = self.dist(a, x).0 + self.dist(x, b).0;
+        direct.is_finite() && via <= direct + PATH_EPS * direct.max(1.0)
+    }
+
+    /// Least distance from `x` to a node of the shortest path from `a` to `b`
+    /// (used by the transfer budget r_B). The default walks [`Map::path`].
+    fn dist_to_leg(&self, x: NodeId, a: NodeId, b: NodeId) -> Dist {
+        self.path(a, b)
+            .into_iter()
+            .map(|n| self.dist(n, x).min(self.dist(x, n)))
+            .fold(Dist::INFINITY, Dist::min)
+    }
+
+    /// The paper's transfer point: the first node of the shortest path `a → b` that also lies on
+    /// a shortest path `c → d`, restricted to `allowed` nodes when given. `None` when the paths do
+    /// not meet. The default walks [`Map::path`]`(a, b)` in order.
+    fn first_shared(
+        &self,
+        a: NodeId,
+        b: NodeId,
+        c: NodeId,
+        d: NodeId,
+        allowed: Option<&[NodeId]>,
+    ) -> Option<NodeId> {
+        match allowed {
+            None => self
+                .path(a, b)
+                .into_iter()
+                .find(|&x| self.on_shortest_path(c, d, x)),
+            Some(list) => list
+                .iter()
+                .copied()
+                .filter(|&x| self.on_shortest_path(a, b, x) && self.on_shortest_path(c, d, x))
+                .min_by(|&x, &y| self.dist(a, x).0.total_cmp(&self.dist(a, y).0).then(x.cmp(&y))),
+        }
+    }
+
+    /// Candidate meeting nodes for a hand-over between legs `a → b` and `c → d`, each the point
+    /// of least combined detour for its region; at most `k` nodes, best first, all in `allowed`
+    /// when given. The default scans `allowed` (or every node on small maps).
+    fn meeting_candidates(
+        &self,
+        a: NodeId,
+        b: NodeId,
+        c: NodeId,
+        d: NodeId,
+        allowed: Option<&[NodeId]>,
+        k: usize,
+        out: &mut Vec<NodeId>,
+    ) {
+        scan_meeting_candidates(self, a, b, c, d, allowed, k, out)
+    }
+}
+
+/// Distance of a leg between two locations, either of which may be the wildcard (`None`).
+#[inline]
+pub fn leg(map: &dyn Map, a: Option<NodeId>, b: Option<NodeId>) -> Dist {
+    match (a, b) {
+        (Some(a), Some(b)) => map.dist(a, b),
+        _ => Dist::ZERO,
+    }
+}
+
+/// The generic meeting-point scan behind [`Map::meeting_candidates`]: scores each allowed node
+/// (every node when `allowed` is `None`) by the combined detour of both legs and keeps the `k`
+/// best, ties by node id.
+#[allow(clippy::too_many_arguments)]
+pub fn scan_meeting_candidates<M: Map + ?Sized>(
+    map: &M,
+    a: NodeId,
+    b: NodeId,
+    c: NodeId,
+    d: NodeId,
+    allowed: Option<&[NodeId]>,
+    k: usize,
+    out: &mut Vec<NodeId>,
+) {
+    out.clear();
+    let base_r = map.dist(a, b).0;
+    let base_s = map.dist(c, d).0;
+    let score = |x: NodeId| {
+        (map.dist(a, x).0 + map.dist(x, b).0 - base_r) + (map.dist(c, x).0 + map.dist(x, d).0 - base_s)
+    };
+    let mut best: Vec<(f64, NodeId)> = Vec::with_capacity(k + 1);
+    let mut consider = |x: NodeId| {
+        let s = score(x);
+        if !s.is_finite() {
+            return;
+        }
+        let pos = best.partition_point(|&(bs, bx)| bs < s || (bs == s && bx < x));
+        if pos < k {
+            best.insert(pos, (s, x));
+            best.truncate(k);
+        }
+    };
+    match allowed {
+        Some(list) => list.iter().copied().for_each(&mut consider),
+        None => (0..map.len() as NodeId).for_each(&mut consider),
+    }
+    out.extend(best.into_iter().map(|(_, x)| x));
+}

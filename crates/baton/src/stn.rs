@@ -1,0 +1,352 @@
+//! The Simple Temporal Network over a set of plans (Section IV-C).
+//!
+//! Nodes are actions; consecutive actions `a, b` of one robot give `t_b ≥ t_a + a.dur + tt(a, b)`;
+//! a transfer pair is tied, `t_send = t_receive`; each node has bounds `[lo, hi]` from
+//! [`crate::schedule::bounds`]. Tied pairs are merged into one node, so the network is a graph
+//! whose cycles are exactly the deadlocks of robots waiting on each other through transfers.
+//!
+//! [`Stn::solve`] computes earliest times (the times robots execute at) with one forward pass in
+//! topological order (Kahn), detects cycles, checks hard bounds, and optionally computes latest
+//! times with one backward pass. It works on any set of action sequences — the real plans or
+//! candidate plans built in scratch space — so evaluating a candidate never touches the schedule.
+//! The set must be closed under transfer ties (every partner's sequence present).
+
+use crate::map::leg;
+use crate::model::{RobotIdx, Scenario};
+use crate::schedule::{bounds, lateness, Action, ActionKind, Schedule};
+use crate::units::{Cost, Dist, Time};
+
+const NONE: u32 = u32::MAX;
+
+/// One robot's action sequence as the network sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct Seq<'a> {
+    /// The robot.
+    pub robot: RobotIdx,
+    /// When its Start is pinned.
+    pub start: Time,
+    /// Its actions, Start first, End last.
+    pub actions: &'a [Action],
+}
+
+/// Why a set of sequences has no valid timing.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StnError {
+    /// Robots wait on each other in a cycle through transfers (deadlock).
+    Cycle,
+    /// A transfer half whose partner is not in the set (a bug in the caller).
+    Unmatched(u64),
+    /// An action cannot meet its hard upper bound (`seq` index into the input, action position).
+    Late {
+        /// Index of the sequence in the input slice.
+        seq: usize,
+        /// Position of the action.
+        pos: usize,
+    },
+}
+
+/// What one solve found for each sequence.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SeqCost {
+    /// Distance driven.
+    pub dist: Dist,
+    /// Lateness of its soft deliveries.
+    pub lateness: Time,
+    /// Number of TransferSend actions.
+    pub sends: u32,
+    /// Whether it moves any item.
+    pub used: bool,
+    /// Total priced cost.
+    pub cost: Cost,
+}
+
+/// Reusable scratch space for solving networks; allocation happens only when a larger network
+/// than any before is seen.
+#[derive(Debug, Default)]
+pub struct Stn {
+    off: Vec<usize>,
+    seq_of: Vec<u32>,
+    mate: Vec<u32>,
+    arr: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// Earliest time of each node, flattened (`off[k] + pos`).
+    t: Vec<f64>,
+    /// Latest time of each node (when asked for).
+    lat: Vec<f64>,
+    /// Travel time from each node to its successor on the same robot.
+    tt: Vec<f64>,
+    indeg: Vec<u32>,
+    order: Vec<u32>,
+    stack: Vec<u32>,
+    links: Vec<(u64, u32)>,
+    /// Per-sequence results of the last solve.
+    pub costs: Vec<SeqCost>,
+    /// Hard bounds missed in the last non-strict solve.
+    pub missed: usize,
+}
+
+/// Options for [`Stn::solve`].
+#[derive(Clone, Copy, Debug)]
+pub struct SolveMode {
+    /// Return [`StnError::Late`] at the first hard bound missed (candidate evaluation); when
+    /// false, times are computed anyway (reality may be late) and only cycles are errors.
+    pub strict: bool,
+    /// Also compute latest times.
+    pub latest: bool,
+}
+
+impl Stn {
+    /// Earliest time of action `pos` of sequence `k` in the last solve.
+    #[inline]
+    pub fn time(&self, k: usize, pos: usize) -> Time {
+        Time(self.t[self.off[k] + pos])
+    }
+    /// Latest time of action `pos` of sequence `k` in the last solve (with `latest: true`).
+    #[inline]
+    pub fn latest(&self, k: usize, pos: usize) -> Time {
+        Time(self.lat[self.off[k] + pos])
+    }
+
+    /// Solves the network of `seqs` (see the module docs).
+    pub fn solve(&mut self, sc: &Scenario, seqs: &[Seq<'_>], mode: SolveMode) -> Result<Cost, StnError> {
+        let map = &*sc.map;
+        self.off.clear();
+        let mut n = 0usize;
+        for s in seqs {
+            self.off.push(n);
+            n += s.actions.len();
+        }
+        self.off.push(n);
+        for v in [&mut self.arr, &mut self.t, &mut self.lat, &mut self.tt, &mut self.lo, &mut self.hi] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        self.arr.iter_mut().for_each(|x| *x = f64::NEG_INFINITY);
+        self.seq_of.clear();
+        self.mate.clear();
+        self.mate.resize(n, NONE);
+        self.indeg.clear();
+        self.indeg.resize(n, 0);
+        self.links.clear();
+        self.costs.clear();
+
+        for (k, s) in seqs.iter().enumerate() {
+            let speed = sc.robots[s.robot].speed;
+            let base = self.off[k];
+            let mut c = SeqCost::default();
+            for (i, a) in s.actions.iter().enumerate() {
+                let g = base + i;
+                self.seq_of.push(k as u32);
+                let (lo, hi) = bounds(sc, s.robot, a, s.start);
+                self.lo[g] = lo.0;
+                self.hi[g] = hi.0;
+                if let Some(b) = s.actions.get(i + 1) {
+                    let d = leg(map, a.loc, b.loc);
+                    c.dist += d;
+                    self.tt[g] = d.over(speed).0;
+                }
+                if a.kind.is_transfer() {
+                    self.links.push((a.link, g as u32));
+                }
+                if a.kind == ActionKind::TransferSend {
+                    c.sends += 1;
+                }
+                c.used |= a.item.is_some();
+            }
+            self.costs.push(c);
+        }
+        // Pair the transfer halves by link id.
+        self.links.sort_unstable();
+        let mut i = 0;
+        while i < self.links.len() {
+            let (link, g) = self.links[i];
+            match self.links.get(i + 1) {
+                Some(&(l2, h)) if l2 == link => {
+                    self.mate[g as usize] = h;
+                    self.mate[h as usize] = g;
+                    i += 2;
+                }
+                _ => return Err(StnError::Unmatched(link)),
+            }
+        }
+        // In-degrees of representatives (the smaller index of a tied pair).
+        for g in 0..n {
+            let k = self.seq_of[g] as usize;
+            if g > self.off[k] {
+                let r = self.rep(g);
+                self.indeg[r] += 1;
+            }
+        }
+        self.order.clear();
+        self.stack.clear();
+        for g in 0..n {
+            if self.rep(g) == g && self.indeg[g] == 0 {
+                self.stack.push(g as u32);
+            }
+        }
+        self.missed = 0;
+        while let Some(r) = self.stack.pop() {
+            let r = r as usize;
+            let m = self.mate[r];
+            let mut t = self.lo[r].max(self.arr[r]);
+            let mut hi = self.hi[r];
+            if m != NONE {
+                let m = m as usize;
+                t = t.max(self.lo[m]).max(self.arr[m]);
+                hi = hi.min(self.hi[m]);
+            }
+            if t > hi + 1e-9 * hi.abs().max(1.0) {
+                if mode.strict {
+                    let k = self.seq_of[r] as usize;
+                    return Err(StnError::Late { seq: k, pos: r - self.off[k] });
+                }
+                self.missed += 1;
+            }
+            self.order.push(r as u32);
+            for g in [r, m as usize] {
+                if g == NONE as usize {
+                    continue;
+                }
+                self.t[g] = t;
+                let k = self.seq_of[g] as usize;
+                if g + 1 < self.off[k + 1] {
+                    let s = g + 1;
+                    let dep = t + seqs[k].actions[g - self.off[k]].dur.0 + self.tt[g];
+                    if dep > self.arr[s] {
+                        self.arr[s] = dep;
+                    }
+                    let rs = self.rep(s);
+                    self.indeg[rs] -= 1;
+                    if self.indeg[rs] == 0 {
+                        self.stack.push(rs as u32);
+                    }
+                }
+            }
+        }
+        let reps = (0..n).filter(|&g| self.rep(g) == g).count();
+        if self.order.len() != reps {
+            return Err(StnError::Cycle);
+        }
+        if mode.latest {
+            for idx in (0..self.order.len()).rev() {
+                let r = self.order[idx] as usize;
+                let m = self.mate[r];
+                let mut l = f64::INFINITY;
+                for g in [r, m as usize] {
+                    if g == NONE as usize {
+                        continue;
+                    }
+                    l = l.min(self.hi[g]);
+                    let k = self.seq_of[g] as usize;
+                    if g + 1 < self.off[k + 1] {
+                        let dur = seqs[k].actions[g - self.off[k]].dur.0;
+                        l = l.min(self.lat[g + 1] - dur - self.tt[g]);
+                    }
+                }
+                self.lat[r] = l;
+                if m != NONE {
+                    self.lat[m as usize] = l;
+                }
+            }
+        }
+        let p = &sc.params;
+        let mut total = Cost::ZERO;
+        for (k, s) in seqs.iter().enumerate() {
+            let base = self.off[k];
+            let mut late = Time::ZERO;
+            for (i, a) in s.actions.iter().enumerate() {
+                late += lateness(sc, a, Time(self.t[base + i]));
+            }
+            let c = &mut self.costs[k];
+            c.lateness = late;
+            c.cost = c.dist.priced(p.distance_cost)
+                + late.priced(p.k_late)
+                + Cost(p.transfer_cost * c.sends as f64)
+                + Cost(if c.used { p.robot_fixed_cost } else { 0.0 });
+            total += c.cost;
+        }
+        Ok(total)
+    }
+
+    #[inline]
+    fn rep(&self, g: usize) -> usize {
+        let m = self.mate[g];
+        if m != NONE && (m as usize) < g {
+            m as usize
+        } else {
+            g
+        }
+    }
+}
+
+/// The robots linked to `seed` through transfer ties in `sched` (including `seed`), appended to
+/// `out` without duplicates.
+pub fn component(sched: &Schedule, seed: RobotIdx, out: &mut Vec<RobotIdx>) {
+    if out.contains(&seed) {
+        return;
+    }
+    let first = out.len();
+    out.push(seed);
+    let mut i = first;
+    while i < out.len() {
+        let r = out[i];
+        for a in &sched.plans[r].actions {
+            if let Some(p) = a.partner {
+                if a.kind.is_transfer() && !out.contains(&p) {
+                    out.push(p);
+                }
+            }
+        }
+        i += 1;
+    }
+}
+
+/// Recomputes times, latest times, loads and costs of the plans of `robots` and everything
+/// linked to them, bumping their versions. Times are computed even when a hard bound is missed
+/// (the world may have made the schedule late); a deadlock is an error and changes nothing.
+pub fn refresh(sc: &Scenario, sched: &mut Schedule, robots: &[RobotIdx], stn: &mut Stn) -> Result<(), StnError> {
+    let mut set = Vec::with_capacity(robots.len() * 2);
+    for &r in robots {
+        component(sched, r, &mut set);
+    }
+    set.sort_unstable();
+    let seqs: Vec<Seq<'_>> = set
+        .iter()
+        .map(|&r| Seq { robot: r, start: sched.plans[r].start_time, actions: &sched.plans[r].actions })
+        .collect();
+    stn.solve(sc, &seqs, SolveMode { strict: false, latest: true })?;
+    drop(seqs);
+    for (k, &r) in set.iter().enumerate() {
+        let version = sched.next_version;
+        sched.next_version += 1;
+        let plan = &mut sched.plans[r];
+        let n = plan.actions.len();
+        plan.times.clear();
+        plan.latest.clear();
+        plan.load.clear();
+        let mut load: i64 = 0;
+        for i in 0..n {
+            plan.times.push(stn.time(k, i));
+            plan.latest.push(stn.latest(k, i));
+            let a = &plan.actions[i];
+            if let Some(m) = a.item {
+                load += a.kind.load_sign() as i64 * sc.items[m].size as i64;
+            }
+            plan.load.push(load.max(0) as u32);
+        }
+        let c = stn.costs[k];
+        plan.dist = c.dist;
+        plan.lateness = c.lateness;
+        plan.cost = c.cost;
+        plan.linked = plan.actions.iter().any(|a| a.kind.is_transfer());
+        plan.version = version;
+    }
+    Ok(())
+}
+
+/// Refreshes every plan of the schedule.
+pub fn refresh_all(sc: &Scenario, sched: &mut Schedule, stn: &mut Stn) -> Result<(), StnError> {
+    let all: Vec<RobotIdx> = (0..sched.plans.len()).collect();
+    refresh(sc, sched, &all, stn)
+}
