@@ -18,6 +18,8 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod check;
+pub mod format;
 pub mod map;
 pub mod model;
 pub mod schedule;

@@ -1,0 +1,2 @@
+//! File formats (placeholder; being written).
+pub mod plan;
