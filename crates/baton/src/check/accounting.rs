@@ -1,0 +1,154 @@
+//! Every item ends in exactly one outcome: delivered, rejected, cancelled, or (histories) lost.
+
+use super::custody::Custody;
+use super::resolve::Run;
+use super::{Ctx, Rule};
+use crate::format::plan::ActionKindWire;
+use crate::model::WindowKind;
+
+/// Checks the outcome lists (`rejected`, `cancelled`, `lost`) against what the actions did.
+pub(super) fn check(ctx: &mut Ctx<'_>, runs: &[Run<'_>], custody: &Custody) {
+    let sc = ctx.sc;
+    let plan = ctx.plan;
+    let n = sc.items.len();
+    let rejected = membership(ctx, "rejected", &plan.rejected, n);
+    let cancelled = membership(ctx, "cancelled", &plan.cancelled, n);
+    // In a plan `lost` is a format error (reported when resolving); do not count it twice.
+    let lost = if ctx.history() {
+        membership(ctx, "lost", &plan.lost, n)
+    } else {
+        vec![false; n]
+    };
+
+    for (m, item) in sc.items.iter().enumerate() {
+        let id = &item.id;
+        if rejected[m] && sc.window_kind(m) != WindowKind::Hard {
+            ctx.push(
+                Rule::Accounting,
+                None,
+                Some(id),
+                None,
+                format!("item {id} is rejected but only hard-window items may be rejected"),
+            );
+        }
+        if cancelled[m] && !ctx.history() && custody.touched[m] {
+            ctx.push(
+                Rule::Accounting,
+                None,
+                Some(id),
+                None,
+                format!("item {id} is cancelled but still has actions in the plan"),
+            );
+        }
+        let outcomes: Vec<&str> = [
+            (custody.delivered[m], "delivered"),
+            (rejected[m], "rejected"),
+            (cancelled[m], "cancelled"),
+            (lost[m], "lost"),
+        ]
+        .into_iter()
+        .filter_map(|(yes, name)| yes.then_some(name))
+        .collect();
+        match outcomes.len() {
+            1 => {}
+            0 => {
+                let options = if ctx.history() {
+                    "delivered, rejected, lost or cancelled"
+                } else {
+                    "delivered, rejected or cancelled"
+                };
+                ctx.push(
+                    Rule::Accounting,
+                    None,
+                    Some(id),
+                    None,
+                    format!("item {id} is not accounted for: it must be {options}"),
+                );
+            }
+            _ => ctx.push(
+                Rule::Accounting,
+                None,
+                Some(id),
+                None,
+                format!(
+                    "item {id} is {} at once; it must be exactly one",
+                    outcomes.join(" and ")
+                ),
+            ),
+        }
+    }
+
+    if !ctx.history() {
+        return;
+    }
+    // Lost means: aboard a robot when it died.
+    let mut held_by_dead = vec![false; n];
+    for (ri, run) in runs.iter().enumerate().filter(|(_, r)| r.dead()) {
+        for &m in &custody.held_at_end[ri] {
+            held_by_dead[m] = true;
+            if !lost[m] {
+                let id = &sc.items[m].id;
+                ctx.push(
+                    Rule::Accounting,
+                    Some(run.id),
+                    Some(id),
+                    None,
+                    format!(
+                        "robot {} died holding item {id}, which is not listed in lost",
+                        run.id
+                    ),
+                );
+            }
+        }
+    }
+    for (m, item) in sc.items.iter().enumerate() {
+        if lost[m] && !held_by_dead[m] {
+            let id = &item.id;
+            ctx.push(
+                Rule::Accounting,
+                None,
+                Some(id),
+                None,
+                format!("item {id} is listed in lost but no robot died holding it"),
+            );
+        }
+    }
+    for run in runs {
+        for a in &run.acts {
+            if let (ActionKindWire::Return, Some(m)) = (a.kind, a.item) {
+                if !cancelled[m] {
+                    let what = format!(
+                        "item {} is returned but not listed in cancelled",
+                        sc.items[m].id
+                    );
+                    ctx.at(Rule::Accounting, run, a, what);
+                }
+            }
+        }
+    }
+}
+
+/// Marks the items a list names, reporting unknown ids and repeats.
+fn membership(ctx: &mut Ctx<'_>, list: &str, ids: &[String], n: usize) -> Vec<bool> {
+    let mut member = vec![false; n];
+    for id in ids {
+        match ctx.item_index(id) {
+            None => ctx.push(
+                Rule::Accounting,
+                None,
+                Some(id),
+                None,
+                format!("{list} names item {id}, which is not in the scenario"),
+            ),
+            Some(m) if member[m] => ctx.push(
+                Rule::Accounting,
+                None,
+                Some(id),
+                None,
+                format!("{list} names item {id} more than once"),
+            ),
+            Some(m) => member[m] = true,
+        }
+    }
+    member
+}

@@ -1,0 +1,287 @@
+//! Turns the wire file into resolved runs (robot, node and item indices), reporting the file's
+//! format errors, unknown names and the robot list's framing on the way.
+
+use super::{kind_name, Ctx, Mode, Rule};
+use crate::format::plan::{ActionEntry, ActionKindWire, PLAN_FORMAT};
+use crate::map::NodeId;
+use crate::model::{ItemIdx, RobotIdx};
+use crate::units::Dist;
+
+/// Where an action happens.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Loc {
+    /// `null`: zero distance from everywhere.
+    Wild,
+    /// A known node.
+    Node(NodeId),
+    /// A name the map does not know (already reported); legs to it are not checked.
+    Unknown,
+}
+
+impl Loc {
+    /// Distance of the leg `a → b`; `None` when either end is unknown.
+    pub(super) fn leg(ctx: &Ctx<'_>, a: Loc, b: Loc) -> Option<Dist> {
+        match (a, b) {
+            (Loc::Unknown, _) | (_, Loc::Unknown) => None,
+            (Loc::Node(x), Loc::Node(y)) => Some(ctx.sc.map.dist(x, y)),
+            _ => Some(Dist::ZERO),
+        }
+    }
+}
+
+/// One action with its names resolved.
+#[derive(Clone, Debug)]
+pub(super) struct Act<'p> {
+    /// Index in the robot's `actions`.
+    pub pos: usize,
+    pub kind: ActionKindWire,
+    /// The item, when the id is known.
+    pub item: Option<ItemIdx>,
+    /// The item id as written.
+    pub item_name: Option<&'p str>,
+    /// The transfer partner, when the id is known.
+    pub partner: Option<RobotIdx>,
+    /// The partner id as written.
+    pub partner_name: Option<&'p str>,
+    pub loc: Loc,
+    pub time: f64,
+    pub dur: f64,
+    /// Time and duration are finite; time comparisons are skipped otherwise.
+    pub timed: bool,
+    pub carried: bool,
+}
+
+impl Act<'_> {
+    /// The action moves an item (retrieve, deliver, transfer or return).
+    pub(super) fn moves_item(&self) -> bool {
+        needs_item(self.kind)
+    }
+    /// The action is a transfer half.
+    pub(super) fn is_transfer(&self) -> bool {
+        matches!(
+            self.kind,
+            ActionKindWire::TransferSend | ActionKindWire::TransferReceive
+        )
+    }
+}
+
+/// One scenario robot's plan (first occurrence in the file), resolved.
+#[derive(Clone, Debug)]
+pub(super) struct Run<'p> {
+    pub robot: RobotIdx,
+    pub id: &'p str,
+    /// Histories only: when it died (`None` in plans, whatever the file says).
+    pub died_at: Option<f64>,
+    pub acts: Vec<Act<'p>>,
+}
+
+impl Run<'_> {
+    /// Died during the run (histories only).
+    pub(super) fn dead(&self) -> bool {
+        self.died_at.is_some()
+    }
+}
+
+fn needs_item(kind: ActionKindWire) -> bool {
+    use ActionKindWire::*;
+    matches!(
+        kind,
+        Retrieve | Deliver | TransferSend | TransferReceive | Return
+    )
+}
+
+/// Resolves every scenario robot's plan; unknown and repeated robots are reported and dropped.
+pub(super) fn resolve<'p>(ctx: &mut Ctx<'p>) -> Vec<Run<'p>> {
+    let plan = ctx.plan;
+    if plan.format != PLAN_FORMAT {
+        ctx.push(
+            Rule::Format,
+            None,
+            None,
+            None,
+            format!("format is {:?}, expected {PLAN_FORMAT:?}", plan.format),
+        );
+    }
+    if ctx.mode == Mode::Plan && !plan.lost.is_empty() {
+        ctx.push(
+            Rule::Format,
+            None,
+            None,
+            None,
+            format!(
+                "a plan lists lost items ({}); only histories may",
+                plan.lost.join(", ")
+            ),
+        );
+    }
+    let mut seen = vec![false; ctx.sc.robots.len()];
+    let mut runs = Vec::new();
+    for rp in &plan.robots {
+        let id = rp.id.as_str();
+        let Some(robot) = ctx.robot_index(id) else {
+            ctx.push(
+                Rule::Framing,
+                Some(id),
+                None,
+                None,
+                format!("robot {id} has a plan but is not in the scenario"),
+            );
+            continue;
+        };
+        if seen[robot] {
+            ctx.push(
+                Rule::Framing,
+                Some(id),
+                None,
+                None,
+                format!("robot {id} has more than one plan; only the first is checked"),
+            );
+            continue;
+        }
+        seen[robot] = true;
+        let died_at = match (ctx.mode, rp.died_at) {
+            (_, None) => None,
+            (Mode::Plan, Some(t)) => {
+                ctx.push(
+                    Rule::Format,
+                    Some(id),
+                    None,
+                    None,
+                    format!("robot {id} has died_at {t} in a plan; only histories may"),
+                );
+                None
+            }
+            (Mode::History, Some(t)) if !t.is_finite() => {
+                ctx.push(
+                    Rule::Format,
+                    Some(id),
+                    None,
+                    None,
+                    format!("robot {id} has a non-finite died_at"),
+                );
+                None
+            }
+            (Mode::History, Some(t)) => Some(t),
+        };
+        let acts = rp
+            .actions
+            .iter()
+            .enumerate()
+            .map(|(pos, e)| resolve_action(ctx, id, pos, e))
+            .collect();
+        runs.push(Run {
+            robot,
+            id,
+            died_at,
+            acts,
+        });
+    }
+    for (r, robot) in ctx.sc.robots.iter().enumerate() {
+        if !seen[r] {
+            ctx.push(
+                Rule::Framing,
+                Some(&robot.id),
+                None,
+                None,
+                format!("robot {} has no plan", robot.id),
+            );
+        }
+    }
+    runs
+}
+
+fn resolve_action<'p>(ctx: &mut Ctx<'p>, robot: &str, pos: usize, e: &'p ActionEntry) -> Act<'p> {
+    use ActionKindWire::*;
+    let kind = e.kind;
+    let item_name = e.item.as_deref();
+    let partner_name = e.partner.as_deref();
+    let here = |what: &str| match item_name {
+        Some(m) => format!(
+            "robot {robot}, action {pos} ({} of item {m}): {what}",
+            kind_name(kind)
+        ),
+        None => format!("robot {robot}, action {pos} ({}): {what}", kind_name(kind)),
+    };
+    let mut problems: Vec<(Rule, String)> = Vec::new();
+
+    if ctx.mode == Mode::Plan && matches!(kind, Visit | Return) {
+        problems.push((
+            Rule::Format,
+            here("only executed histories may contain this action"),
+        ));
+    }
+    if !e.time.is_finite() || !e.duration.is_finite() {
+        problems.push((
+            Rule::Format,
+            here("time and duration must be finite numbers"),
+        ));
+    }
+
+    let mut item = None;
+    match (needs_item(kind), item_name) {
+        (true, None) => problems.push((Rule::Format, here("has no item"))),
+        (true, Some(m)) => {
+            item = ctx.item_index(m);
+            if item.is_none() {
+                problems.push((
+                    Rule::Route,
+                    here(&format!("item {m} is not in the scenario")),
+                ));
+            }
+        }
+        (false, Some(_)) => problems.push((Rule::Format, here("must not name an item"))),
+        (false, None) => {}
+    }
+
+    let transfer = matches!(kind, TransferSend | TransferReceive);
+    let mut partner = None;
+    match (transfer, partner_name) {
+        (true, None) => problems.push((Rule::Format, here("has no partner"))),
+        (true, Some(p)) => {
+            partner = ctx.robot_index(p);
+            if partner.is_none() {
+                problems.push((
+                    Rule::TransferMatch,
+                    here(&format!("partner robot {p} is not in the scenario")),
+                ));
+            }
+        }
+        (false, Some(_)) => problems.push((Rule::Format, here("must not name a partner"))),
+        (false, None) => {}
+    }
+
+    let loc = match e.location.as_deref() {
+        None if kind == End => Loc::Wild,
+        None => {
+            problems.push((
+                Rule::Location,
+                here("has no location; only end may be the wildcard"),
+            ));
+            Loc::Unknown
+        }
+        Some(name) => match ctx.sc.map.node(name) {
+            Some(n) => Loc::Node(n),
+            None => {
+                problems.push((Rule::Location, here(&format!("unknown node {name:?}"))));
+                Loc::Unknown
+            }
+        },
+    };
+
+    for (rule, message) in problems {
+        ctx.push(rule, Some(robot), item_name, Some(pos), message);
+    }
+    Act {
+        pos,
+        kind,
+        item,
+        item_name,
+        partner,
+        partner_name,
+        loc,
+        time: e.time,
+        dur: e.duration,
+        timed: e.time.is_finite() && e.duration.is_finite(),
+        carried: e.carried,
+    }
+}
