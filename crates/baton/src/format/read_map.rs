@@ -1,0 +1,288 @@
+//! Reading `map`: the map itself, then `transfer_points`, and the node-name resolver every other
+//! section uses.
+
+use super::decode::{idx, Obj, Sink};
+use super::error::code;
+use super::wire::MapKindWire;
+use crate::map::{EuclideanMap, GraphEdge, GraphMap, GridMap, Map, NodeId};
+use serde_json::Value;
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// The map section as read: the map when it is valid, and a resolver for node names.
+pub(super) struct MapRead {
+    /// `None` when the map section had errors; names are then not checked (every one would be
+    /// reported unknown, burying the real problem).
+    pub map: Option<Arc<dyn Map>>,
+    pub transfer_points: Option<Vec<NodeId>>,
+    /// What valid node names look like, for `unknown_node` hints.
+    hint: String,
+}
+
+impl MapRead {
+    /// The node named by string field `k` of `o`.
+    pub fn field(&self, o: &Obj<'_>, k: &str, required: bool, sink: &mut Sink) -> Option<NodeId> {
+        let name = o.str(k, required, sink)?;
+        self.resolve(name, &o.at(k), sink)
+    }
+
+    /// The node named `name`, found at `path`.
+    pub fn resolve(&self, name: &str, path: &str, sink: &mut Sink) -> Option<NodeId> {
+        let map = self.map.as_deref()?;
+        let n = map.node(name);
+        if n.is_none() {
+            let reason = format!("\"{name}\" is not a node of the map");
+            sink.push(code::UNKNOWN_NODE, path, reason, self.hint.clone());
+        }
+        n
+    }
+
+    /// The node named by array element `v` at `path`.
+    fn element(&self, v: &Value, path: &str, sink: &mut Sink) -> Option<NodeId> {
+        match v {
+            Value::String(s) => self.resolve(s, path, sink),
+            other => {
+                let reason = format!(
+                    "a node id must be a string, found {}",
+                    super::decode::type_name(other)
+                );
+                sink.push(
+                    code::WRONG_TYPE,
+                    path,
+                    reason,
+                    "write the node id in quotes",
+                );
+                None
+            }
+        }
+    }
+}
+
+/// Reads `map` from the root object.
+pub(super) fn read_map(root: &Obj<'_>, sink: &mut Sink) -> MapRead {
+    let before = sink.len();
+    let mut out = MapRead {
+        map: None,
+        transfer_points: None,
+        hint: String::new(),
+    };
+    let Some(o) = root.object("map", true, "the map", sink) else {
+        return out;
+    };
+    let kind = o.word::<MapKindWire>("kind", true, "\"grid\", \"euclidean\", \"graph\"", sink);
+    let map: Option<Arc<dyn Map>> = match kind {
+        Some(MapKindWire::Grid) => grid(&o, sink).map(|g| {
+            out.hint = format!(
+                "grid nodes are named \"x,y\" with whole x from 0 to {} and y from 0 to {}",
+                g.width(),
+                g.height()
+            );
+            Arc::new(g) as Arc<dyn Map>
+        }),
+        Some(MapKindWire::Euclidean) => {
+            out.hint = "use the id of one of map.nodes".into();
+            euclidean(&o, sink).map(|m| Arc::new(m) as Arc<dyn Map>)
+        }
+        Some(MapKindWire::Graph) => {
+            out.hint = "use the id of one of map.nodes".into();
+            graph(&o, sink).map(|g| Arc::new(g) as Arc<dyn Map>)
+        }
+        None => None,
+    };
+    // A map with errors is not used at all: a half-read map would make every name look unknown.
+    out.map = map.filter(|_| sink.len() == before);
+    if let Some(list) = o.array("transfer_points", false, sink) {
+        let path = o.at("transfer_points");
+        if list.is_empty() {
+            let reason = "`transfer_points` is present but empty, so no transfer could ever happen";
+            let hint = "list at least one node, or leave `transfer_points` out to allow transfers anywhere";
+            sink.push(code::INVALID_VALUE, &path, reason, hint);
+        }
+        let points: Vec<Option<NodeId>> = list
+            .iter()
+            .enumerate()
+            .map(|(i, v)| out.element(v, &idx(&path, i), sink))
+            .collect();
+        out.transfer_points = points.into_iter().collect();
+    }
+    out
+}
+
+fn grid(o: &Obj<'_>, sink: &mut Sink) -> Option<GridMap> {
+    let width = o.whole("width", true, 1, u32::MAX as u64, sink);
+    let height = o.whole("height", true, 0, u32::MAX as u64, sink);
+    let block = o.positive("block", false, sink);
+    let (width, height) = (width?, height?);
+    // Node ids are u32, so the number of intersections must fit.
+    let nodes = (width + 1).saturating_mul(height + 1);
+    if nodes > u32::MAX as u64 {
+        let reason = format!(
+            "a {width}×{height} grid has {nodes} intersections, more than {}",
+            u32::MAX
+        );
+        sink.push(code::INVALID_VALUE, o.path(), reason, "use a smaller grid");
+        return None;
+    }
+    let block = match o.value("block") {
+        None => 1.0,
+        Some(_) => block?,
+    };
+    Some(GridMap::new(width as u32, height as u32, block))
+}
+
+/// `nodes` of a Euclidean or graph map as read: every decoded id (so edges can be checked even
+/// when some node is broken) and the points, complete only when `ok`.
+struct Nodes {
+    points: Vec<(String, f64, f64)>,
+    index: HashMap<String, NodeId>,
+    ok: bool,
+}
+
+fn nodes(o: &Obj<'_>, sink: &mut Sink) -> Option<Nodes> {
+    let list = o.objects("nodes", true, "a node", sink)?;
+    let mut out = Nodes {
+        points: Vec::with_capacity(list.len()),
+        index: HashMap::new(),
+        ok: true,
+    };
+    if list.is_empty() {
+        sink.push(
+            code::INVALID_VALUE,
+            &o.at("nodes"),
+            "the map has no nodes",
+            "add at least one node",
+        );
+        out.ok = false;
+    }
+    for (i, n) in list.iter().enumerate() {
+        let Some(n) = n else {
+            out.ok = false;
+            continue;
+        };
+        let id = n.id("id", true, sink);
+        if let Some(id) = id {
+            if let Some(first) = out.index.get(id) {
+                let reason = format!("node id \"{id}\" is already used by map.nodes[{first}]");
+                sink.push(
+                    code::DUPLICATE_ID,
+                    &n.at("id"),
+                    reason,
+                    "give every node its own id",
+                );
+                out.ok = false;
+            } else {
+                out.index.insert(id.to_string(), i as NodeId);
+            }
+        }
+        let x = n.num("x", true, sink);
+        let y = n.num("y", true, sink);
+        match (id, x, y) {
+            (Some(id), Some(x), Some(y)) => out.points.push((id.to_string(), x, y)),
+            _ => out.ok = false,
+        }
+    }
+    Some(out)
+}
+
+fn euclidean(o: &Obj<'_>, sink: &mut Sink) -> Option<EuclideanMap> {
+    let nodes = nodes(o, sink)?;
+    nodes.ok.then(|| EuclideanMap::new(nodes.points))
+}
+
+fn graph(o: &Obj<'_>, sink: &mut Sink) -> Option<GraphMap> {
+    let nodes = nodes(o, sink);
+    let list = o.objects("edges", true, "an edge", sink)?;
+    let mut edges = Vec::with_capacity(list.len());
+    let mut ok = true;
+    for e in list.iter() {
+        let Some(e) = e else {
+            ok = false;
+            continue;
+        };
+        let end = |k: &str, sink: &mut Sink| {
+            let name = e.str(k, true, sink)?;
+            // Without a node list there is nothing to check names against.
+            let n = nodes.as_ref()?.index.get(name).copied();
+            if n.is_none() {
+                let reason = format!("edge end \"{name}\" is not one of map.nodes");
+                sink.push(
+                    code::UNKNOWN_NODE,
+                    &e.at(k),
+                    reason,
+                    "use the id of one of map.nodes",
+                );
+            }
+            n
+        };
+        let from = end("from", sink);
+        let to = end("to", sink);
+        let length = e.positive("length", true, sink);
+        let directed = e.bool("directed", false, sink);
+        let directed_ok = directed.is_some() || e.value("directed").is_none();
+        match (from, to, length) {
+            (Some(from), Some(to), Some(length)) if directed_ok => edges.push(GraphEdge {
+                from,
+                to,
+                length,
+                directed: directed.unwrap_or(false),
+            }),
+            _ => ok = false,
+        }
+    }
+    let nodes = nodes?;
+    (ok && nodes.ok).then(|| GraphMap::new(nodes.points, edges))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn read(v: Value) -> (MapRead, Sink) {
+        let mut sink = Sink::default();
+        let root = json!({ "map": v });
+        let o = Obj::new(&root, String::new(), "a scenario", &mut sink).unwrap();
+        let m = read_map(&o, &mut sink);
+        (m, sink)
+    }
+
+    #[test]
+    fn grid_defaults_block_and_checks_width() {
+        let (m, sink) = read(json!({ "kind": "grid", "width": 3, "height": 0 }));
+        assert!(sink.errors.is_empty(), "{:?}", sink.errors);
+        let map = m.map.unwrap();
+        assert_eq!(map.len(), 4);
+        assert_eq!(map.dist(0, 3).0, 3.0);
+        let (m, sink) = read(json!({ "kind": "grid", "width": 0, "height": 2, "block": -1 }));
+        assert!(m.map.is_none());
+        let paths: Vec<_> = sink.errors.iter().map(|e| e.path.as_str()).collect();
+        assert_eq!(paths, ["map.width", "map.block"]);
+    }
+
+    #[test]
+    fn graph_reports_every_bad_edge_and_node() {
+        let (m, sink) = read(json!({
+            "kind": "graph",
+            "nodes": [{ "id": "a", "x": 0, "y": 0 }, { "id": "a", "x": 1, "y": 0 }, { "id": "b", "x": 2 }],
+            "edges": [{ "from": "a", "to": "zz", "length": 0 }, 7],
+            "transfer_points": []
+        }));
+        assert!(m.map.is_none());
+        let got: Vec<_> = sink
+            .errors
+            .iter()
+            .map(|e| (e.code.as_str(), e.path.as_str()))
+            .collect();
+        assert_eq!(
+            got,
+            [
+                (code::DUPLICATE_ID, "map.nodes[1].id"),
+                (code::MISSING_FIELD, "map.nodes[2].y"),
+                (code::WRONG_TYPE, "map.edges[1]"),
+                (code::UNKNOWN_NODE, "map.edges[0].to"),
+                (code::INVALID_VALUE, "map.edges[0].length"),
+                (code::INVALID_VALUE, "map.transfer_points"),
+            ]
+        );
+    }
+}
