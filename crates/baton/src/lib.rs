@@ -14,14 +14,20 @@
 //! - [`insert`]: the insertion heuristic (evaluate, then apply).
 //! - [`auction`]: Algorithm 1.
 //! - [`check`]: the independent schedule checker.
-//! - [`format`]: the `baton-scenario/1` and `baton-plan/1` files.
+//! - [`mod@format`]: the `baton-scenario/1` and `baton-plan/1` files.
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod auction;
 pub mod check;
+pub mod delta;
 pub mod format;
+pub mod insert;
 pub mod map;
 pub mod model;
+pub mod moves;
+pub mod points;
 pub mod schedule;
 pub mod stn;
+pub mod transfer;
 pub mod units;

@@ -109,7 +109,12 @@ impl Stn {
     }
 
     /// Solves the network of `seqs` (see the module docs).
-    pub fn solve(&mut self, sc: &Scenario, seqs: &[Seq<'_>], mode: SolveMode) -> Result<Cost, StnError> {
+    pub fn solve(
+        &mut self,
+        sc: &Scenario,
+        seqs: &[Seq<'_>],
+        mode: SolveMode,
+    ) -> Result<Cost, StnError> {
         let map = &*sc.map;
         self.off.clear();
         let mut n = 0usize;
@@ -118,7 +123,14 @@ impl Stn {
             n += s.actions.len();
         }
         self.off.push(n);
-        for v in [&mut self.arr, &mut self.t, &mut self.lat, &mut self.tt, &mut self.lo, &mut self.hi] {
+        for v in [
+            &mut self.arr,
+            &mut self.t,
+            &mut self.lat,
+            &mut self.tt,
+            &mut self.lo,
+            &mut self.hi,
+        ] {
             v.clear();
             v.resize(n, 0.0);
         }
@@ -199,7 +211,10 @@ impl Stn {
             if t > hi + 1e-9 * hi.abs().max(1.0) {
                 if mode.strict {
                     let k = self.seq_of[r] as usize;
-                    return Err(StnError::Late { seq: k, pos: r - self.off[k] });
+                    return Err(StnError::Late {
+                        seq: k,
+                        pos: r - self.off[k],
+                    });
                 }
                 self.missed += 1;
             }
@@ -303,9 +318,16 @@ pub fn component(sched: &Schedule, seed: RobotIdx, out: &mut Vec<RobotIdx>) {
 }
 
 /// Recomputes times, latest times, loads and costs of the plans of `robots` and everything
-/// linked to them, bumping their versions. Times are computed even when a hard bound is missed
-/// (the world may have made the schedule late); a deadlock is an error and changes nothing.
-pub fn refresh(sc: &Scenario, sched: &mut Schedule, robots: &[RobotIdx], stn: &mut Stn) -> Result<(), StnError> {
+/// linked to them. A plan's version is bumped when its actions were replaced (`dirty`) or any
+/// computed value changed; the robots so bumped are returned. Times are computed even when a hard
+/// bound is missed (the world may have made the schedule late); a deadlock is an error and
+/// changes nothing.
+pub fn refresh(
+    sc: &Scenario,
+    sched: &mut Schedule,
+    robots: &[RobotIdx],
+    stn: &mut Stn,
+) -> Result<Vec<RobotIdx>, StnError> {
     let mut set = Vec::with_capacity(robots.len() * 2);
     for &r in robots {
         component(sched, r, &mut set);
@@ -313,40 +335,66 @@ pub fn refresh(sc: &Scenario, sched: &mut Schedule, robots: &[RobotIdx], stn: &m
     set.sort_unstable();
     let seqs: Vec<Seq<'_>> = set
         .iter()
-        .map(|&r| Seq { robot: r, start: sched.plans[r].start_time, actions: &sched.plans[r].actions })
+        .map(|&r| Seq {
+            robot: r,
+            start: sched.plans[r].start_time,
+            actions: &sched.plans[r].actions,
+        })
         .collect();
-    stn.solve(sc, &seqs, SolveMode { strict: false, latest: true })?;
+    stn.solve(
+        sc,
+        &seqs,
+        SolveMode {
+            strict: false,
+            latest: true,
+        },
+    )?;
     drop(seqs);
+    let mut bumped = Vec::new();
+    let (mut times, mut latest, mut loads) = (Vec::new(), Vec::new(), Vec::new());
     for (k, &r) in set.iter().enumerate() {
-        let version = sched.next_version;
-        sched.next_version += 1;
         let plan = &mut sched.plans[r];
         let n = plan.actions.len();
-        plan.times.clear();
-        plan.latest.clear();
-        plan.load.clear();
+        times.clear();
+        latest.clear();
+        loads.clear();
         let mut load: i64 = 0;
         for i in 0..n {
-            plan.times.push(stn.time(k, i));
-            plan.latest.push(stn.latest(k, i));
+            times.push(stn.time(k, i));
+            latest.push(stn.latest(k, i));
             let a = &plan.actions[i];
             if let Some(m) = a.item {
                 load += a.kind.load_sign() as i64 * sc.items[m].size as i64;
             }
-            plan.load.push(load.max(0) as u32);
+            loads.push(load.max(0) as u32);
         }
         let c = stn.costs[k];
+        let same = !plan.dirty
+            && plan.times == times
+            && plan.latest == latest
+            && plan.load == loads
+            && plan.cost == c.cost
+            && plan.lateness == c.lateness;
+        if same {
+            continue;
+        }
+        std::mem::swap(&mut plan.times, &mut times);
+        std::mem::swap(&mut plan.latest, &mut latest);
+        std::mem::swap(&mut plan.load, &mut loads);
         plan.dist = c.dist;
         plan.lateness = c.lateness;
         plan.cost = c.cost;
         plan.linked = plan.actions.iter().any(|a| a.kind.is_transfer());
-        plan.version = version;
+        plan.dirty = false;
+        plan.version = sched.next_version;
+        sched.next_version += 1;
+        bumped.push(r);
     }
-    Ok(())
+    Ok(bumped)
 }
 
 /// Refreshes every plan of the schedule.
 pub fn refresh_all(sc: &Scenario, sched: &mut Schedule, stn: &mut Stn) -> Result<(), StnError> {
     let all: Vec<RobotIdx> = (0..sched.plans.len()).collect();
-    refresh(sc, sched, &all, stn)
+    refresh(sc, sched, &all, stn).map(|_| ())
 }

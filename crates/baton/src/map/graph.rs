@@ -76,7 +76,14 @@ impl GraphMap {
             }
         }
         let rows = (0..n).map(|_| OnceLock::new()).collect();
-        GraphMap { names, xy, index, edges, adj, rows }
+        GraphMap {
+            names,
+            xy,
+            index,
+            edges,
+            adj,
+            rows,
+        }
     }
 
     /// The edges as given.
@@ -146,6 +153,9 @@ impl Map for GraphMap {
     fn coords(&self, n: NodeId) -> (f64, f64) {
         self.xy[n as usize]
     }
+    fn graph_edges(&self) -> Option<&[GraphEdge]> {
+        Some(&self.edges)
+    }
     #[inline]
     fn dist(&self, a: NodeId, b: NodeId) -> Dist {
         Dist(self.row(a).dist[b as usize])
@@ -176,8 +186,16 @@ mod tests {
             .enumerate()
             .map(|(i, n)| (n.to_string(), i as f64, 0.0))
             .collect();
-        let e = |from, to, length| GraphEdge { from, to, length, directed: false };
-        GraphMap::new(nodes, vec![e(0, 1, 1.0), e(1, 2, 2.0), e(2, 3, 1.5), e(0, 3, 10.0)])
+        let e = |from, to, length| GraphEdge {
+            from,
+            to,
+            length,
+            directed: false,
+        };
+        GraphMap::new(
+            nodes,
+            vec![e(0, 1, 1.0), e(1, 2, 2.0), e(2, 3, 1.5), e(0, 3, 10.0)],
+        )
     }
 
     #[test]
@@ -195,7 +213,15 @@ mod tests {
     #[test]
     fn directed_edges_are_one_way() {
         let nodes = vec![("a".into(), 0.0, 0.0), ("b".into(), 1.0, 0.0)];
-        let g = GraphMap::new(nodes, vec![GraphEdge { from: 0, to: 1, length: 1.0, directed: true }]);
+        let g = GraphMap::new(
+            nodes,
+            vec![GraphEdge {
+                from: 0,
+                to: 1,
+                length: 1.0,
+                directed: true,
+            }],
+        );
         assert_eq!(g.dist(0, 1), Dist(1.0));
         assert!(!g.dist(1, 0).is_finite());
         assert!(g.path(1, 0).is_empty());

@@ -21,7 +21,11 @@ pub struct GridMap {
 impl GridMap {
     /// A grid of `width × height` blocks of length `block`.
     pub fn new(width: u32, height: u32, block: f64) -> Self {
-        GridMap { width, height, block }
+        GridMap {
+            width,
+            height,
+            block,
+        }
     }
     /// Blocks across.
     pub fn width(&self) -> u32 {
@@ -54,13 +58,7 @@ impl GridMap {
 
 #[inline]
 fn gap(v: u32, lo: u32, hi: u32) -> u32 {
-    if v < lo {
-        lo - v
-    } else if v > hi {
-        v - hi
-    } else {
-        0
-    }
+    lo.saturating_sub(v) + v.saturating_sub(hi)
 }
 
 impl Map for GridMap {

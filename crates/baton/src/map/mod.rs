@@ -61,6 +61,11 @@ pub trait Map: Send + Sync + Debug {
     /// (`[a]` when `a == b`, empty when unreachable). Always the same path for the same pair.
     fn path(&self, a: NodeId, b: NodeId) -> Vec<NodeId>;
 
+    /// The edge list of a graph map (`None` for grids and point sets), so writers can save it.
+    fn graph_edges(&self) -> Option<&[GraphEdge]> {
+        None
+    }
+
     /// True when `x` lies on *some* shortest path from `a` to `b`.
     fn on_shortest_path(&self, a: NodeId, b: NodeId, x: NodeId) -> bool {
         let direct = self.dist(a, b).0;
@@ -97,13 +102,19 @@ pub trait Map: Send + Sync + Debug {
                 .iter()
                 .copied()
                 .filter(|&x| self.on_shortest_path(a, b, x) && self.on_shortest_path(c, d, x))
-                .min_by(|&x, &y| self.dist(a, x).0.total_cmp(&self.dist(a, y).0).then(x.cmp(&y))),
+                .min_by(|&x, &y| {
+                    self.dist(a, x)
+                        .0
+                        .total_cmp(&self.dist(a, y).0)
+                        .then(x.cmp(&y))
+                }),
         }
     }
 
     /// Candidate meeting nodes for a hand-over between legs `a → b` and `c → d`, each the point
     /// of least combined detour for its region; at most `k` nodes, best first, all in `allowed`
     /// when given. The default scans `allowed` (or every node on small maps).
+    #[allow(clippy::too_many_arguments)]
     fn meeting_candidates(
         &self,
         a: NodeId,
@@ -145,7 +156,8 @@ pub fn scan_meeting_candidates<M: Map + ?Sized>(
     let base_r = map.dist(a, b).0;
     let base_s = map.dist(c, d).0;
     let score = |x: NodeId| {
-        (map.dist(a, x).0 + map.dist(x, b).0 - base_r) + (map.dist(c, x).0 + map.dist(x, d).0 - base_s)
+        (map.dist(a, x).0 + map.dist(x, b).0 - base_r)
+            + (map.dist(c, x).0 + map.dist(x, d).0 - base_s)
     };
     let mut best: Vec<(f64, NodeId)> = Vec::with_capacity(k + 1);
     let mut consider = |x: NodeId| {

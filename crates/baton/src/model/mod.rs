@@ -146,12 +146,16 @@ impl Scenario {
     /// Retrieve duration of an item.
     #[inline]
     pub fn retrieve_duration(&self, m: ItemIdx) -> Time {
-        self.items[m].pickup_duration.unwrap_or(self.params.retrieve_duration)
+        self.items[m]
+            .pickup_duration
+            .unwrap_or(self.params.retrieve_duration)
     }
     /// Deliver duration of an item.
     #[inline]
     pub fn deliver_duration(&self, m: ItemIdx) -> Time {
-        self.items[m].dropoff_duration.unwrap_or(self.params.deliver_duration)
+        self.items[m]
+            .dropoff_duration
+            .unwrap_or(self.params.deliver_duration)
     }
     /// Looks a robot up by id.
     pub fn robot_index(&self, id: &str) -> Option<RobotIdx> {

@@ -96,6 +96,8 @@ pub struct Plan {
     pub linked: bool,
     /// Grows on every change of actions or computed values; keys the bid cache.
     pub version: u64,
+    /// Set by whoever replaces `actions`; cleared by [`crate::stn::refresh`].
+    pub dirty: bool,
 }
 
 impl Plan {
@@ -109,7 +111,9 @@ impl Plan {
     }
     /// Position of the transfer half with this link id.
     pub fn link_position(&self, link: u64) -> Option<usize> {
-        self.actions.iter().position(|a| a.link == link && a.kind.is_transfer())
+        self.actions
+            .iter()
+            .position(|a| a.link == link && a.kind.is_transfer())
     }
 }
 
@@ -159,7 +163,11 @@ pub fn bounds(sc: &Scenario, robot: RobotIdx, a: &Action, start: Time) -> (Time,
                     };
                     (it.earliest, hi)
                 }
-                ActionKind::Deliver => (it.dropoff_earliest.map_or(it.earliest, |d| d.max(it.earliest)), hi_item),
+                ActionKind::Deliver => (
+                    it.dropoff_earliest
+                        .map_or(it.earliest, |d| d.max(it.earliest)),
+                    hi_item,
+                ),
                 _ => (it.earliest, hi_item),
             }
         }
@@ -180,7 +188,12 @@ pub fn lateness(sc: &Scenario, a: &Action, t: Time) -> Time {
 impl Schedule {
     /// Plans of Start and End only, with carried items' Retrieves, times not yet computed.
     pub fn empty(sc: &Scenario) -> Schedule {
-        let mut s = Schedule { plans: Vec::new(), rejected: Vec::new(), next_id: 1, next_version: 1 };
+        let mut s = Schedule {
+            plans: Vec::new(),
+            rejected: Vec::new(),
+            next_id: 1,
+            next_version: 1,
+        };
         for (ri, r) in sc.robots.iter().enumerate() {
             let mut actions = vec![s.action(ActionKind::Start, None, Some(r.start), Time::ZERO)];
             for &m in &r.carrying {
@@ -201,16 +214,32 @@ impl Schedule {
                 cost: Cost::ZERO,
                 linked: false,
                 version: 0,
+                dirty: true,
             });
         }
         s
     }
 
     /// A fresh action with a new id.
-    pub fn action(&mut self, kind: ActionKind, item: Option<ItemIdx>, loc: Option<NodeId>, dur: Time) -> Action {
+    pub fn action(
+        &mut self,
+        kind: ActionKind,
+        item: Option<ItemIdx>,
+        loc: Option<NodeId>,
+        dur: Time,
+    ) -> Action {
         let id = self.next_id;
         self.next_id += 1;
-        Action { id, kind, item, partner: None, link: 0, loc, dur, carried: false }
+        Action {
+            id,
+            kind,
+            item,
+            partner: None,
+            link: 0,
+            loc,
+            dur,
+            carried: false,
+        }
     }
 
     /// Total cost over all plans.
@@ -229,6 +258,8 @@ impl Schedule {
 
     /// True when item `m` is in some plan.
     pub fn is_planned(&self, m: ItemIdx) -> bool {
-        self.plans.iter().any(|p| p.actions.iter().any(|a| a.item == Some(m)))
+        self.plans
+            .iter()
+            .any(|p| p.actions.iter().any(|a| a.item == Some(m)))
     }
 }

@@ -1,0 +1,451 @@
+//! Algorithm 1: the auction.
+//!
+//! Each round, every robot places its single cheapest bid: inserting an unassigned item
+//! ([`crate::insert`]), or — as the joining robot s — splitting an item another robot r
+//! transports ([`crate::transfer`]; valid only when it lowers total cost). Bids are taken
+//! cheapest first; a bid is applied unless its item or any plan it reads (the changed robots and
+//! everything linked to them through transfers) was already changed this round, in which case it
+//! is dropped and re-evaluated next round. Rounds repeat until no robot has a valid bid. Under
+//! hard windows an item no robot can serve alone may still be taken by a joint bid (one robot
+//! retrieves, another delivers); otherwise it is rejected with the reason.
+//!
+//! **Bid cache.** A bid depends only on the plans it reads; [`crate::stn::refresh`] bumps the
+//! version of every plan whose actions or times change, so a bid cached with the versions of its
+//! robots is reused until one of them changes.
+
+use crate::insert::{best_insertion, carried_delivery_move, insertion_move, Insertion};
+use crate::model::{ItemIdx, RobotIdx, Scenario};
+use crate::moves::{apply, custody, Evaluator, Move, MoveKind};
+use crate::schedule::{ActionKind, Rejection, Schedule};
+use crate::stn::Stn;
+use crate::transfer::{best_joint, best_transfer, TransferScratch};
+use crate::units::Cost;
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// Switches of the auction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AuctionOptions {
+    /// Transfer bids on planned items (Algorithm 1, line 7).
+    pub transfers: bool,
+    /// Joint bids for items no single robot can serve (hard windows).
+    pub joint: bool,
+    /// Reuse bids whose plans have not changed.
+    pub cache: bool,
+}
+
+impl Default for AuctionOptions {
+    fn default() -> Self {
+        AuctionOptions {
+            transfers: true,
+            joint: true,
+            cache: true,
+        }
+    }
+}
+
+/// Counters, cumulative over the auction's life.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AuctionStats {
+    /// Rounds run.
+    pub rounds: u64,
+    /// Candidate evaluations (position pairs on chains, networks solved otherwise).
+    pub evaluations: u64,
+    /// Bids served from the cache.
+    pub cache_hits: u64,
+    /// Bids computed.
+    pub cache_misses: u64,
+    /// Insertions applied.
+    pub inserts: u64,
+    /// Transfers applied.
+    pub transfers: u64,
+    /// Joint bids applied.
+    pub joints: u64,
+}
+
+/// A fast hasher for the packed integer keys of the bid cache.
+#[derive(Default)]
+struct KeyHasher(u64);
+impl Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(5) ^ b as u64).wrapping_mul(0x517c_c1b7_2722_0a95);
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        // splitmix64's finalizer: every input bit reaches the low bits (bucket) and the high bits
+        // (tag) that the table uses.
+        let mut z = (self.0 ^ x).wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        self.0 = z ^ (z >> 31);
+    }
+}
+type FastMap<K, V> = HashMap<K, V, BuildHasherDefault<KeyHasher>>;
+
+/// The plans a bid was computed from, with their versions: the bid holds while they do.
+type Deps = Vec<(RobotIdx, u64)>;
+
+fn deps_hold(sched: &Schedule, deps: &Deps) -> bool {
+    deps.iter().all(|&(x, v)| sched.plans[x].version == v)
+}
+
+#[derive(Clone, Debug)]
+struct InsEntry {
+    deps: Deps,
+    bid: Option<Insertion>,
+}
+
+#[derive(Clone, Debug)]
+struct TrEntry {
+    deps: Deps,
+    bid: Option<Move>,
+}
+
+/// Bid owned by one robot this round, with the plans it read.
+#[derive(Clone, Debug)]
+enum Bid {
+    Insert(RobotIdx, ItemIdx, Insertion, Deps),
+    Other(Move, Deps),
+}
+
+impl Bid {
+    fn cost(&self) -> Cost {
+        match self {
+            Bid::Insert(_, _, ins, _) => ins.delta,
+            Bid::Other(mv, _) => mv.delta,
+        }
+    }
+}
+
+/// The auction's state: scratch space and bid caches, kept across calls so an online planner
+/// reuses bids between requests.
+#[derive(Debug, Default)]
+pub struct Auction {
+    /// Switches.
+    pub opts: AuctionOptions,
+    /// Counters.
+    pub stats: AuctionStats,
+    ev: Evaluator,
+    stn: Stn,
+    ws: TransferScratch,
+    scratch: Vec<crate::schedule::Action>,
+    ins_cache: FastMap<u64, InsEntry>,
+    tr_cache: FastMap<u64, TrEntry>,
+}
+
+#[inline]
+fn key(m: ItemIdx, r: RobotIdx, s: RobotIdx) -> u64 {
+    ((m as u64) << 40) ^ ((r as u64) << 20) ^ s as u64
+}
+
+impl Auction {
+    /// A new auction with the given options.
+    pub fn new(opts: AuctionOptions) -> Self {
+        Auction {
+            opts,
+            ..Default::default()
+        }
+    }
+
+    /// The temporal-network scratch space, for callers that refresh plans themselves.
+    pub fn stn(&mut self) -> &mut Stn {
+        &mut self.stn
+    }
+
+    /// Runs Algorithm 1 on `sched` until no robot has a valid bid. `pending` holds the items to
+    /// insert; on return it holds nothing: each was inserted, or rejected (hard windows only)
+    /// and listed in the returned rejections (also appended to `sched.rejected`).
+    pub fn run(
+        &mut self,
+        sc: &Scenario,
+        sched: &mut Schedule,
+        pending: &mut Vec<ItemIdx>,
+    ) -> Vec<Rejection> {
+        // Items aboard at the start with no Deliver yet get one first: they cannot be refused.
+        pending.retain(|&m| {
+            let holder = sched.plans.iter().position(|p| {
+                p.actions.iter().any(|a| a.item == Some(m) && a.carried)
+                    && !p
+                        .actions
+                        .iter()
+                        .any(|a| a.item == Some(m) && a.kind == ActionKind::Deliver)
+            });
+            match holder {
+                Some(r) => {
+                    let mv = carried_delivery_move(sc, sched, r, m, &mut self.ev);
+                    let _ = apply(sc, sched, &mv, &mut self.stn);
+                    false
+                }
+                None => true,
+            }
+        });
+        let mut rejected = Vec::new();
+        loop {
+            self.rounds(sc, sched, pending);
+            if pending.is_empty() {
+                break;
+            }
+            // No robot can serve what is left on its own: try hand-overs, then reject.
+            let mut progressed = false;
+            if self.opts.joint {
+                if let Some(mv) = self.best_joint_any(sc, sched, pending) {
+                    if apply(sc, sched, &mv, &mut self.stn).is_ok() {
+                        pending.retain(|&m| m != mv.item);
+                        self.stats.joints += 1;
+                        progressed = true;
+                    }
+                }
+            }
+            if !progressed {
+                for m in pending.drain(..) {
+                    let rej = Rejection {
+                        item: m,
+                        reason: rejection_reason(sc, m),
+                    };
+                    sched.rejected.push(rej.clone());
+                    rejected.push(rej);
+                }
+                break;
+            }
+        }
+        self.stats.evaluations = self.ev.evaluations;
+        rejected
+    }
+
+    fn rounds(&mut self, sc: &Scenario, sched: &mut Schedule, pending: &mut Vec<ItemIdx>) {
+        let nr = sched.plans.len();
+        let mut best: Vec<Option<Bid>> = vec![None; nr];
+        let mut changed = vec![false; nr];
+        let mut custody_list: Vec<(ItemIdx, RobotIdx)> = Vec::new();
+        loop {
+            self.stats.rounds += 1;
+            best.iter_mut().for_each(|b| *b = None);
+            // Line 5: insertion bids for unassigned items.
+            for &m in pending.iter() {
+                for (r, slot) in best.iter_mut().enumerate() {
+                    if let (Some(ins), deps) = self.insertion_bid(sc, sched, r, m) {
+                        offer(slot, Bid::Insert(r, m, ins, deps));
+                    }
+                }
+            }
+            // Line 7: transfer bids for planned items, owned by the joining robot.
+            if self.opts.transfers {
+                custody_list.clear();
+                for (r, p) in sched.plans.iter().enumerate() {
+                    for a in &p.actions {
+                        if let Some(m) = a.item {
+                            if matches!(a.kind, ActionKind::Retrieve | ActionKind::TransferReceive)
+                                && custody(&p.actions, m).is_some()
+                            {
+                                custody_list.push((m, r));
+                            }
+                        }
+                    }
+                }
+                for &(m, r) in &custody_list {
+                    for (s, slot) in best.iter_mut().enumerate() {
+                        if s != r {
+                            if let (Some(mv), deps) = self.transfer_bid(sc, sched, m, r, s) {
+                                offer(slot, Bid::Other(mv, deps));
+                            }
+                        }
+                    }
+                }
+            }
+            // Lines 11-17: winners cheapest first, conflicting bids dropped.
+            let mut bids: Vec<Bid> = best.iter_mut().filter_map(Option::take).collect();
+            if bids.is_empty() {
+                return;
+            }
+            bids.sort_by(|a, b| a.cost().0.total_cmp(&b.cost().0));
+            changed.iter_mut().for_each(|c| *c = false);
+            let mut items_done: Vec<ItemIdx> = Vec::new();
+            let mut applied = 0;
+            for bid in bids {
+                let (mv, deps) = match bid {
+                    Bid::Insert(r, m, ins, deps) => (insertion_move(sc, sched, r, m, &ins), deps),
+                    Bid::Other(mv, deps) => (mv, deps),
+                };
+                // A bid that read a plan changed this round is stale: dropped, re-bid next round.
+                if items_done.contains(&mv.item) || deps.iter().any(|&(x, _)| changed[x]) {
+                    continue;
+                }
+                if let Ok(refreshed) = apply(sc, sched, &mv, &mut self.stn) {
+                    for r in refreshed {
+                        changed[r] = true;
+                    }
+                    items_done.push(mv.item);
+                    applied += 1;
+                    match mv.kind {
+                        MoveKind::Insert => {
+                            pending.retain(|&m| m != mv.item);
+                            self.stats.inserts += 1;
+                        }
+                        MoveKind::Transfer => self.stats.transfers += 1,
+                        MoveKind::Joint => {
+                            pending.retain(|&m| m != mv.item);
+                            self.stats.joints += 1;
+                        }
+                    }
+                }
+            }
+            if applied == 0 {
+                return;
+            }
+        }
+    }
+
+    fn reads(&self, sched: &Schedule) -> Deps {
+        self.ev
+            .reads
+            .iter()
+            .map(|&x| (x, sched.plans[x].version))
+            .collect()
+    }
+
+    fn insertion_bid(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        r: RobotIdx,
+        m: ItemIdx,
+    ) -> (Option<Insertion>, Deps) {
+        let k = key(m, r, 0);
+        if self.opts.cache {
+            if let Some(e) = self.ins_cache.get(&k) {
+                if deps_hold(sched, &e.deps) {
+                    self.stats.cache_hits += 1;
+                    return (e.bid, e.deps.clone());
+                }
+            }
+        }
+        self.stats.cache_misses += 1;
+        self.ev.begin_reads(sched.plans.len());
+        self.ev.note_read(r);
+        let bid = best_insertion(sc, sched, r, m, &mut self.ev, &mut self.scratch);
+        let deps = self.reads(sched);
+        if self.opts.cache {
+            self.ins_cache.insert(
+                k,
+                InsEntry {
+                    deps: deps.clone(),
+                    bid,
+                },
+            );
+        }
+        (bid, deps)
+    }
+
+    fn transfer_bid(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        m: ItemIdx,
+        r: RobotIdx,
+        s: RobotIdx,
+    ) -> (Option<Move>, Deps) {
+        let k = key(m, r, s);
+        if self.opts.cache {
+            if let Some(e) = self.tr_cache.get(&k) {
+                if deps_hold(sched, &e.deps) {
+                    self.stats.cache_hits += 1;
+                    return (e.bid.clone(), e.deps.clone());
+                }
+            }
+        }
+        self.stats.cache_misses += 1;
+        self.ev.begin_reads(sched.plans.len());
+        let bid = best_transfer(sc, sched, m, r, s, &mut self.ev, &mut self.ws);
+        let deps = self.reads(sched);
+        if self.opts.cache {
+            self.tr_cache.insert(
+                k,
+                TrEntry {
+                    deps: deps.clone(),
+                    bid: bid.clone(),
+                },
+            );
+        }
+        (bid, deps)
+    }
+
+    fn best_joint_any(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        pending: &[ItemIdx],
+    ) -> Option<Move> {
+        let nr = sched.plans.len();
+        let mut best: Option<Move> = None;
+        for &m in pending {
+            for r in 0..nr {
+                for s in 0..nr {
+                    if let Some(mv) = best_joint(sc, sched, m, r, s, &mut self.ev, &mut self.ws) {
+                        if best.as_ref().is_none_or(|b| mv.delta < b.delta) {
+                            best = Some(mv);
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// Forgets every cached bid (after the map or the scenario changed under the schedule).
+    pub fn clear_cache(&mut self) {
+        self.ins_cache.clear();
+        self.tr_cache.clear();
+    }
+}
+
+fn offer(slot: &mut Option<Bid>, bid: Bid) {
+    if slot.as_ref().is_none_or(|b| bid.cost() < b.cost()) {
+        *slot = Some(bid);
+    }
+}
+
+/// Why no robot could take item `m`, in words for the requester.
+pub fn rejection_reason(sc: &Scenario, m: ItemIdx) -> String {
+    let it = &sc.items[m];
+    let map = &*sc.map;
+    let max_cap = sc.robots.iter().map(|r| r.capacity).max().unwrap_or(0);
+    if it.size > max_cap {
+        return format!(
+            "size {} exceeds every robot's capacity (largest {max_cap})",
+            it.size
+        );
+    }
+    let direct = sc
+        .robots
+        .iter()
+        .map(|r| {
+            let reach = r.available_from + map.dist(r.start, it.pickup).over(r.speed);
+            let pick = reach.max(it.earliest) + sc.retrieve_duration(m);
+            pick + map.dist(it.pickup, it.dropoff).over(r.speed)
+        })
+        .fold(crate::units::Time::INFINITY, crate::units::Time::min);
+    if !direct.is_finite() {
+        return "no robot can reach the pickup and the dropoff on this map".to_string();
+    }
+    if direct.0 > it.latest.0 + 1e-9 {
+        return format!(
+            "cannot be delivered by {}: the earliest any robot could deliver it is {:.3}",
+            it.latest, direct.0
+        );
+    }
+    "no robot, alone or with a hand-over, can fit it into its schedule without missing a hard time window or exceeding its capacity".to_string()
+}
+
+/// Plans every item of a scenario offline (all known at time 0): Algorithm 1 from empty plans.
+pub fn solve(sc: &Scenario, opts: AuctionOptions) -> (Schedule, AuctionStats) {
+    let mut sched = Schedule::empty(sc);
+    let mut auction = Auction::new(opts);
+    crate::stn::refresh_all(sc, &mut sched, &mut auction.stn).expect("empty plans have no cycles");
+    let mut pending: Vec<ItemIdx> = (0..sc.items.len()).collect();
+    auction.run(sc, &mut sched, &mut pending);
+    (sched, auction.stats)
+}

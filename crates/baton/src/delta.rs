@@ -1,0 +1,374 @@
+//! Pricing a candidate move without touching the schedule: the change in total cost if some
+//! robots had new action sequences.
+//!
+//! Only what lies downstream of a change can move in time: the changed robots from their first
+//! changed action on, and — through transfer ties — every partner from the tied action on, and so
+//! on. [`Evaluator::delta`] finds that region (a suffix of each robot's plan), times it in
+//! topological order from the stored times just before it, and prices only what changed. A
+//! deadlock created by the candidate is a cycle through its new tie, which lies in the region,
+//! so it is found here too. Scratch buffers are reused; nothing is allocated once warm.
+
+use crate::map::leg;
+use crate::model::{RobotIdx, Scenario};
+use crate::moves::seq_dist;
+use crate::schedule::{bounds, lateness, Action, ActionKind, Schedule};
+use crate::units::{Cost, Time};
+
+const NONE: u32 = u32::MAX;
+
+/// Scratch space for evaluating moves.
+#[derive(Debug, Default)]
+pub struct Evaluator {
+    /// Candidate evaluations made (for statistics).
+    pub evaluations: u64,
+    /// Robots whose plans the evaluations since [`Evaluator::begin_reads`] depended on.
+    pub reads: Vec<RobotIdx>,
+    read_mark: Vec<bool>,
+    slot_of: Vec<u32>,
+    robots: Vec<RobotIdx>,
+    aff: Vec<usize>,
+    scanned: Vec<usize>,
+    base: Vec<usize>,
+    t: Vec<f64>,
+    arr: Vec<f64>,
+    indeg: Vec<u32>,
+    mate: Vec<u32>,
+    node_slot: Vec<u32>,
+    stack: Vec<u32>,
+}
+
+#[inline]
+fn seq_of<'a>(
+    sched: &'a Schedule,
+    changed: &[(RobotIdx, &'a [Action])],
+    x: RobotIdx,
+) -> &'a [Action] {
+    changed
+        .iter()
+        .find(|(r, _)| *r == x)
+        .map(|(_, s)| *s)
+        .unwrap_or(&sched.plans[x].actions)
+}
+
+#[inline]
+fn late_hi(hi: f64, t: f64) -> bool {
+    t > hi + 1e-9 * hi.abs().max(1.0)
+}
+
+impl Evaluator {
+    fn mark(&mut self, x: RobotIdx, pos: usize, len: usize) {
+        let s = self.slot_of[x];
+        if s == NONE {
+            self.slot_of[x] = self.robots.len() as u32;
+            self.robots.push(x);
+            self.aff.push(pos);
+            self.scanned.push(len);
+        } else if pos < self.aff[s as usize] {
+            self.aff[s as usize] = pos;
+        }
+    }
+
+    fn cleanup(&mut self) {
+        for i in 0..self.robots.len() {
+            let x = self.robots[i];
+            self.slot_of[x] = NONE;
+            self.note_read(x);
+        }
+    }
+
+    /// Starts a fresh read set (the dependencies of one bid).
+    pub fn begin_reads(&mut self, n_robots: usize) {
+        for &x in &self.reads {
+            self.read_mark[x] = false;
+        }
+        self.reads.clear();
+        if self.read_mark.len() < n_robots {
+            self.read_mark.resize(n_robots, false);
+        }
+    }
+
+    /// Records that the current bid depends on robot `x`'s plan.
+    #[inline]
+    pub fn note_read(&mut self, x: RobotIdx) {
+        if x >= self.read_mark.len() {
+            self.read_mark.resize(x + 1, false);
+        }
+        if !self.read_mark[x] {
+            self.read_mark[x] = true;
+            self.reads.push(x);
+        }
+    }
+
+    /// Priced lateness of everything downstream of action `from` of robot `r` (its later actions
+    /// and, through transfer ties, its partners' later actions): the most a change that only
+    /// makes those actions earlier can remove. Records the robots read.
+    pub fn downstream_lateness(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        r: RobotIdx,
+        from: usize,
+    ) -> f64 {
+        if self.slot_of.len() < sched.plans.len() {
+            self.slot_of.resize(sched.plans.len(), NONE);
+        }
+        self.robots.clear();
+        self.aff.clear();
+        self.scanned.clear();
+        let ok = self.close_region(sched, &[(r, from)], &[]);
+        let mut late = Time::ZERO;
+        for k in 0..self.robots.len() {
+            let plan = &sched.plans[self.robots[k]];
+            for i in self.aff[k]..plan.actions.len() {
+                late += lateness(sc, &plan.actions[i], plan.times[i]);
+            }
+        }
+        self.cleanup();
+        if ok.is_none() {
+            return f64::INFINITY;
+        }
+        late.priced(sc.params.k_late).0
+    }
+
+    /// Marks `seeds` and closes the region under transfer ties.
+    fn close_region(
+        &mut self,
+        sched: &Schedule,
+        seeds: &[(RobotIdx, usize)],
+        changed: &[(RobotIdx, &[Action])],
+    ) -> Option<()> {
+        for &(r, f) in seeds {
+            let len = seq_of(sched, changed, r).len();
+            self.mark(r, f, len);
+        }
+        let mut grew = true;
+        while grew {
+            grew = false;
+            for k in 0..self.robots.len() {
+                let (from, to) = (self.aff[k], self.scanned[k]);
+                if from >= to {
+                    continue;
+                }
+                self.scanned[k] = from;
+                let x = self.robots[k];
+                let seq = seq_of(sched, changed, x);
+                for a in &seq[from..to] {
+                    if !a.kind.is_transfer() {
+                        continue;
+                    }
+                    let p = a.partner?;
+                    let ps = seq_of(sched, changed, p);
+                    let j = ps.iter().position(|b| {
+                        b.link == a.link && b.kind.is_transfer() && b.kind != a.kind
+                    })?;
+                    self.mark(p, j, ps.len());
+                    grew = true;
+                }
+            }
+        }
+        Some(())
+    }
+
+    /// Total cost change if the robots in `changed` had the given sequences instead of their
+    /// plans. `None` when the result has a deadlock, misses a hard bound, or pairs a transfer
+    /// half with nothing.
+    pub fn delta(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        changed: &[(RobotIdx, &[Action])],
+    ) -> Option<Cost> {
+        self.evaluations += 1;
+        if self.slot_of.len() < sched.plans.len() {
+            self.slot_of.resize(sched.plans.len(), NONE);
+        }
+        self.robots.clear();
+        self.aff.clear();
+        self.scanned.clear();
+        let out = self.delta_inner(sc, sched, changed);
+        self.cleanup();
+        out
+    }
+
+    fn delta_inner(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        changed: &[(RobotIdx, &[Action])],
+    ) -> Option<Cost> {
+        let map = &*sc.map;
+        // 1. First changed position of each changed robot; 2. close under transfer ties.
+        let mut seeds = [(0usize, 0usize); 4];
+        let ns = changed.len().min(4);
+        for (slot, &(r, seq)) in seeds.iter_mut().zip(changed) {
+            let plan = &sched.plans[r].actions;
+            let mut f = 0;
+            while f < seq.len() && f < plan.len() && seq[f].id == plan[f].id && seq[f].id != 0 {
+                f += 1;
+            }
+            *slot = (r, f.max(1));
+        }
+        debug_assert!(changed.len() <= 4, "moves change at most four robots");
+        self.close_region(sched, &seeds[..ns], changed)?;
+        // 3. Nodes of the region, flattened per robot.
+        self.base.clear();
+        let mut n = 0;
+        for k in 0..self.robots.len() {
+            self.base.push(n);
+            n += seq_of(sched, changed, self.robots[k]).len() - self.aff[k];
+        }
+        for v in [&mut self.t, &mut self.arr] {
+            v.clear();
+            v.resize(n, f64::NEG_INFINITY);
+        }
+        self.indeg.clear();
+        self.indeg.resize(n, 0);
+        self.mate.clear();
+        self.mate.resize(n, NONE);
+        self.node_slot.clear();
+        for k in 0..self.robots.len() {
+            let x = self.robots[k];
+            let seq = seq_of(sched, changed, x);
+            let (aff, base) = (self.aff[k], self.base[k]);
+            let speed = sc.robots[x].speed;
+            for i in aff..seq.len() {
+                self.node_slot.push(k as u32);
+                let g = base + i - aff;
+                let a = &seq[i];
+                if a.kind.is_transfer() {
+                    let p = a.partner?;
+                    let ps = seq_of(sched, changed, p);
+                    let j = ps.iter().position(|b| {
+                        b.link == a.link && b.kind.is_transfer() && b.kind != a.kind
+                    })?;
+                    let pk = self.slot_of[p] as usize;
+                    self.mate[g] = (self.base[pk] + j - self.aff[pk]) as u32;
+                }
+                if i == aff {
+                    // Arrival from the stored time of the action before the region.
+                    let prev = &seq[i - 1];
+                    let tp = sched.plans[x].times[i - 1].0;
+                    self.arr[g] = tp + prev.dur.0 + leg(map, prev.loc, a.loc).0 / speed;
+                }
+            }
+        }
+        for g in 0..n {
+            let k = self.node_slot[g] as usize;
+            if g > self.base[k] {
+                let r = self.rep(g);
+                self.indeg[r] += 1;
+            }
+        }
+        // 4. Times in topological order.
+        self.stack.clear();
+        let mut reps = 0;
+        for g in 0..n {
+            if self.rep(g) == g {
+                reps += 1;
+                if self.indeg[g] == 0 {
+                    self.stack.push(g as u32);
+                }
+            }
+        }
+        let mut done = 0;
+        while let Some(r) = self.stack.pop() {
+            let r = r as usize;
+            done += 1;
+            let m = self.mate[r];
+            let mut t = f64::NEG_INFINITY;
+            for g in [r, m as usize] {
+                if g == NONE as usize {
+                    continue;
+                }
+                let k = self.node_slot[g] as usize;
+                let x = self.robots[k];
+                let seq = seq_of(sched, changed, x);
+                let a = &seq[self.aff[k] + g - self.base[k]];
+                let (lo, _) = bounds(sc, x, a, sched.plans[x].start_time);
+                t = t.max(lo.0).max(self.arr[g]);
+            }
+            for g in [r, m as usize] {
+                if g == NONE as usize {
+                    continue;
+                }
+                let k = self.node_slot[g] as usize;
+                let x = self.robots[k];
+                let seq = seq_of(sched, changed, x);
+                let i = self.aff[k] + g - self.base[k];
+                let (_, hi) = bounds(sc, x, &seq[i], sched.plans[x].start_time);
+                if late_hi(hi.0, t) {
+                    return None;
+                }
+                self.t[g] = t;
+                if i + 1 < seq.len() {
+                    let s = g + 1;
+                    let a = &seq[i];
+                    let dep = t + a.dur.0 + leg(map, a.loc, seq[i + 1].loc).0 / sc.robots[x].speed;
+                    if dep > self.arr[s] {
+                        self.arr[s] = dep;
+                    }
+                    let rs = self.rep(s);
+                    self.indeg[rs] -= 1;
+                    if self.indeg[rs] == 0 {
+                        self.stack.push(rs as u32);
+                    }
+                }
+            }
+        }
+        if done != reps {
+            return None; // deadlock
+        }
+        // 5. Price what changed.
+        let p = &sc.params;
+        let mut delta = Cost::ZERO;
+        for k in 0..self.robots.len() {
+            let x = self.robots[k];
+            let plan = &sched.plans[x];
+            let seq = seq_of(sched, changed, x);
+            let aff = self.aff[k];
+            let mut late = Time::ZERO;
+            for (i, a) in seq.iter().enumerate() {
+                let t = if i < aff {
+                    plan.times[i]
+                } else {
+                    Time(self.t[self.base[k] + i - aff])
+                };
+                late += lateness(sc, a, t);
+            }
+            delta += (late - plan.lateness).priced(p.k_late);
+        }
+        for &(r, seq) in changed {
+            let plan = &sched.plans[r];
+            let old_sends = plan
+                .actions
+                .iter()
+                .filter(|a| a.kind == ActionKind::TransferSend)
+                .count();
+            let sends = seq
+                .iter()
+                .filter(|a| a.kind == ActionKind::TransferSend)
+                .count();
+            let used = seq.iter().any(|a| a.item.is_some());
+            delta += (seq_dist(sc, seq) - plan.dist).priced(p.distance_cost);
+            delta += Cost(p.transfer_cost * (sends as f64 - old_sends as f64));
+            if used != plan.is_used() {
+                delta += Cost(if used {
+                    p.robot_fixed_cost
+                } else {
+                    -p.robot_fixed_cost
+                });
+            }
+        }
+        Some(delta)
+    }
+
+    #[inline]
+    fn rep(&self, g: usize) -> usize {
+        let m = self.mate[g];
+        if m != NONE && (m as usize) < g {
+            m as usize
+        } else {
+            g
+        }
+    }
+}
