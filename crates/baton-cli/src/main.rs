@@ -1,1 +1,96 @@
-fn main(){}
+//! # `baton`: the command line of Baton
+//!
+//! Generates scenarios, plans them with the auction of Coltin & Veloso, and checks plans with the
+//! independent checker. Files are `baton-scenario/1` and `baton-plan/1` JSON (docs/formats.md).
+//!
+//! ```text
+//! baton generate grid --items 240 --seed 1 --out s.json
+//! baton solve s.json --out p.json        # summary on stderr, plan to p.json
+//! baton check s.json p.json              # exit 0 valid, 1 invalid
+//! ```
+//!
+//! ## Exit codes
+//! - 0: done (for `check`: the plan is valid);
+//! - 1: `check` found violations;
+//! - 2: the input could not be used (missing or unreadable file, invalid JSON or scenario, bad
+//!   arguments), with every problem of the file listed on stderr; or the output could not be
+//!   written.
+//!
+//! ## Layout
+//! - `generate`: `baton generate grid`.
+//! - `solve`: `baton solve`.
+//! - `check`: `baton check`.
+//! - `files`: reading inputs (every format error at once) and writing outputs.
+//! - `show`: numbers and summaries as people read them.
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
+
+mod check;
+mod files;
+mod generate;
+mod show;
+mod solve;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Online pickup-and-delivery planning with transfers for robot fleets.
+#[derive(Debug, Parser)]
+#[command(name = "baton", version, about, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The subcommands. Planned next, each as its own variant and file: `simulate` (online planning
+/// over a simulated day), `experiment` (the paper's Fig. 6), `serve` (the HTTP API), `fleet-sim`
+/// (simulated robots against a server), `bench`, `import` (public benchmark instances) and `mip`
+/// (the optimal MIP without transfers).
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Write a generated scenario (`baton-scenario/1`).
+    #[command(subcommand)]
+    Generate(generate::Generate),
+    /// Plan every item of a scenario offline and write the plan (`baton-plan/1`).
+    Solve(solve::SolveArgs),
+    /// Check a plan against its scenario with the independent checker.
+    Check(check::CheckArgs),
+}
+
+/// What a command reports back to `main`: success, or the exit code a finding calls for (only
+/// `check` has findings). Errors are returned separately and always exit 2.
+pub(crate) type Outcome = anyhow::Result<ExitCode>;
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Help and version go to stdout with code 0; usage errors to stderr with code 2.
+            let _ = e.print();
+            return ExitCode::from(e.exit_code().clamp(0, 255) as u8);
+        }
+    };
+    let outcome = match cli.command {
+        Command::Generate(g) => generate::run(g),
+        Command::Solve(args) => solve::run(args),
+        Command::Check(args) => check::run(args),
+    };
+    match outcome {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_command_line_is_well_formed() {
+        Cli::command().debug_assert();
+    }
+}

@@ -131,14 +131,33 @@ fn nodes(map: &dyn Map) -> Vec<NodeWire> {
         .collect()
 }
 
-/// The edges of a graph map, recovered through the [`Map`] trait: every pair whose shortest path
-/// is a single hop becomes an edge of that length, one undirected edge when both directions
-/// match. This keeps every shortest-path distance exactly (by induction on distance: a longer
-/// shortest path is a chain of shorter ones), but drops edges that are never a shortest path
-/// (which matter once a door closes), and it computes every distance row of the map.
+/// The edges of a graph map, exactly as the map holds them ([`Map::graph_edges`]): every edge,
+/// in the map's order, with its length and `directed` flag, so reading the file back gives the
+/// same graph — including edges that are never a shortest path (a long way round that matters
+/// once a door closes).
 ///
-/// Exact edges need the trait to expose them; until then this is the best the writer can do.
+/// A graph map that does not expose its edges falls back to [`shortest_hop_edges`].
 fn graph_edges(map: &dyn Map) -> Vec<EdgeWire> {
+    let Some(edges) = map.graph_edges() else {
+        return shortest_hop_edges(map);
+    };
+    edges
+        .iter()
+        .map(|e| EdgeWire {
+            from: map.name(e.from),
+            to: map.name(e.to),
+            length: Num(e.length),
+            directed: e.directed,
+        })
+        .collect()
+}
+
+/// The edges of a graph map recovered through distances alone: every pair whose shortest path is
+/// a single hop becomes an edge of that length, one undirected edge when both directions match.
+/// This keeps every shortest-path distance (by induction on distance: a longer shortest path is a
+/// chain of shorter ones) but drops edges that are never a shortest path, and it computes every
+/// distance row of the map. Only for graph maps that do not implement [`Map::graph_edges`].
+fn shortest_hop_edges(map: &dyn Map) -> Vec<EdgeWire> {
     let n = map.len() as NodeId;
     let hop = |a: NodeId, b: NodeId| {
         let p = map.path(a, b);
@@ -175,4 +194,111 @@ fn graph_edges(map: &dyn Map) -> Vec<EdgeWire> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::format::read_scenario;
+    use crate::map::{GraphEdge, GraphMap};
+    use crate::units::Dist;
+    use serde_json::{json, Value};
+
+    /// A corridor a–b–c–d with a long way round a→d that is never a shortest path, a one-way
+    /// shortcut c→a, and a second, longer a–b edge.
+    fn corridor() -> Value {
+        json!({
+            "format": "baton-scenario/1",
+            "map": {
+                "kind": "graph",
+                "nodes": [
+                    { "id": "a", "x": 0, "y": 0 }, { "id": "b", "x": 1, "y": 0 },
+                    { "id": "c", "x": 2, "y": 0 }, { "id": "d", "x": 3, "y": 0 }
+                ],
+                "edges": [
+                    { "from": "a", "to": "b", "length": 1 },
+                    { "from": "b", "to": "c", "length": 2 },
+                    { "from": "c", "to": "d", "length": 1.5 },
+                    { "from": "a", "to": "d", "length": 10 },
+                    { "from": "c", "to": "a", "length": 2.5, "directed": true },
+                    { "from": "a", "to": "b", "length": 4 }
+                ]
+            },
+            "robots": [{ "id": "r", "start": "a", "capacity": 1, "speed": 1 }],
+            "items": [{ "id": "m", "pickup": "b", "dropoff": "d", "earliest": 0, "latest": 9 }]
+        })
+    }
+
+    #[test]
+    fn graph_maps_are_written_edge_for_edge() {
+        let input = corridor();
+        let sc = read_scenario(&input.to_string()).unwrap();
+        let written: Value = serde_json::from_str(&write_scenario(&sc)).unwrap();
+        assert_eq!(written["map"]["edges"], input["map"]["edges"]);
+        let again = read_scenario(&written.to_string()).unwrap();
+        assert_eq!(again.map.graph_edges(), sc.map.graph_edges());
+        assert_eq!(again.map.dist(0, 3), Dist(4.5));
+        assert_eq!(again.map.dist(2, 0), Dist(2.5));
+    }
+
+    /// A graph map that hides its edges, as a third-party [`Map`] might.
+    #[derive(Debug)]
+    struct Opaque(GraphMap);
+
+    impl Map for Opaque {
+        fn kind(&self) -> MapKind {
+            MapKind::Graph
+        }
+        fn len(&self) -> usize {
+            self.0.len()
+        }
+        fn name(&self, n: NodeId) -> String {
+            self.0.name(n)
+        }
+        fn node(&self, name: &str) -> Option<NodeId> {
+            self.0.node(name)
+        }
+        fn coords(&self, n: NodeId) -> (f64, f64) {
+            self.0.coords(n)
+        }
+        fn dist(&self, a: NodeId, b: NodeId) -> Dist {
+            self.0.dist(a, b)
+        }
+        fn path(&self, a: NodeId, b: NodeId) -> Vec<NodeId> {
+            self.0.path(a, b)
+        }
+    }
+
+    #[test]
+    fn hidden_edges_fall_back_to_shortest_hops() {
+        let nodes = ["a", "b", "c"]
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.to_string(), i as f64, 0.0))
+            .collect();
+        let e = |from, to, length, directed| GraphEdge {
+            from,
+            to,
+            length,
+            directed,
+        };
+        let g = GraphMap::new(
+            nodes,
+            vec![e(0, 1, 1.0, false), e(1, 2, 1.0, true), e(0, 2, 5.0, false)],
+        );
+        let hops: Vec<_> = graph_edges(&Opaque(g))
+            .into_iter()
+            .map(|w| (w.from, w.to, w.length.0, w.directed))
+            .collect();
+        let s = |x: &str| x.to_string();
+        // a–c (5) is never a shortest path a→c, but it is c→a's only way back.
+        assert_eq!(
+            hops,
+            vec![
+                (s("a"), s("b"), 1.0, false),
+                (s("b"), s("c"), 1.0, true),
+                (s("c"), s("a"), 5.0, true),
+            ]
+        );
+    }
 }
