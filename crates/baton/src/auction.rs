@@ -169,10 +169,13 @@ impl Auction {
         pending.retain(|&m| {
             let holder = sched.plans.iter().position(|p| {
                 p.actions.iter().any(|a| a.item == Some(m) && a.carried)
-                    && !p
-                        .actions
-                        .iter()
-                        .any(|a| a.item == Some(m) && a.kind == ActionKind::Deliver)
+                    && !p.actions.iter().any(|a| {
+                        a.item == Some(m)
+                            && matches!(
+                                a.kind,
+                                ActionKind::Deliver | ActionKind::TransferSend | ActionKind::Return
+                            )
+                    })
             });
             match holder {
                 Some(r) => {
@@ -227,6 +230,9 @@ impl Auction {
             // Line 5: insertion bids for unassigned items.
             for &m in pending.iter() {
                 for (r, slot) in best.iter_mut().enumerate() {
+                    if !sched.plans[r].active {
+                        continue;
+                    }
                     if let (Some(ins), deps) = self.insertion_bid(sc, sched, r, m) {
                         offer(slot, Bid::Insert(r, m, ins, deps));
                     }
@@ -248,7 +254,7 @@ impl Auction {
                 }
                 for &(m, r) in &custody_list {
                     for (s, slot) in best.iter_mut().enumerate() {
-                        if s != r {
+                        if s != r && sched.plans[s].active {
                             if let (Some(mv), deps) = self.transfer_bid(sc, sched, m, r, s) {
                                 offer(slot, Bid::Other(mv, deps));
                             }
@@ -382,8 +388,8 @@ impl Auction {
         let nr = sched.plans.len();
         let mut best: Option<Move> = None;
         for &m in pending {
-            for r in 0..nr {
-                for s in 0..nr {
+            for r in (0..nr).filter(|&r| sched.plans[r].active) {
+                for s in (0..nr).filter(|&s| sched.plans[s].active) {
                     if let Some(mv) = best_joint(sc, sched, m, r, s, &mut self.ev, &mut self.ws) {
                         if best.as_ref().is_none_or(|b| mv.delta < b.delta) {
                             best = Some(mv);

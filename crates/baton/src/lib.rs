@@ -26,6 +26,7 @@ pub mod insert;
 pub mod map;
 pub mod model;
 pub mod moves;
+pub mod online;
 pub mod points;
 pub mod schedule;
 pub mod stn;

@@ -81,6 +81,7 @@ fn kind_wire(k: ActionKind) -> ActionKindWire {
         ActionKind::TransferSend => ActionKindWire::TransferSend,
         ActionKind::TransferReceive => ActionKindWire::TransferReceive,
         ActionKind::End => ActionKindWire::End,
+        ActionKind::Return => ActionKindWire::Return,
     }
 }
 

@@ -78,6 +78,29 @@ impl Map for GridMap {
         let y: u32 = y.trim().parse().ok()?;
         (x <= self.width && y <= self.height).then(|| self.at(x, y))
     }
+    fn lattice_edges(&self) -> Vec<super::GraphEdge> {
+        let mut out = Vec::new();
+        for y in 0..=self.height {
+            for x in 0..=self.width {
+                let a = self.at(x, y);
+                let mut push = |b| {
+                    out.push(super::GraphEdge {
+                        from: a,
+                        to: b,
+                        length: self.block,
+                        directed: false,
+                    })
+                };
+                if x < self.width {
+                    push(self.at(x + 1, y));
+                }
+                if y < self.height {
+                    push(self.at(x, y + 1));
+                }
+            }
+        }
+        out
+    }
     fn coords(&self, n: NodeId) -> (f64, f64) {
         let (x, y) = self.xy(n);
         (x as f64 * self.block, y as f64 * self.block)

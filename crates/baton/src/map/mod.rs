@@ -66,6 +66,11 @@ pub trait Map: Send + Sync + Debug {
         None
     }
 
+    /// The street segments of a grid (empty for other maps).
+    fn lattice_edges(&self) -> Vec<GraphEdge> {
+        Vec::new()
+    }
+
     /// True when `x` lies on *some* shortest path from `a` to `b`.
     fn on_shortest_path(&self, a: NodeId, b: NodeId, x: NodeId) -> bool {
         let direct = self.dist(a, b).0;
@@ -176,4 +181,36 @@ pub fn scan_meeting_candidates<M: Map + ?Sized>(
         None => (0..map.len() as NodeId).for_each(&mut consider),
     }
     out.extend(best.into_iter().map(|(_, x)| x));
+}
+
+/// The map with the undirected connections between the given node pairs removed (a closed door,
+/// a blocked hallway), as a graph. Grids become their lattice graph; graphs lose the matching
+/// edges (in both directions). `None` for Euclidean maps, which have no edges to block.
+pub fn without_edges(map: &dyn Map, blocked: &[(NodeId, NodeId)]) -> Option<GraphMap> {
+    let is_blocked = |a: NodeId, b: NodeId| {
+        blocked
+            .iter()
+            .any(|&(x, y)| (x, y) == (a, b) || (y, x) == (a, b))
+    };
+    let nodes: Vec<(String, f64, f64)> = (0..map.len() as NodeId)
+        .map(|n| {
+            let (x, y) = map.coords(n);
+            (map.name(n), x, y)
+        })
+        .collect();
+    let edges: Vec<GraphEdge> = match map.kind() {
+        MapKind::Euclidean => return None,
+        MapKind::Graph => map
+            .graph_edges()?
+            .iter()
+            .filter(|e| !is_blocked(e.from, e.to))
+            .cloned()
+            .collect(),
+        MapKind::Grid => map
+            .lattice_edges()
+            .into_iter()
+            .filter(|e| !is_blocked(e.from, e.to))
+            .collect(),
+    };
+    Some(GraphMap::new(nodes, edges))
 }

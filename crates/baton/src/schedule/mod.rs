@@ -30,6 +30,8 @@ pub enum ActionKind {
     TransferReceive,
     /// Last action, at the station or the wildcard location.
     End,
+    /// Take a cancelled item that is aboard back to its pickup (online planning only).
+    Return,
 }
 
 impl ActionKind {
@@ -43,7 +45,7 @@ impl ActionKind {
     pub fn load_sign(self) -> i32 {
         match self {
             ActionKind::Retrieve | ActionKind::TransferReceive => 1,
-            ActionKind::Deliver | ActionKind::TransferSend => -1,
+            ActionKind::Deliver | ActionKind::TransferSend | ActionKind::Return => -1,
             ActionKind::Start | ActionKind::End => 0,
         }
     }
@@ -98,6 +100,8 @@ pub struct Plan {
     pub version: u64,
     /// Set by whoever replaces `actions`; cleared by [`crate::stn::refresh`].
     pub dirty: bool,
+    /// False for a robot that is dead or decommissioned: it takes no bids.
+    pub active: bool,
 }
 
 impl Plan {
@@ -156,6 +160,7 @@ pub fn bounds(sc: &Scenario, robot: RobotIdx, a: &Action, start: Time) -> (Time,
             let hi_item = if hard { it.latest } else { Time::INFINITY };
             match a.kind {
                 ActionKind::Retrieve if a.carried => (Time(f64::NEG_INFINITY), Time::INFINITY),
+                ActionKind::Return => (Time(f64::NEG_INFINITY), Time::INFINITY),
                 ActionKind::Retrieve => {
                     let hi = match (hard, it.pickup_latest) {
                         (true, Some(p)) => p.min(hi_item),
@@ -215,6 +220,7 @@ impl Schedule {
                 linked: false,
                 version: 0,
                 dirty: true,
+                active: true,
             });
         }
         s

@@ -1,0 +1,842 @@
+//! The online planner (Section V): requests arrive while robots move; each is answered at once
+//! by running the auction on the current schedule, and the schedule absorbs what the world does.
+//!
+//! One [`Planner`] serves library users, the simulator and the server. It owns a [`Scenario`]
+//! (whose `items` grow as requests arrive; indices are stable) and the [`Schedule`]. Times are
+//! absolute: replanning pins each robot's Start at the time it is next free instead of rebasing
+//! the clock to 0, which is the same network and keeps times comparable across replans.
+//!
+//! What the planner is told and what it does:
+//! - [`Planner::request`]: validate, insert by auction; accepted (with robots and planned times)
+//!   or rejected with the reason (hard windows, or an item no robot can carry).
+//! - [`Planner::advance`]: robots report where they are (the node they are at, or, when moving,
+//!   the node they are committed to and when they reach it), what they hold and which actions
+//!   they have begun. Begun actions leave the plans; held items become `carried` Retrieves at
+//!   the new Start; times are recomputed. Robots late on their next action by more than
+//!   [`PlannerConfig::delay_threshold`] are handled as delayed, robots silent for more than
+//!   [`PlannerConfig::dead_timeout`] as dead.
+//! - [`Planner::cancel`]: every action of the item leaves the schedule; an item already aboard is
+//!   taken back to its pickup (a `Return` action), since the requester no longer wants it
+//!   delivered and its pickup is where it belongs.
+//! - [`Planner::robot_delayed`]: the items the robot is scheduled to carry but does not hold are
+//!   taken out (with every transfer they involve) and re-auctioned.
+//! - [`Planner::robot_dead`]: the items it holds are lost; every other item it was to carry is
+//!   re-auctioned, and transfers that depended on it are undone on its partners.
+//! - [`Planner::map_changed`]: new distances; every plan is re-timed, and items whose hard
+//!   windows can no longer be met are re-auctioned.
+//!
+//! Every change returns the robots whose plans changed (plan revisions to push).
+
+use crate::auction::{Auction, AuctionOptions};
+use crate::insert::fixed_prefix;
+use crate::map::{Map, NodeId};
+use crate::model::{Item, ItemIdx, RobotIdx, Scenario, WindowKind};
+use crate::moves::{apply, capacity_ok, Evaluator, Move, MoveKind};
+use crate::schedule::{Action, ActionId, ActionKind, Schedule};
+use crate::stn::{component, refresh, refresh_all, StnError};
+use crate::units::Time;
+use std::sync::Arc;
+
+/// Thresholds of the online planner.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlannerConfig {
+    /// Auction switches.
+    pub auction: AuctionOptions,
+    /// A robot whose next action will start this much later than planned is delayed.
+    pub delay_threshold: Time,
+    /// A robot not heard from for this long is dead.
+    pub dead_timeout: Time,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        PlannerConfig {
+            auction: AuctionOptions::default(),
+            delay_threshold: Time(5.0),
+            dead_timeout: Time(10.0),
+        }
+    }
+}
+
+/// Where an item is in its life.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ItemState {
+    /// Accepted, not yet picked up.
+    Planned,
+    /// Aboard this robot.
+    Held(RobotIdx),
+    /// Delivered at this time.
+    Delivered(Time),
+    /// Not accepted.
+    Rejected(String),
+    /// Cancelled by its requester (and returned to its pickup if it was aboard).
+    Cancelled,
+    /// Aboard this robot when it died.
+    Lost(RobotIdx),
+}
+
+/// The answer to a request.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Decision {
+    /// Index of the new item.
+    pub item: ItemIdx,
+    /// Accepted or not.
+    pub accepted: bool,
+    /// Why not, when rejected.
+    pub reason: Option<String>,
+    /// Robots that will move it, in order (more than one when transfers are planned).
+    pub robots: Vec<RobotIdx>,
+    /// Planned pickup time.
+    pub pickup_time: Option<Time>,
+    /// Planned delivery time.
+    pub delivery_time: Option<Time>,
+    /// Robots whose plans changed.
+    pub revised: Vec<RobotIdx>,
+}
+
+/// A request or call the planner refused; nothing was changed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{field}: {reason}")]
+pub struct RequestError {
+    /// The offending field.
+    pub field: &'static str,
+    /// Why.
+    pub reason: String,
+}
+
+fn bad(field: &'static str, reason: impl Into<String>) -> RequestError {
+    RequestError {
+        field,
+        reason: reason.into(),
+    }
+}
+
+/// What a robot reports.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotState {
+    /// The robot.
+    pub robot: RobotIdx,
+    /// The node it is at or, when moving, the next node of its path (it commits to its edge).
+    pub at: NodeId,
+    /// When it is at `at` and free: its arrival there, or the end of the action it is doing.
+    pub ready_at: Time,
+    /// Actions begun since its last report (ids from its plan).
+    pub done: Vec<ActionId>,
+}
+
+/// Something that happened, for logs and the event stream.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Event {
+    /// A robot picked an item up.
+    PickedUp {
+        /// Item.
+        item: ItemIdx,
+        /// Robot.
+        robot: RobotIdx,
+    },
+    /// An item changed hands.
+    Transferred {
+        /// Item.
+        item: ItemIdx,
+        /// Giver.
+        from: RobotIdx,
+        /// Taker.
+        to: RobotIdx,
+    },
+    /// An item reached its dropoff.
+    Delivered {
+        /// Item.
+        item: ItemIdx,
+        /// Robot.
+        robot: RobotIdx,
+        /// Time past its window (0 when on time).
+        lateness: Time,
+    },
+    /// A cancelled item was taken back to its pickup.
+    Returned {
+        /// Item.
+        item: ItemIdx,
+        /// Robot.
+        robot: RobotIdx,
+    },
+    /// A robot fell behind its plan; its unheld items were re-planned.
+    Delayed {
+        /// Robot.
+        robot: RobotIdx,
+    },
+    /// A robot stopped reporting; its items were re-planned or lost.
+    Dead {
+        /// Robot.
+        robot: RobotIdx,
+    },
+    /// An item aboard a dead robot.
+    Lost {
+        /// Item.
+        item: ItemIdx,
+        /// Robot.
+        robot: RobotIdx,
+    },
+    /// A dead robot reported again and rejoined.
+    Back {
+        /// Robot.
+        robot: RobotIdx,
+    },
+    /// Plans changed.
+    Revised {
+        /// Robots whose plans changed.
+        robots: Vec<RobotIdx>,
+    },
+}
+
+/// The online planner.
+#[derive(Debug)]
+pub struct Planner {
+    sc: Scenario,
+    sched: Schedule,
+    auction: Auction,
+    ev: Evaluator,
+    cfg: PlannerConfig,
+    now: Time,
+    items: Vec<ItemState>,
+    alive: Vec<bool>,
+    last_heard: Vec<Time>,
+    /// Each robot's next action and its planned time after the last revision.
+    planned: Vec<(ActionId, Time)>,
+}
+
+impl Planner {
+    /// A planner for the scenario's map, parameters and robots, at time `now`. Items already in
+    /// the scenario are planned at once as if requested together (all known offline).
+    pub fn new(sc: Scenario, cfg: PlannerConfig, now: Time) -> Planner {
+        let mut sched = Schedule::empty(&sc);
+        for p in &mut sched.plans {
+            p.start_time = p.start_time.max(now);
+        }
+        let mut auction = Auction::new(cfg.auction);
+        refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans have no cycles");
+        let n = sc.items.len();
+        let mut items = vec![ItemState::Planned; n];
+        for (r, robot) in sc.robots.iter().enumerate() {
+            for &m in &robot.carrying {
+                items[m] = ItemState::Held(r);
+            }
+        }
+        let mut pending: Vec<ItemIdx> = (0..n).collect();
+        let rejected = auction.run(&sc, &mut sched, &mut pending);
+        for rej in rejected {
+            items[rej.item] = ItemState::Rejected(rej.reason);
+        }
+        let nr = sc.robots.len();
+        Planner {
+            sc,
+            sched,
+            auction,
+            ev: Evaluator::default(),
+            cfg,
+            now,
+            items,
+            alive: vec![true; nr],
+            last_heard: vec![now; nr],
+            planned: Vec::new(),
+        }
+        .remembered()
+    }
+
+    fn remembered(mut self) -> Self {
+        self.remember_planned();
+        self
+    }
+
+    /// The scenario (map, parameters, robots, every item requested so far).
+    pub fn scenario(&self) -> &Scenario {
+        &self.sc
+    }
+    /// The current schedule.
+    pub fn schedule(&self) -> &Schedule {
+        &self.sched
+    }
+    /// The time of the last update.
+    pub fn now(&self) -> Time {
+        self.now
+    }
+    /// The state of an item.
+    pub fn item_state(&self, m: ItemIdx) -> &ItemState {
+        &self.items[m]
+    }
+    /// Whether a robot is alive (not declared dead).
+    pub fn is_alive(&self, r: RobotIdx) -> bool {
+        self.alive[r]
+    }
+    /// Auction counters.
+    pub fn auction_stats(&self) -> crate::auction::AuctionStats {
+        self.auction.stats
+    }
+
+    fn validate(&self, it: &Item) -> Result<(), RequestError> {
+        let n = self.sc.map.len() as NodeId;
+        if it.pickup >= n {
+            return Err(bad("pickup", "not a node of the map"));
+        }
+        if it.dropoff >= n {
+            return Err(bad("dropoff", "not a node of the map"));
+        }
+        for (f, v) in [("earliest", it.earliest), ("latest", it.latest)] {
+            if !v.is_finite() {
+                return Err(bad(f, "must be a finite time"));
+            }
+        }
+        if it.latest < it.earliest {
+            return Err(bad(
+                "latest",
+                "earlier than earliest: the window is inverted",
+            ));
+        }
+        let kind = it.windows.unwrap_or(self.sc.params.windows);
+        if kind == WindowKind::Hard && it.latest < self.now {
+            return Err(bad(
+                "latest",
+                "already past: a hard window must end in the future",
+            ));
+        }
+        if it.size == 0 {
+            return Err(bad("size", "must be at least 1"));
+        }
+        for (f, v) in [
+            ("pickup_duration", it.pickup_duration),
+            ("dropoff_duration", it.dropoff_duration),
+        ] {
+            if v.is_some_and(|d| !d.is_finite() || d < Time::ZERO) {
+                return Err(bad(f, "must be a finite duration ≥ 0"));
+            }
+        }
+        if it.pickup_latest.is_some_and(|p| p < it.earliest) {
+            return Err(bad("pickup_latest", "earlier than earliest"));
+        }
+        if it.dropoff_earliest.is_some_and(|d| d > it.latest) {
+            return Err(bad("dropoff_earliest", "later than latest"));
+        }
+        if self.sc.items.iter().any(|m| m.id == it.id) {
+            return Err(bad(
+                "id",
+                format!("an item with id {:?} exists already", it.id),
+            ));
+        }
+        Ok(())
+    }
+
+    /// A new request: validated, then inserted by the auction (which may also re-split planned
+    /// items with transfers). Invalid requests change nothing.
+    pub fn request(&mut self, item: Item) -> Result<Decision, RequestError> {
+        self.validate(&item)?;
+        let m = self.sc.items.len();
+        self.sc.items.push(item);
+        self.items.push(ItemState::Planned);
+        let before = self.versions();
+        let max_cap = self
+            .active_robots()
+            .map(|r| self.sc.robots[r].capacity)
+            .max()
+            .unwrap_or(0);
+        let rejected = if self.sc.items[m].size > max_cap {
+            let reason = format!(
+                "size {} exceeds the capacity of every working robot (largest {max_cap})",
+                self.sc.items[m].size
+            );
+            self.sched.rejected.push(crate::schedule::Rejection {
+                item: m,
+                reason: reason.clone(),
+            });
+            Some(reason)
+        } else {
+            let mut pending = vec![m];
+            let rej = self.auction.run(&self.sc, &mut self.sched, &mut pending);
+            rej.into_iter().next().map(|r| r.reason)
+        };
+        let revised = self.changed_since(&before);
+        if let Some(reason) = rejected {
+            self.items[m] = ItemState::Rejected(reason.clone());
+            return Ok(Decision {
+                item: m,
+                accepted: false,
+                reason: Some(reason),
+                robots: Vec::new(),
+                pickup_time: None,
+                delivery_time: None,
+                revised,
+            });
+        }
+        let (robots, pickup, delivery) = self.route_of(m);
+        Ok(Decision {
+            item: m,
+            accepted: true,
+            reason: None,
+            robots,
+            pickup_time: pickup,
+            delivery_time: delivery,
+            revised,
+        })
+    }
+
+    /// Robots that move item `m` (in custody order) with its planned pickup and delivery times.
+    pub fn route_of(&self, m: ItemIdx) -> (Vec<RobotIdx>, Option<Time>, Option<Time>) {
+        let mut pickup = None;
+        let mut delivery = None;
+        let mut first = None;
+        let mut next_of: Vec<(RobotIdx, RobotIdx)> = Vec::new();
+        for p in &self.sched.plans {
+            for (i, a) in p.actions.iter().enumerate() {
+                if a.item != Some(m) {
+                    continue;
+                }
+                match a.kind {
+                    ActionKind::Retrieve => {
+                        pickup = Some(p.times[i]);
+                        first = Some(p.robot);
+                    }
+                    ActionKind::Deliver => delivery = Some(p.times[i]),
+                    ActionKind::TransferSend => {
+                        next_of.push((p.robot, a.partner.unwrap_or(p.robot)))
+                    }
+                    _ => {}
+                }
+            }
+        }
+        let mut robots = Vec::new();
+        let mut cur = first;
+        while let Some(r) = cur {
+            if robots.contains(&r) {
+                break;
+            }
+            robots.push(r);
+            cur = next_of.iter().find(|(a, _)| *a == r).map(|(_, b)| *b);
+        }
+        (robots, pickup, delivery)
+    }
+
+    fn active_robots(&self) -> impl Iterator<Item = RobotIdx> + '_ {
+        (0..self.sc.robots.len()).filter(|&r| self.alive[r] && self.sched.plans[r].active)
+    }
+
+    fn versions(&self) -> Vec<u64> {
+        self.sched.plans.iter().map(|p| p.version).collect()
+    }
+
+    fn changed_since(&self, before: &[u64]) -> Vec<RobotIdx> {
+        self.sched
+            .plans
+            .iter()
+            .filter(|p| before.get(p.robot) != Some(&p.version))
+            .map(|p| p.robot)
+            .collect()
+    }
+
+    /// Takes robots' reports at time `now` (see the module docs); returns what happened,
+    /// including the revisions that delays and deaths caused.
+    pub fn advance(&mut self, now: Time, states: &[RobotState]) -> Vec<Event> {
+        let mut events = Vec::new();
+        if now > self.now {
+            self.now = now;
+        }
+        let now = self.now;
+        let before = self.versions();
+        let nr = self.sc.robots.len();
+        // Planned time of each robot's next action before this report, for delay detection.
+        let mut touched = Vec::new();
+        for st in states {
+            let r = st.robot;
+            if r >= nr {
+                continue;
+            }
+            self.last_heard[r] = now;
+            if !self.alive[r] {
+                self.alive[r] = true;
+                self.sched.plans[r].active = true;
+                events.push(Event::Back { robot: r });
+            }
+            for &id in &st.done {
+                self.complete(r, id, &mut events);
+            }
+            let plan = &mut self.sched.plans[r];
+            plan.actions[0].loc = Some(st.at);
+            plan.start_time = st.ready_at.max(now);
+            plan.dirty = true;
+            touched.push(r);
+        }
+        self.rebuild_carried();
+        let _ = refresh_all(&self.sc, &mut self.sched, self.auction.stn());
+        // A held item whose release is not in its holder's plan gets one.
+        let orphans: Vec<ItemIdx> = (0..self.items.len())
+            .filter(|&m| match self.items[m] {
+                ItemState::Held(h) => !self.sched.plans[h]
+                    .actions
+                    .iter()
+                    .any(|a| a.item == Some(m) && !a.carried && a.kind.load_sign() < 0),
+                _ => false,
+            })
+            .collect();
+        if !orphans.is_empty() {
+            self.replan(orphans);
+        }
+        // Delays: a robot's own chain now starts its next action later than planned.
+        let mut delayed = Vec::new();
+        for &r in &touched {
+            let plan = &self.sched.plans[r];
+            let first = fixed_prefix(&plan.actions) + 1;
+            if first + 1 >= plan.actions.len() {
+                continue; // nothing left but End
+            }
+            let a = &plan.actions[first];
+            let prev = &plan.actions[first - 1];
+            let own = plan.times[first - 1].0
+                + prev.dur.0
+                + crate::map::leg(&*self.sc.map, prev.loc, a.loc).0 / self.sc.robots[r].speed;
+            if let Some(&(_, planned)) = self.planned.iter().find(|(id, _)| *id == a.id) {
+                if own - planned.0 > self.cfg.delay_threshold.0 {
+                    delayed.push(r);
+                }
+            }
+        }
+        for r in delayed {
+            events.push(Event::Delayed { robot: r });
+            self.robot_delayed(r);
+        }
+        // Deaths: robots silent for too long.
+        for r in 0..nr {
+            if self.alive[r]
+                && self.sched.plans[r].active
+                && now - self.last_heard[r] > self.cfg.dead_timeout
+            {
+                events.extend(self.robot_dead(r));
+            }
+        }
+        self.remember_planned();
+        let revised = self.changed_since(&before);
+        if !revised.is_empty() {
+            events.push(Event::Revised { robots: revised });
+        }
+        events
+    }
+
+    /// Records each robot's next action and its planned time (for delay detection).
+    fn remember_planned(&mut self) {
+        self.planned.clear();
+        for p in &self.sched.plans {
+            let first = fixed_prefix(&p.actions) + 1;
+            if first + 1 < p.actions.len() {
+                self.planned.push((p.actions[first].id, p.times[first]));
+            }
+        }
+    }
+
+    /// Marks action `id` of robot `r` as begun: it leaves the plan and the item changes state.
+    fn complete(&mut self, r: RobotIdx, id: ActionId, events: &mut Vec<Event>) {
+        let Some(i) = self.sched.plans[r].position(id) else {
+            return; // already handled (e.g. the other half of a transfer)
+        };
+        let a = self.sched.plans[r].actions[i];
+        if matches!(a.kind, ActionKind::Start | ActionKind::End) || a.carried {
+            return;
+        }
+        self.sched.plans[r].actions.remove(i);
+        self.sched.plans[r].dirty = true;
+        let Some(m) = a.item else { return };
+        match a.kind {
+            ActionKind::Retrieve => {
+                self.items[m] = ItemState::Held(r);
+                events.push(Event::PickedUp { item: m, robot: r });
+            }
+            ActionKind::TransferSend | ActionKind::TransferReceive => {
+                let p = a.partner.unwrap_or(r);
+                // Both halves happen together: the partner's half is done too.
+                if let Some(j) = self.sched.plans[p].link_position(a.link) {
+                    self.sched.plans[p].actions.remove(j);
+                    self.sched.plans[p].dirty = true;
+                }
+                let (from, to) = if a.kind == ActionKind::TransferSend {
+                    (r, p)
+                } else {
+                    (p, r)
+                };
+                self.items[m] = ItemState::Held(to);
+                events.push(Event::Transferred { item: m, from, to });
+            }
+            ActionKind::Deliver => {
+                let late = (self.now - self.sc.items[m].latest).max(Time::ZERO);
+                self.items[m] = ItemState::Delivered(self.now);
+                events.push(Event::Delivered {
+                    item: m,
+                    robot: r,
+                    lateness: late,
+                });
+            }
+            ActionKind::Return => events.push(Event::Returned { item: m, robot: r }),
+            _ => {}
+        }
+    }
+
+    /// Puts a carried Retrieve right after each robot's Start for every item it holds (and only
+    /// those), keeping ids stable.
+    fn rebuild_carried(&mut self) {
+        for r in 0..self.sched.plans.len() {
+            let held: Vec<ItemIdx> = (0..self.items.len())
+                .filter(|&m| self.items[m] == ItemState::Held(r))
+                .collect();
+            let plan = &mut self.sched.plans[r];
+            let old: Vec<Action> = plan.actions.iter().filter(|a| a.carried).copied().collect();
+            let same =
+                old.len() == held.len() && old.iter().zip(&held).all(|(a, &m)| a.item == Some(m));
+            let start_loc = plan.actions[0].loc;
+            if same && old.iter().all(|a| a.loc == start_loc) {
+                continue;
+            }
+            plan.actions.retain(|a| !a.carried);
+            let mut fresh = Vec::with_capacity(held.len());
+            for &m in &held {
+                let id = match old.iter().find(|a| a.item == Some(m)) {
+                    Some(a) => a.id,
+                    None => {
+                        self.sched.next_id += 1;
+                        self.sched.next_id - 1
+                    }
+                };
+                fresh.push(Action {
+                    id,
+                    kind: ActionKind::Retrieve,
+                    item: Some(m),
+                    partner: None,
+                    link: 0,
+                    loc: start_loc,
+                    dur: Time::ZERO,
+                    carried: true,
+                });
+            }
+            let plan = &mut self.sched.plans[r];
+            plan.actions.splice(1..1, fresh);
+            plan.dirty = true;
+        }
+    }
+
+    /// Removes every action of item `m` except the carried Retrieve of robot `keep`.
+    fn strip(&mut self, m: ItemIdx, keep: Option<RobotIdx>) -> Vec<RobotIdx> {
+        let mut set = Vec::new();
+        for r in 0..self.sched.plans.len() {
+            if self.sched.plans[r]
+                .actions
+                .iter()
+                .any(|a| a.item == Some(m))
+            {
+                component(&self.sched, r, &mut set);
+            }
+        }
+        for &r in &set {
+            let plan = &mut self.sched.plans[r];
+            let n = plan.actions.len();
+            plan.actions
+                .retain(|a| a.item != Some(m) || (keep == Some(plan.robot) && a.carried));
+            if plan.actions.len() != n {
+                plan.dirty = true;
+            }
+        }
+        let _ = refresh(&self.sc, &mut self.sched, &set, self.auction.stn());
+        set
+    }
+
+    /// Takes item `m` out of the schedule for re-planning from where it is now.
+    fn unplan(&mut self, m: ItemIdx, pending: &mut Vec<ItemIdx>) {
+        match self.items[m] {
+            ItemState::Planned => {
+                self.strip(m, None);
+                pending.push(m);
+            }
+            ItemState::Held(h) if self.alive[h] => {
+                self.strip(m, Some(h));
+                pending.push(m);
+            }
+            _ => {
+                self.strip(m, None);
+            }
+        }
+    }
+
+    fn replan(&mut self, mut pending: Vec<ItemIdx>) {
+        let rejected = self.auction.run(&self.sc, &mut self.sched, &mut pending);
+        for rej in rejected {
+            self.items[rej.item] =
+                ItemState::Rejected(format!("no longer feasible: {}", rej.reason));
+        }
+        self.remember_planned();
+    }
+
+    /// Cancels an item: every action of it leaves the schedule; if it is aboard a robot, that
+    /// robot takes it back to its pickup. Returns the robots whose plans changed.
+    pub fn cancel(&mut self, m: ItemIdx) -> Result<Vec<RobotIdx>, RequestError> {
+        if m >= self.items.len() {
+            return Err(bad("item", "no such item"));
+        }
+        let before = self.versions();
+        match self.items[m].clone() {
+            ItemState::Planned => {
+                self.strip(m, None);
+            }
+            ItemState::Held(h) => {
+                self.strip(m, Some(h));
+                let mv = self.return_move(h, m);
+                let _ = apply(&self.sc, &mut self.sched, &mv, self.auction.stn());
+            }
+            other => {
+                return Err(bad(
+                    "item",
+                    format!("cannot cancel an item that is {}", state_word(&other)),
+                ))
+            }
+        }
+        self.items[m] = ItemState::Cancelled;
+        self.remember_planned();
+        Ok(self.changed_since(&before))
+    }
+
+    /// The cheapest place in robot `h`'s plan to take item `m` back to its pickup.
+    fn return_move(&mut self, h: RobotIdx, m: ItemIdx) -> Move {
+        let ret = Action {
+            id: 0,
+            kind: ActionKind::Return,
+            item: Some(m),
+            partner: None,
+            link: 0,
+            loc: Some(self.sc.items[m].pickup),
+            dur: self.sc.deliver_duration(m),
+            carried: false,
+        };
+        let acts = &self.sched.plans[h].actions;
+        let first = fixed_prefix(acts);
+        let mut best: Option<(crate::units::Cost, Vec<Action>)> = None;
+        for j in first..acts.len() - 1 {
+            let mut seq = acts.clone();
+            seq.insert(j + 1, ret);
+            if !capacity_ok(&self.sc, h, &seq) {
+                continue;
+            }
+            if let Some(d) = self.ev.delta(&self.sc, &self.sched, &[(h, seq.as_slice())]) {
+                if best.as_ref().is_none_or(|(c, _)| d < *c) {
+                    best = Some((d, seq));
+                }
+            }
+        }
+        let (delta, seq) = best.unwrap_or_else(|| {
+            let mut seq = acts.clone();
+            seq.insert(first + 1, ret);
+            (crate::units::Cost::ZERO, seq)
+        });
+        Move {
+            kind: MoveKind::Insert,
+            item: m,
+            delta,
+            changes: vec![(h, seq)],
+        }
+    }
+
+    /// Items robot `r` is scheduled to carry but does not hold are taken out, with every
+    /// transfer they involve, and re-auctioned. Returns the robots whose plans changed.
+    pub fn robot_delayed(&mut self, r: RobotIdx) -> Vec<RobotIdx> {
+        let before = self.versions();
+        let mut items: Vec<ItemIdx> = self.sched.plans[r]
+            .actions
+            .iter()
+            .filter_map(|a| a.item)
+            .collect();
+        items.sort_unstable();
+        items.dedup();
+        let mut pending = Vec::new();
+        for m in items {
+            if self.items[m] != ItemState::Held(r) && !matches!(self.items[m], ItemState::Cancelled)
+            {
+                self.unplan(m, &mut pending);
+            }
+        }
+        self.replan(pending);
+        self.changed_since(&before)
+    }
+
+    /// Robot `r` is dead: the items it holds are lost, every other item it was to carry is
+    /// re-auctioned (undoing the transfers that depended on it), and it takes no more work.
+    pub fn robot_dead(&mut self, r: RobotIdx) -> Vec<Event> {
+        let mut events = vec![Event::Dead { robot: r }];
+        let before = self.versions();
+        self.alive[r] = false;
+        self.sched.plans[r].active = false;
+        let mut items: Vec<ItemIdx> = self.sched.plans[r]
+            .actions
+            .iter()
+            .filter_map(|a| a.item)
+            .collect();
+        items.sort_unstable();
+        items.dedup();
+        let mut pending = Vec::new();
+        for m in items {
+            if self.items[m] == ItemState::Held(r) {
+                self.strip(m, None);
+                self.items[m] = ItemState::Lost(r);
+                events.push(Event::Lost { item: m, robot: r });
+            } else {
+                self.unplan(m, &mut pending);
+            }
+        }
+        self.replan(pending);
+        let revised = self.changed_since(&before);
+        if !revised.is_empty() {
+            events.push(Event::Revised { robots: revised });
+        }
+        events
+    }
+
+    /// The map changed (a door closed, a hallway reopened): plans are re-timed on the new
+    /// distances and items whose hard windows no longer hold are re-auctioned. The new map must
+    /// have the same nodes. Returns the robots whose plans changed.
+    pub fn map_changed(&mut self, map: Arc<dyn Map>) -> Result<Vec<RobotIdx>, RequestError> {
+        if map.len() != self.sc.map.len() {
+            return Err(bad("map", "the new map must have the same nodes"));
+        }
+        let before = self.versions();
+        self.sc.map = map;
+        self.auction.clear_cache();
+        for p in &mut self.sched.plans {
+            p.dirty = true;
+        }
+        let _ = refresh_all(&self.sc, &mut self.sched, self.auction.stn());
+        let mut broken: Vec<ItemIdx> = Vec::new();
+        for p in &self.sched.plans {
+            for (i, a) in p.actions.iter().enumerate() {
+                let (_, hi) = crate::schedule::bounds(&self.sc, p.robot, a, p.start_time);
+                let late =
+                    p.times[i].0 > hi.0 + 1e-9 * hi.0.abs().max(1.0) || !p.times[i].is_finite();
+                if late {
+                    broken.extend(a.item);
+                }
+            }
+        }
+        broken.sort_unstable();
+        broken.dedup();
+        let mut pending = Vec::new();
+        for m in broken {
+            self.unplan(m, &mut pending);
+        }
+        self.replan(pending);
+        Ok(self.changed_since(&before))
+    }
+
+    /// Checks the schedule's internal consistency (every link paired, no deadlock).
+    pub fn verify(&mut self) -> Result<(), StnError> {
+        refresh_all(&self.sc, &mut self.sched, self.auction.stn())
+    }
+}
+
+fn state_word(s: &ItemState) -> &'static str {
+    match s {
+        ItemState::Planned => "planned",
+        ItemState::Held(_) => "aboard a robot",
+        ItemState::Delivered(_) => "delivered",
+        ItemState::Rejected(_) => "rejected",
+        ItemState::Cancelled => "cancelled",
+        ItemState::Lost(_) => "lost",
+    }
+}
