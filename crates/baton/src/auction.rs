@@ -18,7 +18,7 @@ use crate::model::{ItemIdx, RobotIdx, Scenario};
 use crate::moves::{apply, custody, Evaluator, Move, MoveKind};
 use crate::schedule::{ActionKind, Rejection, Schedule};
 use crate::stn::Stn;
-use crate::transfer::{best_joint, best_transfer, TransferScratch};
+use crate::transfer::{best_joint, best_transfer, within_budget, TransferScratch};
 use crate::units::Cost;
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
@@ -253,8 +253,14 @@ impl Auction {
                     }
                 }
                 for &(m, r) in &custody_list {
+                    let acts = &sched.plans[r].actions;
+                    let Some((p, q)) = custody(acts, m) else {
+                        continue;
+                    };
+                    let ends = [acts[p].loc, acts[q].loc];
                     for (s, slot) in best.iter_mut().enumerate() {
-                        if s != r && sched.plans[s].active {
+                        // The budget test is cheaper than a cache lookup.
+                        if s != r && sched.plans[s].active && within_budget(sc, sched, s, ends) {
                             if let (Some(mv), deps) = self.transfer_bid(sc, sched, m, r, s) {
                                 offer(slot, Bid::Other(mv, deps));
                             }

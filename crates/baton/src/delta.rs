@@ -100,14 +100,17 @@ impl Evaluator {
     }
 
     /// Priced lateness of everything downstream of action `from` of robot `r` (its later actions
-    /// and, through transfer ties, its partners' later actions): the most a change that only
-    /// makes those actions earlier can remove. Records the robots read.
+    /// and, through transfer ties, its partners' later actions), each action's lateness capped at
+    /// `cap` and action `skip` of `r` left out: the most a change that makes those actions
+    /// earlier by at most `cap` can remove. Records the robots read.
     pub fn downstream_lateness(
         &mut self,
         sc: &Scenario,
         sched: &Schedule,
         r: RobotIdx,
         from: usize,
+        cap: f64,
+        skip: Option<usize>,
     ) -> f64 {
         if self.slot_of.len() < sched.plans.len() {
             self.slot_of.resize(sched.plans.len(), NONE);
@@ -116,18 +119,22 @@ impl Evaluator {
         self.aff.clear();
         self.scanned.clear();
         let ok = self.close_region(sched, &[(r, from)], &[]);
-        let mut late = Time::ZERO;
+        let mut late = 0.0;
         for k in 0..self.robots.len() {
-            let plan = &sched.plans[self.robots[k]];
+            let x = self.robots[k];
+            let plan = &sched.plans[x];
             for i in self.aff[k]..plan.actions.len() {
-                late += lateness(sc, &plan.actions[i], plan.times[i]);
+                if x == r && Some(i) == skip {
+                    continue;
+                }
+                late += lateness(sc, &plan.actions[i], plan.times[i]).0.min(cap);
             }
         }
         self.cleanup();
         if ok.is_none() {
             return f64::INFINITY;
         }
-        late.priced(sc.params.k_late).0
+        late * sc.params.k_late
     }
 
     /// Marks `seeds` and closes the region under transfer ties.
@@ -181,6 +188,12 @@ impl Evaluator {
         self.evaluations += 1;
         if self.slot_of.len() < sched.plans.len() {
             self.slot_of.resize(sched.plans.len(), NONE);
+        }
+        if let Some(fast) = chains_delta(sc, sched, changed) {
+            for &(r, _) in changed {
+                self.note_read(r);
+            }
+            return fast;
         }
         self.robots.clear();
         self.aff.clear();
@@ -370,5 +383,150 @@ impl Evaluator {
         } else {
             g
         }
+    }
+}
+
+/// The common case of [`Evaluator::delta`], without the general machinery: one or two robots
+/// linked to no one, whose new sequences share at most one new transfer pair. Each chain is timed
+/// from its first changed action (stored times before it hold), and the two meet at the tie.
+/// `None` when the case does not apply; `Some(None)` when the candidate is infeasible.
+fn chains_delta(
+    sc: &Scenario,
+    sched: &Schedule,
+    changed: &[(RobotIdx, &[Action])],
+) -> Option<Option<Cost>> {
+    if changed.is_empty()
+        || changed.len() > 2
+        || changed.iter().any(|(r, _)| sched.plans[*r].linked)
+    {
+        return None;
+    }
+    let mut tie = [usize::MAX; 2];
+    for (k, (_, seq)) in changed.iter().enumerate() {
+        for (i, a) in seq.iter().enumerate() {
+            if a.kind.is_transfer() {
+                if a.link != crate::moves::NEW_LINK || tie[k] != usize::MAX || changed.len() != 2 {
+                    return None;
+                }
+                tie[k] = i;
+            }
+        }
+    }
+    if changed.len() == 2 && (tie[0] == usize::MAX) != (tie[1] == usize::MAX) {
+        return None;
+    }
+    let mut walks = [Walk::default(), Walk::default()];
+    for (k, &(r, seq)) in changed.iter().enumerate() {
+        let plan = &sched.plans[r];
+        let mut f = 0;
+        while f < seq.len()
+            && f < plan.actions.len()
+            && seq[f].id == plan.actions[f].id
+            && seq[f].id != 0
+        {
+            f += 1;
+        }
+        let f = f.max(1);
+        let w = &mut walks[k];
+        w.next = f;
+        w.t_prev = plan.times[f - 1].0;
+        for i in 0..f {
+            w.late += lateness(sc, &seq[i], plan.times[i]);
+        }
+        let stop = if tie[k] == usize::MAX {
+            seq.len()
+        } else {
+            tie[k]
+        };
+        if !w.run(sc, sched, r, seq, stop) {
+            return Some(None);
+        }
+    }
+    if tie[0] != usize::MAX {
+        let map = &*sc.map;
+        let (r0, s0) = changed[0];
+        let (r1, s1) = changed[1];
+        let a0 = walks[0].arrival(map, sc, r0, s0);
+        let a1 = walks[1].arrival(map, sc, r1, s1);
+        let (lo, hi) = bounds(sc, r0, &s0[tie[0]], sched.plans[r0].start_time);
+        let t = a0.max(a1).max(lo.0);
+        if late_hi(hi.0, t) {
+            return Some(None);
+        }
+        for (k, &(r, seq)) in changed.iter().enumerate() {
+            let w = &mut walks[k];
+            w.t_prev = t;
+            w.next = tie[k] + 1;
+            if !w.run(sc, sched, r, seq, seq.len()) {
+                return Some(None);
+            }
+        }
+    }
+    let p = &sc.params;
+    let mut delta = Cost::ZERO;
+    for (k, &(r, seq)) in changed.iter().enumerate() {
+        let plan = &sched.plans[r];
+        let sends = seq
+            .iter()
+            .filter(|a| a.kind == ActionKind::TransferSend)
+            .count() as f64;
+        let used = seq.iter().any(|a| a.item.is_some());
+        let cost = seq_dist(sc, seq).priced(p.distance_cost)
+            + walks[k].late.priced(p.k_late)
+            + Cost(p.transfer_cost * sends)
+            + Cost(if used { p.robot_fixed_cost } else { 0.0 });
+        delta += cost - plan.cost;
+    }
+    Some(Some(delta))
+}
+
+/// A forward walk along one candidate chain.
+#[derive(Default)]
+struct Walk {
+    /// Next position to time.
+    next: usize,
+    /// Time of the action before `next`.
+    t_prev: f64,
+    /// Lateness so far.
+    late: Time,
+}
+
+impl Walk {
+    /// Arrival time at action `next` from the one before.
+    #[inline]
+    fn arrival(
+        &self,
+        map: &dyn crate::map::Map,
+        sc: &Scenario,
+        r: RobotIdx,
+        seq: &[Action],
+    ) -> f64 {
+        let a = &seq[self.next - 1];
+        self.t_prev + a.dur.0 + leg(map, a.loc, seq[self.next].loc).0 / sc.robots[r].speed
+    }
+
+    /// Times actions `next..stop`; false when one misses its hard upper bound.
+    fn run(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        r: RobotIdx,
+        seq: &[Action],
+        stop: usize,
+    ) -> bool {
+        let map = &*sc.map;
+        let start = sched.plans[r].start_time;
+        while self.next < stop {
+            let a = &seq[self.next];
+            let (lo, hi) = bounds(sc, r, a, start);
+            let t = self.arrival(map, sc, r, seq).max(lo.0);
+            if late_hi(hi.0, t) {
+                return false;
+            }
+            self.late += lateness(sc, a, Time(t));
+            self.t_prev = t;
+            self.next += 1;
+        }
+        true
     }
 }

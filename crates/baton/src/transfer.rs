@@ -23,7 +23,7 @@
 
 use crate::insert::{fixed_prefix, item_actions};
 use crate::map::{leg, NodeId};
-use crate::model::{ItemIdx, RobotIdx, Scenario};
+use crate::model::{ItemIdx, RobotIdx, Scenario, WindowKind};
 use crate::moves::{capacity_ok, custody, seq_dist, Evaluator, Move, MoveKind, NEW_LINK};
 use crate::points::candidates;
 use crate::schedule::{lateness, Action, ActionKind, Schedule};
@@ -97,20 +97,74 @@ struct Search<'a> {
     fixed: f64,
     /// Lateness (priced) the candidates could remove at most, whatever their shape.
     removable: f64,
-    /// When r and s are not linked to other robots: priced lateness of r's actions after each
-    /// position (only those can get earlier; everything on s can only get later).
-    suffix: Option<Vec<f64>>,
+    /// Tighter bounds when r and s are linked to no one.
+    chain: Option<Chain>,
     best: f64,
 }
 
 impl Search<'_> {
-    /// Priced lateness a candidate whose first change to r's plan is after position `k` can
-    /// remove at most.
-    fn removable_after(&self, k: usize) -> f64 {
-        match &self.suffix {
-            Some(v) => v[k],
-            None => self.removable,
+    /// The most priced lateness m itself can lose if its delivery can be no earlier than `t_del`;
+    /// `None` when that misses m's hard deadline.
+    fn m_gain(&self, chain: &Chain, t_del: f64) -> Option<f64> {
+        let sc = self.sc;
+        let it = &sc.items[self.m];
+        if sc.window_kind(self.m) == WindowKind::Hard
+            && t_del > it.latest.0 + 1e-9 * it.latest.0.abs().max(1.0)
+        {
+            return None;
         }
+        let new = (t_del - it.latest.0).max(0.0) * sc.params.k_late;
+        Some((chain.old_m - new).max(0.0))
+    }
+
+    /// For "s delivers" with the hand-over after r's action `k` and s's action `l` at `x`: the
+    /// most lateness any such candidate can remove (`None`: none can meet m's hard deadline).
+    /// Unlinked r and s keep their stored times up to `k` and `l`, so the hand-over is no
+    /// earlier than both can reach `x`, and m's delivery no earlier than that plus the drive on.
+    fn removable_delivering(
+        &self,
+        rs: &[Action],
+        k: usize,
+        q: usize,
+        l: usize,
+        x: NodeId,
+    ) -> Option<f64> {
+        let Some(chain) = &self.chain else {
+            return Some(self.removable);
+        };
+        let sc = self.sc;
+        let map = &*sc.map;
+        let (pr, ps) = (&self.sched.plans[self.r], &self.sched.plans[self.s]);
+        let ss = &ps.actions;
+        let (vr, vs) = (sc.robots[self.r].speed, sc.robots[self.s].speed);
+        let t_r = pr.times[k].0 + rs[k].dur.0 + leg(map, rs[k].loc, Some(x)).0 / vr;
+        let t_s = ps.times[l].0 + ss[l].dur.0 + leg(map, ss[l].loc, Some(x)).0 / vs;
+        let t_meet = t_r.max(t_s).max(sc.items[self.m].earliest.0);
+        let t_del = t_meet + sc.params.transfer_duration.0 + leg(map, Some(x), rs[q].loc).0 / vs;
+        Some(chain.others_a + self.m_gain(chain, t_del)?)
+    }
+
+    /// For "s retrieves" with the hand-over at `x`: as [`Search::removable_delivering`]. s cannot
+    /// pick m up before its window opens, nor can r reach `x` before its stored time at the
+    /// action before the Retrieve allows.
+    fn removable_retrieving(&self, p: usize, q: usize, x: NodeId) -> Option<f64> {
+        let Some(chain) = &self.chain else {
+            return Some(self.removable);
+        };
+        let sc = self.sc;
+        let map = &*sc.map;
+        let pr = &self.sched.plans[self.r];
+        let rs = &pr.actions;
+        let (vr, vs) = (sc.robots[self.r].speed, sc.robots[self.s].speed);
+        let acq = &rs[p];
+        let t_s = sc.items[self.m].earliest.0 + acq.dur.0 + leg(map, acq.loc, Some(x)).0 / vs;
+        let t_r = pr.times[p - 1].0 + rs[p - 1].dur.0 + leg(map, rs[p - 1].loc, Some(x)).0 / vr;
+        let t_del =
+            t_s.max(t_r) + sc.params.transfer_duration.0 + leg(map, Some(x), rs[q].loc).0 / vr;
+        if !chain.others_b.is_finite() {
+            return Some(self.removable);
+        }
+        Some(chain.others_b + self.m_gain(chain, t_del)?)
     }
 
     /// Evaluates the candidate in `ws.r_seq` / `ws.s_seq` and keeps it if best.
@@ -177,7 +231,9 @@ impl Search<'_> {
                             .map(|(_, a)| *a),
                     );
                     let dr = seq_dist(sc, &ws.r_seq).0;
-                    let removable = self.removable_after(k);
+                    let Some(removable) = self.removable_delivering(rs, k, q, l, x) else {
+                        continue;
+                    };
                     let lb = dc * (dr + seq_dist(sc, ss).0 + detour_s - self.base_dist)
                         + self.fixed
                         - removable;
@@ -234,7 +290,9 @@ impl Search<'_> {
                     ws.r_seq.push(recv);
                     ws.r_seq.extend_from_slice(&rs[k + 1..]);
                     let dr = seq_dist(sc, &ws.r_seq).0;
-                    let removable = self.removable_after(p - 1);
+                    let Some(removable) = self.removable_retrieving(p, q, x) else {
+                        continue;
+                    };
                     let lb = dc * (dr + seq_dist(sc, ss).0 + detour_s - self.base_dist)
                         + self.fixed
                         - removable;
@@ -256,26 +314,84 @@ impl Search<'_> {
     }
 }
 
-/// For unlinked r and s: `v[k]` = priced lateness of r's actions after position `k`.
-fn suffix_lateness(sc: &Scenario, sched: &Schedule, r: RobotIdx, s: RobotIdx) -> Option<Vec<f64>> {
-    let (pr, ps) = (&sched.plans[r], &sched.plans[s]);
-    if pr.linked || ps.linked {
-        return None;
-    }
-    let n = pr.actions.len();
-    let mut v = vec![0.0; n];
-    for k in (0..n - 1).rev() {
-        v[k] = v[k + 1] + lateness(sc, &pr.actions[k + 1], pr.times[k + 1]).0 * sc.params.k_late;
-    }
-    Some(v)
+/// Bounds for a transfer of an item r delivers itself (see [`chain_bounds`]).
+struct Chain {
+    /// Priced lateness of m now.
+    old_m: f64,
+    /// Most priced lateness everything else can lose when r no longer delivers m.
+    others_a: f64,
+    /// The same when r no longer retrieves m (infinite when r did not retrieve it itself).
+    others_b: f64,
 }
 
-fn within_budget(sc: &Scenario, sched: &Schedule, s: RobotIdx, ends: [Option<NodeId>; 2]) -> bool {
+fn detour(sc: &Scenario, rs: &[Action], i: usize) -> f64 {
+    let map = &*sc.map;
+    (leg(map, rs[i - 1].loc, rs[i].loc) + leg(map, rs[i].loc, rs[i + 1].loc)
+        - leg(map, rs[i - 1].loc, rs[i + 1].loc))
+    .0
+}
+
+/// When r delivers m itself, its times after dropping the Deliver (or the Retrieve) get earlier by
+/// at most the time that action's detour took, and so does everything downstream of it through
+/// transfer ties: each late action there can lose at most that much lateness. Ties can only
+/// delay r's and s's earlier actions, so their stored times are lower bounds.
+fn chain_bounds(
+    sc: &Scenario,
+    sched: &Schedule,
+    r: RobotIdx,
+    p: usize,
+    q: usize,
+    ev: &mut Evaluator,
+) -> Option<Chain> {
+    let pr = &sched.plans[r];
+    let rs = &pr.actions;
+    if rs[q].kind != ActionKind::Deliver {
+        return None;
+    }
+    let v = sc.robots[r].speed;
+    let save_q = detour(sc, rs, q) / v + rs[q].dur.0;
+    let save_p = detour(sc, rs, p) / v + rs[p].dur.0;
+    let others_b = if rs[p].kind == ActionKind::Retrieve && !rs[p].carried {
+        ev.downstream_lateness(sc, sched, r, p + 1, save_p, Some(q))
+    } else {
+        f64::INFINITY
+    };
+    Some(Chain {
+        old_m: lateness(sc, &rs[q], pr.times[q]).0 * sc.params.k_late,
+        others_a: ev.downstream_lateness(sc, sched, r, q + 1, save_q, None),
+        others_b,
+    })
+}
+
+/// The budget test alone: can robot `s` be within its budget of either end of an item's portion
+/// of another robot's route? Cheap; callers use it to skip pairs before any other work.
+pub fn within_budget(
+    sc: &Scenario,
+    sched: &Schedule,
+    s: RobotIdx,
+    ends: [Option<NodeId>; 2],
+) -> bool {
     let budget = sc.robots[s].budget;
     let ss = &sched.plans[s].actions;
-    ends.iter()
-        .flatten()
-        .any(|&x| dist_to_plan(sc, ss, x) <= budget)
+    let map = &*sc.map;
+    let mut any_leg = false;
+    for w in ss.windows(2) {
+        if let (Some(a), Some(b)) = (w[0].loc, w[1].loc) {
+            any_leg = true;
+            if ends
+                .iter()
+                .flatten()
+                .any(|&x| map.dist_to_leg(x, a, b) <= budget)
+            {
+                return true;
+            }
+        }
+    }
+    !any_leg
+        && ends
+            .iter()
+            .flatten()
+            .any(|&x| dist_to_plan(sc, ss, x) <= budget)
 }
 
 /// The best transfer of item `m`, transported by `r`, to or from robot `s`: a move that lowers
@@ -304,6 +420,13 @@ pub fn best_transfer(
         return None;
     }
     let p_ = &sc.params;
+    let chain = chain_bounds(sc, sched, r, p, q, ev);
+    // Only r's actions from its acquisition on (and what they hold up through ties) can get
+    // earlier; everything on s only gets later.
+    let removable = match &chain {
+        Some(c) if c.others_b.is_finite() || rs[p].carried => f64::INFINITY,
+        _ => ev.downstream_lateness(sc, sched, r, p, f64::INFINITY, None),
+    };
     let mut search = Search {
         sc,
         sched,
@@ -317,13 +440,38 @@ pub fn best_transfer(
             } else {
                 p_.robot_fixed_cost
             },
-        // Only r's actions from its acquisition on (and what they hold up through ties) can get
-        // earlier; everything on s only gets later.
-        removable: ev.downstream_lateness(sc, sched, r, p),
-        suffix: suffix_lateness(sc, sched, r, s),
+        removable,
+        chain,
         // Transfer bids are valid only when they lower total cost.
         best: -1e-7,
     };
+    // Whole-bid bound: r saves at most the detour to its Retrieve or its Deliver (a hand-over
+    // point lies on its route or costs more) and s only adds actions, so unless that detour or
+    // the lateness that can go beats the transfer cost, no candidate can lower the cost.
+    if let Some(chain) = &search.chain {
+        let it = &sc.items[m];
+        let vmax = sc.robots[r].speed.max(sc.robots[s].speed);
+        let map = &*sc.map;
+        let t0 = if rs[p].carried {
+            sched.plans[r].times[0].0
+                + map.dist(rs[0].loc.unwrap_or(it.dropoff), it.dropoff).0 / vmax
+        } else {
+            it.earliest.0 + rs[p].dur.0 + map.dist(it.pickup, it.dropoff).0 / vmax
+        };
+        let gain_m = search
+            .m_gain(chain, t0 + p_.transfer_duration.0)
+            .unwrap_or(0.0);
+        let dc = p_.distance_cost;
+        let best_a = search.fixed - dc * detour(sc, rs, q) - chain.others_a - gain_m;
+        let best_b = if rs[p].carried {
+            f64::INFINITY
+        } else {
+            search.fixed - dc * detour(sc, rs, p) - chain.others_b - gain_m
+        };
+        if best_a.min(best_b) >= search.best {
+            return None;
+        }
+    }
     search.s_delivers(rs, p, q, ev, ws);
     search.s_retrieves(p, q, ev, ws);
     (search.best < -1e-7).then(|| Move {
@@ -368,7 +516,7 @@ pub fn best_joint(
         base_dist: (sched.plans[r].dist + sched.plans[s].dist).0,
         fixed: p_.transfer_cost + used(r) + used(s),
         removable: 0.0,
-        suffix: None,
+        chain: None,
         best: f64::INFINITY,
     };
     let (pa, da) = item_actions(sc, m);

@@ -16,15 +16,21 @@ pub struct GridMap {
     width: u32,
     height: u32,
     block: f64,
+    /// `(x, y)` of every node: distances are on the hot path, and a lookup beats two divisions.
+    xy: Vec<(u32, u32)>,
 }
 
 impl GridMap {
     /// A grid of `width × height` blocks of length `block`.
     pub fn new(width: u32, height: u32, block: f64) -> Self {
+        let xy = (0..=height)
+            .flat_map(|y| (0..=width).map(move |x| (x, y)))
+            .collect();
         GridMap {
             width,
             height,
             block,
+            xy,
         }
     }
     /// Blocks across.
@@ -47,7 +53,7 @@ impl GridMap {
     /// Intersection of a node.
     #[inline]
     pub fn xy(&self, n: NodeId) -> (u32, u32) {
-        (n % (self.width + 1), n / (self.width + 1))
+        self.xy[n as usize]
     }
     fn fbox(&self, a: NodeId, b: NodeId) -> (u32, u32, u32, u32) {
         let (ax, ay) = self.xy(a);
