@@ -8,7 +8,7 @@
 //!   "blocks": [ { "from": "3,4", "to": "4,4", "at": 50, "reopen_at": 90 } ] }
 //! ```
 //! `delay`: each edge a robot starts to drive takes, with that probability, an extra time drawn
-//! uniformly from `[min, max]`.
+//! uniformly from `[min, max]`; an optional `"robots": ["r0"]` limits it to those robots.
 
 use baton::map::NodeId;
 use baton::model::Scenario;
@@ -16,7 +16,7 @@ use baton::units::Time;
 use serde::Deserialize;
 
 /// Random delays on edges.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Delay {
     /// Chance per edge driven.
     pub probability: f64,
@@ -24,6 +24,8 @@ pub struct Delay {
     pub min: Time,
     /// Most extra time.
     pub max: Time,
+    /// Only these robots are delayed (`None`: all).
+    pub robots: Option<Vec<usize>>,
 }
 
 /// An edge closed at a time and maybe reopened later.
@@ -58,6 +60,8 @@ struct DelayWire {
     probability: f64,
     min: f64,
     max: f64,
+    #[serde(default)]
+    robots: Option<Vec<String>>,
 }
 
 #[derive(Deserialize)]
@@ -124,11 +128,23 @@ pub fn parse_faults(json: &str, sc: &Scenario) -> Result<FaultSpec, FaultError> 
             && d.min >= 0.0
             && d.max >= d.min
             && d.max.is_finite();
+        let robots = d.robots.as_ref().map(|ids| {
+            ids.iter()
+                .filter_map(|id| {
+                    let r = sc.robot_index(id);
+                    if r.is_none() {
+                        errors.push(format!("delay.robots: no robot {id:?}"));
+                    }
+                    r
+                })
+                .collect()
+        });
         if ok {
             spec.delay = Some(Delay {
                 probability: d.probability,
                 min: Time(d.min),
                 max: Time(d.max),
+                robots,
             });
         } else {
             errors.push("delay: need 0 ≤ probability ≤ 1 and 0 ≤ min ≤ max (finite)".to_string());

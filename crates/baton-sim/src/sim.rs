@@ -377,7 +377,7 @@ impl Sim<'_> {
                 if b.alive {
                     b.alive = false;
                     b.died_at = Some(now);
-                    self.lost.extend(b.holding.drain(..));
+                    self.lost.append(&mut b.holding);
                 }
             }
             Ext::Block(i, close) => {
@@ -510,8 +510,9 @@ impl Sim<'_> {
             }
             b.leg_target = Some(a.loc);
             let mut dt = leg(&*map, Some(node), Some(hop)).over(speed);
-            if let Some(d) = self.cfg.faults.delay {
-                if self.rng.gen_bool(d.probability) {
+            if let Some(d) = &self.cfg.faults.delay {
+                let applies = d.robots.as_ref().is_none_or(|rs| rs.contains(&r));
+                if applies && self.rng.gen_bool(d.probability) {
                     dt += Time(self.rng.gen_range(d.min.0..=d.max.0));
                 }
             }

@@ -123,7 +123,7 @@ fn examples_read_as_described() {
         Dist(21.0),
         "the kitchen door is one-way"
     );
-    // Every edge of the office is a shortest path, so the writer recovers all fifteen.
+    // The writer writes the office's fifteen edges as given.
     let written: Value = serde_json::from_str(&write_scenario(&office)).unwrap();
     assert_eq!(written["map"]["edges"].as_array().unwrap().len(), 15);
 

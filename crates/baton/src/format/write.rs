@@ -11,9 +11,8 @@ use crate::model::{Scenario, TransferChooser, WindowKind};
 /// Writes a scenario as pretty-printed `baton-scenario/1` JSON.
 ///
 /// Every parameter is written, defaults included, so the file keeps its meaning if the defaults
-/// change. Graph maps are written through the [`Map`] trait, which does not expose edges: the
-/// edges written are the single-hop shortest paths, which keep every distance but drop edges
-/// that are never a shortest path (see docs/formats.md).
+/// change. Graph maps are written edge for edge from [`Map::graph_edges`] (a map that does not
+/// expose its edges falls back to its single-hop shortest paths; see docs/formats.md).
 pub fn write_scenario(sc: &Scenario) -> String {
     let map = &*sc.map;
     let name = |n: NodeId| map.name(n);
