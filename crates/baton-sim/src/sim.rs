@@ -377,7 +377,11 @@ impl Sim<'_> {
                 if b.alive {
                     b.alive = false;
                     b.died_at = Some(now);
-                    self.lost.append(&mut b.holding);
+                    // An item aboard is lost with its robot, even if its request was cancelled
+                    // and it was on its way back.
+                    let held = std::mem::take(&mut b.holding);
+                    self.cancelled.retain(|c| !held.contains(c));
+                    self.lost.extend(held);
                 }
             }
             Ext::Block(i, close) => {
@@ -397,6 +401,9 @@ impl Sim<'_> {
             }
             Ext::Cancel(m) => {
                 let id = self.sc.items[m].id.clone();
+                if self.lost.contains(&id) {
+                    return; // it went down with its robot
+                }
                 match self.pmap[m] {
                     None => {
                         if !self.cancelled.contains(&id) {

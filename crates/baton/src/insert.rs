@@ -289,8 +289,10 @@ pub fn insertion_move(
 }
 
 /// Best position for the Deliver of an item already aboard robot `r` (a carried Retrieve with
-/// no Deliver yet). When every position misses a hard bound, the earliest position is taken:
-/// the item is aboard and must be delivered, late or not.
+/// no Deliver yet, e.g. after a hand-over it was to make was undone). Positions that would
+/// overload the robot (it keeps the item longer than planned) are skipped. When every position
+/// misses a hard bound or capacity, the earliest is taken: the item is aboard and must be
+/// delivered, late or not, and dropping it first can only lower the load after.
 pub fn carried_delivery_move(
     sc: &Scenario,
     sched: &Schedule,
@@ -308,6 +310,9 @@ pub fn carried_delivery_move(
         seq.extend_from_slice(&acts[..=j]);
         seq.push(da);
         seq.extend_from_slice(&acts[j + 1..]);
+        if !capacity_ok(sc, r, &seq) {
+            continue;
+        }
         if let Some(delta) = ev.delta(sc, sched, &[(r, seq.as_slice())]) {
             if best.as_ref().is_none_or(|(c, _)| delta < *c) {
                 best = Some((delta, seq.clone()));

@@ -69,6 +69,8 @@ pub enum ItemState {
     Delivered(Time),
     /// Not accepted.
     Rejected(String),
+    /// Cancelled while aboard this robot, which is taking it back to its pickup.
+    Returning(RobotIdx),
     /// Cancelled by its requester (and returned to its pickup if it was aboard).
     Cancelled,
     /// Aboard this robot when it died.
@@ -569,7 +571,10 @@ impl Planner {
                     lateness: late,
                 });
             }
-            ActionKind::Return => events.push(Event::Returned { item: m, robot: r }),
+            ActionKind::Return => {
+                self.items[m] = ItemState::Cancelled;
+                events.push(Event::Returned { item: m, robot: r });
+            }
             _ => {}
         }
     }
@@ -579,7 +584,7 @@ impl Planner {
     fn rebuild_carried(&mut self) {
         for r in 0..self.sched.plans.len() {
             let held: Vec<ItemIdx> = (0..self.items.len())
-                .filter(|&m| self.items[m] == ItemState::Held(r))
+                .filter(|&m| matches!(self.items[m], ItemState::Held(h) | ItemState::Returning(h) if h == r))
                 .collect();
             let plan = &mut self.sched.plans[r];
             let old: Vec<Action> = plan.actions.iter().filter(|a| a.carried).copied().collect();
@@ -682,6 +687,9 @@ impl Planner {
                 self.strip(m, Some(h));
                 let mv = self.return_move(h, m);
                 let _ = apply(&self.sc, &mut self.sched, &mv, self.auction.stn());
+                self.items[m] = ItemState::Returning(h);
+                self.remember_planned();
+                return Ok(self.changed_since(&before));
             }
             other => {
                 return Err(bad(
@@ -748,7 +756,13 @@ impl Planner {
         items.dedup();
         let mut pending = Vec::new();
         for m in items {
-            if self.items[m] != ItemState::Held(r) && !matches!(self.items[m], ItemState::Cancelled)
+            let aboard =
+                matches!(self.items[m], ItemState::Held(h) | ItemState::Returning(h) if h == r);
+            if !aboard
+                && !matches!(
+                    self.items[m],
+                    ItemState::Cancelled | ItemState::Returning(_)
+                )
             {
                 self.unplan(m, &mut pending);
             }
@@ -773,7 +787,7 @@ impl Planner {
         items.dedup();
         let mut pending = Vec::new();
         for m in items {
-            if self.items[m] == ItemState::Held(r) {
+            if matches!(self.items[m], ItemState::Held(h) | ItemState::Returning(h) if h == r) {
                 self.strip(m, None);
                 self.items[m] = ItemState::Lost(r);
                 events.push(Event::Lost { item: m, robot: r });
@@ -836,6 +850,7 @@ fn state_word(s: &ItemState) -> &'static str {
         ItemState::Held(_) => "aboard a robot",
         ItemState::Delivered(_) => "delivered",
         ItemState::Rejected(_) => "rejected",
+        ItemState::Returning(_) => "being returned",
         ItemState::Cancelled => "cancelled",
         ItemState::Lost(_) => "lost",
     }

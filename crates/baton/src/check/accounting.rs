@@ -22,7 +22,9 @@ pub(super) fn check(ctx: &mut Ctx<'_>, runs: &[Run<'_>], custody: &Custody) {
 
     for (m, item) in sc.items.iter().enumerate() {
         let id = &item.id;
-        if rejected[m] && sc.window_kind(m) != WindowKind::Hard {
+        // Online, an item can also be refused because no working robot is left to carry it,
+        // whatever its windows; a plan may only reject hard-window items.
+        if rejected[m] && sc.window_kind(m) != WindowKind::Hard && !ctx.history() {
             ctx.push(
                 Rule::Accounting,
                 None,

@@ -50,7 +50,8 @@
 //! - A robot with `died_at` has no `end`; all its actions start at or before `died_at`, and
 //!   whatever it held then must be listed in `lost`. An action listed in a history counts as done.
 //! - Every item is exactly one of delivered, rejected, lost or cancelled; a cancelled item may have
-//!   a partial route (retrieved, then returned) or none.
+//!   a partial route (retrieved, then returned) or none. Any item may be rejected, whatever its
+//!   windows: online, a request can find no working robot left to carry it.
 //! - Upper time bounds are not violations, because real delays can push any action late: a
 //!   hard-window deliver after `latest` counts as lateness in the summary (`lateness`,
 //!   `late_items`) exactly as a soft one does; `pickup_latest` and `end_latest` are not enforced.
