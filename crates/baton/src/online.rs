@@ -771,6 +771,57 @@ impl Planner {
         self.changed_since(&before)
     }
 
+    /// Adds a robot to the fleet at run time (it must carry nothing). Returns its index.
+    pub fn add_robot(&mut self, mut robot: crate::model::Robot) -> Result<RobotIdx, RequestError> {
+        let n = self.sc.map.len() as NodeId;
+        if robot.start >= n {
+            return Err(bad("start", "not a node of the map"));
+        }
+        if robot.end.is_some_and(|e| e >= n) {
+            return Err(bad("end", "not a node of the map"));
+        }
+        if robot.capacity == 0 {
+            return Err(bad("capacity", "must be at least 1"));
+        }
+        if !(robot.speed.is_finite() && robot.speed > 0.0) {
+            return Err(bad("speed", "must be a finite number > 0"));
+        }
+        if !robot.carrying.is_empty() {
+            return Err(bad("carrying", "a robot joins empty"));
+        }
+        if self.sc.robot_index(&robot.id).is_some() {
+            return Err(bad(
+                "id",
+                format!("a robot with id {:?} exists already", robot.id),
+            ));
+        }
+        robot.available_from = robot.available_from.max(self.now);
+        let r = self.sc.robots.len();
+        self.sc.robots.push(robot);
+        self.sched.push_robot(&self.sc, r);
+        self.alive.push(true);
+        self.last_heard.push(self.now);
+        let _ = refresh(&self.sc, &mut self.sched, &[r], self.auction.stn());
+        self.remember_planned();
+        Ok(r)
+    }
+
+    /// Takes robot `r` out of service: it finishes delivering what it holds but takes no new
+    /// work, and the items it was still to fetch are re-auctioned. Returns the robots whose plans
+    /// changed.
+    pub fn decommission(&mut self, r: RobotIdx) -> Vec<RobotIdx> {
+        let before = self.versions();
+        self.sched.plans[r].active = false;
+        let changed = self.robot_delayed(r);
+        let mut all = self.changed_since(&before);
+        for c in changed {
+            if !all.contains(&c) {
+                all.push(c);
+            }
+        }
+        all
+    }
+
     /// Robot `r` is dead: the items it holds are lost, every other item it was to carry is
     /// re-auctioned (undoing the transfers that depended on it), and it takes no more work.
     pub fn robot_dead(&mut self, r: RobotIdx) -> Vec<Event> {

@@ -199,31 +199,37 @@ impl Schedule {
             next_id: 1,
             next_version: 1,
         };
-        for (ri, r) in sc.robots.iter().enumerate() {
-            let mut actions = vec![s.action(ActionKind::Start, None, Some(r.start), Time::ZERO)];
-            for &m in &r.carrying {
-                let mut a = s.action(ActionKind::Retrieve, Some(m), Some(r.start), Time::ZERO);
-                a.carried = true;
-                actions.push(a);
-            }
-            actions.push(s.action(ActionKind::End, None, r.end, Time::ZERO));
-            s.plans.push(Plan {
-                robot: ri,
-                start_time: r.available_from,
-                actions,
-                times: Vec::new(),
-                latest: Vec::new(),
-                load: Vec::new(),
-                dist: Dist::ZERO,
-                lateness: Time::ZERO,
-                cost: Cost::ZERO,
-                linked: false,
-                version: 0,
-                dirty: true,
-                active: true,
-            });
+        for ri in 0..sc.robots.len() {
+            s.push_robot(sc, ri);
         }
         s
+    }
+
+    /// Appends the initial plan (Start, carried Retrieves, End) of robot `ri` of the scenario.
+    pub fn push_robot(&mut self, sc: &Scenario, ri: RobotIdx) {
+        let r = &sc.robots[ri];
+        let mut actions = vec![self.action(ActionKind::Start, None, Some(r.start), Time::ZERO)];
+        for &m in &r.carrying {
+            let mut a = self.action(ActionKind::Retrieve, Some(m), Some(r.start), Time::ZERO);
+            a.carried = true;
+            actions.push(a);
+        }
+        actions.push(self.action(ActionKind::End, None, r.end, Time::ZERO));
+        self.plans.push(Plan {
+            robot: ri,
+            start_time: r.available_from,
+            actions,
+            times: Vec::new(),
+            latest: Vec::new(),
+            load: Vec::new(),
+            dist: Dist::ZERO,
+            lateness: Time::ZERO,
+            cost: Cost::ZERO,
+            linked: false,
+            version: 0,
+            dirty: true,
+            active: true,
+        });
     }
 
     /// A fresh action with a new id.
