@@ -1,1 +1,214 @@
-fn main() {}
+//! One online auction on a busy fleet: the cost of taking one more request.
+//!
+//! The snapshot is the paper's large simulated problem (Section VI-B), generated here because
+//! `baton_sim` depends on `baton`, not the other way round: a 30×30 grid, 80 robots with
+//! stations at least 5 blocks from their starts, r_C = 3, r_B = 5, one block per minute, soft
+//! windows, K_late 50, 1 per block, 4 per transfer, windows of 10 minutes starting uniformly in
+//! [0, 5/4·N]. The first N − 1 items are planned without transfers; each iteration then runs the
+//! auction for the last item on a fresh clone of that schedule (cloning is not timed).
+//!
+//! - `insert_only/{40,240}`: the auction without transfer or joint bids.
+//! - `with_transfers/cold/40`: every round, insertion and transfer bids, with a fresh auction
+//!   (empty bid cache), on the same snapshot: the new item and every transfer the 40 planned
+//!   items still admit.
+//! - `with_transfers/cold/40-planned-with-transfers`: the same on a snapshot planned with
+//!   transfers, so only what the new item changes is left to do (the online case).
+//!
+//! A warm-cache variant needs `Auction: Clone` (to copy the auction that built the snapshot),
+//! which it is not.
+//!
+//! Before the groups run, the candidate evaluations and cache hit rate of one with-transfers
+//! auction are printed with the cache on and off.
+
+use baton::auction::{Auction, AuctionOptions, AuctionStats};
+use baton::map::{GridMap, Map, NodeId};
+use baton::model::{Item, ItemIdx, Params, Robot, Scenario, TransferChooser, WindowKind};
+use baton::schedule::Schedule;
+use baton::stn::{refresh_all, Stn};
+use baton::units::{Dist, Time};
+use criterion::{BatchSize, Criterion};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::hint::black_box;
+use std::sync::Arc;
+use std::time::Duration;
+
+const ROBOTS: usize = 80;
+const SEED: u64 = 7;
+
+/// Two nodes at least `min_sep` blocks apart.
+fn pair(rng: &mut ChaCha8Rng, g: &GridMap, min_sep: f64) -> (NodeId, NodeId) {
+    let n = g.len() as NodeId;
+    loop {
+        let (a, b) = (rng.gen_range(0..n), rng.gen_range(0..n));
+        if g.dist(a, b).0 >= min_sep {
+            return (a, b);
+        }
+    }
+}
+
+/// The paper's grid scenario with `items` items.
+fn paper_grid(items: usize, seed: u64) -> Scenario {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let g = GridMap::new(30, 30, 1.0);
+    let robots = (0..ROBOTS)
+        .map(|i| {
+            let (start, end) = pair(&mut rng, &g, 5.0);
+            Robot {
+                id: format!("r{i}"),
+                start,
+                end: Some(end),
+                capacity: 3,
+                speed: 1.0,
+                budget: Dist(5.0),
+                available_from: Time::ZERO,
+                end_latest: None,
+                carrying: Vec::new(),
+            }
+        })
+        .collect();
+    let horizon = 1.25 * items as f64;
+    let items = (0..items)
+        .map(|i| {
+            let (pickup, dropoff) = pair(&mut rng, &g, 5.0);
+            let start = rng.gen_range(0.0..=horizon);
+            Item {
+                id: format!("m{i}"),
+                pickup,
+                dropoff,
+                earliest: Time(start),
+                latest: Time(start + 10.0),
+                release: Time::ZERO,
+                size: 1,
+                pickup_latest: None,
+                dropoff_earliest: None,
+                pickup_duration: None,
+                dropoff_duration: None,
+                windows: None,
+            }
+        })
+        .collect();
+    Scenario {
+        map: Arc::new(g),
+        transfer_points: None,
+        params: Params {
+            windows: WindowKind::Soft,
+            k_late: 50.0,
+            distance_cost: 1.0,
+            transfer_cost: 4.0,
+            robot_fixed_cost: 0.0,
+            retrieve_duration: Time::ZERO,
+            deliver_duration: Time::ZERO,
+            transfer_duration: Time::ZERO,
+            chooser: TransferChooser::Paper,
+        },
+        robots,
+        items,
+    }
+}
+
+fn no_transfers() -> AuctionOptions {
+    AuctionOptions {
+        transfers: false,
+        joint: false,
+        cache: true,
+    }
+}
+
+/// A scenario of `planned + 1` items with the first `planned` planned by an auction with
+/// `opts`; the last item is the new request.
+fn snapshot(planned: usize, opts: AuctionOptions) -> Snapshot {
+    let sc = paper_grid(planned + 1, SEED);
+    let mut sched = Schedule::empty(&sc);
+    refresh_all(&sc, &mut sched, &mut Stn::default()).expect("empty plans");
+    let mut pending: Vec<ItemIdx> = (0..planned).collect();
+    Auction::new(opts).run(&sc, &mut sched, &mut pending);
+    (sc, sched, planned)
+}
+
+/// Scenario, schedule of all items but the last, and the last item.
+type Snapshot = (Scenario, Schedule, ItemIdx);
+
+fn one_auction(sc: &Scenario, sched: &Schedule, m: ItemIdx, opts: AuctionOptions) -> AuctionStats {
+    let mut sched = sched.clone();
+    let mut auction = Auction::new(opts);
+    auction.run(sc, &mut sched, &mut vec![m]);
+    auction.stats
+}
+
+fn print_stats(what: &str, (sc, sched, m): &Snapshot) {
+    println!("one with-transfers auction for one new item on {what}:");
+    for cache in [true, false] {
+        let s = one_auction(
+            sc,
+            sched,
+            *m,
+            AuctionOptions {
+                cache,
+                ..AuctionOptions::default()
+            },
+        );
+        let bids = s.cache_hits + s.cache_misses;
+        println!(
+            "  cache {:3}: {} rounds, {} candidate evaluations, {} bids, {} cache hits ({:.1}%), \
+             {} inserts, {} transfers",
+            if cache { "on" } else { "off" },
+            s.rounds,
+            s.evaluations,
+            bids,
+            s.cache_hits,
+            100.0 * s.cache_hits as f64 / bids.max(1) as f64,
+            s.inserts,
+            s.transfers
+        );
+    }
+}
+
+fn bench(c: &mut Criterion, small: &Snapshot, big: &Snapshot, online: &Snapshot) {
+    let mut g = c.benchmark_group("insert_only");
+    for (label, (sc, sched, m)) in [("40", small), ("240", big)] {
+        g.bench_function(label, |b| {
+            b.iter_batched(
+                || sched.clone(),
+                |mut s| {
+                    let mut auction = Auction::new(no_transfers());
+                    black_box(auction.run(sc, &mut s, &mut vec![*m]));
+                    s
+                },
+                BatchSize::SmallInput,
+            )
+        });
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("with_transfers");
+    g.sample_size(10).measurement_time(Duration::from_secs(10));
+    for (label, (sc, sched, m)) in [
+        ("cold/40", small),
+        ("cold/40-planned-with-transfers", online),
+    ] {
+        g.bench_function(label, |b| {
+            b.iter_batched(
+                || sched.clone(),
+                |mut s| {
+                    let mut auction = Auction::new(AuctionOptions::default());
+                    black_box(auction.run(sc, &mut s, &mut vec![*m]));
+                    s
+                },
+                BatchSize::SmallInput,
+            )
+        });
+    }
+    g.finish();
+}
+
+fn main() {
+    let small = snapshot(40, no_transfers());
+    let big = snapshot(240, no_transfers());
+    let online = snapshot(40, AuctionOptions::default());
+    print_stats("the 40-item snapshot planned without transfers", &small);
+    print_stats("the 40-item snapshot planned with transfers", &online);
+    let mut c = Criterion::default().configure_from_args();
+    bench(&mut c, &small, &big, &online);
+    c.final_summary();
+}

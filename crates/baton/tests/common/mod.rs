@@ -1,0 +1,785 @@
+//! Shared fixtures for the scenario tests: a scenario builder with sensible defaults, hand-made
+//! schedules, checker helpers, and the proptest generators of small random scenarios.
+//!
+//! Each test file uses only part of this module, hence the `dead_code` allowance.
+#![allow(dead_code)]
+
+use baton::auction::AuctionOptions;
+use baton::check::{check, Report};
+use baton::format::plan_file;
+use baton::map::{EuclideanMap, GraphEdge, GraphMap, GridMap, Map, NodeId};
+use baton::model::{Item, ItemIdx, Params, Robot, RobotIdx, Scenario, TransferChooser, WindowKind};
+use baton::schedule::{ActionKind, Schedule};
+use baton::stn::{refresh_all, Stn, StnError};
+use baton::units::{Dist, Time};
+use proptest::prelude::*;
+use std::sync::Arc;
+
+// ---------------------------------------------------------------------------------------------
+// Builders
+// ---------------------------------------------------------------------------------------------
+
+/// A scenario under construction. Defaults: `Params::default()` (soft windows, K_late 50, 1 per
+/// unit of distance, 4 per transfer, no durations, the paper's chooser), no transfer points.
+pub struct ScenarioBuilder {
+    map: Arc<dyn Map>,
+    /// Blocks across, when the map is a grid (for [`ScenarioBuilder::at`]).
+    grid_width: Option<u32>,
+    transfer_points: Option<Vec<NodeId>>,
+    params: Params,
+    robots: Vec<Robot>,
+    items: Vec<Item>,
+}
+
+impl ScenarioBuilder {
+    /// Any map.
+    pub fn on(map: Arc<dyn Map>) -> Self {
+        ScenarioBuilder {
+            map,
+            grid_width: None,
+            transfer_points: None,
+            params: Params::default(),
+            robots: Vec::new(),
+            items: Vec::new(),
+        }
+    }
+
+    /// A `w × h`-block grid with unit blocks.
+    pub fn grid(w: u32, h: u32) -> Self {
+        ScenarioBuilder {
+            grid_width: Some(w),
+            ..Self::on(Arc::new(GridMap::new(w, h, 1.0)))
+        }
+    }
+
+    /// Points `p0, p1, …` at the given coordinates.
+    pub fn euclidean(points: &[(f64, f64)]) -> Self {
+        let pts = points
+            .iter()
+            .enumerate()
+            .map(|(i, &(x, y))| (format!("p{i}"), x, y))
+            .collect();
+        Self::on(Arc::new(EuclideanMap::new(pts)))
+    }
+
+    /// Nodes `n0 … n{n-1}` (drawn on a line) joined by `(from, to, length, directed)` edges.
+    pub fn graph(n: usize, edges: &[(NodeId, NodeId, f64, bool)]) -> Self {
+        let nodes = (0..n).map(|i| (format!("n{i}"), i as f64, 0.0)).collect();
+        let edges = edges
+            .iter()
+            .map(|&(from, to, length, directed)| GraphEdge {
+                from,
+                to,
+                length,
+                directed,
+            })
+            .collect();
+        Self::on(Arc::new(GraphMap::new(nodes, edges)))
+    }
+
+    /// The node at intersection `(x, y)` of a grid built with [`ScenarioBuilder::grid`].
+    pub fn at(&self, x: u32, y: u32) -> NodeId {
+        let w = self.grid_width.expect("`at` needs a grid map");
+        y * (w + 1) + x
+    }
+
+    /// A node by name.
+    pub fn node(&self, name: &str) -> NodeId {
+        self.map.node(name).expect("node on the test map")
+    }
+
+    /// The map, for distances in expected values.
+    pub fn map(&self) -> &dyn Map {
+        &*self.map
+    }
+
+    /// Hard windows by default.
+    pub fn hard(mut self) -> Self {
+        self.params.windows = WindowKind::Hard;
+        self
+    }
+
+    /// Soft windows by default.
+    pub fn soft(mut self) -> Self {
+        self.params.windows = WindowKind::Soft;
+        self
+    }
+
+    /// Edits the parameters.
+    pub fn params(mut self, edit: impl FnOnce(&mut Params)) -> Self {
+        edit(&mut self.params);
+        self
+    }
+
+    /// Restricts transfers to these nodes.
+    pub fn transfer_points(mut self, pts: Vec<NodeId>) -> Self {
+        self.transfer_points = Some(pts);
+        self
+    }
+
+    /// Adds a robot.
+    pub fn robot(mut self, r: Robot) -> Self {
+        self.robots.push(r);
+        self
+    }
+
+    /// Adds an item.
+    pub fn item(mut self, m: Item) -> Self {
+        self.items.push(m);
+        self
+    }
+
+    /// The scenario.
+    pub fn build(self) -> Scenario {
+        Scenario {
+            map: self.map,
+            transfer_points: self.transfer_points,
+            params: self.params,
+            robots: self.robots,
+            items: self.items,
+        }
+    }
+}
+
+/// A robot with capacity 1, speed 1, no station, available at 0, and a budget large enough to
+/// never prune a transfer.
+pub fn robot(id: &str, start: NodeId) -> Robot {
+    Robot {
+        id: id.into(),
+        start,
+        end: None,
+        capacity: 1,
+        speed: 1.0,
+        budget: Dist(1e9),
+        available_from: Time::ZERO,
+        end_latest: None,
+        carrying: Vec::new(),
+    }
+}
+
+/// Chainable edits of a [`Robot`].
+pub trait RobotExt: Sized {
+    /// Its station.
+    fn ends(self, station: NodeId) -> Self;
+    /// Its capacity.
+    fn cap(self, c: u32) -> Self;
+    /// Its speed.
+    fn moving_at(self, v: f64) -> Self;
+    /// Its transfer budget.
+    fn within(self, budget: f64) -> Self;
+    /// When it becomes available.
+    fn available_at(self, t: f64) -> Self;
+    /// Latest End.
+    fn end_by(self, t: f64) -> Self;
+    /// An item aboard at the start.
+    fn holding(self, m: ItemIdx) -> Self;
+}
+
+impl RobotExt for Robot {
+    fn ends(self, station: NodeId) -> Self {
+        Robot {
+            end: Some(station),
+            ..self
+        }
+    }
+    fn cap(self, c: u32) -> Self {
+        Robot {
+            capacity: c,
+            ..self
+        }
+    }
+    fn moving_at(self, v: f64) -> Self {
+        Robot { speed: v, ..self }
+    }
+    fn within(self, budget: f64) -> Self {
+        Robot {
+            budget: Dist(budget),
+            ..self
+        }
+    }
+    fn available_at(self, t: f64) -> Self {
+        Robot {
+            available_from: Time(t),
+            ..self
+        }
+    }
+    fn end_by(self, t: f64) -> Self {
+        Robot {
+            end_latest: Some(Time(t)),
+            ..self
+        }
+    }
+    fn holding(mut self, m: ItemIdx) -> Self {
+        self.carrying.push(m);
+        self
+    }
+}
+
+/// An item of size 1 with window `[earliest, latest]` of the scenario's default kind.
+pub fn item(id: &str, pickup: NodeId, dropoff: NodeId, earliest: f64, latest: f64) -> Item {
+    Item {
+        id: id.into(),
+        pickup,
+        dropoff,
+        earliest: Time(earliest),
+        latest: Time(latest),
+        release: Time::ZERO,
+        size: 1,
+        pickup_latest: None,
+        dropoff_earliest: None,
+        pickup_duration: None,
+        dropoff_duration: None,
+        windows: None,
+    }
+}
+
+/// Chainable edits of an [`Item`].
+pub trait ItemExt: Sized {
+    /// Its size.
+    fn sized(self, s: u32) -> Self;
+    /// A hard window whatever the scenario's default.
+    fn hard(self) -> Self;
+    /// A soft window whatever the scenario's default.
+    fn soft(self) -> Self;
+}
+
+impl ItemExt for Item {
+    fn sized(self, s: u32) -> Self {
+        Item { size: s, ..self }
+    }
+    fn hard(self) -> Self {
+        Item {
+            windows: Some(WindowKind::Hard),
+            ..self
+        }
+    }
+    fn soft(self) -> Self {
+        Item {
+            windows: Some(WindowKind::Soft),
+            ..self
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Hand-made schedules
+// ---------------------------------------------------------------------------------------------
+
+/// One action of a hand-made plan (Start and End are added).
+#[derive(Clone, Copy, Debug)]
+pub enum Step {
+    /// Retrieve the item at its pickup.
+    Get(ItemIdx),
+    /// Deliver the item at its dropoff.
+    Put(ItemIdx),
+    /// Hand the item to a robot at a node; the `u64` pairs it with the matching [`Step::Recv`].
+    Send(ItemIdx, RobotIdx, NodeId, u64),
+    /// Take the item from a robot at a node.
+    Recv(ItemIdx, RobotIdx, NodeId, u64),
+}
+
+/// A schedule with the given plans (one list of steps per robot, carried Retrieves added after
+/// Start), timed by the planner's temporal network.
+pub fn hand_schedule(sc: &Scenario, plans: &[Vec<Step>]) -> Result<Schedule, StnError> {
+    let mut sched = Schedule::empty(sc);
+    let dur = sc.params.transfer_duration;
+    for (r, steps) in plans.iter().enumerate() {
+        let fixed = 1 + sc.robots[r].carrying.len();
+        let mut mid = Vec::new();
+        for s in steps {
+            let a = match *s {
+                Step::Get(m) => {
+                    let d = sc.retrieve_duration(m);
+                    sched.action(ActionKind::Retrieve, Some(m), Some(sc.items[m].pickup), d)
+                }
+                Step::Put(m) => {
+                    let d = sc.deliver_duration(m);
+                    sched.action(ActionKind::Deliver, Some(m), Some(sc.items[m].dropoff), d)
+                }
+                Step::Send(m, to, x, link) => {
+                    let mut a = sched.action(ActionKind::TransferSend, Some(m), Some(x), dur);
+                    a.partner = Some(to);
+                    a.link = link;
+                    a
+                }
+                Step::Recv(m, from, x, link) => {
+                    let mut a = sched.action(ActionKind::TransferReceive, Some(m), Some(x), dur);
+                    a.partner = Some(from);
+                    a.link = link;
+                    a
+                }
+            };
+            mid.push(a);
+        }
+        let acts = &mut sched.plans[r].actions;
+        let end = acts.split_off(fixed);
+        acts.extend(mid);
+        acts.extend(end);
+    }
+    // Links of hand-made transfers are small numbers; keep fresh ids clear of them.
+    sched.next_id = sched.next_id.max(1_000);
+    refresh_all(sc, &mut sched, &mut Stn::default())?;
+    Ok(sched)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checking
+// ---------------------------------------------------------------------------------------------
+
+/// The auction with neither transfer nor joint bids (the CLI's `--no-transfers`).
+pub fn no_transfers() -> AuctionOptions {
+    AuctionOptions {
+        transfers: false,
+        joint: false,
+        cache: true,
+    }
+}
+
+/// The checker's report on a planner schedule.
+pub fn report(sc: &Scenario, sched: &Schedule) -> Report {
+    check(sc, &plan_file(sc, sched))
+}
+
+/// Panics with every violation and the plan when the checker rejects the schedule.
+pub fn assert_valid(sc: &Scenario, sched: &Schedule) -> Report {
+    let rep = report(sc, sched);
+    assert!(rep.is_valid(), "{rep}\nplan: {}", describe(sc, sched));
+    rep
+}
+
+/// `a` and `b` agree to `rel` relative (absolute below 1).
+pub fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * a.abs().max(b.abs()).max(1.0)
+}
+
+/// Number of transfers of item `m` in a schedule.
+pub fn transfers_of(sched: &Schedule, m: ItemIdx) -> usize {
+    sched
+        .plans
+        .iter()
+        .flat_map(|p| &p.actions)
+        .filter(|a| a.kind == ActionKind::TransferSend && a.item == Some(m))
+        .count()
+}
+
+/// Number of transfers in a schedule.
+pub fn transfer_count(sched: &Schedule) -> usize {
+    sched
+        .plans
+        .iter()
+        .flat_map(|p| &p.actions)
+        .filter(|a| a.kind == ActionKind::TransferSend)
+        .count()
+}
+
+/// One line per robot: `r0: start@0 [0,0] retrieve m0@1 [1,0] … end@9`.
+pub fn describe(sc: &Scenario, sched: &Schedule) -> String {
+    let mut out = String::new();
+    for p in &sched.plans {
+        out.push_str(&format!("\n  {}:", sc.robots[p.robot].id));
+        for (i, a) in p.actions.iter().enumerate() {
+            let kind = match a.kind {
+                ActionKind::Retrieve if a.carried => "Carried".to_string(),
+                k => format!("{k:?}"),
+            };
+            let what = a
+                .item
+                .map_or(String::new(), |m| format!(" {}", sc.items[m].id));
+            let with = a
+                .partner
+                .map_or(String::new(), |r| format!("→{}", sc.robots[r].id));
+            let at = a.loc.map_or("*".to_string(), |n| sc.map.name(n));
+            let t = p.times.get(i).map_or(f64::NAN, |t| t.0);
+            out.push_str(&format!(" {kind}{what}{with}@{t:.3}[{at}]"));
+        }
+    }
+    out
+}
+
+// ---------------------------------------------------------------------------------------------
+// Generators
+// ---------------------------------------------------------------------------------------------
+
+/// Which window kinds the generated items get.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Windows {
+    /// All soft.
+    Soft,
+    /// All hard.
+    Hard,
+    /// A random default, and some items overriding it either way.
+    Mixed,
+}
+
+/// Shape of the generated scenarios.
+#[derive(Clone, Copy, Debug)]
+pub struct GenOpts {
+    /// Robots: `1..=max_robots`.
+    pub max_robots: usize,
+    /// Items: `min_items..=max_items`.
+    pub min_items: usize,
+    /// Upper end of the item count.
+    pub max_items: usize,
+    /// Window kinds.
+    pub windows: Windows,
+    /// Whether some robots start with an item aboard.
+    pub carrying: bool,
+    /// Transfers priced 0 or 1 and taking no time, so many hand-overs pay (chains, linked plans).
+    pub cheap_transfers: bool,
+}
+
+impl GenOpts {
+    /// Many items, cheap transfers: schedules full of hand-overs.
+    pub fn busy() -> Self {
+        GenOpts {
+            min_items: 3,
+            cheap_transfers: true,
+            ..GenOpts::default()
+        }
+    }
+}
+
+impl Default for GenOpts {
+    fn default() -> Self {
+        GenOpts {
+            max_robots: 4,
+            min_items: 1,
+            max_items: 7,
+            windows: Windows::Mixed,
+            carrying: true,
+            cheap_transfers: false,
+        }
+    }
+}
+
+/// A map as drawn by the generator (built into a [`Map`] in [`build`]).
+#[derive(Clone, Debug)]
+enum MapSpec {
+    /// `w × h` unit blocks.
+    Grid(u32, u32),
+    /// Integer points; transfer points by index (taken modulo the point count).
+    Euclid(Vec<(u8, u8)>, Option<Vec<u32>>),
+    /// `n` nodes on a cycle `0 → 1 → … → 0` (each cycle edge one-way or both ways, so the graph
+    /// is strongly connected), plus chords; lengths in half units.
+    Graph(u32, Vec<(bool, u8)>, Vec<(u32, u32, bool, u8)>),
+}
+
+#[derive(Clone, Debug)]
+struct RobotSpec {
+    start: u32,
+    end: Option<u32>,
+    cap: u32,
+    speed: f64,
+    budget: f64,
+    from: f64,
+    /// Slack over the direct trip for `end_latest`.
+    end_slack: Option<f64>,
+    carrying: Option<u32>,
+}
+
+#[derive(Clone, Debug)]
+struct ItemSpec {
+    pickup: u32,
+    dropoff: u32,
+    same_place: bool,
+    size: u32,
+    earliest: f64,
+    window: f64,
+    kind: Option<WindowKind>,
+    pickup_slack: Option<f64>,
+    dropoff_after: Option<f64>,
+    durations: (Option<f64>, Option<f64>),
+}
+
+#[derive(Clone, Debug)]
+struct ParamSpec {
+    windows: WindowKind,
+    k_late: f64,
+    distance_cost: f64,
+    transfer_cost: f64,
+    fixed: f64,
+    transfer_duration: f64,
+    retrieve: f64,
+    deliver: f64,
+    meeting: bool,
+}
+
+fn half(max: u8) -> impl Strategy<Value = f64> {
+    (0..=max).prop_map(|k| k as f64 / 2.0)
+}
+
+fn map_spec() -> impl Strategy<Value = MapSpec> {
+    let grid = (1..=6u32, 1..=6u32).prop_map(|(w, h)| MapSpec::Grid(w, h));
+    let tps = prop::option::weighted(0.6, prop::collection::vec(0..8u32, 1..=4));
+    let euclid = (prop::collection::vec((0..=10u8, 0..=10u8), 2..=8), tps)
+        .prop_map(|(pts, tps)| MapSpec::Euclid(pts, tps));
+    let graph = (
+        2..=8u32,
+        prop::collection::vec((any::<bool>(), 1..=8u8), 8),
+        prop::collection::vec((0..8u32, 0..8u32, any::<bool>(), 1..=8u8), 0..=6),
+    )
+        .prop_map(|(n, cycle, chords)| MapSpec::Graph(n, cycle, chords));
+    prop_oneof![2 => grid, 1 => euclid, 1 => graph]
+}
+
+fn robot_spec(carrying: bool) -> impl Strategy<Value = RobotSpec> {
+    (
+        (0..64u32, prop::option::of(0..64u32), 1..=3u32),
+        (
+            prop::sample::select(vec![0.5, 1.0, 1.5, 2.0]),
+            prop::sample::select(vec![1.0, 3.0, 5.0, 1e9]),
+        ),
+        prop_oneof![3 => Just(0.0), 1 => half(10)],
+        prop::option::weighted(0.2, half(60)),
+        prop::option::weighted(if carrying { 0.2 } else { 0.0 }, 0..8u32),
+    )
+        .prop_map(
+            |((start, end, cap), (speed, budget), from, end_slack, carrying)| RobotSpec {
+                start,
+                end,
+                cap,
+                speed,
+                budget,
+                from,
+                end_slack,
+                carrying,
+            },
+        )
+}
+
+fn item_spec(windows: Windows) -> impl Strategy<Value = ItemSpec> {
+    let kind = match windows {
+        Windows::Mixed => prop_oneof![
+            2 => Just(None),
+            1 => Just(Some(WindowKind::Hard)),
+            1 => Just(Some(WindowKind::Soft)),
+        ]
+        .boxed(),
+        _ => Just(None).boxed(),
+    };
+    let dur = || prop::option::weighted(0.25, half(4));
+    (
+        (0..64u32, 0..64u32, prop::bool::weighted(0.15), 1..=2u32),
+        (half(40), half(60), kind),
+        (
+            prop::option::weighted(0.2, half(30)),
+            prop::option::weighted(0.2, half(40)),
+        ),
+        (dur(), dur()),
+    )
+        .prop_map(
+            |(
+                (pickup, dropoff, same_place, size),
+                (earliest, window, kind),
+                (ps, da),
+                durations,
+            )| {
+                ItemSpec {
+                    pickup,
+                    dropoff,
+                    same_place,
+                    size,
+                    earliest,
+                    window,
+                    kind,
+                    pickup_slack: ps,
+                    dropoff_after: da,
+                    durations,
+                }
+            },
+        )
+}
+
+fn param_spec(windows: Windows, cheap: bool) -> impl Strategy<Value = ParamSpec> {
+    let kind = match windows {
+        Windows::Soft => Just(WindowKind::Soft).boxed(),
+        Windows::Hard => Just(WindowKind::Hard).boxed(),
+        Windows::Mixed => prop_oneof![Just(WindowKind::Soft), Just(WindowKind::Hard)].boxed(),
+    };
+    (
+        (
+            kind,
+            0..=50u32,
+            prop::sample::select(vec![0.5, 1.0, 1.5, 2.0]),
+        ),
+        (
+            0..=if cheap { 1 } else { 5u32 },
+            prop::sample::select(vec![0.0, 100.0]),
+        ),
+        (
+            half(if cheap { 0 } else { 4 }),
+            half(2),
+            half(2),
+            any::<bool>(),
+        ),
+    )
+        .prop_map(
+            |((windows, k_late, dc), (tc, fixed), (td, rd, dd, meeting))| ParamSpec {
+                windows,
+                k_late: k_late as f64,
+                distance_cost: dc,
+                transfer_cost: tc as f64,
+                fixed,
+                transfer_duration: td,
+                retrieve: rd,
+                deliver: dd,
+                meeting,
+            },
+        )
+}
+
+/// Random small scenarios (see the brief of each test file for the ranges).
+pub fn scenarios(opts: GenOpts) -> impl Strategy<Value = Scenario> {
+    (
+        map_spec(),
+        prop::collection::vec(robot_spec(opts.carrying), 1..=opts.max_robots),
+        prop::collection::vec(item_spec(opts.windows), opts.min_items..=opts.max_items),
+        param_spec(opts.windows, opts.cheap_transfers),
+    )
+        .prop_map(|(map, robots, items, params)| build(map, robots, items, params))
+}
+
+fn build_map(spec: MapSpec) -> (Arc<dyn Map>, Option<Vec<NodeId>>) {
+    match spec {
+        MapSpec::Grid(w, h) => (Arc::new(GridMap::new(w, h, 1.0)), None),
+        MapSpec::Euclid(pts, tps) => {
+            let n = pts.len() as u32;
+            let named = pts
+                .iter()
+                .enumerate()
+                .map(|(i, &(x, y))| (format!("p{i}"), x as f64, y as f64))
+                .collect();
+            let tps = tps.map(|v| {
+                let mut v: Vec<NodeId> = v.into_iter().map(|i| i % n).collect();
+                v.sort_unstable();
+                v.dedup();
+                v
+            });
+            (Arc::new(EuclideanMap::new(named)), tps)
+        }
+        MapSpec::Graph(n, cycle, chords) => {
+            let nodes = (0..n)
+                .map(|i| (format!("n{i}"), i as f64, (i % 2) as f64))
+                .collect();
+            let mut edges: Vec<GraphEdge> = (0..n)
+                .map(|i| {
+                    let (directed, len) = cycle[i as usize];
+                    GraphEdge {
+                        from: i,
+                        to: (i + 1) % n,
+                        length: len as f64 / 2.0,
+                        directed: directed && n > 2,
+                    }
+                })
+                .collect();
+            edges.extend(
+                chords
+                    .into_iter()
+                    .map(|(a, b, directed, len)| GraphEdge {
+                        from: a % n,
+                        to: b % n,
+                        length: len as f64 / 2.0,
+                        directed,
+                    })
+                    .filter(|e| e.from != e.to),
+            );
+            (Arc::new(GraphMap::new(nodes, edges)), None)
+        }
+    }
+}
+
+fn build(
+    map: MapSpec,
+    robots: Vec<RobotSpec>,
+    items: Vec<ItemSpec>,
+    params: ParamSpec,
+) -> Scenario {
+    let (map, transfer_points) = build_map(map);
+    let n = map.len() as u32;
+    let params = Params {
+        windows: params.windows,
+        k_late: params.k_late,
+        distance_cost: params.distance_cost,
+        transfer_cost: params.transfer_cost,
+        robot_fixed_cost: params.fixed,
+        retrieve_duration: Time(params.retrieve),
+        deliver_duration: Time(params.deliver),
+        transfer_duration: Time(params.transfer_duration),
+        chooser: if params.meeting {
+            TransferChooser::Meeting
+        } else {
+            TransferChooser::Paper
+        },
+    };
+    // The robot of largest capacity never has an `end_latest`, so every soft item has a robot
+    // that can always take it at the end of its plan (only hard items may be rejected).
+    let big = (0..robots.len())
+        .max_by_key(|&i| (robots[i].cap, std::cmp::Reverse(i)))
+        .expect("at least one robot");
+    let max_cap = robots[big].cap;
+    let mut out_items: Vec<Item> = items
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let pickup = s.pickup % n;
+            let dropoff = if s.same_place { pickup } else { s.dropoff % n };
+            let earliest = s.earliest;
+            let latest = earliest + s.window;
+            Item {
+                id: format!("m{i}"),
+                pickup,
+                dropoff,
+                earliest: Time(earliest),
+                latest: Time(latest),
+                release: Time::ZERO,
+                size: s.size.min(max_cap),
+                pickup_latest: s.pickup_slack.map(|x| Time(earliest + x)),
+                dropoff_earliest: s.dropoff_after.map(|x| Time(earliest + x)),
+                pickup_duration: s.durations.0.map(Time),
+                dropoff_duration: s.durations.1.map(Time),
+                windows: s.kind,
+            }
+        })
+        .collect();
+    let mut carried = vec![false; out_items.len()];
+    let out_robots = robots
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let start = s.start % n;
+            let end = s.end.map(|e| e % n);
+            let mut r = Robot {
+                id: format!("r{i}"),
+                start,
+                end,
+                capacity: s.cap,
+                speed: s.speed,
+                budget: Dist(s.budget),
+                available_from: Time(s.from),
+                end_latest: None,
+                carrying: Vec::new(),
+            };
+            if let Some(c) = s.carrying {
+                let m = c as usize % out_items.len();
+                if !carried[m] && out_items[m].size <= r.capacity {
+                    carried[m] = true;
+                    r.carrying.push(m);
+                    // An item aboard cannot be refused: give it room to be delivered on time.
+                    out_items[m].latest += Time(200.0);
+                }
+            }
+            if let (Some(slack), true) = (s.end_slack, i != big && r.carrying.is_empty()) {
+                let trip = end.map_or(0.0, |e| map.dist(start, e).0 / r.speed);
+                r.end_latest = Some(Time(s.from + trip + slack));
+            }
+            r
+        })
+        .collect();
+    Scenario {
+        map,
+        transfer_points,
+        params,
+        robots: out_robots,
+        items: out_items,
+    }
+}

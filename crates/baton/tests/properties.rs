@@ -1,0 +1,357 @@
+//! Properties of the planner on random small scenarios (grids, point sets and graphs; hard, soft
+//! and mixed windows; carried items, stations, late starts, depot horizons), each judged by the
+//! independent checker:
+//! - every plan `solve` produces is valid, with and without transfers;
+//! - under hard windows no accepted item is late, and only hard items are rejected;
+//! - the planner's own cost is the checker's;
+//! - transfer rounds on a finished schedule never raise its cost;
+//! - the bid cache changes nothing;
+//! - action ids are unique;
+//! - every bid's predicted cost change (insertion, transfer, joint) is the change its move makes
+//!   when applied, and the result is still valid.
+
+mod common;
+
+use baton::auction::{solve, Auction, AuctionOptions};
+use baton::check::Rule;
+use baton::delta::Evaluator;
+use baton::format::plan_file;
+use baton::insert::{best_insertion, carried_delivery_move, insertion_move};
+use baton::model::{ItemIdx, Scenario, WindowKind};
+use baton::moves::{apply, custody, Move};
+use baton::schedule::{Rejection, Schedule};
+use baton::stn::{refresh_all, Stn};
+use baton::transfer::{best_joint, best_transfer, TransferScratch};
+use common::{close, describe, no_transfers, report, scenarios, GenOpts, Windows};
+use proptest::prelude::*;
+use proptest::test_runner::TestCaseError;
+use std::collections::HashSet;
+
+/// Cases per property on small scenarios.
+const CASES: u32 = 2048;
+/// Cases of the larger-fleet property.
+const MEDIUM_CASES: u32 = 64;
+
+/// `cases` cases, or `PROPTEST_CASES` when set (for longer hunts).
+fn config(cases: u32) -> ProptestConfig {
+    let cases = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(cases);
+    ProptestConfig {
+        cases,
+        max_shrink_iters: 2_000,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    }
+}
+
+/// Fails the case, printing every violation and the plan, when the checker rejects it.
+fn valid(sc: &Scenario, sched: &Schedule, what: &str) -> Result<(), TestCaseError> {
+    let rep = report(sc, sched);
+    prop_assert!(
+        rep.is_valid(),
+        "{what}: {rep}plan:{}\nscenario: {sc:#?}",
+        describe(sc, sched)
+    );
+    Ok(())
+}
+
+/// Applies `mv` to a copy of `sched` and checks that the cost changes by exactly its delta and
+/// that the result passes the checker (items not yet planned listed as rejected).
+fn realized(
+    sc: &Scenario,
+    sched: &Schedule,
+    mv: &Move,
+    what: &str,
+) -> Result<Schedule, TestCaseError> {
+    let mut after = sched.clone();
+    let res = apply(sc, &mut after, mv, &mut Stn::default());
+    prop_assert!(res.is_ok(), "{what}: apply failed with {res:?}: {mv:?}");
+    let (before, now) = (sched.cost().0, after.cost().0);
+    prop_assert!(
+        close(now - before, mv.delta.0, 1e-9 * before.abs().max(1.0)),
+        "{what}: predicted {} but cost went {before} → {now}\nbefore:{}\nafter:{}",
+        mv.delta.0,
+        describe(sc, sched),
+        describe(sc, &after)
+    );
+    let mut judged = after.clone();
+    for m in 0..sc.items.len() {
+        if !judged.is_planned(m) && !judged.rejected.iter().any(|r| r.item == m) {
+            judged.rejected.push(Rejection {
+                item: m,
+                reason: String::new(),
+            });
+        }
+    }
+    let rep = report(sc, &judged);
+    let faults: Vec<_> = rep
+        .violations
+        .iter()
+        .filter(|v| !(v.rule == Rule::Accounting && v.message.contains("only hard-window")))
+        .collect();
+    prop_assert!(
+        faults.is_empty(),
+        "{what}: {faults:?}\nafter:{}",
+        describe(sc, &after)
+    );
+    Ok(after)
+}
+
+/// Builds a schedule item by item from the planner's own bids, checking every prediction.
+fn predicted_is_realized(sc: &Scenario) -> Result<(), TestCaseError> {
+    let mut sched = Schedule::empty(sc);
+    refresh_all(sc, &mut sched, &mut Stn::default()).expect("empty plans");
+    let mut ev = Evaluator::default();
+    let mut ws = TransferScratch::default();
+    let mut scratch = Vec::new();
+    let nr = sc.robots.len();
+    for (r, robot) in sc.robots.iter().enumerate() {
+        for &m in &robot.carrying {
+            let mv = carried_delivery_move(sc, &sched, r, m, &mut ev);
+            apply(sc, &mut sched, &mv, &mut Stn::default()).expect("a Deliver adds no tie");
+        }
+    }
+    let mut unplanned: Vec<ItemIdx> = Vec::new();
+    let todo: Vec<ItemIdx> = (0..sc.items.len())
+        .filter(|&m| !sched.is_planned(m))
+        .collect();
+    for m in todo {
+        let best = (0..nr)
+            .filter_map(|r| best_insertion(sc, &sched, r, m, &mut ev, &mut scratch).map(|i| (r, i)))
+            .min_by(|a, b| a.1.delta.0.total_cmp(&b.1.delta.0));
+        match best {
+            Some((r, ins)) => {
+                let mv = insertion_move(sc, &sched, r, m, &ins);
+                sched = realized(sc, &sched, &mv, "insertion")?;
+            }
+            None => unplanned.push(m),
+        }
+        // Every transfer bid on the schedule so far; the best one is kept.
+        let mut best: Option<Move> = None;
+        for m2 in 0..sc.items.len() {
+            for r in 0..nr {
+                if custody(&sched.plans[r].actions, m2).is_none() {
+                    continue;
+                }
+                for s in (0..nr).filter(|&s| s != r) {
+                    if let Some(mv) = best_transfer(sc, &sched, m2, r, s, &mut ev, &mut ws) {
+                        prop_assert!(mv.delta.0 < 0.0, "a transfer bid must lower cost: {mv:?}");
+                        realized(sc, &sched, &mv, "transfer")?;
+                        if best.as_ref().is_none_or(|b| mv.delta < b.delta) {
+                            best = Some(mv);
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(mv) = best {
+            sched = realized(sc, &sched, &mv, "best transfer")?;
+        }
+    }
+    // Joint bids for what no robot could take alone.
+    for &m in &unplanned {
+        for r in 0..nr {
+            for s in 0..nr {
+                if let Some(mv) = best_joint(sc, &sched, m, r, s, &mut ev, &mut ws) {
+                    realized(sc, &sched, &mv, "joint")?;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn with_cache(cache: bool) -> AuctionOptions {
+    AuctionOptions {
+        cache,
+        ..AuctionOptions::default()
+    }
+}
+
+proptest! {
+    #![proptest_config(config(CASES))]
+
+    #[test]
+    fn solved_plans_pass_the_checker(sc in scenarios(GenOpts::default())) {
+        let (with, _) = solve(&sc, AuctionOptions::default());
+        valid(&sc, &with, "with transfers")?;
+        let (without, _) = solve(&sc, no_transfers());
+        valid(&sc, &without, "without transfers")?;
+    }
+
+    #[test]
+    fn hard_windows_are_never_missed(sc in scenarios(GenOpts {
+        windows: Windows::Hard,
+        ..GenOpts::default()
+    })) {
+        for opts in [AuctionOptions::default(), no_transfers()] {
+            let (sched, _) = solve(&sc, opts);
+            let rep = report(&sc, &sched);
+            prop_assert_eq!(rep.summary.lateness, 0.0, "{}", describe(&sc, &sched));
+            prop_assert_eq!(rep.summary.late_items, 0);
+            prop_assert!(
+                rep.of_rule(Rule::Window).next().is_none(),
+                "{rep}plan:{}",
+                describe(&sc, &sched)
+            );
+        }
+    }
+
+    #[test]
+    fn only_hard_items_are_rejected(sc in scenarios(GenOpts::default())) {
+        for opts in [AuctionOptions::default(), no_transfers()] {
+            let (sched, _) = solve(&sc, opts);
+            for rej in &sched.rejected {
+                prop_assert_eq!(
+                    sc.window_kind(rej.item),
+                    WindowKind::Hard,
+                    "soft item {} rejected: {}",
+                    &sc.items[rej.item].id,
+                    &rej.reason
+                );
+                prop_assert!(!rej.reason.is_empty());
+                prop_assert!(!sched.is_planned(rej.item));
+            }
+            // Every item is planned or rejected, once.
+            let planned = (0..sc.items.len()).filter(|&m| sched.is_planned(m)).count();
+            prop_assert_eq!(planned + sched.rejected.len(), sc.items.len());
+            let rep = report(&sc, &sched);
+            prop_assert!(rep.of_rule(Rule::Window).next().is_none(), "{}", rep);
+        }
+    }
+
+    #[test]
+    fn planner_cost_is_the_checkers(sc in scenarios(GenOpts::default())) {
+        for opts in [AuctionOptions::default(), no_transfers()] {
+            let (sched, _) = solve(&sc, opts);
+            let rep = report(&sc, &sched);
+            let file = plan_file(&sc, &sched);
+            let (own, written, checked) = (sched.cost().0, file.summary.cost, rep.summary.cost);
+            prop_assert!(
+                close(own, checked, 1e-9) && close(written, checked, 1e-9),
+                "Schedule::cost {own}, plan file {written}, checker {checked}; plan:{}",
+                describe(&sc, &sched)
+            );
+            let (f, c) = (&file.summary, &rep.summary);
+            prop_assert!(close(f.distance, c.distance, 1e-9) && close(f.lateness, c.lateness, 1e-9));
+            prop_assert_eq!(
+                (f.late_items, f.transfers, f.delivered, f.rejected, f.robots_used),
+                (c.late_items, c.transfers, c.delivered, c.rejected, c.robots_used)
+            );
+        }
+    }
+
+    #[test]
+    fn transfer_rounds_never_raise_cost(sc in scenarios(GenOpts::default())) {
+        let (mut sched, _) = solve(&sc, no_transfers());
+        let before = sched.cost().0;
+        let before_plan = describe(&sc, &sched);
+        let mut auction = Auction::new(AuctionOptions::default());
+        let rejected = auction.run(&sc, &mut sched, &mut vec![]);
+        prop_assert!(rejected.is_empty());
+        let after = sched.cost().0;
+        prop_assert!(
+            after <= before + 1e-9 * before.abs().max(1.0),
+            "cost rose from {before} to {after} ({} transfers applied)\nbefore:{before_plan}\nafter:{}",
+            auction.stats.transfers,
+            describe(&sc, &sched)
+        );
+        valid(&sc, &sched, "after transfer rounds")?;
+        let checked = report(&sc, &sched).summary.cost;
+        prop_assert!(close(after, checked, 1e-9), "planner {after}, checker {checked}");
+    }
+
+    #[test]
+    fn cache_changes_nothing(sc in scenarios(GenOpts::default())) {
+        let (on, _) = solve(&sc, with_cache(true));
+        let (off, stats_off) = solve(&sc, with_cache(false));
+        prop_assert!(
+            close(on.cost().0, off.cost().0, 1e-9),
+            "cache on {} vs off {}\non:{}\noff:{}",
+            on.cost().0,
+            off.cost().0,
+            describe(&sc, &on),
+            describe(&sc, &off)
+        );
+        prop_assert_eq!(stats_off.cache_hits, 0);
+        prop_assert_eq!(on.rejected.len(), off.rejected.len());
+    }
+
+    #[test]
+    fn predicted_cost_changes_are_realized(sc in scenarios(GenOpts::default())) {
+        predicted_is_realized(&sc)?;
+    }
+
+    #[test]
+    fn busy_schedules_are_valid_and_priced_right(sc in scenarios(GenOpts::busy())) {
+        let (sched, _) = solve(&sc, AuctionOptions::default());
+        valid(&sc, &sched, "busy")?;
+        let checked = report(&sc, &sched).summary.cost;
+        prop_assert!(close(sched.cost().0, checked, 1e-9), "planner {}, checker {checked}", sched.cost().0);
+        predicted_is_realized(&sc)?;
+    }
+
+    #[test]
+    fn cache_kept_across_calls_changes_nothing(sc in scenarios(GenOpts::busy())) {
+        // Items arriving in two batches, one auction object for both (as an online planner
+        // keeps it), with and without its bid cache. Items aboard at the start come first.
+        let aboard: Vec<ItemIdx> = sc.robots.iter().flat_map(|r| r.carrying.clone()).collect();
+        let half = sc.items.len() / 2;
+        let first: Vec<ItemIdx> =
+            (0..sc.items.len()).filter(|m| *m < half || aboard.contains(m)).collect();
+        let second: Vec<ItemIdx> =
+            (0..sc.items.len()).filter(|m| !first.contains(m)).collect();
+        let mut costs = Vec::new();
+        for cache in [true, false] {
+            let mut sched = Schedule::empty(&sc);
+            let mut auction = Auction::new(with_cache(cache));
+            refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans");
+            auction.run(&sc, &mut sched, &mut first.clone());
+            auction.run(&sc, &mut sched, &mut second.clone());
+            valid(&sc, &sched, "two batches")?;
+            costs.push(sched.cost().0);
+        }
+        prop_assert!(close(costs[0], costs[1], 1e-9), "cache on {} vs off {}", costs[0], costs[1]);
+    }
+
+    #[test]
+    fn action_ids_are_unique(sc in scenarios(GenOpts::default())) {
+        for opts in [AuctionOptions::default(), no_transfers()] {
+            let (sched, _) = solve(&sc, opts);
+            let mut seen = HashSet::new();
+            for a in sched.plans.iter().flat_map(|p| &p.actions) {
+                prop_assert!(a.id != 0, "unassigned id in {}", describe(&sc, &sched));
+                prop_assert!(seen.insert(a.id), "id {} twice in {}", a.id, describe(&sc, &sched));
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(config(MEDIUM_CASES))]
+
+    /// Larger fleets on the same small maps (up to 8 robots, 8–20 items, cheap transfers), so
+    /// hand-over chains link three or more robots.
+    #[test]
+    fn medium_fleets(sc in scenarios(GenOpts {
+        max_robots: 8,
+        min_items: 8,
+        max_items: 20,
+        ..GenOpts::busy()
+    })) {
+        let (sched, _) = solve(&sc, AuctionOptions::default());
+        valid(&sc, &sched, "medium")?;
+        let checked = report(&sc, &sched).summary.cost;
+        prop_assert!(close(sched.cost().0, checked, 1e-9), "planner {}, checker {checked}", sched.cost().0);
+        let (off, _) = solve(&sc, with_cache(false));
+        prop_assert!(
+            close(off.cost().0, sched.cost().0, 1e-9),
+            "cache on {} vs off {}",
+            sched.cost().0,
+            off.cost().0
+        );
+        predicted_is_realized(&sc)?;
+    }
+}
