@@ -123,7 +123,7 @@ impl Bid {
 
 /// The auction's state: scratch space and bid caches, kept across calls so an online planner
 /// reuses bids between requests.
-#[derive(Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Auction {
     /// Switches.
     pub opts: AuctionOptions,

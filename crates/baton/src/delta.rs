@@ -17,7 +17,7 @@ use crate::units::{Cost, Time};
 const NONE: u32 = u32::MAX;
 
 /// Scratch space for evaluating moves.
-#[derive(Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Evaluator {
     /// Candidate evaluations made (for statistics).
     pub evaluations: u64,
@@ -48,6 +48,24 @@ fn seq_of<'a>(
         .find(|(r, _)| *r == x)
         .map(|(_, s)| *s)
         .unwrap_or(&sched.plans[x].actions)
+}
+
+/// The other half of transfer action `a`: in its partner's sequence, or — when a move hands
+/// that half's counterpart to another robot (a robot joining the middle of a relay) — in one of
+/// the changed sequences, whose partner field `apply` will correct.
+fn find_mate(
+    sched: &Schedule,
+    changed: &[(RobotIdx, &[Action])],
+    a: &Action,
+) -> Option<(RobotIdx, usize)> {
+    let is_mate = |b: &Action| b.link == a.link && b.kind.is_transfer() && b.kind != a.kind;
+    let p = a.partner?;
+    if let Some(j) = seq_of(sched, changed, p).iter().position(is_mate) {
+        return Some((p, j));
+    }
+    changed
+        .iter()
+        .find_map(|&(r, seq)| seq.iter().position(is_mate).map(|j| (r, j)))
 }
 
 #[inline]
@@ -163,12 +181,8 @@ impl Evaluator {
                     if !a.kind.is_transfer() {
                         continue;
                     }
-                    let p = a.partner?;
-                    let ps = seq_of(sched, changed, p);
-                    let j = ps.iter().position(|b| {
-                        b.link == a.link && b.kind.is_transfer() && b.kind != a.kind
-                    })?;
-                    self.mark(p, j, ps.len());
+                    let (p, j) = find_mate(sched, changed, a)?;
+                    self.mark(p, j, seq_of(sched, changed, p).len());
                     grew = true;
                 }
             }
@@ -249,11 +263,7 @@ impl Evaluator {
                 let g = base + i - aff;
                 let a = &seq[i];
                 if a.kind.is_transfer() {
-                    let p = a.partner?;
-                    let ps = seq_of(sched, changed, p);
-                    let j = ps.iter().position(|b| {
-                        b.link == a.link && b.kind.is_transfer() && b.kind != a.kind
-                    })?;
+                    let (p, j) = find_mate(sched, changed, a)?;
                     let pk = self.slot_of[p] as usize;
                     self.mate[g] = (self.base[pk] + j - self.aff[pk]) as u32;
                 }
@@ -430,8 +440,8 @@ fn chains_delta(
         let w = &mut walks[k];
         w.next = f;
         w.t_prev = plan.times[f - 1].0;
-        for i in 0..f {
-            w.late += lateness(sc, &seq[i], plan.times[i]);
+        for (a, &t) in seq[..f].iter().zip(&plan.times) {
+            w.late += lateness(sc, a, t);
         }
         let stop = if tie[k] == usize::MAX {
             seq.len()

@@ -62,7 +62,7 @@ pub struct SeqCost {
 
 /// Reusable scratch space for solving networks; allocation happens only when a larger network
 /// than any before is seen.
-#[derive(Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Stn {
     off: Vec<usize>,
     seq_of: Vec<u32>,

@@ -30,7 +30,7 @@ use crate::schedule::{lateness, Action, ActionKind, Schedule};
 use crate::units::{Cost, Dist};
 
 /// Reusable buffers for transfer evaluation.
-#[derive(Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct TransferScratch {
     r_seq: Vec<Action>,
     s_seq: Vec<Action>,

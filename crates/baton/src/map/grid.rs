@@ -168,7 +168,12 @@ impl Map for GridMap {
                     let (px, py) = self.xy(n);
                     (ix0..=ix1).contains(&px) && (iy0..=iy1).contains(&py)
                 })
-                .min_by_key(|&n| (self.dist(a, n).0 as u64, n)),
+                .min_by(|&x, &y| {
+                    self.dist(a, x)
+                        .0
+                        .total_cmp(&self.dist(a, y).0)
+                        .then(x.cmp(&y))
+                }),
         }
     }
     fn meeting_candidates(
