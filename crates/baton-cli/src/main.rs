@@ -7,11 +7,14 @@
 //! baton generate grid --items 240 --seed 1 --out s.json
 //! baton solve s.json --out p.json        # summary on stderr, plan to p.json
 //! baton check s.json p.json              # exit 0 valid, 1 invalid
+//! baton simulate s.json --out h.json     # online, in simulated time; the history re-checked
+//! baton experiment fig6 --trials 10      # the paper's Fig. 6, with and without transfers
 //! ```
 //!
 //! ## Exit codes
 //! - 0: done (for `check`: the plan is valid);
-//! - 1: `check` found violations;
+//! - 1: `check` found violations, `simulate` produced an invalid history, or `experiment` had
+//!   invalid or timed-out runs;
 //! - 2: the input could not be used (missing or unreadable file, invalid JSON or scenario, bad
 //!   arguments), with every problem of the file listed on stderr; or the output could not be
 //!   written.
@@ -20,15 +23,19 @@
 //! - `generate`: `baton generate grid`.
 //! - `solve`: `baton solve`.
 //! - `check`: `baton check`.
+//! - `simulate`: `baton simulate`.
+//! - `experiment`: `baton experiment fig6`.
 //! - `files`: reading inputs (every format error at once) and writing outputs.
 //! - `show`: numbers and summaries as people read them.
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
 mod check;
+mod experiment;
 mod files;
 mod generate;
 mod show;
+mod simulate;
 mod solve;
 
 use clap::{Parser, Subcommand};
@@ -42,10 +49,9 @@ struct Cli {
     command: Command,
 }
 
-/// The subcommands. Planned next, each as its own variant and file: `simulate` (online planning
-/// over a simulated day), `experiment` (the paper's Fig. 6), `serve` (the HTTP API), `fleet-sim`
-/// (simulated robots against a server), `bench`, `import` (public benchmark instances) and `mip`
-/// (the optimal MIP without transfers).
+/// The subcommands. Planned next, each as its own variant and file: `serve` (the HTTP API),
+/// `fleet-sim` (simulated robots against a server), `bench`, `import` (public benchmark
+/// instances) and `mip` (the optimal MIP without transfers).
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Write a generated scenario (`baton-scenario/1`).
@@ -55,10 +61,17 @@ enum Command {
     Solve(solve::SolveArgs),
     /// Check a plan against its scenario with the independent checker.
     Check(check::CheckArgs),
+    /// Run a scenario online in simulated time (requests at their release times, optional
+    /// faults), write the executed history and check it.
+    Simulate(simulate::SimulateArgs),
+    /// Run one of the paper's experiments.
+    #[command(subcommand)]
+    Experiment(experiment::Experiment),
 }
 
-/// What a command reports back to `main`: success, or the exit code a finding calls for (only
-/// `check` has findings). Errors are returned separately and always exit 2.
+/// What a command reports back to `main`: success, or the exit code a finding calls for
+/// (`check`, `simulate` and `experiment` have findings). Errors are returned separately and
+/// always exit 2.
 pub(crate) type Outcome = anyhow::Result<ExitCode>;
 
 fn main() -> ExitCode {
@@ -74,6 +87,8 @@ fn main() -> ExitCode {
         Command::Generate(g) => generate::run(g),
         Command::Solve(args) => solve::run(args),
         Command::Check(args) => check::run(args),
+        Command::Simulate(args) => simulate::run(args),
+        Command::Experiment(e) => experiment::run(e),
     };
     match outcome {
         Ok(code) => code,
