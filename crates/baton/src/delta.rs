@@ -35,6 +35,10 @@ pub struct Evaluator {
     mate: Vec<u32>,
     node_slot: Vec<u32>,
     stack: Vec<u32>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// Duration of each node plus the travel time to its successor on the same robot.
+    step: Vec<f64>,
 }
 
 #[inline]
@@ -244,7 +248,13 @@ impl Evaluator {
             self.base.push(n);
             n += seq_of(sched, changed, self.robots[k]).len() - self.aff[k];
         }
-        for v in [&mut self.t, &mut self.arr] {
+        for v in [
+            &mut self.t,
+            &mut self.arr,
+            &mut self.lo,
+            &mut self.hi,
+            &mut self.step,
+        ] {
             v.clear();
             v.resize(n, f64::NEG_INFINITY);
         }
@@ -258,10 +268,17 @@ impl Evaluator {
             let seq = seq_of(sched, changed, x);
             let (aff, base) = (self.aff[k], self.base[k]);
             let speed = sc.robots[x].speed;
+            let start = sched.plans[x].start_time;
             for i in aff..seq.len() {
                 self.node_slot.push(k as u32);
                 let g = base + i - aff;
                 let a = &seq[i];
+                let (lo, hi) = bounds(sc, x, a, start);
+                self.lo[g] = lo.0;
+                self.hi[g] = hi.0;
+                if let Some(b) = seq.get(i + 1) {
+                    self.step[g] = a.dur.0 + leg(map, a.loc, b.loc).0 / speed;
+                }
                 if a.kind.is_transfer() {
                     let (p, j) = find_mate(sched, changed, a)?;
                     let pk = self.slot_of[p] as usize;
@@ -298,35 +315,26 @@ impl Evaluator {
             let r = r as usize;
             done += 1;
             let m = self.mate[r];
-            let mut t = f64::NEG_INFINITY;
-            for g in [r, m as usize] {
-                if g == NONE as usize {
-                    continue;
-                }
-                let k = self.node_slot[g] as usize;
-                let x = self.robots[k];
-                let seq = seq_of(sched, changed, x);
-                let a = &seq[self.aff[k] + g - self.base[k]];
-                let (lo, _) = bounds(sc, x, a, sched.plans[x].start_time);
-                t = t.max(lo.0).max(self.arr[g]);
+            let mut t = self.lo[r].max(self.arr[r]);
+            let mut hi = self.hi[r];
+            if m != NONE {
+                let m = m as usize;
+                t = t.max(self.lo[m]).max(self.arr[m]);
+                hi = hi.min(self.hi[m]);
+            }
+            if late_hi(hi, t) {
+                return None;
             }
             for g in [r, m as usize] {
                 if g == NONE as usize {
                     continue;
                 }
-                let k = self.node_slot[g] as usize;
-                let x = self.robots[k];
-                let seq = seq_of(sched, changed, x);
-                let i = self.aff[k] + g - self.base[k];
-                let (_, hi) = bounds(sc, x, &seq[i], sched.plans[x].start_time);
-                if late_hi(hi.0, t) {
-                    return None;
-                }
                 self.t[g] = t;
-                if i + 1 < seq.len() {
+                let k = self.node_slot[g] as usize;
+                // The successor on the same robot, if any, is the next node of its slot.
+                if g + 1 < self.base.get(k + 1).copied().unwrap_or(n) {
                     let s = g + 1;
-                    let a = &seq[i];
-                    let dep = t + a.dur.0 + leg(map, a.loc, seq[i + 1].loc).0 / sc.robots[x].speed;
+                    let dep = t + self.step[g];
                     if dep > self.arr[s] {
                         self.arr[s] = dep;
                     }

@@ -97,8 +97,10 @@ struct Search<'a> {
     fixed: f64,
     /// Lateness (priced) the candidates could remove at most, whatever their shape.
     removable: f64,
-    /// Tighter bounds when r and s are linked to no one.
+    /// Tighter bounds when r delivers m itself.
     chain: Option<Chain>,
+    /// A joint bid: r's plan gains the Retrieve too, so r's capacity must be checked.
+    joint: bool,
     best: f64,
 }
 
@@ -106,6 +108,9 @@ impl Search<'_> {
     /// The most priced lateness m itself can lose if its delivery can be no earlier than `t_del`;
     /// `None` when that misses m's hard deadline.
     fn m_gain(&self, chain: &Chain, t_del: f64) -> Option<f64> {
+        if !chain.direct {
+            return Some(0.0);
+        }
         let sc = self.sc;
         let it = &sc.items[self.m];
         if sc.window_kind(self.m) == WindowKind::Hard
@@ -167,19 +172,14 @@ impl Search<'_> {
         Some(chain.others_b + self.m_gain(chain, t_del)?)
     }
 
-    /// Evaluates the candidate in `ws.r_seq` / `ws.s_seq` and keeps it if best.
-    fn consider(&mut self, removable: f64, ev: &mut Evaluator, ws: &mut TransferScratch) {
-        let sc = self.sc;
-        let dc = sc.params.distance_cost;
-        let dd = seq_dist(sc, &ws.r_seq).0 + seq_dist(sc, &ws.s_seq).0 - self.base_dist;
-        if dc * dd + self.fixed - removable >= self.best {
-            return;
-        }
-        if !capacity_ok(sc, self.s, &ws.s_seq) || !capacity_ok(sc, self.r, &ws.r_seq) {
+    /// Prices the candidate in `ws.r_seq` / `ws.s_seq` (capacity already checked) and keeps it
+    /// if best.
+    fn consider(&mut self, ev: &mut Evaluator, ws: &mut TransferScratch) {
+        if self.joint && !capacity_ok(self.sc, self.r, &ws.r_seq) {
             return;
         }
         let changed = [(self.r, ws.r_seq.as_slice()), (self.s, ws.s_seq.as_slice())];
-        if let Some(delta) = ev.delta(sc, self.sched, &changed) {
+        if let Some(delta) = ev.delta(self.sc, self.sched, &changed) {
             if delta.0 < self.best {
                 self.best = delta.0;
                 ws.best_r.clone_from(&ws.r_seq);
@@ -188,7 +188,9 @@ impl Search<'_> {
         }
     }
 
-    /// "s delivers": r (plan `rs`, holding m from `p` to `q`) sends m to s.
+    /// "s delivers": r (plan `rs`, holding m from `p` to `q`) sends m to s, who takes over r's
+    /// release of m. Distances and s's capacity are updated in O(1) per candidate; only
+    /// candidates whose lower bound can beat the best are built and priced.
     fn s_delivers(
         &mut self,
         rs: &[Action],
@@ -199,12 +201,21 @@ impl Search<'_> {
     ) {
         let sc = self.sc;
         let map = &*sc.map;
-        let ss = &self.sched.plans[self.s].actions;
+        let ps = &self.sched.plans[self.s];
+        let ss = &ps.actions;
         let rel = rs[q];
         let dc = sc.params.distance_cost;
+        let (cap, size) = (sc.robots[self.s].capacity, sc.items[self.m].size);
+        let d = |a: Option<NodeId>, b: Option<NodeId>| leg(map, a, b).0;
+        let dist_r = seq_dist(sc, rs).0;
+        let dist_s = ps.dist.0;
+        let base = self.base_dist;
         for k in p..q {
             let next = if k + 1 == q { &rs[q + 1] } else { &rs[k + 1] };
             for l in fixed_prefix(ss)..ss.len() - 1 {
+                if ps.load[l] + size > cap {
+                    continue;
+                }
                 candidates(
                     sc,
                     rs[k].loc,
@@ -214,61 +225,97 @@ impl Search<'_> {
                     &mut ws.pts,
                 );
                 for pi in 0..ws.pts.len() {
-                    let x = ws.pts[pi];
-                    let detour_s = (leg(map, ss[l].loc, Some(x))
-                        + leg(map, Some(x), ss[l + 1].loc)
-                        - leg(map, ss[l].loc, ss[l + 1].loc))
-                    .0;
-                    let (send, recv) = transfer_pair(sc, self.m, self.r, self.s, x);
-                    ws.r_seq.clear();
-                    ws.r_seq.extend_from_slice(&rs[..=k]);
-                    ws.r_seq.push(send);
-                    ws.r_seq.extend(
-                        rs[k + 1..]
-                            .iter()
-                            .enumerate()
-                            .filter(|(i, _)| k + 1 + i != q)
-                            .map(|(_, a)| *a),
-                    );
-                    let dr = seq_dist(sc, &ws.r_seq).0;
-                    let Some(removable) = self.removable_delivering(rs, k, q, l, x) else {
+                    let x = Some(ws.pts[pi]);
+                    let Some(removable) = self.removable_delivering(rs, k, q, l, ws.pts[pi]) else {
                         continue;
                     };
-                    let lb = dc * (dr + seq_dist(sc, ss).0 + detour_s - self.base_dist)
-                        + self.fixed
-                        - removable;
-                    if lb >= self.best {
+                    // r: the send joins leg (k, next) and the release leaves.
+                    let dr = if k + 1 == q {
+                        dist_r - d(rs[k].loc, rel.loc) - d(rel.loc, rs[q + 1].loc)
+                            + d(rs[k].loc, x)
+                            + d(x, rs[q + 1].loc)
+                    } else {
+                        dist_r - d(rs[k].loc, rs[k + 1].loc) + d(rs[k].loc, x) + d(x, rs[k + 1].loc)
+                            - d(rs[q - 1].loc, rel.loc)
+                            - d(rel.loc, rs[q + 1].loc)
+                            + d(rs[q - 1].loc, rs[q + 1].loc)
+                    };
+                    let ds_recv = dist_s - d(ss[l].loc, ss[l + 1].loc) + d(ss[l].loc, x);
+                    // Whatever the release position, s drives at least ds_recv + d(x, next).
+                    if dc * (dr + ds_recv + d(x, ss[l + 1].loc) - base) + self.fixed - removable
+                        >= self.best
+                    {
                         continue;
                     }
+                    let (send, recv) = transfer_pair(sc, self.m, self.r, self.s, ws.pts[pi]);
+                    let mut r_built = false;
                     for l2 in l..ss.len() - 1 {
+                        if l2 > l && ps.load[l2] + size > cap {
+                            break; // carrying m through action l2 overloads s, and so on after
+                        }
+                        let ds = if l2 == l {
+                            ds_recv + d(x, rel.loc) + d(rel.loc, ss[l + 1].loc)
+                        } else {
+                            ds_recv + d(x, ss[l + 1].loc) - d(ss[l2].loc, ss[l2 + 1].loc)
+                                + d(ss[l2].loc, rel.loc)
+                                + d(rel.loc, ss[l2 + 1].loc)
+                        };
+                        if dc * (dr + ds - base) + self.fixed - removable >= self.best {
+                            continue;
+                        }
+                        if !r_built {
+                            ws.r_seq.clear();
+                            ws.r_seq.extend_from_slice(&rs[..=k]);
+                            ws.r_seq.push(send);
+                            ws.r_seq.extend(
+                                rs[k + 1..]
+                                    .iter()
+                                    .enumerate()
+                                    .filter(|(i, _)| k + 1 + i != q)
+                                    .map(|(_, a)| *a),
+                            );
+                            r_built = true;
+                        }
                         ws.s_seq.clear();
                         ws.s_seq.extend_from_slice(&ss[..=l]);
                         ws.s_seq.push(recv);
                         ws.s_seq.extend_from_slice(&ss[l + 1..=l2]);
                         ws.s_seq.push(rel);
                         ws.s_seq.extend_from_slice(&ss[l2 + 1..]);
-                        self.consider(removable, ev, ws);
+                        self.consider(ev, ws);
                     }
                 }
             }
         }
     }
 
-    /// "s retrieves": s takes over r's acquisition of m at `p` and sends m to r.
+    /// "s retrieves": s takes over r's acquisition of m at `p` and sends m to r, who receives it
+    /// after its action `k` (in place of the acquisition when `k == p`).
     fn s_retrieves(&mut self, p: usize, q: usize, ev: &mut Evaluator, ws: &mut TransferScratch) {
         let sc = self.sc;
         let map = &*sc.map;
-        let rs = &self.sched.plans[self.r].actions;
-        let ss = &self.sched.plans[self.s].actions;
+        let pr = &self.sched.plans[self.r];
+        let rs = &pr.actions;
+        let ps = &self.sched.plans[self.s];
+        let ss = &ps.actions;
         let acq = rs[p];
         if acq.carried {
             return;
         }
         let dc = sc.params.distance_cost;
+        let (cap, size) = (sc.robots[self.s].capacity, sc.items[self.m].size);
+        let d = |a: Option<NodeId>, b: Option<NodeId>| leg(map, a, b).0;
+        let (dist_r, dist_s, base) = (pr.dist.0, ps.dist.0, self.base_dist);
         let sfix = fixed_prefix(ss);
+        // r without its acquisition.
+        let dr_drop = dist_r - d(rs[p - 1].loc, acq.loc) - d(acq.loc, rs[p + 1].loc)
+            + d(rs[p - 1].loc, rs[p + 1].loc);
         for k in p..q {
             let prev = if k == p { &rs[p - 1] } else { &rs[k] };
             for l in sfix..ss.len() - 1 {
+                if ps.load[l] + size > cap {
+                    continue;
+                }
                 candidates(
                     sc,
                     prev.loc,
@@ -278,35 +325,52 @@ impl Search<'_> {
                     &mut ws.pts,
                 );
                 for pi in 0..ws.pts.len() {
-                    let x = ws.pts[pi];
-                    let detour_s = (leg(map, ss[l].loc, Some(x))
-                        + leg(map, Some(x), ss[l + 1].loc)
-                        - leg(map, ss[l].loc, ss[l + 1].loc))
-                    .0;
-                    let (send, recv) = transfer_pair(sc, self.m, self.s, self.r, x);
-                    ws.r_seq.clear();
-                    ws.r_seq.extend_from_slice(&rs[..p]);
-                    ws.r_seq.extend_from_slice(&rs[p + 1..=k]);
-                    ws.r_seq.push(recv);
-                    ws.r_seq.extend_from_slice(&rs[k + 1..]);
-                    let dr = seq_dist(sc, &ws.r_seq).0;
-                    let Some(removable) = self.removable_retrieving(p, q, x) else {
+                    let x = Some(ws.pts[pi]);
+                    let Some(removable) = self.removable_retrieving(p, q, ws.pts[pi]) else {
                         continue;
                     };
-                    let lb = dc * (dr + seq_dist(sc, ss).0 + detour_s - self.base_dist)
-                        + self.fixed
-                        - removable;
-                    if lb >= self.best {
+                    let dr =
+                        dr_drop - d(prev.loc, rs[k + 1].loc) + d(prev.loc, x) + d(x, rs[k + 1].loc);
+                    let ds_send = dist_s - d(ss[l].loc, ss[l + 1].loc)
+                        + d(ss[l].loc, x)
+                        + d(x, ss[l + 1].loc);
+                    if dc * (dr + ds_send - base) + self.fixed - removable >= self.best {
                         continue;
                     }
-                    for l2 in sfix..=l {
+                    let (send, recv) = transfer_pair(sc, self.m, self.s, self.r, ws.pts[pi]);
+                    let mut r_built = false;
+                    for l2 in (sfix..=l).rev() {
+                        if ps.load[l2] + size > cap {
+                            break; // holding m from action l2 on overloads s, and so before
+                        }
+                        let ds = if l2 == l {
+                            dist_s - d(ss[l].loc, ss[l + 1].loc)
+                                + d(ss[l].loc, acq.loc)
+                                + d(acq.loc, x)
+                                + d(x, ss[l + 1].loc)
+                        } else {
+                            ds_send - d(ss[l2].loc, ss[l2 + 1].loc)
+                                + d(ss[l2].loc, acq.loc)
+                                + d(acq.loc, ss[l2 + 1].loc)
+                        };
+                        if dc * (dr + ds - base) + self.fixed - removable >= self.best {
+                            continue;
+                        }
+                        if !r_built {
+                            ws.r_seq.clear();
+                            ws.r_seq.extend_from_slice(&rs[..p]);
+                            ws.r_seq.extend_from_slice(&rs[p + 1..=k]);
+                            ws.r_seq.push(recv);
+                            ws.r_seq.extend_from_slice(&rs[k + 1..]);
+                            r_built = true;
+                        }
                         ws.s_seq.clear();
                         ws.s_seq.extend_from_slice(&ss[..=l2]);
                         ws.s_seq.push(acq);
                         ws.s_seq.extend_from_slice(&ss[l2 + 1..=l]);
                         ws.s_seq.push(send);
                         ws.s_seq.extend_from_slice(&ss[l + 1..]);
-                        self.consider(removable, ev, ws);
+                        self.consider(ev, ws);
                     }
                 }
             }
@@ -316,11 +380,15 @@ impl Search<'_> {
 
 /// Bounds for a transfer of an item r delivers itself (see [`chain_bounds`]).
 struct Chain {
-    /// Priced lateness of m now.
+    /// Priced lateness of m now, when r delivers it itself (`direct`).
     old_m: f64,
-    /// Most priced lateness everything else can lose when r no longer delivers m.
+    /// r delivers m itself: m's new delivery has the lower bounds of
+    /// [`Search::removable_delivering`]. Otherwise m's delivery lies downstream of r's hand-over
+    /// and is covered by `others_*`.
+    direct: bool,
+    /// Most priced lateness everything but a direct m can lose when r no longer releases m.
     others_a: f64,
-    /// The same when r no longer retrieves m (infinite when r did not retrieve it itself).
+    /// The same when r no longer acquires m (infinite when r holds it from the start).
     others_b: f64,
 }
 
@@ -331,10 +399,28 @@ fn detour(sc: &Scenario, rs: &[Action], i: usize) -> f64 {
     .0
 }
 
-/// When r delivers m itself, its times after dropping the Deliver (or the Retrieve) get earlier by
-/// at most the time that action's detour took, and so does everything downstream of it through
-/// transfer ties: each late action there can lose at most that much lateness. Ties can only
-/// delay r's and s's earlier actions, so their stored times are lower bounds.
+/// How long robot `t` waits at its action `j` beyond its own arrival (for its partner, or for a
+/// window): the most that action can move earlier when only its partner changes.
+fn wait_at(sc: &Scenario, sched: &Schedule, t: RobotIdx, j: usize) -> f64 {
+    let plan = &sched.plans[t];
+    let (a, b) = (&plan.actions[j - 1], &plan.actions[j]);
+    let own = plan.times[j - 1].0 + a.dur.0 + leg(&*sc.map, a.loc, b.loc).0 / sc.robots[t].speed;
+    (plan.times[j].0 - own).max(0.0)
+}
+
+/// Where the other half of r's transfer action `a` is: robot and position.
+fn mate_of(sched: &Schedule, a: &Action) -> Option<(RobotIdx, usize)> {
+    let t = a.partner?;
+    Some((t, sched.plans[t].link_position(a.link)?))
+}
+
+/// Bounds on what a transfer of m (held by r from `p` to `q`) can gain. When r drops its release
+/// (or acquisition) of m, its later actions get earlier by at most the time that action's detour
+/// took, and so does everything downstream of them through transfer ties (times are max-plus in
+/// their predecessors). When that action was a hand-over with a third robot t, t's half can move
+/// earlier by at most what t waits there now, plus that saving. s only gains actions, so nothing
+/// of s gets earlier; and ties can only delay r's and s's earlier actions, so their stored times
+/// are lower bounds.
 fn chain_bounds(
     sc: &Scenario,
     sched: &Schedule,
@@ -345,20 +431,35 @@ fn chain_bounds(
 ) -> Option<Chain> {
     let pr = &sched.plans[r];
     let rs = &pr.actions;
-    if rs[q].kind != ActionKind::Deliver {
-        return None;
-    }
     let v = sc.robots[r].speed;
     let save_q = detour(sc, rs, q) / v + rs[q].dur.0;
     let save_p = detour(sc, rs, p) / v + rs[p].dur.0;
-    let others_b = if rs[p].kind == ActionKind::Retrieve && !rs[p].carried {
-        ev.downstream_lateness(sc, sched, r, p + 1, save_p, Some(q))
-    } else {
-        f64::INFINITY
+    let direct = rs[q].kind == ActionKind::Deliver;
+    let skip_q = direct.then_some(q);
+    let mut others_a = ev.downstream_lateness(sc, sched, r, q + 1, save_q, None);
+    if rs[q].kind == ActionKind::TransferSend {
+        let (t, j) = mate_of(sched, &rs[q])?;
+        others_a +=
+            ev.downstream_lateness(sc, sched, t, j, wait_at(sc, sched, t, j) + save_q, None);
+    }
+    let others_b = match rs[p].kind {
+        _ if rs[p].carried => f64::INFINITY,
+        ActionKind::Retrieve => ev.downstream_lateness(sc, sched, r, p + 1, save_p, skip_q),
+        ActionKind::TransferReceive => {
+            let (t, j) = mate_of(sched, &rs[p])?;
+            ev.downstream_lateness(sc, sched, r, p + 1, save_p, skip_q)
+                + ev.downstream_lateness(sc, sched, t, j, wait_at(sc, sched, t, j) + save_p, None)
+        }
+        _ => f64::INFINITY,
     };
     Some(Chain {
-        old_m: lateness(sc, &rs[q], pr.times[q]).0 * sc.params.k_late,
-        others_a: ev.downstream_lateness(sc, sched, r, q + 1, save_q, None),
+        old_m: if direct {
+            lateness(sc, &rs[q], pr.times[q]).0 * sc.params.k_late
+        } else {
+            0.0
+        },
+        direct,
+        others_a,
         others_b,
     })
 }
@@ -442,6 +543,7 @@ pub fn best_transfer(
             },
         removable,
         chain,
+        joint: false,
         // Transfer bids are valid only when they lower total cost.
         best: -1e-7,
     };
@@ -517,6 +619,7 @@ pub fn best_joint(
         fixed: p_.transfer_cost + used(r) + used(s),
         removable: 0.0,
         chain: None,
+        joint: true,
         best: f64::INFINITY,
     };
     let (pa, da) = item_actions(sc, m);
