@@ -34,6 +34,7 @@ pub fn run(args: SolveArgs) -> Outcome {
         transfers: !args.no_transfers,
         joint: !args.no_transfers,
         cache: true,
+        ..AuctionOptions::default()
     };
     let started = Instant::now();
     let (sched, stats) = solve(&sc, opts);

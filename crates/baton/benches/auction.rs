@@ -112,6 +112,7 @@ fn no_transfers() -> AuctionOptions {
         transfers: false,
         joint: false,
         cache: true,
+        ..AuctionOptions::default()
     }
 }
 

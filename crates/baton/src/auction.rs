@@ -20,6 +20,7 @@ use crate::schedule::{ActionKind, Rejection, Schedule};
 use crate::stn::Stn;
 use crate::transfer::{best_joint, best_transfer, within_budget, TransferScratch};
 use crate::units::Cost;
+use rayon::prelude::*;
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
@@ -32,6 +33,8 @@ pub struct AuctionOptions {
     pub joint: bool,
     /// Reuse bids whose plans have not changed.
     pub cache: bool,
+    /// Compute transfer bids on the rayon thread pool (same results, sooner on idle cores).
+    pub parallel: bool,
 }
 
 impl Default for AuctionOptions {
@@ -40,6 +43,7 @@ impl Default for AuctionOptions {
             transfers: true,
             joint: true,
             cache: true,
+            parallel: true,
         }
     }
 }
@@ -104,6 +108,17 @@ struct TrEntry {
     deps: Deps,
     bid: Option<Move>,
 }
+
+/// One transfer bid to place: item `m` held by `r`, joining robot `s`, and its result once known.
+struct TransferJob {
+    m: ItemIdx,
+    r: RobotIdx,
+    s: RobotIdx,
+    result: Option<(Option<Move>, Deps)>,
+}
+
+/// Fewest bids to compute before the work is spread over threads.
+const PARALLEL_MIN: usize = 64;
 
 /// Bid owned by one robot this round, with the plans it read.
 #[derive(Clone, Debug)]
@@ -252,19 +267,43 @@ impl Auction {
                         }
                     }
                 }
+                // Cheap filters and cache lookups in order; the bids left to compute are
+                // computed (in parallel when worth it), then every bid is offered in the same
+                // order, so results never depend on the cache or on threads.
+                let boxes = plan_boxes(sc, sched);
+                let mut jobs: Vec<TransferJob> = Vec::new();
                 for &(m, r) in &custody_list {
                     let acts = &sched.plans[r].actions;
                     let Some((p, q)) = custody(acts, m) else {
                         continue;
                     };
                     let ends = [acts[p].loc, acts[q].loc];
-                    for (s, slot) in best.iter_mut().enumerate() {
-                        // The budget test is cheaper than a cache lookup.
-                        if s != r && sched.plans[s].active && within_budget(sc, sched, s, ends) {
-                            if let (Some(mv), deps) = self.transfer_bid(sc, sched, m, r, s) {
-                                offer(slot, Bid::Other(mv, deps));
-                            }
+                    let pts = ends.map(|e| e.map(|n| sc.map.coords(n)));
+                    for s in 0..nr {
+                        // The box test is cheaper than the budget test, which is cheaper than
+                        // a cache lookup.
+                        let far = boxes
+                            .as_ref()
+                            .is_some_and(|b| b.far(s, pts, sc.robots[s].budget.0));
+                        if s != r
+                            && !far
+                            && sched.plans[s].active
+                            && within_budget(sc, sched, s, ends)
+                        {
+                            let cached = self.cached_transfer(sched, m, r, s);
+                            jobs.push(TransferJob {
+                                m,
+                                r,
+                                s,
+                                result: cached,
+                            });
                         }
+                    }
+                }
+                self.compute_transfer_bids(sc, sched, &mut jobs);
+                for job in jobs {
+                    if let Some((Some(mv), deps)) = job.result {
+                        offer(&mut best[job.s], Bid::Other(mv, deps));
                     }
                 }
             }
@@ -352,37 +391,82 @@ impl Auction {
         (bid, deps)
     }
 
-    fn transfer_bid(
+    fn cached_transfer(
         &mut self,
-        sc: &Scenario,
         sched: &Schedule,
         m: ItemIdx,
         r: RobotIdx,
         s: RobotIdx,
-    ) -> (Option<Move>, Deps) {
-        let k = key(m, r, s);
-        if self.opts.cache {
-            if let Some(e) = self.tr_cache.get(&k) {
-                if deps_hold(sched, &e.deps) {
-                    self.stats.cache_hits += 1;
-                    return (e.bid.clone(), e.deps.clone());
-                }
+    ) -> Option<(Option<Move>, Deps)> {
+        if !self.opts.cache {
+            return None;
+        }
+        let e = self.tr_cache.get(&key(m, r, s))?;
+        if !deps_hold(sched, &e.deps) {
+            return None;
+        }
+        self.stats.cache_hits += 1;
+        Some((e.bid.clone(), e.deps.clone()))
+    }
+
+    /// Computes the transfer bids of `jobs` that the cache did not answer, on the rayon pool
+    /// when there are enough of them, and caches them.
+    fn compute_transfer_bids(&mut self, sc: &Scenario, sched: &Schedule, jobs: &mut [TransferJob]) {
+        let todo: Vec<usize> = (0..jobs.len())
+            .filter(|&i| jobs[i].result.is_none())
+            .collect();
+        self.stats.cache_misses += todo.len() as u64;
+        let nr = sched.plans.len();
+        let one = |ev: &mut Evaluator, ws: &mut TransferScratch, j: &TransferJob| {
+            ev.begin_reads(nr);
+            let bid = best_transfer(sc, sched, j.m, j.r, j.s, ev, ws);
+            let deps: Deps = ev
+                .reads
+                .iter()
+                .map(|&x| (x, sched.plans[x].version))
+                .collect();
+            (bid, deps)
+        };
+        let results: Vec<(Option<Move>, Deps)> = if self.opts.parallel && todo.len() >= PARALLEL_MIN
+        {
+            let jobs_ref = &*jobs;
+            let (results, evals): (Vec<_>, Vec<u64>) = todo
+                .par_iter()
+                .map_init(
+                    || (Evaluator::default(), TransferScratch::default()),
+                    |(ev, ws), &i| {
+                        let before = ev.evaluations;
+                        let out = one(ev, ws, &jobs_ref[i]);
+                        (out, ev.evaluations - before)
+                    },
+                )
+                .unzip();
+            self.ev.evaluations += evals.iter().sum::<u64>();
+            results
+        } else {
+            let mut ev = std::mem::take(&mut self.ev);
+            let mut ws = std::mem::take(&mut self.ws);
+            let out = todo
+                .iter()
+                .map(|&i| one(&mut ev, &mut ws, &jobs[i]))
+                .collect();
+            self.ev = ev;
+            self.ws = ws;
+            out
+        };
+        for (i, res) in todo.into_iter().zip(results) {
+            let j = &mut jobs[i];
+            if self.opts.cache {
+                self.tr_cache.insert(
+                    key(j.m, j.r, j.s),
+                    TrEntry {
+                        deps: res.1.clone(),
+                        bid: res.0.clone(),
+                    },
+                );
             }
+            j.result = Some(res);
         }
-        self.stats.cache_misses += 1;
-        self.ev.begin_reads(sched.plans.len());
-        let bid = best_transfer(sc, sched, m, r, s, &mut self.ev, &mut self.ws);
-        let deps = self.reads(sched);
-        if self.opts.cache {
-            self.tr_cache.insert(
-                k,
-                TrEntry {
-                    deps: deps.clone(),
-                    bid: bid.clone(),
-                },
-            );
-        }
-        (bid, deps)
     }
 
     fn best_joint_any(
@@ -412,6 +496,55 @@ impl Auction {
         self.ins_cache.clear();
         self.tr_cache.clear();
     }
+}
+
+/// Bounding boxes of every robot's planned path, on maps where a path stays in the box of its
+/// legs' ends and the distance to a box bounds the distance to anything in it: grids (L1) and
+/// point sets (L2). A robot whose box is further than its budget from both ends of an item's
+/// portion cannot be within budget of its path.
+struct PlanBoxes {
+    l1: bool,
+    boxes: Vec<Option<(f64, f64, f64, f64)>>,
+}
+
+impl PlanBoxes {
+    fn far(&self, s: RobotIdx, pts: [Option<(f64, f64)>; 2], budget: f64) -> bool {
+        let Some((x0, x1, y0, y1)) = self.boxes[s] else {
+            return false;
+        };
+        pts.iter().flatten().all(|&(x, y)| {
+            let dx = (x0 - x).max(x - x1).max(0.0);
+            let dy = (y0 - y).max(y - y1).max(0.0);
+            let d = if self.l1 { dx + dy } else { dx.hypot(dy) };
+            d > budget * (1.0 + 1e-12) + 1e-12
+        })
+    }
+}
+
+fn plan_boxes(sc: &Scenario, sched: &Schedule) -> Option<PlanBoxes> {
+    let l1 = match sc.map.kind() {
+        crate::map::MapKind::Grid => true,
+        crate::map::MapKind::Euclidean => false,
+        crate::map::MapKind::Graph => return None,
+    };
+    let grow = |b: Option<(f64, f64, f64, f64)>, (x, y): (f64, f64)| {
+        Some(match b {
+            None => (x, x, y, y),
+            Some((x0, x1, y0, y1)) => (x0.min(x), x1.max(x), y0.min(y), y1.max(y)),
+        })
+    };
+    let boxes = sched
+        .plans
+        .iter()
+        .map(|p| {
+            p.actions
+                .iter()
+                .filter_map(|a| a.loc)
+                .map(|n| sc.map.coords(n))
+                .fold(None, grow)
+        })
+        .collect();
+    Some(PlanBoxes { l1, boxes })
 }
 
 fn offer(slot: &mut Option<Bid>, bid: Bid) {

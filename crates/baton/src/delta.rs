@@ -134,6 +134,19 @@ impl Evaluator {
         cap: f64,
         skip: Option<usize>,
     ) -> f64 {
+        let plan = &sched.plans[r];
+        if !plan.actions[from.min(plan.actions.len())..]
+            .iter()
+            .any(|a| a.kind.is_transfer())
+        {
+            // Nothing downstream leaves r: its own later actions are the whole region.
+            self.note_read(r);
+            let late: f64 = (from..plan.actions.len())
+                .filter(|&i| Some(i) != skip)
+                .map(|i| lateness(sc, &plan.actions[i], plan.times[i]).0.min(cap))
+                .sum();
+            return late * sc.params.k_late;
+        }
         if self.slot_of.len() < sched.plans.len() {
             self.slot_of.resize(sched.plans.len(), NONE);
         }
@@ -356,17 +369,16 @@ impl Evaluator {
             let x = self.robots[k];
             let plan = &sched.plans[x];
             let seq = seq_of(sched, changed, x);
+            // Before the region, actions and times are the stored ones: only suffixes differ.
             let aff = self.aff[k];
             let mut late = Time::ZERO;
-            for (i, a) in seq.iter().enumerate() {
-                let t = if i < aff {
-                    plan.times[i]
-                } else {
-                    Time(self.t[self.base[k] + i - aff])
-                };
-                late += lateness(sc, a, t);
+            for (i, a) in seq.iter().enumerate().skip(aff) {
+                late += lateness(sc, a, Time(self.t[self.base[k] + i - aff]));
             }
-            delta += (late - plan.lateness).priced(p.k_late);
+            for (a, &t) in plan.actions.iter().zip(&plan.times).skip(aff) {
+                late -= lateness(sc, a, t);
+            }
+            delta += late.priced(p.k_late);
         }
         for &(r, seq) in changed {
             let plan = &sched.plans[r];
@@ -405,23 +417,41 @@ impl Evaluator {
 }
 
 /// The common case of [`Evaluator::delta`], without the general machinery: one or two robots
-/// linked to no one, whose new sequences share at most one new transfer pair. Each chain is timed
-/// from its first changed action (stored times before it hold), and the two meet at the tie.
-/// `None` when the case does not apply; `Some(None)` when the candidate is infeasible.
+/// whose plans have no transfer at or after their first changed action (they may have ties
+/// before it), and whose new sequences share at most one new transfer pair. Nothing then leaves
+/// the two changed suffixes, so each chain is timed from its first changed action (stored times
+/// before it hold) and the two meet at the tie. `None` when the case does not apply;
+/// `Some(None)` when the candidate is infeasible.
 fn chains_delta(
     sc: &Scenario,
     sched: &Schedule,
     changed: &[(RobotIdx, &[Action])],
 ) -> Option<Option<Cost>> {
-    if changed.is_empty()
-        || changed.len() > 2
-        || changed.iter().any(|(r, _)| sched.plans[*r].linked)
-    {
+    if changed.is_empty() || changed.len() > 2 {
         return None;
+    }
+    // First changed position of each robot. Before it, actions and (the prefix being upstream
+    // of every change) times are the stored ones.
+    let mut first = [0usize; 2];
+    for (k, &(r, seq)) in changed.iter().enumerate() {
+        let plan = &sched.plans[r].actions;
+        let mut f = 0;
+        while f < seq.len() && f < plan.len() && seq[f].id == plan[f].id && seq[f].id != 0 {
+            f += 1;
+        }
+        let f = f.max(1);
+        // An existing tie after the change (kept, moved or dropped) reaches other robots.
+        if plan[f.min(plan.len())..]
+            .iter()
+            .any(|a| a.kind.is_transfer())
+        {
+            return None;
+        }
+        first[k] = f;
     }
     let mut tie = [usize::MAX; 2];
     for (k, (_, seq)) in changed.iter().enumerate() {
-        for (i, a) in seq.iter().enumerate() {
+        for (i, a) in seq.iter().enumerate().skip(first[k]) {
             if a.kind.is_transfer() {
                 if a.link != crate::moves::NEW_LINK || tie[k] != usize::MAX || changed.len() != 2 {
                     return None;
@@ -436,15 +466,7 @@ fn chains_delta(
     let mut walks = [Walk::default(), Walk::default()];
     for (k, &(r, seq)) in changed.iter().enumerate() {
         let plan = &sched.plans[r];
-        let mut f = 0;
-        while f < seq.len()
-            && f < plan.actions.len()
-            && seq[f].id == plan.actions[f].id
-            && seq[f].id != 0
-        {
-            f += 1;
-        }
-        let f = f.max(1);
+        let f = first[k];
         let w = &mut walks[k];
         w.next = f;
         w.t_prev = plan.times[f - 1].0;

@@ -582,18 +582,25 @@ impl Planner {
     /// Puts a carried Retrieve right after each robot's Start for every item it holds (and only
     /// those), keeping ids stable.
     fn rebuild_carried(&mut self) {
-        for r in 0..self.sched.plans.len() {
-            let held: Vec<ItemIdx> = (0..self.items.len())
-                .filter(|&m| matches!(self.items[m], ItemState::Held(h) | ItemState::Returning(h) if h == r))
-                .collect();
+        let mut aboard: Vec<Vec<ItemIdx>> = vec![Vec::new(); self.sched.plans.len()];
+        for (m, st) in self.items.iter().enumerate() {
+            if let ItemState::Held(h) | ItemState::Returning(h) = *st {
+                aboard[h].push(m);
+            }
+        }
+        for (r, held) in aboard.into_iter().enumerate() {
             let plan = &mut self.sched.plans[r];
-            let old: Vec<Action> = plan.actions.iter().filter(|a| a.carried).copied().collect();
-            let same =
-                old.len() == held.len() && old.iter().zip(&held).all(|(a, &m)| a.item == Some(m));
             let start_loc = plan.actions[0].loc;
-            if same && old.iter().all(|a| a.loc == start_loc) {
+            let mut carried = plan.actions.iter().filter(|a| a.carried);
+            let same = held.iter().all(|&m| {
+                carried
+                    .next()
+                    .is_some_and(|a| a.item == Some(m) && a.loc == start_loc)
+            }) && carried.next().is_none();
+            if same {
                 continue;
             }
+            let old: Vec<Action> = plan.actions.iter().filter(|a| a.carried).copied().collect();
             plan.actions.retain(|a| !a.carried);
             let mut fresh = Vec::with_capacity(held.len());
             for &m in &held {

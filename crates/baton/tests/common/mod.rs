@@ -332,6 +332,7 @@ pub fn no_transfers() -> AuctionOptions {
         transfers: false,
         joint: false,
         cache: true,
+        ..AuctionOptions::default()
     }
 }
 
