@@ -30,10 +30,12 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+mod bench;
 mod check;
 mod experiment;
 mod files;
 mod generate;
+mod import;
 mod show;
 mod simulate;
 mod solve;
@@ -67,6 +69,12 @@ enum Command {
     /// Run one of the paper's experiments.
     #[command(subcommand)]
     Experiment(experiment::Experiment),
+    /// Convert a public benchmark instance (Li & Lim, PDPT) into a scenario.
+    #[command(subcommand)]
+    Import(import::Import),
+    /// Plan public benchmark instances and compare with their published results.
+    #[command(subcommand)]
+    Bench(bench::Bench),
 }
 
 /// What a command reports back to `main`: success, or the exit code a finding calls for
@@ -89,6 +97,8 @@ fn main() -> ExitCode {
         Command::Check(args) => check::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Experiment(e) => experiment::run(e),
+        Command::Import(i) => import::run(i),
+        Command::Bench(b) => bench::run(b),
     };
     match outcome {
         Ok(code) => code,

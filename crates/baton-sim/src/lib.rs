@@ -10,8 +10,11 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod bench;
 pub mod experiment;
 pub mod faults;
 pub mod generate;
+pub mod lilim;
+pub mod pdpt;
 pub mod plot;
 pub mod sim;
