@@ -9,6 +9,8 @@
 //! baton check s.json p.json              # exit 0 valid, 1 invalid
 //! baton simulate s.json --out h.json     # online, in simulated time; the history re-checked
 //! baton experiment fig6 --trials 10      # the paper's Fig. 6, with and without transfers
+//! baton serve --demo                     # the fleet server with a simulated office fleet
+//! baton fleet-sim --server http://127.0.0.1:8080   # simulated robots over the HTTP API
 //! ```
 //!
 //! ## Exit codes
@@ -25,6 +27,8 @@
 //! - `check`: `baton check`.
 //! - `simulate`: `baton simulate`.
 //! - `experiment`: `baton experiment fig6`.
+//! - `serve`: `baton serve` (the HTTP API, `baton_server`).
+//! - `fleet_sim`: `baton fleet-sim`, and its `--load` benchmark.
 //! - `files`: reading inputs (every format error at once) and writing outputs.
 //! - `show`: numbers and summaries as people read them.
 #![warn(missing_docs)]
@@ -34,8 +38,10 @@ mod bench;
 mod check;
 mod experiment;
 mod files;
+mod fleet_sim;
 mod generate;
 mod import;
+mod serve;
 mod show;
 mod simulate;
 mod solve;
@@ -51,9 +57,8 @@ struct Cli {
     command: Command,
 }
 
-/// The subcommands. Planned next, each as its own variant and file: `serve` (the HTTP API),
-/// `fleet-sim` (simulated robots against a server), `bench`, `import` (public benchmark
-/// instances) and `mip` (the optimal MIP without transfers).
+/// The subcommands. Planned next, as its own variant and file: `mip` (the optimal MIP without
+/// transfers).
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Write a generated scenario (`baton-scenario/1`).
@@ -75,6 +80,11 @@ enum Command {
     /// Plan public benchmark instances and compare with their published results.
     #[command(subcommand)]
     Bench(bench::Bench),
+    /// Run the fleet server: HTTP API v1 with an embedded store (see docs/server.md).
+    Serve(serve::ServeArgs),
+    /// Simulated robots that drive against a server over its HTTP API; `--load` runs the load
+    /// benchmark.
+    FleetSim(fleet_sim::FleetSimArgs),
 }
 
 /// What a command reports back to `main`: success, or the exit code a finding calls for
@@ -99,6 +109,8 @@ fn main() -> ExitCode {
         Command::Experiment(e) => experiment::run(e),
         Command::Import(i) => import::run(i),
         Command::Bench(b) => bench::run(b),
+        Command::Serve(a) => serve::run(a),
+        Command::FleetSim(a) => fleet_sim::run(a),
     };
     match outcome {
         Ok(code) => code,

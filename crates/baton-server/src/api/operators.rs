@@ -1,0 +1,210 @@
+//! Operators: take robots out of service, declare them dead, close and reopen edges, add
+//! people, and export what happened.
+
+use super::{read_json, AppState};
+use crate::auth::Caller;
+use crate::error::{ApiError, ErrorBody};
+use crate::ops::Op;
+use crate::wire::{EdgeRef, MapView, NewPerson, PersonCredentials, Revised};
+use axum::body::Body;
+use axum::extract::{Path, State};
+use axum::http::StatusCode;
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+
+fn revised_of(ctx: &crate::engine::Ctx<'_>, revs: &[(usize, u64)]) -> Revised {
+    Revised {
+        revised: revs
+            .iter()
+            .map(|&(r, _)| ctx.core.robot_id(r).to_string())
+            .collect(),
+    }
+}
+
+/// Take a robot out of service: it delivers what it holds, takes no new work, and the items it
+/// was still to fetch are re-planned.
+#[utoipa::path(
+    post, path = "/api/v1/robots/{id}/decommission", tag = "operators",
+    params(("id" = String, Path, description = "Robot id")),
+    responses(
+        (status = 200, body = Revised), (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
+        (status = 404, body = ErrorBody), (status = 409, body = ErrorBody),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn decommission(
+    State(s): State<AppState>,
+    caller: Caller,
+    Path(id): Path<String>,
+) -> Result<Json<Revised>, ApiError> {
+    caller.operator()?;
+    s.engine
+        .run(move |ctx| {
+            let a = ctx.apply(Op::Decommission { robot: id })?;
+            Ok(Json(revised_of(ctx, &a.revisions)))
+        })
+        .await
+}
+
+/// Declare a robot dead by hand: the items it holds are lost, its other work is re-planned.
+#[utoipa::path(
+    post, path = "/api/v1/robots/{id}/dead", tag = "operators",
+    params(("id" = String, Path, description = "Robot id")),
+    responses(
+        (status = 200, body = Revised), (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
+        (status = 404, body = ErrorBody), (status = 409, body = ErrorBody),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn mark_dead(
+    State(s): State<AppState>,
+    caller: Caller,
+    Path(id): Path<String>,
+) -> Result<Json<Revised>, ApiError> {
+    caller.operator()?;
+    s.engine
+        .run(move |ctx| {
+            let a = ctx.apply(Op::Dead { robot: id })?;
+            Ok(Json(revised_of(ctx, &a.revisions)))
+        })
+        .await
+}
+
+async fn edge(
+    s: AppState,
+    caller: Caller,
+    body: Body,
+    block: bool,
+) -> Result<Json<MapView>, ApiError> {
+    caller.operator()?;
+    let (e, _): (EdgeRef, _) = read_json(body).await?;
+    s.engine
+        .run(move |ctx| {
+            let op = if block {
+                Op::Block {
+                    from: e.from,
+                    to: e.to,
+                }
+            } else {
+                Op::Reopen {
+                    from: e.from,
+                    to: e.to,
+                }
+            };
+            ctx.apply(op)?;
+            Ok(Json(ctx.core.map_view()))
+        })
+        .await
+}
+
+/// Close an edge (a closed door, a blocked hallway): plans are re-routed.
+#[utoipa::path(
+    post, path = "/api/v1/map/edges/block", tag = "operators",
+    request_body = EdgeRef,
+    responses(
+        (status = 200, body = MapView), (status = 400, body = ErrorBody), (status = 401, body = ErrorBody),
+        (status = 403, body = ErrorBody), (status = 409, body = ErrorBody), (status = 413, body = ErrorBody),
+        (status = 422, body = ErrorBody),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn block_edge(
+    State(s): State<AppState>,
+    caller: Caller,
+    body: Body,
+) -> Result<Json<MapView>, ApiError> {
+    edge(s, caller, body, true).await
+}
+
+/// Reopen a closed edge.
+#[utoipa::path(
+    post, path = "/api/v1/map/edges/reopen", tag = "operators",
+    request_body = EdgeRef,
+    responses(
+        (status = 200, body = MapView), (status = 400, body = ErrorBody), (status = 401, body = ErrorBody),
+        (status = 403, body = ErrorBody), (status = 409, body = ErrorBody), (status = 413, body = ErrorBody),
+        (status = 422, body = ErrorBody),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn reopen_edge(
+    State(s): State<AppState>,
+    caller: Caller,
+    body: Body,
+) -> Result<Json<MapView>, ApiError> {
+    edge(s, caller, body, false).await
+}
+
+/// Add a person who may make requests. Answers with their API key, shown only once.
+#[utoipa::path(
+    post, path = "/api/v1/people", tag = "operators",
+    request_body = NewPerson,
+    responses(
+        (status = 201, body = PersonCredentials), (status = 400, body = ErrorBody),
+        (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 413, body = ErrorBody),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn new_person(
+    State(s): State<AppState>,
+    caller: Caller,
+    body: Body,
+) -> Result<(StatusCode, Json<PersonCredentials>), ApiError> {
+    caller.operator()?;
+    let (p, _): (NewPerson, _) = read_json(body).await?;
+    s.engine
+        .run(move |ctx| {
+            let id = format!("p{}", crate::auth::new_secret("").get(..8).unwrap_or("0"));
+            ctx.new_person(&id, &p.name)?;
+            let key = ctx.new_credential("pk_", Caller::Person(id.clone()))?;
+            Ok((StatusCode::CREATED, Json(PersonCredentials { id, key })))
+        })
+        .await
+}
+
+/// The executed history as `baton-plan/1` (docs/formats.md): every action robots reported
+/// beginning, with its time; dead robots, lost, rejected and cancelled items. Validate it with
+/// `baton check --history` against `GET /api/v1/scenario`.
+#[utoipa::path(
+    get, path = "/api/v1/history", tag = "operators",
+    responses(
+        (status = 200, description = "A baton-plan/1 history", body = Object),
+        (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn get_history(State(s): State<AppState>, caller: Caller) -> Result<Response, ApiError> {
+    caller.operator()?;
+    let json = s
+        .engine
+        .call(|ctx| baton::format::write_plan(&ctx.core.history(ctx.now())))
+        .await?;
+    Ok((
+        [(axum::http::header::CONTENT_TYPE, "application/json")],
+        json,
+    )
+        .into_response())
+}
+
+/// The scenario the history is checked against, as `baton-scenario/1`: the map as built, the
+/// robots and every item requested so far.
+#[utoipa::path(
+    get, path = "/api/v1/scenario", tag = "operators",
+    responses(
+        (status = 200, description = "A baton-scenario/1 scenario", body = Object),
+        (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn get_scenario(State(s): State<AppState>, caller: Caller) -> Result<Response, ApiError> {
+    caller.operator()?;
+    let json = s
+        .engine
+        .call(|ctx| baton::format::write_scenario(&ctx.core.scenario()))
+        .await?;
+    Ok((
+        [(axum::http::header::CONTENT_TYPE, "application/json")],
+        json,
+    )
+        .into_response())
+}

@@ -1,0 +1,527 @@
+//! The engine: one thread owns the [`Core`] and the [`Store`] and runs every job in order.
+//!
+//! Handlers send jobs (closures over a [`Ctx`]); the engine takes whatever jobs are queued (up to
+//! [`MAX_BATCH`]), runs them one after another inside one SQLite transaction, commits, and only
+//! then releases their answers, events, credentials and plan revisions. So nothing a client is
+//! told can be lost by a crash (group commit: one disk sync serves a whole batch), and reads see
+//! only committed state. If a commit fails, every answer of the batch becomes a 503 and the core
+//! is rebuilt from the store, undoing the batch in memory too.
+//!
+//! Between jobs the engine ticks the planner (`Op::Tick`) every `tick` of wall time, so robots
+//! that fall silent are declared dead even when nobody calls.
+
+use crate::auth::{hash_secret, new_secret, Caller, Credentials};
+use crate::clock::Clock;
+use crate::core::{Applied, Core};
+use crate::error::ApiError;
+use crate::ops::Op;
+use crate::store::{AnswerRow, Batch, CredentialRow, Store, StoreError};
+use crate::wire::EventView;
+use baton::model::Scenario;
+use baton::online::PlannerConfig;
+use std::collections::HashMap;
+use std::sync::mpsc;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::sync::{broadcast, oneshot, watch};
+
+/// Most jobs run in one transaction.
+pub const MAX_BATCH: usize = 256;
+
+type Job = Box<dyn FnOnce(&mut Ctx<'_>) + Send>;
+type Deferred = Box<dyn FnOnce(bool) + Send>;
+
+enum Msg {
+    Run(Job),
+    Stop,
+}
+
+/// What a job sees: the core, the open transaction and the time.
+pub struct Ctx<'a> {
+    /// The state.
+    pub core: &'a mut Core,
+    batch: &'a Batch<'a>,
+    answers: &'a mut HashMap<(String, String), AnswerRow>,
+    now: f64,
+    deferred: Vec<Deferred>,
+    creds: Vec<(String, Caller)>,
+    events: Vec<EventView>,
+    failed: Option<String>,
+}
+
+impl Ctx<'_> {
+    /// Server time of this batch.
+    pub fn now(&self) -> f64 {
+        self.now.max(self.core.last_time())
+    }
+
+    fn store_err(&mut self, e: StoreError) -> ApiError {
+        let msg = e.to_string();
+        self.failed = Some(msg.clone());
+        ApiError::store(msg)
+    }
+
+    /// Applies an op and logs it (with the plan revisions it caused) in this transaction.
+    ///
+    /// # Errors
+    /// The op was refused (nothing changed), or the store failed.
+    pub fn apply(&mut self, op: Op) -> Result<Applied, ApiError> {
+        let t = self.now();
+        let applied = self.core.apply(t, &op)?;
+        if applied.changed {
+            let t = self.core.last_time();
+            if let Err(e) = self.batch.log(t, &op) {
+                return Err(self.store_err(e));
+            }
+            for &(r, rev) in &applied.revisions {
+                let plan = serde_json::to_string(&self.core.plan_view(r, t)).unwrap_or_default();
+                let id = self.core.robot_id(r).to_string();
+                if let Err(e) = self.batch.plan_revision(&id, rev, t, &plan) {
+                    return Err(self.store_err(e));
+                }
+            }
+            self.events.extend(applied.events.iter().cloned());
+        }
+        Ok(applied)
+    }
+
+    /// The stored answer to a request made with this idempotency key.
+    pub fn answer(&self, person: &str, key: &str) -> Option<&AnswerRow> {
+        self.answers.get(&(person.to_string(), key.to_string()))
+    }
+
+    /// Stores the answer to a request made with an idempotency key.
+    ///
+    /// # Errors
+    /// The store failed.
+    pub fn keep_answer(&mut self, row: AnswerRow, item: &str) -> Result<(), ApiError> {
+        if let Err(e) = self.batch.answer(&row, item) {
+            return Err(self.store_err(e));
+        }
+        self.answers
+            .insert((row.person.clone(), row.key.clone()), row);
+        Ok(())
+    }
+
+    /// Makes a new secret for `caller`, stores its hash, and returns the secret. It works only
+    /// once the batch commits.
+    ///
+    /// # Errors
+    /// The store failed.
+    pub fn new_credential(&mut self, prefix: &str, caller: Caller) -> Result<String, ApiError> {
+        let secret = new_secret(prefix);
+        let row = CredentialRow {
+            hash: hash_secret(&secret),
+            role: caller.role().to_string(),
+            subject: caller.subject().to_string(),
+        };
+        let t = self.now();
+        if let Err(e) = self.batch.credential(&row, t) {
+            return Err(self.store_err(e));
+        }
+        self.creds.push((row.hash, caller));
+        Ok(secret)
+    }
+
+    /// Stores a person.
+    ///
+    /// # Errors
+    /// The store failed.
+    pub fn new_person(&mut self, id: &str, name: &str) -> Result<(), ApiError> {
+        let t = self.now();
+        if let Err(e) = self.batch.person(id, name, t) {
+            return Err(self.store_err(e));
+        }
+        Ok(())
+    }
+
+    fn defer(&mut self, f: Deferred) {
+        self.deferred.push(f);
+    }
+}
+
+/// Settings fixed when a store is created.
+#[derive(Clone, Debug)]
+pub struct StoreSettings {
+    /// Planner thresholds.
+    pub planner: PlannerConfig,
+    /// Speed-up of the clock.
+    pub speedup: f64,
+}
+
+/// The handle handlers use to reach the engine.
+#[derive(Clone)]
+pub struct Engine {
+    tx: mpsc::Sender<Msg>,
+    /// Every robot's plan revision, after each commit.
+    pub revisions: watch::Receiver<Arc<Vec<u64>>>,
+    /// Committed events.
+    pub events: broadcast::Sender<EventView>,
+    /// Credentials in force.
+    pub creds: Credentials,
+    /// The clock.
+    pub clock: Clock,
+    /// Planner thresholds (fixed per store).
+    pub planner: PlannerConfig,
+}
+
+impl std::fmt::Debug for Engine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Engine").finish_non_exhaustive()
+    }
+}
+
+/// What opening the engine found or made.
+#[derive(Debug)]
+pub struct Opened {
+    /// The handle.
+    pub engine: Engine,
+    /// The operator token, when the store was just created (it is never stored in clear).
+    pub new_operator_token: Option<String>,
+    /// Tokens of the robots the store was created with (robot id, token), when just created.
+    pub new_robot_tokens: Vec<(String, String)>,
+    /// Ops replayed from the log.
+    pub replayed: u64,
+    /// Seconds the replay took.
+    pub replay_seconds: f64,
+    /// Robots whose replayed revision differs from the stored one (should be empty).
+    pub revision_mismatches: Vec<String>,
+}
+
+/// Errors opening the engine.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenError {
+    /// The store failed.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// The stored scenario could not be read.
+    #[error("the stored scenario is invalid: {0}")]
+    Scenario(String),
+}
+
+struct Worker {
+    core: Core,
+    store: Store,
+    answers: HashMap<(String, String), AnswerRow>,
+    clock: Clock,
+    creds: Credentials,
+    rev_tx: watch::Sender<Arc<Vec<u64>>>,
+    events: broadcast::Sender<EventView>,
+    tick: Duration,
+    /// For rebuilding after a failed commit.
+    scenario: Scenario,
+    planner: PlannerConfig,
+}
+
+fn meta_f64(store: &Store, key: &str) -> Result<Option<f64>, StoreError> {
+    Ok(store.meta(key)?.and_then(|v| v.parse().ok()))
+}
+
+/// A rebuilt core, the ops replayed, and the stored latest revision of each robot.
+type Rebuilt = (Core, u64, Vec<(String, u64)>);
+
+fn rebuild(store: &Store, sc: &Scenario, cfg: PlannerConfig) -> Result<Rebuilt, StoreError> {
+    let mut core = Core::new(sc.clone(), cfg);
+    let mut n = 0;
+    for (t, op) in store.ops()? {
+        match core.apply(t, &op) {
+            Ok(_) => n += 1,
+            Err(e) => tracing::warn!("replay: op at t={t} refused: {e}"),
+        }
+    }
+    let stored = store.latest_revisions()?;
+    Ok((core, n, stored))
+}
+
+impl Engine {
+    /// Opens the store at `db` (creating it with `scenario` and `settings` when it is new) and
+    /// starts the engine thread. An existing store keeps its own scenario and settings.
+    ///
+    /// # Errors
+    /// The store could not be opened or its contents read.
+    pub fn open(
+        db: &std::path::Path,
+        durability: crate::store::Durability,
+        scenario: &Scenario,
+        settings: &StoreSettings,
+        manual_clock: bool,
+        tick: Duration,
+    ) -> Result<Opened, OpenError> {
+        let mut store = Store::open(db, durability)?;
+        let mut new_operator_token = None;
+        let mut new_robot_tokens = Vec::new();
+        if store.meta("scenario")?.is_none() {
+            let token = new_secret("op_");
+            let b = store.begin()?;
+            for r in &scenario.robots {
+                let t = new_secret("rt_");
+                b.credential(
+                    &CredentialRow {
+                        hash: hash_secret(&t),
+                        role: "robot".into(),
+                        subject: r.id.clone(),
+                    },
+                    0.0,
+                )?;
+                new_robot_tokens.push((r.id.clone(), t));
+            }
+            b.set_meta("scenario", &baton::format::write_scenario(scenario))?;
+            b.set_meta("epoch_unix", &crate::clock::unix_now().to_string())?;
+            b.set_meta("speedup", &settings.speedup.to_string())?;
+            b.set_meta(
+                "delay_threshold",
+                &settings.planner.delay_threshold.0.to_string(),
+            )?;
+            b.set_meta("dead_timeout", &settings.planner.dead_timeout.0.to_string())?;
+            b.credential(
+                &CredentialRow {
+                    hash: hash_secret(&token),
+                    role: "operator".into(),
+                    subject: String::new(),
+                },
+                0.0,
+            )?;
+            b.commit()?;
+            new_operator_token = Some(token);
+        }
+        let text = store.meta("scenario")?.unwrap_or_default();
+        let sc =
+            baton::format::read_scenario(&text).map_err(|e| OpenError::Scenario(e.to_string()))?;
+        let mut planner = settings.planner;
+        if let Some(v) = meta_f64(&store, "delay_threshold")? {
+            planner.delay_threshold = baton::units::Time(v);
+        }
+        if let Some(v) = meta_f64(&store, "dead_timeout")? {
+            planner.dead_timeout = baton::units::Time(v);
+        }
+        let clock = if manual_clock {
+            Clock::manual()
+        } else {
+            let epoch = meta_f64(&store, "epoch_unix")?.unwrap_or_else(crate::clock::unix_now);
+            let speedup = meta_f64(&store, "speedup")?.unwrap_or(settings.speedup);
+            Clock::wall(epoch, speedup)
+        };
+        let t0 = Instant::now();
+        let (core, replayed, stored) = rebuild(&store, &sc, planner)?;
+        let replay_seconds = t0.elapsed().as_secs_f64();
+        let revision_mismatches = stored
+            .iter()
+            .filter(|(id, rev)| {
+                core.robot_index(id)
+                    .is_none_or(|r| core.revision(r) != *rev)
+            })
+            .map(|(id, _)| id.clone())
+            .collect();
+        let creds = Credentials::default();
+        for row in store.credentials()? {
+            if let Some(c) = Caller::from_row(&row.role, &row.subject) {
+                creds.insert(row.hash, c);
+            }
+        }
+        let answers = store
+            .answers()?
+            .into_iter()
+            .map(|a| ((a.person.clone(), a.key.clone()), a))
+            .collect();
+        let (rev_tx, revisions) = watch::channel(Arc::new(core.revisions()));
+        let (events, _) = broadcast::channel(4096);
+        let (tx, rx) = mpsc::channel();
+        let worker = Worker {
+            core,
+            store,
+            answers,
+            clock: clock.clone(),
+            creds: creds.clone(),
+            rev_tx,
+            events: events.clone(),
+            tick,
+            scenario: sc,
+            planner,
+        };
+        std::thread::Builder::new()
+            .name("baton-engine".into())
+            .spawn(move || worker.run(rx))
+            .map_err(|e| OpenError::Scenario(format!("cannot start the engine thread: {e}")))?;
+        Ok(Opened {
+            engine: Engine {
+                tx,
+                revisions,
+                events,
+                creds,
+                clock,
+                planner,
+            },
+            new_operator_token,
+            new_robot_tokens,
+            replayed,
+            replay_seconds,
+            revision_mismatches,
+        })
+    }
+
+    /// Runs `f` on the engine thread; its result is released once the batch it ran in has
+    /// committed.
+    ///
+    /// # Errors
+    /// 503 when the commit failed or the engine has stopped.
+    pub async fn call<R, F>(&self, f: F) -> Result<R, ApiError>
+    where
+        R: Send + 'static,
+        F: FnOnce(&mut Ctx<'_>) -> R + Send + 'static,
+    {
+        let (tx, rx) = oneshot::channel();
+        let job: Job = Box::new(move |ctx: &mut Ctx<'_>| {
+            let r = f(ctx);
+            ctx.defer(Box::new(move |ok| {
+                let _ = tx.send(ok.then_some(r));
+            }));
+        });
+        let stopped = || {
+            ApiError::new(
+                axum::http::StatusCode::SERVICE_UNAVAILABLE,
+                crate::error::code::SHUTTING_DOWN,
+                "",
+                "the server is shutting down",
+            )
+        };
+        self.tx.send(Msg::Run(job)).map_err(|_| stopped())?;
+        match rx.await {
+            Ok(Some(r)) => Ok(r),
+            Ok(None) => Err(ApiError::store(
+                "the store could not commit; nothing was done (retry with the same Idempotency-Key)",
+            )),
+            Err(_) => Err(stopped()),
+        }
+    }
+
+    /// Like [`Engine::call`] for a job that itself returns a `Result`.
+    ///
+    /// # Errors
+    /// The job's error, or 503.
+    pub async fn run<T, F>(&self, f: F) -> Result<T, ApiError>
+    where
+        T: Send + 'static,
+        F: FnOnce(&mut Ctx<'_>) -> Result<T, ApiError> + Send + 'static,
+    {
+        self.call(f).await?
+    }
+
+    /// Asks the engine thread to stop after the jobs already queued.
+    pub fn stop(&self) {
+        let _ = self.tx.send(Msg::Stop);
+    }
+
+    /// Ticks the planner now (tests; the engine also ticks by itself).
+    ///
+    /// # Errors
+    /// 503.
+    pub async fn tick(&self) -> Result<(), ApiError> {
+        self.run(|ctx| ctx.apply(Op::Tick).map(|_| ())).await
+    }
+}
+
+impl Worker {
+    fn run(mut self, rx: mpsc::Receiver<Msg>) {
+        let mut last_tick = Instant::now();
+        loop {
+            let wait = self.tick.saturating_sub(last_tick.elapsed());
+            let mut jobs: Vec<Job> = Vec::new();
+            let mut stop = false;
+            match rx.recv_timeout(wait) {
+                Ok(Msg::Run(j)) => jobs.push(j),
+                Ok(Msg::Stop) => stop = true,
+                Err(mpsc::RecvTimeoutError::Timeout) => {}
+                Err(mpsc::RecvTimeoutError::Disconnected) => stop = true,
+            }
+            while !stop && jobs.len() < MAX_BATCH {
+                match rx.try_recv() {
+                    Ok(Msg::Run(j)) => jobs.push(j),
+                    Ok(Msg::Stop) => stop = true,
+                    Err(_) => break,
+                }
+            }
+            let tick = last_tick.elapsed() >= self.tick;
+            if tick {
+                last_tick = Instant::now();
+            }
+            if !jobs.is_empty() || tick {
+                self.batch(jobs, tick);
+            }
+            if stop {
+                return;
+            }
+        }
+    }
+
+    fn batch(&mut self, jobs: Vec<Job>, tick: bool) {
+        let now = self.clock.now();
+        let Ok(batch) = self.store.begin() else {
+            // Cannot even start a transaction: run nothing, answer nothing (senders see 503).
+            return;
+        };
+        let mut ctx = Ctx {
+            core: &mut self.core,
+            batch: &batch,
+            answers: &mut self.answers,
+            now,
+            deferred: Vec::new(),
+            creds: Vec::new(),
+            events: Vec::new(),
+            failed: None,
+        };
+        for job in jobs {
+            job(&mut ctx);
+        }
+        if tick {
+            if let Err(e) = ctx.apply(Op::Tick) {
+                tracing::warn!("tick failed: {e}");
+            }
+        }
+        let Ctx {
+            deferred,
+            creds,
+            events,
+            failed,
+            ..
+        } = ctx;
+        let ok = match failed {
+            Some(why) => {
+                tracing::error!("store write failed: {why}");
+                drop(batch);
+                false
+            }
+            None => match batch.commit() {
+                Ok(()) => true,
+                Err(e) => {
+                    tracing::error!("commit failed: {e}");
+                    false
+                }
+            },
+        };
+        if ok {
+            for (h, c) in creds {
+                self.creds.insert(h, c);
+            }
+            let _ = self.rev_tx.send(Arc::new(self.core.revisions()));
+            for e in events {
+                let _ = self.events.send(e);
+            }
+        } else {
+            // Undo the batch in memory: rebuild from what the store holds.
+            match rebuild(&self.store, &self.scenario, self.planner) {
+                Ok((core, _, _)) => self.core = core,
+                Err(e) => tracing::error!("rebuild after a failed commit failed: {e}"),
+            }
+            self.answers = self
+                .store
+                .answers()
+                .unwrap_or_default()
+                .into_iter()
+                .map(|a| ((a.person.clone(), a.key.clone()), a))
+                .collect();
+        }
+        for d in deferred {
+            d(ok);
+        }
+    }
+}

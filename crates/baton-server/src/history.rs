@@ -1,0 +1,175 @@
+//! The executed history: what robots reported doing, exported as `baton-plan/1` so that
+//! [`baton::check::check_history`] can validate it.
+//!
+//! Each begun action is recorded once, at the time the robot reported beginning it (clamped to
+//! the report's arrival at the server and to the robot's previous action's end, so a robot's
+//! entries never go back in time). A transfer is recorded for both robots at the same time when
+//! the first half is reported. Visits are not recorded: distance in the exported summary is the
+//! distance between consecutive actions, a lower bound on what robots drove.
+//!
+//! The export adds what the log implies: `died_at` for robots declared dead, `lost`, `rejected`
+//! and `cancelled` items from their states, and an End for every live robot — at its station at
+//! the time it reported standing there, or, for a robot still on its way, the earliest time it
+//! can get there (a projection).
+
+use baton::format::plan::{ActionEntry, ActionKindWire, PlanFile, RobotPlan, Summary, PLAN_FORMAT};
+use baton::map::{leg, Map, NodeId};
+use baton::model::{RobotIdx, Scenario};
+use baton::online::ItemState;
+use baton::schedule::{Action, ActionKind};
+
+/// One robot's executed actions.
+#[derive(Clone, Debug, Default)]
+struct RobotHist {
+    entries: Vec<ActionEntry>,
+    died_at: Option<f64>,
+}
+
+/// The executed history of every robot.
+#[derive(Clone, Debug, Default)]
+pub struct History {
+    robots: Vec<RobotHist>,
+}
+
+fn entry(kind: ActionKindWire, location: Option<String>, time: f64, duration: f64) -> ActionEntry {
+    ActionEntry {
+        id: None,
+        kind,
+        item: None,
+        partner: None,
+        location,
+        time,
+        duration,
+        carried: false,
+    }
+}
+
+fn kind_wire(k: ActionKind) -> ActionKindWire {
+    match k {
+        ActionKind::Start => ActionKindWire::Start,
+        ActionKind::Retrieve => ActionKindWire::Retrieve,
+        ActionKind::Deliver => ActionKindWire::Deliver,
+        ActionKind::TransferSend => ActionKindWire::TransferSend,
+        ActionKind::TransferReceive => ActionKindWire::TransferReceive,
+        ActionKind::End => ActionKindWire::End,
+        ActionKind::Return => ActionKindWire::Return,
+    }
+}
+
+impl History {
+    /// Opens robot `r`'s history with its Start.
+    pub fn add_robot(&mut self, sc: &Scenario, r: RobotIdx) {
+        let robot = &sc.robots[r];
+        let start = entry(
+            ActionKindWire::Start,
+            Some(sc.map.name(robot.start)),
+            robot.available_from.0,
+            0.0,
+        );
+        self.robots.push(RobotHist {
+            entries: vec![start],
+            died_at: None,
+        });
+    }
+
+    /// When robot `r` finished its last recorded action.
+    pub fn free_at(&self, r: RobotIdx) -> f64 {
+        self.robots[r]
+            .entries
+            .last()
+            .map_or(0.0, |e| e.time + e.duration)
+    }
+
+    /// Records action `a` of robot `r` as begun at `time`.
+    pub fn record(&mut self, sc: &Scenario, r: RobotIdx, a: &Action, time: f64) {
+        let mut e = entry(
+            kind_wire(a.kind),
+            a.loc.map(|n| sc.map.name(n)),
+            time,
+            a.dur.0,
+        );
+        e.id = Some(a.id);
+        e.item = a.item.map(|m| sc.items[m].id.clone());
+        e.partner = a.partner.map(|p| sc.robots[p].id.clone());
+        self.robots[r].entries.push(e);
+    }
+
+    /// Robot `r` was declared dead at `t`.
+    pub fn died(&mut self, r: RobotIdx, t: f64) {
+        self.robots[r].died_at = Some(t);
+    }
+
+    /// Robot `r` reported again after being declared dead. `baton-plan/1` has no way to say a
+    /// robot came back, so its history continues as if it had not died; items it held then stay
+    /// lost (see docs/server.md).
+    pub fn back(&mut self, r: RobotIdx) {
+        self.robots[r].died_at = None;
+    }
+
+    /// The history as `baton-plan/1`, for scenario `sc` (whose map must be the map as built, with
+    /// no edges blocked). `standing[r]` is where and since when robot `r` has stood still (from
+    /// its reports); `now` bounds projected End times from below.
+    pub fn export(
+        &self,
+        sc: &Scenario,
+        base: &dyn Map,
+        standing: &[Option<(NodeId, f64)>],
+        item_state: impl Fn(usize) -> ItemState,
+        now: f64,
+    ) -> PlanFile {
+        let mut robots = Vec::with_capacity(self.robots.len());
+        for (r, h) in self.robots.iter().enumerate() {
+            let mut actions = h.entries.clone();
+            if h.died_at.is_none() {
+                let robot = &sc.robots[r];
+                let last = actions.last();
+                let free = last.map_or(0.0, |e| e.time + e.duration);
+                let last_loc = last
+                    .and_then(|e| e.location.as_deref())
+                    .and_then(|n| base.node(n));
+                let t = match robot.end {
+                    None => free,
+                    Some(st) => match standing.get(r).copied().flatten() {
+                        Some((n, since)) if n == st => since.max(free),
+                        _ => {
+                            let drive = leg(base, last_loc, Some(st)).over(robot.speed).0;
+                            (free + drive).max(now)
+                        }
+                    },
+                };
+                actions.push(entry(
+                    ActionKindWire::End,
+                    robot.end.map(|e| base.name(e)),
+                    t,
+                    0.0,
+                ));
+            }
+            robots.push(RobotPlan {
+                id: sc.robots[r].id.clone(),
+                actions,
+                died_at: h.died_at,
+            });
+        }
+        let mut rejected = Vec::new();
+        let mut lost = Vec::new();
+        let mut cancelled = Vec::new();
+        for (m, it) in sc.items.iter().enumerate() {
+            match item_state(m) {
+                ItemState::Rejected(_) => rejected.push(it.id.clone()),
+                ItemState::Lost(_) => lost.push(it.id.clone()),
+                ItemState::Cancelled => cancelled.push(it.id.clone()),
+                _ => {}
+            }
+        }
+        let mut plan = PlanFile {
+            format: PLAN_FORMAT.to_string(),
+            robots,
+            rejected,
+            lost,
+            cancelled,
+            summary: Summary::default(),
+        };
+        plan.summary = baton_sim::sim::summarize(sc, &plan);
+        plan
+    }
+}

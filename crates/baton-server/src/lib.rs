@@ -1,0 +1,229 @@
+//! Baton's fleet server: the online planner behind an HTTP API, with an embedded SQLite store,
+//! a robot protocol, failure detection, access control, and simulated fleets that drive against
+//! the real API.
+//!
+//! People post pickup-and-delivery requests and are answered at once (accepted with the robots
+//! and planned times, or rejected with the reason). Robots report where they are and what they
+//! have begun (that is also their heartbeat) and read their plans, long-polling for revisions.
+//! The server advances the planner on every report and on a periodic tick, so late robots are
+//! handled as delayed and silent ones as dead. Every change is committed to the store before it
+//! is acknowledged; a restart replays the stored input log and carries on.
+//!
+//! # Layout
+//! - [`api`]: the router ([`api::app`]), its OpenAPI document, and the handlers (people,
+//!   robots, operators, everyone).
+//! - [`engine`]: the one thread that owns the state and the store; group commit.
+//! - [`core`]: the deterministic state machine around [`baton::online::Planner`]: ops in,
+//!   views out; `core::check` validates, `core::views` renders.
+//! - [`ops`]: the input log's entries. [`store`]: SQLite, migrations. [`history`]: the executed
+//!   history as `baton-plan/1`.
+//! - [`auth`]: tokens, hashing, roles. [`error`]: the one HTTP error type. [`wire`]: API types.
+//! - [`clock`]: server time. [`setup`]: map and fleet files, the demo office.
+//! - [`fleet`]: simulated robots over HTTP (`baton fleet-sim`, `--demo`, tests).
+//! - [`load`]: the load benchmark (`baton bench load`).
+//!
+//! # Example
+//! ```no_run
+//! # async fn demo() -> Result<(), Box<dyn std::error::Error>> {
+//! let dir = tempfile::tempdir()?;
+//! let server = baton_server::Server::open(baton_server::Options::demo(dir.path()))?;
+//! let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
+//! let addr = listener.local_addr()?;
+//! let app = baton_server::app(server.engine.clone());
+//! tokio::spawn(baton_server::run(listener, app, std::future::pending()));
+//! println!("serving on http://{addr}, operator token {:?}", server.secrets.operator);
+//! # Ok(()) }
+//! ```
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
+
+pub mod api;
+pub mod auth;
+pub mod clock;
+pub mod core;
+pub mod engine;
+pub mod error;
+pub mod fleet;
+pub mod history;
+pub mod load;
+pub mod ops;
+pub mod setup;
+pub mod store;
+pub mod wire;
+
+pub use api::app;
+pub use engine::{Engine, StoreSettings};
+pub use store::Durability;
+
+use baton::model::Scenario;
+use baton::online::PlannerConfig;
+use baton::units::Time;
+use std::future::Future;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// How to open a server.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Data folder: the store and the secrets files live here.
+    pub data_dir: PathBuf,
+    /// The store file (default `<data_dir>/baton.db`).
+    pub db: Option<PathBuf>,
+    /// Map, parameters and first fleet, for a new store (an existing store keeps its own).
+    pub scenario: Scenario,
+    /// Thresholds and clock speed-up, for a new store.
+    pub settings: StoreSettings,
+    /// Commit durability.
+    pub durability: Durability,
+    /// Wall time between planner ticks.
+    pub tick: Duration,
+    /// A manual clock (tests).
+    pub manual_clock: bool,
+}
+
+impl Options {
+    /// Options for `scenario` in `data_dir` with default thresholds (delayed 30 s late, dead
+    /// after 60 s silent) at real time.
+    pub fn new(data_dir: &Path, scenario: Scenario) -> Options {
+        Options {
+            data_dir: data_dir.to_path_buf(),
+            db: None,
+            scenario,
+            settings: StoreSettings {
+                planner: PlannerConfig {
+                    delay_threshold: Time(30.0),
+                    dead_timeout: Time(60.0),
+                    ..PlannerConfig::default()
+                },
+                speedup: 1.0,
+            },
+            durability: Durability::Full,
+            tick: Duration::from_millis(500),
+            manual_clock: false,
+        }
+    }
+    /// The demo: the office floor and its robots, five times real time.
+    pub fn demo(data_dir: &Path) -> Options {
+        let mut o = Options::new(data_dir, setup::demo_scenario());
+        o.settings.speedup = 5.0;
+        o
+    }
+    /// The store path.
+    pub fn db_path(&self) -> PathBuf {
+        self.db
+            .clone()
+            .unwrap_or_else(|| self.data_dir.join("baton.db"))
+    }
+}
+
+/// Secrets made when the store was created (they are stored hashed only; these are also written
+/// to files in the data folder, readable by the owner only).
+#[derive(Clone, Debug, Default)]
+pub struct Secrets {
+    /// The operator token.
+    pub operator: Option<String>,
+    /// Robot id → token, for the robots the store was created with.
+    pub robots: Vec<(String, String)>,
+}
+
+/// An open server: the engine and what opening it found.
+#[derive(Debug)]
+pub struct Server {
+    /// The engine (clone it into [`app`]).
+    pub engine: Engine,
+    /// Secrets made now (empty when the store existed).
+    pub secrets: Secrets,
+    /// Ops replayed from the store.
+    pub replayed: u64,
+    /// Seconds the replay took.
+    pub replay_seconds: f64,
+    /// Robots whose replayed plan revision differs from the stored one (should be empty).
+    pub revision_mismatches: Vec<String>,
+}
+
+/// Name of the operator token file in the data folder.
+pub const OPERATOR_TOKEN_FILE: &str = "operator-token";
+/// Name of the robot tokens file (`{"robot id": "token"}`) in the data folder.
+pub const ROBOT_TOKENS_FILE: &str = "robot-tokens.json";
+
+/// Writes a secret file readable by the owner only.
+///
+/// # Errors
+/// I/O errors.
+pub fn write_secret(path: &Path, text: &str) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut o = std::fs::OpenOptions::new();
+    o.write(true).create(true).truncate(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        o.mode(0o600);
+    }
+    let mut f = o.open(path)?;
+    f.write_all(text.as_bytes())
+}
+
+/// Errors opening a server.
+#[derive(Debug, thiserror::Error)]
+pub enum ServerError {
+    /// The engine or store.
+    #[error(transparent)]
+    Open(#[from] engine::OpenError),
+    /// The data folder.
+    #[error("data folder: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+impl Server {
+    /// Opens (or creates) the store and starts the engine. A new store gets an operator token
+    /// and robot tokens, written to the data folder.
+    ///
+    /// # Errors
+    /// The data folder or the store could not be used.
+    pub fn open(o: Options) -> Result<Server, ServerError> {
+        std::fs::create_dir_all(&o.data_dir)?;
+        let opened = Engine::open(
+            &o.db_path(),
+            o.durability,
+            &o.scenario,
+            &o.settings,
+            o.manual_clock,
+            o.tick,
+        )?;
+        let secrets = Secrets {
+            operator: opened.new_operator_token,
+            robots: opened.new_robot_tokens,
+        };
+        if let Some(t) = &secrets.operator {
+            write_secret(&o.data_dir.join(OPERATOR_TOKEN_FILE), &format!("{t}\n"))?;
+            let map: serde_json::Map<String, serde_json::Value> = secrets
+                .robots
+                .iter()
+                .map(|(id, t)| (id.clone(), serde_json::Value::String(t.clone())))
+                .collect();
+            let text = serde_json::to_string_pretty(&map).unwrap_or_default();
+            write_secret(&o.data_dir.join(ROBOT_TOKENS_FILE), &text)?;
+        }
+        Ok(Server {
+            engine: opened.engine,
+            secrets,
+            replayed: opened.replayed,
+            replay_seconds: opened.replay_seconds,
+            revision_mismatches: opened.revision_mismatches,
+        })
+    }
+}
+
+/// Serves `app` on `listener` until `shutdown` resolves.
+///
+/// # Errors
+/// I/O errors of the listener.
+pub async fn run(
+    listener: tokio::net::TcpListener,
+    app: axum::Router,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
+    axum::serve(listener, app)
+        .with_graceful_shutdown(shutdown)
+        .await
+}

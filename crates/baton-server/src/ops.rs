@@ -1,0 +1,125 @@
+//! The input log: every call that changed the planner, as stored in the `ops` table. Replaying
+//! the log through a fresh [`crate::core::Core`] rebuilds the exact state (the planner is
+//! deterministic), which is how the server restores itself after a restart.
+//!
+//! Entries name things by their string ids (nodes, robots, items) rather than by index, so a log
+//! reads on its own. The serde form is the storage format: fields may be added with defaults,
+//! never renamed.
+
+use serde::{Deserialize, Serialize};
+
+/// One logged input, applied at the time stored beside it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "op", rename_all = "snake_case")]
+pub enum Op {
+    /// A person's request.
+    Request {
+        /// Person id (or `operator`).
+        person: String,
+        /// Idempotency key, if the client sent one.
+        #[serde(default)]
+        key: Option<String>,
+        /// Hash of the request body, to refuse a key reused with another body.
+        #[serde(default)]
+        body_hash: String,
+        /// The request, validated.
+        spec: ItemSpec,
+    },
+    /// A cancellation.
+    Cancel {
+        /// Item id.
+        item: String,
+    },
+    /// Robot reports, applied together.
+    Report {
+        /// One per robot.
+        reports: Vec<ReportSpec>,
+    },
+    /// The periodic tick (logged only when it changed something, e.g. a robot declared dead).
+    Tick,
+    /// A robot joins.
+    Register {
+        /// The robot.
+        robot: RobotSpec,
+    },
+    /// A robot is taken out of service.
+    Decommission {
+        /// Robot id.
+        robot: String,
+    },
+    /// An operator declares a robot dead.
+    Dead {
+        /// Robot id.
+        robot: String,
+    },
+    /// An edge is closed.
+    Block {
+        /// One end.
+        from: String,
+        /// The other end.
+        to: String,
+    },
+    /// A closed edge is open again.
+    Reopen {
+        /// One end.
+        from: String,
+        /// The other end.
+        to: String,
+    },
+}
+
+/// A request as logged: every default filled in.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ItemSpec {
+    /// Pickup node.
+    pub pickup: String,
+    /// Dropoff node.
+    pub dropoff: String,
+    /// Window opens.
+    pub earliest: f64,
+    /// Window closes.
+    pub latest: f64,
+    /// `true` for a hard window.
+    pub hard: bool,
+    /// Size.
+    pub size: u32,
+}
+
+/// One robot's report as logged.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ReportSpec {
+    /// Robot id.
+    pub robot: String,
+    /// The node it stands at, or the node it drives to.
+    pub at: String,
+    /// True when driving (then `ready_at` is its arrival at `at`).
+    #[serde(default)]
+    pub moving: bool,
+    /// When it is at `at` and free.
+    pub ready_at: f64,
+    /// Actions begun, with their (clamped) times.
+    #[serde(default)]
+    pub done: Vec<(u64, f64)>,
+    /// Items it says it holds.
+    #[serde(default)]
+    pub held: Vec<String>,
+}
+
+/// A robot as logged.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RobotSpec {
+    /// Robot id.
+    pub id: String,
+    /// Start node.
+    pub start: String,
+    /// Station node.
+    #[serde(default)]
+    pub station: Option<String>,
+    /// Capacity.
+    pub capacity: u32,
+    /// Speed.
+    pub speed: f64,
+    /// Transfer budget.
+    #[serde(default)]
+    pub budget: f64,
+}
