@@ -22,7 +22,7 @@ use crate::bench::{code, rows, ImportError, Problems, Row};
 use baton::map::EuclideanMap;
 use baton::model::{Item, Params, Robot, Scenario, TransferChooser, WindowKind};
 use baton::units::{Dist, Time};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
 
 /// Price of each robot used: above any route's length in these instances (every route fits in
@@ -105,9 +105,12 @@ pub fn parse(text: &str) -> Result<Instance, ImportError> {
     };
     let (vehicles, capacity, speed) = header(head, &mut ps);
     let mut tasks = Vec::with_capacity(body.len());
+    // Ids of lines already reported as broken: references to them are not reported again.
+    let mut broken = HashSet::new();
     for row in body {
-        if let Some(t) = task(row, &mut ps) {
-            tasks.push(t);
+        match task(row, &mut ps) {
+            Some(t) => tasks.push(t),
+            None => broken.extend(row.cols.first().and_then(|c| c.parse::<u32>().ok())),
         }
     }
     if body.is_empty() {
@@ -118,8 +121,8 @@ pub fn parse(text: &str) -> Result<Instance, ImportError> {
             "add the depot (task 0) and the pickup and delivery tasks",
         );
     }
-    let index = check_ids(&tasks, body.is_empty(), &mut ps);
-    check_pairs(&tasks, &index, capacity, &mut ps);
+    let index = check_ids(&tasks, &broken, &mut ps);
+    check_pairs(&tasks, &index, &broken, capacity, &mut ps);
     ps.finish(|| Instance {
         vehicles: vehicles.unwrap_or(0),
         capacity: capacity.unwrap_or(0),
@@ -240,7 +243,7 @@ fn task(row: &Row<'_>, ps: &mut Problems) -> Option<Task> {
 }
 
 /// Position of each task id; duplicate ids and a missing depot are reported.
-fn check_ids(tasks: &[Task], no_tasks: bool, ps: &mut Problems) -> HashMap<u32, usize> {
+fn check_ids(tasks: &[Task], broken: &HashSet<u32>, ps: &mut Problems) -> HashMap<u32, usize> {
     let mut index = HashMap::with_capacity(tasks.len());
     for (i, t) in tasks.iter().enumerate() {
         if let Some(&first) = index.get(&t.id) {
@@ -255,7 +258,7 @@ fn check_ids(tasks: &[Task], no_tasks: bool, ps: &mut Problems) -> HashMap<u32, 
             index.insert(t.id, i);
         }
     }
-    if !no_tasks && !index.contains_key(&0) && !tasks.is_empty() {
+    if !index.contains_key(&0) && !broken.contains(&0) && !tasks.is_empty() {
         ps.push(
             tasks[0].line,
             code::UNKNOWN_TASK,
@@ -271,6 +274,7 @@ fn check_ids(tasks: &[Task], no_tasks: bool, ps: &mut Problems) -> HashMap<u32, 
 fn check_pairs(
     tasks: &[Task],
     index: &HashMap<u32, usize>,
+    broken: &HashSet<u32>,
     capacity: Option<u32>,
     ps: &mut Problems,
 ) {
@@ -304,6 +308,7 @@ fn check_pairs(
                 "set one of the two indices to 0",
             ),
             (_, 0, d) => match partner(d) {
+                None if broken.contains(&d) => {}
                 None => ps.push(
                     t.line,
                     code::UNKNOWN_TASK,
@@ -355,6 +360,7 @@ fn check_pairs(
                 }
             },
             (_, p, _) => match partner(p) {
+                None if broken.contains(&p) => {}
                 None => ps.push(
                     t.line,
                     code::UNKNOWN_TASK,

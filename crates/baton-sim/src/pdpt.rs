@@ -36,7 +36,7 @@ use crate::bench::{code, rows, ImportError, Problems, Row};
 use baton::map::EuclideanMap;
 use baton::model::{Item, Params, Robot, Scenario, TransferChooser, WindowKind};
 use baton::units::{Dist, Time};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
 
 const FORMAT: &str = "PDPT";
@@ -144,10 +144,15 @@ pub fn parse(text: &str) -> Result<Instance, ImportError> {
         return Err(ps.into_error());
     }
     let width: &[&str] = if ghilas { &COLUMNS_GHILAS } else { &COLUMNS };
-    let nodes: Vec<Node> = body
-        .iter()
-        .filter_map(|r| node(r, width, &mut ps))
-        .collect();
+    // Rows already reported as broken: their absence is not reported again.
+    let mut broken = HashSet::new();
+    let mut nodes = Vec::with_capacity(body.len());
+    for r in body {
+        match node(r, width, &mut ps) {
+            Some(n) => nodes.push(n),
+            None => broken.extend(r.cols.first().and_then(|c| kind_of(c))),
+        }
+    }
     let Some((nr, nv, nt, cap)) = header else {
         return Err(ps.into_error());
     };
@@ -166,7 +171,7 @@ pub fn parse(text: &str) -> Result<Instance, ImportError> {
         capacity: cap,
         nodes,
     };
-    inst.check(values.line, &mut ps);
+    inst.check(values.line, &broken, &mut ps);
     ps.finish(|| inst)
 }
 
@@ -324,7 +329,7 @@ impl Instance {
     }
 
     /// Counts, names, loads and windows against the header (see [`parse`]).
-    fn check(&self, header_line: usize, ps: &mut Problems) {
+    fn check(&self, header_line: usize, broken: &HashSet<(NodeKind, usize)>, ps: &mut Problems) {
         use NodeKind::*;
         let mut seen: HashMap<(NodeKind, usize), usize> = HashMap::new();
         let count = |k: NodeKind| match k {
@@ -385,7 +390,7 @@ impl Instance {
         };
         for &(k, prefix) in needs {
             for i in 0..count(k) {
-                if !seen.contains_key(&(k, i)) {
+                if !seen.contains_key(&(k, i)) && !broken.contains(&(k, i)) {
                     ps.push(
                         header_line,
                         code::UNKNOWN_TASK,
