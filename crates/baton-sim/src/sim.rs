@@ -104,85 +104,27 @@ struct Sim<'a> {
     latencies: Vec<f64>,
     accepted: usize,
     blocked: Vec<(NodeId, NodeId)>,
+    /// Stop just before this many requests have been made, keeping the planner and the request.
+    stop_before: Option<usize>,
+    snapshot: Option<(Planner, baton::model::Item)>,
+}
+
+/// The planner's state just before the `k`-th request (0-based) of an online run, with that
+/// request: for measuring one request in context. `None` when the run makes fewer requests.
+pub fn snapshot_before(
+    sc: &Scenario,
+    cfg: &SimConfig,
+    k: usize,
+) -> Option<(Planner, baton::model::Item)> {
+    let mut sim = Sim::new(sc, cfg);
+    sim.stop_before = Some(k);
+    sim.run();
+    sim.snapshot
 }
 
 /// Runs a scenario online from time 0 to the last delivery (see the module docs).
 pub fn simulate(sc: &Scenario, cfg: &SimConfig) -> SimOutcome {
-    // The planner starts knowing only the items aboard robots at the start.
-    let carried: Vec<ItemIdx> = sc
-        .robots
-        .iter()
-        .flat_map(|r| r.carrying.iter().copied())
-        .collect();
-    let mut known = sc.clone();
-    known.items = carried.iter().map(|&m| sc.items[m].clone()).collect();
-    for r in &mut known.robots {
-        r.carrying = r
-            .carrying
-            .iter()
-            .map(|m| carried.iter().position(|c| c == m).unwrap_or(0))
-            .collect();
-    }
-    let mut pmap = vec![None; sc.items.len()];
-    for (k, &m) in carried.iter().enumerate() {
-        pmap[m] = Some(k);
-    }
-    let planner = Planner::new(known, cfg.planner, Time::ZERO);
-    let bots = sc
-        .robots
-        .iter()
-        .map(|r| Bot {
-            node: r.start,
-            moving: None,
-            busy_until: r.available_from,
-            alive: true,
-            died_at: None,
-            hist: vec![entry(
-                ActionKindWire::Start,
-                None,
-                None,
-                Some(sc.map.name(r.start)),
-                r.available_from,
-                Time::ZERO,
-            )],
-            holding: r.carrying.iter().map(|&m| sc.items[m].id.clone()).collect(),
-            unreported: Vec::new(),
-            wake: r.available_from,
-            leg_from: r.start,
-            leg_target: None,
-            finished: None,
-            waiting_for: None,
-        })
-        .collect();
-    let mut sim = Sim {
-        sc,
-        cfg,
-        planner,
-        bots,
-        rng: ChaCha8Rng::seed_from_u64(cfg.seed),
-        pmap,
-        cancelled: Vec::new(),
-        lost: Vec::new(),
-        events: Vec::new(),
-        latencies: Vec::new(),
-        accepted: 0,
-        blocked: Vec::new(),
-    };
-    // Carried items appear in the history as carried retrieves.
-    for (r, robot) in sc.robots.iter().enumerate() {
-        for &m in &robot.carrying {
-            let mut e = entry(
-                ActionKindWire::Retrieve,
-                Some(sc.items[m].id.clone()),
-                None,
-                Some(sc.map.name(robot.start)),
-                robot.available_from,
-                Time::ZERO,
-            );
-            e.carried = true;
-            sim.bots[r].hist.push(e);
-        }
-    }
+    let mut sim = Sim::new(sc, cfg);
     let (end_time, timed_out) = sim.run();
     let history = sim.history();
     SimOutcome {
@@ -213,6 +155,89 @@ fn entry(
         time: time.0,
         duration: dur.0,
         carried: false,
+    }
+}
+
+impl<'a> Sim<'a> {
+    fn new(sc: &'a Scenario, cfg: &'a SimConfig) -> Sim<'a> {
+        // The planner starts knowing only the items aboard robots at the start.
+        let carried: Vec<ItemIdx> = sc
+            .robots
+            .iter()
+            .flat_map(|r| r.carrying.iter().copied())
+            .collect();
+        let mut known = sc.clone();
+        known.items = carried.iter().map(|&m| sc.items[m].clone()).collect();
+        for r in &mut known.robots {
+            r.carrying = r
+                .carrying
+                .iter()
+                .map(|m| carried.iter().position(|c| c == m).unwrap_or(0))
+                .collect();
+        }
+        let mut pmap = vec![None; sc.items.len()];
+        for (k, &m) in carried.iter().enumerate() {
+            pmap[m] = Some(k);
+        }
+        let planner = Planner::new(known, cfg.planner, Time::ZERO);
+        let bots = sc
+            .robots
+            .iter()
+            .map(|r| Bot {
+                node: r.start,
+                moving: None,
+                busy_until: r.available_from,
+                alive: true,
+                died_at: None,
+                hist: vec![entry(
+                    ActionKindWire::Start,
+                    None,
+                    None,
+                    Some(sc.map.name(r.start)),
+                    r.available_from,
+                    Time::ZERO,
+                )],
+                holding: r.carrying.iter().map(|&m| sc.items[m].id.clone()).collect(),
+                unreported: Vec::new(),
+                wake: r.available_from,
+                leg_from: r.start,
+                leg_target: None,
+                finished: None,
+                waiting_for: None,
+            })
+            .collect();
+        let mut sim = Sim {
+            sc,
+            cfg,
+            planner,
+            bots,
+            rng: ChaCha8Rng::seed_from_u64(cfg.seed),
+            pmap,
+            cancelled: Vec::new(),
+            lost: Vec::new(),
+            events: Vec::new(),
+            latencies: Vec::new(),
+            accepted: 0,
+            blocked: Vec::new(),
+            stop_before: None,
+            snapshot: None,
+        };
+        // Carried items appear in the history as carried retrieves.
+        for (r, robot) in sc.robots.iter().enumerate() {
+            for &m in &robot.carrying {
+                let mut e = entry(
+                    ActionKindWire::Retrieve,
+                    Some(sc.items[m].id.clone()),
+                    None,
+                    Some(sc.map.name(robot.start)),
+                    robot.available_from,
+                    Time::ZERO,
+                );
+                e.carried = true;
+                sim.bots[r].hist.push(e);
+            }
+        }
+        sim
     }
 }
 
@@ -282,6 +307,9 @@ impl Sim<'_> {
                 let e = ext[next_ext].1;
                 next_ext += 1;
                 self.external(now, e);
+                if self.snapshot.is_some() {
+                    return (now, false);
+                }
             }
             if next_tick <= now {
                 next_tick = now + self.cfg.report_interval;
@@ -425,6 +453,10 @@ impl Sim<'_> {
                     return;
                 }
                 self.report_all(now);
+                if self.stop_before == Some(self.latencies.len()) {
+                    self.snapshot = Some((self.planner.clone(), self.sc.items[m].clone()));
+                    return;
+                }
                 let t0 = Instant::now();
                 let res = self.planner.request(self.sc.items[m].clone());
                 self.latencies.push(t0.elapsed().as_secs_f64());

@@ -190,8 +190,8 @@ pub enum Event {
     },
 }
 
-/// The online planner.
-#[derive(Debug)]
+/// The online planner. `Clone`, so a state can be kept (for benchmarks, or to try a what-if).
+#[derive(Clone, Debug)]
 pub struct Planner {
     sc: Scenario,
     sched: Schedule,
@@ -272,6 +272,14 @@ impl Planner {
     /// Auction counters.
     pub fn auction_stats(&self) -> crate::auction::AuctionStats {
         self.auction.stats
+    }
+    /// Switches the bid cache on or off (results are the same; only the work differs). Turning
+    /// it off forgets every cached bid.
+    pub fn set_cache(&mut self, on: bool) {
+        self.auction.opts.cache = on;
+        if !on {
+            self.auction.clear_cache();
+        }
     }
 
     fn validate(&self, it: &Item) -> Result<(), RequestError> {

@@ -564,11 +564,24 @@ pub fn best_transfer(
             .m_gain(chain, t0 + p_.transfer_duration.0)
             .unwrap_or(0.0);
         let dc = p_.distance_cost;
-        let best_a = search.fixed - dc * detour(sc, rs, q) - chain.others_a - gain_m;
+        // s must at least visit r's release (acquisition) location: no less than its cheapest
+        // insertion there, whatever else the candidate does.
+        let visit = |loc: Option<NodeId>| {
+            let ss = &sched.plans[s].actions;
+            (fixed_prefix(ss)..ss.len() - 1)
+                .map(|l| {
+                    (leg(map, ss[l].loc, loc) + leg(map, loc, ss[l + 1].loc)
+                        - leg(map, ss[l].loc, ss[l + 1].loc))
+                    .0
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let best_a =
+            search.fixed - dc * (detour(sc, rs, q) - visit(rs[q].loc)) - chain.others_a - gain_m;
         let best_b = if rs[p].carried {
             f64::INFINITY
         } else {
-            search.fixed - dc * detour(sc, rs, p) - chain.others_b - gain_m
+            search.fixed - dc * (detour(sc, rs, p) - visit(rs[p].loc)) - chain.others_b - gain_m
         };
         if best_a.min(best_b) >= search.best {
             return None;
