@@ -21,15 +21,16 @@
 //!   has hard windows; PDPT's `[0, 999]` is no constraint);
 //! - cost = distance (the published objective): no price per transfer or robot; hand-over
 //!   points by least detour ([`TransferChooser::Meeting`]), since on a plane a station is almost
-//!   never exactly on a robot's straight leg; a Ghilas station's `s` is the transfer duration.
+//!   never exactly on a robot's straight leg; the transfer duration (each half) is the largest
+//!   `s` of a Ghilas station (a scenario has one transfer duration; the longest keeps plans
+//!   feasible at every station), 0 for Lyu & Yu.
 //!
 //! The published models let an item wait at a station between its drop-off and its pick-up;
 //! Baton's hand-over is simultaneous (both robots at the station at the same time), so its
 //! plans are feasible for the models but may cost more.
 //!
 //! What a scenario cannot say is refused as [`code::UNSUPPORTED`]: a station whose window does
-//! not cover every item's window, Ghilas stations with different service times, `tf` rows away
-//! from their `ts`. The service time Ghilas files give some end depots is ignored (the files do
+//! not cover every item's window, or `tf` rows away from their `ts`. The service time Ghilas files give some end depots is ignored (the files do
 //! not say what it means).
 
 use crate::bench::{code, rows, ImportError, Problems, Row};
@@ -477,7 +478,6 @@ impl Instance {
                 );
             }
         }
-        let mut service = None;
         for j in 0..self.stations {
             let Some(t) = self.find(Station, j) else {
                 continue;
@@ -492,18 +492,6 @@ impl Instance {
                     ),
                     "baton-scenario/1 has no station windows: widen the station's window",
                 );
-            }
-            match service {
-                Some(s) if s != t.service => ps.push(
-                    t.line,
-                    code::UNSUPPORTED,
-                    format!(
-                        "station `{}` has service time {}, another {s}",
-                        t.name, t.service
-                    ),
-                    "baton-scenario/1 has one transfer duration: give every station the same `s`",
-                ),
-                _ => service = Some(t.service),
             }
             if let Some(f) = self.find(StationFinish, j) {
                 if (f.x, f.y) != (t.x, t.y) {
@@ -580,7 +568,12 @@ impl Instance {
             })
             .collect();
         let stations: Vec<u32> = (0..self.stations).map(|j| at[&(Station, j)]).collect();
-        let transfer_duration = self.find(Station, 0).map_or(0.0, |t| t.service);
+        // One duration for every hand-over: the longest station's, so a plan that fits with it
+        // fits at every station.
+        let transfer_duration = (0..self.stations)
+            .filter_map(|j| self.find(Station, j))
+            .map(|t| t.service)
+            .fold(0.0, f64::max);
         Scenario {
             map: Arc::new(EuclideanMap::new(
                 nodes.iter().map(|n| (n.name.clone(), n.x, n.y)).collect(),
