@@ -530,8 +530,8 @@ impl Instance {
             lo = (lo.0.min(n.x), lo.1.min(n.y));
             hi = (hi.0.max(n.x), hi.1.max(n.y));
         }
-        // No detour inside the map is ever out of budget.
-        let budget = Dist((hi.0 - lo.0).hypot(hi.1 - lo.1).max(0.0) + 1.0);
+        // No detour inside the map is ever out of budget (whole, so it reads back exactly).
+        let budget = Dist((hi.0 - lo.0).hypot(hi.1 - lo.1).max(0.0).ceil() + 1.0);
         let robots = (0..self.vehicles)
             .map(|k| {
                 let (o, e) = (self.get(Origin, k), self.get(End, k));
