@@ -273,6 +273,10 @@ impl Planner {
     pub fn auction_stats(&self) -> crate::auction::AuctionStats {
         self.auction.stats
     }
+    /// Switches parallel bid computation on or off (results are the same).
+    pub fn set_parallel(&mut self, on: bool) {
+        self.auction.opts.parallel = on;
+    }
     /// Switches the bid cache on or off (results are the same; only the work differs). Turning
     /// it off forgets every cached bid.
     pub fn set_cache(&mut self, on: bool) {
