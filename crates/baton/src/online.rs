@@ -762,10 +762,8 @@ impl Planner {
         }
     }
 
-    /// Items robot `r` is scheduled to carry but does not hold are taken out, with every
-    /// transfer they involve, and re-auctioned. Returns the robots whose plans changed.
-    pub fn robot_delayed(&mut self, r: RobotIdx) -> Vec<RobotIdx> {
-        let before = self.versions();
+    /// The items robot `r`'s plan acts on, each once.
+    fn items_of(&self, r: RobotIdx) -> Vec<ItemIdx> {
         let mut items: Vec<ItemIdx> = self.sched.plans[r]
             .actions
             .iter()
@@ -773,6 +771,14 @@ impl Planner {
             .collect();
         items.sort_unstable();
         items.dedup();
+        items
+    }
+
+    /// Items robot `r` is scheduled to carry but does not hold are taken out, with every
+    /// transfer they involve, and re-auctioned. Returns the robots whose plans changed.
+    pub fn robot_delayed(&mut self, r: RobotIdx) -> Vec<RobotIdx> {
+        let before = self.versions();
+        let items = self.items_of(r);
         let mut pending = Vec::new();
         for m in items {
             let aboard =
@@ -848,13 +854,7 @@ impl Planner {
         let before = self.versions();
         self.alive[r] = false;
         self.sched.plans[r].active = false;
-        let mut items: Vec<ItemIdx> = self.sched.plans[r]
-            .actions
-            .iter()
-            .filter_map(|a| a.item)
-            .collect();
-        items.sort_unstable();
-        items.dedup();
+        let items = self.items_of(r);
         let mut pending = Vec::new();
         for m in items {
             if matches!(self.items[m], ItemState::Held(h) | ItemState::Returning(h) if h == r) {
