@@ -69,6 +69,9 @@ pub struct FleetSimArgs {
     /// --load: at most this many requests.
     #[arg(long, default_value_t = 20_000)]
     pub max_requests: usize,
+    /// --load: plan with insertions only (no transfer bids).
+    #[arg(long)]
+    pub no_transfers: bool,
     /// --load: commit durability (`full` or `normal`).
     #[arg(long, default_value = "full", value_parser = ["full", "normal"])]
     pub sync: String,
@@ -150,6 +153,7 @@ pub fn run(a: FleetSimArgs) -> Outcome {
         .enable_all()
         .build()
         .context("cannot start the async runtime")?;
+    crate::serve::init_logging();
     if a.load {
         return rt.block_on(load(a));
     }
@@ -225,6 +229,7 @@ async fn load(a: FleetSimArgs) -> Outcome {
     o.warmup = a.warmup;
     o.seconds = a.seconds.unwrap_or(30.0);
     o.max_requests = a.max_requests;
+    o.transfers = !a.no_transfers;
     o.durability = if a.sync == "normal" {
         Durability::Normal
     } else {

@@ -46,6 +46,9 @@ pub struct ServeArgs {
     /// Commit durability: `full` survives power loss, `normal` survives a killed process.
     #[arg(long, default_value = "full", value_parser = ["full", "normal"])]
     pub sync: String,
+    /// Plan with insertions only, no transfer bids (new store).
+    #[arg(long)]
+    pub no_transfers: bool,
     /// With --demo: server seconds between demo requests (0: none).
     #[arg(long, default_value_t = 30.0)]
     pub demo_every: f64,
@@ -61,6 +64,7 @@ pub fn run(a: ServeArgs) -> Outcome {
         .enable_all()
         .build()
         .context("cannot start the async runtime")?;
+    crate::serve::init_logging();
     rt.block_on(serve(a))
 }
 
@@ -95,6 +99,7 @@ async fn serve(a: ServeArgs) -> Outcome {
     }
     o.settings.planner.delay_threshold = Time(a.delay_threshold);
     o.settings.planner.dead_timeout = Time(a.dead_timeout);
+    o.settings.planner.auction.transfers = !a.no_transfers;
     o.durability = if a.sync == "normal" {
         Durability::Normal
     } else {
@@ -178,6 +183,17 @@ async fn serve(a: ServeArgs) -> Outcome {
     }
     engine.stop();
     Ok(ExitCode::SUCCESS)
+}
+
+/// Warnings and errors to stderr (`RUST_LOG` chooses more, e.g. `RUST_LOG=info`). Secrets are
+/// never logged: requests are traced by method and path only.
+pub(crate) fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
 }
 
 const DEMO_KEY_FILE: &str = "demo-person-key";

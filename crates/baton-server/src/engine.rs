@@ -67,7 +67,17 @@ impl Ctx<'_> {
     /// The op was refused (nothing changed), or the store failed.
     pub fn apply(&mut self, op: Op) -> Result<Applied, ApiError> {
         let t = self.now();
+        let started = Instant::now();
         let applied = self.core.apply(t, &op)?;
+        let took = started.elapsed().as_secs_f64();
+        if took > 0.1 {
+            tracing::warn!(
+                "slow op: {} took {:.0} ms ({} events)",
+                op_kind(&op),
+                took * 1000.0,
+                applied.events.len()
+            );
+        }
         if applied.changed {
             let t = self.core.last_time();
             if let Err(e) = self.batch.log(t, &op) {
@@ -137,6 +147,20 @@ impl Ctx<'_> {
 
     fn defer(&mut self, f: Deferred) {
         self.deferred.push(f);
+    }
+}
+
+fn op_kind(op: &Op) -> &'static str {
+    match op {
+        Op::Request { .. } => "request",
+        Op::Cancel { .. } => "cancel",
+        Op::Report { .. } => "report",
+        Op::Tick => "tick",
+        Op::Register { .. } => "register",
+        Op::Decommission { .. } => "decommission",
+        Op::Dead { .. } => "dead",
+        Op::Block { .. } => "block",
+        Op::Reopen { .. } => "reopen",
     }
 }
 
@@ -211,6 +235,14 @@ struct Worker {
     /// For rebuilding after a failed commit.
     scenario: Scenario,
     planner: PlannerConfig,
+    checkpoint_stop: Arc<std::sync::atomic::AtomicBool>,
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        self.checkpoint_stop
+            .store(true, std::sync::atomic::Ordering::Relaxed);
+    }
 }
 
 fn meta_f64(store: &Store, key: &str) -> Result<Option<f64>, StoreError> {
@@ -248,6 +280,8 @@ impl Engine {
         tick: Duration,
     ) -> Result<Opened, OpenError> {
         let mut store = Store::open(db, durability)?;
+        let checkpoint_stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        Store::checkpointer(db, Duration::from_secs(1), Arc::clone(&checkpoint_stop));
         let mut new_operator_token = None;
         let mut new_robot_tokens = Vec::new();
         if store.meta("scenario")?.is_none() {
@@ -273,6 +307,7 @@ impl Engine {
                 &settings.planner.delay_threshold.0.to_string(),
             )?;
             b.set_meta("dead_timeout", &settings.planner.dead_timeout.0.to_string())?;
+            b.set_meta("transfers", &settings.planner.auction.transfers.to_string())?;
             b.credential(
                 &CredentialRow {
                     hash: hash_secret(&token),
@@ -293,6 +328,9 @@ impl Engine {
         }
         if let Some(v) = meta_f64(&store, "dead_timeout")? {
             planner.dead_timeout = baton::units::Time(v);
+        }
+        if let Some(v) = store.meta("transfers")? {
+            planner.auction.transfers = v == "true";
         }
         let clock = if manual_clock {
             Clock::manual()
@@ -337,6 +375,7 @@ impl Engine {
             tick,
             scenario: sc,
             planner,
+            checkpoint_stop,
         };
         std::thread::Builder::new()
             .name("baton-engine".into())

@@ -275,6 +275,7 @@ pub async fn run_fleet(
             speed: view.speed,
             node: view.node.clone(),
             free: synced.now(),
+            idle: true,
             held: view.held.clone(),
             pending: Vec::new(),
             client: client.clone(),
@@ -315,6 +316,10 @@ struct Bot {
     node: String,
     /// Logical time at which the robot is next free (after its last arrival or action).
     free: f64,
+    /// True while it has nothing to do (or waits on the server): its next move starts no
+    /// earlier than when it learns of it. False while working through its plan: it goes on at
+    /// once, without waiting in logical time for the server's answer.
+    idle: bool,
     held: Vec<String>,
     pending: Vec<DoneAction>,
     client: reqwest::Client,
@@ -478,6 +483,7 @@ impl Bot {
     }
 
     async fn idle(&mut self, shared: &Shared, wake_by: f64) {
+        self.idle = true;
         if self.clock.now() - self.last_report >= self.heartbeat {
             self.report_standing(shared).await;
             return;
@@ -496,7 +502,12 @@ impl Bot {
             return self.idle(shared, wake_by).await;
         };
         let dist = baton::map::leg(&*self.map, Some(a), Some(hop)).0;
-        let depart = self.free.max(self.clock.now());
+        let depart = if self.idle {
+            self.free.max(self.clock.now())
+        } else {
+            self.free
+        };
+        self.idle = false;
         let arrival = depart + dist / self.speed;
         let next = self.map.name(hop);
         if self.report_hops || self.clock.now() - self.last_report >= self.heartbeat {
@@ -540,9 +551,13 @@ impl Bot {
     }
 
     async fn act(&mut self, shared: &Shared, a: &PlanAction, plan: &PlanView, wake_by: f64) {
-        let t = self.free.max(a.not_before);
+        let mut t = self.free.max(a.not_before);
+        if self.idle {
+            t = t.max(self.clock.now()); // it learnt of this action only now
+        }
         if a.kind.starts_with("transfer") && !a.partner_ready {
             // Wait for the partner (its arrival revises our plan) or the heartbeat.
+            self.idle = true;
             if self.clock.now() - self.last_report >= self.heartbeat {
                 self.report_standing(shared).await;
             } else {
@@ -567,6 +582,7 @@ impl Bot {
         }
         let (free0, held0) = (self.free, self.held.clone());
         self.free = t + a.duration;
+        self.idle = false;
         if let Some(item) = &a.item {
             match a.kind.as_str() {
                 "retrieve" | "transfer_receive" => self.held.push(item.clone()),

@@ -45,6 +45,8 @@ pub struct LoadOptions {
     pub durability: Durability,
     /// Seed of the request draws.
     pub seed: u64,
+    /// Plan with transfers (the paper's auction) or insertions only.
+    pub transfers: bool,
 }
 
 impl LoadOptions {
@@ -62,6 +64,7 @@ impl LoadOptions {
             data_dir,
             durability: Durability::Full,
             seed: 1,
+            transfers: true,
         }
     }
 }
@@ -134,9 +137,10 @@ pub async fn run_load(
     let mut opts = Options::new(&o.data_dir, sc);
     opts.settings.speedup = o.speedup;
     // Thresholds in server seconds: generous against wall-clock jitter at this speed-up.
-    opts.settings.planner.dead_timeout = Time(3.0 * o.speedup);
-    opts.settings.planner.delay_threshold = Time(0.6 * o.speedup);
+    opts.settings.planner.dead_timeout = Time(5.0 * o.speedup);
+    opts.settings.planner.delay_threshold = Time(2.0 * o.speedup);
     opts.durability = o.durability;
+    opts.settings.planner.auction.transfers = o.transfers;
     let server = Server::open(opts.clone())?;
     let operator = server.secrets.operator.clone().unwrap_or_default();
     let robots: Vec<SimRobot> = server
@@ -352,8 +356,14 @@ pub async fn run_load(
         acknowledged: acked.len(),
         durable,
         setup: format!(
-            "{} robots, live target {}, {} req/s offered by {} clients, speed-up {}×, {:?} sync",
-            o.robots, o.live_target, o.rate, o.clients, o.speedup, o.durability
+            "{} robots, live target {}, {} req/s offered by {} clients, speed-up {}×, {:?} sync, transfers {}",
+            o.robots,
+            o.live_target,
+            o.rate,
+            o.clients,
+            o.speedup,
+            o.durability,
+            if o.transfers { "on" } else { "off" }
         ),
     })
 }

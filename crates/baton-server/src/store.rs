@@ -118,10 +118,41 @@ impl Store {
         };
         conn.pragma_update(None, "synchronous", sync)?;
         conn.pragma_update(None, "foreign_keys", "ON")?;
+        // Checkpoints run on their own thread (see `checkpointer`), not in a commit.
+        conn.pragma_update(None, "wal_autocheckpoint", 0)?;
         conn.busy_timeout(std::time::Duration::from_secs(5))?;
         let mut store = Store { conn };
         store.migrate()?;
         Ok(store)
+    }
+
+    /// Starts a thread that moves the WAL into the database file every `every`, on its own
+    /// connection, so commits never wait for a checkpoint. It stops when the file goes away
+    /// or `stop` is set.
+    pub fn checkpointer(
+        path: &Path,
+        every: std::time::Duration,
+        stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    ) {
+        let Ok(conn) = Connection::open(path) else {
+            return;
+        };
+        let _ = conn.busy_timeout(std::time::Duration::from_millis(100));
+        let _ = std::thread::Builder::new()
+            .name("baton-checkpoint".into())
+            .spawn(move || loop {
+                std::thread::sleep(every);
+                if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    return;
+                }
+                let r: rusqlite::Result<(i64, i64, i64)> =
+                    conn.query_row("PRAGMA wal_checkpoint(PASSIVE)", [], |r| {
+                        Ok((r.get(0)?, r.get(1)?, r.get(2)?))
+                    });
+                if r.is_err() {
+                    return;
+                }
+            });
     }
 
     fn migrate(&mut self) -> Result<(), StoreError> {
