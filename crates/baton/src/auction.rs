@@ -18,7 +18,7 @@ use crate::model::{ItemIdx, RobotIdx, Scenario};
 use crate::moves::{apply, custody, Evaluator, Move, MoveKind};
 use crate::schedule::{ActionKind, Rejection, Schedule};
 use crate::stn::Stn;
-use crate::transfer::{best_joint, best_transfer, within_budget, TransferScratch};
+use crate::transfer::{best_joint, best_transfer, within_budget, Part, TransferScratch};
 use crate::units::Cost;
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -114,7 +114,25 @@ struct TransferJob {
     m: ItemIdx,
     r: RobotIdx,
     s: RobotIdx,
-    result: Option<(Option<Move>, Deps)>,
+    /// Best head and tail candidates (see [`Part`]), once known.
+    parts: [Option<(Option<Move>, Deps)>; 2],
+}
+
+impl TransferJob {
+    /// The better of the two parts (tail on a tie), with the plans both read.
+    fn result(self, sched: &Schedule) -> Option<(Move, Deps)> {
+        let [head, tail] = self.parts;
+        let (hb, mut deps) = head.unwrap_or((None, Vec::new()));
+        let (tb, td) = tail.unwrap_or((None, Vec::new()));
+        // The tail part's deps hold tail versions; conflicts are checked on robots changed in
+        // this round, so the robots are what matters here.
+        deps.extend(td.into_iter().map(|(x, _)| (x, sched.plans[x].version)));
+        let best = match (hb, tb) {
+            (Some(h), Some(t)) => Some(if h.delta < t.delta { h } else { t }),
+            (h, t) => h.or(t),
+        };
+        best.map(|mv| (mv, deps))
+    }
 }
 
 /// Fewest bids to compute before the work is spread over threads.
@@ -150,6 +168,7 @@ pub struct Auction {
     scratch: Vec<crate::schedule::Action>,
     ins_cache: FastMap<u64, InsEntry>,
     tr_cache: FastMap<u64, TrEntry>,
+    tail_cache: FastMap<u64, TrEntry>,
 }
 
 #[inline]
@@ -290,20 +309,19 @@ impl Auction {
                             && sched.plans[s].active
                             && within_budget(sc, sched, s, ends)
                         {
-                            let cached = self.cached_transfer(sched, m, r, s);
-                            jobs.push(TransferJob {
-                                m,
-                                r,
-                                s,
-                                result: cached,
-                            });
+                            let parts = [
+                                self.cached_transfer(sched, m, r, s, Part::Head),
+                                self.cached_transfer(sched, m, r, s, Part::Tail),
+                            ];
+                            jobs.push(TransferJob { m, r, s, parts });
                         }
                     }
                 }
                 self.compute_transfer_bids(sc, sched, &mut jobs);
                 for job in jobs {
-                    if let Some((Some(mv), deps)) = job.result {
-                        offer(&mut best[job.s], Bid::Other(mv, deps));
+                    let s = job.s;
+                    if let Some((mv, deps)) = job.result(sched) {
+                        offer(&mut best[s], Bid::Other(mv, deps));
                     }
                 }
             }
@@ -397,33 +415,56 @@ impl Auction {
         m: ItemIdx,
         r: RobotIdx,
         s: RobotIdx,
+        part: Part,
     ) -> Option<(Option<Move>, Deps)> {
         if !self.opts.cache {
             return None;
         }
-        let e = self.tr_cache.get(&key(m, r, s))?;
-        if !deps_hold(sched, &e.deps) {
+        let tail = part == Part::Tail;
+        let cache = if tail {
+            &self.tail_cache
+        } else {
+            &self.tr_cache
+        };
+        let e = cache.get(&key(m, r, s))?;
+        let holds = e.deps.iter().all(|&(x, v)| {
+            let p = &sched.plans[x];
+            v == if tail { p.tail_version } else { p.version }
+        });
+        if !holds {
             return None;
         }
         self.stats.cache_hits += 1;
-        Some((e.bid.clone(), e.deps.clone()))
+        let mut bid = e.bid.clone();
+        if let Some(mv) = &mut bid {
+            // A tail move never read the Start, which may have moved since: use today's.
+            for (x, seq) in &mut mv.changes {
+                seq[0] = sched.plans[*x].actions[0];
+            }
+        }
+        Some((bid, e.deps.clone()))
     }
 
-    /// Computes the transfer bids of `jobs` that the cache did not answer, on the rayon pool
-    /// when there are enough of them, and caches them.
+    /// Computes the parts of `jobs`' transfer bids that the cache did not answer, on the rayon
+    /// pool when there are enough of them, and caches them.
     fn compute_transfer_bids(&mut self, sc: &Scenario, sched: &Schedule, jobs: &mut [TransferJob]) {
-        let todo: Vec<usize> = (0..jobs.len())
-            .filter(|&i| jobs[i].result.is_none())
+        let todo: Vec<(usize, usize)> = (0..jobs.len())
+            .flat_map(|i| (0..2).map(move |k| (i, k)))
+            .filter(|&(i, k)| jobs[i].parts[k].is_none())
             .collect();
         self.stats.cache_misses += todo.len() as u64;
         let nr = sched.plans.len();
-        let one = |ev: &mut Evaluator, ws: &mut TransferScratch, j: &TransferJob| {
+        let one = |ev: &mut Evaluator, ws: &mut TransferScratch, j: &TransferJob, k: usize| {
+            let part = if k == 0 { Part::Head } else { Part::Tail };
             ev.begin_reads(nr);
-            let bid = best_transfer(sc, sched, j.m, j.r, j.s, ev, ws);
+            let bid = best_transfer(sc, sched, j.m, j.r, j.s, ev, ws, part);
             let deps: Deps = ev
                 .reads
                 .iter()
-                .map(|&x| (x, sched.plans[x].version))
+                .map(|&x| {
+                    let p = &sched.plans[x];
+                    (x, if k == 0 { p.version } else { p.tail_version })
+                })
                 .collect();
             (bid, deps)
         };
@@ -434,9 +475,9 @@ impl Auction {
                 .par_iter()
                 .map_init(
                     || (Evaluator::default(), TransferScratch::default()),
-                    |(ev, ws), &i| {
+                    |(ev, ws), &(i, k)| {
                         let before = ev.evaluations;
-                        let out = one(ev, ws, &jobs_ref[i]);
+                        let out = one(ev, ws, &jobs_ref[i], k);
                         (out, ev.evaluations - before)
                     },
                 )
@@ -448,16 +489,21 @@ impl Auction {
             let mut ws = std::mem::take(&mut self.ws);
             let out = todo
                 .iter()
-                .map(|&i| one(&mut ev, &mut ws, &jobs[i]))
+                .map(|&(i, k)| one(&mut ev, &mut ws, &jobs[i], k))
                 .collect();
             self.ev = ev;
             self.ws = ws;
             out
         };
-        for (i, res) in todo.into_iter().zip(results) {
+        for ((i, k), res) in todo.into_iter().zip(results) {
             let j = &mut jobs[i];
             if self.opts.cache {
-                self.tr_cache.insert(
+                let cache = if k == 0 {
+                    &mut self.tr_cache
+                } else {
+                    &mut self.tail_cache
+                };
+                cache.insert(
                     key(j.m, j.r, j.s),
                     TrEntry {
                         deps: res.1.clone(),
@@ -465,7 +511,7 @@ impl Auction {
                     },
                 );
             }
-            j.result = Some(res);
+            j.parts[k] = Some(res);
         }
     }
 
@@ -495,6 +541,7 @@ impl Auction {
     pub fn clear_cache(&mut self) {
         self.ins_cache.clear();
         self.tr_cache.clear();
+        self.tail_cache.clear();
     }
 }
 

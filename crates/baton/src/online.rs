@@ -471,9 +471,14 @@ impl Planner {
                 self.complete(r, id, &mut events);
             }
             let plan = &mut self.sched.plans[r];
-            plan.actions[0].loc = Some(st.at);
-            plan.start_time = st.ready_at.max(now);
-            plan.dirty = true;
+            // Only the Start moves: refresh compares times and costs, so a robot on schedule
+            // keeps its tail version (and the bids that depend only on it).
+            let start_time = st.ready_at.max(now);
+            if plan.actions[0].loc != Some(st.at) || plan.start_time != start_time {
+                plan.actions[0].loc = Some(st.at);
+                plan.start_time = start_time;
+                plan.start_dirty = true;
+            }
             touched.push(r);
         }
         self.rebuild_carried();

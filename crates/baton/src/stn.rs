@@ -369,15 +369,33 @@ pub fn refresh(
             loads.push(load.max(0) as u32);
         }
         let c = stn.costs[k];
-        let same = !plan.dirty
-            && plan.times == times
-            && plan.latest == latest
+        // What the action after Start can learn of the Start: the arrival there, unless the
+        // action waits for its own window anyway.
+        let first_arrival = match (plan.actions.first(), plan.actions.get(1)) {
+            (Some(a), Some(b)) => {
+                let arrival =
+                    times[0].0 + a.dur.0 + leg(&*sc.map, a.loc, b.loc).0 / sc.robots[r].speed;
+                let (lo, _) = bounds(sc, r, b, plan.start_time);
+                Time(arrival.max(lo.0))
+            }
+            _ => Time::ZERO,
+        };
+        // The tail (everything after Start) decides most bids; a robot moving along its plan on
+        // schedule changes only its Start.
+        let tail_same = !plan.dirty
+            && plan.first_arrival == first_arrival
+            && plan.times.get(1..) == times.get(1..)
+            && plan.latest.get(1..) == latest.get(1..)
             && plan.load == loads
-            && plan.cost == c.cost
             && plan.lateness == c.lateness;
+        let same = tail_same && !plan.start_dirty && plan.times == times && plan.cost == c.cost;
         if same {
             continue;
         }
+        if !tail_same {
+            plan.tail_version = sched.next_version;
+        }
+        plan.first_arrival = first_arrival;
         std::mem::swap(&mut plan.times, &mut times);
         std::mem::swap(&mut plan.latest, &mut latest);
         std::mem::swap(&mut plan.load, &mut loads);
@@ -386,6 +404,7 @@ pub fn refresh(
         plan.cost = c.cost;
         plan.linked = plan.actions.iter().any(|a| a.kind.is_transfer());
         plan.dirty = false;
+        plan.start_dirty = false;
         plan.version = sched.next_version;
         sched.next_version += 1;
         bumped.push(r);

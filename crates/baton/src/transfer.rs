@@ -29,6 +29,32 @@ use crate::points::candidates;
 use crate::schedule::{lateness, Action, ActionKind, Schedule};
 use crate::units::{Cost, Dist};
 
+/// Which of a transfer bid's candidates to search. A candidate is a *head* candidate when it
+/// reads a robot's Start: the hand-over or the moved action sits on s's first leg, or r drops
+/// the action right after its Start. Every other (*tail*) candidate is priced from the actions
+/// and times after Start alone (and the time the robot reaches its second action), so its best
+/// can be cached under the plans' tail versions while robots move on schedule.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Part {
+    /// Every candidate.
+    All,
+    /// Only candidates that read a Start.
+    Head,
+    /// Only candidates that do not.
+    Tail,
+}
+
+impl Part {
+    #[inline]
+    fn admits(self, head: bool) -> bool {
+        match self {
+            Part::All => true,
+            Part::Head => head,
+            Part::Tail => !head,
+        }
+    }
+}
+
 /// Reusable buffers for transfer evaluation.
 #[derive(Clone, Debug, Default)]
 pub struct TransferScratch {
@@ -101,6 +127,8 @@ struct Search<'a> {
     chain: Option<Chain>,
     /// A joint bid: r's plan gains the Retrieve too, so r's capacity must be checked.
     joint: bool,
+    /// Which candidates to search.
+    part: Part,
     best: f64,
 }
 
@@ -210,9 +238,14 @@ impl Search<'_> {
         let dist_r = seq_dist(sc, rs).0;
         let dist_s = ps.dist.0;
         let base = self.base_dist;
+        let (fr, fs) = (fixed_prefix(rs), fixed_prefix(ss));
         for k in p..q {
             let next = if k + 1 == q { &rs[q + 1] } else { &rs[k + 1] };
-            for l in fixed_prefix(ss)..ss.len() - 1 {
+            for l in fs..ss.len() - 1 {
+                // Reads a Start: a hand-over on r's or s's first leg out of its Start.
+                if !self.part.admits(k <= fr || l <= fs || q - 1 <= fr) {
+                    continue;
+                }
                 if ps.load[l] + size > cap {
                     continue;
                 }
@@ -299,7 +332,8 @@ impl Search<'_> {
         let ps = &self.sched.plans[self.s];
         let ss = &ps.actions;
         let acq = rs[p];
-        if acq.carried {
+        let fr = fixed_prefix(rs);
+        if acq.carried || (self.part == Part::Tail && p - 1 <= fr) {
             return;
         }
         let dc = sc.params.distance_cost;
@@ -342,6 +376,10 @@ impl Search<'_> {
                     for l2 in (sfix..=l).rev() {
                         if ps.load[l2] + size > cap {
                             break; // holding m from action l2 on overloads s, and so before
+                        }
+                        // Checked after the capacity walk, which must see every position.
+                        if !self.part.admits(p - 1 <= fr || l2 <= sfix) {
+                            continue;
                         }
                         let ds = if l2 == l {
                             dist_s - d(ss[l].loc, ss[l + 1].loc)
@@ -505,6 +543,7 @@ pub fn best_transfer(
     s: RobotIdx,
     ev: &mut Evaluator,
     ws: &mut TransferScratch,
+    part: Part,
 ) -> Option<Move> {
     ev.note_read(r);
     ev.note_read(s);
@@ -544,6 +583,7 @@ pub fn best_transfer(
         removable,
         chain,
         joint: false,
+        part,
         // Transfer bids are valid only when they lower total cost.
         best: -1e-7,
     };
@@ -554,7 +594,9 @@ pub fn best_transfer(
         let it = &sc.items[m];
         let vmax = sc.robots[r].speed.max(sc.robots[s].speed);
         let map = &*sc.map;
-        let t0 = if rs[p].carried {
+        let t0 = if rs[p].carried && part == Part::Tail {
+            f64::NEG_INFINITY // a tail bound may not read the Start
+        } else if rs[p].carried {
             sched.plans[r].times[0].0
                 + map.dist(rs[0].loc.unwrap_or(it.dropoff), it.dropoff).0 / vmax
         } else {
@@ -568,7 +610,7 @@ pub fn best_transfer(
         // insertion there, whatever else the candidate does.
         let visit = |loc: Option<NodeId>| {
             let ss = &sched.plans[s].actions;
-            (fixed_prefix(ss)..ss.len() - 1)
+            (fixed_prefix(ss) + usize::from(part == Part::Tail)..ss.len() - 1)
                 .map(|l| {
                     (leg(map, ss[l].loc, loc) + leg(map, loc, ss[l + 1].loc)
                         - leg(map, ss[l].loc, ss[l + 1].loc))
@@ -578,7 +620,13 @@ pub fn best_transfer(
         };
         let best_a =
             search.fixed - dc * (detour(sc, rs, q) - visit(rs[q].loc)) - chain.others_a - gain_m;
-        let best_b = if rs[p].carried {
+        let fr = fixed_prefix(rs);
+        let best_a = if part == Part::Tail && q - 1 <= fr {
+            f64::INFINITY
+        } else {
+            best_a
+        };
+        let best_b = if rs[p].carried || (part == Part::Tail && p - 1 <= fr) {
             f64::INFINITY
         } else {
             search.fixed - dc * (detour(sc, rs, p) - visit(rs[p].loc)) - chain.others_b - gain_m
@@ -633,6 +681,7 @@ pub fn best_joint(
         removable: 0.0,
         chain: None,
         joint: true,
+        part: Part::All,
         best: f64::INFINITY,
     };
     let (pa, da) = item_actions(sc, m);

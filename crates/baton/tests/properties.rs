@@ -21,7 +21,7 @@ use baton::model::{ItemIdx, Scenario, WindowKind};
 use baton::moves::{apply, custody, Move};
 use baton::schedule::{Rejection, Schedule};
 use baton::stn::{refresh_all, Stn};
-use baton::transfer::{best_joint, best_transfer, TransferScratch};
+use baton::transfer::{best_joint, best_transfer, Part, TransferScratch};
 use common::{close, describe, no_transfers, report, scenarios, GenOpts, Windows};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
@@ -136,7 +136,9 @@ fn predicted_is_realized(sc: &Scenario) -> Result<(), TestCaseError> {
                     continue;
                 }
                 for s in (0..nr).filter(|&s| s != r) {
-                    if let Some(mv) = best_transfer(sc, &sched, m2, r, s, &mut ev, &mut ws) {
+                    if let Some(mv) =
+                        best_transfer(sc, &sched, m2, r, s, &mut ev, &mut ws, Part::All)
+                    {
                         prop_assert!(mv.delta.0 < 0.0, "a transfer bid must lower cost: {mv:?}");
                         realized(sc, &sched, &mv, "transfer")?;
                         if best.as_ref().is_none_or(|b| mv.delta < b.delta) {

@@ -12,7 +12,7 @@ use baton::model::{Scenario, TransferChooser};
 use baton::moves::{apply, seq_dist, NEW_LINK};
 use baton::schedule::{Action, ActionKind, Schedule};
 use baton::stn::Stn;
-use baton::transfer::{best_transfer, TransferScratch};
+use baton::transfer::{best_transfer, Part, TransferScratch};
 use common::{
     assert_valid, close, describe, hand_schedule, item, no_transfers, robot, transfer_count,
     transfers_of, ItemExt, RobotExt, ScenarioBuilder, Step,
@@ -58,6 +58,7 @@ fn transfer_bid(
         s,
         &mut Evaluator::default(),
         &mut TransferScratch::default(),
+        Part::All,
     )
 }
 

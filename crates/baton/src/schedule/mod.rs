@@ -98,8 +98,17 @@ pub struct Plan {
     pub linked: bool,
     /// Grows on every change of actions or computed values; keys the bid cache.
     pub version: u64,
+    /// Grows on every change except to the Start action and its time (a robot moving on
+    /// schedule): keys the bids that never read the Start (see [`crate::transfer`]).
+    pub tail_version: u64,
+    /// When the robot's second action could start at the earliest straight from Start (its
+    /// arrival there, or its window's opening if later): with the times after Start, all that a
+    /// tail-only bid can learn of the Start.
+    pub first_arrival: Time,
     /// Set by whoever replaces `actions`; cleared by [`crate::stn::refresh`].
     pub dirty: bool,
+    /// Set when only the Start moved (place or time); cleared by [`crate::stn::refresh`].
+    pub start_dirty: bool,
     /// False for a robot that is dead or decommissioned: it takes no bids.
     pub active: bool,
 }
@@ -227,7 +236,10 @@ impl Schedule {
             cost: Cost::ZERO,
             linked: false,
             version: 0,
+            tail_version: 0,
+            first_arrival: Time(f64::NAN),
             dirty: true,
+            start_dirty: true,
             active: true,
         });
     }
