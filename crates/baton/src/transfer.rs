@@ -534,7 +534,9 @@ pub fn within_budget(
 }
 
 /// The best transfer of item `m`, transported by `r`, to or from robot `s`: a move that lowers
-/// total cost, or `None`.
+/// total cost, or `None`. `part` limits the search to the candidates that read a Start or to
+/// those that do not (see [`Part`]).
+#[allow(clippy::too_many_arguments)]
 pub fn best_transfer(
     sc: &Scenario,
     sched: &Schedule,
