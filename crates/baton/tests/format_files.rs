@@ -759,3 +759,20 @@ fn documented_examples_read() {
     v["items"][1]["latest"] = json!(1);
     assert_eq!(format!("{}\n", errors(&v)), blocks("text")[0]);
 }
+
+#[test]
+fn times_read_back_bit_for_bit() {
+    let mut v = base();
+    v["items"][0]["latest"] = json!(120.85407794480753);
+    v["items"][0]["earliest"] = json!(0.1 + 0.2);
+    let sc = read_scenario(&v.to_string()).unwrap();
+    let again = read_scenario(&write_scenario(&sc)).unwrap();
+    assert_eq!(
+        again.items[0].latest.0.to_bits(),
+        120.85407794480753f64.to_bits()
+    );
+    assert_eq!(
+        again.items[0].earliest.0.to_bits(),
+        (0.1f64 + 0.2).to_bits()
+    );
+}
