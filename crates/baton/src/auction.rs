@@ -437,9 +437,12 @@ impl Auction {
         self.stats.cache_hits += 1;
         let mut bid = e.bid.clone();
         if let Some(mv) = &mut bid {
-            // A tail move never read the Start, which may have moved since: use today's.
+            // A tail move never read the Start (nor the Retrieves of what is aboard, which sit
+            // at Start), which may have moved since: use today's.
             for (x, seq) in &mut mv.changes {
-                seq[0] = sched.plans[*x].actions[0];
+                let cur = &sched.plans[*x].actions;
+                let n = crate::insert::fixed_prefix(cur) + 1;
+                seq[..n].copy_from_slice(&cur[..n]);
             }
         }
         Some((bid, e.deps.clone()))

@@ -609,12 +609,20 @@ impl Planner {
             let plan = &mut self.sched.plans[r];
             let start_loc = plan.actions[0].loc;
             let mut carried = plan.actions.iter().filter(|a| a.carried);
-            let same = held.iter().all(|&m| {
-                carried
-                    .next()
-                    .is_some_and(|a| a.item == Some(m) && a.loc == start_loc)
-            }) && carried.next().is_none();
-            if same {
+            let same_items = held
+                .iter()
+                .all(|&m| carried.next().is_some_and(|a| a.item == Some(m)))
+                && carried.next().is_none();
+            if same_items {
+                // The same items aboard, carried along with the Start: only the Start changed.
+                for a in plan
+                    .actions
+                    .iter_mut()
+                    .filter(|a| a.carried && a.loc != start_loc)
+                {
+                    a.loc = start_loc;
+                    plan.start_dirty = true;
+                }
                 continue;
             }
             let old: Vec<Action> = plan.actions.iter().filter(|a| a.carried).copied().collect();

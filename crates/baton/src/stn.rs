@@ -369,25 +369,45 @@ pub fn refresh(
             loads.push(load.max(0) as u32);
         }
         let c = stn.costs[k];
-        // What the action after Start can learn of the Start: the arrival there, unless the
-        // action waits for its own window anyway.
-        let first_arrival = match (plan.actions.first(), plan.actions.get(1)) {
+        // What the first action after Start (and the items already aboard, whose Retrieves sit
+        // at Start) can learn of the Start: the arrival there, unless it waits for its own
+        // window anyway. Everything after it is the tail.
+        let fp = plan
+            .actions
+            .iter()
+            .take_while(|a| a.kind == ActionKind::Start || a.carried)
+            .count();
+        let first_arrival = match (plan.actions.get(fp - 1), plan.actions.get(fp)) {
             (Some(a), Some(b)) => {
                 let arrival =
-                    times[0].0 + a.dur.0 + leg(&*sc.map, a.loc, b.loc).0 / sc.robots[r].speed;
+                    times[fp - 1].0 + a.dur.0 + leg(&*sc.map, a.loc, b.loc).0 / sc.robots[r].speed;
                 let (lo, _) = bounds(sc, r, b, plan.start_time);
                 Time(arrival.max(lo.0))
             }
             _ => Time::ZERO,
         };
-        // The tail (everything after Start) decides most bids; a robot moving along its plan on
-        // schedule changes only its Start.
+        // The tail decides most bids; a robot moving along its plan on schedule changes only its
+        // Start (and the place of what it carries).
+        // Robots report positions a hop at a time, so the same schedule can come back a few
+        // ulps off; such noise is not a change of plan.
+        let close = |a: &[Time], b: &[Time]| {
+            a.len() == b.len()
+                && a.iter()
+                    .zip(b)
+                    .all(|(x, y)| x == y || (x.0 - y.0).abs() <= 1e-12 * x.0.abs().max(1.0))
+        };
         let tail_same = !plan.dirty
-            && plan.first_arrival == first_arrival
-            && plan.times.get(1..) == times.get(1..)
-            && plan.latest.get(1..) == latest.get(1..)
+            && close(&[plan.first_arrival], &[first_arrival])
+            && close(
+                plan.times.get(fp..).unwrap_or(&[]),
+                times.get(fp..).unwrap_or(&[]),
+            )
+            && close(
+                plan.latest.get(fp..).unwrap_or(&[]),
+                latest.get(fp..).unwrap_or(&[]),
+            )
             && plan.load == loads
-            && plan.lateness == c.lateness;
+            && close(&[plan.lateness], &[c.lateness]);
         let same = tail_same && !plan.start_dirty && plan.times == times && plan.cost == c.cost;
         if same {
             continue;
