@@ -23,6 +23,7 @@ use crate::units::Cost;
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
+use std::sync::Arc;
 
 /// Switches of the auction.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -103,11 +104,14 @@ struct InsEntry {
     bid: Option<Insertion>,
 }
 
+/// A cached transfer bid; shared, since most hits are looked at and not applied.
 #[derive(Clone, Debug)]
 struct TrEntry {
-    deps: Deps,
-    bid: Option<Move>,
+    deps: Arc<Deps>,
+    bid: Option<Arc<Move>>,
 }
+
+type Part2 = (Option<Arc<Move>>, Arc<Deps>);
 
 /// One transfer bid to place: item `m` held by `r`, joining robot `s`, and its result once known.
 struct TransferJob {
@@ -115,23 +119,28 @@ struct TransferJob {
     r: RobotIdx,
     s: RobotIdx,
     /// Best head and tail candidates (see [`Part`]), once known.
-    parts: [Option<(Option<Move>, Deps)>; 2],
+    parts: [Option<Part2>; 2],
 }
 
 impl TransferJob {
     /// The better of the two parts (tail on a tie), with the plans both read.
-    fn result(self, sched: &Schedule) -> Option<(Move, Deps)> {
+    fn result(self, sched: &Schedule) -> Option<(Arc<Move>, Deps)> {
         let [head, tail] = self.parts;
-        let (hb, mut deps) = head.unwrap_or((None, Vec::new()));
-        let (tb, td) = tail.unwrap_or((None, Vec::new()));
-        // The tail part's deps hold tail versions; conflicts are checked on robots changed in
-        // this round, so the robots are what matters here.
-        deps.extend(td.into_iter().map(|(x, _)| (x, sched.plans[x].version)));
-        let best = match (hb, tb) {
+        let (hb, hd) = head.unzip();
+        let (tb, td) = tail.unzip();
+        let best = match (hb.flatten(), tb.flatten()) {
             (Some(h), Some(t)) => Some(if h.delta < t.delta { h } else { t }),
             (h, t) => h.or(t),
-        };
-        best.map(|mv| (mv, deps))
+        }?;
+        // The tail part's deps hold tail versions; conflicts are checked on robots changed in
+        // this round, so the robots are what matters here.
+        let deps = hd
+            .iter()
+            .chain(&td)
+            .flat_map(|d| d.iter())
+            .map(|&(x, _)| (x, sched.plans[x].version))
+            .collect();
+        Some((best, deps))
     }
 }
 
@@ -142,7 +151,7 @@ const PARALLEL_MIN: usize = 64;
 #[derive(Clone, Debug)]
 enum Bid {
     Insert(RobotIdx, ItemIdx, Insertion, Deps),
-    Other(Move, Deps),
+    Other(Arc<Move>, Deps),
 }
 
 impl Bid {
@@ -337,7 +346,17 @@ impl Auction {
             for bid in bids {
                 let (mv, deps) = match bid {
                     Bid::Insert(r, m, ins, deps) => (insertion_move(sc, sched, r, m, &ins), deps),
-                    Bid::Other(mv, deps) => (mv, deps),
+                    Bid::Other(mv, deps) => {
+                        // A cached tail move never read the Start (nor the Retrieves of what is
+                        // aboard, which sit at Start), which may have moved since: use today's.
+                        let mut mv = Move::clone(&mv);
+                        for (x, seq) in &mut mv.changes {
+                            let cur = &sched.plans[*x].actions;
+                            let n = crate::insert::fixed_prefix(cur) + 1;
+                            seq[..n].copy_from_slice(&cur[..n]);
+                        }
+                        (mv, deps)
+                    }
                 };
                 // A bid that read a plan changed this round is stale: dropped, re-bid next round.
                 if items_done.contains(&mv.item) || deps.iter().any(|&(x, _)| changed[x]) {
@@ -416,7 +435,7 @@ impl Auction {
         r: RobotIdx,
         s: RobotIdx,
         part: Part,
-    ) -> Option<(Option<Move>, Deps)> {
+    ) -> Option<Part2> {
         if !self.opts.cache {
             return None;
         }
@@ -435,17 +454,7 @@ impl Auction {
             return None;
         }
         self.stats.cache_hits += 1;
-        let mut bid = e.bid.clone();
-        if let Some(mv) = &mut bid {
-            // A tail move never read the Start (nor the Retrieves of what is aboard, which sit
-            // at Start), which may have moved since: use today's.
-            for (x, seq) in &mut mv.changes {
-                let cur = &sched.plans[*x].actions;
-                let n = crate::insert::fixed_prefix(cur) + 1;
-                seq[..n].copy_from_slice(&cur[..n]);
-            }
-        }
-        Some((bid, e.deps.clone()))
+        Some((e.bid.clone(), e.deps.clone()))
     }
 
     /// Computes the parts of `jobs`' transfer bids that the cache did not answer, on the rayon
@@ -469,10 +478,9 @@ impl Auction {
                     (x, if k == 0 { p.version } else { p.tail_version })
                 })
                 .collect();
-            (bid, deps)
+            (bid.map(Arc::new), Arc::new(deps))
         };
-        let results: Vec<(Option<Move>, Deps)> = if self.opts.parallel && todo.len() >= PARALLEL_MIN
-        {
+        let results: Vec<Part2> = if self.opts.parallel && todo.len() >= PARALLEL_MIN {
             let jobs_ref = &*jobs;
             let (results, evals): (Vec<_>, Vec<u64>) = todo
                 .par_iter()
