@@ -301,6 +301,21 @@ pub fn carried_delivery_move(
     ev: &mut Evaluator,
 ) -> Move {
     let (_, da) = item_actions(sc, m);
+    release_move(sc, sched, r, m, da, ev)
+}
+
+/// The cheapest place in robot `r`'s plan, after its fixed prefix, for `release`: the action that
+/// puts down item `m`, already aboard (its Deliver, or a Return to its pickup). Positions that
+/// would overload the robot or miss a hard bound are skipped; when none is left the earliest is
+/// taken (the item must be put down, late or not, and putting it down first only lowers the load).
+pub fn release_move(
+    sc: &Scenario,
+    sched: &Schedule,
+    r: RobotIdx,
+    m: ItemIdx,
+    release: Action,
+    ev: &mut Evaluator,
+) -> Move {
     let acts = &sched.plans[r].actions;
     let first = fixed_prefix(acts);
     let mut best: Option<(Cost, Vec<Action>)> = None;
@@ -308,7 +323,7 @@ pub fn carried_delivery_move(
     for j in first..acts.len() - 1 {
         seq.clear();
         seq.extend_from_slice(&acts[..=j]);
-        seq.push(da);
+        seq.push(release);
         seq.extend_from_slice(&acts[j + 1..]);
         if !capacity_ok(sc, r, &seq) {
             continue;
@@ -322,7 +337,7 @@ pub fn carried_delivery_move(
     let (delta, seq) = best.unwrap_or_else(|| {
         seq.clear();
         seq.extend_from_slice(&acts[..=first]);
-        seq.push(da);
+        seq.push(release);
         seq.extend_from_slice(&acts[first + 1..]);
         (Cost::ZERO, seq)
     });

@@ -31,7 +31,7 @@ use crate::auction::{Auction, AuctionOptions};
 use crate::insert::fixed_prefix;
 use crate::map::{Map, NodeId};
 use crate::model::{Item, ItemIdx, RobotIdx, Scenario, WindowKind};
-use crate::moves::{apply, capacity_ok, Evaluator, Move, MoveKind};
+use crate::moves::{apply, Evaluator, Move};
 use crate::schedule::{Action, ActionId, ActionKind, Schedule};
 use crate::stn::{component, refresh, refresh_all, StnError};
 use crate::units::Time;
@@ -747,32 +747,7 @@ impl Planner {
             dur: self.sc.deliver_duration(m),
             carried: false,
         };
-        let acts = &self.sched.plans[h].actions;
-        let first = fixed_prefix(acts);
-        let mut best: Option<(crate::units::Cost, Vec<Action>)> = None;
-        for j in first..acts.len() - 1 {
-            let mut seq = acts.clone();
-            seq.insert(j + 1, ret);
-            if !capacity_ok(&self.sc, h, &seq) {
-                continue;
-            }
-            if let Some(d) = self.ev.delta(&self.sc, &self.sched, &[(h, seq.as_slice())]) {
-                if best.as_ref().is_none_or(|(c, _)| d < *c) {
-                    best = Some((d, seq));
-                }
-            }
-        }
-        let (delta, seq) = best.unwrap_or_else(|| {
-            let mut seq = acts.clone();
-            seq.insert(first + 1, ret);
-            (crate::units::Cost::ZERO, seq)
-        });
-        Move {
-            kind: MoveKind::Insert,
-            item: m,
-            delta,
-            changes: vec![(h, seq)],
-        }
+        crate::insert::release_move(&self.sc, &self.sched, h, m, ret, &mut self.ev)
     }
 
     /// The items robot `r`'s plan acts on, each once.

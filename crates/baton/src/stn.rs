@@ -82,8 +82,6 @@ pub struct Stn {
     links: Vec<(u64, u32)>,
     /// Per-sequence results of the last solve.
     pub costs: Vec<SeqCost>,
-    /// Hard bounds missed in the last non-strict solve.
-    pub missed: usize,
 }
 
 /// Options for [`Stn::solve`].
@@ -197,7 +195,6 @@ impl Stn {
                 self.stack.push(g as u32);
             }
         }
-        self.missed = 0;
         while let Some(r) = self.stack.pop() {
             let r = r as usize;
             let m = self.mate[r];
@@ -208,15 +205,12 @@ impl Stn {
                 t = t.max(self.lo[m]).max(self.arr[m]);
                 hi = hi.min(self.hi[m]);
             }
-            if t > hi + 1e-9 * hi.abs().max(1.0) {
-                if mode.strict {
-                    let k = self.seq_of[r] as usize;
-                    return Err(StnError::Late {
-                        seq: k,
-                        pos: r - self.off[k],
-                    });
-                }
-                self.missed += 1;
+            if mode.strict && t > hi + 1e-9 * hi.abs().max(1.0) {
+                let k = self.seq_of[r] as usize;
+                return Err(StnError::Late {
+                    seq: k,
+                    pos: r - self.off[k],
+                });
             }
             self.order.push(r as u32);
             for g in [r, m as usize] {
