@@ -94,8 +94,13 @@ type FastMap<K, V> = HashMap<K, V, BuildHasherDefault<KeyHasher>>;
 /// The plans a bid was computed from, with their versions: the bid holds while they do.
 type Deps = Vec<(RobotIdx, u64)>;
 
-fn deps_hold(sched: &Schedule, deps: &Deps) -> bool {
-    deps.iter().all(|&(x, v)| sched.plans[x].version == v)
+/// Whether every plan a bid read still has the version it read (its tail version for the tail
+/// part of a transfer bid).
+fn deps_hold(sched: &Schedule, deps: &Deps, tail: bool) -> bool {
+    deps.iter().all(|&(x, v)| {
+        let p = &sched.plans[x];
+        v == if tail { p.tail_version } else { p.version }
+    })
 }
 
 #[derive(Clone, Debug)]
@@ -405,7 +410,7 @@ impl Auction {
         let k = key(m, r, 0);
         if self.opts.cache {
             if let Some(e) = self.ins_cache.get(&k) {
-                if deps_hold(sched, &e.deps) {
+                if deps_hold(sched, &e.deps, false) {
                     self.stats.cache_hits += 1;
                     return (e.bid, e.deps.clone());
                 }
@@ -446,11 +451,7 @@ impl Auction {
             &self.tr_cache
         };
         let e = cache.get(&key(m, r, s))?;
-        let holds = e.deps.iter().all(|&(x, v)| {
-            let p = &sched.plans[x];
-            v == if tail { p.tail_version } else { p.version }
-        });
-        if !holds {
+        if !deps_hold(sched, &e.deps, tail) {
             return None;
         }
         self.stats.cache_hits += 1;
