@@ -18,9 +18,12 @@ use crate::model::{ItemIdx, RobotIdx, Scenario};
 use crate::moves::{apply, custody, Evaluator, Move, MoveKind};
 use crate::schedule::{ActionKind, Rejection, Schedule};
 use crate::stn::Stn;
-use crate::transfer::{best_joint, best_transfer, within_budget, Part, TransferScratch};
+use crate::transfer::{
+    best_joint, best_transfer_parts, holder_side, within_budget, Holder, TransferScratch,
+};
 use crate::units::Cost;
 use rayon::prelude::*;
+use smallvec::SmallVec;
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 use std::sync::Arc;
@@ -91,8 +94,9 @@ impl Hasher for KeyHasher {
 }
 type FastMap<K, V> = HashMap<K, V, BuildHasherDefault<KeyHasher>>;
 
-/// The plans a bid was computed from, with their versions: the bid holds while they do.
-type Deps = Vec<(RobotIdx, u64)>;
+/// The plans a bid was computed from, with their versions: the bid holds while they do. Bids
+/// read two or three plans, so they are kept inline.
+type Deps = SmallVec<[(RobotIdx, u64); 4]>;
 
 /// Whether every plan a bid read still has the version it read (its tail version for the tail
 /// part of a transfer bid).
@@ -109,43 +113,56 @@ struct InsEntry {
     bid: Option<Insertion>,
 }
 
-/// A cached transfer bid; shared, since most hits are looked at and not applied.
+/// One part (head or tail, see [`crate::transfer::Part`]) of a transfer bid: the best move of
+/// that part, shared since most are looked at and not applied, and the plans it read (with their
+/// versions for the head part, their tail versions for the tail part).
 #[derive(Clone, Debug)]
-struct TrEntry {
-    deps: Arc<Deps>,
+struct PartBid {
     bid: Option<Arc<Move>>,
+    deps: Deps,
 }
 
-type Part2 = (Option<Arc<Move>>, Arc<Deps>);
+/// A cached transfer bid: both parts under one key.
+#[derive(Clone, Debug, Default)]
+struct TrEntry {
+    parts: [Option<PartBid>; 2],
+}
 
-/// One transfer bid to place: item `m` held by `r`, joining robot `s`, and its result once known.
+/// One transfer bid to place: item `m` held by `r`, joining robot `s`, and its parts once known.
+#[derive(Clone, Debug)]
 struct TransferJob {
     m: ItemIdx,
     r: RobotIdx,
     s: RobotIdx,
-    /// Best head and tail candidates (see [`Part`]), once known.
-    parts: [Option<Part2>; 2],
+    parts: [Option<PartBid>; 2],
 }
 
 impl TransferJob {
     /// The better of the two parts (tail on a tie), with the plans both read.
-    fn result(self, sched: &Schedule) -> Option<(Arc<Move>, Deps)> {
-        let [head, tail] = self.parts;
-        let (hb, hd) = head.unzip();
-        let (tb, td) = tail.unzip();
-        let best = match (hb.flatten(), tb.flatten()) {
+    fn result(&self, sched: &Schedule) -> Option<(Arc<Move>, Deps)> {
+        let [head, tail] = &self.parts;
+        let hb = head.as_ref().and_then(|p| p.bid.as_ref());
+        let tb = tail.as_ref().and_then(|p| p.bid.as_ref());
+        let best = match (hb, tb) {
             (Some(h), Some(t)) => Some(if h.delta < t.delta { h } else { t }),
             (h, t) => h.or(t),
         }?;
         // The tail part's deps hold tail versions; conflicts are checked on robots changed in
         // this round, so the robots are what matters here.
-        let deps = hd
+        let deps = self
+            .parts
             .iter()
-            .chain(&td)
-            .flat_map(|d| d.iter())
+            .flatten()
+            .flat_map(|p| p.deps.iter())
             .map(|&(x, _)| (x, sched.plans[x].version))
             .collect();
-        Some((best, deps))
+        Some((best.clone(), deps))
+    }
+
+    /// Whether a part read a plan marked in `changed`.
+    fn stale(part: &Option<PartBid>, changed: &[bool]) -> bool {
+        part.as_ref()
+            .is_some_and(|p| p.deps.iter().any(|&(x, _)| changed[x]))
     }
 }
 
@@ -182,7 +199,8 @@ pub struct Auction {
     scratch: Vec<crate::schedule::Action>,
     ins_cache: FastMap<u64, InsEntry>,
     tr_cache: FastMap<u64, TrEntry>,
-    tail_cache: FastMap<u64, TrEntry>,
+    jobs: Vec<TransferJob>,
+    prev: Vec<Option<TransferJob>>,
 }
 
 #[inline]
@@ -272,6 +290,13 @@ impl Auction {
         let mut best: Vec<Option<Bid>> = vec![None; nr];
         let mut changed = vec![false; nr];
         let mut custody_list: Vec<(ItemIdx, RobotIdx)> = Vec::new();
+        // This round's transfer bids, and last round's, to reuse where neither robot changed
+        // since; the buffers are kept between calls.
+        let mut jobs = std::mem::take(&mut self.jobs);
+        let mut prev = std::mem::take(&mut self.prev);
+        prev.clear();
+        let mut prev_at: FastMap<u64, (usize, usize)> = FastMap::default();
+        let mut first = true;
         loop {
             self.stats.rounds += 1;
             best.iter_mut().for_each(|b| *b = None);
@@ -302,9 +327,12 @@ impl Auction {
                 }
                 // Cheap filters and cache lookups in order; the bids left to compute are
                 // computed (in parallel when worth it), then every bid is offered in the same
-                // order, so results never depend on the cache or on threads.
+                // order, so results never depend on the cache or on threads. After the first
+                // round, a pair of robots neither of which changed keeps last round's outcome
+                // (the filters read only their two plans; a part that read a changed plan is
+                // recomputed).
                 let boxes = plan_boxes(sc, sched);
-                let mut jobs: Vec<TransferJob> = Vec::new();
+                jobs.clear();
                 for &(m, r) in &custody_list {
                     let acts = &sched.plans[r].actions;
                     let Some((p, q)) = custody(acts, m) else {
@@ -312,37 +340,71 @@ impl Auction {
                     };
                     let ends = [acts[p].loc, acts[q].loc];
                     let pts = ends.map(|e| e.map(|n| sc.map.coords(n)));
+                    let reuse = if first || changed[r] || !self.opts.cache {
+                        None
+                    } else {
+                        prev_at.get(&key(m, r, 0)).copied()
+                    };
+                    let mut at = reuse.map_or(0..0, |(a, b)| a..b);
                     for s in 0..nr {
+                        let mut last = None;
+                        if at.start < at.end && prev[at.start].as_ref().is_some_and(|j| j.s == s) {
+                            last = prev[at.start].take();
+                            at.start += 1;
+                        }
+                        if s == r {
+                            continue;
+                        }
+                        if self.opts.cache && !first && !changed[r] && !changed[s] {
+                            // Same plans as last round: the same filter outcome.
+                            if let Some(mut job) = last {
+                                for part in &mut job.parts {
+                                    if TransferJob::stale(part, &changed) {
+                                        *part = None;
+                                    } else {
+                                        self.stats.cache_hits += 1;
+                                    }
+                                }
+                                jobs.push(job);
+                            }
+                            continue;
+                        }
                         // The box test is cheaper than the budget test, which is cheaper than
                         // a cache lookup.
                         let far = boxes
                             .as_ref()
                             .is_some_and(|b| b.far(s, pts, sc.robots[s].budget.0));
-                        if s != r
-                            && !far
-                            && sched.plans[s].active
-                            && within_budget(sc, sched, s, ends)
-                        {
-                            let parts = [
-                                self.cached_transfer(sched, m, r, s, Part::Head),
-                                self.cached_transfer(sched, m, r, s, Part::Tail),
-                            ];
+                        if !far && sched.plans[s].active && within_budget(sc, sched, s, ends) {
+                            let parts = self.cached_transfer(sched, m, r, s);
                             jobs.push(TransferJob { m, r, s, parts });
                         }
                     }
                 }
                 self.compute_transfer_bids(sc, sched, &mut jobs);
-                for job in jobs {
-                    let s = job.s;
+                for job in &jobs {
                     if let Some((mv, deps)) = job.result(sched) {
-                        offer(&mut best[s], Bid::Other(mv, deps));
+                        offer(&mut best[job.s], Bid::Other(mv, deps));
                     }
                 }
+                prev_at.clear();
+                let mut i = 0;
+                while i < jobs.len() {
+                    let (m, r) = (jobs[i].m, jobs[i].r);
+                    let j = i + jobs[i..]
+                        .iter()
+                        .take_while(|j| j.m == m && j.r == r)
+                        .count();
+                    prev_at.insert(key(m, r, 0), (i, j));
+                    i = j;
+                }
+                prev.clear();
+                prev.extend(jobs.drain(..).map(Some));
             }
+            first = false;
             // Lines 11-17: winners cheapest first, conflicting bids dropped.
             let mut bids: Vec<Bid> = best.iter_mut().filter_map(Option::take).collect();
             if bids.is_empty() {
-                return;
+                break;
             }
             bids.sort_by(|a, b| a.cost().0.total_cmp(&b.cost().0));
             changed.iter_mut().for_each(|c| *c = false);
@@ -387,9 +449,12 @@ impl Auction {
                 }
             }
             if applied == 0 {
-                return;
+                break;
             }
         }
+        prev.clear();
+        self.jobs = jobs;
+        self.prev = prev;
     }
 
     fn reads(&self, sched: &Schedule) -> Deps {
@@ -433,63 +498,96 @@ impl Auction {
         (bid, deps)
     }
 
+    /// The cached parts of the transfer bid (m, r, s) that still hold.
     fn cached_transfer(
         &mut self,
         sched: &Schedule,
         m: ItemIdx,
         r: RobotIdx,
         s: RobotIdx,
-        part: Part,
-    ) -> Option<Part2> {
+    ) -> [Option<PartBid>; 2] {
         if !self.opts.cache {
-            return None;
+            return [None, None];
         }
-        let tail = part == Part::Tail;
-        let cache = if tail {
-            &self.tail_cache
-        } else {
-            &self.tr_cache
+        let Some(e) = self.tr_cache.get(&key(m, r, s)) else {
+            return [None, None];
         };
-        let e = cache.get(&key(m, r, s))?;
-        if !deps_hold(sched, &e.deps, tail) {
-            return None;
+        let mut parts = [None, None];
+        for (k, part) in e.parts.iter().enumerate() {
+            if let Some(pb) = part {
+                if deps_hold(sched, &pb.deps, k == 1) {
+                    self.stats.cache_hits += 1;
+                    parts[k] = Some(pb.clone());
+                }
+            }
         }
-        self.stats.cache_hits += 1;
-        Some((e.bid.clone(), e.deps.clone()))
+        parts
     }
 
     /// Computes the parts of `jobs`' transfer bids that the cache did not answer, on the rayon
-    /// pool when there are enough of them, and caches them.
+    /// pool when there are enough of them, and caches them. What a bid shares with every other
+    /// bid for the same item and holder ([`Holder`]) is computed once; both parts of a bid are
+    /// searched in one pass.
     fn compute_transfer_bids(&mut self, sc: &Scenario, sched: &Schedule, jobs: &mut [TransferJob]) {
-        let todo: Vec<(usize, usize)> = (0..jobs.len())
-            .flat_map(|i| (0..2).map(move |k| (i, k)))
-            .filter(|&(i, k)| jobs[i].parts[k].is_none())
-            .collect();
-        self.stats.cache_misses += todo.len() as u64;
         let nr = sched.plans.len();
-        let one = |ev: &mut Evaluator, ws: &mut TransferScratch, j: &TransferJob, k: usize| {
-            let part = if k == 0 { Part::Head } else { Part::Tail };
-            ev.begin_reads(nr);
-            let bid = best_transfer(sc, sched, j.m, j.r, j.s, ev, ws, part);
-            let deps: Deps = ev
-                .reads
-                .iter()
-                .map(|&x| {
-                    let p = &sched.plans[x];
-                    (x, if k == 0 { p.version } else { p.tail_version })
-                })
-                .collect();
-            (bid.map(Arc::new), Arc::new(deps))
-        };
-        let results: Vec<Part2> = if self.opts.parallel && todo.len() >= PARALLEL_MIN {
+        let mut holders: Vec<Option<Holder>> = Vec::new();
+        let mut todo: Vec<(usize, usize)> = Vec::new();
+        let mut last: Option<(ItemIdx, RobotIdx)> = None;
+        for (i, j) in jobs.iter().enumerate() {
+            let missing = j.parts.iter().filter(|p| p.is_none()).count();
+            if missing == 0 {
+                continue;
+            }
+            self.stats.cache_misses += missing as u64;
+            // Jobs of one item and holder are contiguous.
+            if last != Some((j.m, j.r)) {
+                self.ev.begin_reads(nr);
+                holders.push(holder_side(sc, sched, j.m, j.r, &mut self.ev));
+                last = Some((j.m, j.r));
+            }
+            todo.push((i, holders.len() - 1));
+        }
+        let one =
+            |ev: &mut Evaluator, ws: &mut TransferScratch, j: &TransferJob, h: &Option<Holder>| {
+                let want = [j.parts[0].is_none(), j.parts[1].is_none()];
+                ev.begin_reads(nr);
+                let bids = match h {
+                    Some(h) => best_transfer_parts(sc, sched, h, j.s, ev, ws, want, true),
+                    None => {
+                        ev.note_read(j.r);
+                        [None, None]
+                    }
+                };
+                let mut out: [Option<PartBid>; 2] = [None, None];
+                for (k, bid) in bids.into_iter().enumerate() {
+                    if want[k] {
+                        let deps = ev
+                            .reads
+                            .iter()
+                            .map(|&x| {
+                                let p = &sched.plans[x];
+                                (x, if k == 0 { p.version } else { p.tail_version })
+                            })
+                            .collect();
+                        out[k] = Some(PartBid {
+                            bid: bid.map(Arc::new),
+                            deps,
+                        });
+                    }
+                }
+                out
+            };
+        let results: Vec<[Option<PartBid>; 2]> = if self.opts.parallel && todo.len() >= PARALLEL_MIN
+        {
             let jobs_ref = &*jobs;
+            let holders = &holders;
             let (results, evals): (Vec<_>, Vec<u64>) = todo
                 .par_iter()
                 .map_init(
                     || (Evaluator::default(), TransferScratch::default()),
-                    |(ev, ws), &(i, k)| {
+                    |(ev, ws), &(i, h)| {
                         let before = ev.evaluations;
-                        let out = one(ev, ws, &jobs_ref[i], k);
+                        let out = one(ev, ws, &jobs_ref[i], &holders[h]);
                         (out, ev.evaluations - before)
                     },
                 )
@@ -501,29 +599,28 @@ impl Auction {
             let mut ws = std::mem::take(&mut self.ws);
             let out = todo
                 .iter()
-                .map(|&(i, k)| one(&mut ev, &mut ws, &jobs[i], k))
+                .map(|&(i, h)| one(&mut ev, &mut ws, &jobs[i], &holders[h]))
                 .collect();
             self.ev = ev;
             self.ws = ws;
             out
         };
-        for ((i, k), res) in todo.into_iter().zip(results) {
+        for (&(i, _), res) in todo.iter().zip(results) {
             let j = &mut jobs[i];
-            if self.opts.cache {
-                let cache = if k == 0 {
-                    &mut self.tr_cache
-                } else {
-                    &mut self.tail_cache
-                };
-                cache.insert(
-                    key(j.m, j.r, j.s),
-                    TrEntry {
-                        deps: res.1.clone(),
-                        bid: res.0.clone(),
-                    },
-                );
+            let entry = if self.opts.cache {
+                Some(self.tr_cache.entry(key(j.m, j.r, j.s)).or_default())
+            } else {
+                None
+            };
+            let mut entry = entry;
+            for (k, part) in res.into_iter().enumerate() {
+                if let Some(pb) = part {
+                    if let Some(e) = entry.as_mut() {
+                        e.parts[k] = Some(pb.clone());
+                    }
+                    j.parts[k] = Some(pb);
+                }
             }
-            j.parts[k] = Some(res);
         }
     }
 
@@ -553,7 +650,6 @@ impl Auction {
     pub fn clear_cache(&mut self) {
         self.ins_cache.clear();
         self.tr_cache.clear();
-        self.tail_cache.clear();
     }
 }
 

@@ -410,6 +410,7 @@ pub fn refresh(
             plan.tail_version = sched.next_version;
         }
         plan.first_arrival = first_arrival;
+        plan.late_run = late_run(sc, r, &plan.actions, &times);
         std::mem::swap(&mut plan.times, &mut times);
         std::mem::swap(&mut plan.latest, &mut latest);
         std::mem::swap(&mut plan.load, &mut loads);
@@ -430,4 +431,24 @@ pub fn refresh(
 pub fn refresh_all(sc: &Scenario, sched: &mut Schedule, stn: &mut Stn) -> Result<(), StnError> {
     let all: Vec<RobotIdx> = (0..sched.plans.len()).collect();
     refresh(sc, sched, &all, stn).map(|_| ())
+}
+
+/// [`Plan::late_run`](crate::schedule::Plan::late_run) of a plan with these times. An action
+/// waits when it starts later than its arrival from the action before; one that might wait by
+/// rounding noise counts as waiting, which only weakens the bound.
+fn late_run(sc: &Scenario, r: RobotIdx, actions: &[Action], times: &[Time]) -> Vec<u32> {
+    let n = actions.len();
+    let mut run = vec![0u32; n];
+    let mut next = 0u32;
+    for i in (1..n).rev() {
+        let (a, b) = (&actions[i - 1], &actions[i]);
+        let own = times[i - 1].0 + a.dur.0 + leg(&*sc.map, a.loc, b.loc).0 / sc.robots[r].speed;
+        run[i] = if times[i].0 <= own {
+            u32::from(lateness(sc, b, times[i]).0 > 0.0) + next
+        } else {
+            0
+        };
+        next = run[i];
+    }
+    run
 }

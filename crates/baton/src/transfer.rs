@@ -45,12 +45,12 @@ pub enum Part {
 }
 
 impl Part {
-    #[inline]
-    fn admits(self, head: bool) -> bool {
+    /// Whether the candidates are split into head and tail classes, and which are wanted.
+    fn classes(self) -> (bool, [bool; 2]) {
         match self {
-            Part::All => true,
-            Part::Head => head,
-            Part::Tail => !head,
+            Part::All => (false, [true, false]),
+            Part::Head => (true, [true, false]),
+            Part::Tail => (true, [false, true]),
         }
     }
 }
@@ -60,8 +60,8 @@ impl Part {
 pub struct TransferScratch {
     r_seq: Vec<Action>,
     s_seq: Vec<Action>,
-    best_r: Vec<Action>,
-    best_s: Vec<Action>,
+    best_r: [Vec<Action>; 2],
+    best_s: [Vec<Action>; 2],
     pts: Vec<NodeId>,
     base: Vec<Action>,
 }
@@ -127,12 +127,43 @@ struct Search<'a> {
     chain: Option<Chain>,
     /// A joint bid: r's plan gains the Retrieve too, so r's capacity must be checked.
     joint: bool,
-    /// Which candidates to search.
-    part: Part,
-    best: f64,
+    /// Head and tail candidates are searched as two classes (0 = head, 1 = tail), each with its
+    /// own best; otherwise every candidate is in class 0.
+    split: bool,
+    /// The classes searched.
+    want: [bool; 2],
+    /// Per variant (0: s delivers, 1: s retrieves) and class: whether the whole-bid bound lets
+    /// any such candidate lower the cost.
+    ok: [[bool; 2]; 2],
+    /// Best cost per class so far.
+    best: [f64; 2],
 }
 
 impl Search<'_> {
+    /// The class of a candidate of variant `v` that reads a Start (`head`) or not, if that
+    /// class is searched and its bound allows.
+    #[inline]
+    fn class(&self, head: bool, v: usize) -> Option<usize> {
+        let c = usize::from(self.split && !head);
+        (self.want[c] && self.ok[v][c]).then_some(c)
+    }
+
+    /// Priced lateness per unit of extra distance s drives, for each late delivery it delays
+    /// (shaded a little so rounding never prunes a candidate that could win).
+    #[inline]
+    fn late_per_dist(&self) -> f64 {
+        self.sc.params.k_late / self.sc.robots[self.s].speed * (1.0 - 1e-9)
+    }
+
+    /// The bound a candidate of variant `v` in any searched class must beat.
+    #[inline]
+    fn loosest(&self, v: usize) -> f64 {
+        (0..2)
+            .filter(|&c| self.want[c] && self.ok[v][c])
+            .map(|c| self.best[c])
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
     /// The most priced lateness m itself can lose if its delivery can be no earlier than `t_del`;
     /// `None` when that misses m's hard deadline.
     fn m_gain(&self, chain: &Chain, t_del: f64) -> Option<f64> {
@@ -201,17 +232,17 @@ impl Search<'_> {
     }
 
     /// Prices the candidate in `ws.r_seq` / `ws.s_seq` (capacity already checked) and keeps it
-    /// if best.
-    fn consider(&mut self, ev: &mut Evaluator, ws: &mut TransferScratch) {
+    /// if best of its class `c`.
+    fn consider(&mut self, ev: &mut Evaluator, ws: &mut TransferScratch, c: usize) {
         if self.joint && !capacity_ok(self.sc, self.r, &ws.r_seq) {
             return;
         }
         let changed = [(self.r, ws.r_seq.as_slice()), (self.s, ws.s_seq.as_slice())];
         if let Some(delta) = ev.delta(self.sc, self.sched, &changed) {
-            if delta.0 < self.best {
-                self.best = delta.0;
-                ws.best_r.clone_from(&ws.r_seq);
-                ws.best_s.clone_from(&ws.s_seq);
+            if delta.0 < self.best[c] {
+                self.best[c] = delta.0;
+                ws.best_r[c].clone_from(&ws.r_seq);
+                ws.best_s[c].clone_from(&ws.s_seq);
             }
         }
     }
@@ -239,13 +270,16 @@ impl Search<'_> {
         let dist_s = ps.dist.0;
         let base = self.base_dist;
         let (fr, fs) = (fixed_prefix(rs), fixed_prefix(ss));
+        // Lateness s's detours add to its late deliveries (see `Plan::late_run`), per distance.
+        let kv = self.late_per_dist();
+        let run = |i: usize| ps.late_run.get(i).map_or(0.0, |&n| f64::from(n));
         for k in p..q {
             let next = if k + 1 == q { &rs[q + 1] } else { &rs[k + 1] };
             for l in fs..ss.len() - 1 {
                 // Reads a Start: a hand-over on r's or s's first leg out of its Start.
-                if !self.part.admits(k <= fr || l <= fs || q - 1 <= fr) {
+                let Some(c) = self.class(k <= fr || l <= fs || q - 1 <= fr, 0) else {
                     continue;
-                }
+                };
                 if ps.load[l] + size > cap {
                     continue;
                 }
@@ -274,9 +308,13 @@ impl Search<'_> {
                             + d(rs[q - 1].loc, rs[q + 1].loc)
                     };
                     let ds_recv = dist_s - d(ss[l].loc, ss[l + 1].loc) + d(ss[l].loc, x);
-                    // Whatever the release position, s drives at least ds_recv + d(x, next).
+                    // Whatever the release position, s drives at least ds_recv + d(x, next),
+                    // and its actions from l + 1 on are that much later.
+                    let detour_x = (ds_recv + d(x, ss[l + 1].loc) - dist_s).max(0.0);
+                    let pen_x = kv * detour_x * run(l + 1);
                     if dc * (dr + ds_recv + d(x, ss[l + 1].loc) - base) + self.fixed - removable
-                        >= self.best
+                        + pen_x
+                        >= self.best[c]
                     {
                         continue;
                     }
@@ -293,7 +331,18 @@ impl Search<'_> {
                                 + d(ss[l2].loc, rel.loc)
                                 + d(rel.loc, ss[l2 + 1].loc)
                         };
-                        if dc * (dr + ds - base) + self.fixed - removable >= self.best {
+                        // The release's detour delays s's actions after it.
+                        let pen = if l2 == l {
+                            kv * (ds - dist_s).max(0.0) * run(l + 1)
+                        } else {
+                            let detour_rel = (ds - dist_s - detour_x).max(0.0);
+                            (kv * detour_rel * run(l2 + 1)).max(
+                                kv * (detour_x * (run(l + 1) - run(l2 + 1)).max(0.0)
+                                    + detour_rel * run(l2 + 1)),
+                            )
+                        }
+                        .max(pen_x);
+                        if dc * (dr + ds - base) + self.fixed - removable + pen >= self.best[c] {
                             continue;
                         }
                         if !r_built {
@@ -315,7 +364,7 @@ impl Search<'_> {
                         ws.s_seq.extend_from_slice(&ss[l + 1..=l2]);
                         ws.s_seq.push(rel);
                         ws.s_seq.extend_from_slice(&ss[l2 + 1..]);
-                        self.consider(ev, ws);
+                        self.consider(ev, ws, c);
                     }
                 }
             }
@@ -333,14 +382,25 @@ impl Search<'_> {
         let ss = &ps.actions;
         let acq = rs[p];
         let fr = fixed_prefix(rs);
-        if acq.carried || (self.part == Part::Tail && p - 1 <= fr) {
+        // r's acquisition right after its Start: every candidate reads it.
+        let r_head = p - 1 <= fr;
+        let (any_head, any_tail) = (
+            self.class(true, 1).is_some(),
+            self.class(false, 1).is_some(),
+        );
+        if acq.carried || (r_head && !any_head) || !(any_head || any_tail) {
             return;
         }
+        // Only head candidates wanted and r's acquisition later: s must pick m up straight from
+        // its Start, so only positions s can carry m through from its Start are worth a look.
+        let first_only = !r_head && !any_tail;
         let dc = sc.params.distance_cost;
         let (cap, size) = (sc.robots[self.s].capacity, sc.items[self.m].size);
         let d = |a: Option<NodeId>, b: Option<NodeId>| leg(map, a, b).0;
         let (dist_r, dist_s, base) = (pr.dist.0, ps.dist.0, self.base_dist);
         let sfix = fixed_prefix(ss);
+        let kv = self.late_per_dist();
+        let run = |i: usize| ps.late_run.get(i).map_or(0.0, |&n| f64::from(n));
         // r without its acquisition.
         let dr_drop = dist_r - d(rs[p - 1].loc, acq.loc) - d(acq.loc, rs[p + 1].loc)
             + d(rs[p - 1].loc, rs[p + 1].loc);
@@ -348,6 +408,9 @@ impl Search<'_> {
             let prev = if k == p { &rs[p - 1] } else { &rs[k] };
             for l in sfix..ss.len() - 1 {
                 if ps.load[l] + size > cap {
+                    if first_only {
+                        break;
+                    }
                     continue;
                 }
                 candidates(
@@ -368,19 +431,26 @@ impl Search<'_> {
                     let ds_send = dist_s - d(ss[l].loc, ss[l + 1].loc)
                         + d(ss[l].loc, x)
                         + d(x, ss[l + 1].loc);
-                    if dc * (dr + ds_send - base) + self.fixed - removable >= self.best {
+                    // s's actions after the send are at least its detour later.
+                    let detour_send = (ds_send - dist_s).max(0.0);
+                    let pen_send = kv * detour_send * run(l + 1);
+                    if dc * (dr + ds_send - base) + self.fixed - removable + pen_send
+                        >= self.loosest(1)
+                    {
                         continue;
                     }
                     let (send, recv) = transfer_pair(sc, self.m, self.s, self.r, ws.pts[pi]);
                     let mut r_built = false;
-                    for l2 in (sfix..=l).rev() {
+                    // With `first_only`, s can carry m from its Start through l (checked above).
+                    let skip = if first_only { l - sfix } else { 0 };
+                    for l2 in (sfix..=l).rev().skip(skip) {
                         if ps.load[l2] + size > cap {
                             break; // holding m from action l2 on overloads s, and so before
                         }
                         // Checked after the capacity walk, which must see every position.
-                        if !self.part.admits(p - 1 <= fr || l2 <= sfix) {
+                        let Some(c) = self.class(r_head || l2 <= sfix, 1) else {
                             continue;
-                        }
+                        };
                         let ds = if l2 == l {
                             dist_s - d(ss[l].loc, ss[l + 1].loc)
                                 + d(ss[l].loc, acq.loc)
@@ -391,7 +461,17 @@ impl Search<'_> {
                                 + d(ss[l2].loc, acq.loc)
                                 + d(acq.loc, ss[l2 + 1].loc)
                         };
-                        if dc * (dr + ds - base) + self.fixed - removable >= self.best {
+                        let pen = if l2 == l {
+                            kv * (ds - dist_s).max(0.0) * run(l + 1)
+                        } else {
+                            let detour_acq = (ds - ds_send).max(0.0);
+                            (kv * detour_acq * run(l2 + 1)).max(
+                                kv * (detour_acq * (run(l2 + 1) - run(l + 1)).max(0.0)
+                                    + detour_send * run(l + 1)),
+                            )
+                        }
+                        .max(pen_send);
+                        if dc * (dr + ds - base) + self.fixed - removable + pen >= self.best[c] {
                             continue;
                         }
                         if !r_built {
@@ -408,7 +488,7 @@ impl Search<'_> {
                         ws.s_seq.extend_from_slice(&ss[l2 + 1..=l]);
                         ws.s_seq.push(send);
                         ws.s_seq.extend_from_slice(&ss[l + 1..]);
-                        self.consider(ev, ws);
+                        self.consider(ev, ws, c);
                     }
                 }
             }
@@ -417,6 +497,7 @@ impl Search<'_> {
 }
 
 /// Bounds for a transfer of an item r delivers itself (see [`chain_bounds`]).
+#[derive(Clone, Copy, Debug)]
 struct Chain {
     /// Priced lateness of m now, when r delivers it itself (`direct`).
     old_m: f64,
@@ -533,6 +614,52 @@ pub fn within_budget(
             .any(|&x| dist_to_plan(sc, ss, x) <= budget)
 }
 
+/// What every transfer bid for item `m` held by robot `r` shares, whoever the joining robot:
+/// m's custody on r (acquisition `p`, release `q`), the bounds on what a transfer can gain, and
+/// the robots those were read from. Computed once per item and holder by [`holder_side`].
+#[derive(Clone, Debug)]
+pub struct Holder {
+    m: ItemIdx,
+    r: RobotIdx,
+    p: usize,
+    q: usize,
+    chain: Option<Chain>,
+    removable: f64,
+    reads: Vec<RobotIdx>,
+}
+
+/// The shared part of every transfer bid for `m` held by `r` (`None` when r does not hold m).
+/// The robots it reads are noted in `ev`; [`Holder`] keeps those not noted before the call, so
+/// call it on fresh reads ([`Evaluator::begin_reads`]) to share it between bids.
+pub fn holder_side(
+    sc: &Scenario,
+    sched: &Schedule,
+    m: ItemIdx,
+    r: RobotIdx,
+    ev: &mut Evaluator,
+) -> Option<Holder> {
+    let rs = &sched.plans[r].actions;
+    let (p, q) = custody(rs, m)?;
+    let before = ev.reads.len();
+    let chain = chain_bounds(sc, sched, r, p, q, ev);
+    // Only r's actions from its acquisition on (and what they hold up through ties) can get
+    // earlier; everything on s only gets later.
+    let removable = match &chain {
+        Some(c) if c.others_b.is_finite() || rs[p].carried => f64::INFINITY,
+        _ => ev.downstream_lateness(sc, sched, r, p, f64::INFINITY, None),
+    };
+    let reads = ev.reads[before..].to_vec();
+    Some(Holder {
+        m,
+        r,
+        p,
+        q,
+        chain,
+        removable,
+        reads,
+    })
+}
+
 /// The best transfer of item `m`, transported by `r`, to or from robot `s`: a move that lowers
 /// total cost, or `None`. `part` limits the search to the candidates that read a Start or to
 /// those that do not (see [`Part`]).
@@ -549,26 +676,59 @@ pub fn best_transfer(
 ) -> Option<Move> {
     ev.note_read(r);
     ev.note_read(s);
+    let holder = holder_side(sc, sched, m, r, ev)?;
+    let (split, want) = part.classes();
+    let [head, tail] = search_transfer(sc, sched, &holder, s, ev, ws, split, want, false);
+    head.or(tail)
+}
+
+/// The best head and the best tail transfer of the item `holder` describes to or from robot
+/// `s` (see [`Part`]), searched in one pass; `want` says which to search. With
+/// `budget_checked` the caller has already found s [`within_budget`].
+#[allow(clippy::too_many_arguments)]
+pub fn best_transfer_parts(
+    sc: &Scenario,
+    sched: &Schedule,
+    holder: &Holder,
+    s: RobotIdx,
+    ev: &mut Evaluator,
+    ws: &mut TransferScratch,
+    want: [bool; 2],
+    budget_checked: bool,
+) -> [Option<Move>; 2] {
+    ev.note_read(holder.r);
+    ev.note_read(s);
+    search_transfer(sc, sched, holder, s, ev, ws, true, want, budget_checked)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn search_transfer(
+    sc: &Scenario,
+    sched: &Schedule,
+    holder: &Holder,
+    s: RobotIdx,
+    ev: &mut Evaluator,
+    ws: &mut TransferScratch,
+    split: bool,
+    mut want: [bool; 2],
+    budget_checked: bool,
+) -> [Option<Move>; 2] {
+    let (m, r, p, q) = (holder.m, holder.r, holder.p, holder.q);
     if r == s || sc.items[m].size > sc.robots[s].capacity {
-        return None;
+        return [None, None];
     }
     let rs = &sched.plans[r].actions;
     let ss = &sched.plans[s].actions;
     if ss.iter().any(|a| a.item == Some(m)) {
-        return None;
+        return [None, None];
     }
-    let (p, q) = custody(rs, m)?;
-    if !within_budget(sc, sched, s, [rs[p].loc, rs[q].loc]) {
-        return None;
+    if !budget_checked && !within_budget(sc, sched, s, [rs[p].loc, rs[q].loc]) {
+        return [None, None];
+    }
+    for &x in &holder.reads {
+        ev.note_read(x);
     }
     let p_ = &sc.params;
-    let chain = chain_bounds(sc, sched, r, p, q, ev);
-    // Only r's actions from its acquisition on (and what they hold up through ties) can get
-    // earlier; everything on s only gets later.
-    let removable = match &chain {
-        Some(c) if c.others_b.is_finite() || rs[p].carried => f64::INFINITY,
-        _ => ev.downstream_lateness(sc, sched, r, p, f64::INFINITY, None),
-    };
     let mut search = Search {
         sc,
         sched,
@@ -582,69 +742,99 @@ pub fn best_transfer(
             } else {
                 p_.robot_fixed_cost
             },
-        removable,
-        chain,
+        removable: holder.removable,
+        chain: holder.chain,
         joint: false,
-        part,
+        split,
+        want,
+        ok: [[true; 2]; 2],
         // Transfer bids are valid only when they lower total cost.
-        best: -1e-7,
+        best: [-1e-7; 2],
     };
-    // Whole-bid bound: r saves at most the detour to its Retrieve or its Deliver (a hand-over
-    // point lies on its route or costs more) and s only adds actions, so unless that detour or
-    // the lateness that can go beats the transfer cost, no candidate can lower the cost.
+    // Whole-bid bounds, per variant and class: r saves at most the detour to its release (s
+    // delivers) or its acquisition (s retrieves) — a hand-over point lies on its route or costs
+    // more — and s only adds actions, so unless that detour or the lateness that can go beats
+    // the transfer cost, no candidate of that variant and class can lower the cost. A tail
+    // class bound (class 1 when split) may not read the Start.
     if let Some(chain) = &search.chain {
         let it = &sc.items[m];
         let vmax = sc.robots[r].speed.max(sc.robots[s].speed);
         let map = &*sc.map;
-        let t0 = if rs[p].carried && part == Part::Tail {
-            f64::NEG_INFINITY // a tail bound may not read the Start
-        } else if rs[p].carried {
-            sched.plans[r].times[0].0
-                + map.dist(rs[0].loc.unwrap_or(it.dropoff), it.dropoff).0 / vmax
-        } else {
-            it.earliest.0 + rs[p].dur.0 + map.dist(it.pickup, it.dropoff).0 / vmax
-        };
-        let gain_m = search
-            .m_gain(chain, t0 + p_.transfer_duration.0)
-            .unwrap_or(0.0);
         let dc = p_.distance_cost;
-        // s must at least visit r's release (acquisition) location: no less than its cheapest
-        // insertion there, whatever else the candidate does.
-        let visit = |loc: Option<NodeId>| {
-            let ss = &sched.plans[s].actions;
-            (fixed_prefix(ss) + usize::from(part == Part::Tail)..ss.len() - 1)
-                .map(|l| {
-                    (leg(map, ss[l].loc, loc) + leg(map, loc, ss[l + 1].loc)
-                        - leg(map, ss[l].loc, ss[l + 1].loc))
-                    .0
-                })
-                .fold(f64::INFINITY, f64::min)
-        };
-        let best_a =
-            search.fixed - dc * (detour(sc, rs, q) - visit(rs[q].loc)) - chain.others_a - gain_m;
         let fr = fixed_prefix(rs);
-        let best_a = if part == Part::Tail && q - 1 <= fr {
-            f64::INFINITY
-        } else {
-            best_a
-        };
-        let best_b = if rs[p].carried || (part == Part::Tail && p - 1 <= fr) {
-            f64::INFINITY
-        } else {
-            search.fixed - dc * (detour(sc, rs, p) - visit(rs[p].loc)) - chain.others_b - gain_m
-        };
-        if best_a.min(best_b) >= search.best {
-            return None;
+        let fs = fixed_prefix(ss);
+        // s must at least visit r's release (acquisition) location: no less than its cheapest
+        // insertion there, on its first leg out of Start or on a later one.
+        let (mut first, mut rest) = ([f64::INFINITY; 2], [f64::INFINITY; 2]);
+        let locs = [rs[q].loc, rs[p].loc];
+        for l in fs..ss.len() - 1 {
+            let here = leg(map, ss[l].loc, ss[l + 1].loc).0;
+            for (v, &loc) in locs.iter().enumerate() {
+                let cost = (leg(map, ss[l].loc, loc) + leg(map, loc, ss[l + 1].loc)).0 - here;
+                let slot = if l == fs { &mut first[v] } else { &mut rest[v] };
+                *slot = slot.min(cost);
+            }
         }
+        // Without a hand-over on r's first leg or an acquisition right after r's Start, a
+        // head candidate of "s retrieves" has s drive from its Start to the acquisition.
+        let r_head_b = p - 1 <= fr;
+        for (c, wanted) in want.iter_mut().enumerate() {
+            if !*wanted {
+                continue;
+            }
+            let tail = split && c == 1;
+            let t0 = if rs[p].carried && tail {
+                f64::NEG_INFINITY
+            } else if rs[p].carried {
+                sched.plans[r].times[0].0
+                    + map.dist(rs[0].loc.unwrap_or(it.dropoff), it.dropoff).0 / vmax
+            } else {
+                it.earliest.0 + rs[p].dur.0 + map.dist(it.pickup, it.dropoff).0 / vmax
+            };
+            let gain_m = search
+                .m_gain(chain, t0 + p_.transfer_duration.0)
+                .unwrap_or(0.0);
+            let visit = |v: usize| {
+                if tail {
+                    rest[v]
+                } else if split && v == 1 && !r_head_b {
+                    first[v]
+                } else {
+                    first[v].min(rest[v])
+                }
+            };
+            let best_a = if tail && q - 1 <= fr {
+                f64::INFINITY
+            } else {
+                search.fixed - dc * (detour(sc, rs, q) - visit(0)) - chain.others_a - gain_m
+            };
+            let best_b = if rs[p].carried || (tail && p - 1 <= fr) {
+                f64::INFINITY
+            } else {
+                search.fixed - dc * (detour(sc, rs, p) - visit(1)) - chain.others_b - gain_m
+            };
+            search.ok[0][c] = best_a < search.best[c];
+            search.ok[1][c] = best_b < search.best[c];
+            if !search.ok[0][c] && !search.ok[1][c] {
+                *wanted = false;
+            }
+        }
+        if want == [false, false] {
+            return [None, None];
+        }
+        search.want = want;
     }
     search.s_delivers(rs, p, q, ev, ws);
     search.s_retrieves(p, q, ev, ws);
-    (search.best < -1e-7).then(|| Move {
-        kind: MoveKind::Transfer,
-        item: m,
-        delta: Cost(search.best),
-        changes: vec![(r, ws.best_r.clone()), (s, ws.best_s.clone())],
-    })
+    let found = |c: usize| {
+        (want[c] && search.best[c] < -1e-7).then(|| Move {
+            kind: MoveKind::Transfer,
+            item: m,
+            delta: Cost(search.best[c]),
+            changes: vec![(r, ws.best_r[c].clone()), (s, ws.best_s[c].clone())],
+        })
+    };
+    [found(0), found(1)]
 }
 
 /// The best joint bid for unassigned item `m`: `r` retrieves it and hands it to `s`, who
@@ -683,8 +873,10 @@ pub fn best_joint(
         removable: 0.0,
         chain: None,
         joint: true,
-        part: Part::All,
-        best: f64::INFINITY,
+        split: false,
+        want: [true, false],
+        ok: [[true; 2]; 2],
+        best: [f64::INFINITY; 2],
     };
     let (pa, da) = item_actions(sc, m);
     let rs = &sched.plans[r].actions;
@@ -700,10 +892,10 @@ pub fn best_joint(
         search.s_delivers(&base, i + 1, base.len() - 2, ev, ws);
     }
     ws.base = base;
-    search.best.is_finite().then(|| Move {
+    search.best[0].is_finite().then(|| Move {
         kind: MoveKind::Joint,
         item: m,
-        delta: Cost(search.best),
-        changes: vec![(r, ws.best_r.clone()), (s, ws.best_s.clone())],
+        delta: Cost(search.best[0]),
+        changes: vec![(r, ws.best_r[0].clone()), (s, ws.best_s[0].clone())],
     })
 }

@@ -88,6 +88,11 @@ pub struct Plan {
     pub latest: Vec<Time>,
     /// Sum of item sizes aboard after each action.
     pub load: Vec<u32>,
+    /// For each action: how many late soft deliveries a small delay of its arrival pushes back
+    /// one for one — itself if late, and those after it up to the first action that waits
+    /// (for its window or a partner); 0 when the action itself waits. Lower-bounds the lateness
+    /// an insertion before it adds.
+    pub late_run: Vec<u32>,
     /// Distance of the plan.
     pub dist: Dist,
     /// Lateness of the soft-window deliveries in this plan.
@@ -231,6 +236,7 @@ impl Schedule {
             times: Vec::new(),
             latest: Vec::new(),
             load: Vec::new(),
+            late_run: Vec::new(),
             dist: Dist::ZERO,
             lateness: Time::ZERO,
             cost: Cost::ZERO,
