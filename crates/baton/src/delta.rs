@@ -8,7 +8,7 @@
 //! deadlock created by the candidate is a cycle through its new tie, which lies in the region,
 //! so it is found here too. Scratch buffers are reused; nothing is allocated once warm.
 
-use crate::map::leg;
+use crate::map::Metric;
 use crate::model::{RobotIdx, Scenario};
 use crate::moves::seq_dist;
 use crate::schedule::{bounds, lateness, Action, ActionKind, Schedule};
@@ -134,6 +134,19 @@ impl Evaluator {
         cap: f64,
         skip: Option<usize>,
     ) -> f64 {
+        self.downstream_late(sc, sched, r, from, cap, skip).0
+    }
+
+    /// [`Evaluator::downstream_lateness`], and how many of those actions are late.
+    pub fn downstream_late(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        r: RobotIdx,
+        from: usize,
+        cap: f64,
+        skip: Option<usize>,
+    ) -> (f64, u32) {
         let plan = &sched.plans[r];
         if !plan.actions[from.min(plan.actions.len())..]
             .iter()
@@ -141,11 +154,13 @@ impl Evaluator {
         {
             // Nothing downstream leaves r: its own later actions are the whole region.
             self.note_read(r);
-            let late: f64 = (from..plan.actions.len())
-                .filter(|&i| Some(i) != skip)
-                .map(|i| lateness(sc, &plan.actions[i], plan.times[i]).0.min(cap))
-                .sum();
-            return late * sc.params.k_late;
+            let (mut late, mut n) = (0.0, 0);
+            for i in (from..plan.actions.len()).filter(|&i| Some(i) != skip) {
+                let l = lateness(sc, &plan.actions[i], plan.times[i]).0;
+                late += l.min(cap);
+                n += u32::from(l > 0.0);
+            }
+            return (late * sc.params.k_late, n);
         }
         if self.slot_of.len() < sched.plans.len() {
             self.slot_of.resize(sched.plans.len(), NONE);
@@ -154,7 +169,7 @@ impl Evaluator {
         self.aff.clear();
         self.scanned.clear();
         let ok = self.close_region(sched, &[(r, from)], &[]);
-        let mut late = 0.0;
+        let (mut late, mut n) = (0.0, 0);
         for k in 0..self.robots.len() {
             let x = self.robots[k];
             let plan = &sched.plans[x];
@@ -162,14 +177,16 @@ impl Evaluator {
                 if x == r && Some(i) == skip {
                     continue;
                 }
-                late += lateness(sc, &plan.actions[i], plan.times[i]).0.min(cap);
+                let l = lateness(sc, &plan.actions[i], plan.times[i]).0;
+                late += l.min(cap);
+                n += u32::from(l > 0.0);
             }
         }
         self.cleanup();
         if ok.is_none() {
-            return f64::INFINITY;
+            return (f64::INFINITY, u32::MAX);
         }
-        late * sc.params.k_late
+        (late * sc.params.k_late, n)
     }
 
     /// Marks `seeds` and closes the region under transfer ties.
@@ -240,7 +257,7 @@ impl Evaluator {
         sched: &Schedule,
         changed: &[(RobotIdx, &[Action])],
     ) -> Option<Cost> {
-        let map = &*sc.map;
+        let map = Metric::of(&*sc.map);
         // 1. First changed position of each changed robot; 2. close under transfer ties.
         let mut seeds = [(0usize, 0usize); 4];
         let ns = changed.len().min(4);
@@ -290,7 +307,7 @@ impl Evaluator {
                 self.lo[g] = lo.0;
                 self.hi[g] = hi.0;
                 if let Some(b) = seq.get(i + 1) {
-                    self.step[g] = a.dur.0 + leg(map, a.loc, b.loc).0 / speed;
+                    self.step[g] = a.dur.0 + map.leg(a.loc, b.loc).0 / speed;
                 }
                 if a.kind.is_transfer() {
                     let (p, j) = find_mate(sched, changed, a)?;
@@ -301,7 +318,7 @@ impl Evaluator {
                     // Arrival from the stored time of the action before the region.
                     let prev = &seq[i - 1];
                     let tp = sched.plans[x].times[i - 1].0;
-                    self.arr[g] = tp + prev.dur.0 + leg(map, prev.loc, a.loc).0 / speed;
+                    self.arr[g] = tp + prev.dur.0 + map.leg(prev.loc, a.loc).0 / speed;
                 }
             }
         }
@@ -483,7 +500,7 @@ fn chains_delta(
         }
     }
     if tie[0] != usize::MAX {
-        let map = &*sc.map;
+        let map = Metric::of(&*sc.map);
         let (r0, s0) = changed[0];
         let (r1, s1) = changed[1];
         let a0 = walks[0].arrival(map, sc, r0, s0);
@@ -534,15 +551,9 @@ struct Walk {
 impl Walk {
     /// Arrival time at action `next` from the one before.
     #[inline]
-    fn arrival(
-        &self,
-        map: &dyn crate::map::Map,
-        sc: &Scenario,
-        r: RobotIdx,
-        seq: &[Action],
-    ) -> f64 {
+    fn arrival(&self, map: Metric<'_>, sc: &Scenario, r: RobotIdx, seq: &[Action]) -> f64 {
         let a = &seq[self.next - 1];
-        self.t_prev + a.dur.0 + leg(map, a.loc, seq[self.next].loc).0 / sc.robots[r].speed
+        self.t_prev + a.dur.0 + map.leg(a.loc, seq[self.next].loc).0 / sc.robots[r].speed
     }
 
     /// Times actions `next..stop`; false when one misses its hard upper bound.
@@ -554,7 +565,7 @@ impl Walk {
         seq: &[Action],
         stop: usize,
     ) -> bool {
-        let map = &*sc.map;
+        let map = Metric::of(&*sc.map);
         let start = sched.plans[r].start_time;
         while self.next < stop {
             let a = &seq[self.next];

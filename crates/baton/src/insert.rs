@@ -11,7 +11,7 @@
 //! others by transfers is evaluated through the temporal network of its whole linked group.
 //! Evaluation allocates nothing on the chain path; [`materialize`] builds the chosen sequence.
 
-use crate::map::leg;
+use crate::map::Metric;
 use crate::model::{ItemIdx, RobotIdx, Scenario};
 use crate::moves::{capacity_ok, Evaluator, Move, MoveKind};
 use crate::schedule::{bounds, lateness, Action, ActionKind, Plan, Schedule};
@@ -101,14 +101,14 @@ fn pushed_lateness(sc: &Scenario, plan: &Plan, speed: f64, mut k: usize, mut new
     let acts = &plan.actions;
     let t = &plan.times;
     let mut late = Time::ZERO;
-    let map = &*sc.map;
+    let map = Metric::of(&*sc.map);
     while k < acts.len() {
         if new_t <= t[k].0 + eps(t[k].0) {
             break;
         }
         late += lateness(sc, &acts[k], Time(new_t)) - lateness(sc, &acts[k], t[k]);
         if k + 1 < acts.len() {
-            let arr = new_t + acts[k].dur.0 + leg(map, acts[k].loc, acts[k + 1].loc).0 / speed;
+            let arr = new_t + acts[k].dur.0 + map.leg(acts[k].loc, acts[k + 1].loc).0 / speed;
             new_t = arr.max(t[k + 1].0);
         }
         k += 1;
@@ -117,7 +117,7 @@ fn pushed_lateness(sc: &Scenario, plan: &Plan, speed: f64, mut k: usize, mut new
 }
 
 fn chain_insertion(sc: &Scenario, plan: &Plan, m: ItemIdx) -> Option<Insertion> {
-    let map = &*sc.map;
+    let map = Metric::of(&*sc.map);
     let robot = &sc.robots[plan.robot];
     let speed = robot.speed;
     let cap = robot.capacity;
@@ -139,7 +139,7 @@ fn chain_insertion(sc: &Scenario, plan: &Plan, m: ItemIdx) -> Option<Insertion> 
         p.robot_fixed_cost
     };
     let own_late = |td: f64| lateness(sc, &da, Time(td)).0 * kl;
-    let d = |a: &Action, b: &Action| leg(map, a.loc, b.loc).0;
+    let d = |a: &Action, b: &Action| map.leg(a.loc, b.loc).0;
     let mut best: Option<Insertion> = None;
     let mut best_cost = f64::INFINITY;
     for i in fixed_prefix(acts)..n - 1 {
@@ -226,14 +226,14 @@ fn linked_insertion(
     let acts = &plan.actions;
     let n = acts.len();
     let (pa, da) = item_actions(sc, m);
-    let map = &*sc.map;
+    let map = Metric::of(&*sc.map);
     let p = &sc.params;
     let fixed = if plan.is_used() {
         0.0
     } else {
         p.robot_fixed_cost
     };
-    let d = |a: &Action, b: &Action| leg(map, a.loc, b.loc).0;
+    let d = |a: &Action, b: &Action| map.leg(a.loc, b.loc).0;
     let mut best: Option<Insertion> = None;
     let mut best_cost = f64::INFINITY;
     for i in fixed_prefix(acts)..n - 1 {

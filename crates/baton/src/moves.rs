@@ -6,7 +6,7 @@
 //! transfer pairs the placeholder link [`NEW_LINK`]; [`apply`] gives them fresh ids, so a cached
 //! move stays valid as long as the versions of the plans it read are unchanged.
 
-use crate::map::leg;
+use crate::map::Metric;
 use crate::model::{ItemIdx, RobotIdx, Scenario};
 use crate::schedule::{Action, ActionKind, Schedule};
 use crate::stn::{component, refresh, Stn, StnError};
@@ -58,8 +58,8 @@ pub fn capacity_ok(sc: &Scenario, robot: RobotIdx, seq: &[Action]) -> bool {
 
 /// Distance of a sequence.
 pub fn seq_dist(sc: &Scenario, seq: &[Action]) -> Dist {
-    let map = &*sc.map;
-    seq.windows(2).map(|w| leg(map, w[0].loc, w[1].loc)).sum()
+    let map = Metric::of(&*sc.map);
+    seq.windows(2).map(|w| map.leg(w[0].loc, w[1].loc)).sum()
 }
 
 /// Applies a move: installs the new sequences with fresh ids for new actions and links, fixes

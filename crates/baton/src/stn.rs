@@ -11,7 +11,7 @@
 //! candidate plans built in scratch space — so evaluating a candidate never touches the schedule.
 //! The set must be closed under transfer ties (every partner's sequence present).
 
-use crate::map::leg;
+use crate::map::Metric;
 use crate::model::{RobotIdx, Scenario};
 use crate::schedule::{bounds, lateness, Action, ActionKind, Schedule};
 use crate::units::{Cost, Dist, Time};
@@ -113,7 +113,7 @@ impl Stn {
         seqs: &[Seq<'_>],
         mode: SolveMode,
     ) -> Result<Cost, StnError> {
-        let map = &*sc.map;
+        let map = Metric::of(&*sc.map);
         self.off.clear();
         let mut n = 0usize;
         for s in seqs {
@@ -152,7 +152,7 @@ impl Stn {
                 self.lo[g] = lo.0;
                 self.hi[g] = hi.0;
                 if let Some(b) = s.actions.get(i + 1) {
-                    let d = leg(map, a.loc, b.loc);
+                    let d = map.leg(a.loc, b.loc);
                     c.dist += d;
                     self.tt[g] = d.over(speed).0;
                 }
@@ -373,8 +373,9 @@ pub fn refresh(
             .count();
         let first_arrival = match (plan.actions.get(fp - 1), plan.actions.get(fp)) {
             (Some(a), Some(b)) => {
-                let arrival =
-                    times[fp - 1].0 + a.dur.0 + leg(&*sc.map, a.loc, b.loc).0 / sc.robots[r].speed;
+                let arrival = times[fp - 1].0
+                    + a.dur.0
+                    + Metric::of(&*sc.map).leg(a.loc, b.loc).0 / sc.robots[r].speed;
                 let (lo, _) = bounds(sc, r, b, plan.start_time);
                 Time(arrival.max(lo.0))
             }
@@ -442,7 +443,9 @@ fn late_run(sc: &Scenario, r: RobotIdx, actions: &[Action], times: &[Time]) -> V
     let mut next = 0u32;
     for i in (1..n).rev() {
         let (a, b) = (&actions[i - 1], &actions[i]);
-        let own = times[i - 1].0 + a.dur.0 + leg(&*sc.map, a.loc, b.loc).0 / sc.robots[r].speed;
+        let own = times[i - 1].0
+            + a.dur.0
+            + Metric::of(&*sc.map).leg(a.loc, b.loc).0 / sc.robots[r].speed;
         run[i] = if times[i].0 <= own {
             u32::from(lateness(sc, b, times[i]).0 > 0.0) + next
         } else {

@@ -22,7 +22,7 @@
 //! inserted, so an item no single robot can serve in time can still be accepted.
 
 use crate::insert::{fixed_prefix, item_actions};
-use crate::map::{leg, NodeId};
+use crate::map::{Metric, NodeId};
 use crate::model::{ItemIdx, RobotIdx, Scenario, WindowKind};
 use crate::moves::{capacity_ok, custody, seq_dist, Evaluator, Move, MoveKind, NEW_LINK};
 use crate::points::candidates;
@@ -197,14 +197,14 @@ impl Search<'_> {
             return Some(self.removable);
         };
         let sc = self.sc;
-        let map = &*sc.map;
+        let map = Metric::of(&*sc.map);
         let (pr, ps) = (&self.sched.plans[self.r], &self.sched.plans[self.s]);
         let ss = &ps.actions;
         let (vr, vs) = (sc.robots[self.r].speed, sc.robots[self.s].speed);
-        let t_r = pr.times[k].0 + rs[k].dur.0 + leg(map, rs[k].loc, Some(x)).0 / vr;
-        let t_s = ps.times[l].0 + ss[l].dur.0 + leg(map, ss[l].loc, Some(x)).0 / vs;
+        let t_r = pr.times[k].0 + rs[k].dur.0 + map.leg(rs[k].loc, Some(x)).0 / vr;
+        let t_s = ps.times[l].0 + ss[l].dur.0 + map.leg(ss[l].loc, Some(x)).0 / vs;
         let t_meet = t_r.max(t_s).max(sc.items[self.m].earliest.0);
-        let t_del = t_meet + sc.params.transfer_duration.0 + leg(map, Some(x), rs[q].loc).0 / vs;
+        let t_del = t_meet + sc.params.transfer_duration.0 + map.leg(Some(x), rs[q].loc).0 / vs;
         Some(chain.others_a + self.m_gain(chain, t_del)?)
     }
 
@@ -216,15 +216,15 @@ impl Search<'_> {
             return Some(self.removable);
         };
         let sc = self.sc;
-        let map = &*sc.map;
+        let map = Metric::of(&*sc.map);
         let pr = &self.sched.plans[self.r];
         let rs = &pr.actions;
         let (vr, vs) = (sc.robots[self.r].speed, sc.robots[self.s].speed);
         let acq = &rs[p];
-        let t_s = sc.items[self.m].earliest.0 + acq.dur.0 + leg(map, acq.loc, Some(x)).0 / vs;
-        let t_r = pr.times[p - 1].0 + rs[p - 1].dur.0 + leg(map, rs[p - 1].loc, Some(x)).0 / vr;
+        let t_s = sc.items[self.m].earliest.0 + acq.dur.0 + map.leg(acq.loc, Some(x)).0 / vs;
+        let t_r = pr.times[p - 1].0 + rs[p - 1].dur.0 + map.leg(rs[p - 1].loc, Some(x)).0 / vr;
         let t_del =
-            t_s.max(t_r) + sc.params.transfer_duration.0 + leg(map, Some(x), rs[q].loc).0 / vr;
+            t_s.max(t_r) + sc.params.transfer_duration.0 + map.leg(Some(x), rs[q].loc).0 / vr;
         if !chain.others_b.is_finite() {
             return Some(self.removable);
         }
@@ -259,22 +259,51 @@ impl Search<'_> {
         ws: &mut TransferScratch,
     ) {
         let sc = self.sc;
-        let map = &*sc.map;
+        let map = Metric::of(&*sc.map);
         let ps = &self.sched.plans[self.s];
         let ss = &ps.actions;
         let rel = rs[q];
         let dc = sc.params.distance_cost;
         let (cap, size) = (sc.robots[self.s].capacity, sc.items[self.m].size);
-        let d = |a: Option<NodeId>, b: Option<NodeId>| leg(map, a, b).0;
+        let d = |a: Option<NodeId>, b: Option<NodeId>| map.leg(a, b).0;
         let dist_r = seq_dist(sc, rs).0;
         let dist_s = ps.dist.0;
         let base = self.base_dist;
         let (fr, fs) = (fixed_prefix(rs), fixed_prefix(ss));
-        // Lateness s's detours add to its late deliveries (see `Plan::late_run`), per distance.
+        // Lateness s's delays add to its late deliveries (see `Plan::late_run`), per unit of
+        // time (`kt`) and of detour (`kv`).
         let kv = self.late_per_dist();
+        let kt = kv * sc.robots[self.s].speed;
+        let vs = sc.robots[self.s].speed;
+        let vr = sc.robots[self.r].speed;
         let run = |i: usize| ps.late_run.get(i).map_or(0.0, |&n| f64::from(n));
+        // With r's own plan (not a joint bid's), r reaches the hand-over no earlier than from
+        // its stored time at k, and s waits for it there.
+        let stored = self.chain.is_some() && !self.joint;
+        let pr = &self.sched.plans[self.r];
+        let earliest = sc.items[self.m].earliest.0;
+        let run_r = |i: usize| pr.late_run.get(i).map_or(0.0, |&n| f64::from(n));
+        let wait_q = if stored {
+            wait_at(sc, self.sched, self.r, q)
+        } else {
+            0.0
+        };
+        // r's release a hand-over to a third robot t: s takes it over, and t's half can start
+        // no earlier than s gets there.
+        let relay = if stored && rel.kind == ActionKind::TransferSend {
+            mate_of(self.sched, &rel).map(|(t, j)| {
+                let pt = &self.sched.plans[t];
+                let run_t = pt.late_run.get(j + 1).map_or(0.0, |&n| f64::from(n));
+                (pt.times[j].0, run_t)
+            })
+        } else {
+            None
+        };
         for k in p..q {
             let next = if k + 1 == q { &rs[q + 1] } else { &rs[k + 1] };
+            // No wait among r's actions between the hand-over and its release: a delay at the
+            // hand-over reaches the release's place in full.
+            let smooth = stored && (k + 1..q).all(|j| wait_at(sc, self.sched, self.r, j) <= 0.0);
             for l in fs..ss.len() - 1 {
                 // Reads a Start: a hand-over on r's or s's first leg out of its Start.
                 let Some(c) = self.class(k <= fr || l <= fs || q - 1 <= fr, 0) else {
@@ -311,9 +340,47 @@ impl Search<'_> {
                     // Whatever the release position, s drives at least ds_recv + d(x, next),
                     // and its actions from l + 1 on are that much later.
                     let detour_x = (ds_recv + d(x, ss[l + 1].loc) - dist_s).max(0.0);
-                    let pen_x = kv * detour_x * run(l + 1);
+                    let (wait, wait_r, pen_t) = if stored {
+                        let t_r = pr.times[k].0 + rs[k].dur.0 + d(rs[k].loc, x) / vr;
+                        let t_s = ps.times[l].0 + ss[l].dur.0 + d(ss[l].loc, x) / vs;
+                        let pen_t = relay.map_or(0.0, |(t_tie, run_t)| {
+                            let t_rel = t_r.max(t_s).max(earliest)
+                                + sc.params.transfer_duration.0
+                                + d(x, rel.loc) / vs;
+                            kt * (t_rel - t_tie).max(0.0) * run_t
+                        });
+                        (
+                            (t_r.max(earliest) - t_s).max(0.0),
+                            (t_s.max(earliest) - t_r).max(0.0),
+                            pen_t,
+                        )
+                    } else {
+                        (0.0, 0.0, 0.0)
+                    };
+                    let pen_x = (kt * wait + kv * detour_x) * run(l + 1);
+                    // r's side, when r delivers m itself and nothing waits in between: r
+                    // reaches the action after its Deliver later by `net` (earlier when
+                    // negative), which bounds what its downstream can gain, and a delay adds
+                    // lateness to its late deliveries there.
+                    let (removable, pen_r) = match self.chain {
+                        _ if pen_t > 0.0 => (removable, pen_t),
+                        Some(ch) if smooth && ch.direct && ch.others_a.is_finite() => {
+                            let net = wait_r + (dr - dist_r) / vr + sc.params.transfer_duration.0
+                                - rel.dur.0
+                                - wait_q;
+                            let others = ch
+                                .others_a
+                                .min(sc.params.k_late * f64::from(ch.n_a) * (-net).max(0.0));
+                            (
+                                removable - ch.others_a + others,
+                                kt * net.max(0.0) * run_r(q + 1),
+                            )
+                        }
+                        _ => (removable, 0.0),
+                    };
                     if dc * (dr + ds_recv + d(x, ss[l + 1].loc) - base) + self.fixed - removable
                         + pen_x
+                        + pen_r
                         >= self.best[c]
                     {
                         continue;
@@ -333,16 +400,18 @@ impl Search<'_> {
                         };
                         // The release's detour delays s's actions after it.
                         let pen = if l2 == l {
-                            kv * (ds - dist_s).max(0.0) * run(l + 1)
+                            (kt * wait + kv * (ds - dist_s).max(0.0)) * run(l + 1)
                         } else {
                             let detour_rel = (ds - dist_s - detour_x).max(0.0);
                             (kv * detour_rel * run(l2 + 1)).max(
-                                kv * (detour_x * (run(l + 1) - run(l2 + 1)).max(0.0)
-                                    + detour_rel * run(l2 + 1)),
+                                (kt * wait + kv * detour_x) * (run(l + 1) - run(l2 + 1)).max(0.0)
+                                    + kv * detour_rel * run(l2 + 1),
                             )
                         }
                         .max(pen_x);
-                        if dc * (dr + ds - base) + self.fixed - removable + pen >= self.best[c] {
+                        if dc * (dr + ds - base) + self.fixed - removable + pen + pen_r
+                            >= self.best[c]
+                        {
                             continue;
                         }
                         if !r_built {
@@ -375,7 +444,7 @@ impl Search<'_> {
     /// after its action `k` (in place of the acquisition when `k == p`).
     fn s_retrieves(&mut self, p: usize, q: usize, ev: &mut Evaluator, ws: &mut TransferScratch) {
         let sc = self.sc;
-        let map = &*sc.map;
+        let map = Metric::of(&*sc.map);
         let pr = &self.sched.plans[self.r];
         let rs = &pr.actions;
         let ps = &self.sched.plans[self.s];
@@ -396,10 +465,13 @@ impl Search<'_> {
         let first_only = !r_head && !any_tail;
         let dc = sc.params.distance_cost;
         let (cap, size) = (sc.robots[self.s].capacity, sc.items[self.m].size);
-        let d = |a: Option<NodeId>, b: Option<NodeId>| leg(map, a, b).0;
+        let d = |a: Option<NodeId>, b: Option<NodeId>| map.leg(a, b).0;
         let (dist_r, dist_s, base) = (pr.dist.0, ps.dist.0, self.base_dist);
         let sfix = fixed_prefix(ss);
         let kv = self.late_per_dist();
+        let (vs, vr) = (sc.robots[self.s].speed, sc.robots[self.r].speed);
+        let kt = kv * vs;
+        let earliest = sc.items[self.m].earliest.0;
         let run = |i: usize| ps.late_run.get(i).map_or(0.0, |&n| f64::from(n));
         // r without its acquisition.
         let dr_drop = dist_r - d(rs[p - 1].loc, acq.loc) - d(acq.loc, rs[p + 1].loc)
@@ -431,9 +503,18 @@ impl Search<'_> {
                     let ds_send = dist_s - d(ss[l].loc, ss[l + 1].loc)
                         + d(ss[l].loc, x)
                         + d(x, ss[l + 1].loc);
-                    // s's actions after the send are at least its detour later.
+                    // s's actions after the send are at least its detour later, and s waits
+                    // there for r, who gets there no earlier than from its stored time.
                     let detour_send = (ds_send - dist_s).max(0.0);
-                    let pen_send = kv * detour_send * run(l + 1);
+                    let (kp, tp) = if k == p {
+                        (p - 1, &rs[p - 1])
+                    } else {
+                        (k, &rs[k])
+                    };
+                    let t_r = pr.times[kp].0 + tp.dur.0 + d(tp.loc, x) / vr;
+                    let t_s = ps.times[l].0 + ss[l].dur.0 + d(ss[l].loc, x) / vs;
+                    let wait_send = (t_r - t_s).max(0.0);
+                    let pen_send = (kt * wait_send + kv * detour_send) * run(l + 1);
                     if dc * (dr + ds_send - base) + self.fixed - removable + pen_send
                         >= self.loosest(1)
                     {
@@ -461,13 +542,17 @@ impl Search<'_> {
                                 + d(ss[l2].loc, acq.loc)
                                 + d(acq.loc, ss[l2 + 1].loc)
                         };
+                        // s waits at the pickup for m's window.
+                        let t_acq = ps.times[l2].0 + ss[l2].dur.0 + d(ss[l2].loc, acq.loc) / vs;
+                        let wait_acq = (earliest - t_acq).max(0.0);
                         let pen = if l2 == l {
-                            kv * (ds - dist_s).max(0.0) * run(l + 1)
+                            (kt * wait_acq + kv * (ds - dist_s).max(0.0)) * run(l + 1)
                         } else {
                             let detour_acq = (ds - ds_send).max(0.0);
-                            (kv * detour_acq * run(l2 + 1)).max(
-                                kv * (detour_acq * (run(l2 + 1) - run(l + 1)).max(0.0)
-                                    + detour_send * run(l + 1)),
+                            let late_acq = kt * wait_acq + kv * detour_acq;
+                            (late_acq * run(l2 + 1)).max(
+                                late_acq * (run(l2 + 1) - run(l + 1)).max(0.0)
+                                    + kv * detour_send * run(l + 1),
                             )
                         }
                         .max(pen_send);
@@ -507,14 +592,16 @@ struct Chain {
     direct: bool,
     /// Most priced lateness everything but a direct m can lose when r no longer releases m.
     others_a: f64,
+    /// How many of the actions behind `others_a` are late (when `direct`).
+    n_a: u32,
     /// The same when r no longer acquires m (infinite when r holds it from the start).
     others_b: f64,
 }
 
 fn detour(sc: &Scenario, rs: &[Action], i: usize) -> f64 {
-    let map = &*sc.map;
-    (leg(map, rs[i - 1].loc, rs[i].loc) + leg(map, rs[i].loc, rs[i + 1].loc)
-        - leg(map, rs[i - 1].loc, rs[i + 1].loc))
+    let map = Metric::of(&*sc.map);
+    (map.leg(rs[i - 1].loc, rs[i].loc) + map.leg(rs[i].loc, rs[i + 1].loc)
+        - map.leg(rs[i - 1].loc, rs[i + 1].loc))
     .0
 }
 
@@ -523,7 +610,9 @@ fn detour(sc: &Scenario, rs: &[Action], i: usize) -> f64 {
 fn wait_at(sc: &Scenario, sched: &Schedule, t: RobotIdx, j: usize) -> f64 {
     let plan = &sched.plans[t];
     let (a, b) = (&plan.actions[j - 1], &plan.actions[j]);
-    let own = plan.times[j - 1].0 + a.dur.0 + leg(&*sc.map, a.loc, b.loc).0 / sc.robots[t].speed;
+    let own = plan.times[j - 1].0
+        + a.dur.0
+        + Metric::of(&*sc.map).leg(a.loc, b.loc).0 / sc.robots[t].speed;
     (plan.times[j].0 - own).max(0.0)
 }
 
@@ -551,11 +640,12 @@ fn chain_bounds(
     let pr = &sched.plans[r];
     let rs = &pr.actions;
     let v = sc.robots[r].speed;
-    let save_q = detour(sc, rs, q) / v + rs[q].dur.0;
-    let save_p = detour(sc, rs, p) / v + rs[p].dur.0;
+    // Dropping an action saves its detour, its duration and any wait there (for its window).
+    let save_q = detour(sc, rs, q) / v + rs[q].dur.0 + wait_at(sc, sched, r, q);
+    let save_p = detour(sc, rs, p) / v + rs[p].dur.0 + wait_at(sc, sched, r, p);
     let direct = rs[q].kind == ActionKind::Deliver;
     let skip_q = direct.then_some(q);
-    let mut others_a = ev.downstream_lateness(sc, sched, r, q + 1, save_q, None);
+    let (mut others_a, n_a) = ev.downstream_late(sc, sched, r, q + 1, save_q, None);
     if rs[q].kind == ActionKind::TransferSend {
         let (t, j) = mate_of(sched, &rs[q])?;
         others_a +=
@@ -579,6 +669,7 @@ fn chain_bounds(
         },
         direct,
         others_a,
+        n_a,
         others_b,
     })
 }
@@ -593,7 +684,7 @@ pub fn within_budget(
 ) -> bool {
     let budget = sc.robots[s].budget;
     let ss = &sched.plans[s].actions;
-    let map = &*sc.map;
+    let map = Metric::of(&*sc.map);
     let mut any_leg = false;
     for w in ss.windows(2) {
         if let (Some(a), Some(b)) = (w[0].loc, w[1].loc) {
@@ -759,18 +850,25 @@ fn search_transfer(
     if let Some(chain) = &search.chain {
         let it = &sc.items[m];
         let vmax = sc.robots[r].speed.max(sc.robots[s].speed);
-        let map = &*sc.map;
+        let map = Metric::of(&*sc.map);
         let dc = p_.distance_cost;
         let fr = fixed_prefix(rs);
         let fs = fixed_prefix(ss);
         // s must at least visit r's release (acquisition) location: no less than its cheapest
-        // insertion there, on its first leg out of Start or on a later one.
+        // insertion there, on its first leg out of Start or on a later one, priced as distance
+        // and as the lateness that detour adds to the late deliveries it delays (a hand-over
+        // only adds to it).
         let (mut first, mut rest) = ([f64::INFINITY; 2], [f64::INFINITY; 2]);
         let locs = [rs[q].loc, rs[p].loc];
+        let kv = search.late_per_dist();
+        let ps = &sched.plans[s];
         for l in fs..ss.len() - 1 {
-            let here = leg(map, ss[l].loc, ss[l + 1].loc).0;
+            let here = map.leg(ss[l].loc, ss[l + 1].loc).0;
+            let run = ps.late_run.get(l + 1).map_or(0.0, |&n| f64::from(n));
             for (v, &loc) in locs.iter().enumerate() {
-                let cost = (leg(map, ss[l].loc, loc) + leg(map, loc, ss[l + 1].loc)).0 - here;
+                let det =
+                    ((map.leg(ss[l].loc, loc) + map.leg(loc, ss[l + 1].loc)).0 - here).max(0.0);
+                let cost = det * (dc + kv * run);
                 let slot = if l == fs { &mut first[v] } else { &mut rest[v] };
                 *slot = slot.min(cost);
             }
@@ -806,12 +904,12 @@ fn search_transfer(
             let best_a = if tail && q - 1 <= fr {
                 f64::INFINITY
             } else {
-                search.fixed - dc * (detour(sc, rs, q) - visit(0)) - chain.others_a - gain_m
+                search.fixed - dc * detour(sc, rs, q) + visit(0) - chain.others_a - gain_m
             };
             let best_b = if rs[p].carried || (tail && p - 1 <= fr) {
                 f64::INFINITY
             } else {
-                search.fixed - dc * (detour(sc, rs, p) - visit(1)) - chain.others_b - gain_m
+                search.fixed - dc * detour(sc, rs, p) + visit(1) - chain.others_b - gain_m
             };
             search.ok[0][c] = best_a < search.best[c];
             search.ok[1][c] = best_b < search.best[c];

@@ -20,6 +20,12 @@ pub struct GridMap {
     xy: Vec<(u32, u32)>,
 }
 
+/// Grid distance between two `(x, y)` corners, in blocks of length `block`.
+#[inline]
+pub(crate) fn manhattan((ax, ay): (u32, u32), (bx, by): (u32, u32), block: f64) -> Dist {
+    Dist((ax.abs_diff(bx) + ay.abs_diff(by)) as f64 * block)
+}
+
 impl GridMap {
     /// A grid of `width × height` blocks of length `block`.
     pub fn new(width: u32, height: u32, block: f64) -> Self {
@@ -65,6 +71,15 @@ impl GridMap {
 #[inline]
 fn gap(v: u32, lo: u32, hi: u32) -> u32 {
     lo.saturating_sub(v) + v.saturating_sub(hi)
+}
+
+/// Grid distance from corner `p` to the box of corners `a` and `b` (which holds every shortest
+/// path between them).
+#[inline]
+pub(crate) fn to_box(p: (u32, u32), a: (u32, u32), b: (u32, u32), block: f64) -> Dist {
+    let (x0, x1) = (a.0.min(b.0), a.0.max(b.0));
+    let (y0, y1) = (a.1.min(b.1), a.1.max(b.1));
+    Dist((gap(p.0, x0, x1) + gap(p.1, y0, y1)) as f64 * block)
 }
 
 impl Map for GridMap {
@@ -113,9 +128,10 @@ impl Map for GridMap {
     }
     #[inline]
     fn dist(&self, a: NodeId, b: NodeId) -> Dist {
-        let (ax, ay) = self.xy(a);
-        let (bx, by) = self.xy(b);
-        Dist((ax.abs_diff(bx) + ay.abs_diff(by)) as f64 * self.block)
+        manhattan(self.xy(a), self.xy(b), self.block)
+    }
+    fn grid_table(&self) -> Option<(&[(u32, u32)], f64)> {
+        Some((&self.xy, self.block))
     }
     fn path(&self, a: NodeId, b: NodeId) -> Vec<NodeId> {
         let (mut x, mut y) = self.xy(a);
@@ -137,9 +153,7 @@ impl Map for GridMap {
         (x0..=x1).contains(&px) && (y0..=y1).contains(&py)
     }
     fn dist_to_leg(&self, x: NodeId, a: NodeId, b: NodeId) -> Dist {
-        let (x0, x1, y0, y1) = self.fbox(a, b);
-        let (px, py) = self.xy(x);
-        Dist((gap(px, x0, x1) + gap(py, y0, y1)) as f64 * self.block)
+        to_box(self.xy(x), self.xy(a), self.xy(b), self.block)
     }
     fn first_shared(
         &self,

@@ -57,6 +57,11 @@ pub trait Map: Send + Sync + Debug {
     fn coords(&self, n: NodeId) -> (f64, f64);
     /// Shortest-path distance from `a` to `b` (infinite when unreachable).
     fn dist(&self, a: NodeId, b: NodeId) -> Dist;
+    /// For grids: every node's `(x, y)` and the block length, so [`Metric`] can compute
+    /// distances without a virtual call.
+    fn grid_table(&self) -> Option<(&[(u32, u32)], f64)> {
+        None
+    }
     /// One shortest path from `a` to `b` as a node sequence, both ends included
     /// (`[a]` when `a == b`, empty when unreachable). Always the same path for the same pair.
     fn path(&self, a: NodeId, b: NodeId) -> Vec<NodeId>;
@@ -131,6 +136,54 @@ pub trait Map: Send + Sync + Debug {
         out: &mut Vec<NodeId>,
     ) {
         scan_meeting_candidates(self, a, b, c, d, allowed, k, out)
+    }
+}
+
+/// Distances with the grid case inlined: hot loops take one of these instead of calling
+/// [`Map::dist`] through the trait object for every leg.
+#[derive(Clone, Copy)]
+pub struct Metric<'a> {
+    grid: Option<(&'a [(u32, u32)], f64)>,
+    map: &'a dyn Map,
+}
+
+impl<'a> Metric<'a> {
+    /// The metric of `map`.
+    pub fn of(map: &'a dyn Map) -> Self {
+        Metric {
+            grid: map.grid_table(),
+            map,
+        }
+    }
+
+    /// Shortest-path distance from `a` to `b` (exactly [`Map::dist`]).
+    #[inline]
+    pub fn dist(&self, a: NodeId, b: NodeId) -> Dist {
+        match self.grid {
+            Some((xy, block)) => grid::manhattan(xy[a as usize], xy[b as usize], block),
+            None => self.map.dist(a, b),
+        }
+    }
+
+    /// Least distance from `x` to a shortest path from `a` to `b` (exactly
+    /// [`Map::dist_to_leg`]).
+    #[inline]
+    pub fn dist_to_leg(&self, x: NodeId, a: NodeId, b: NodeId) -> Dist {
+        match self.grid {
+            Some((xy, block)) => {
+                grid::to_box(xy[x as usize], xy[a as usize], xy[b as usize], block)
+            }
+            None => self.map.dist_to_leg(x, a, b),
+        }
+    }
+
+    /// Distance of a leg (see [`leg`]).
+    #[inline]
+    pub fn leg(&self, a: Option<NodeId>, b: Option<NodeId>) -> Dist {
+        match (a, b) {
+            (Some(a), Some(b)) => self.dist(a, b),
+            _ => Dist::ZERO,
+        }
     }
 }
 
