@@ -340,6 +340,13 @@ impl Auction {
                     };
                     let ends = [acts[p].loc, acts[q].loc];
                     let pts = ends.map(|e| e.map(|n| sc.map.coords(n)));
+                    // No joining robot can make a transfer of m pay: no bids to place.
+                    self.ev.begin_reads(nr);
+                    if holder_side(sc, sched, m, r, &mut self.ev)
+                        .is_some_and(|h| h.hopeless(sc, sched))
+                    {
+                        continue;
+                    }
                     let reuse = if first || changed[r] || !self.opts.cache {
                         None
                     } else {

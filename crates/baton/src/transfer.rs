@@ -211,7 +211,9 @@ impl Search<'_> {
     /// For "s retrieves" with the hand-over at `x`: as [`Search::removable_delivering`]. s cannot
     /// pick m up before its window opens, nor can r reach `x` before its stored time at the
     /// action before the Retrieve allows.
-    fn removable_retrieving(&self, p: usize, q: usize, x: NodeId) -> Option<f64> {
+    /// With the hand-over in place of the acquisition (`k == p`), r's next action is no earlier
+    /// than r receiving m there allows, which bounds what everything after it can gain.
+    fn removable_retrieving(&self, p: usize, q: usize, k: usize, x: NodeId) -> Option<f64> {
         let Some(chain) = &self.chain else {
             return Some(self.removable);
         };
@@ -228,7 +230,15 @@ impl Search<'_> {
         if !chain.others_b.is_finite() {
             return Some(self.removable);
         }
-        Some(chain.others_b + self.m_gain(chain, t_del)?)
+        let mut others = chain.others_b;
+        if k == p && chain.n_b != u32::MAX {
+            let next = t_s.max(t_r)
+                + sc.params.transfer_duration.0
+                + map.leg(Some(x), rs[p + 1].loc).0 / vr;
+            let tau = (pr.times[p + 1].0 - next).max(0.0);
+            others = others.min(sc.params.k_late * f64::from(chain.n_b) * tau);
+        }
+        Some(others + self.m_gain(chain, t_del)?)
     }
 
     /// Prices the candidate in `ws.r_seq` / `ws.s_seq` (capacity already checked) and keeps it
@@ -495,7 +505,7 @@ impl Search<'_> {
                 );
                 for pi in 0..ws.pts.len() {
                     let x = Some(ws.pts[pi]);
-                    let Some(removable) = self.removable_retrieving(p, q, ws.pts[pi]) else {
+                    let Some(removable) = self.removable_retrieving(p, q, k, ws.pts[pi]) else {
                         continue;
                     };
                     let dr =
@@ -596,6 +606,9 @@ struct Chain {
     n_a: u32,
     /// The same when r no longer acquires m (infinite when r holds it from the start).
     others_b: f64,
+    /// How many of the actions behind `others_b` are late, when they are r's own and what
+    /// they reach through ties (`u32::MAX` otherwise).
+    n_b: u32,
 }
 
 fn detour(sc: &Scenario, rs: &[Action], i: usize) -> f64 {
@@ -651,15 +664,17 @@ fn chain_bounds(
         others_a +=
             ev.downstream_lateness(sc, sched, t, j, wait_at(sc, sched, t, j) + save_q, None);
     }
-    let others_b = match rs[p].kind {
-        _ if rs[p].carried => f64::INFINITY,
-        ActionKind::Retrieve => ev.downstream_lateness(sc, sched, r, p + 1, save_p, skip_q),
+    let (others_b, n_b) = match rs[p].kind {
+        _ if rs[p].carried => (f64::INFINITY, u32::MAX),
+        ActionKind::Retrieve => ev.downstream_late(sc, sched, r, p + 1, save_p, skip_q),
         ActionKind::TransferReceive => {
             let (t, j) = mate_of(sched, &rs[p])?;
-            ev.downstream_lateness(sc, sched, r, p + 1, save_p, skip_q)
-                + ev.downstream_lateness(sc, sched, t, j, wait_at(sc, sched, t, j) + save_p, None)
+            let own = ev.downstream_lateness(sc, sched, r, p + 1, save_p, skip_q);
+            let tied =
+                ev.downstream_lateness(sc, sched, t, j, wait_at(sc, sched, t, j) + save_p, None);
+            (own + tied, u32::MAX)
         }
-        _ => f64::INFINITY,
+        _ => (f64::INFINITY, u32::MAX),
     };
     Some(Chain {
         old_m: if direct {
@@ -671,6 +686,7 @@ fn chain_bounds(
         others_a,
         n_a,
         others_b,
+        n_b,
     })
 }
 
@@ -717,6 +733,27 @@ pub struct Holder {
     chain: Option<Chain>,
     removable: f64,
     reads: Vec<RobotIdx>,
+}
+
+impl Holder {
+    /// Whether no transfer of this item can lower the cost, whoever joins: r saves at most the
+    /// detour to its release or acquisition, the lateness that can go is bounded as in the
+    /// whole-bid bounds, and every transfer pays the transfer cost.
+    pub fn hopeless(&self, sc: &Scenario, sched: &Schedule) -> bool {
+        let Some(ch) = &self.chain else {
+            return false;
+        };
+        let rs = &sched.plans[self.r].actions;
+        let dc = sc.params.distance_cost;
+        let tc = sc.params.transfer_cost;
+        let a = tc - dc * detour(sc, rs, self.q) - ch.others_a - ch.old_m;
+        let b = if rs[self.p].carried {
+            f64::INFINITY
+        } else {
+            tc - dc * detour(sc, rs, self.p) - ch.others_b - ch.old_m
+        };
+        a.min(b) >= -1e-7
+    }
 }
 
 /// The shared part of every transfer bid for `m` held by `r` (`None` when r does not hold m).
