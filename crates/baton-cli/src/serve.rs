@@ -49,6 +49,10 @@ pub struct ServeArgs {
     /// Plan with insertions only, no transfer bids (new store).
     #[arg(long)]
     pub no_transfers: bool,
+    /// Which planned items get transfer bids at each request (new store): `touched` (the
+    /// pairs of robots the request changed; bounded work) or `all` (the paper's rule).
+    #[arg(long, value_enum, default_value = "touched")]
+    pub transfer_scope: crate::simulate::Scope,
     /// With --demo: server seconds between demo requests (0: none).
     #[arg(long, default_value_t = 30.0)]
     pub demo_every: f64,
@@ -100,6 +104,7 @@ async fn serve(a: ServeArgs) -> Outcome {
     o.settings.planner.delay_threshold = Time(a.delay_threshold);
     o.settings.planner.dead_timeout = Time(a.dead_timeout);
     o.settings.planner.auction.transfers = !a.no_transfers;
+    o.settings.planner.transfer_scope = a.transfer_scope.into();
     o.durability = if a.sync == "normal" {
         Durability::Normal
     } else {

@@ -26,6 +26,10 @@ pub struct SimulateArgs {
     /// Plan with insertions only: no hand-overs between robots.
     #[arg(long)]
     no_transfers: bool,
+    /// Which planned items get transfer bids at each request: `all` (the paper's rule) or
+    /// `touched` (only pairs of robots the request changed; bounded work at large live sets).
+    #[arg(long, value_enum, default_value = "all")]
+    transfer_scope: Scope,
     /// Faults to inject: a JSON file, or inline JSON starting with `{`, e.g.
     /// '{"deaths": [{"robot": "r3", "at": 40}], "delay": {"probability": 0.1, "min": 1, "max": 5}}'
     /// (also "cancellations": [{"item", "at"}] and "blocks": [{"from", "to", "at", "reopen_at"}]).
@@ -49,6 +53,24 @@ pub struct SimulateArgs {
     dead_timeout: f64,
 }
 
+/// `--transfer-scope` (see [`baton::auction::TransferScope`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Scope {
+    /// Every planned item, every round (the paper).
+    All,
+    /// Only pairs of robots the request changed.
+    Touched,
+}
+
+impl From<Scope> for baton::auction::TransferScope {
+    fn from(s: Scope) -> Self {
+        match s {
+            Scope::All => baton::auction::TransferScope::All,
+            Scope::Touched => baton::auction::TransferScope::Touched,
+        }
+    }
+}
+
 /// A finite time > 0.
 fn positive(s: &str) -> Result<f64, String> {
     let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
@@ -69,6 +91,7 @@ pub fn run(args: SimulateArgs) -> Outcome {
     };
     cfg.planner.auction.transfers = !args.no_transfers;
     cfg.planner.auction.joint = !args.no_transfers;
+    cfg.planner.transfer_scope = args.transfer_scope.into();
     cfg.planner.delay_threshold = Time(args.delay_threshold);
     cfg.planner.dead_timeout = Time(args.dead_timeout);
     if let Some(spec) = &args.faults {

@@ -308,6 +308,13 @@ impl Engine {
             )?;
             b.set_meta("dead_timeout", &settings.planner.dead_timeout.0.to_string())?;
             b.set_meta("transfers", &settings.planner.auction.transfers.to_string())?;
+            b.set_meta(
+                "transfer_scope",
+                match settings.planner.transfer_scope {
+                    baton::auction::TransferScope::All => "all",
+                    baton::auction::TransferScope::Touched => "touched",
+                },
+            )?;
             b.credential(
                 &CredentialRow {
                     hash: hash_secret(&token),
@@ -332,6 +339,11 @@ impl Engine {
         if let Some(v) = store.meta("transfers")? {
             planner.auction.transfers = v == "true";
         }
+        // Stores from before the setting planned with every item in scope.
+        planner.transfer_scope = match store.meta("transfer_scope")?.as_deref() {
+            Some("touched") => baton::auction::TransferScope::Touched,
+            _ => baton::auction::TransferScope::All,
+        };
         let clock = if manual_clock {
             Clock::manual()
         } else {

@@ -93,6 +93,8 @@ impl Options {
                 planner: PlannerConfig {
                     delay_threshold: Time(30.0),
                     dead_timeout: Time(60.0),
+                    // Bounded work per request at large live sets (see `TransferScope`).
+                    transfer_scope: baton::auction::TransferScope::Touched,
                     ..PlannerConfig::default()
                 },
                 speedup: 1.0,

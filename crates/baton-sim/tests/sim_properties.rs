@@ -60,6 +60,10 @@ proptest! {
         let mut planner = PlannerConfig { delay_threshold: Time(3.0), dead_timeout: Time(2.0), ..PlannerConfig::default() };
         planner.auction.transfers = transfers;
         planner.auction.joint = transfers;
+        // Half the runs bid transfers only between robots the request changed.
+        if seed % 2 == 1 {
+            planner.transfer_scope = baton::auction::TransferScope::Touched;
+        }
         let out = simulate(&sc, &SimConfig { planner, report_interval: Time(0.5), seed, faults });
         prop_assert!(!out.timed_out, "the run did not finish");
         let h = &out.history;

@@ -52,6 +52,20 @@ impl Default for AuctionOptions {
     }
 }
 
+/// Which planned items receive transfer bids in a round (Algorithm 1, line 7).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TransferScope {
+    /// Every planned item with every other robot, every round: the paper's rule.
+    #[default]
+    All,
+    /// Only pairs of robots at least one of which this run of the auction changed (the new
+    /// item's insertion and the moves after it). A transfer between two plans the request left
+    /// alone did not pay when the last request ended; only the robots' progress since could
+    /// make it pay. The work per request then grows with the robots a request touches, not
+    /// with the live set: the fleet server's default.
+    Touched,
+}
+
 /// Counters, cumulative over the auction's life.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct AuctionStats {
@@ -191,6 +205,8 @@ impl Bid {
 pub struct Auction {
     /// Switches.
     pub opts: AuctionOptions,
+    /// Which planned items receive transfer bids.
+    pub scope: TransferScope,
     /// Counters.
     pub stats: AuctionStats,
     ev: Evaluator,
@@ -231,6 +247,8 @@ impl Auction {
         sched: &mut Schedule,
         pending: &mut Vec<ItemIdx>,
     ) -> Vec<Rejection> {
+        // Robots this run changed (for `TransferScope::Touched`).
+        let mut touched: Vec<RobotIdx> = Vec::new();
         // Items aboard at the start with no Deliver yet get one first: they cannot be refused.
         pending.retain(|&m| {
             let holder = sched.plans.iter().position(|p| {
@@ -246,7 +264,9 @@ impl Auction {
             match holder {
                 Some(r) => {
                     let mv = carried_delivery_move(sc, sched, r, m, &mut self.ev);
-                    let _ = apply(sc, sched, &mv, &mut self.stn);
+                    if let Ok(refreshed) = apply(sc, sched, &mv, &mut self.stn) {
+                        touched.extend(refreshed);
+                    }
                     false
                 }
                 None => true,
@@ -254,7 +274,7 @@ impl Auction {
         });
         let mut rejected = Vec::new();
         loop {
-            self.rounds(sc, sched, pending);
+            self.rounds(sc, sched, pending, &mut touched);
             if pending.is_empty() {
                 break;
             }
@@ -262,7 +282,8 @@ impl Auction {
             let mut progressed = false;
             if self.opts.joint {
                 if let Some(mv) = self.best_joint_any(sc, sched, pending) {
-                    if apply(sc, sched, &mv, &mut self.stn).is_ok() {
+                    if let Ok(refreshed) = apply(sc, sched, &mv, &mut self.stn) {
+                        touched.extend(refreshed);
                         pending.retain(|&m| m != mv.item);
                         self.stats.joints += 1;
                         progressed = true;
@@ -285,8 +306,19 @@ impl Auction {
         rejected
     }
 
-    fn rounds(&mut self, sc: &Scenario, sched: &mut Schedule, pending: &mut Vec<ItemIdx>) {
+    fn rounds(
+        &mut self,
+        sc: &Scenario,
+        sched: &mut Schedule,
+        pending: &mut Vec<ItemIdx>,
+        touched_list: &mut Vec<RobotIdx>,
+    ) {
         let nr = sched.plans.len();
+        let mut touched = vec![false; nr];
+        for &r in touched_list.iter() {
+            touched[r] = true;
+        }
+        let scoped = self.scope == TransferScope::Touched;
         let mut best: Vec<Option<Bid>> = vec![None; nr];
         let mut changed = vec![false; nr];
         let mut custody_list: Vec<(ItemIdx, RobotIdx)> = Vec::new();
@@ -359,7 +391,7 @@ impl Auction {
                             last = prev[at.start].take();
                             at.start += 1;
                         }
-                        if s == r {
+                        if s == r || (scoped && !touched[r] && !touched[s]) {
                             continue;
                         }
                         if self.opts.cache && !first && !changed[r] && !changed[s] {
@@ -439,6 +471,10 @@ impl Auction {
                 if let Ok(refreshed) = apply(sc, sched, &mv, &mut self.stn) {
                     for r in refreshed {
                         changed[r] = true;
+                        if !touched[r] {
+                            touched[r] = true;
+                            touched_list.push(r);
+                        }
                     }
                     items_done.push(mv.item);
                     applied += 1;

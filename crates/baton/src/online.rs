@@ -27,7 +27,7 @@
 //!
 //! Every change returns the robots whose plans changed (plan revisions to push).
 
-use crate::auction::{Auction, AuctionOptions};
+use crate::auction::{Auction, AuctionOptions, TransferScope};
 use crate::insert::fixed_prefix;
 use crate::map::{Map, NodeId};
 use crate::model::{Item, ItemIdx, RobotIdx, Scenario, WindowKind};
@@ -42,6 +42,8 @@ use std::sync::Arc;
 pub struct PlannerConfig {
     /// Auction switches.
     pub auction: AuctionOptions,
+    /// Which planned items receive transfer bids at each request.
+    pub transfer_scope: TransferScope,
     /// A robot whose next action will start this much later than planned is delayed.
     pub delay_threshold: Time,
     /// A robot not heard from for this long is dead.
@@ -52,6 +54,7 @@ impl Default for PlannerConfig {
     fn default() -> Self {
         PlannerConfig {
             auction: AuctionOptions::default(),
+            transfer_scope: TransferScope::All,
             delay_threshold: Time(5.0),
             dead_timeout: Time(10.0),
         }
@@ -215,6 +218,7 @@ impl Planner {
             p.start_time = p.start_time.max(now);
         }
         let mut auction = Auction::new(cfg.auction);
+        auction.scope = cfg.transfer_scope;
         refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans have no cycles");
         let n = sc.items.len();
         let mut items = vec![ItemState::Planned; n];
