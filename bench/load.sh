@@ -7,4 +7,4 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p baton-cli
-exec target/release/baton fleet-sim --load "$@"
+exec "${CARGO_TARGET_DIR:-target}/release/baton" fleet-sim --load "$@"
