@@ -11,7 +11,7 @@
 //!
 //! # Layout
 //! - [`api`]: the router ([`api::app`]), its OpenAPI document, and the handlers (people,
-//!   robots, operators, everyone).
+//!   robots, operators, everyone). [`dashboard`]: the web page served at `/`.
 //! - [`engine`]: the one thread that owns the state and the store; group commit.
 //! - [`core`]: the deterministic state machine around [`baton::online::Planner`]: ops in,
 //!   views out; `core::check` validates, `core::views` renders.
@@ -41,6 +41,7 @@ pub mod api;
 pub mod auth;
 pub mod clock;
 pub mod core;
+pub mod dashboard;
 pub mod engine;
 pub mod error;
 pub mod fleet;

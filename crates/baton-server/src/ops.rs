@@ -95,6 +95,9 @@ pub struct ReportSpec {
     /// True when driving (then `ready_at` is its arrival at `at`).
     #[serde(default)]
     pub moving: bool,
+    /// When driving: the node it left (for drawing it on the edge; absent in older logs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from: Option<String>,
     /// When it is at `at` and free.
     pub ready_at: f64,
     /// Actions begun, with their (clamped) times.

@@ -125,6 +125,9 @@ pub struct RequestView {
     pub size: u32,
     /// When the request was made.
     pub created: f64,
+    /// Hand-overs between robots done so far (0 for an item never transferred).
+    #[serde(default)]
+    pub handovers: u32,
 }
 
 /// A list of requests.
@@ -271,6 +274,18 @@ pub struct RobotView {
     pub capacity: u32,
     /// Speed.
     pub speed: f64,
+    /// Driving along an edge, from `from` (left at `departed`) to `node` (reached at `arrival`).
+    #[serde(default)]
+    pub moving: bool,
+    /// While driving: the node it left.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from: Option<String>,
+    /// While driving: when it left `from`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub departed: Option<f64>,
+    /// While driving: when it reaches `node`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub arrival: Option<f64>,
 }
 
 /// Every robot.
@@ -301,6 +316,15 @@ pub struct MapView {
     pub map: serde_json::Value,
     /// Edges closed by operators.
     pub blocked: Vec<EdgeRef>,
+}
+
+/// `GET /api/v1/me`: who the credentials belong to.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Me {
+    /// `operator`, `person` or `robot`.
+    pub role: String,
+    /// The person's or robot's id; empty for the operator.
+    pub id: String,
 }
 
 /// `GET /api/v1/clock`.

@@ -4,7 +4,7 @@
 use super::AppState;
 use crate::auth::Caller;
 use crate::error::{ApiError, ErrorBody};
-use crate::wire::{ClockView, EventView, MapView, ScheduleView, Stats};
+use crate::wire::{ClockView, EventView, MapView, Me, ScheduleView, Stats};
 use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::sse::{Event, KeepAlive, Sse};
@@ -112,6 +112,20 @@ pub async fn get_events(
         _ => None,
     });
     Ok(Sse::new(old.chain(new)).keep_alive(KeepAlive::default()))
+}
+
+/// Who the credentials belong to (the dashboard asks at sign-in, to show the operator's
+/// controls only to the operator; the server still checks every call).
+#[utoipa::path(
+    get, path = "/api/v1/me", tag = "everyone",
+    responses((status = 200, body = Me), (status = 401, body = ErrorBody)),
+    security(("bearer" = []))
+)]
+pub async fn get_me(caller: Caller) -> Json<Me> {
+    Json(Me {
+        role: caller.role().to_string(),
+        id: caller.subject().to_string(),
+    })
 }
 
 /// The OpenAPI 3 document of this API, generated from the code.

@@ -80,6 +80,7 @@ pub fn routes(creds: Credentials) -> (Router<AppState>, OpenApi) {
         .routes(routes!(everyone::get_schedule))
         .routes(routes!(everyone::get_events))
         .routes(routes!(everyone::get_stats))
+        .routes(routes!(everyone::get_me))
         .route_layer(axum::middleware::from_fn_with_state(creds, authenticate));
     let (router, mut api) = public.merge(private).split_for_parts();
     api.info = utoipa::openapi::InfoBuilder::new()
@@ -109,6 +110,7 @@ pub fn app(engine: Engine) -> Router {
         openapi: std::sync::Arc::new(openapi),
     };
     router
+        .merge(crate::dashboard::routes())
         .fallback(no_route)
         .method_not_allowed_fallback(|| async {
             ApiError::new(

@@ -17,8 +17,8 @@ use std::time::Duration;
 pub const MAX_WAIT: f64 = 60.0;
 
 fn report_spec(id: String, st: StateReport, now: f64) -> Result<ReportSpec, ApiError> {
-    let (at, moving, ready_at) = match (st.node, st.position) {
-        (Some(n), None) => (n, false, st.busy_until.unwrap_or(now)),
+    let (at, moving, from, ready_at) = match (st.node, st.position) {
+        (Some(n), None) => (n, false, None, st.busy_until.unwrap_or(now)),
         (None, Some(p)) => {
             if !p.arrival.is_finite() {
                 return Err(ApiError::invalid(
@@ -27,7 +27,7 @@ fn report_spec(id: String, st: StateReport, now: f64) -> Result<ReportSpec, ApiE
                     "`arrival` must be a finite time",
                 ));
             }
-            (p.next, true, p.arrival)
+            (p.next, true, Some(p.node), p.arrival)
         }
         _ => {
             return Err(ApiError::invalid(
@@ -48,6 +48,7 @@ fn report_spec(id: String, st: StateReport, now: f64) -> Result<ReportSpec, ApiE
         robot: id,
         at,
         moving,
+        from,
         ready_at,
         done: st
             .done

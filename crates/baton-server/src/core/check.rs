@@ -209,6 +209,9 @@ impl Core {
     fn check_report(&self, t: f64, rep: &ReportSpec) -> Result<(), ApiError> {
         let r = self.robot(&rep.robot)?;
         self.node("node", &rep.at)?;
+        if let Some(f) = &rep.from {
+            self.node("position.node", f)?;
+        }
         finite("ready_at", rep.ready_at)?;
         let plan = &self.planner.schedule().plans[r];
         for (i, &(id, time)) in rep.done.iter().enumerate() {

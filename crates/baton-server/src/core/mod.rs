@@ -35,6 +35,8 @@ struct ReqRec {
     body_hash: String,
     created: f64,
     picked_at: Option<f64>,
+    /// Hand-overs done so far.
+    handovers: u32,
     /// The answer given when it was made.
     answer: RequestView,
 }
@@ -47,6 +49,8 @@ struct BotRec {
     last_heard: Option<f64>,
     /// Standing at this node since this time (cleared while driving).
     standing_since: Option<(NodeId, f64)>,
+    /// Driving: the node it left, when it left, when it reaches `at` (for drawing only).
+    drive: Option<(NodeId, f64, f64)>,
     revision: u64,
     sig: Vec<(ActionId, bool)>,
     decommissioned: bool,
@@ -394,6 +398,7 @@ impl Core {
             body_hash: body_hash.to_string(),
             created: t,
             picked_at: None,
+            handovers: 0,
             answer: placeholder_view(m, s, t),
         });
         let view = self.request_view(m);
@@ -463,7 +468,18 @@ impl Core {
             }
             done.push(id);
         }
+        let from = rep.from.as_deref().and_then(|f| self.base.node(f));
         let bot = &mut self.bots[r];
+        bot.drive = match (rep.moving, from) {
+            // The same edge as before (a heartbeat on a long edge) keeps its departure.
+            (true, Some(f)) => match bot.drive {
+                Some((f0, dep, arr)) if f0 == f && bot.at == Some((at, true)) => {
+                    Some((f0, dep, arr))
+                }
+                _ => Some((f, t, rep.ready_at)),
+            },
+            _ => None,
+        };
         bot.at = Some((at, rep.moving));
         bot.last_heard = Some(t);
         if rep.moving {
@@ -519,6 +535,9 @@ impl Core {
                     self.push_event(out, t, "item_picked_up", Some(robot), Some(item), None)
                 }
                 Event::Transferred { item, from, to } => {
+                    if let Some(q) = self.reqs.get_mut(item) {
+                        q.handovers += 1;
+                    }
                     self.push_event(out, t, "item_transferred", Some(from), Some(item), None);
                     if let Some(ev) = out.events.last_mut() {
                         ev.to_robot = Some(self.robot_id(to).to_string());
@@ -632,6 +651,7 @@ fn placeholder_view(m: ItemIdx, s: &ItemSpec, t: f64) -> RequestView {
         window: if s.hard { Window::Hard } else { Window::Soft },
         size: s.size,
         created: t,
+        handovers: 0,
     }
 }
 

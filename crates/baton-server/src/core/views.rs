@@ -58,6 +58,7 @@ impl Core {
             },
             size: rec.spec.size,
             created: rec.created,
+            handovers: rec.handovers,
         }
     }
 
@@ -134,6 +135,7 @@ impl Core {
             "working"
         };
         let node = bot.at.map_or(robot.start, |(n, _)| n);
+        let drive = bot.drive.filter(|_| matches!(bot.at, Some((_, true))));
         RobotView {
             id: robot.id.clone(),
             status: status.to_string(),
@@ -143,6 +145,10 @@ impl Core {
             held: self.plan_view(r, self.last_t).held,
             capacity: robot.capacity,
             speed: robot.speed,
+            moving: drive.is_some(),
+            from: drive.map(|(f, _, _)| sc.map.name(f)),
+            departed: drive.map(|(_, d, _)| d),
+            arrival: drive.map(|(_, _, a)| a),
         }
     }
 

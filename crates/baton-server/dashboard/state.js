@@ -1,0 +1,236 @@
+// The page's model of the fleet: the map, robots, plans, requests, and what the event stream
+// told us happened (for the timelines and the log). Snapshots from the API replace parts of it;
+// events patch it at once, so the page shows a change before the next snapshot arrives.
+
+import { layout, path } from './geometry.js';
+
+// Statuses a request can be in, in the order they can follow one another: an event never moves
+// a request back (a backlog event older than the snapshot changes nothing).
+const RANK = { planned: 0, picked_up: 1, returning: 2, delivered: 3, cancelled: 3, lost: 3, rejected: 3 };
+export const LOG_KEEP = 300;
+
+export class Model {
+  constructor() {
+    this.layout = null;
+    this.robots = new Map(); // id -> RobotView
+    this.order = []; // robot ids in registration order
+    this.plans = new Map(); // id -> PlanView
+    this.routes = new Map(); // id -> {rev, mapRev, key, pts: [node index]} (cached polylines)
+    this.requests = new Map(); // id -> RequestView
+    this.log = []; // EventView, oldest first, at most LOG_KEEP
+    this.marks = new Map(); // robot -> [{t, kind, item?, partner?}] from the event stream
+    this.transfers = []; // {t, from, to, item} done
+    this.clock = { epoch_unix: Date.now() / 1000, speedup: 1, now: 0 };
+    this.lastSeq = 0;
+    this.snapshotTime = -Infinity;
+  }
+
+  // Server time now, from the clock's epoch and speed-up.
+  now() {
+    return (Date.now() / 1000 - this.clock.epoch_unix) * this.clock.speedup;
+  }
+
+  setClock(c) {
+    this.clock = c;
+  }
+
+  setMap(view) {
+    this.layout = layout(view);
+    this.routes.clear();
+  }
+
+  setRobots(list) {
+    for (const r of list) {
+      this.robots.set(r.id, r);
+      if (!this.order.includes(r.id)) this.order.push(r.id);
+    }
+  }
+
+  setSchedule(s) {
+    for (const p of s.plans) {
+      this.plans.set(p.robot, p);
+      if (!this.order.includes(p.robot)) this.order.push(p.robot);
+    }
+    this.snapshotTime = Math.max(this.snapshotTime, s.now);
+  }
+
+  setRequests(list) {
+    for (const q of list) this.requests.set(q.id, q);
+  }
+
+  // The planned route of robot `id` as node indices (its node, then each action's location),
+  // cached until its plan, its node or the map changes.
+  route(id) {
+    const L = this.layout;
+    const p = this.plans.get(id);
+    const r = this.robots.get(id);
+    if (!L || !p || !r) return [];
+    const key = `${p.revision}|${r.node}|${L.revision}|${p.actions.length}`;
+    const c = this.routes.get(id);
+    if (c && c.key === key) return c.pts;
+    const stops = [];
+    const here = L.index.get(r.node);
+    if (here !== undefined) stops.push(here);
+    if (p.alive && p.active !== false) {
+      for (const a of p.actions) {
+        if (a.kind === 'start' || a.location == null) continue;
+        if (a.kind === 'end' && a === p.actions[p.actions.length - 1] && p.actions.length <= 2) continue;
+        const i = L.index.get(a.location);
+        if (i !== undefined && i !== stops[stops.length - 1]) stops.push(i);
+      }
+    }
+    const pts = [];
+    for (let k = 0; k < stops.length; k++) {
+      if (k === 0) { pts.push(stops[0]); continue; }
+      const seg = path(L, stops[k - 1], stops[k]);
+      for (let j = 1; j < seg.length; j++) pts.push(seg[j]);
+    }
+    this.routes.set(id, { key, pts });
+    return pts;
+  }
+
+  mark(robot, m) {
+    if (!robot) return;
+    let list = this.marks.get(robot);
+    if (!list) this.marks.set(robot, (list = []));
+    list.push(m);
+    if (list.length > 400) list.splice(0, list.length - 400);
+  }
+
+  // Applies one event; returns what it changed: {request?: id, robots: [ids], map, timeline}.
+  applyEvent(ev) {
+    if (ev.seq <= this.lastSeq) return null; // seen already (a reconnect's backlog)
+    this.lastSeq = ev.seq;
+    this.log.push(ev);
+    if (this.log.length > LOG_KEEP) this.log.splice(0, this.log.length - LOG_KEEP);
+    const fresh = ev.time >= this.snapshotTime;
+    const out = { request: null, robots: [], map: false, timeline: false, schedule: false, requests: false };
+    const q = ev.item ? this.requests.get(ev.item) : null;
+    const advance = (status) => {
+      if (q && RANK[status] >= RANK[q.status]) q.status = status;
+    };
+    switch (ev.kind) {
+      case 'request_accepted':
+      case 'request_rejected':
+        out.requests = true;
+        out.schedule = true;
+        break;
+      case 'request_cancelled':
+        if (q && q.status !== 'picked_up') advance('cancelled');
+        else if (q) advance('returning');
+        out.schedule = true;
+        break;
+      case 'item_picked_up':
+        advance('picked_up');
+        if (q && fresh) q.pickup_time = ev.time;
+        this.mark(ev.robot, { t: ev.time, kind: 'retrieve', item: ev.item });
+        out.timeline = true;
+        break;
+      case 'item_transferred':
+        if (q && fresh && q.status === 'picked_up') q.handovers = (q.handovers || 0) + 1;
+        this.mark(ev.robot, { t: ev.time, kind: 'send', item: ev.item, partner: ev.to_robot });
+        this.mark(ev.to_robot, { t: ev.time, kind: 'receive', item: ev.item, partner: ev.robot });
+        this.transfers.push({ t: ev.time, from: ev.robot, to: ev.to_robot, item: ev.item });
+        if (this.transfers.length > 2000) this.transfers.splice(0, 1000);
+        out.timeline = true;
+        out.robots.push(ev.to_robot);
+        break;
+      case 'item_delivered':
+        advance('delivered');
+        if (q && fresh) q.delivery_time = ev.time;
+        this.mark(ev.robot, { t: ev.time, kind: 'deliver', item: ev.item });
+        out.timeline = true;
+        break;
+      case 'item_returned':
+        advance('cancelled');
+        this.mark(ev.robot, { t: ev.time, kind: 'return', item: ev.item });
+        out.timeline = true;
+        break;
+      case 'item_lost':
+        advance('lost');
+        break;
+      case 'plan_revised':
+        this.mark(ev.robot, { t: ev.time, kind: 'replan', revision: ev.revision });
+        out.timeline = true;
+        out.schedule = true;
+        break;
+      case 'robot_dead':
+      case 'robot_back':
+      case 'robot_delayed':
+      case 'robot_decommissioned': {
+        this.mark(ev.robot, { t: ev.time, kind: ev.kind.slice(6) });
+        const r = this.robots.get(ev.robot);
+        if (r && fresh) {
+          if (ev.kind === 'robot_dead') r.status = 'dead';
+          if (ev.kind === 'robot_back') r.status = 'working';
+          if (ev.kind === 'robot_decommissioned') r.status = 'decommissioned';
+        }
+        const p = this.plans.get(ev.robot);
+        if (p && fresh && ev.kind === 'robot_dead') {
+          // Dead: no more work until the server says otherwise.
+          p.alive = false;
+          p.actions = p.actions.filter((a) => a.kind === 'start');
+        }
+        out.timeline = true;
+        out.schedule = true;
+        out.map = true;
+        break;
+      }
+      case 'edge_blocked':
+      case 'edge_reopened':
+        out.map = true;
+        out.schedule = true;
+        break;
+      case 'robot_registered':
+        out.schedule = true;
+        break;
+      default:
+        break;
+    }
+    if (ev.robot) out.robots.push(ev.robot);
+    if (q) out.request = q.id;
+    return out;
+  }
+}
+
+// What a person reads for a request's state.
+export function statusText(q) {
+  switch (q.status) {
+    case 'planned':
+      return 'planned';
+    case 'picked_up':
+      return q.handovers > 0 ? `handed over${q.handovers > 1 ? ` ×${q.handovers}` : ''}` : 'picked up';
+    case 'delivered': {
+      const late = (q.delivery_time ?? 0) - q.latest;
+      return late > 0.05 ? `delivered late by ${duration(late)}` : 'delivered on time';
+    }
+    case 'returning':
+      return 'cancelled, returning';
+    default:
+      return q.status;
+  }
+}
+
+// A duration in server seconds, short: "45 s", "3 min 20 s", "1 h 5 min".
+export function duration(s) {
+  s = Math.max(0, Math.round(s));
+  if (s < 60) return `${s} s`;
+  if (s < 3600) return `${Math.floor(s / 60)} min${s % 60 ? ` ${s % 60} s` : ''}`;
+  return `${Math.floor(s / 3600)} h ${Math.floor((s % 3600) / 60)} min`;
+}
+
+// A server time as h:mm:ss.
+export function clockText(t) {
+  if (t == null || !isFinite(t)) return '—';
+  t = Math.max(0, Math.round(t));
+  const h = Math.floor(t / 3600);
+  const m = Math.floor((t % 3600) / 60);
+  const s = t % 60;
+  return `${h}:${String(m).padStart(2, '0')}:${String(s).padStart(2, '0')}`;
+}
+
+// A stable colour per robot.
+export function robotColour(i) {
+  const hue = (i * 137.508) % 360;
+  return `hsl(${hue.toFixed(0)} 70% 42%)`;
+}

@@ -1,0 +1,222 @@
+// The timelines pane, after the paper's Figs. 4–5: one row per robot over server time, with
+// what it did (from the event stream: filled marks) and what it plans (from the schedule:
+// hollow marks), a line between the two robots of each transfer, replans as ticks above the
+// row, and deaths as a red cross with the rest of the row hatched.
+
+import { robotColour, clockText } from './state.js';
+
+const LABEL = 72;
+const ROW = 24;
+const AXIS = 22;
+
+export class Timeline {
+  constructor(canvas) {
+    this.canvas = canvas;
+    this.ctx = canvas.getContext('2d');
+    this.past = 600; // server seconds of the past shown
+  }
+
+  draw(model, now) {
+    const ids = model.order;
+    const dpr = window.devicePixelRatio || 1;
+    const w = Math.max(300, this.canvas.clientWidth);
+    const h = AXIS + ROW * Math.max(1, ids.length) + 8;
+    if (this.canvas.style.height !== `${h}px`) this.canvas.style.height = `${h}px`;
+    if (this.canvas.width !== Math.round(w * dpr) || this.canvas.height !== Math.round(h * dpr)) {
+      this.canvas.width = Math.round(w * dpr);
+      this.canvas.height = Math.round(h * dpr);
+    }
+    const g = this.ctx;
+    g.setTransform(dpr, 0, 0, dpr, 0, 0);
+    g.fillStyle = '#fff';
+    g.fillRect(0, 0, w, h);
+    // Time range: some of the past, and the plans to their ends (at most two hours ahead).
+    let t1 = now + 60;
+    for (const p of model.plans.values()) {
+      const last = p.actions[p.actions.length - 1];
+      if (last && isFinite(last.time)) t1 = Math.max(t1, last.time + 20);
+    }
+    t1 = Math.min(t1, now + 7200);
+    const t0 = Math.max(0, now - this.past);
+    const span = Math.max(1, t1 - t0);
+    const X = (t) => LABEL + ((t - t0) / span) * (w - LABEL - 10);
+    this.X = X;
+    // Axis with a tick every "nice" step.
+    const step = nice(span / Math.max(2, (w - LABEL) / 90));
+    g.strokeStyle = '#eee';
+    g.fillStyle = '#666';
+    g.font = '10px system-ui, sans-serif';
+    g.textAlign = 'center';
+    g.lineWidth = 1;
+    g.beginPath();
+    for (let t = Math.ceil(t0 / step) * step; t <= t1; t += step) {
+      const x = X(t);
+      g.moveTo(x, AXIS - 4);
+      g.lineTo(x, h);
+      g.fillText(clockText(t), x, 12);
+    }
+    g.stroke();
+    const rowOf = new Map(ids.map((id, i) => [id, i]));
+    const Y = (i) => AXIS + ROW * i + ROW / 2;
+    // Rows: label, the plan's path through its actions.
+    g.textAlign = 'left';
+    ids.forEach((id, i) => {
+      const y = Y(i);
+      if (i % 2) {
+        g.fillStyle = '#f7f7f4';
+        g.fillRect(0, y - ROW / 2, w, ROW);
+      }
+      const r = model.robots.get(id);
+      g.fillStyle = r && r.status === 'dead' ? '#999' : '#222';
+      g.font = '11px system-ui, sans-serif';
+      g.fillText(id, 4, y + 4);
+      g.strokeStyle = robotColour(i);
+      g.globalAlpha = 0.35;
+      g.lineWidth = 2;
+      g.beginPath();
+      g.moveTo(X(Math.max(t0, now)), y);
+      const p = model.plans.get(id);
+      const last = p && p.actions.length ? p.actions[p.actions.length - 1].time : now;
+      g.lineTo(X(Math.min(t1, Math.max(now, last))), y);
+      g.stroke();
+      g.globalAlpha = 1;
+    });
+    // Planned transfers: dashed lines between the two rows.
+    g.setLineDash([3, 3]);
+    g.strokeStyle = '#b7950b';
+    g.lineWidth = 1.2;
+    g.beginPath();
+    for (const [id, p] of model.plans) {
+      const i = rowOf.get(id);
+      if (i === undefined || !p.alive) continue;
+      for (const a of p.actions) {
+        if (a.kind !== 'transfer_send') continue;
+        const j = rowOf.get(a.partner);
+        if (j === undefined || a.time < t0 || a.time > t1) continue;
+        g.moveTo(X(a.time), Y(i));
+        g.lineTo(X(a.time), Y(j));
+      }
+    }
+    g.stroke();
+    g.setLineDash([]);
+    // Transfers done: solid lines.
+    g.strokeStyle = '#7d6608';
+    g.lineWidth = 1.6;
+    g.beginPath();
+    for (const x of model.transfers) {
+      const i = rowOf.get(x.from), j = rowOf.get(x.to);
+      if (i === undefined || j === undefined || x.t < t0) continue;
+      g.moveTo(X(x.t), Y(i));
+      g.lineTo(X(x.t), Y(j));
+    }
+    g.stroke();
+    // Planned actions: hollow marks.
+    g.lineWidth = 1.5;
+    for (const [id, p] of model.plans) {
+      const i = rowOf.get(id);
+      if (i === undefined || !p.alive) continue;
+      g.strokeStyle = robotColour(i);
+      for (const a of p.actions) {
+        if (a.kind === 'start' || a.kind === 'end' || a.time < t0 || a.time > t1) continue;
+        mark(g, a.kind, X(a.time), Y(i), false);
+      }
+    }
+    // What happened: filled marks, replans, deaths.
+    for (const [id, list] of model.marks) {
+      const i = rowOf.get(id);
+      if (i === undefined) continue;
+      const y = Y(i);
+      g.fillStyle = robotColour(i);
+      g.strokeStyle = robotColour(i);
+      for (const m of list) {
+        if (m.t < t0) continue;
+        const x = X(m.t);
+        switch (m.kind) {
+          case 'retrieve':
+          case 'deliver':
+          case 'send':
+          case 'receive':
+          case 'return':
+            mark(g, m.kind, x, y, true);
+            break;
+          case 'replan':
+            g.fillStyle = '#555';
+            g.fillRect(x - 0.5, y - ROW / 2 + 1, 1, 5);
+            g.fillStyle = robotColour(i);
+            break;
+          case 'dead':
+            g.strokeStyle = '#c0392b';
+            g.lineWidth = 2.5;
+            g.beginPath();
+            g.moveTo(x - 6, y - 6); g.lineTo(x + 6, y + 6);
+            g.moveTo(x + 6, y - 6); g.lineTo(x - 6, y + 6);
+            g.stroke();
+            g.fillStyle = 'rgba(192,57,43,0.10)';
+            g.fillRect(x, y - ROW / 2, X(Math.min(t1, backAfter(list, m.t, now))) - x, ROW);
+            g.fillStyle = robotColour(i);
+            g.strokeStyle = robotColour(i);
+            g.lineWidth = 1.5;
+            break;
+          case 'back':
+            g.fillStyle = '#1e8449';
+            g.fillRect(x - 1, y - ROW / 2 + 2, 2, ROW - 4);
+            g.fillStyle = robotColour(i);
+            break;
+          case 'delayed':
+            g.fillStyle = '#e67e22';
+            g.fillRect(x - 3, y + ROW / 2 - 5, 6, 3);
+            g.fillStyle = robotColour(i);
+            break;
+          default:
+            break;
+        }
+      }
+    }
+    // Now.
+    g.strokeStyle = '#2471a3';
+    g.lineWidth = 1.5;
+    g.beginPath();
+    g.moveTo(X(now), AXIS - 6);
+    g.lineTo(X(now), h);
+    g.stroke();
+  }
+}
+
+function backAfter(list, t, now) {
+  for (const m of list) if (m.kind === 'back' && m.t >= t) return m.t;
+  return now;
+}
+
+// A retrieve is a triangle up, a deliver a triangle down, a transfer half a circle (send) or a
+// ring (receive), a return a square.
+function mark(g, kind, x, y, filled) {
+  g.beginPath();
+  switch (kind) {
+    case 'retrieve':
+      g.moveTo(x, y - 6); g.lineTo(x + 5, y + 3); g.lineTo(x - 5, y + 3); g.closePath();
+      break;
+    case 'deliver':
+      g.moveTo(x, y + 6); g.lineTo(x + 5, y - 3); g.lineTo(x - 5, y - 3); g.closePath();
+      break;
+    case 'send':
+    case 'transfer_send':
+    case 'receive':
+    case 'transfer_receive':
+      g.arc(x, y, 4.5, 0, Math.PI * 2);
+      break;
+    default:
+      g.rect(x - 4, y - 4, 8, 8);
+  }
+  if (filled) g.fill();
+  else {
+    g.fillStyle = '#fff';
+    g.fill();
+    g.stroke();
+  }
+}
+
+function nice(x) {
+  const steps = [1, 2, 5, 10, 15, 30, 60, 120, 300, 600, 900, 1800, 3600, 7200];
+  for (const s of steps) if (s >= x) return s;
+  return 7200;
+}
