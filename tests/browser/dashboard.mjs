@@ -72,7 +72,7 @@ try {
   await page.waitForSelector(`#req-${first}[data-status=delivered]`, { timeout: 60000 });
   const status = await page.textContent(`#req-${first} .status`);
   expect(/^delivered (on time|late by )/.test(status), `a delivered status with its lateness (got "${status}")`);
-  const log = await page.textContent('#log');
+  const log = await page.evaluate(() => window.baton.logText());
   expect(log.includes(`picked up  ${first}`) && log.includes(`delivered  ${first}`), `the log to show ${first} picked up and delivered`);
 
   say('request another, ready in 5 minutes, and cancel it from the list');
@@ -119,7 +119,7 @@ try {
   await page.click(`#robot-${victim} button[data-act=dead]`);
   await page.waitForFunction(() => /marked dead/.test(document.querySelector('#op-answer').textContent));
   await page.waitForFunction(() => window.__seenGone === true);
-  await page.waitForFunction((id) => document.querySelector('#log').textContent.includes(`robot dead  ${id}`), victim);
+  await page.waitForFunction((id) => window.baton.logText().includes(`robot dead  ${id}`), victim);
   await page.waitForFunction((id) => (window.baton.model.marks.get(id) || []).some((m) => m.kind === 'dead'), victim);
   say(`${victim} left the plan; wait for ${a} and ${b} to be re-planned on other robots`);
   for (const id of [a, b]) {
@@ -143,7 +143,11 @@ try {
   if (shots) {
     say(`screenshots to ${shots}`);
     mkdirSync(shots, { recursive: true });
-    await page.waitForTimeout(1500);
+    // A busier floor for the pictures: requests across the building keep every robot busy.
+    for (const [p, d] of [['mailroom', 'meeting'], ['reception', 'lab'], ['R101', 'R204'], ['R201', 'R104'], ['lab', 'reception'], ['meeting', 'mailroom'], ['R203', 'R102']]) {
+      await request(page, p, d, 0);
+    }
+    await page.waitForTimeout(4000);
     await page.locator('#map-pane').screenshot({ path: join(shots, 'dashboard-map.png') });
     await page.locator('#timeline-pane').screenshot({ path: join(shots, 'dashboard-timelines.png') });
     await page.setViewportSize({ width: 390, height: 844 });

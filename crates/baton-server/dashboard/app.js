@@ -107,39 +107,48 @@ function refreshSoon(what, id) {
   if (pending[what]) return;
   pending[what] = true;
   const wait = Math.max(0, lastRun[what] + MIN_GAP[what] - performance.now());
+  const session = api;
   setTimeout(() => {
     pending[what] = false;
     lastRun[what] = performance.now();
-    refresh[what]();
+    // Signed out (or in again) meanwhile: this refresh belonged to the old session.
+    if (api && api === session) refresh[what](session);
   }, wait);
 }
 
+// Each refresh runs for the session `a` it was asked in, and drops its answer if the page
+// signed out (or in as someone else) while it waited.
 const refresh = {
-  async schedule() {
-    const [s, r] = await Promise.all([api.get('/api/v1/schedule'), api.get('/api/v1/robots')]);
+  async schedule(a) {
+    const [s, r] = await Promise.all([a.get('/api/v1/schedule'), a.get('/api/v1/robots')]);
+    if (api !== a) return;
     if (s.ok) model.setSchedule(s.data);
     if (r.ok) model.setRobots(r.data.robots);
     invalidate({ map: true, timeline: true, robots: true });
   },
-  async requests() {
+  async requests(a) {
     // The live ones (their planned times move), and those just settled.
     const ids = [...dirtyRequests];
     dirtyRequests.clear();
-    const live = await api.get('/api/v1/requests?status=live');
-    if (live.ok) model.setRequests(live.data.requests);
+    const live = await a.get('/api/v1/requests?status=live');
     const liveIds = new Set(live.ok ? live.data.requests.map((q) => q.id) : []);
     const gone = ids.filter((id) => !liveIds.has(id));
+    let settled = [];
     if (gone.length > 30) {
-      const all = await api.get('/api/v1/requests');
-      if (all.ok) model.setRequests(all.data.requests);
+      const all = await a.get('/api/v1/requests');
+      if (all.ok) settled = all.data.requests;
     } else {
-      const got = await Promise.all(gone.map((id) => api.get(`/api/v1/requests/${encodeURIComponent(id)}`)));
-      model.setRequests(got.filter((g) => g.ok).map((g) => g.data));
+      const got = await Promise.all(gone.map((id) => a.get(`/api/v1/requests/${encodeURIComponent(id)}`)));
+      settled = got.filter((g) => g.ok).map((g) => g.data);
     }
+    if (api !== a) return;
+    if (live.ok) model.setRequests(live.data.requests);
+    model.setRequests(settled);
     invalidate({ requests: true });
   },
-  async map() {
-    const m = await api.get('/api/v1/map');
+  async map(a) {
+    const m = await a.get('/api/v1/map');
+    if (api !== a) return;
     if (m.ok) {
       model.setMap(m.data);
       fillNodes();
@@ -375,10 +384,11 @@ async function start() {
 // ---- start-up -----------------------------------------------------------------------------
 
 function init() {
-  mapView = new MapView($('map'));
-  timeline = new Timeline($('timeline'));
-  requestsTable = new RequestsTable($('requests').tBodies[0], cancelRequest);
-  robotsTable = new RobotsTable($('robots').tBodies[0], robotAction);
+  mapView = new MapView($('map'), $('map-base'));
+  timeline = new Timeline($('timeline'), $('tl-scroll'), $('tl-space'));
+  timeline.onScroll = () => invalidate({ timeline: true });
+  requestsTable = new RequestsTable($('requests').tBodies[0], $('req-scroll'), cancelRequest);
+  robotsTable = new RobotsTable($('robots').tBodies[0], $('rob-scroll'), robotAction);
   eventLog = new EventLog($('log'));
   window.baton = {
     model,
@@ -386,6 +396,8 @@ function init() {
     redrawAll,
     frame: () => { Object.assign(dirty, { map: true, timeline: true }); frame(); },
     pause: (p) => { paused = p; },
+    logText: () => eventLog.text(),
+    get _views() { return { mapView, timeline, requestsTable, robotsTable, eventLog }; },
     // Where node `id` is drawn on the map, in page pixels (for tests that click the map).
     nodePixel: (id) => {
       const L = model.layout;

@@ -1,89 +1,138 @@
 // The lists: requests (live status, cancel), robots (operator actions) and the event log.
-// Each keeps one DOM row per entry, updated in place, so one event touches one row.
+//
+// Only the rows in view (and a few either side) exist in the DOM, built as one HTML string
+// (every value escaped) and parsed once; spacer rows above and below stand for the rest. So
+// drawing 240 requests costs what drawing 25 does, and one event re-makes one row.
 
 import { statusText, clockText, duration } from './state.js';
 
-function el(tag, attrs = {}, text) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === 'class') e.className = v;
-    else if (k.startsWith('data-')) e.setAttribute(k, v);
-    else e[k] = v;
-  }
-  if (text !== undefined) e.textContent = text;
-  return e;
+const ESC = { '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;', "'": '&#39;' };
+export function esc(s) {
+  return String(s ?? '').replace(/[&<>"']/g, (c) => ESC[c]);
 }
 
+const ROW_PX = 27; // matches --row in style.css
+const LOG_PX = 18; // matches --logrow in style.css
 const LIVE = new Set(['planned', 'picked_up', 'returning']);
+
+export class VirtualRows {
+  // make(key) -> the row's HTML; rows have a fixed height `rowHeight` (CSS), which is what
+  // makes the arithmetic exact. `cols` > 0 for table rows (the spacers span them).
+  constructor(body, scroller, tag, rowHeight, cols, make) {
+    this.body = body;
+    this.scroller = scroller;
+    this.tag = tag;
+    this.h = rowHeight;
+    this.spacer = cols ? `<tr class="spacer" aria-hidden="true"><td colspan="${cols}"></td></tr>` : `<li class="spacer" aria-hidden="true"></li>`;
+    this.make = make;
+    this.keys = [];
+    this.shown = new Map(); // key -> {el, html}
+    this.maxHeight = 352;
+    // Scroll position and size are kept from events: reading them while drawing would force a
+    // layout of the page in the middle of a redraw.
+    this.scrollTop = 0;
+    this.viewHeight = 400;
+    let queued = false;
+    scroller.addEventListener('scroll', () => {
+      this.scrollTop = scroller.scrollTop;
+      if (queued) return;
+      queued = true;
+      requestAnimationFrame(() => { queued = false; this.render(); });
+    });
+    new ResizeObserver((entries) => {
+      for (const e of entries) this.viewHeight = e.contentRect.height || this.viewHeight;
+    }).observe(scroller);
+  }
+
+  setKeys(keys) {
+    this.keys = keys;
+  }
+
+  has(key) {
+    return this.keys.includes(key);
+  }
+
+  // Builds the rows in view from scratch.
+  render() {
+    const view = Math.max(160, Math.min(this.viewHeight, this.maxHeight));
+    const first = Math.max(0, Math.floor(this.scrollTop / this.h) - 4);
+    const last = Math.min(this.keys.length, first + Math.ceil(view / this.h) + 8);
+    // The scroller's own height is fixed (CSS containment: what changes inside it never makes
+    // the rest of the page lay out again); it fits the rows, up to its maximum.
+    if (this.maxHeight) {
+      const fit = `${Math.min(this.maxHeight, (this.keys.length + 1) * this.h + 6)}px`;
+      if (this.scroller.style.height !== fit) this.scroller.style.height = fit;
+    }
+    const html = [];
+    for (let i = first; i < last; i++) html.push(this.make(this.keys[i]));
+    this.body.innerHTML = this.spacer + html.join('') + this.spacer;
+    this.body.firstElementChild.style.height = `${first * this.h}px`;
+    this.body.lastElementChild.style.height = `${(this.keys.length - last) * this.h}px`;
+    this.shown = new Map();
+    let e = this.body.firstElementChild.nextElementSibling;
+    for (let i = first; i < last && e; i++, e = e.nextElementSibling) this.shown.set(this.keys[i], { el: e, html: html[i - first] });
+  }
+
+  // Re-makes one row if it is in view and changed.
+  refresh(key) {
+    const old = this.shown.get(key);
+    if (!old) return;
+    const html = this.make(key);
+    if (html === old.html) return;
+    const t = document.createElement('template');
+    t.innerHTML = html;
+    const e = t.content.firstElementChild;
+    old.el.replaceWith(e);
+    this.shown.set(key, { el: e, html });
+  }
+}
 
 export class RequestsTable {
   // onCancel(id) is called when a Cancel button is used.
-  constructor(tbody, onCancel) {
-    this.tbody = tbody;
-    this.rows = new Map();
-    this.onCancel = onCancel;
+  constructor(tbody, scroller, onCancel) {
+    this.requests = new Map();
+    this.now = 0;
+    this.virt = new VirtualRows(tbody, scroller, 'tr', ROW_PX, 8, (id) => this.row(this.requests.get(id), this.now));
     tbody.addEventListener('click', (e) => {
       const b = e.target.closest('button[data-cancel]');
-      if (b) this.onCancel(b.getAttribute('data-cancel'));
+      if (b) onCancel(b.getAttribute('data-cancel'));
     });
   }
 
-  cells(q, now) {
+  row(q, now) {
+    if (!q) return '';
     const late = q.status === 'delivered' && (q.delivery_time ?? 0) > q.latest + 0.05;
     const robots = q.robots && q.robots.length ? q.robots.join(' → ') : '—';
     const when = (t) => (t == null ? '—' : t > now ? `${clockText(t)} (in ${duration(t - now)})` : clockText(t));
-    return {
-      status: statusText(q),
-      cls: `st-${q.status}${late ? ' late' : ''}`,
-      robots,
-      pickup: when(q.pickup_time),
-      delivery: when(q.delivery_time),
-      window: `${clockText(q.earliest)}–${clockText(q.latest)} ${q.window}`,
-    };
+    const cancel = LIVE.has(q.status) && q.status !== 'returning'
+      ? `<button type="button" data-cancel="${esc(q.id)}" aria-label="Cancel request ${esc(q.id)}">Cancel</button>` : '';
+    return `<tr id="req-${esc(q.id)}" data-status="${esc(q.status)}"><th scope="row">${esc(q.id)}</th>` +
+      `<td>${esc(q.pickup)} → ${esc(q.dropoff)}</td>` +
+      `<td class="window">${clockText(q.earliest)}–${clockText(q.latest)} ${esc(q.window)}</td>` +
+      `<td class="status st-${esc(q.status)}${late ? ' late' : ''}">${esc(statusText(q))}</td>` +
+      `<td class="robots">${esc(robots)}</td><td class="time pickup">${when(q.pickup_time)}</td>` +
+      `<td class="time delivery">${when(q.delivery_time)}</td><td>${cancel}</td></tr>`;
   }
 
-  row(q, now) {
-    const tr = el('tr', { id: `req-${q.id}`, 'data-status': q.status });
-    const c = this.cells(q, now);
-    tr.append(
-      el('th', { scope: 'row' }, q.id),
-      el('td', {}, `${q.pickup} → ${q.dropoff}`),
-      el('td', { class: 'window' }, c.window),
-      el('td', { class: `status ${c.cls}` }, c.status),
-      el('td', { class: 'robots' }, c.robots),
-      el('td', { class: 'time pickup' }, c.pickup),
-      el('td', { class: 'time delivery' }, c.delivery),
-    );
-    const act = el('td');
-    if (LIVE.has(q.status) && q.status !== 'returning') {
-      act.append(el('button', { type: 'button', 'data-cancel': q.id, 'aria-label': `Cancel request ${q.id}` }, 'Cancel'));
-    }
-    tr.append(act);
-    tr._sig = JSON.stringify(c) + q.status;
-    return tr;
-  }
-
-  // Re-renders one request's row in place (or adds it on top).
+  // Re-renders one request's row in place (a new request goes on top).
   update(q, now) {
-    const old = this.rows.get(q.id);
-    const tr = this.row(q, now);
-    if (old && old._sig === tr._sig) return;
-    if (old) old.replaceWith(tr);
-    else this.tbody.prepend(tr);
-    this.rows.set(q.id, tr);
+    this.requests.set(q.id, q);
+    this.now = now;
+    if (!this.virt.has(q.id)) {
+      this.virt.setKeys([q.id, ...this.virt.keys]);
+      this.virt.render();
+    } else {
+      this.virt.refresh(q.id);
+    }
   }
 
   // Renders every request, newest first.
   render(requests, now) {
-    const frag = document.createDocumentFragment();
-    this.rows.clear();
+    this.requests = requests;
+    this.now = now;
     const list = [...requests.values()].sort((a, b) => b.created - a.created || idNum(b.id) - idNum(a.id));
-    for (const q of list) {
-      const tr = this.row(q, now);
-      this.rows.set(q.id, tr);
-      frag.append(tr);
-    }
-    this.tbody.replaceChildren(frag);
+    this.virt.setKeys(list.map((q) => q.id));
+    this.virt.render();
   }
 }
 
@@ -92,10 +141,10 @@ function idNum(id) {
 }
 
 export class RobotsTable {
-  constructor(tbody, onAction) {
-    this.tbody = tbody;
-    this.rows = new Map();
+  constructor(tbody, scroller, onAction) {
+    this.model = null;
     this.operator = false;
+    this.virt = new VirtualRows(tbody, scroller, 'tr', ROW_PX, 7, (id) => this.row(id, this.model));
     tbody.addEventListener('click', (e) => {
       const b = e.target.closest('button[data-act]');
       if (b) onAction(b.getAttribute('data-act'), b.getAttribute('data-robot'));
@@ -105,49 +154,40 @@ export class RobotsTable {
   row(id, model) {
     const r = model.robots.get(id) || { id, status: '?', node: '?', held: [] };
     const p = model.plans.get(id);
-    const work = p ? p.actions.filter((a) => a.kind !== 'start' && a.kind !== 'end') : [];
-    const next = work[0];
-    const tr = el('tr', { id: `robot-${id}`, 'data-status': r.status, 'data-planned': String(work.length) });
-    tr.append(
-      el('th', { scope: 'row' }, id),
-      el('td', { class: `rstatus rs-${r.status}` }, r.status),
-      el('td', {}, r.moving ? `${r.from} → ${r.node}` : r.node),
-      el('td', { class: 'held' }, r.held && r.held.length ? r.held.join(', ') : '—'),
-      el('td', { class: 'planned' }, String(work.length)),
-      el('td', {}, next ? `${next.kind.replace('_', ' ')} ${next.item ?? ''} at ${next.location ?? '—'}` : '—'),
-    );
-    const act = el('td', { class: 'op-only' });
-    if (this.operator && r.status !== 'dead' && r.status !== 'decommissioned') {
-      act.append(
-        el('button', { type: 'button', 'data-act': 'dead', 'data-robot': id, 'aria-label': `Mark ${id} dead` }, 'Mark dead'),
-        el('button', { type: 'button', 'data-act': 'decommission', 'data-robot': id, 'aria-label': `Decommission ${id}` }, 'Decommission'),
-      );
-    } else if (this.operator && r.status === 'dead') {
-      act.append(el('span', { class: 'muted' }, 'comes back when it reports'));
+    let work = 0;
+    let next = null;
+    if (p) {
+      for (const a of p.actions) {
+        if (a.kind === 'start' || a.kind === 'end') continue;
+        work++;
+        next = next || a;
+      }
     }
-    tr.append(act);
-    tr._sig = tr.innerHTML;
-    return tr;
+    const at = r.moving ? `${r.from} → ${r.node}` : r.node;
+    const nextText = next ? `${next.kind.replace('_', ' ')} ${next.item ?? ''} at ${next.location ?? '—'}` : '—';
+    let act = '';
+    if (this.operator && r.status !== 'dead' && r.status !== 'decommissioned') {
+      act = `<button type="button" data-act="dead" data-robot="${esc(id)}" aria-label="Mark ${esc(id)} dead">Mark dead</button>` +
+        `<button type="button" data-act="decommission" data-robot="${esc(id)}" aria-label="Decommission ${esc(id)}">Decommission</button>`;
+    } else if (this.operator && r.status === 'dead') {
+      act = '<span class="muted">back when it reports</span>';
+    }
+    return `<tr id="robot-${esc(id)}" data-status="${esc(r.status)}" data-planned="${work}"><th scope="row">${esc(id)}</th>` +
+      `<td class="rstatus rs-${esc(r.status)}">${esc(r.status)}</td><td>${esc(at)}</td>` +
+      `<td class="held">${r.held && r.held.length ? esc(r.held.join(', ')) : '—'}</td><td class="planned">${work}</td>` +
+      `<td>${esc(nextText)}</td><td class="op-only">${act}</td></tr>`;
   }
 
   update(id, model) {
-    const old = this.rows.get(id);
-    const tr = this.row(id, model);
-    if (old && old._sig === tr._sig) return;
-    if (old) old.replaceWith(tr);
-    else this.tbody.append(tr);
-    this.rows.set(id, tr);
+    this.model = model;
+    if (!this.virt.has(id)) this.render(model);
+    else this.virt.refresh(id);
   }
 
   render(model) {
-    const frag = document.createDocumentFragment();
-    this.rows.clear();
-    for (const id of model.order) {
-      const tr = this.row(id, model);
-      this.rows.set(id, tr);
-      frag.append(tr);
-    }
-    this.tbody.replaceChildren(frag);
+    this.model = model;
+    this.virt.setKeys([...model.order]);
+    this.virt.render();
   }
 }
 
@@ -179,31 +219,39 @@ export function eventText(e) {
   return `${clockText(e.time)}  ${WORDS[e.kind] || e.kind}  ${who.join(' ')}${rev}${more}`;
 }
 
+// Newest first. Keys are positions from the newest, so a new event shifts every key by one
+// and the rows in view are simply built again (a few dozen lines).
 export class EventLog {
-  constructor(list, keep = 200) {
-    this.list = list;
+  constructor(list, keep = 300) {
     this.keep = keep;
     this.hideRevisions = false;
-  }
-
-  line(e) {
-    return el('li', { class: `ev ev-${e.kind}`, 'data-kind': e.kind }, eventText(e));
+    this.events = [];
+    this.virt = new VirtualRows(list, list, 'li', LOG_PX, 0, (i) => {
+      const e = this.events[this.events.length - 1 - i];
+      return `<li class="ev ev-${esc(e.kind)}" data-kind="${esc(e.kind)}">${esc(eventText(e))}</li>`;
+    });
+    this.virt.maxHeight = 0; // the log keeps its CSS height
   }
 
   add(e) {
     if (this.hideRevisions && e.kind === 'plan_revised') return;
-    this.list.prepend(this.line(e));
-    while (this.list.childElementCount > this.keep) this.list.lastElementChild.remove();
+    this.events.push(e);
+    if (this.events.length > this.keep) this.events.splice(0, this.events.length - this.keep);
+    this.sync();
+  }
+
+  sync() {
+    if (this.virt.keys.length !== this.events.length) this.virt.setKeys(this.events.map((_, i) => i));
+    this.virt.render();
+  }
+
+  // The whole log: its text, newest first (for tests and for copying).
+  text() {
+    return this.events.map(eventText).reverse().join('\n');
   }
 
   render(events) {
-    const frag = document.createDocumentFragment();
-    let n = 0;
-    for (let i = events.length - 1; i >= 0 && n < this.keep; i--) {
-      if (this.hideRevisions && events[i].kind === 'plan_revised') continue;
-      frag.append(this.line(events[i]));
-      n++;
-    }
-    this.list.replaceChildren(frag);
+    this.events = events.filter((e) => !(this.hideRevisions && e.kind === 'plan_revised')).slice(-this.keep);
+    this.sync();
   }
 }

@@ -1,5 +1,6 @@
-// The map pane: the building graph (drawn once per map revision and size into an offscreen
-// canvas), then per frame the planned routes, transfer points, waiting items and robots.
+// The map pane: two stacked canvases. The building graph is drawn on the lower one once per
+// map revision and size; each frame redraws only the upper one (transparent): the planned
+// routes, transfer points, waiting items and robots.
 
 import { robotPoint } from './geometry.js';
 import { robotColour } from './state.js';
@@ -7,10 +8,10 @@ import { robotColour } from './state.js';
 const PAD = 28;
 
 export class MapView {
-  constructor(canvas) {
+  constructor(canvas, base) {
     this.canvas = canvas;
     this.ctx = canvas.getContext('2d');
-    this.base = document.createElement('canvas');
+    this.base = base;
     this.baseKey = '';
     this.selected = { pickup: null, dropoff: null, edge: null };
     this.scale = 1;
@@ -49,8 +50,10 @@ export class MapView {
     if (!force && key === this.baseKey) return;
     this.baseKey = key;
     const c = this.base;
-    c.width = this.canvas.width;
-    c.height = this.canvas.height;
+    if (c.width !== this.canvas.width || c.height !== this.canvas.height) {
+      c.width = this.canvas.width;
+      c.height = this.canvas.height;
+    }
     const g = c.getContext('2d');
     g.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
     g.fillStyle = '#fbfbf8';
@@ -83,13 +86,21 @@ export class MapView {
     const labels = L.kind !== 'grid' && L.nodes.length <= 80;
     const r = L.kind === 'grid' ? Math.max(0.8, Math.min(2, this.scale * 0.08)) : 2.5;
     g.fillStyle = '#8a8a80';
-    g.beginPath();
-    for (const n of L.nodes) {
-      const [x, y] = this.px(n);
-      g.moveTo(x + r, y);
-      g.arc(x, y, r, 0, Math.PI * 2);
+    if (L.kind === 'grid') {
+      // Hundreds of intersections: squares are much cheaper than arcs and look the same.
+      for (const n of L.nodes) {
+        const [x, y] = this.px(n);
+        g.fillRect(x - r, y - r, 2 * r, 2 * r);
+      }
+    } else {
+      g.beginPath();
+      for (const n of L.nodes) {
+        const [x, y] = this.px(n);
+        g.moveTo(x + r, y);
+        g.arc(x, y, r, 0, Math.PI * 2);
+      }
+      g.fill();
     }
-    g.fill();
     if (labels) {
       g.font = '11px system-ui, sans-serif';
       g.fillStyle = '#444';
@@ -115,7 +126,7 @@ export class MapView {
     }
     this.fit(L);
     this.drawBase(L, force);
-    g.drawImage(this.base, 0, 0);
+    g.clearRect(0, 0, this.canvas.width, this.canvas.height);
     g.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
     const lw = Math.max(1.5, Math.min(4, this.scale * 0.18));
     // Planned routes.
@@ -204,19 +215,19 @@ export class MapView {
       const key = `${Math.round(x / rr)},${Math.round(y / rr)}`;
       const k = spots.get(key) || 0;
       spots.set(key, k + 1);
-      placed.push({ id, i, r, x, y, k, key });
+      placed.push({ id, i, r, x, y, k, key, lx: x, ly: y + rr + 8 });
     });
-    this.robotPixels = new Map();
     for (const p of placed) {
       const n = spots.get(p.key);
       if (n > 1) {
-        const a = (2 * Math.PI * p.k) / n;
+        const a = (2 * Math.PI * p.k) / n - Math.PI / 2;
+        p.lx = p.x + Math.cos(a) * rr * 3.6;
+        p.ly = p.y + Math.sin(a) * rr * 3.0;
         p.x += Math.cos(a) * rr * 1.4;
         p.y += Math.sin(a) * rr * 1.4;
       }
-      this.robotPixels.set(p.id, [p.x, p.y]);
     }
-    placed.forEach(({ id, i, r, x, y }) => {
+    placed.forEach(({ id, i, r, x, y, lx, ly }) => {
       const dead = r.status === 'dead';
       g.fillStyle = dead ? '#999' : robotColour(i);
       g.strokeStyle = '#fff';
@@ -243,7 +254,7 @@ export class MapView {
       if (model.order.length <= 12) {
         g.fillStyle = '#222';
         g.font = '11px system-ui, sans-serif';
-        g.fillText(id, x, y + rr + 8);
+        g.fillText(id, lx, ly);
         g.font = `bold ${Math.round(rr * 1.1)}px system-ui, sans-serif`;
       }
     });

@@ -229,8 +229,11 @@ export function clockText(t) {
   return `${h}:${String(m).padStart(2, '0')}:${String(s).padStart(2, '0')}`;
 }
 
-// A stable colour per robot.
+// A stable colour per robot (golden-angle hues, none red: red means blocked or dead).
+const COLOURS = [];
 export function robotColour(i) {
-  const hue = (i * 137.508) % 360;
-  return `hsl(${hue.toFixed(0)} 70% 42%)`;
+  if (COLOURS[i]) return COLOURS[i];
+  let hue = (210 + i * 137.508) % 360;
+  if (hue > 335 || hue < 25) hue = (hue + 50) % 360;
+  return (COLOURS[i] = `hsl(${hue.toFixed(0)} 70% 40%)`);
 }

@@ -9,19 +9,41 @@ const LABEL = 72;
 const ROW = 24;
 const AXIS = 22;
 
+// The canvas is only as tall as the pane's view (it sticks to the top of its scroller while a
+// spacer gives the scroll height), and only the rows in view are drawn: 80 robots cost what
+// 24 do, and the time axis stays in view.
 export class Timeline {
-  constructor(canvas) {
+  constructor(canvas, scroller, space) {
     this.canvas = canvas;
     this.ctx = canvas.getContext('2d');
+    this.scroller = scroller;
+    this.space = space;
     this.past = 600; // server seconds of the past shown
+    this.scrollTop = 0;
+    this.maxView = 576;
+    this.onScroll = null;
+    scroller.addEventListener('scroll', () => {
+      this.scrollTop = scroller.scrollTop;
+      if (this.onScroll) this.onScroll();
+    });
+    new ResizeObserver((entries) => {
+      for (const e of entries) this.width = e.contentRect.width;
+      if (this.onScroll) this.onScroll();
+    }).observe(scroller);
   }
 
   draw(model, now) {
     const ids = model.order;
     const dpr = window.devicePixelRatio || 1;
-    const w = Math.max(300, this.canvas.clientWidth);
-    const h = AXIS + ROW * Math.max(1, ids.length) + 8;
-    if (this.canvas.style.height !== `${h}px`) this.canvas.style.height = `${h}px`;
+    const w = Math.max(300, this.width || 600);
+    const full = AXIS + ROW * Math.max(1, ids.length) + 8;
+    const h = Math.min(full, this.maxView);
+    if (this.space.style.height !== `${full}px`) this.space.style.height = `${full}px`;
+    if (this.canvas.style.height !== `${h}px`) {
+      this.canvas.style.height = `${h}px`;
+      this.scroller.style.height = `${h + 2}px`;
+    }
+    const scroll = Math.min(this.scrollTop, full - h);
     if (this.canvas.width !== Math.round(w * dpr) || this.canvas.height !== Math.round(h * dpr)) {
       this.canvas.width = Math.round(w * dpr);
       this.canvas.height = Math.round(h * dpr);
@@ -41,26 +63,15 @@ export class Timeline {
     const span = Math.max(1, t1 - t0);
     const X = (t) => LABEL + ((t - t0) / span) * (w - LABEL - 10);
     this.X = X;
-    // Axis with a tick every "nice" step.
-    const step = nice(span / Math.max(2, (w - LABEL) / 90));
-    g.strokeStyle = '#eee';
-    g.fillStyle = '#666';
-    g.font = '10px system-ui, sans-serif';
-    g.textAlign = 'center';
-    g.lineWidth = 1;
-    g.beginPath();
-    for (let t = Math.ceil(t0 / step) * step; t <= t1; t += step) {
-      const x = X(t);
-      g.moveTo(x, AXIS - 4);
-      g.lineTo(x, h);
-      g.fillText(clockText(t), x, 12);
-    }
-    g.stroke();
     const rowOf = new Map(ids.map((id, i) => [id, i]));
-    const Y = (i) => AXIS + ROW * i + ROW / 2;
+    const Y = (i) => AXIS + ROW * i + ROW / 2 - scroll;
+    const firstRow = Math.max(0, Math.floor(scroll / ROW) - 1);
+    const lastRow = Math.min(ids.length, firstRow + Math.ceil(h / ROW) + 2);
+    const inView = (i) => i >= firstRow && i < lastRow;
     // Rows: label, the plan's path through its actions.
     g.textAlign = 'left';
     ids.forEach((id, i) => {
+      if (!inView(i)) return;
       const y = Y(i);
       if (i % 2) {
         g.fillStyle = '#f7f7f4';
@@ -114,7 +125,7 @@ export class Timeline {
     g.lineWidth = 1.5;
     for (const [id, p] of model.plans) {
       const i = rowOf.get(id);
-      if (i === undefined || !p.alive) continue;
+      if (i === undefined || !p.alive || !inView(i)) continue;
       g.strokeStyle = robotColour(i);
       for (const a of p.actions) {
         if (a.kind === 'start' || a.kind === 'end' || a.time < t0 || a.time > t1) continue;
@@ -124,7 +135,7 @@ export class Timeline {
     // What happened: filled marks, replans, deaths.
     for (const [id, list] of model.marks) {
       const i = rowOf.get(id);
-      if (i === undefined) continue;
+      if (i === undefined || !inView(i)) continue;
       const y = Y(i);
       g.fillStyle = robotColour(i);
       g.strokeStyle = robotColour(i);
@@ -172,6 +183,23 @@ export class Timeline {
         }
       }
     }
+    // Axis with a tick every "nice" step.
+    const step = nice(span / Math.max(2, (w - LABEL) / 90));
+    g.fillStyle = '#fff';
+    g.fillRect(0, 0, w, AXIS - 4);
+    g.strokeStyle = '#e4e4e4';
+    g.fillStyle = '#666';
+    g.font = '10px system-ui, sans-serif';
+    g.textAlign = 'center';
+    g.lineWidth = 1;
+    g.beginPath();
+    for (let t = Math.ceil(t0 / step) * step; t <= t1; t += step) {
+      const x = X(t);
+      g.moveTo(x, AXIS - 6);
+      g.lineTo(x, AXIS - 2);
+      g.fillText(clockText(t), x, 12);
+    }
+    g.stroke();
     // Now.
     g.strokeStyle = '#2471a3';
     g.lineWidth = 1.5;

@@ -52,6 +52,18 @@ const ASSETS: &[Asset] = &[
 const CSP: &str = "default-src 'self'; img-src 'self' data:; style-src 'self'; \
                    script-src 'self'; connect-src 'self'; frame-ancestors 'none'";
 
+/// With `BATON_DASHBOARD_DIR` set, files are read from that folder at each request instead
+/// (for working on the page without rebuilding the server); only the same file names.
+fn text_of(a: &Asset) -> std::borrow::Cow<'static, str> {
+    if let Some(dir) = std::env::var_os("BATON_DASHBOARD_DIR") {
+        let name = a.path.trim_start_matches("/dashboard/");
+        if let Ok(t) = std::fs::read_to_string(std::path::Path::new(&dir).join(name)) {
+            return t.into();
+        }
+    }
+    a.text.into()
+}
+
 fn serve(a: &Asset) -> Response {
     (
         StatusCode::OK,
@@ -67,7 +79,7 @@ fn serve(a: &Asset) -> Response {
                 HeaderValue::from_static(CSP),
             ),
         ],
-        a.text,
+        text_of(a),
     )
         .into_response()
 }
