@@ -140,6 +140,26 @@ try {
     });
   }, { ids: [a, b], victim });
 
+  say('block an edge chosen on the map, see it marked, reopen it');
+  await page.check('#edge-mode');
+  await page.locator('#map').scrollIntoViewIfNeeded();
+  const p1 = await page.evaluate(() => window.baton.nodePixel('cs3'));
+  const p2 = await page.evaluate(() => window.baton.nodePixel('cx'));
+  await page.mouse.click((p1.x + p2.x) / 2, (p1.y + p2.y) / 2);
+  const edge = [await page.inputValue('#edge-from'), await page.inputValue('#edge-to')].sort().join(' ');
+  expect(edge === 'cs3 cx', `the click to choose the edge cs3–cx (got "${edge}")`);
+  await page.click('#block');
+  await page.waitForFunction(() => / blocked\.$/.test(document.querySelector('#op-answer').textContent));
+  await page.waitForFunction(() => window.baton.model.layout.blocked.size === 1);
+  await page.waitForFunction(() => window.baton.logText().includes('edge blocked'));
+  await page.click('#block');
+  await page.waitForFunction(() => document.querySelector('#op-answer').textContent.startsWith('Block:'));
+  console.log(`  blocking it twice: ${await page.textContent('#op-answer')}`);
+  await page.click('#reopen');
+  await page.waitForFunction(() => / reopened\.$/.test(document.querySelector('#op-answer').textContent));
+  await page.waitForFunction(() => window.baton.model.layout.blocked.size === 0);
+  await page.uncheck('#edge-mode');
+
   if (shots) {
     say(`screenshots to ${shots}`);
     mkdirSync(shots, { recursive: true });

@@ -55,8 +55,8 @@ export class VirtualRows {
   // Builds the rows in view from scratch.
   render() {
     const view = Math.max(160, Math.min(this.viewHeight, this.maxHeight));
-    const first = Math.max(0, Math.floor(this.scrollTop / this.h) - 4);
-    const last = Math.min(this.keys.length, first + Math.ceil(view / this.h) + 8);
+    const first = Math.max(0, Math.floor(this.scrollTop / this.h) - 3);
+    const last = Math.min(this.keys.length, first + Math.ceil(view / this.h) + 6);
     // The scroller's own height is fixed (CSS containment: what changes inside it never makes
     // the rest of the page lay out again); it fits the rows, up to its maximum.
     if (this.maxHeight) {

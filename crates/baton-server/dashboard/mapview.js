@@ -88,10 +88,12 @@ export class MapView {
     g.fillStyle = '#8a8a80';
     if (L.kind === 'grid') {
       // Hundreds of intersections: squares are much cheaper than arcs and look the same.
+      g.beginPath();
       for (const n of L.nodes) {
         const [x, y] = this.px(n);
-        g.fillRect(x - r, y - r, 2 * r, 2 * r);
+        g.rect(x - r, y - r, 2 * r, 2 * r);
       }
+      g.fill();
     } else {
       g.beginPath();
       for (const n of L.nodes) {
