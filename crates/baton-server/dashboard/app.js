@@ -422,6 +422,10 @@ function init() {
     $(id).addEventListener('focus', () => setClickTarget(id));
     $(id).addEventListener('input', syncSelection);
   }
+  $('edge-mode').addEventListener('change', (e) => {
+    if (!e.target.checked) mapView.selected.edge = null;
+    invalidate({ map: true });
+  });
   $('block').addEventListener('click', () => edgeAction(true));
   $('reopen').addEventListener('click', () => edgeAction(false));
   $('hide-revisions').addEventListener('change', (e) => {
