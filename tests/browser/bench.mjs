@@ -1,5 +1,5 @@
 // How fast the dashboard draws a big fleet, in Debian's headless Chromium:
-//   node tests/browser/bench.mjs [--baton PATH] [--robots 80] [--requests 240] [--transfers]
+//   node tests/browser/bench.mjs [--baton PATH] [--robots 80] [--requests 240] [--transfers] [--shot FILE]
 // Starts `baton serve` (fresh store in a temporary folder, loopback, a free port) on the
 // paper's 30×30 grid with 80 robots (`baton generate grid`), posts 240 soft-window requests
 // through the API (planned with insertions only unless --transfers: with transfers the planner
@@ -29,6 +29,7 @@ if (process.env.BATON_DASHBOARD_DIR) console.log(`page files from ${process.env.
 const robots = +opt('--robots', 80);
 const requests = +opt('--requests', 240);
 const transfers = args.includes('--transfers');
+const shot = opt('--shot', null); // a screenshot of the page after measuring
 const chromiumPath = process.env.BATON_CHROMIUM || '/usr/bin/chromium';
 
 const dir = mkdtempSync(join(tmpdir(), 'baton-dash-bench-'));
@@ -159,6 +160,7 @@ try {
     b.pause(false);
     return { full, apply, withFrame, parts };
   }, { rounds: 60, events: 600 });
+  if (shot) await page.screenshot({ path: shot, fullPage: true });
   console.log(`full redraw:            ${stats(result.full)}`);
   console.log(`one event applied:      ${stats(result.apply)}`);
   console.log(`one event + its frame:  ${stats(result.withFrame)}`);

@@ -55,8 +55,9 @@ export function layout(view) {
     minY = Math.min(minY, n.y); maxY = Math.max(maxY, n.y);
   }
   if (!nodes.length) { minX = minY = 0; maxX = maxY = 1; }
+  const grid = m.kind === 'grid' ? { w: m.width | 0, h: m.height | 0, block: m.block || 1 } : null;
   return {
-    kind: m.kind || 'graph', nodes, index, edges, adj, blocked, revision: view.revision || 0,
+    kind: m.kind || 'graph', grid, nodes, index, edges, adj, blocked, revision: view.revision || 0,
     box: { minX, minY, maxX: Math.max(maxX, minX + 1e-9), maxY: Math.max(maxY, minY + 1e-9) },
     paths: new Map(),
   };

@@ -58,18 +58,42 @@ export class MapView {
     g.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
     g.fillStyle = '#fbfbf8';
     g.fillRect(0, 0, this.w, this.h);
-    g.lineCap = 'round';
+    g.lineCap = L.grid ? 'butt' : 'round';
     g.strokeStyle = '#c9c9c0';
     g.lineWidth = Math.max(1, Math.min(6, this.scale * 0.25));
     g.beginPath();
-    for (const e of L.edges) {
-      if (e.blocked) continue;
-      const [x1, y1] = this.px(L.nodes[e.a]);
-      const [x2, y2] = this.px(L.nodes[e.b]);
-      g.moveTo(x1, y1);
-      g.lineTo(x2, y2);
+    if (L.grid) {
+      // A grid's streets are whole rows and columns: 62 lines instead of 1860 edges on 30×30.
+      const { w, h, block } = L.grid;
+      for (let y = 0; y <= h; y++) {
+        g.moveTo(...this.px({ x: 0, y: y * block }));
+        g.lineTo(...this.px({ x: w * block, y: y * block }));
+      }
+      for (let x = 0; x <= w; x++) {
+        g.moveTo(...this.px({ x: x * block, y: 0 }));
+        g.lineTo(...this.px({ x: x * block, y: h * block }));
+      }
+    } else {
+      for (const e of L.edges) {
+        if (e.blocked) continue;
+        const [x1, y1] = this.px(L.nodes[e.a]);
+        const [x2, y2] = this.px(L.nodes[e.b]);
+        g.moveTo(x1, y1);
+        g.lineTo(x2, y2);
+      }
     }
     g.stroke();
+    if (L.grid) {
+      // Blocked streets: cover the line, then mark it.
+      g.strokeStyle = '#fbfbf8';
+      g.beginPath();
+      for (const e of L.edges) {
+        if (!e.blocked) continue;
+        g.moveTo(...this.px(L.nodes[e.a]));
+        g.lineTo(...this.px(L.nodes[e.b]));
+      }
+      g.stroke();
+    }
     g.strokeStyle = '#c0392b';
     g.setLineDash([4, 4]);
     g.lineWidth = 2;
