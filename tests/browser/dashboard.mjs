@@ -115,12 +115,12 @@ try {
     new MutationObserver(check).observe(document.querySelector('#robots tbody'), { subtree: true, childList: true, attributes: true });
   }, victim);
   // Its planned route is drawn once the page has the new schedule.
-  await page.waitForFunction((id) => window.baton.model.route(id).length > 1, victim);
+  await waitFor(page, `a planned route for ${victim} on the map`, (id) => window.baton.model.route(id).length > 1, victim);
   await page.click(`#robot-${victim} button[data-act=dead]`);
-  await page.waitForFunction(() => /marked dead/.test(document.querySelector('#op-answer').textContent));
-  await page.waitForFunction(() => window.__seenGone === true);
-  await page.waitForFunction((id) => window.baton.logText().includes(`robot dead  ${id}`), victim);
-  await page.waitForFunction((id) => (window.baton.model.marks.get(id) || []).some((m) => m.kind === 'dead'), victim);
+  await waitFor(page, 'the operator told the robot is marked dead', () => /marked dead/.test(document.querySelector('#op-answer').textContent));
+  await waitFor(page, `${victim}'s row dead with nothing planned`, () => window.__seenGone === true);
+  await waitFor(page, 'the death in the event log', (id) => window.baton.logText().includes(`robot dead  ${id}`), victim);
+  await waitFor(page, 'the death on the timeline', (id) => (window.baton.model.marks.get(id) || []).some((m) => m.kind === 'dead'), victim);
   say(`${victim} left the plan; wait for ${a} and ${b} to be re-planned on other robots`);
   for (const id of [a, b]) {
     await page.waitForFunction(({ id, victim }) => {
@@ -182,6 +182,15 @@ try {
   process.exitCode = 1;
 } finally {
   await browser.close();
+}
+
+// page.waitForFunction that fails saying what it waited for.
+async function waitFor(page, what, fn, arg) {
+  try {
+    await page.waitForFunction(fn, arg);
+  } catch (e) {
+    throw new Error(`expected ${what} (${e.message.split('\n')[0]})`);
+  }
 }
 
 async function signIn(page, token) {

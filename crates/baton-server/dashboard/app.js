@@ -58,7 +58,10 @@ function redrawAll() {
 function applyEvent(ev) {
   const out = model.applyEvent(ev);
   if (!out) return;
-  eventLog.add(ev);
+  // The backlog on first connect can be thousands of events: their log lines wait for the
+  // next frame (one render for all); live events show at once.
+  if (ev.seq <= model.snapshotSeq) invalidate({ log: true });
+  else eventLog.add(ev);
   const now = model.now();
   if (out.request) {
     const q = model.requests.get(out.request);

@@ -23,6 +23,7 @@ export class Model {
     this.clock = { epoch_unix: Date.now() / 1000, speedup: 1, now: 0 };
     this.lastSeq = 0;
     this.snapshotTime = -Infinity;
+    this.snapshotSeq = 0; // events up to this one are in the last schedule snapshot
   }
 
   // Server time now, from the clock's epoch and speed-up.
@@ -52,6 +53,7 @@ export class Model {
       if (!this.order.includes(p.robot)) this.order.push(p.robot);
     }
     this.snapshotTime = Math.max(this.snapshotTime, s.now);
+    this.snapshotSeq = Math.max(this.snapshotSeq, s.last_event || 0);
   }
 
   setRequests(list) {
@@ -103,7 +105,9 @@ export class Model {
     this.lastSeq = ev.seq;
     this.log.push(ev);
     if (this.log.length > LOG_KEEP) this.log.splice(0, this.log.length - LOG_KEEP);
-    const fresh = ev.time >= this.snapshotTime;
+    // An event the last snapshot already reflects (the backlog on first connect, or one that
+    // arrives after a snapshot read later) must not patch what the snapshot says.
+    const fresh = ev.seq > this.snapshotSeq;
     const out = { request: null, robots: [], map: false, timeline: false, schedule: false, requests: false };
     const q = ev.item ? this.requests.get(ev.item) : null;
     const advance = (status) => {

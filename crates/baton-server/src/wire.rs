@@ -427,6 +427,10 @@ pub struct EventView {
 pub struct ScheduleView {
     /// Server time.
     pub now: f64,
+    /// Sequence number of the last event committed when this was read: events up to it are
+    /// reflected here (a client following the event stream can tell older events from newer).
+    #[serde(default)]
+    pub last_event: u64,
     /// One plan per robot.
     pub plans: Vec<PlanView>,
 }

@@ -116,6 +116,7 @@ impl Core {
     pub fn schedule_view(&self, now: f64) -> ScheduleView {
         ScheduleView {
             now,
+            last_event: self.event_seq,
             plans: (0..self.bots.len())
                 .map(|r| self.plan_view(r, now))
                 .collect(),
