@@ -19,7 +19,7 @@ use crate::faults::FaultSpec;
 use baton::format::plan::{ActionEntry, ActionKindWire, PlanFile, RobotPlan, Summary, PLAN_FORMAT};
 use baton::map::{leg, without_edges, NodeId};
 use baton::model::{ItemIdx, RobotIdx, Scenario};
-use baton::online::{Event, ItemState, Planner, PlannerConfig, RobotState};
+use baton::online::{Event, ItemState, Planner, PlannerConfig, Replanner, RobotState};
 use baton::schedule::{ActionId, ActionKind};
 use baton::units::Time;
 use rand::{Rng, SeedableRng};
@@ -124,7 +124,18 @@ pub fn snapshot_before(
 
 /// Runs a scenario online from time 0 to the last delivery (see the module docs).
 pub fn simulate(sc: &Scenario, cfg: &SimConfig) -> SimOutcome {
+    simulate_with(sc, cfg, None)
+}
+
+/// [`simulate`] with requests answered by `replanner` instead of the auction (see
+/// [`baton::online::Replanner`]); faults are still handled by the planner's auction.
+pub fn simulate_with(
+    sc: &Scenario,
+    cfg: &SimConfig,
+    replanner: Option<Arc<dyn Replanner>>,
+) -> SimOutcome {
     let mut sim = Sim::new(sc, cfg);
+    sim.planner.set_replanner(replanner);
     let (end_time, timed_out) = sim.run();
     let history = sim.history();
     SimOutcome {

@@ -26,6 +26,10 @@
 //!   windows can no longer be met are re-auctioned.
 //!
 //! Every change returns the robots whose plans changed (plan revisions to push).
+//!
+//! A [`Replanner`] (set with [`Planner::set_replanner`]) answers requests instead of the auction,
+//! e.g. the exact MIP of `baton-mip` re-solving all unheld items at every request as the paper's
+//! earlier scheduler did. Deaths, delays, cancellations and map changes still use the auction.
 
 use crate::auction::{Auction, AuctionOptions};
 use crate::insert::fixed_prefix;
@@ -190,6 +194,23 @@ pub enum Event {
     },
 }
 
+/// Plans a request in place of the auction. It is handed the schedule with the new item `m`
+/// already in the scenario but in no plan, and may rebuild every active plan's actions after the
+/// Start and the carried Retrieves (items aboard must stay with their robot). It must leave the
+/// schedule refreshed ([`crate::stn::refresh_all`]), every accepted item with one Retrieve and
+/// one Deliver, and return the items it rejected (also appended to `sched.rejected`). An `Err`
+/// means it could not plan (say, the schedule holds a transfer it cannot model); it must then
+/// have left the schedule unchanged, and the auction plans the request instead.
+pub trait Replanner: Send + Sync + std::fmt::Debug {
+    /// Plans item `m` into `sched` (see the trait docs).
+    fn replan(
+        &self,
+        sc: &Scenario,
+        sched: &mut Schedule,
+        m: ItemIdx,
+    ) -> Result<Vec<crate::schedule::Rejection>, String>;
+}
+
 /// The online planner. `Clone`, so a state can be kept (for benchmarks, or to try a what-if).
 #[derive(Clone, Debug)]
 pub struct Planner {
@@ -204,6 +225,8 @@ pub struct Planner {
     last_heard: Vec<Time>,
     /// Each robot's next action and its planned time after the last revision.
     planned: Vec<(ActionId, Time)>,
+    /// Plans requests instead of the auction when set.
+    replanner: Option<Arc<dyn Replanner>>,
 }
 
 impl Planner {
@@ -240,6 +263,7 @@ impl Planner {
             alive: vec![true; nr],
             last_heard: vec![now; nr],
             planned: Vec::new(),
+            replanner: None,
         }
         .remembered()
     }
@@ -272,6 +296,10 @@ impl Planner {
     /// Auction counters.
     pub fn auction_stats(&self) -> crate::auction::AuctionStats {
         self.auction.stats
+    }
+    /// Answers later requests with `replanner` instead of the auction (`None`: the auction).
+    pub fn set_replanner(&mut self, replanner: Option<Arc<dyn Replanner>>) {
+        self.replanner = replanner;
     }
     /// Switches parallel bid computation on or off (results are the same).
     pub fn set_parallel(&mut self, on: bool) {
@@ -362,9 +390,18 @@ impl Planner {
             });
             Some(reason)
         } else {
-            let mut pending = vec![m];
-            let rej = self.auction.run(&self.sc, &mut self.sched, &mut pending);
-            rej.into_iter().next().map(|r| r.reason)
+            let by_replanner = self
+                .replanner
+                .as_ref()
+                .and_then(|rp| rp.replan(&self.sc, &mut self.sched, m).ok());
+            let rej = match by_replanner {
+                Some(rej) => rej,
+                None => {
+                    let mut pending = vec![m];
+                    self.auction.run(&self.sc, &mut self.sched, &mut pending)
+                }
+            };
+            rej.into_iter().find(|r| r.item == m).map(|r| r.reason)
         };
         let revised = self.changed_since(&before);
         if let Some(reason) = rejected {

@@ -1,0 +1,167 @@
+//! The MIP inside Baton's online planner: [`MipReplanner`] answers each request by re-solving
+//! every item not yet picked up, as the paper's earlier system did (Section I). Items aboard stay
+//! with their robot; items accepted earlier must stay served (only the new one may be rejected,
+//! under hard windows), so an answer once given holds.
+//!
+//! It plugs into [`baton::online::Planner::set_replanner`], and so into the simulator
+//! (`baton_sim::sim::simulate_with`): robots drive the MIP's plans exactly as they drive the
+//! auction's, and the executed history is checked the same way. A schedule the MIP cannot model
+//! (a transfer or a return left by the auction's fault handling) is declined, and the auction
+//! plans that request instead.
+
+use crate::instance::{Instance, ItemTask, RobotView};
+use crate::plan::{apply_routes, routes_of};
+use crate::solve::{solve_instance, MipOptions, Status};
+use crate::REJECTED;
+use baton::auction::{Auction, AuctionOptions};
+use baton::model::{ItemIdx, Scenario, WindowKind};
+use baton::online::Replanner;
+use baton::schedule::{ActionKind, Rejection, Schedule};
+use baton::units::Time;
+use std::sync::Mutex;
+
+/// One re-solve, for the run's report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolveRecord {
+    /// The request that triggered it.
+    pub item: ItemIdx,
+    /// Simulated time of the request (the earliest Start of the robots).
+    pub at: Time,
+    /// Items placed in the solve (the new one and those not yet picked up).
+    pub items: usize,
+    /// How the solve ended; `None` when the schedule was declined (see the module docs).
+    pub status: Option<Status>,
+    /// Relative gap of the plan used.
+    pub gap: Option<f64>,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+}
+
+/// Re-solves the MIP at every request (see the module docs).
+#[derive(Debug, Default)]
+pub struct MipReplanner {
+    opts: MipOptions,
+    log: Mutex<Vec<SolveRecord>>,
+}
+
+impl MipReplanner {
+    /// A replanner whose every solve has these options (the time limit is per request).
+    pub fn new(opts: MipOptions) -> MipReplanner {
+        MipReplanner {
+            opts,
+            log: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// The solves so far, in request order.
+    pub fn records(&self) -> Vec<SolveRecord> {
+        self.log.lock().map(|l| l.clone()).unwrap_or_default()
+    }
+
+    fn record(&self, r: SolveRecord) {
+        if let Ok(mut l) = self.log.lock() {
+            l.push(r);
+        }
+    }
+}
+
+impl Replanner for MipReplanner {
+    fn replan(
+        &self,
+        sc: &Scenario,
+        sched: &mut Schedule,
+        m: ItemIdx,
+    ) -> Result<Vec<Rejection>, String> {
+        let at = sched
+            .plans
+            .iter()
+            .filter(|p| p.active)
+            .map(|p| p.start_time)
+            .fold(Time::INFINITY, Time::min);
+        let declined = |why: String| {
+            self.record(SolveRecord {
+                item: m,
+                at,
+                items: 0,
+                status: None,
+                gap: None,
+                seconds: 0.0,
+            });
+            Err(why)
+        };
+        let mut robots = Vec::new();
+        let mut tasks = Vec::new();
+        for p in &sched.plans {
+            for a in &p.actions {
+                if a.kind.is_transfer() || a.kind == ActionKind::Return {
+                    return declined(format!("robot {} has a {:?}", p.robot, a.kind));
+                }
+                if a.kind == ActionKind::Retrieve && !a.carried {
+                    if !p.active {
+                        return declined(format!("an inactive robot plans item {:?}", a.item));
+                    }
+                    if let Some(i) = a.item {
+                        tasks.push(ItemTask {
+                            item: i,
+                            optional: false,
+                        });
+                    }
+                }
+            }
+            if !p.active {
+                continue;
+            }
+            let Some(start) = p.actions.first().and_then(|a| a.loc) else {
+                return declined(format!("robot {}'s plan has no Start", p.robot));
+            };
+            robots.push(RobotView {
+                robot: p.robot,
+                start,
+                start_time: p.start_time,
+                carried: p
+                    .actions
+                    .iter()
+                    .filter(|a| a.carried)
+                    .filter_map(|a| a.item)
+                    .collect(),
+            });
+        }
+        let max_cap = robots
+            .iter()
+            .map(|r| sc.robots[r.robot].capacity)
+            .max()
+            .unwrap_or(0);
+        tasks.push(ItemTask {
+            item: m,
+            optional: sc.window_kind(m) == WindowKind::Hard || sc.items[m].size > max_cap,
+        });
+        let n = tasks.len();
+        let inst = Instance::new(sc, robots, tasks).map_err(|e| e.to_string())?;
+        // Start from the schedule as it stands with the new item inserted by the auction.
+        let start = self.opts.warm_start.then(|| {
+            let mut s = sched.clone();
+            let mut auction = Auction::new(AuctionOptions {
+                transfers: false,
+                joint: false,
+                ..AuctionOptions::default()
+            });
+            auction.run(sc, &mut s, &mut vec![m]);
+            s
+        });
+        let start = start.as_ref().and_then(|s| routes_of(&inst, s));
+        let solved =
+            solve_instance(sc, &inst, &self.opts, start.as_deref()).map_err(|e| e.to_string())?;
+        self.record(SolveRecord {
+            item: m,
+            at,
+            items: n,
+            status: Some(solved.status),
+            gap: solved.gap,
+            seconds: solved.seconds,
+        });
+        if solved.routes.is_none() {
+            return Err(format!("no plan: {}", solved.status));
+        }
+        apply_routes(sc, sched, &inst, &solved, REJECTED).map_err(|e| e.to_string())
+    }
+}
