@@ -11,6 +11,8 @@
 //! baton experiment fig6 --trials 10      # the paper's Fig. 6, with and without transfers
 //! baton serve --demo                     # the fleet server with a simulated office fleet
 //! baton fleet-sim --server http://127.0.0.1:8080   # simulated robots over the HTTP API
+//! baton mip s.json --online --compare    # the optimal MIP without transfers, re-solved online
+//! baton example cobot-a --svg a.svg      # the paper's Fig. 4 on an office floor
 //! ```
 //!
 //! ## Exit codes
@@ -29,6 +31,10 @@
 //! - `experiment`: `baton experiment fig6`.
 //! - `serve`: `baton serve` (the HTTP API, `baton_server`).
 //! - `fleet_sim`: `baton fleet-sim`, and its `--load` benchmark.
+//! - `mip` (feature `mip`): `baton mip`, the optimal MIP baseline; `mip_bench`: `baton
+//!   mip-bench`, its time against problem size.
+//! - `example` (feature `mip`): `baton example cobot-a | cobot-b`, the paper's CoBot examples;
+//!   `timeline` draws their robot timelines as SVG.
 //! - `files`: reading inputs (every format error at once) and writing outputs.
 //! - `show`: numbers and summaries as people read them.
 #![warn(missing_docs)]
@@ -36,15 +42,23 @@
 
 mod bench;
 mod check;
+#[cfg(feature = "mip")]
+mod example;
 mod experiment;
 mod files;
 mod fleet_sim;
 mod generate;
 mod import;
+#[cfg(feature = "mip")]
+mod mip;
+#[cfg(feature = "mip")]
+mod mip_bench;
 mod serve;
 mod show;
 mod simulate;
 mod solve;
+#[cfg(feature = "mip")]
+mod timeline;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -57,8 +71,7 @@ struct Cli {
     command: Command,
 }
 
-/// The subcommands. Planned next, as its own variant and file: `mip` (the optimal MIP without
-/// transfers).
+/// The subcommands.
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Write a generated scenario (`baton-scenario/1`).
@@ -85,6 +98,18 @@ enum Command {
     /// Simulated robots that drive against a server over its HTTP API; `--load` runs the load
     /// benchmark.
     FleetSim(fleet_sim::FleetSimArgs),
+    /// Plan with the optimal MIP without transfers (HiGHS): offline, or `--online` re-solving
+    /// at every request as the paper's earlier scheduler did.
+    #[cfg(feature = "mip")]
+    Mip(mip::MipArgs),
+    /// Time the MIP on growing problems (robots × items, hard and soft) until it stops
+    /// finishing within the limit; prints a Markdown table.
+    #[cfg(feature = "mip")]
+    MipBench(mip_bench::MipBenchArgs),
+    /// The paper's CoBot examples (Section VI-A): `cobot-a` (Fig. 4), `cobot-b` (Fig. 5).
+    #[cfg(feature = "mip")]
+    #[command(subcommand)]
+    Example(example::Example),
 }
 
 /// What a command reports back to `main`: success, or the exit code a finding calls for
@@ -111,6 +136,12 @@ fn main() -> ExitCode {
         Command::Bench(b) => bench::run(b),
         Command::Serve(a) => serve::run(a),
         Command::FleetSim(a) => fleet_sim::run(a),
+        #[cfg(feature = "mip")]
+        Command::Mip(a) => mip::run(a),
+        #[cfg(feature = "mip")]
+        Command::MipBench(a) => mip_bench::run(a),
+        #[cfg(feature = "mip")]
+        Command::Example(e) => example::run(e),
     };
     match outcome {
         Ok(code) => code,

@@ -1,0 +1,122 @@
+//! `baton mip-bench`: how long the exact MIP takes as problems grow, to show where it stops and
+//! the auction takes over. For each window kind and robot count, item counts grow until a solve
+//! no longer finishes within the time limit (60 s by default); each row is one offline solve of
+//! a scenario of the paper's kind on a smaller grid (`baton_sim::generate::paper_grid`), with
+//! the auction's cost beside it. Prints a Markdown table (the one in docs/mip.md).
+
+use crate::show::num;
+use crate::Outcome;
+use anyhow::bail;
+use baton::auction::{solve as auction, AuctionOptions};
+use baton::format::plan_file;
+use baton::model::WindowKind;
+use baton_mip::{solve, MipOptions, Status};
+use baton_sim::generate::{paper_grid, GridSpec};
+use clap::Args;
+use std::io::Write;
+use std::process::ExitCode;
+
+/// Arguments of `baton mip-bench`.
+#[derive(Debug, Args)]
+pub struct MipBenchArgs {
+    /// Robot counts to try.
+    #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
+    robots: Vec<usize>,
+    /// Item counts to try, in order; a series stops at its first solve past the limit.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "2,3,4,5,6,7,8,9,10,12,14,16"
+    )]
+    items: Vec<usize>,
+    /// Window kinds: hard, soft.
+    #[arg(long, value_delimiter = ',', default_value = "hard,soft")]
+    windows: Vec<String>,
+    /// Seconds per solve.
+    #[arg(long, value_name = "S", default_value_t = 60.0)]
+    time_limit: f64,
+    /// Grid size in blocks (the paper's is 30; smaller keeps windows meaningful for few items).
+    #[arg(long, default_value_t = 10)]
+    size: u32,
+    /// Scenario seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// Runs `baton mip-bench`.
+pub fn run(args: MipBenchArgs) -> Outcome {
+    if !(args.time_limit.is_finite() && args.time_limit > 0.0) {
+        bail!("--time-limit: must be a finite number of seconds > 0");
+    }
+    if args.size < 6 {
+        bail!("--size: must be at least 6 blocks (pickup and dropoff are 5 apart)");
+    }
+    let mut kinds = Vec::new();
+    for w in &args.windows {
+        kinds.push(match w.as_str() {
+            "hard" => WindowKind::Hard,
+            "soft" => WindowKind::Soft,
+            other => bail!("--windows: `{other}` is neither hard nor soft"),
+        });
+    }
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "| windows | robots | items | status | MIP time (s) | gap | rejected | MIP cost | auction cost (no transfers / transfers) | columns × rows |"
+    )?;
+    writeln!(out, "|---|---|---|---|---|---|---|---|---|---|")?;
+    for &kind in &kinds {
+        for &nr in &args.robots {
+            for &ni in &args.items {
+                let mut spec = GridSpec::paper(ni, nr);
+                spec.size = args.size;
+                spec.windows = kind;
+                let sc = paper_grid(&spec, args.seed);
+                let opts = MipOptions {
+                    time_limit: Some(args.time_limit),
+                    ..MipOptions::default()
+                };
+                let res = solve(&sc, &opts)?;
+                let s = &res.solved;
+                let (cost, rejected) = match &res.schedule {
+                    Some(sched) => (num(sched.cost().0), sched.rejected.len().to_string()),
+                    None => ("–".into(), "–".into()),
+                };
+                let price = |transfers: bool| {
+                    let (sched, _) = auction(
+                        &sc,
+                        AuctionOptions {
+                            transfers,
+                            joint: transfers,
+                            ..AuctionOptions::default()
+                        },
+                    );
+                    let p = plan_file(&sc, &sched);
+                    format!("{} ({} rej.)", num(p.summary.cost), p.summary.rejected)
+                };
+                writeln!(
+                    out,
+                    "| {} | {nr} | {ni} | {} | {:.2} | {} | {rejected} | {cost} | {} / {} | {} × {} |",
+                    if kind == WindowKind::Hard { "hard" } else { "soft" },
+                    match s.status {
+                        Status::Optimal => "optimal".to_string(),
+                        Status::TimeLimit if s.routes.is_some() => "time limit (feasible)".into(),
+                        Status::TimeLimit => "time limit (no plan)".into(),
+                        Status::Infeasible => "infeasible".into(),
+                    },
+                    s.seconds,
+                    s.gap.map_or("–".to_string(), |g| format!("{:.1}%", 100.0 * g)),
+                    price(false),
+                    price(true),
+                    s.columns,
+                    s.rows
+                )?;
+                out.flush()?;
+                if s.status == Status::TimeLimit {
+                    break;
+                }
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,67 @@
+//! `baton mip` and `baton example` end to end: plans written and re-checked by `baton check`,
+//! the examples' verdicts in their exit codes, and bad arguments refused with the field named.
+#![cfg(feature = "mip")]
+
+mod common;
+
+use common::exec;
+use std::path::PathBuf;
+
+fn example(name: &str) -> String {
+    let p: PathBuf = [env!("CARGO_MANIFEST_DIR"), "..", "..", "examples", name]
+        .iter()
+        .collect();
+    p.to_string_lossy().into_owned()
+}
+
+#[test]
+fn an_offline_mip_plan_passes_baton_check() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let plan = dir.path().join("plan.json");
+    let plan = plan.to_string_lossy();
+    let sc = example("office.json");
+    let run = exec(&["mip", &sc, "--out", &plan, "--compare"]).expect(0);
+    assert!(
+        run.stderr.contains("status       optimal"),
+        "{}",
+        run.stderr
+    );
+    assert!(run.stderr.contains("auction, transfers"), "{}", run.stderr);
+    exec(&["check", &sc, &plan]).expect(0);
+}
+
+#[test]
+fn an_online_mip_history_passes_baton_check() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let hist = dir.path().join("history.json");
+    let hist = hist.to_string_lossy();
+    let sc = example("cobot/cobot-a.json");
+    let run = exec(&["mip", &sc, "--online", "--out", &hist]).expect(0);
+    assert!(
+        run.stderr.contains("4 re-solves, 4 optimal"),
+        "{}",
+        run.stderr
+    );
+    exec(&["check", "--history", &sc, &hist]).expect(0);
+}
+
+#[test]
+fn the_examples_succeed_and_draw_their_timelines() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    for name in ["cobot-a", "cobot-b"] {
+        let svg = dir.path().join(format!("{name}.svg"));
+        let run = exec(&["example", name, "--svg", &svg.to_string_lossy()]).expect(0);
+        assert!(run.stdout.contains("valid"), "{}", run.stdout);
+        let doc = std::fs::read_to_string(&svg).expect("svg written");
+        assert!(doc.starts_with("<svg") && doc.contains("cobot-1"));
+    }
+}
+
+#[test]
+fn a_bad_time_limit_is_refused_with_the_option_named() {
+    let sc = example("office.json");
+    let run = exec(&["mip", &sc, "--time-limit=-3"]).expect(2);
+    assert!(run.stderr.contains("--time-limit"), "{}", run.stderr);
+    let run = exec(&["mip", "no-such-file.json"]).expect(2);
+    assert!(run.stderr.contains("no-such-file.json"), "{}", run.stderr);
+}
