@@ -1,8 +1,9 @@
 //! `baton mip-bench`: how long the exact MIP takes as problems grow, to show where it stops and
 //! the auction takes over. For each window kind and robot count, item counts grow until a solve
 //! no longer finishes within the time limit (60 s by default); each row is one offline solve of
-//! a scenario of the paper's kind on a smaller grid (`baton_sim::generate::paper_grid`), with
-//! the auction's cost beside it. Prints a Markdown table (the one in docs/mip.md).
+//! a scenario of the paper's kind on a smaller grid with longer windows
+//! (`baton_sim::generate::paper_grid`: robots with stations, capacity 3, one block a minute,
+//! K_late = 50), with the auction's cost beside it. Prints a Markdown table (docs/mip.md).
 
 use crate::show::num;
 use crate::Outcome;
@@ -26,7 +27,7 @@ pub struct MipBenchArgs {
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "2,3,4,5,6,7,8,9,10,12,14,16"
+        default_value = "2,3,4,5,6,7,8,9,10,12,14,16,20,24,28,32"
     )]
     items: Vec<usize>,
     /// Window kinds: hard, soft.
@@ -38,6 +39,10 @@ pub struct MipBenchArgs {
     /// Grid size in blocks (the paper's is 30; smaller keeps windows meaningful for few items).
     #[arg(long, default_value_t = 10)]
     size: u32,
+    /// Window length m_E − m_S in minutes (the paper's is 10; at one block a minute that
+    /// leaves most hard-window items unservable, which makes the MIP trivially small).
+    #[arg(long, default_value_t = 30.0)]
+    window: f64,
     /// Scenario seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -47,6 +52,9 @@ pub struct MipBenchArgs {
 pub fn run(args: MipBenchArgs) -> Outcome {
     if !(args.time_limit.is_finite() && args.time_limit > 0.0) {
         bail!("--time-limit: must be a finite number of seconds > 0");
+    }
+    if !(args.window.is_finite() && args.window > 0.0) {
+        bail!("--window: must be a finite number of minutes > 0");
     }
     if args.size < 6 {
         bail!("--size: must be at least 6 blocks (pickup and dropoff are 5 apart)");
@@ -71,6 +79,7 @@ pub fn run(args: MipBenchArgs) -> Outcome {
                 let mut spec = GridSpec::paper(ni, nr);
                 spec.size = args.size;
                 spec.windows = kind;
+                spec.window = args.window;
                 let sc = paper_grid(&spec, args.seed);
                 let opts = MipOptions {
                     time_limit: Some(args.time_limit),

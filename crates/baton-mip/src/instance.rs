@@ -117,7 +117,9 @@ pub struct Instance {
 }
 
 impl Instance {
-    /// Builds the nodes and arcs.
+    /// Builds the nodes and arcs. `upper`, when given, is the cost of a known plan of these
+    /// robots and items (the MIP start): with every item mandatory it bounds how late a better
+    /// plan can be, and so every soft-window time.
     ///
     /// # Errors
     /// [`MipError::Input`] when a robot or item index is out of range, an item is both aboard and
@@ -126,6 +128,7 @@ impl Instance {
         sc: &Scenario,
         robots: Vec<RobotView>,
         tasks: Vec<ItemTask>,
+        upper: Option<f64>,
     ) -> Result<Instance, MipError> {
         validate(sc, &robots, &tasks)?;
         let kk = robots.len();
@@ -225,6 +228,28 @@ impl Instance {
         let horizon = horizon(sc, &robots, &nodes);
         for n in &mut nodes {
             n.hi = n.hi.min(horizon);
+        }
+        // With every item mandatory, a plan better than one of cost `upper` has no item later
+        // than upper / k_late (the other terms are ≥ 0), and its Pickup is no later than its
+        // Dropoff: soft windows get that upper bound, which keeps the big-M terms small.
+        let p = &sc.params;
+        let all_mandatory = tasks.iter().all(|t| !t.optional);
+        if let Some(cap) = upper.filter(|c| c.is_finite() && *c >= 0.0) {
+            if all_mandatory
+                && p.k_late > 0.0
+                && p.distance_cost >= 0.0
+                && p.robot_fixed_cost >= 0.0
+            {
+                // A hair of room, so a start plan exactly at the bound stays inside it.
+                let slack = cap / p.k_late + 1e-6 * cap.max(1.0);
+                for n in &mut nodes {
+                    if let Some(m) = n.item {
+                        if sc.window_kind(m) == WindowKind::Soft {
+                            n.hi = n.hi.min(sc.items[m].latest.0 + slack).max(n.lo);
+                        }
+                    }
+                }
+            }
         }
         let arcs = arcs(sc, &robots, &nodes);
         Ok(Instance {

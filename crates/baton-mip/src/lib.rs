@@ -121,7 +121,6 @@ pub fn solve(sc: &Scenario, opts: &MipOptions) -> Result<MipPlan, MipError> {
             optional: sc.window_kind(m) == WindowKind::Hard || sc.items[m].size > max_cap,
         })
         .collect();
-    let inst = Instance::new(sc, robots, tasks)?;
     let start = opts.warm_start.then(|| {
         let no_transfers = baton::auction::AuctionOptions {
             transfers: false,
@@ -130,6 +129,12 @@ pub fn solve(sc: &Scenario, opts: &MipOptions) -> Result<MipPlan, MipError> {
         };
         baton::auction::solve(sc, no_transfers).0
     });
+    // The start's cost bounds the optimum only when it serves every item.
+    let upper = start
+        .as_ref()
+        .filter(|s| s.rejected.is_empty())
+        .map(|s| s.cost().0);
+    let inst = Instance::new(sc, robots, tasks, upper)?;
     let start = start.as_ref().and_then(|s| plan::routes_of(&inst, s));
     let solved = solve_instance(sc, &inst, opts, start.as_deref())?;
     let schedule = match solved.routes {

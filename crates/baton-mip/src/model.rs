@@ -224,6 +224,25 @@ pub fn build(sc: &Scenario, inst: &Instance, stage: Stage) -> Built {
         }
         pair.entry((a.i, a.j)).or_default().push(ai);
     }
+    // Valid without big-M: a node starts no earlier than its used incoming arc allows from the
+    // earliest start of that arc's tail (exactly one incoming arc is used at a visited node).
+    for (j, ins) in into.iter().enumerate() {
+        if ins.is_empty() || matches!(inst.nodes[j].kind, NodeKind::End(_)) {
+            continue;
+        }
+        let mut row = vec![(t[j], 1.0)];
+        for &ai in ins {
+            let a = &inst.arcs[ai];
+            let ni = &inst.nodes[a.i];
+            let reach = ni.lo + ni.dur + a.tt;
+            if reach > inst.nodes[j].lo {
+                row.push((x[ai], -reach));
+            }
+        }
+        if row.len() > 1 {
+            pb.add_row(0.0.., row);
+        }
+    }
     for ((i, j), arcs) in &pair {
         let mut row = vec![(o[*j], 1.0), (o[*i], -1.0)];
         row.extend(arcs.iter().map(|&a| (x[a], -nf)));

@@ -136,7 +136,6 @@ impl Replanner for MipReplanner {
             optional: sc.window_kind(m) == WindowKind::Hard || sc.items[m].size > max_cap,
         });
         let n = tasks.len();
-        let inst = Instance::new(sc, robots, tasks).map_err(|e| e.to_string())?;
         // Start from the schedule as it stands with the new item inserted by the auction.
         let start = self.opts.warm_start.then(|| {
             let mut s = sched.clone();
@@ -145,10 +144,15 @@ impl Replanner for MipReplanner {
                 joint: false,
                 ..AuctionOptions::default()
             });
-            auction.run(sc, &mut s, &mut vec![m]);
-            s
+            let rejected = auction.run(sc, &mut s, &mut vec![m]);
+            (s, rejected.is_empty())
         });
-        let start = start.as_ref().and_then(|s| routes_of(&inst, s));
+        let upper = start
+            .as_ref()
+            .filter(|(_, all)| *all)
+            .map(|(s, _)| active_cost(s));
+        let inst = Instance::new(sc, robots, tasks, upper).map_err(|e| e.to_string())?;
+        let start = start.as_ref().and_then(|(s, _)| routes_of(&inst, s));
         let solved =
             solve_instance(sc, &inst, &self.opts, start.as_deref()).map_err(|e| e.to_string())?;
         self.record(SolveRecord {
@@ -164,4 +168,9 @@ impl Replanner for MipReplanner {
         }
         apply_routes(sc, sched, &inst, &solved, REJECTED).map_err(|e| e.to_string())
     }
+}
+
+/// Cost of the active robots' plans (the ones the MIP re-plans).
+fn active_cost(s: &Schedule) -> f64 {
+    s.plans.iter().filter(|p| p.active).map(|p| p.cost.0).sum()
 }
