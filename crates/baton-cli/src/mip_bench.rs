@@ -11,6 +11,7 @@ use anyhow::bail;
 use baton::auction::{solve as auction, AuctionOptions};
 use baton::format::plan_file;
 use baton::model::WindowKind;
+use baton_mip::model::Stage;
 use baton_mip::{solve, MipOptions, Status};
 use baton_sim::generate::{paper_grid, GridSpec};
 use clap::Args;
@@ -114,7 +115,12 @@ pub fn run(args: MipBenchArgs) -> Outcome {
                         Status::Infeasible => "infeasible".into(),
                     },
                     s.seconds,
-                    s.gap.map_or("–".to_string(), |g| format!("{:.1}%", 100.0 * g)),
+                    match (s.gap, s.stage) {
+                        (None, _) => "–".to_string(),
+                        // Stopped while maximising items served: the gap is in rejections.
+                        (Some(g), Stage::Served) => format!("{:.1}% (in items)", 100.0 * g),
+                        (Some(g), Stage::Cost(_)) => format!("{:.1}%", 100.0 * g),
+                    },
                     price(false),
                     price(true),
                     s.columns,

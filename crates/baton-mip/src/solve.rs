@@ -190,7 +190,18 @@ pub fn solve_instance(
     let any_optional = inst.tasks.iter().any(|t| t.optional);
     let mut max_rejected = 0;
     let mut warm: Option<Vec<Vec<usize>>> = start.map(<[Vec<usize>]>::to_vec);
-    if any_optional {
+    // A start that serves every item already attains the first stage's optimum (no rejection),
+    // provided the model accepts it as a solution.
+    let start_serves_all = warm.as_deref().is_some_and(|routes| {
+        let visited: Vec<usize> = routes.iter().flatten().copied().collect();
+        (0..inst.tasks.len()).all(|j| visited.contains(&(2 * inst.k() + 2 * j)))
+    }) && {
+        let probe = build(sc, inst, Stage::Cost(0));
+        warm.as_deref()
+            .and_then(|r| start_values(sc, inst, &probe, r))
+            .is_some()
+    };
+    if any_optional && !start_serves_all {
         let (r, built) = run_stage(
             sc,
             inst,
