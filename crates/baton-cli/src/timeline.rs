@@ -173,10 +173,10 @@ fn panel(s: &mut String, p: &Panel<'_>, top: f64, tmax: f64, x: &dyn Fn(f64) -> 
                 color(a.kind)
             );
             let label = a.item.as_deref().map(short).unwrap_or("");
-            // A receive from a robot drawn above is labelled below its box, clear of the arrow.
-            let from_above = a.kind == K::TransferReceive
+            // A hand-over with a robot drawn above is labelled below its box, clear of the arrow.
+            let partner_above = matches!(a.kind, K::TransferSend | K::TransferReceive)
                 && a.partner.as_deref().and_then(index).is_some_and(|j| j < i);
-            let ly = if from_above { y + 19.0 } else { y - 10.0 };
+            let ly = if partner_above { y + 19.0 } else { y - 10.0 };
             let _ = writeln!(
                 s,
                 r#"<text x="{:.1}" y="{ly:.1}" text-anchor="middle" font-size="11">{}</text>"#,
