@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Installs what building Baton needs beyond a Rust toolchain, when it is missing: the MIP
+# baseline (crate baton-mip, on by default in the `baton` command) builds the HiGHS solver from
+# source, which needs cmake, a C++ compiler and libclang (for its bindings). Uses apt-get when run
+# as root; otherwise says what to install. Called by scripts/test, scripts/demo and .ci/run.
+set -euo pipefail
+missing=()
+command -v cmake >/dev/null 2>&1 || missing+=(cmake)
+command -v g++ >/dev/null 2>&1 || missing+=(g++)
+if ! ls /usr/lib/llvm-*/lib/libclang*.so* >/dev/null 2>&1 && ! ls /usr/lib/*/libclang*.so* >/dev/null 2>&1; then
+    missing+=(libclang-dev)
+fi
+if [ ${#missing[@]} -gt 0 ]; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+        echo "== installing ${missing[*]} (for the HiGHS solver of baton-mip)"
+        export DEBIAN_FRONTEND=noninteractive
+        apt-get update -qq
+        apt-get install -y -qq "${missing[@]}" </dev/null >/dev/null
+    else
+        echo "scripts/deps.sh: missing ${missing[*]}; install them (sudo apt-get install ${missing[*]})," \
+            "or build without the MIP baseline: cargo build -p baton-cli --no-default-features" >&2
+        exit 1
+    fi
+fi
