@@ -44,6 +44,12 @@ pub struct LilimArgs {
     /// without; each costs a prohibitive price in the imported scenario anyway.
     #[arg(long)]
     transfers: bool,
+    /// Improve each plan with the schedule improver for this many seconds (wall clock).
+    #[arg(long, value_name = "SECONDS", conflicts_with = "improve_iterations")]
+    improve: Option<f64>,
+    /// Improve each plan for this many ruin-and-recreate iterations instead (reproducible).
+    #[arg(long, value_name = "N")]
+    improve_iterations: Option<u64>,
     /// Instances planned at once (default 1, so the seconds are not shared).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     jobs: u32,
@@ -60,6 +66,12 @@ pub struct PdptArgs {
     /// The published results (default: `best-published.csv` in DIR or a folder above it).
     #[arg(long)]
     best: Option<PathBuf>,
+    /// Improve each plan with the schedule improver for this many seconds (wall clock).
+    #[arg(long, value_name = "SECONDS", conflicts_with = "improve_iterations")]
+    improve: Option<f64>,
+    /// Improve each plan for this many ruin-and-recreate iterations instead (reproducible).
+    #[arg(long, value_name = "N")]
+    improve_iterations: Option<u64>,
     /// Instances planned at once (default 1, so the seconds are not shared).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     jobs: u32,
@@ -92,11 +104,12 @@ fn bench_lilim(args: LilimArgs) -> Outcome {
         args.jobs,
         if args.jobs == 1 { "" } else { "s" }
     );
+    let budget = crate::solve::budget(args.improve, args.improve_iterations)?;
     let bar = progress(inputs.len());
     let rows = par_map(
         args.jobs as usize,
         &inputs,
-        |(name, sc)| run_lilim(name, sc, args.transfers, best.get(name).cloned()),
+        |(name, sc)| run_lilim(name, sc, args.transfers, best.get(name).cloned(), budget),
         &|| bar.inc(1),
     )?;
     bar.finish_and_clear();
@@ -131,11 +144,12 @@ fn bench_pdpt(args: PdptArgs) -> Outcome {
         args.jobs,
         if args.jobs == 1 { "" } else { "s" }
     );
+    let budget = crate::solve::budget(args.improve, args.improve_iterations)?;
     let bar = progress(inputs.len());
     let rows = par_map(
         args.jobs as usize,
         &inputs,
-        |(name, group, sc)| run_pdpt(name, group, sc, best.get(name).cloned()),
+        |(name, group, sc)| run_pdpt(name, group, sc, best.get(name).cloned(), budget),
         &|| bar.inc(1),
     )?;
     bar.finish_and_clear();

@@ -6,6 +6,7 @@ use crate::show::{num, row, summary};
 use crate::Outcome;
 use baton::auction::{solve, AuctionOptions, AuctionStats};
 use baton::format::{plan_file, write_plan, PlanFile};
+use baton::improve::{improve, Budget, ImproveOptions};
 use baton::model::Scenario;
 use baton::schedule::Schedule;
 use baton_sim::generate::lower_bound;
@@ -22,6 +23,15 @@ pub struct SolveArgs {
     /// Plan without transfers: only insertion bids, no hand-overs at all.
     #[arg(long)]
     no_transfers: bool,
+    /// Improve the auction's plan with the schedule improver for this many seconds.
+    #[arg(long, value_name = "SECONDS", conflicts_with = "improve_iterations")]
+    improve: Option<f64>,
+    /// Improve for this many ruin-and-recreate iterations instead (reproducible).
+    #[arg(long, value_name = "N")]
+    improve_iterations: Option<u64>,
+    /// Seed of the improver's random generator.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
     /// Where to write the plan (default: standard output).
     #[arg(long, short)]
     out: Option<PathBuf>,
@@ -36,12 +46,36 @@ pub fn run(args: SolveArgs) -> Outcome {
         cache: true,
         ..AuctionOptions::default()
     };
+    let budget = budget(args.improve, args.improve_iterations)?;
     let started = Instant::now();
-    let (sched, stats) = solve(&sc, opts);
+    let (mut sched, stats) = solve(&sc, opts);
+    let auction_cost = sched.cost();
+    let improved = budget.map(|b| {
+        let io = ImproveOptions {
+            transfers: !args.no_transfers,
+            seed: args.seed,
+        };
+        improve(&sc, &mut sched, b, io)
+    });
     let took = started.elapsed();
     let plan = plan_file(&sc, &sched);
     write_output(args.out.as_deref(), &write_plan(&plan), "plan")?;
     eprint!("{}", report(&sc, &sched, &plan, &stats, opts, took));
+    if let Some(st) = improved {
+        eprintln!(
+            "{}",
+            row(
+                "improver",
+                &format!(
+                    "{} iterations, {} improvements, cost {} -> {}",
+                    st.iterations,
+                    st.improvements,
+                    num(auction_cost.0),
+                    num(sched.cost().0)
+                )
+            )
+        );
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -93,4 +127,19 @@ fn report(
         }
     }
     out
+}
+
+/// The improver's budget from `--improve SECONDS` or `--improve-iterations N`.
+pub(crate) fn budget(
+    seconds: Option<f64>,
+    iterations: Option<u64>,
+) -> anyhow::Result<Option<Budget>> {
+    match (seconds, iterations) {
+        (Some(s), _) if !(s.is_finite() && s >= 0.0) => {
+            anyhow::bail!("--improve takes a number of seconds ≥ 0, not {s}")
+        }
+        (Some(s), _) => Ok(Some(Budget::Time(Duration::from_secs_f64(s)))),
+        (None, Some(n)) => Ok(Some(Budget::Iterations(n))),
+        (None, None) => Ok(None),
+    }
 }

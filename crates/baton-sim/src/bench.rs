@@ -14,6 +14,7 @@
 use baton::auction::{solve, AuctionOptions};
 use baton::check::check;
 use baton::format::{plan_file, write_scenario};
+use baton::improve::{self, Budget, ImproveOptions};
 use baton::model::Scenario;
 use std::collections::HashMap;
 use std::fmt::{self, Write};
@@ -446,6 +447,12 @@ impl Outcome {
 /// Plans `sc` offline with the auction (with or without transfer and joint bids) and checks the
 /// plan.
 pub fn run(sc: &Scenario, transfers: bool) -> Outcome {
+    run_improved(sc, transfers, None)
+}
+
+/// [`run`], then the schedule improver within `improve` (seed 1) when given; the seconds
+/// include it.
+pub fn run_improved(sc: &Scenario, transfers: bool, improve: Option<Budget>) -> Outcome {
     let opts = AuctionOptions {
         transfers,
         joint: transfers,
@@ -453,7 +460,14 @@ pub fn run(sc: &Scenario, transfers: bool) -> Outcome {
         ..AuctionOptions::default()
     };
     let started = Instant::now();
-    let (sched, _) = solve(sc, opts);
+    let (mut sched, _) = solve(sc, opts);
+    if let Some(budget) = improve {
+        let io = ImproveOptions {
+            transfers,
+            ..ImproveOptions::default()
+        };
+        improve::improve(sc, &mut sched, budget, io);
+    }
     let seconds = started.elapsed().as_secs_f64();
     let plan = plan_file(sc, &sched);
     let report = check(sc, &plan);
@@ -523,18 +537,20 @@ impl LiLimResult {
     }
 }
 
-/// Plans a Li & Lim scenario (transfers off unless asked) and compares it with `best`.
+/// Plans a Li & Lim scenario (transfers off unless asked), improves it within `improve` when
+/// given, and compares it with `best`.
 pub fn run_lilim(
     instance: &str,
     sc: &Scenario,
     transfers: bool,
     best: Option<BestKnown>,
+    improve: Option<Budget>,
 ) -> LiLimResult {
     LiLimResult {
         instance: instance.to_string(),
         fleet: sc.robots.len(),
         requests: sc.items.len(),
-        outcome: run(sc, transfers),
+        outcome: run_improved(sc, transfers, improve),
         best,
     }
 }
@@ -570,16 +586,23 @@ impl PdptResult {
     }
 }
 
-/// Plans a PDPT scenario both ways and compares with `best`.
-pub fn run_pdpt(instance: &str, group: &str, sc: &Scenario, best: Option<Published>) -> PdptResult {
+/// Plans a PDPT scenario both ways (each improved within `improve` when given) and compares
+/// with `best`.
+pub fn run_pdpt(
+    instance: &str,
+    group: &str,
+    sc: &Scenario,
+    best: Option<Published>,
+    improve: Option<Budget>,
+) -> PdptResult {
     PdptResult {
         instance: instance.to_string(),
         group: group.to_string(),
         requests: sc.items.len(),
         vehicles: sc.robots.len(),
         stations: sc.transfer_points.as_ref().map_or(0, Vec::len),
-        with: run(sc, true),
-        without: run(sc, false),
+        with: run_improved(sc, true, improve),
+        without: run_improved(sc, false, improve),
         best,
     }
 }

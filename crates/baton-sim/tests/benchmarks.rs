@@ -179,7 +179,7 @@ fn li_lim_requests_are_all_served_in_time_by_at_most_k_robots() {
         );
         within_hard_windows(&sc, &plan);
 
-        let row = run_lilim(name, &sc, false, best.get(name).cloned());
+        let row = run_lilim(name, &sc, false, best.get(name).cloned(), None);
         assert!(row.valid(), "{name}: {row:?}");
         assert_eq!(row.outcome.vehicles, report.summary.robots_used);
         let b = &best[name];

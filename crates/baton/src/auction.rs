@@ -345,6 +345,7 @@ impl Auction {
                 return;
             }
             bids.sort_by(|a, b| a.cost().0.total_cmp(&b.cost().0));
+            fleet_rule(sc, sched, &mut bids);
             changed.iter_mut().for_each(|c| *c = false);
             let mut items_done: Vec<ItemIdx> = Vec::new();
             let mut applied = 0;
@@ -604,6 +605,25 @@ fn plan_boxes(sc: &Scenario, sched: &Schedule) -> Option<PlanBoxes> {
         })
         .collect();
     Some(PlanBoxes { l1, boxes })
+}
+
+/// Fewest vehicles: with a fixed cost per robot used, bids of robots already in use win. Idle
+/// robots' bids (sorted cheapest first, like `bids`) count only when no robot in use bids, and
+/// then only the cheapest of them, so one robot joins the fleet per round. Without a fixed cost
+/// (the paper's setting) every bid stays: Algorithm 1 unchanged.
+fn fleet_rule(sc: &Scenario, sched: &Schedule, bids: &mut Vec<Bid>) {
+    if sc.params.robot_fixed_cost <= 0.0 {
+        return;
+    }
+    let idle = |b: &Bid| match b {
+        Bid::Insert(r, ..) => !sched.plans[*r].is_used(),
+        Bid::Other(mv, _) => mv.changes.iter().any(|(x, _)| !sched.plans[*x].is_used()),
+    };
+    if bids.iter().any(|b| !idle(b)) {
+        bids.retain(|b| !idle(b));
+    } else {
+        bids.truncate(1);
+    }
 }
 
 fn offer(slot: &mut Option<Bid>, bid: Bid) {

@@ -13,6 +13,7 @@
 //! - [`stn`]: the temporal network: earliest and latest times, deadlock detection.
 //! - [`insert`]: the insertion heuristic (evaluate, then apply).
 //! - [`auction`]: Algorithm 1.
+//! - [`improve`]: the schedule improver (ruin and recreate within a budget).
 //! - [`check`]: the independent schedule checker.
 //! - [`mod@format`]: the `baton-scenario/1` and `baton-plan/1` files.
 #![warn(missing_docs)]
@@ -22,6 +23,7 @@ pub mod auction;
 pub mod check;
 pub mod delta;
 pub mod format;
+pub mod improve;
 pub mod insert;
 pub mod map;
 pub mod model;
