@@ -44,6 +44,10 @@ pub struct Fig6Args {
     /// Base seed: each trial's scenario seed is derived from it, the size and the trial.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Idle-time schedule improvement in every run: ruin-and-recreate iterations per simulated
+    /// minute (60 time units), between requests; 0 (default) is the paper's planner.
+    #[arg(long, value_name = "N", default_value_t = 0.0)]
+    improve_per_minute: f64,
 }
 
 /// Runs `baton experiment`.
@@ -58,6 +62,7 @@ fn fig6(args: Fig6Args) -> Outcome {
     exp.trials = args.trials as usize;
     exp.robots = args.robots as usize;
     exp.base_seed = args.seed;
+    exp.sim.improve_per_minute = args.improve_per_minute;
     if !args.items.is_empty() {
         exp.sizes = args.items.iter().map(|&n| n as usize).collect();
     }

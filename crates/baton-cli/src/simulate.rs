@@ -47,6 +47,10 @@ pub struct SimulateArgs {
     /// A robot silent for this long is handled as dead.
     #[arg(long, value_name = "T", default_value_t = 10.0, value_parser = positive)]
     dead_timeout: f64,
+    /// Idle-time schedule improvement between requests: ruin-and-recreate iterations per
+    /// simulated minute (60 time units), spent at each report tick; 0 (default) is off.
+    #[arg(long, value_name = "N", default_value_t = 0.0)]
+    improve_per_minute: f64,
 }
 
 /// A finite time > 0.
@@ -61,10 +65,16 @@ fn positive(s: &str) -> Result<f64, String> {
 
 /// Runs `baton simulate`.
 pub fn run(args: SimulateArgs) -> Outcome {
-    let sc = load_scenario(&args.scenario)?;
+    let mut sc = load_scenario(&args.scenario)?;
+    if !sc.stations.is_empty() {
+        // The online planner and the simulator hand items over simultaneously everywhere.
+        eprintln!("note: `stations` are not simulated yet: hand-overs there are simultaneous");
+        sc.stations.clear();
+    }
     let mut cfg = SimConfig {
         report_interval: Time(args.report_interval),
         seed: args.seed,
+        improve_per_minute: args.improve_per_minute,
         ..SimConfig::default()
     };
     cfg.planner.auction.transfers = !args.no_transfers;

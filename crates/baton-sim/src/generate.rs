@@ -114,6 +114,7 @@ pub fn paper_grid(spec: &GridSpec, seed: u64) -> Scenario {
     Scenario {
         map: Arc::new(g),
         transfer_points: None,
+        stations: Vec::new(),
         params: Params {
             windows: spec.windows,
             k_late: 50.0,

@@ -467,6 +467,7 @@ impl Instance {
         Scenario {
             map: Arc::new(EuclideanMap::new(points)),
             transfer_points: None,
+            stations: Vec::new(),
             params: Params {
                 windows: WindowKind::Hard,
                 k_late: 0.0,

@@ -579,7 +579,14 @@ impl Instance {
                 nodes.iter().map(|n| (n.name.clone(), n.x, n.y)).collect(),
             )),
             // No station: hand-overs are priced out below (a scenario cannot list no points).
-            transfer_points: (!stations.is_empty()).then_some(stations),
+            transfer_points: (!stations.is_empty()).then(|| stations.clone()),
+            // The models let an item wait at a station between the two vehicles.
+            stations: {
+                let mut s = stations;
+                s.sort_unstable();
+                s.dedup();
+                s
+            },
             params: Params {
                 windows: WindowKind::Hard,
                 k_late: 0.0,

@@ -38,6 +38,11 @@ pub struct SimConfig {
     pub seed: u64,
     /// Faults to inject.
     pub faults: FaultSpec,
+    /// Idle-time schedule improvement ([`baton::online::Planner::improve`]): ruin-and-recreate
+    /// iterations per simulated minute (60 time units), run at each report tick for the time
+    /// since the last; 0 turns it off. Counted in iterations, not seconds, so a run replays
+    /// exactly from its seed.
+    pub improve_per_minute: f64,
 }
 
 impl Default for SimConfig {
@@ -47,6 +52,7 @@ impl Default for SimConfig {
             report_interval: Time(1.0),
             seed: 0,
             faults: FaultSpec::default(),
+            improve_per_minute: 0.0,
         }
     }
 }
@@ -107,6 +113,9 @@ struct Sim<'a> {
     /// Stop just before this many requests have been made, keeping the planner and the request.
     stop_before: Option<usize>,
     snapshot: Option<(Planner, baton::model::Item)>,
+    /// Improvement iterations earned and not yet spent, and the time they were counted to.
+    improve_credit: f64,
+    improved_until: Time,
 }
 
 /// The planner's state just before the `k`-th request (0-based) of an online run, with that
@@ -221,6 +230,8 @@ impl<'a> Sim<'a> {
             blocked: Vec::new(),
             stop_before: None,
             snapshot: None,
+            improve_credit: 0.0,
+            improved_until: Time::ZERO,
         };
         // Carried items appear in the history as carried retrieves.
         for (r, robot) in sc.robots.iter().enumerate() {
@@ -314,10 +325,33 @@ impl Sim<'_> {
             if next_tick <= now {
                 next_tick = now + self.cfg.report_interval;
                 self.report_all(now);
+                self.idle_improve(now);
             }
             self.step_bots(now);
         }
         (now, false)
+    }
+
+    /// Spends the improvement iterations earned since the last tick (see
+    /// [`SimConfig::improve_per_minute`]).
+    fn idle_improve(&mut self, now: Time) {
+        if self.cfg.improve_per_minute <= 0.0 {
+            return;
+        }
+        let earned = self.cfg.improve_per_minute * (now.0 - self.improved_until.0) / 60.0;
+        self.improved_until = now;
+        self.improve_credit += earned;
+        let n = self.improve_credit.floor();
+        if n < 1.0 {
+            return;
+        }
+        self.improve_credit -= n;
+        let budget = baton::improve::Budget::Iterations(n as u64);
+        let changed = self.planner.improve(budget, self.cfg.seed ^ 0x1a2b_3c4d);
+        if !changed.is_empty() {
+            self.events.push((now, Event::Revised { robots: changed }));
+            self.wake_all(now);
+        }
     }
 
     fn diameter(&self) -> f64 {

@@ -54,6 +54,7 @@ fn run(sc: &Scenario, faults: &str, cfg: PlannerConfig) -> SimOutcome {
             report_interval: Time(0.5),
             seed: 7,
             faults,
+            improve_per_minute: 0.0,
         },
     );
     assert!(!out.timed_out, "simulation did not finish");

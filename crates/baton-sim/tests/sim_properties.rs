@@ -45,6 +45,7 @@ proptest! {
         delay_p in 0.0f64..0.5,
         death in proptest::option::of((0usize..5, 0.0f64..20.0)),
         cancel in proptest::option::of((0usize..12, 0.0f64..20.0)),
+        improve in any::<bool>(),
     ) {
         let sc = paper_grid(&spec(items, robots, hard, meeting), seed);
         let mut faults = FaultSpec {
@@ -60,7 +61,12 @@ proptest! {
         let mut planner = PlannerConfig { delay_threshold: Time(3.0), dead_timeout: Time(2.0), ..PlannerConfig::default() };
         planner.auction.transfers = transfers;
         planner.auction.joint = transfers;
-        let out = simulate(&sc, &SimConfig { planner, report_interval: Time(0.5), seed, faults });
+        // Idle-time improvement: 1200 iterations a simulated minute, 10 per report tick.
+        let improve_per_minute = if improve { 1200.0 } else { 0.0 };
+        let out = simulate(
+            &sc,
+            &SimConfig { planner, report_interval: Time(0.5), seed, faults, improve_per_minute },
+        );
         prop_assert!(!out.timed_out, "the run did not finish");
         let h = &out.history;
         let report = check_history(&sc, h);

@@ -91,6 +91,7 @@ fn paper_grid(items: usize, seed: u64) -> Scenario {
     Scenario {
         map: Arc::new(g),
         transfer_points: None,
+        stations: Vec::new(),
         params: Params {
             windows: WindowKind::Soft,
             k_late: 50.0,

@@ -6,7 +6,8 @@
 //! on. [`Evaluator::delta`] finds that region (a suffix of each robot's plan), times it in
 //! topological order from the stored times just before it, and prices only what changed. A
 //! deadlock created by the candidate is a cycle through its new tie, which lies in the region,
-//! so it is found here too. Scratch buffers are reused; nothing is allocated once warm.
+//! so it is found here too. A tie at a station is an edge (receive ≥ send + its duration), not a
+//! merged node, as in [`crate::stn`]. Scratch buffers are reused; nothing is allocated once warm.
 
 use crate::map::leg;
 use crate::model::{RobotIdx, Scenario};
@@ -39,6 +40,9 @@ pub struct Evaluator {
     hi: Vec<f64>,
     /// Duration of each node plus the travel time to its successor on the same robot.
     step: Vec<f64>,
+    /// For a TransferSend at a station: its receive and the send's duration (the item waits
+    /// there: the receive is no earlier than the send plus its duration).
+    after: Vec<(u32, f64)>,
 }
 
 #[inline]
@@ -275,6 +279,8 @@ impl Evaluator {
         self.indeg.resize(n, 0);
         self.mate.clear();
         self.mate.resize(n, NONE);
+        self.after.clear();
+        self.after.resize(n, (NONE, 0.0));
         self.node_slot.clear();
         for k in 0..self.robots.len() {
             let x = self.robots[k];
@@ -295,7 +301,12 @@ impl Evaluator {
                 if a.kind.is_transfer() {
                     let (p, j) = find_mate(sched, changed, a)?;
                     let pk = self.slot_of[p] as usize;
-                    self.mate[g] = (self.base[pk] + j - self.aff[pk]) as u32;
+                    let h = (self.base[pk] + j - self.aff[pk]) as u32;
+                    if !sc.is_station(a.loc) {
+                        self.mate[g] = h;
+                    } else if a.kind == ActionKind::TransferSend {
+                        self.after[g] = (h, a.dur.0);
+                    }
                 }
                 if i == aff {
                     // Arrival from the stored time of the action before the region.
@@ -310,6 +321,10 @@ impl Evaluator {
             if g > self.base[k] {
                 let r = self.rep(g);
                 self.indeg[r] += 1;
+            }
+            let (w, _) = self.after[g];
+            if w != NONE {
+                self.indeg[w as usize] += 1;
             }
         }
         // 4. Times in topological order.
@@ -344,6 +359,17 @@ impl Evaluator {
                 }
                 self.t[g] = t;
                 let k = self.node_slot[g] as usize;
+                let (w, dur) = self.after[g];
+                if w != NONE {
+                    let w = w as usize;
+                    if t + dur > self.arr[w] {
+                        self.arr[w] = t + dur;
+                    }
+                    self.indeg[w] -= 1;
+                    if self.indeg[w] == 0 {
+                        self.stack.push(w as u32);
+                    }
+                }
                 // The successor on the same robot, if any, is the next node of its slot.
                 if g + 1 < self.base.get(k + 1).copied().unwrap_or(n) {
                     let s = g + 1;
@@ -489,13 +515,24 @@ fn chains_delta(
         let a0 = walks[0].arrival(map, sc, r0, s0);
         let a1 = walks[1].arrival(map, sc, r1, s1);
         let (lo, hi) = bounds(sc, r0, &s0[tie[0]], sched.plans[r0].start_time);
-        let t = a0.max(a1).max(lo.0);
-        if late_hi(hi.0, t) {
+        let mut t = [a0.max(a1).max(lo.0); 2];
+        if sc.is_station(s0[tie[0]].loc) {
+            // The item waits at the station: the send when its robot arrives, the receive
+            // when the other does, but not before the send is done.
+            let send = usize::from(s0[tie[0]].kind != ActionKind::TransferSend);
+            let seqs = [s0, s1];
+            let ts = [a0, a1][send].max(lo.0);
+            t[send] = ts;
+            t[1 - send] = [a0, a1][1 - send]
+                .max(ts + seqs[send][tie[send]].dur.0)
+                .max(lo.0);
+        }
+        if t.iter().any(|&x| late_hi(hi.0, x)) {
             return Some(None);
         }
         for (k, &(r, seq)) in changed.iter().enumerate() {
             let w = &mut walks[k];
-            w.t_prev = t;
+            w.t_prev = t[k];
             w.next = tie[k] + 1;
             if !w.run(sc, sched, r, seq, seq.len()) {
                 return Some(None);

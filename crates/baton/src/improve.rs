@@ -350,6 +350,7 @@ impl Improver {
         if !remove_items(sc, cand, &gone, &mut self.stn) {
             return false;
         }
+        let was_active = closed.map(|r| cand.plans[r].active);
         if let Some(r) = closed {
             cand.plans[r].active = false;
         }
@@ -360,8 +361,8 @@ impl Improver {
         if self.opts.transfers || !pending.is_empty() {
             self.auction.run(sc, cand, &mut pending);
         }
-        if let Some(r) = closed {
-            cand.plans[r].active = true;
+        if let (Some(r), Some(a)) = (closed, was_active) {
+            cand.plans[r].active = a;
         }
         cand.rejected.truncate(before_rejected);
         let mut rejected = std::mem::take(&mut cand.rejected);

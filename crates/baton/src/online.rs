@@ -204,12 +204,17 @@ pub struct Planner {
     last_heard: Vec<Time>,
     /// Each robot's next action and its planned time after the last revision.
     planned: Vec<(ActionId, Time)>,
+    /// The schedule improver for idle time ([`Planner::improve`]), made on first use.
+    improver: Option<Box<crate::improve::Improver>>,
 }
 
 impl Planner {
     /// A planner for the scenario's map, parameters and robots, at time `now`. Items already in
     /// the scenario are planned at once as if requested together (all known offline).
-    pub fn new(sc: Scenario, cfg: PlannerConfig, now: Time) -> Planner {
+    pub fn new(mut sc: Scenario, cfg: PlannerConfig, now: Time) -> Planner {
+        // Not built yet online: an item waiting at a station between two robots (a state of
+        // its own, and a receive once the send is done). Hand-overs stay simultaneous.
+        sc.stations.clear();
         let mut sched = Schedule::empty(&sc);
         for p in &mut sched.plans {
             p.start_time = p.start_time.max(now);
@@ -240,6 +245,7 @@ impl Planner {
             alive: vec![true; nr],
             last_heard: vec![now; nr],
             planned: Vec::new(),
+            improver: None,
         }
         .remembered()
     }
@@ -894,6 +900,27 @@ impl Planner {
         }
         self.replan(pending);
         Ok(self.changed_since(&before))
+    }
+
+    /// Improves the schedule in idle time (between requests, never while one waits for its
+    /// answer): ruin and recreate ([`crate::improve`]) over the items no robot has begun to
+    /// move, within `budget`. The schedule changes only if it gets cheaper. `seed` seeds the
+    /// improver's generator on first use; later calls continue its sequence, so a run is
+    /// reproducible. Returns the robots whose plans changed.
+    pub fn improve(&mut self, budget: crate::improve::Budget, seed: u64) -> Vec<RobotIdx> {
+        let transfers = self.cfg.auction.transfers;
+        let imp = self.improver.get_or_insert_with(|| {
+            Box::new(crate::improve::Improver::new(
+                crate::improve::ImproveOptions { transfers, seed },
+            ))
+        });
+        let items = &self.items;
+        let movable = |m: ItemIdx| matches!(items[m], ItemState::Planned);
+        let changed = imp.improve(&self.sc, &mut self.sched, budget, &movable, &[]);
+        if !changed.is_empty() {
+            self.remember_planned();
+        }
+        changed
     }
 
     /// Checks the schedule's internal consistency (every link paired, no deadlock).

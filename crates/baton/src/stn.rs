@@ -4,6 +4,8 @@
 //! a transfer pair is tied, `t_send = t_receive`; each node has bounds `[lo, hi]` from
 //! [`crate::schedule::bounds`]. Tied pairs are merged into one node, so the network is a graph
 //! whose cycles are exactly the deadlocks of robots waiting on each other through transfers.
+//! At a station ([`crate::model::Scenario::stations`]) the pair is not merged: the item waits
+//! there, so an edge gives `t_receive ≥ t_send + send duration` instead.
 //!
 //! [`Stn::solve`] computes earliest times (the times robots execute at) with one forward pass in
 //! topological order (Kahn), detects cycles, checks hard bounds, and optionally computes latest
@@ -80,6 +82,8 @@ pub struct Stn {
     order: Vec<u32>,
     stack: Vec<u32>,
     links: Vec<(u64, u32)>,
+    /// For a TransferSend at a station: its receive (`NONE` otherwise).
+    after: Vec<u32>,
     /// Per-sequence results of the last solve.
     pub costs: Vec<SeqCost>,
 }
@@ -138,6 +142,8 @@ impl Stn {
         self.mate.resize(n, NONE);
         self.indeg.clear();
         self.indeg.resize(n, 0);
+        self.after.clear();
+        self.after.resize(n, NONE);
         self.links.clear();
         self.costs.clear();
 
@@ -173,8 +179,23 @@ impl Stn {
             let (link, g) = self.links[i];
             match self.links.get(i + 1) {
                 Some(&(l2, h)) if l2 == link => {
-                    self.mate[g as usize] = h;
-                    self.mate[h as usize] = g;
+                    let act = |x: u32| {
+                        let k = self.seq_of[x as usize] as usize;
+                        &seqs[k].actions[x as usize - self.off[k]]
+                    };
+                    if sc.is_station(act(g).loc) {
+                        // The item waits at the station: send first, then receive.
+                        let (s, r) = if act(g).kind == ActionKind::TransferSend {
+                            (g, h)
+                        } else {
+                            (h, g)
+                        };
+                        self.after[s as usize] = r;
+                        self.indeg[r as usize] += 1;
+                    } else {
+                        self.mate[g as usize] = h;
+                        self.mate[h as usize] = g;
+                    }
                     i += 2;
                 }
                 _ => return Err(StnError::Unmatched(link)),
@@ -219,6 +240,18 @@ impl Stn {
                 }
                 self.t[g] = t;
                 let k = self.seq_of[g] as usize;
+                let w = self.after[g];
+                if w != NONE {
+                    let w = w as usize;
+                    let ready = t + seqs[k].actions[g - self.off[k]].dur.0;
+                    if ready > self.arr[w] {
+                        self.arr[w] = ready;
+                    }
+                    self.indeg[w] -= 1;
+                    if self.indeg[w] == 0 {
+                        self.stack.push(w as u32);
+                    }
+                }
                 if g + 1 < self.off[k + 1] {
                     let s = g + 1;
                     let dep = t + seqs[k].actions[g - self.off[k]].dur.0 + self.tt[g];
@@ -248,9 +281,13 @@ impl Stn {
                     }
                     l = l.min(self.hi[g]);
                     let k = self.seq_of[g] as usize;
+                    let dur = seqs[k].actions[g - self.off[k]].dur.0;
                     if g + 1 < self.off[k + 1] {
-                        let dur = seqs[k].actions[g - self.off[k]].dur.0;
                         l = l.min(self.lat[g + 1] - dur - self.tt[g]);
+                    }
+                    let w = self.after[g];
+                    if w != NONE {
+                        l = l.min(self.lat[w as usize] - dur);
                     }
                 }
                 self.lat[r] = l;

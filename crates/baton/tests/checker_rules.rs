@@ -59,6 +59,7 @@ fn scenario(params: Params, robots: Vec<Robot>, items: Vec<Item>) -> Scenario {
     Scenario {
         map: Arc::new(grid()),
         transfer_points: None,
+        stations: Vec::new(),
         params,
         robots,
         items,

@@ -152,6 +152,7 @@ impl Core {
         let current = Scenario {
             map: Arc::clone(&sc.map),
             transfer_points: sc.transfer_points.clone(),
+            stations: sc.stations.clone(),
             params: sc.params.clone(),
             robots: Vec::new(),
             items: Vec::new(),

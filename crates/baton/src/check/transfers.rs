@@ -2,7 +2,9 @@
 //!
 //! A send of item m by robot r to robot s is grouped with the receives of m from r in s's plan;
 //! within a group the k-th send (in r's order) pairs with the k-th receive (in s's order), so the
-//! same pair of robots may pass the same item back and forth.
+//! same pair of robots may pass the same item back and forth. A pair agrees in item, location and
+//! duration, and in time: simultaneous, except at a station (`map.stations`), where the receive
+//! may come any time once the send is done (`t_receive ≥ t_send + duration`).
 
 use super::resolve::{Act, Run};
 use super::{close, Ctx, Rule};
@@ -106,8 +108,27 @@ fn compare(ctx: &mut Ctx<'_>, runs: &[Run<'_>], s: At, r: At) {
     let (rrun, recv) = (&runs[r.0], &runs[r.0].acts[r.1]);
     let partner = |x: &Act<'_>| format!("robot {}'s action {}", rrun.id, x.pos);
     let mut problems = Vec::new();
+    // At a station the item may wait between the halves: the receive comes once the send is
+    // done, any time after. Elsewhere the two happen together.
+    let at_station = match (send.loc, recv.loc) {
+        (super::resolve::Loc::Node(a), super::resolve::Loc::Node(b)) => {
+            a == b && ctx.sc.stations.contains(&a)
+        }
+        _ => false,
+    };
     if send.timed && recv.timed {
-        if !close(send.time, recv.time) {
+        if at_station {
+            let ready = send.time + send.dur;
+            if !super::geq(recv.time, ready) {
+                problems.push(format!(
+                    "at station the receive ({}, time {}) comes before the send is done (time {} + duration {})",
+                    partner(recv),
+                    recv.time,
+                    send.time,
+                    send.dur
+                ));
+            }
+        } else if !close(send.time, recv.time) {
             problems.push(format!(
                 "time {} differs from {} ({})",
                 send.time,

@@ -58,6 +58,7 @@ fn read(json: &str, sink: &mut Sink) -> Option<Scenario> {
     Some(Scenario {
         map: map.map?,
         transfer_points: map.transfer_points,
+        stations: map.stations,
         params: params?,
         robots: robots.list.into_iter().collect::<Option<_>>()?,
         items: items.list.into_iter().collect::<Option<_>>()?,

@@ -15,6 +15,8 @@ pub(super) struct MapRead {
     /// reported unknown, burying the real problem).
     pub map: Option<Arc<dyn Map>>,
     pub transfer_points: Option<Vec<NodeId>>,
+    /// Stations (sorted, deduplicated).
+    pub stations: Vec<NodeId>,
     /// What valid node names look like, for `unknown_node` hints.
     hint: String,
 }
@@ -64,6 +66,7 @@ pub(super) fn read_map(root: &Obj<'_>, sink: &mut Sink) -> MapRead {
     let mut out = MapRead {
         map: None,
         transfer_points: None,
+        stations: Vec::new(),
         hint: String::new(),
     };
     let Some(o) = root.object("map", true, "the map", sink) else {
@@ -104,6 +107,31 @@ pub(super) fn read_map(root: &Obj<'_>, sink: &mut Sink) -> MapRead {
             .map(|(i, v)| out.element(v, &idx(&path, i), sink))
             .collect();
         out.transfer_points = points.into_iter().collect();
+    }
+    if let Some(list) = o.array("stations", false, sink) {
+        let path = o.at("stations");
+        let mut stations = Vec::new();
+        for (i, v) in list.iter().enumerate() {
+            let at = idx(&path, i);
+            let Some(n) = out.element(v, &at, sink) else {
+                continue;
+            };
+            // A station is where a hand-over may wait; where no hand-over may happen it would
+            // mean nothing, which is surely a mistake.
+            if let Some(tp) = &out.transfer_points {
+                if !tp.contains(&n) {
+                    let name = out.map.as_deref().map_or(String::new(), |m| m.name(n));
+                    let reason =
+                        format!("station \"{name}\" is not one of `transfer_points`, so no hand-over can happen there");
+                    let hint = "add it to `transfer_points`, or remove it from `stations`";
+                    sink.push(code::INVALID_VALUE, &at, reason, hint);
+                }
+            }
+            stations.push(n);
+        }
+        stations.sort_unstable();
+        stations.dedup();
+        out.stations = stations;
     }
     out
 }

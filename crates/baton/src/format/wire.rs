@@ -46,6 +46,8 @@ pub(super) struct MapWire {
     pub shape: MapShape,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub transfer_points: Option<Vec<String>>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub stations: Vec<String>,
 }
 
 /// The `kind` of a map and its own fields.

@@ -24,6 +24,7 @@ pub fn write_scenario(sc: &Scenario) -> String {
                 .transfer_points
                 .as_ref()
                 .map(|ps| ps.iter().map(|&n| name(n)).collect()),
+            stations: sc.stations.iter().map(|&n| name(n)).collect(),
         },
         params: ParamsWire {
             windows: windows(sc.params.windows),

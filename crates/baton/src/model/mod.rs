@@ -129,6 +129,11 @@ pub struct Scenario {
     pub map: Arc<dyn Map>,
     /// Nodes where transfers may happen (`None`: anywhere).
     pub transfer_points: Option<Vec<NodeId>>,
+    /// Stations, sorted: nodes where an item may wait between a hand-over's two halves (a
+    /// locker, a mail room), so a TransferReceive there may come any time after its
+    /// TransferSend is done (`t_receive ≥ t_send + send duration`); elsewhere the two halves
+    /// are simultaneous. Empty: hand-overs are simultaneous everywhere (the paper's).
+    pub stations: Vec<NodeId>,
     /// Cost and durations.
     pub params: Params,
     /// The fleet.
@@ -156,6 +161,11 @@ impl Scenario {
         self.items[m]
             .dropoff_duration
             .unwrap_or(self.params.deliver_duration)
+    }
+    /// True when `loc` is a station (see [`Scenario::stations`]).
+    #[inline]
+    pub fn is_station(&self, loc: Option<NodeId>) -> bool {
+        !self.stations.is_empty() && loc.is_some_and(|n| self.stations.binary_search(&n).is_ok())
     }
     /// Looks a robot up by id.
     pub fn robot_index(&self, id: &str) -> Option<RobotIdx> {

@@ -26,6 +26,7 @@ pub struct ScenarioBuilder {
     /// Blocks across, when the map is a grid (for [`ScenarioBuilder::at`]).
     grid_width: Option<u32>,
     transfer_points: Option<Vec<NodeId>>,
+    stations: Vec<NodeId>,
     params: Params,
     robots: Vec<Robot>,
     items: Vec<Item>,
@@ -38,6 +39,7 @@ impl ScenarioBuilder {
             map,
             grid_width: None,
             transfer_points: None,
+            stations: Vec::new(),
             params: Params::default(),
             robots: Vec::new(),
             items: Vec::new(),
@@ -117,6 +119,12 @@ impl ScenarioBuilder {
         self
     }
 
+    /// Stations: nodes where a hand-over's item may wait between its two halves.
+    pub fn stations(mut self, pts: Vec<NodeId>) -> Self {
+        self.stations = pts;
+        self
+    }
+
     /// Adds a robot.
     pub fn robot(mut self, r: Robot) -> Self {
         self.robots.push(r);
@@ -134,6 +142,12 @@ impl ScenarioBuilder {
         Scenario {
             map: self.map,
             transfer_points: self.transfer_points,
+            stations: {
+                let mut s = self.stations;
+                s.sort_unstable();
+                s.dedup();
+                s
+            },
             params: self.params,
             robots: self.robots,
             items: self.items,
