@@ -27,6 +27,7 @@ use crate::model::{ItemIdx, RobotIdx, Scenario};
 use crate::moves::{apply, Evaluator};
 use crate::schedule::{Action, ActionKind, Schedule};
 use crate::stn::{refresh, Stn};
+use crate::transfer::{best_joint, TransferScratch};
 use crate::units::Cost;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -102,6 +103,7 @@ pub struct Improver {
     auction: Auction,
     ev: Evaluator,
     stn: Stn,
+    ws: TransferScratch,
     scratch: Vec<Action>,
 }
 
@@ -186,6 +188,7 @@ impl Improver {
             auction,
             ev: Evaluator::default(),
             stn: Stn::default(),
+            ws: TransferScratch::default(),
             scratch: Vec::new(),
         }
     }
@@ -355,9 +358,24 @@ impl Improver {
             cand.plans[r].active = false;
         }
         let mut pending: Vec<ItemIdx> = gone.clone();
-        pending.extend(extra.iter().copied().filter(|&m| !cand.is_planned(m)));
+        pending.extend(
+            extra
+                .iter()
+                .copied()
+                .filter(|&m| !gone.contains(&m) && !cand.is_planned(m)),
+        );
         let before_rejected = cand.rejected.len();
-        self.recreate(sc, cand, &mut pending);
+        // With hand-overs, half the time the auction alone puts everything back, so transfer
+        // bids compete with insertions item by item.
+        // Else, sometimes, items go back one by one, each by the cheaper of its best insertion
+        // and its best joint bid: an item only a hand-over can serve gets its hand-over before
+        // the others fill the robots.
+        let way = self.rng.gen::<f64>();
+        if !self.opts.transfers || way < 0.5 {
+            self.recreate(sc, cand, &mut pending);
+        } else if way < 0.75 {
+            self.recreate_joint(sc, cand, &mut pending);
+        }
         if self.opts.transfers || !pending.is_empty() {
             self.auction.run(sc, cand, &mut pending);
         }
@@ -373,6 +391,37 @@ impl Improver {
             self.stats.routes_emptied += 1;
         }
         ok
+    }
+
+    /// Puts `pending` back in a random order, each item by the cheapest of its insertions and
+    /// joint bids over every pair of robots. Items neither can place stay in `pending`.
+    fn recreate_joint(&mut self, sc: &Scenario, sched: &mut Schedule, pending: &mut Vec<ItemIdx>) {
+        pending.shuffle(&mut self.rng);
+        let nr = sched.plans.len();
+        let mut left = Vec::new();
+        for &m in pending.iter() {
+            let mut best: Option<crate::moves::Move> = None;
+            for r in (0..nr).filter(|&r| sched.plans[r].active) {
+                if let Some(ins) = best_insertion(sc, sched, r, m, &mut self.ev, &mut self.scratch)
+                {
+                    if best.as_ref().is_none_or(|b| ins.delta < b.delta) {
+                        best = Some(insertion_move(sc, sched, r, m, &ins));
+                    }
+                }
+                for s in (0..nr).filter(|&s| s != r && sched.plans[s].active) {
+                    if let Some(mv) = best_joint(sc, sched, m, r, s, &mut self.ev, &mut self.ws) {
+                        if best.as_ref().is_none_or(|b| mv.delta < b.delta) {
+                            best = Some(mv);
+                        }
+                    }
+                }
+            }
+            let placed = best.is_some_and(|mv| apply(sc, sched, &mv, &mut self.stn).is_ok());
+            if !placed {
+                left.push(m);
+            }
+        }
+        *pending = left;
     }
 
     /// Appends to `out` items related to `seed` (Shaw: near in pickup, dropoff and window),

@@ -393,6 +393,39 @@ fn transfer_halves_at_different_times() {
 }
 
 #[test]
+fn station_receive_once_the_send_is_done_passes() {
+    // At a station the item waits: r2 takes it half a unit after r1 has put it down.
+    let mut sc = fixture_scenario();
+    sc.stations = vec![node("3,0")];
+    let mut plan = fixture_plan();
+    actions(&mut plan, "r2")[1].time = 3.5; // send at 3 + its duration 0.5
+    let report = check(&sc, &plan);
+    assert!(report.is_valid(), "{report}");
+    assert_eq!(report.summary, fixture_summary());
+}
+
+#[test]
+fn station_receive_before_the_send_is_done() {
+    // Simultaneous halves are not enough at a station: the send must be done first.
+    let mut sc = fixture_scenario();
+    sc.stations = vec![node("3,0")];
+    let vs = only(&check(&sc, &fixture_plan()), Rule::TransferMatch);
+    names(&vs, Some("r1"), Some("a"));
+    assert!(vs[0].message.contains("station"), "{}", vs[0].message);
+}
+
+#[test]
+fn station_elsewhere_keeps_halves_simultaneous() {
+    // A station at another node changes nothing here.
+    let mut sc = fixture_scenario();
+    sc.stations = vec![node("4,0")];
+    let mut plan = fixture_plan();
+    actions(&mut plan, "r2")[1].time = 3.5;
+    let vs = only(&check(&sc, &plan), Rule::TransferMatch);
+    names(&vs, Some("r1"), Some("a"));
+}
+
+#[test]
 fn transfer_send_without_its_receive() {
     let mut plan = fixture_plan();
     actions(&mut plan, "r2").remove(1);

@@ -63,6 +63,7 @@ fn assert_same(a: &Scenario, b: &Scenario) {
     assert_eq!(a.robots, b.robots);
     assert_eq!(a.items, b.items);
     assert_eq!(a.transfer_points, b.transfer_points);
+    assert_eq!(a.stations, b.stations);
     assert_eq!(a.map.kind(), b.map.kind());
     assert_eq!(a.map.len(), b.map.len());
     let n = a.map.len() as u32;
@@ -147,6 +148,29 @@ fn defaults_fill_absent_optional_fields() {
     assert_eq!((m.release, m.size, m.windows), (Time::ZERO, 1, None));
     assert_eq!(sc.items[1].release, Time(2.0));
     assert!(sc.transfer_points.is_none());
+}
+
+#[test]
+fn stations_are_read_sorted_written_back_and_checked() {
+    let mut v = base();
+    v["map"]["transfer_points"] = json!(["2,2", "3,3", "1,4"]);
+    v["map"]["stations"] = json!(["3,3", "2,2", "3,3"]);
+    let sc = read_scenario(&v.to_string()).unwrap();
+    let n = |s: &str| sc.map.node(s).unwrap();
+    let mut want = vec![n("2,2"), n("3,3")];
+    want.sort_unstable();
+    assert_eq!(sc.stations, want);
+    assert!(sc.is_station(Some(n("3,3"))) && !sc.is_station(Some(n("1,4"))));
+    assert!(!sc.is_station(None));
+    let again = read_scenario(&write_scenario(&sc)).unwrap();
+    assert_same(&sc, &again);
+    assert!(!write_scenario(&read_scenario(&base().to_string()).unwrap()).contains("stations"));
+
+    // A station where no hand-over may happen, and one that is not a node.
+    v["map"]["stations"] = json!(["4,4", "9,9"]);
+    let e = errors(&v);
+    assert_has(&e, "invalid_value", "map.stations[0]");
+    assert_has(&e, "unknown_node", "map.stations[1]");
 }
 
 #[test]

@@ -335,6 +335,96 @@ fn joint_bid_serves_what_no_single_robot_can() {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Stations
+// ---------------------------------------------------------------------------------------------
+
+/// A line of 11 nodes, hand-overs only at 5. A starts at 0 and must be back there by 10; B starts
+/// at 10 but only at time 8. m: 2 → 9, hard, due at 20. Alone, A cannot be home in time
+/// (2 + 7 + 9 = 18) and B delivers at 8 + 8 + 7 = 23. Handed over at 5 simultaneously, A would
+/// wait for B until 13 and be home at 18. With a locker at 5, A leaves m there at 5 and is home
+/// at 10; B takes it at 13 and delivers at 17.
+fn locker_line(station: bool) -> Scenario {
+    let b = ScenarioBuilder::grid(10, 0).hard();
+    let n = |x| b.at(x, 0);
+    let (a0, b0, p, d, x) = (n(0), n(10), n(2), n(9), n(5));
+    let b = b
+        .transfer_points(vec![x])
+        .robot(robot("A", a0).ends(a0).end_by(10.0))
+        .robot(robot("B", b0).ends(b0).available_at(8.0))
+        .item(item("m", p, d, 0.0, 20.0));
+    if station { b.stations(vec![x]) } else { b }.build()
+}
+
+#[test]
+fn a_station_lets_the_item_wait_for_the_next_robot() {
+    let sc = locker_line(true);
+    let (sched, stats) = solve(&sc, AuctionOptions::default());
+    let rep = assert_valid(&sc, &sched);
+    assert!(sched.rejected.is_empty(), "{}", describe(&sc, &sched));
+    assert_eq!((stats.joints, rep.summary.transfers), (1, 1));
+    let x = sc.map.node("5,0").unwrap();
+    assert_eq!(
+        transfer_at(&sched, ActionKind::TransferSend),
+        vec![(0, x, 5.0)]
+    );
+    assert_eq!(
+        transfer_at(&sched, ActionKind::TransferReceive),
+        vec![(1, x, 13.0)]
+    );
+    // A drives 10, B 5 + 4 + 1 = 10, one transfer 4.
+    assert_cost(&sched, 24.0, &sc);
+    let end_a = *sched.plans[0].times.last().unwrap();
+    assert_eq!(end_a.0, 10.0);
+
+    // Without the locker the hand-over is simultaneous and nobody can serve m.
+    let plain = locker_line(false);
+    let (sched, _) = solve(&plain, AuctionOptions::default());
+    assert_valid(&plain, &sched);
+    assert_eq!(sched.rejected.len(), 1);
+}
+
+#[test]
+fn a_station_receive_waits_for_the_send_and_its_duration() {
+    // The same line with hand-overs taking 2 per half and B available at once: B could be at 5
+    // by 5, but it may only take m once A has put it down (5 + 2).
+    let b = ScenarioBuilder::grid(10, 0)
+        .hard()
+        .params(|p| p.transfer_duration = baton::units::Time(2.0));
+    let n = |x| b.at(x, 0);
+    let (a0, b0, p, d, x) = (n(0), n(10), n(2), n(9), n(5));
+    let sc = b
+        .transfer_points(vec![x])
+        .stations(vec![x])
+        .robot(robot("A", a0).ends(a0).end_by(12.0))
+        .robot(robot("B", b0).ends(b0).available_at(0.0).end_by(30.0))
+        .item(item("m", p, d, 0.0, 30.0))
+        .build();
+    // A: Start(0) → Retrieve(2) → Send(5) → End(0); B: Start(10) → Receive(5) → Deliver(9) → End.
+    let sched = hand_schedule(
+        &sc,
+        &[
+            vec![Step::Get(0), Step::Send(0, 1, x, 1)],
+            vec![Step::Recv(0, 0, x, 1), Step::Put(0)],
+        ],
+    )
+    .expect("no deadlock");
+    assert_eq!(
+        transfer_at(&sched, ActionKind::TransferSend),
+        vec![(0, x, 5.0)]
+    );
+    // Send at 5, done at 7: B, there since 5, receives at 7 and delivers at 7 + 2 + 4 = 13.
+    assert_eq!(
+        transfer_at(&sched, ActionKind::TransferReceive),
+        vec![(1, x, 7.0)]
+    );
+    assert_eq!(sched.plans[1].times[2].0, 13.0);
+    // A's latest send keeps it home by 12: 12 − 5 − 2 = 5, so the send cannot slip.
+    assert_eq!(sched.plans[0].latest[2].0, 5.0);
+    assert_valid(&sc, &sched);
+    let _ = (p, d);
+}
+
+// ---------------------------------------------------------------------------------------------
 // A relay
 // ---------------------------------------------------------------------------------------------
 

@@ -650,8 +650,31 @@ pub fn scenarios(opts: GenOpts) -> impl Strategy<Value = Scenario> {
         prop::collection::vec(robot_spec(opts.carrying), 1..=opts.max_robots),
         prop::collection::vec(item_spec(opts.windows), opts.min_items..=opts.max_items),
         param_spec(opts.windows, opts.cheap_transfers),
+        prop::option::weighted(0.3, any::<u8>()),
     )
-        .prop_map(|(map, robots, items, params)| build(map, robots, items, params))
+        .prop_map(|(map, robots, items, params, stations)| {
+            let mut sc = build(map, robots, items, params);
+            sc.stations = stations.map_or(Vec::new(), |mask| station_nodes(&sc, mask));
+            sc
+        })
+}
+
+/// Stations drawn by a bit mask over the first eight transfer points (or nodes, when transfers
+/// may happen anywhere): where the item of a hand-over may wait between its halves.
+fn station_nodes(sc: &Scenario, mask: u8) -> Vec<NodeId> {
+    let pool: Vec<NodeId> = match &sc.transfer_points {
+        Some(tp) => tp.clone(),
+        None => (0..sc.map.len() as NodeId).collect(),
+    };
+    let mut s: Vec<NodeId> = pool
+        .into_iter()
+        .take(8)
+        .enumerate()
+        .filter(|&(i, _)| mask & (1 << i) != 0)
+        .map(|(_, n)| n)
+        .collect();
+    s.sort_unstable();
+    s
 }
 
 fn build_map(spec: MapSpec) -> (Arc<dyn Map>, Option<Vec<NodeId>>) {
@@ -793,6 +816,7 @@ fn build(
     Scenario {
         map,
         transfer_points,
+        stations: Vec::new(),
         params,
         robots: out_robots,
         items: out_items,

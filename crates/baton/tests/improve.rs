@@ -1,0 +1,149 @@
+//! The schedule improver on random small scenarios, judged by the independent checker:
+//! - its plans are valid, with and without transfers;
+//! - it never returns a worse schedule: no item served before is dropped, no fewer rejected
+//!   items are served, and at equal service the cost does not rise;
+//! - a budget in iterations with a seed replays exactly;
+//! - an online planner improving between requests keeps a valid schedule.
+
+mod common;
+
+use baton::auction::{solve, AuctionOptions};
+use baton::improve::{improve, Budget, ImproveOptions};
+use baton::model::{ItemIdx, Scenario};
+use baton::online::{Planner, PlannerConfig};
+use baton::schedule::Schedule;
+use baton::units::Time;
+use common::{
+    describe, hand_schedule, item, no_transfers, report, robot, scenarios, GenOpts, RobotExt,
+    ScenarioBuilder, Step,
+};
+use proptest::prelude::*;
+
+fn planned(sc: &Scenario, s: &Schedule) -> Vec<ItemIdx> {
+    (0..sc.items.len()).filter(|&m| s.is_planned(m)).collect()
+}
+
+fn run(sc: &Scenario, transfers: bool, seed: u64, iters: u64) -> (Schedule, Schedule) {
+    let opts = if transfers {
+        AuctionOptions::default()
+    } else {
+        no_transfers()
+    };
+    let (before, _) = solve(sc, opts);
+    let mut after = before.clone();
+    improve(
+        sc,
+        &mut after,
+        Budget::Iterations(iters),
+        ImproveOptions { transfers, seed },
+    );
+    (before, after)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn improved_plans_are_valid_and_never_worse(
+        sc in scenarios(GenOpts::default()),
+        transfers in any::<bool>(),
+        seed in 0u64..1000,
+    ) {
+        let (before, after) = run(&sc, transfers, seed, 40);
+        let rep = report(&sc, &after);
+        prop_assert!(rep.is_valid(), "{rep}plan:{}", describe(&sc, &after));
+        // The planner's cost is the checker's.
+        prop_assert!((rep.summary.cost - after.cost().0).abs() <= 1e-6 * after.cost().0.abs().max(1.0));
+        let (pb, pa) = (planned(&sc, &before), planned(&sc, &after));
+        prop_assert!(pb.iter().all(|m| pa.contains(m)), "an item was dropped");
+        prop_assert_eq!(after.rejected.len(), sc.items.len() - pa.len());
+        if pa.len() == pb.len() {
+            prop_assert!(after.cost().0 <= before.cost().0 + 1e-9 * before.cost().0.abs().max(1.0),
+                "cost rose from {} to {}", before.cost().0, after.cost().0);
+        }
+    }
+
+    #[test]
+    fn busy_schedules_with_hand_overs_stay_valid(
+        sc in scenarios(GenOpts::busy()),
+        seed in 0u64..1000,
+    ) {
+        let (before, after) = run(&sc, true, seed, 25);
+        let rep = report(&sc, &after);
+        prop_assert!(rep.is_valid(), "{rep}plan:{}", describe(&sc, &after));
+        prop_assert!(planned(&sc, &after).len() >= planned(&sc, &before).len());
+    }
+
+    #[test]
+    fn a_seeded_iteration_budget_replays_exactly(
+        sc in scenarios(GenOpts::default()),
+        seed in 0u64..1000,
+    ) {
+        let (_, a) = run(&sc, true, seed, 20);
+        let (_, b) = run(&sc, true, seed, 20);
+        prop_assert_eq!(a.cost(), b.cost());
+        for (p, q) in a.plans.iter().zip(&b.plans) {
+            prop_assert_eq!(&p.actions, &q.actions);
+        }
+    }
+
+    #[test]
+    fn online_improvement_between_requests_keeps_the_schedule_valid(
+        sc in scenarios(GenOpts::default()),
+        seed in 0u64..1000,
+    ) {
+        prop_assume!(sc.robots.iter().all(|r| r.carrying.is_empty()));
+        let mut empty = sc.clone();
+        empty.items.clear();
+        let mut planner = Planner::new(empty, PlannerConfig::default(), Time::ZERO);
+        for it in &sc.items {
+            // The generator draws some windows a live request may not have.
+            if planner.request(it.clone()).is_err() {
+                continue;
+            }
+            let before = planner.schedule().cost();
+            planner.improve(Budget::Iterations(10), seed);
+            prop_assert!(planner.schedule().cost().0 <= before.0 + 1e-9 * before.0.abs().max(1.0));
+            planner.verify().expect("consistent schedule");
+        }
+        let rep = report(planner.scenario(), planner.schedule());
+        prop_assert!(rep.is_valid(), "{rep}");
+    }
+}
+
+#[test]
+fn route_elimination_saves_a_robot() {
+    // Two robots at 0 on a line, 100 per robot used, each carrying one of two items that go the
+    // same way: 18 + 16 blocks and 200. One robot of capacity 2 can carry both in 18 blocks.
+    let b = ScenarioBuilder::grid(10, 0)
+        .hard()
+        .params(|p| p.robot_fixed_cost = 100.0);
+    let n: Vec<_> = (0..10).map(|x| b.at(x, 0)).collect();
+    let sc = b
+        .robot(robot("A", n[0]).ends(n[0]).cap(2))
+        .robot(robot("B", n[0]).ends(n[0]).cap(2))
+        .item(item("m", n[1], n[9], 0.0, 50.0))
+        .item(item("k", n[2], n[8], 0.0, 50.0))
+        .build();
+    let mut sched = hand_schedule(
+        &sc,
+        &[
+            vec![Step::Get(0), Step::Put(0)],
+            vec![Step::Get(1), Step::Put(1)],
+        ],
+    )
+    .expect("no deadlock");
+    assert_eq!(sched.cost().0, 234.0);
+    let stats = improve(
+        &sc,
+        &mut sched,
+        Budget::Iterations(50),
+        ImproveOptions::default(),
+    );
+    let rep = report(&sc, &sched);
+    assert!(rep.is_valid(), "{rep}");
+    assert_eq!(rep.summary.robots_used, 1, "{}", describe(&sc, &sched));
+    // 0 → 1 → 2 → 8 → 9 → 0: 18 blocks, one robot.
+    assert_eq!(sched.cost().0, 118.0);
+    assert!(stats.improvements >= 1);
+}
