@@ -522,8 +522,8 @@ impl Improver {
                 for (li, &j) in left.iter().enumerate() {
                     let mut b1: Option<(f64, RobotIdx)> = None;
                     let mut b2 = f64::INFINITY;
-                    for r in 0..nr {
-                        if let Some((c, _)) = table[j][r] {
+                    for (r, cell) in table[j].iter().enumerate() {
+                        if let Some((c, _)) = *cell {
                             match b1 {
                                 Some((c1, _)) if c.0 >= c1 => b2 = b2.min(c.0),
                                 _ => {
@@ -547,8 +547,8 @@ impl Improver {
             } else {
                 left.iter().enumerate().find_map(|(li, &j)| {
                     let mut b: Option<(f64, RobotIdx)> = None;
-                    for r in 0..nr {
-                        if let Some((c, _)) = table[j][r] {
+                    for (r, cell) in table[j].iter().enumerate() {
+                        if let Some((c, _)) = *cell {
                             if b.is_none_or(|(bc, _)| c.0 < bc) {
                                 b = Some((c.0, r));
                             }
