@@ -345,7 +345,9 @@ impl Auction {
                 return;
             }
             bids.sort_by(|a, b| a.cost().0.total_cmp(&b.cost().0));
-            fleet_rule(sc, sched, &mut bids);
+            if fleet_rule(sc, sched, &mut bids) {
+                self.seed_route(sc, sched, pending, &mut bids);
+            }
             changed.iter_mut().for_each(|c| *c = false);
             let mut items_done: Vec<ItemIdx> = Vec::new();
             let mut applied = 0;
@@ -608,12 +610,12 @@ fn plan_boxes(sc: &Scenario, sched: &Schedule) -> Option<PlanBoxes> {
 }
 
 /// Fewest vehicles: with a fixed cost per robot used, bids of robots already in use win. Idle
-/// robots' bids (sorted cheapest first, like `bids`) count only when no robot in use bids, and
-/// then only the cheapest of them, so one robot joins the fleet per round. Without a fixed cost
-/// (the paper's setting) every bid stays: Algorithm 1 unchanged.
-fn fleet_rule(sc: &Scenario, sched: &Schedule, bids: &mut Vec<Bid>) {
+/// robots' bids count only when no robot in use bids, and then only one robot joins the fleet
+/// per round (see [`Auction::seed_route`]); returns true in that case. Without a fixed cost (the
+/// paper's setting) every bid stays: Algorithm 1 unchanged.
+fn fleet_rule(sc: &Scenario, sched: &Schedule, bids: &mut Vec<Bid>) -> bool {
     if sc.params.robot_fixed_cost <= 0.0 {
-        return;
+        return false;
     }
     let idle = |b: &Bid| match b {
         Bid::Insert(r, ..) => !sched.plans[*r].is_used(),
@@ -621,8 +623,45 @@ fn fleet_rule(sc: &Scenario, sched: &Schedule, bids: &mut Vec<Bid>) {
     };
     if bids.iter().any(|b| !idle(b)) {
         bids.retain(|b| !idle(b));
+        false
     } else {
-        bids.truncate(1);
+        true
+    }
+}
+
+impl Auction {
+    /// The one bid that opens a new route when no robot in use can take anything: the pending
+    /// item whose cheapest start of a route is dearest (the farthest, as the classic seed rules
+    /// pick: near items are easy to fit into routes later, far ones are not), with the idle robot
+    /// that starts it cheapest. Falls back to the cheapest idle bid.
+    fn seed_route(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        pending: &[ItemIdx],
+        bids: &mut Vec<Bid>,
+    ) {
+        let mut seed: Option<(Cost, Bid)> = None;
+        for &m in pending {
+            let mut cheapest: Option<Bid> = None;
+            for r in 0..sched.plans.len() {
+                if !sched.plans[r].active || sched.plans[r].is_used() {
+                    continue;
+                }
+                if let (Some(ins), deps) = self.insertion_bid(sc, sched, r, m) {
+                    offer(&mut cheapest, Bid::Insert(r, m, ins, deps));
+                }
+            }
+            if let Some(b) = cheapest {
+                if seed.as_ref().is_none_or(|(c, _)| b.cost() > *c) {
+                    seed = Some((b.cost(), b));
+                }
+            }
+        }
+        match seed {
+            Some((_, b)) => *bids = vec![b],
+            None => bids.truncate(1),
+        }
     }
 }
 
