@@ -25,9 +25,10 @@
 //!   `s` of a Ghilas station (a scenario has one transfer duration; the longest keeps plans
 //!   feasible at every station), 0 for Lyu & Yu.
 //!
-//! The published models let an item wait at a station between its drop-off and its pick-up;
-//! Baton's hand-over is simultaneous (both robots at the station at the same time), so its
-//! plans are feasible for the models but may cost more.
+//! The published models let an item wait at a station between its drop-off and its pick-up:
+//! every station is also a scenario station ([`baton::model::Scenario::stations`]), where a
+//! receive may come any time after its send is done. With a Ghilas station's service time the
+//! receiving vehicle waits for the whole send (the models' own timing at a station may differ).
 //!
 //! What a scenario cannot say is refused as [`code::UNSUPPORTED`]: a station whose window does
 //! not cover every item's window, or `tf` rows away from their `ts`. The service time Ghilas files give some end depots is ignored (the files do

@@ -365,18 +365,21 @@ impl Improver {
                 .filter(|&m| !gone.contains(&m) && !cand.is_planned(m)),
         );
         let before_rejected = cand.rejected.len();
-        // With hand-overs, half the time the auction alone puts everything back, so transfer
-        // bids compete with insertions item by item.
-        // Else, sometimes, items go back one by one, each by the cheaper of its best insertion
-        // and its best joint bid: an item only a hand-over can serve gets its hand-over before
-        // the others fill the robots.
+        // Without hand-overs: regret or cheapest insertion. With them: that half the time; a
+        // quarter, items one by one, each by the cheaper of its best insertion and its best
+        // joint bid (an item only a hand-over can serve gets it before the others fill the
+        // robots); a quarter, the auction alone, so transfer bids compete with insertions.
+        // The auction's transfer rounds look at every planned item, the dearest step by far:
+        // after the other ways they run on a quarter of the iterations (and whenever an item is
+        // left over, for its joint bid or its rejection).
         let way = self.rng.gen::<f64>();
+        let by_auction = self.opts.transfers && way >= 0.75;
         if !self.opts.transfers || way < 0.5 {
             self.recreate(sc, cand, &mut pending);
-        } else if way < 0.75 {
+        } else if !by_auction {
             self.recreate_joint(sc, cand, &mut pending);
         }
-        if self.opts.transfers || !pending.is_empty() {
+        if by_auction || !pending.is_empty() || (self.opts.transfers && self.rng.gen_bool(0.25)) {
             self.auction.run(sc, cand, &mut pending);
         }
         if let (Some(r), Some(a)) = (closed, was_active) {
