@@ -135,8 +135,16 @@ fn fig6(args: Fig6Args) -> Outcome {
     } else {
         format!("{} runs invalid or timed out", bad.len())
     };
+    let improving = if exp.sim.improve_per_minute > 0.0 {
+        format!(
+            ", idle-time improvement {} iterations per simulated minute",
+            exp.sim.improve_per_minute
+        )
+    } else {
+        String::new()
+    };
     let header = format!(
-        "{total} runs ({} sizes × {} trials × with/without transfers, {} robots, base seed {}) \
+        "{total} runs ({} sizes × {} trials × with/without transfers, {} robots, base seed {}{improving}) \
          in {wall:.1} s on {jobs} threads; {verdict}.\n",
         exp.sizes.len(),
         exp.trials,

@@ -10,7 +10,8 @@
 use crate::map::NodeId;
 use crate::model::{Scenario, TransferChooser};
 
-/// How many meeting-point candidates are priced per pair of legs.
+/// How many meeting-point candidates are priced per pair of legs (every allowed point when
+/// there are at most twice as many).
 pub const MEETING_CANDIDATES: usize = 3;
 
 /// Candidate transfer points for a hand-over between leg `a → b` of one robot and `c → d` of the
@@ -36,7 +37,13 @@ pub fn candidates(
     match sc.params.chooser {
         TransferChooser::Paper => out.extend(first),
         TransferChooser::Meeting => {
-            map.meeting_candidates(a, b, c, d, allowed, MEETING_CANDIDATES, out);
+            // A short list of allowed points (a building's few stations) is priced whole: the
+            // least-detour rule cannot see that an item may wait at a station.
+            let k = match allowed {
+                Some(pts) if pts.len() <= 2 * MEETING_CANDIDATES => pts.len(),
+                _ => MEETING_CANDIDATES,
+            };
+            map.meeting_candidates(a, b, c, d, allowed, k, out);
             if let Some(f) = first {
                 if !out.contains(&f) {
                     out.insert(0, f);
