@@ -344,7 +344,10 @@ fn joint_bid_serves_what_no_single_robot_can() {
 /// wait for B until 13 and be home at 18. With a locker at 5, A leaves m there at 5 and is home
 /// at 10; B takes it at 13 and delivers at 17.
 fn locker_line(station: bool) -> Scenario {
-    let b = ScenarioBuilder::grid(10, 0).hard();
+    // B's plan is the single node 10, so the hand-over point comes from the least-detour rule.
+    let b = ScenarioBuilder::grid(10, 0)
+        .hard()
+        .params(|p| p.chooser = TransferChooser::Meeting);
     let n = |x| b.at(x, 0);
     let (a0, b0, p, d, x) = (n(0), n(10), n(2), n(9), n(5));
     let b = b
