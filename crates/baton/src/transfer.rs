@@ -359,11 +359,13 @@ impl Search<'_> {
                                 + d(x, rel.loc) / vs;
                             kt * (t_rel - t_tie).max(0.0) * run_t
                         });
-                        (
-                            (t_r.max(earliest) - t_s).max(0.0),
-                            (t_s.max(earliest) - t_r).max(0.0),
-                            pen_t,
-                        )
+                        // At a station r may leave the item and go on: it never waits for s.
+                        let wait_r = if sc.is_station(x) {
+                            0.0
+                        } else {
+                            (t_s.max(earliest) - t_r).max(0.0)
+                        };
+                        ((t_r.max(earliest) - t_s).max(0.0), wait_r, pen_t)
                     } else {
                         (0.0, 0.0, 0.0)
                     };
@@ -523,7 +525,12 @@ impl Search<'_> {
                     };
                     let t_r = pr.times[kp].0 + tp.dur.0 + d(tp.loc, x) / vr;
                     let t_s = ps.times[l].0 + ss[l].dur.0 + d(ss[l].loc, x) / vs;
-                    let wait_send = (t_r - t_s).max(0.0);
+                    // At a station s leaves the item for r and goes on.
+                    let wait_send = if sc.is_station(x) {
+                        0.0
+                    } else {
+                        (t_r - t_s).max(0.0)
+                    };
                     let pen_send = (kt * wait_send + kv * detour_send) * run(l + 1);
                     if dc * (dr + ds_send - base) + self.fixed - removable + pen_send
                         >= self.loosest(1)
