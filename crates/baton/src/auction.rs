@@ -349,8 +349,15 @@ impl Auction {
                 for (r, p) in sched.plans.iter().enumerate() {
                     for a in &p.actions {
                         if let Some(m) = a.item {
+                            // Once per item and holder (an item may come back to a robot
+                            // that handed it on; its bids are for its first custody).
                             if matches!(a.kind, ActionKind::Retrieve | ActionKind::TransferReceive)
                                 && custody(&p.actions, m).is_some()
+                                && !custody_list
+                                    .iter()
+                                    .rev()
+                                    .take_while(|&&(_, x)| x == r)
+                                    .any(|&(x, _)| x == m)
                             {
                                 custody_list.push((m, r));
                             }
