@@ -567,7 +567,13 @@ impl Improver {
             let mv = insertion_move(sc, sched, r, m, &ins);
             match apply(sc, sched, &mv, &mut self.stn) {
                 Ok(refreshed) => {
+                    // An insertion into a linked plan read its partners' plans too: every
+                    // robot tied to a changed one is re-evaluated.
+                    let mut tied = Vec::new();
                     for x in refreshed {
+                        crate::stn::component(sched, x, &mut tied);
+                    }
+                    for x in tied {
                         stale[x] = true;
                     }
                     left.remove(li);

@@ -422,11 +422,16 @@ pub fn refresh(
         // Start (and the place of what it carries).
         // Robots report positions a hop at a time, so the same schedule can come back a few
         // ulps off; such noise is not a change of plan.
+        // (An infinite bound is close only to itself: a latest time that became finite is a
+        // change, though its difference is below any relative tolerance.)
         let close = |a: &[Time], b: &[Time]| {
             a.len() == b.len()
-                && a.iter()
-                    .zip(b)
-                    .all(|(x, y)| x == y || (x.0 - y.0).abs() <= 1e-12 * x.0.abs().max(1.0))
+                && a.iter().zip(b).all(|(x, y)| {
+                    x == y
+                        || (x.0.is_finite()
+                            && y.0.is_finite()
+                            && (x.0 - y.0).abs() <= 1e-12 * x.0.abs().max(1.0))
+                })
         };
         let tail_same = !plan.dirty
             && close(&[plan.first_arrival], &[first_arrival])

@@ -9,13 +9,13 @@ mod common;
 
 use baton::auction::{solve, AuctionOptions};
 use baton::improve::{improve, Budget, ImproveOptions};
-use baton::model::{ItemIdx, Scenario};
+use baton::model::{Item, ItemIdx, Scenario};
 use baton::online::{Planner, PlannerConfig};
 use baton::schedule::Schedule;
 use baton::units::Time;
 use common::{
-    describe, hand_schedule, item, no_transfers, report, robot, scenarios, GenOpts, RobotExt,
-    ScenarioBuilder, Step,
+    describe, hand_schedule, item, no_transfers, report, robot, scenarios, GenOpts, ItemExt,
+    RobotExt, ScenarioBuilder, Step,
 };
 use proptest::prelude::*;
 
@@ -146,4 +146,48 @@ fn route_elimination_saves_a_robot() {
     // 0 → 1 → 2 → 8 → 9 → 0: 18 blocks, one robot.
     assert_eq!(sched.cost().0, 118.0);
     assert!(stats.improvements >= 1);
+}
+
+/// Found by `busy_schedules_with_hand_overs_stay_valid`: a robot carrying an item from the start
+/// hands it over where it waits for its partner, and the wait must not make a later hard-window
+/// delivery of the same robot late.
+#[test]
+fn a_wait_for_a_hand_over_never_breaks_a_later_hard_window() {
+    let b = ScenarioBuilder::grid(1, 2).soft().params(|p| {
+        p.k_late = 4.0;
+        p.distance_cost = 0.5;
+        p.transfer_cost = 0.0;
+        p.retrieve_duration = Time(0.0);
+        p.deliver_duration = Time(1.0);
+        p.transfer_duration = Time(0.0);
+    });
+    let m3 = Item {
+        dropoff_earliest: Some(Time(5.5)),
+        ..item("m3", 1, 1, 0.0, 0.0)
+    };
+    let sc = b
+        .robot(robot("r0", 0).moving_at(1.5).within(1.0))
+        .robot(robot("r1", 1).ends(4).moving_at(0.5).within(1.0))
+        .robot(robot("r2", 1).moving_at(1.5).within(1.0).holding(4))
+        .item(item("m0", 2, 3, 0.0, 4.0))
+        .item(item("m1", 0, 0, 0.0, 0.0))
+        .item(item("m2", 0, 2, 2.0, 7.5).hard())
+        .item(m3)
+        .item(item("m4", 2, 0, 3.0, 203.0).soft())
+        .build();
+    for seed in 0..50 {
+        let (before, after) = run(&sc, true, seed, 25);
+        let rep = report(&sc, &before);
+        assert!(
+            rep.is_valid(),
+            "auction, {rep}plan:{}",
+            describe(&sc, &before)
+        );
+        let rep = report(&sc, &after);
+        assert!(
+            rep.is_valid(),
+            "seed {seed}: {rep}plan:{}",
+            describe(&sc, &after)
+        );
+    }
 }

@@ -660,3 +660,58 @@ fn paper_chooser_takes_the_allowed_point_nearest_along_the_leg() {
     baton::points::candidates(&sc, Some(10), Some(0), Some(10), Some(0), &mut out);
     assert_eq!(out, vec![8]);
 }
+
+/// A hard deadline after a hand-over bounds the partner's half of it too: when the sender takes
+/// on a hard-window item after the hand-over, the receiver's latest time for the receive becomes
+/// finite and its plan gets a new version (so bids cached on it are recomputed), and inserting
+/// work before the receive that would push the sender past the deadline is refused.
+#[test]
+fn a_deadline_after_a_hand_over_binds_the_partner() {
+    let b = ScenarioBuilder::grid(4, 0).hard();
+    let n: Vec<_> = (0..5).map(|x| b.at(x, 0)).collect();
+    let sc = b
+        .robot(robot("S", n[1]).holding(0))
+        .robot(robot("R", n[1]))
+        .item(item("carried", n[1], n[4], 0.0, 100.0).soft())
+        .item(item("due", n[2], n[3], 0.0, 4.0))
+        .item(item("slow", n[0], n[0], 10.0, 100.0))
+        .build();
+    // S hands "carried" to R at once, where both stand; R delivers it.
+    let mut sched = hand_schedule(
+        &sc,
+        &[
+            vec![Step::Send(0, 1, n[1], 1)],
+            vec![Step::Recv(0, 0, n[1], 1), Step::Put(0)],
+        ],
+    )
+    .expect("no deadlock");
+    let recv = sched.plans[1]
+        .actions
+        .iter()
+        .position(|a| a.kind == ActionKind::TransferReceive)
+        .unwrap();
+    // Nothing bounds it (R's own delivery is soft).
+    assert_eq!(sched.plans[1].latest[recv].0, f64::INFINITY);
+    let version = sched.plans[1].version;
+    // S then serves "due" (1 → 2 → 3, due by 4): the hand-over must happen by 2.
+    let mut ev = Evaluator::default();
+    let mut scratch = Vec::new();
+    let ins = baton::insert::best_insertion(&sc, &sched, 0, 1, &mut ev, &mut scratch)
+        .expect("S can serve it");
+    let mv = baton::insert::insertion_move(&sc, &sched, 0, 1, &ins);
+    apply(&sc, &mut sched, &mv, &mut Stn::default()).expect("feasible");
+    assert!(
+        (sched.plans[1].latest[recv].0 - 2.0).abs() < 1e-9,
+        "{:?}",
+        sched.plans[1].latest
+    );
+    assert_ne!(
+        sched.plans[1].version, version,
+        "R's plan must be re-versioned"
+    );
+    // R cannot first fetch "slow" (at 0, not before 10): the hand-over would wait for it.
+    assert!(
+        baton::insert::best_insertion(&sc, &sched, 1, 2, &mut ev, &mut scratch)
+            .is_none_or(|i| i.after_pickup >= recv)
+    );
+}
