@@ -381,12 +381,18 @@ impl Auction {
                     let pts = ends.map(|e| e.map(|n| sc.map.coords(n)));
                     // No joining robot can make a transfer of m pay: no bids to place.
                     self.ev.begin_reads(nr);
-                    if holder_side(sc, sched, m, r, &mut self.ev)
-                        .is_some_and(|h| h.hopeless(sc, sched))
-                    {
+                    let holder = holder_side(sc, sched, m, r, &mut self.ev);
+                    if holder.as_ref().is_some_and(|h| h.hopeless(sc, sched)) {
                         continue;
                     }
-                    let reuse = if first || changed[r] || !self.opts.cache {
+                    // Whether m had bids last round depended on the plans its holder side
+                    // read (hopeless or not): when one of them changed, every pair is looked
+                    // at afresh (the bid cache still answers the parts that hold).
+                    let fresh = changed[r]
+                        || holder
+                            .as_ref()
+                            .is_some_and(|h| h.reads().iter().any(|&x| changed[x]));
+                    let reuse = if first || fresh || !self.opts.cache {
                         None
                     } else {
                         prev_at.get(&key(m, r, 0)).copied()
@@ -401,7 +407,7 @@ impl Auction {
                         if s == r || (scoped && !touched[r] && !touched[s]) {
                             continue;
                         }
-                        if self.opts.cache && !first && !changed[r] && !changed[s] {
+                        if self.opts.cache && !first && !fresh && !changed[s] {
                             // Same plans as last round: the same filter outcome.
                             if let Some(mut job) = last {
                                 for part in &mut job.parts {

@@ -743,6 +743,11 @@ pub struct Holder {
 }
 
 impl Holder {
+    /// The robots the holder side read (besides those noted before it was computed).
+    pub fn reads(&self) -> &[RobotIdx] {
+        &self.reads
+    }
+
     /// Whether no transfer of this item can lower the cost, whoever joins: r saves at most the
     /// detour to its release or acquisition, the lateness that can go is bounded as in the
     /// whole-bid bounds, and every transfer pays the transfer cost.

@@ -715,3 +715,30 @@ fn a_deadline_after_a_hand_over_binds_the_partner() {
             .is_none_or(|i| i.after_pickup >= recv)
     );
 }
+
+/// Found by `medium_fleets` (cache on 98, off 93.5): an item with no transfer bids in one round
+/// (no joining robot could make a hand-over of it pay, judged from its holder's chain through
+/// other robots) must be looked at afresh when one of those robots changes, even though neither
+/// its holder nor the joining robot did. The cache must never change the outcome.
+#[test]
+fn bids_for_an_item_come_back_when_its_holders_chain_changes() {
+    let sc = baton::format::read_scenario(include_str!("data/hopeless-holder-changes.json"))
+        .expect("valid scenario");
+    let (on, _) = solve(&sc, AuctionOptions::default());
+    let (off, _) = solve(
+        &sc,
+        AuctionOptions {
+            cache: false,
+            ..AuctionOptions::default()
+        },
+    );
+    assert_valid(&sc, &on);
+    assert_eq!(
+        on.cost().0,
+        off.cost().0,
+        "{}\n{}",
+        describe(&sc, &on),
+        describe(&sc, &off)
+    );
+    assert_eq!(transfer_count(&on), transfer_count(&off));
+}
