@@ -315,6 +315,13 @@ impl Engine {
                     baton::auction::TransferScope::Touched => "touched",
                 },
             )?;
+            b.set_meta(
+                "transfer_budget",
+                &settings
+                    .planner
+                    .transfer_budget
+                    .map_or_else(|| "none".to_string(), |n| n.to_string()),
+            )?;
             b.credential(
                 &CredentialRow {
                     hash: hash_secret(&token),
@@ -343,6 +350,12 @@ impl Engine {
         planner.transfer_scope = match store.meta("transfer_scope")?.as_deref() {
             Some("touched") => baton::auction::TransferScope::Touched,
             _ => baton::auction::TransferScope::All,
+        };
+        // The budget a store was made with (stores from before it had none), so a replay
+        // re-plans exactly as the live server did.
+        planner.transfer_budget = match store.meta("transfer_budget")?.as_deref() {
+            None | Some("none") => None,
+            Some(v) => v.parse().ok(),
         };
         let clock = if manual_clock {
             Clock::manual()

@@ -82,6 +82,14 @@ pub struct Options {
     pub manual_clock: bool,
 }
 
+/// Transfer bids a request, report or re-plan may look at before it places its items by
+/// insertion alone (`PlannerConfig::transfer_budget`). An ordinary request of the paper's
+/// experiment looks at a few hundred to a few thousand; the bound keeps a re-plan in a fleet
+/// whose plans are tied together by many hand-overs from holding up the server for seconds.
+/// Measured with the load benchmark (docs/server.md): unbounded, single operations took up to
+/// 33 s and the run never finished its window; at 2,000, 3.9 requests/s; at 300, 19.3.
+pub const DEFAULT_TRANSFER_BUDGET: u64 = 300;
+
 impl Options {
     /// Options for `scenario` in `data_dir` with default thresholds (delayed 30 s late, dead
     /// after 60 s silent) at real time.
@@ -96,6 +104,7 @@ impl Options {
                     dead_timeout: Time(60.0),
                     // Bounded work per request at large live sets (see `TransferScope`).
                     transfer_scope: baton::auction::TransferScope::Touched,
+                    transfer_budget: Some(DEFAULT_TRANSFER_BUDGET),
                     ..PlannerConfig::default()
                 },
                 speedup: 1.0,

@@ -58,11 +58,13 @@ pub enum TransferScope {
     /// Every planned item with every other robot, every round: the paper's rule.
     #[default]
     All,
-    /// Only pairs of robots at least one of which this run of the auction changed (the new
-    /// item's insertion and the moves after it). A transfer between two plans the request left
-    /// alone did not pay when the last request ended; only the robots' progress since could
-    /// make it pay. The work per request then grows with the robots a request touches, not
-    /// with the live set: the fleet server's default.
+    /// Only pairs of robots at least one of which this run of the auction placed an item on
+    /// (its insertions and joint bids, with the robots tied to them whose times moved). A
+    /// transfer between two plans the request left alone did not pay when the last request
+    /// ended; only the robots' progress since could make it pay. A hand-over the run makes
+    /// does not widen the scope (else each would bring in two more robots' every pair, and a
+    /// busy fleet's rounds run on robot after robot). The work per request then grows with the
+    /// robots its items land on, not with the live set: the fleet server's default.
     Touched,
 }
 
@@ -207,6 +209,14 @@ pub struct Auction {
     pub opts: AuctionOptions,
     /// Which planned items receive transfer bids.
     pub scope: TransferScope,
+    /// Most transfer bids one run ([`Auction::run`]) looks at, over all its rounds: the pairs
+    /// left after the cheap filters count (cache hits included, so the count and the outcome
+    /// do not depend on the cache), in their usual order; past the budget a round keeps the
+    /// first ones, and later rounds place the run's items by insertion and joint bids alone. `None`: no limit, the paper's
+    /// auction. A bound on the work a fleet server does for one request or report when the
+    /// live set is large and plans are linked by many hand-overs; deterministic, so replaying
+    /// a log gives the same schedule.
+    pub transfer_budget: Option<u64>,
     /// Counters.
     pub stats: AuctionStats,
     ev: Evaluator,
@@ -217,6 +227,8 @@ pub struct Auction {
     tr_cache: FastMap<u64, TrEntry>,
     jobs: Vec<TransferJob>,
     prev: Vec<Option<TransferJob>>,
+    /// Transfer bids looked at in the current run (against `transfer_budget`).
+    run_jobs: u64,
 }
 
 #[inline]
@@ -249,6 +261,7 @@ impl Auction {
     ) -> Vec<Rejection> {
         // Robots this run changed (for `TransferScope::Touched`).
         let mut touched: Vec<RobotIdx> = Vec::new();
+        self.run_jobs = 0;
         // Items aboard at the start with no Deliver yet get one first: they cannot be refused.
         pending.retain(|&m| {
             let holder = sched.plans.iter().position(|p| {
@@ -344,7 +357,12 @@ impl Auction {
                 }
             }
             // Line 7: transfer bids for planned items, owned by the joining robot.
-            if self.opts.transfers {
+            let within = self.transfer_budget.is_none_or(|b| self.run_jobs < b);
+            if !within {
+                // Past the budget: no more transfer bids, and none of last round's to reuse.
+                prev.clear();
+            }
+            if self.opts.transfers && within {
                 custody_list.clear();
                 for (r, p) in sched.plans.iter().enumerate() {
                     for a in &p.actions {
@@ -432,6 +450,12 @@ impl Auction {
                         }
                     }
                 }
+                if let Some(b) = self.transfer_budget {
+                    // The first bids in order, up to the budget (the same whatever the cache).
+                    let left = b.saturating_sub(self.run_jobs) as usize;
+                    jobs.truncate(left);
+                }
+                self.run_jobs += jobs.len() as u64;
                 self.compute_transfer_bids(sc, sched, &mut jobs);
                 for job in &jobs {
                     if let Some((mv, deps)) = job.result(sched) {
@@ -485,9 +509,13 @@ impl Auction {
                     continue;
                 }
                 if let Ok(refreshed) = apply(sc, sched, &mv, &mut self.stn) {
+                    // The scope grows with the robots the run's items land on, not with the
+                    // hand-overs it makes: each would bring in another robot's every pair, and
+                    // the rounds could run on through the fleet.
+                    let widens = mv.kind != MoveKind::Transfer;
                     for r in refreshed {
                         changed[r] = true;
-                        if !touched[r] {
+                        if widens && !touched[r] {
                             touched[r] = true;
                             touched_list.push(r);
                         }

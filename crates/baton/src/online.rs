@@ -48,6 +48,9 @@ pub struct PlannerConfig {
     pub auction: AuctionOptions,
     /// Which planned items receive transfer bids at each request.
     pub transfer_scope: TransferScope,
+    /// Most transfer bids (item, holder, joining robot) one request, report or re-plan may
+    /// look at, over all its rounds; `None`: no limit (see [`crate::auction::Auction::transfer_budget`]).
+    pub transfer_budget: Option<u64>,
     /// A robot whose next action will start this much later than planned is delayed.
     pub delay_threshold: Time,
     /// A robot not heard from for this long is dead.
@@ -59,6 +62,7 @@ impl Default for PlannerConfig {
         PlannerConfig {
             auction: AuctionOptions::default(),
             transfer_scope: TransferScope::All,
+            transfer_budget: None,
             delay_threshold: Time(5.0),
             dead_timeout: Time(10.0),
         }
@@ -247,6 +251,7 @@ impl Planner {
         }
         let mut auction = Auction::new(cfg.auction);
         auction.scope = cfg.transfer_scope;
+        auction.transfer_budget = cfg.transfer_budget;
         refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans have no cycles");
         let n = sc.items.len();
         let mut items = vec![ItemState::Planned; n];

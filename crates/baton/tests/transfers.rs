@@ -742,3 +742,26 @@ fn bids_for_an_item_come_back_when_its_holders_chain_changes() {
     );
     assert_eq!(transfer_count(&on), transfer_count(&off));
 }
+
+/// A transfer budget bounds the bids a run looks at: with none left the auction makes no
+/// hand-over (and still places the item), with enough it makes the same one as without a bound.
+#[test]
+fn a_transfer_budget_bounds_the_hand_overs_looked_at() {
+    let sc = crossing(ScenarioBuilder::grid(10, 10)).build();
+    let plan = |budget: Option<u64>| {
+        let mut auction = Auction::new(AuctionOptions::default());
+        auction.transfer_budget = budget;
+        let mut sched = Schedule::empty(&sc);
+        baton::stn::refresh_all(&sc, &mut sched, &mut Stn::default()).unwrap();
+        let mut pending = vec![0];
+        let rejected = auction.run(&sc, &mut sched, &mut pending);
+        assert!(rejected.is_empty());
+        assert_valid(&sc, &sched);
+        sched
+    };
+    assert_eq!(transfer_count(&plan(Some(0))), 0);
+    assert_cost(&plan(Some(0)), 26.0, &sc);
+    assert_eq!(transfer_count(&plan(Some(100))), 1);
+    assert_cost(&plan(Some(100)), 24.0, &sc);
+    assert_cost(&plan(None), 24.0, &sc);
+}
