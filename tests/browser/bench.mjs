@@ -104,6 +104,22 @@ try {
     profile.samples.forEach((id, i) => { const n = byId.get(id); const k = `${n.callFrame.functionName || '(anon)'} ${n.callFrame.url.split('/').pop()}:${n.callFrame.lineNumber}`; self.set(k, (self.get(k) || 0) + (dt[i] || 0)); });
     [...self.entries()].sort((a, b) => b[1] - a[1]).slice(0, 25).forEach(([k, v]) => console.log(`${(v / 1000).toFixed(1)} ms  ${k}`));
   }
+  if (process.env.TRACE) {
+    // Where a full redraw's time goes in the renderer (style, layout, canvas raster, script):
+    // a trace of 30 redraws, each event's time summed by name, nested events counted in their
+    // parents too.
+    await browser.startTracing(page, { categories: ['devtools.timeline', 'disabled-by-default-devtools.timeline', 'blink', 'cc', 'gpu', 'v8.execute'] });
+    await page.evaluate(() => { window.baton.pause(true); for (let i = 0; i < 30; i++) { window.baton.redrawAll(); for (const c of document.querySelectorAll('canvas')) c.getContext('2d').getImageData(0, 0, 1, 1); document.body.offsetHeight; } });
+    const trace = JSON.parse((await browser.stopTracing()).toString());
+    const evs = trace.traceEvents || trace;
+    const main = evs.find((e) => e.name === 'thread_name' && e.args && e.args.name === 'CrRendererMain');
+    const total = new Map();
+    for (const e of evs) {
+      if (e.ph !== 'X' || !e.dur || (main && (e.pid !== main.pid || e.tid !== main.tid))) continue;
+      total.set(e.name, (total.get(e.name) || 0) + e.dur);
+    }
+    [...total.entries()].sort((a, b) => b[1] - a[1]).slice(0, 30).forEach(([k, v]) => console.log(`${(v / 30000).toFixed(2)} ms/redraw  ${k}`));
+  }
   const result = await page.evaluate(async ({ rounds, events }) => {
     const b = window.baton;
     b.pause(true);
