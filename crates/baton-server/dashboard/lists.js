@@ -54,15 +54,18 @@ export class VirtualRows {
 
   // Builds the rows in view from scratch.
   render() {
-    const view = Math.max(160, Math.min(this.viewHeight, this.maxHeight));
-    const first = Math.max(0, Math.floor(this.scrollTop / this.h) - 3);
-    const last = Math.min(this.keys.length, first + Math.ceil(view / this.h) + 6);
     // The scroller's own height is fixed (CSS containment: what changes inside it never makes
     // the rest of the page lay out again); it fits the rows, up to its maximum.
+    let view = this.viewHeight;
     if (this.maxHeight) {
-      const fit = `${Math.min(this.maxHeight, (this.keys.length + 1) * this.h + 6)}px`;
+      view = Math.min(this.maxHeight, (this.keys.length + 1) * this.h + 6);
+      const fit = `${view}px`;
       if (this.scroller.style.height !== fit) this.scroller.style.height = fit;
     }
+    // Laying out a row costs far more than building its HTML: only the rows in view, and one
+    // either side (a sticky table header covers the first row in view).
+    const first = Math.max(0, Math.floor(this.scrollTop / this.h) - 1);
+    const last = Math.min(this.keys.length, Math.ceil((this.scrollTop + view) / this.h) + 1);
     const html = [];
     for (let i = first; i < last; i++) html.push(this.make(this.keys[i]));
     this.body.innerHTML = this.spacer + html.join('') + this.spacer;
