@@ -15,6 +15,7 @@ export class MapView {
     this.baseKey = '';
     this.selected = { pickup: null, dropoff: null, edge: null };
     this.scale = 1;
+    this.sprites = new Sprites();
   }
 
   // Fits the canvas to its box (CSS pixels × device pixel ratio).
@@ -60,30 +61,23 @@ export class MapView {
     g.fillRect(0, 0, this.w, this.h);
     g.lineCap = L.grid ? 'butt' : 'round';
     g.strokeStyle = '#c9c9c0';
-    g.lineWidth = Math.max(1, Math.min(6, this.scale * 0.25));
-    g.beginPath();
+    const sw = Math.max(1, Math.min(6, this.scale * 0.25));
+    g.lineWidth = sw;
     if (L.grid) {
-      // A grid's streets are whole rows and columns: 62 lines instead of 1860 edges on 30×30.
+      // A grid's streets are whole rows and columns: 62 lines instead of 1860 edges on 30×30,
+      // each a rectangle (what a butt-capped straight stroke is, and much cheaper to fill).
       const { w, h, block } = L.grid;
+      const [x0, y0] = this.px({ x: 0, y: h * block });
+      const [x1, y1] = this.px({ x: w * block, y: 0 });
+      g.fillStyle = '#c9c9c0';
       for (let y = 0; y <= h; y++) {
-        g.moveTo(...this.px({ x: 0, y: y * block }));
-        g.lineTo(...this.px({ x: w * block, y: y * block }));
+        const [, py] = this.px({ x: 0, y: y * block });
+        g.fillRect(x0, py - sw / 2, x1 - x0, sw);
       }
       for (let x = 0; x <= w; x++) {
-        g.moveTo(...this.px({ x: x * block, y: 0 }));
-        g.lineTo(...this.px({ x: x * block, y: h * block }));
+        const [px] = this.px({ x: x * block, y: 0 });
+        g.fillRect(px - sw / 2, y0, sw, y1 - y0);
       }
-    } else {
-      for (const e of L.edges) {
-        if (e.blocked) continue;
-        const [x1, y1] = this.px(L.nodes[e.a]);
-        const [x2, y2] = this.px(L.nodes[e.b]);
-        g.moveTo(x1, y1);
-        g.lineTo(x2, y2);
-      }
-    }
-    g.stroke();
-    if (L.grid) {
       // Blocked streets: cover the line, then mark it.
       g.strokeStyle = '#fbfbf8';
       g.beginPath();
@@ -91,6 +85,16 @@ export class MapView {
         if (!e.blocked) continue;
         g.moveTo(...this.px(L.nodes[e.a]));
         g.lineTo(...this.px(L.nodes[e.b]));
+      }
+      g.stroke();
+    } else {
+      g.beginPath();
+      for (const e of L.edges) {
+        if (e.blocked) continue;
+        const [x1, y1] = this.px(L.nodes[e.a]);
+        const [x2, y2] = this.px(L.nodes[e.b]);
+        g.moveTo(x1, y1);
+        g.lineTo(x2, y2);
       }
       g.stroke();
     }
@@ -112,12 +116,10 @@ export class MapView {
     g.fillStyle = '#8a8a80';
     if (L.kind === 'grid') {
       // Hundreds of intersections: squares are much cheaper than arcs and look the same.
-      g.beginPath();
       for (const n of L.nodes) {
         const [x, y] = this.px(n);
-        g.rect(x - r, y - r, 2 * r, 2 * r);
+        g.fillRect(x - r, y - r, 2 * r, 2 * r);
       }
-      g.fill();
     } else {
       g.beginPath();
       for (const n of L.nodes) {
@@ -180,14 +182,18 @@ export class MapView {
     const s = Math.max(3, Math.min(6, this.scale * 0.3));
     for (const [id, p] of model.plans) {
       if (!p.alive) continue;
+      const colour = colourOf.get(id) || '#333';
+      let fill = null;
       for (const a of p.actions) {
+        if (a.kind !== 'retrieve' && a.kind !== 'transfer_send') continue;
         const n = L.nodes[L.index.get(a.location)];
         if (!n) continue;
         const [x, y] = this.px(n);
         if (a.kind === 'retrieve') {
-          g.fillStyle = colourOf.get(id) || '#333';
+          if (fill !== colour) g.fillStyle = fill = colour;
           g.fillRect(x - s / 2, y - s / 2, s, s);
-        } else if (a.kind === 'transfer_send') {
+        } else {
+          fill = null;
           g.fillStyle = '#f1c40f';
           g.strokeStyle = '#7d6608';
           g.lineWidth = 1.2;
@@ -227,7 +233,6 @@ export class MapView {
     }
     // Robots, with the number of items aboard.
     const rr = Math.max(5, Math.min(10, this.scale * 0.45));
-    g.font = `bold ${Math.round(rr * 1.1)}px system-ui, sans-serif`;
     g.textAlign = 'center';
     g.textBaseline = 'middle';
     // Robots at the same spot are fanned out around it, so each stays visible.
@@ -253,35 +258,17 @@ export class MapView {
         p.y += Math.sin(a) * rr * 1.4;
       }
     }
+    // Each look (colour, dead or not, items aboard) is drawn once, then copied.
+    this.sprites.size(`${rr}|${this.dpr}`, this.dpr, rr + 2); // the cross's ends included
     placed.forEach(({ id, i, r, x, y, lx, ly }) => {
       const dead = r.status === 'dead';
-      g.fillStyle = dead ? '#999' : robotColour(i);
-      g.strokeStyle = '#fff';
-      g.lineWidth = 1.5;
-      g.beginPath();
-      g.arc(x, y, rr, 0, Math.PI * 2);
-      g.fill();
-      g.stroke();
-      if (dead) {
-        g.strokeStyle = '#c0392b';
-        g.lineWidth = 2;
-        g.beginPath();
-        g.moveTo(x - rr, y - rr);
-        g.lineTo(x + rr, y + rr);
-        g.moveTo(x + rr, y - rr);
-        g.lineTo(x - rr, y + rr);
-        g.stroke();
-      }
       const held = r.held ? r.held.length : 0;
-      if (held > 0) {
-        g.fillStyle = '#fff';
-        g.fillText(String(held), x, y + 0.5);
-      }
+      const colour = dead ? '#999' : robotColour(i);
+      this.sprites.put(g, `${colour}|${dead}|${held}`, x, y, (s, cx, cy) => robotDisc(s, cx, cy, rr, colour, dead, held));
       if (model.order.length <= 12) {
         g.fillStyle = '#222';
         g.font = '11px system-ui, sans-serif';
         g.fillText(id, lx, ly);
-        g.font = `bold ${Math.round(rr * 1.1)}px system-ui, sans-serif`;
       }
     });
     g.textBaseline = 'alphabetic';
@@ -312,5 +299,71 @@ export class MapView {
       if (d < bd) { bd = d; best = [L.nodes[e.a].id, L.nodes[e.b].id]; }
     }
     return best;
+  }
+}
+
+// A robot's disc in `colour` centred on (x, y): white outline, a red cross if dead, the number
+// of items aboard.
+function robotDisc(g, x, y, rr, colour, dead, held) {
+  g.fillStyle = colour;
+  g.strokeStyle = '#fff';
+  g.lineWidth = 1.5;
+  g.beginPath();
+  g.arc(x, y, rr, 0, Math.PI * 2);
+  g.fill();
+  g.stroke();
+  if (dead) {
+    g.strokeStyle = '#c0392b';
+    g.lineWidth = 2;
+    g.beginPath();
+    g.moveTo(x - rr, y - rr);
+    g.lineTo(x + rr, y + rr);
+    g.moveTo(x + rr, y - rr);
+    g.lineTo(x - rr, y + rr);
+    g.stroke();
+  }
+  if (held > 0) {
+    g.font = `bold ${Math.round(rr * 1.1)}px system-ui, sans-serif`;
+    g.textAlign = 'center';
+    g.textBaseline = 'middle';
+    g.fillStyle = '#fff';
+    g.fillText(String(held), x, y + 0.5);
+  }
+}
+
+// Small drawings used many times over (a robot's disc, a timeline mark): each is drawn once
+// into a canvas of its own, then copied wherever it goes, to whole device pixels (at most half
+// a pixel from where it would be drawn). A copy costs far less than filling and stroking the
+// shape again.
+export class Sprites {
+  constructor() {
+    this.key = '';
+    this.cache = new Map();
+  }
+
+  // Sprites reach `reach` CSS pixels from their centre at device pixel ratio `dpr`; when `key`
+  // (what their drawings depend on: size, ratio) changes, they are drawn again.
+  size(key, dpr, reach) {
+    if (key === this.key) return;
+    this.key = key;
+    this.cache.clear();
+    this.dpr = dpr;
+    this.half = Math.ceil(reach * dpr); // device pixels either side of the centre
+  }
+
+  // Copies sprite `key` onto `g` (scaled to CSS pixels by the ratio) centred on (x, y); the
+  // first time, draw(g, cx, cy) draws it with its centre at (cx, cy).
+  put(g, key, x, y, draw) {
+    let c = this.cache.get(key);
+    if (!c) {
+      c = document.createElement('canvas');
+      c.width = c.height = 2 * this.half;
+      const s = c.getContext('2d');
+      s.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+      draw(s, this.half / this.dpr, this.half / this.dpr);
+      this.cache.set(key, c);
+    }
+    const d = this.dpr;
+    g.drawImage(c, (Math.round(x * d) - this.half) / d, (Math.round(y * d) - this.half) / d, c.width / d, c.height / d);
   }
 }

@@ -4,6 +4,7 @@
 // row, and deaths as a red cross with the rest of the row hatched.
 
 import { robotColour, clockText } from './state.js';
+import { Sprites } from './mapview.js';
 
 const LABEL = 72;
 const ROW = 24;
@@ -22,6 +23,7 @@ export class Timeline {
     this.scrollTop = 0;
     this.maxView = 576;
     this.onScroll = null;
+    this.sprites = new Sprites();
     scroller.addEventListener('scroll', () => {
       this.scrollTop = scroller.scrollTop;
       if (this.onScroll) this.onScroll();
@@ -30,6 +32,11 @@ export class Timeline {
       for (const e of entries) this.width = e.contentRect.width;
       if (this.onScroll) this.onScroll();
     }).observe(scroller);
+  }
+
+  // A mark (see mark() below) centred on (x, y), copied from its sprite.
+  mark(g, kind, x, y, colour, filled) {
+    this.sprites.put(g, `${kind}|${colour}|${filled}`, x, y, (s, cx, cy) => mark(s, kind, cx, cy, colour, filled));
   }
 
   draw(model, now) {
@@ -50,6 +57,7 @@ export class Timeline {
     }
     const g = this.ctx;
     g.setTransform(dpr, 0, 0, dpr, 0, 0);
+    this.sprites.size(String(dpr), dpr, 10); // a triangle's tip and its mitred outline: 7.6 px
     g.fillStyle = '#fff';
     g.fillRect(0, 0, w, h);
     // Time range: some of the past, and the plans to their ends (at most two hours ahead).
@@ -126,10 +134,10 @@ export class Timeline {
     for (const [id, p] of model.plans) {
       const i = rowOf.get(id);
       if (i === undefined || !p.alive || !inView(i)) continue;
-      g.strokeStyle = robotColour(i);
+      const colour = robotColour(i);
       for (const a of p.actions) {
         if (a.kind === 'start' || a.kind === 'end' || a.time < t0 || a.time > t1) continue;
-        mark(g, a.kind, X(a.time), Y(i), false);
+        this.mark(g, a.kind, X(a.time), Y(i), colour, false);
       }
     }
     // What happened: filled marks, replans, deaths.
@@ -148,7 +156,7 @@ export class Timeline {
           case 'send':
           case 'receive':
           case 'return':
-            mark(g, m.kind, x, y, true);
+            this.mark(g, m.kind, x, y, robotColour(i), true);
             break;
           case 'replan':
             g.fillStyle = '#555';
@@ -216,8 +224,8 @@ function backAfter(list, t, now) {
 }
 
 // A retrieve is a triangle up, a deliver a triangle down, a transfer half a circle (send) or a
-// ring (receive), a return a square.
-function mark(g, kind, x, y, filled) {
+// ring (receive), a return a square; filled (done) or white with an outline (planned).
+function mark(g, kind, x, y, colour, filled) {
   g.beginPath();
   switch (kind) {
     case 'retrieve':
@@ -235,9 +243,13 @@ function mark(g, kind, x, y, filled) {
     default:
       g.rect(x - 4, y - 4, 8, 8);
   }
-  if (filled) g.fill();
-  else {
+  if (filled) {
+    g.fillStyle = colour;
+    g.fill();
+  } else {
     g.fillStyle = '#fff';
+    g.strokeStyle = colour;
+    g.lineWidth = 1.5;
     g.fill();
     g.stroke();
   }
