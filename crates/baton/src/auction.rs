@@ -9,6 +9,15 @@
 //! hard windows an item no robot can serve alone may still be taken by a joint bid (one robot
 //! retrieves, another delivers); otherwise it is rejected with the reason.
 //!
+//! **Fixed cost per robot** (fewest vehicles first, as in Li & Lim's PDPTW): the *fleet rule*.
+//! A round applies only bids of robots already in use, and of the insertion bids only one: the
+//! item of greatest regret ([`REGRET_K`]: how much dearer its next-best robots are, a new route
+//! counting as the next option and no option at all as more than any), so items only one route
+//! can take are placed before the others fill it. Only when no robot in use can take anything
+//! does one more robot join, seeded with the pending item farthest from every route in use (for
+//! the first, the farthest from the depot). Without a fixed cost the auction is exactly
+//! Algorithm 1.
+//!
 //! **Bid cache.** A bid depends only on the plans it reads; [`crate::stn::refresh`] bumps the
 //! version of every plan whose actions or times change, so a bid cached with the versions of its
 //! robots is reused until one of them changes.
@@ -217,6 +226,11 @@ pub struct Auction {
     tr_cache: FastMap<u64, TrEntry>,
     jobs: Vec<TransferJob>,
     prev: Vec<Option<TransferJob>>,
+    /// With a fixed cost per robot: how many robots to bring into use before any item is
+    /// inserted into a route, each seeded like a robot joining the fleet (farthest from every
+    /// route in use), so the regret rounds fill that many routes in parallel. 0: robots join one
+    /// at a time, only when no robot in use can take anything.
+    pub open_routes: usize,
 }
 
 #[inline]
@@ -329,18 +343,29 @@ impl Auction {
         prev.clear();
         let mut prev_at: FastMap<u64, (usize, usize)> = FastMap::default();
         let mut first = true;
+        // Fixed cost per robot: the fleet rule, which needs every item's bids.
+        let fleet = sc.params.robot_fixed_cost > 0.0;
+        let mut item_bids: Vec<ItemBids> = Vec::new();
         loop {
             self.stats.rounds += 1;
             best.iter_mut().for_each(|b| *b = None);
+            item_bids.clear();
             // Line 5: insertion bids for unassigned items.
             for &m in pending.iter() {
+                let mut ib = ItemBids::default();
                 for (r, slot) in best.iter_mut().enumerate() {
                     if !sched.plans[r].active {
                         continue;
                     }
                     if let (Some(ins), deps) = self.insertion_bid(sc, sched, r, m) {
+                        if fleet {
+                            ib.note(sched, Bid::Insert(r, m, ins, deps.clone()));
+                        }
                         offer(slot, Bid::Insert(r, m, ins, deps));
                     }
+                }
+                if fleet {
+                    item_bids.push(ib);
                 }
             }
             // Line 7: transfer bids for planned items, owned by the joining robot.
@@ -453,8 +478,8 @@ impl Auction {
                 break;
             }
             bids.sort_by(|a, b| a.cost().0.total_cmp(&b.cost().0));
-            if fleet_rule(sc, sched, &mut bids) {
-                self.seed_route(sc, sched, pending, &mut bids);
+            if fleet {
+                self.fleet_rule(sc, sched, &mut item_bids, &mut bids);
             }
             changed.iter_mut().for_each(|c| *c = false);
             let mut items_done: Vec<ItemIdx> = Vec::new();
@@ -755,60 +780,124 @@ fn plan_boxes(sc: &Scenario, sched: &Schedule) -> Option<PlanBoxes> {
     Some(PlanBoxes { l1, boxes })
 }
 
-/// Fewest vehicles: with a fixed cost per robot used, bids of robots already in use win. Idle
-/// robots' bids count only when no robot in use bids, and then only one robot joins the fleet
-/// per round (see [`Auction::seed_route`]); returns true in that case. Without a fixed cost (the
-/// paper's setting) every bid stays: Algorithm 1 unchanged.
-fn fleet_rule(sc: &Scenario, sched: &Schedule, bids: &mut Vec<Bid>) -> bool {
-    if sc.params.robot_fixed_cost <= 0.0 {
-        return false;
-    }
-    let idle = |b: &Bid| match b {
+/// Regret-k of the fleet rule: an item's regret sums how much dearer its 2nd to k-th best
+/// options are than its best (chosen on half of Li & Lim's 100-task set; 2–5 differ little).
+pub const REGRET_K: usize = 3;
+
+/// Whether a bid brings a robot not yet in use into the fleet.
+fn idle_bid(sched: &Schedule, b: &Bid) -> bool {
+    match b {
         Bid::Insert(r, ..) => !sched.plans[*r].is_used(),
         Bid::Other(mv, _) => mv.changes.iter().any(|(x, _)| !sched.plans[*x].is_used()),
-    };
-    if bids.iter().any(|b| !idle(b)) {
-        bids.retain(|b| !idle(b));
-        false
-    } else {
-        true
+    }
+}
+
+/// One pending item's insertion bids in a round, for the fleet rule: the costs of the robots
+/// in use, its cheapest bid among them, and its cheapest bid from a robot not yet in use (a new
+/// route, fixed cost included).
+#[derive(Default)]
+struct ItemBids {
+    used: SmallVec<[f64; 8]>,
+    best: Option<Bid>,
+    idle: Option<Bid>,
+}
+
+impl ItemBids {
+    fn note(&mut self, sched: &Schedule, b: Bid) {
+        if idle_bid(sched, &b) {
+            offer(&mut self.idle, b);
+        } else {
+            self.used.push(b.cost().0);
+            offer(&mut self.best, b);
+        }
+    }
+
+    /// The item's regret-k: `(options missing, Σ (c_j − c_1))` over its 2nd to k-th cheapest
+    /// robots in use; a missing one counts as the new route's bid, or, when no robot not yet in
+    /// use can take it either, as one more missing option (ranked above any sum).
+    fn regret(&mut self) -> Option<(usize, f64, f64)> {
+        self.best.as_ref()?;
+        self.used.sort_by(f64::total_cmp);
+        let c1 = self.used[0];
+        let mut none = 0;
+        let mut sum = 0.0;
+        for j in 1..REGRET_K {
+            match self
+                .used
+                .get(j)
+                .copied()
+                .or(self.idle.as_ref().map(|b| b.cost().0))
+            {
+                Some(c) => sum += c - c1,
+                None => none += 1,
+            }
+        }
+        Some((none, sum, c1))
     }
 }
 
 impl Auction {
-    /// The one bid that opens a new route when no robot in use can take anything: the pending
-    /// item whose cheapest start of a route is dearest (the farthest, as the classic seed rules
-    /// pick: near items are easy to fit into routes later, far ones are not), with the idle robot
-    /// that starts it cheapest. Falls back to the cheapest idle bid.
-    fn seed_route(
-        &mut self,
+    /// The fleet rule (a fixed cost per robot): of `bids`, the round keeps the transfer bids of
+    /// robots in use, after the insertion bid of the item of greatest regret (ties: the cheaper,
+    /// then the earlier pending). When fewer robots are in use than [`Auction::open_routes`], or
+    /// no robot in use bids at all, the round's only bid is instead the one that brings one more
+    /// robot in ([`seed_bid`]).
+    fn fleet_rule(
+        &self,
         sc: &Scenario,
         sched: &Schedule,
-        pending: &[ItemIdx],
+        items: &mut [ItemBids],
         bids: &mut Vec<Bid>,
     ) {
-        let mut seed: Option<(Cost, Bid)> = None;
-        for &m in pending {
-            let mut cheapest: Option<Bid> = None;
-            for r in 0..sched.plans.len() {
-                if !sched.plans[r].active || sched.plans[r].is_used() {
-                    continue;
-                }
-                if let (Some(ins), deps) = self.insertion_bid(sc, sched, r, m) {
-                    offer(&mut cheapest, Bid::Insert(r, m, ins, deps));
-                }
-            }
-            if let Some(b) = cheapest {
-                if seed.as_ref().is_none_or(|(c, _)| b.cost() > *c) {
-                    seed = Some((b.cost(), b));
-                }
+        let used = sched.plans.iter().filter(|p| p.is_used()).count();
+        bids.retain(|b| matches!(b, Bid::Other(..)) && !idle_bid(sched, b));
+        if used < self.open_routes {
+            if let Some(b) = seed_bid(sc, items) {
+                *bids = vec![b];
+                return;
             }
         }
-        match seed {
-            Some((_, b)) => *bids = vec![b],
-            None => bids.truncate(1),
+        let mut pick: Option<((usize, f64, f64), usize)> = None;
+        for (i, ib) in items.iter_mut().enumerate() {
+            let Some(key) = ib.regret() else { continue };
+            let better = pick.is_none_or(|(p, _)| {
+                key.0 > p.0 || (key.0 == p.0 && (key.1 > p.1 || (key.1 == p.1 && key.2 < p.2)))
+            });
+            if better {
+                pick = Some((key, i));
+            }
+        }
+        if let Some((_, i)) = pick {
+            let win = items[i]
+                .best
+                .take()
+                .expect("an item with a regret has a bid");
+            bids.insert(0, win);
+        } else if bids.is_empty() {
+            bids.extend(seed_bid(sc, items));
         }
     }
+}
+
+/// The bid that brings one more robot into use: the pending item whose cheapest bid — from the
+/// robots in use, or from a new route less its fixed cost — is dearest (the farthest from every
+/// route in use; with none in use, from the robots' starts), by the robot not yet in use that
+/// starts it cheapest. Near items are easy to fit into routes later, far ones are not.
+fn seed_bid(sc: &Scenario, items: &mut [ItemBids]) -> Option<Bid> {
+    let fixed = sc.params.robot_fixed_cost;
+    let mut seed: Option<(f64, usize)> = None;
+    for (i, ib) in items.iter().enumerate() {
+        let Some(idle) = &ib.idle else { continue };
+        let c = ib
+            .used
+            .iter()
+            .copied()
+            .fold(idle.cost().0 - fixed, f64::min);
+        if seed.is_none_or(|(best, _)| c > best) {
+            seed = Some((c, i));
+        }
+    }
+    seed.and_then(|(_, i)| items[i].idle.take())
 }
 
 fn offer(slot: &mut Option<Bid>, bid: Bid) {
