@@ -15,8 +15,8 @@
 //! counting as the next option and no option at all as more than any), so items only one route
 //! can take are placed before the others fill it. Only when no robot in use can take anything
 //! does one more robot join, seeded with the pending item farthest from every route in use (for
-//! the first, the farthest from the depot). Without a fixed cost the auction is exactly
-//! Algorithm 1.
+//! the first, the farthest from the depot). [`solve`] adds route elimination and resale by
+//! re-auction (see there). Without a fixed cost the auction is exactly Algorithm 1.
 //!
 //! **Bid cache.** A bid depends only on the plans it reads; [`crate::stn::refresh`] bumps the
 //! version of every plan whose actions or times change, so a bid cached with the versions of its
@@ -92,6 +92,18 @@ pub struct AuctionStats {
     pub transfers: u64,
     /// Joint bids applied.
     pub joints: u64,
+}
+
+impl AuctionStats {
+    fn add(&mut self, o: &AuctionStats) {
+        self.rounds += o.rounds;
+        self.evaluations += o.evaluations;
+        self.cache_hits += o.cache_hits;
+        self.cache_misses += o.cache_misses;
+        self.inserts += o.inserts;
+        self.transfers += o.transfers;
+        self.joints += o.joints;
+    }
 }
 
 /// A fast hasher for the packed integer keys of the bid cache.
@@ -900,6 +912,107 @@ fn seed_bid(sc: &Scenario, items: &mut [ItemBids]) -> Option<Bid> {
     seed.and_then(|(_, i)| items[i].idle.take())
 }
 
+impl Auction {
+    /// Route elimination by re-auction (offline, a fixed cost per robot): the robot with the
+    /// fewest items puts them all back on sale and only the other robots in use may bid (no
+    /// robot joins); when they take every one at a lower total cost (a robot's fixed cost
+    /// saved) the robot leaves the fleet, otherwise it keeps its route and the next smallest
+    /// tries. Until no route can be emptied. Routes linked by transfers stay as they are.
+    pub fn empty_routes(&mut self, sc: &Scenario, sched: &mut Schedule) {
+        loop {
+            let mut order: Vec<(usize, RobotIdx)> = sched
+                .plans
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| p.active && p.is_used() && !p.linked)
+                .map(|(r, p)| (own_items(p).len(), r))
+                .collect();
+            order.sort_unstable();
+            let emptied = order.iter().any(|&(_, r)| {
+                let items = own_items(&sched.plans[r]);
+                !items.is_empty() && self.resale(sc, sched, &items)
+            });
+            if !emptied {
+                break;
+            }
+        }
+    }
+
+    /// Resale (offline, a fixed cost per robot): each planned item in turn is put back on sale
+    /// to the robots in use, its own included; it moves when the schedule gets cheaper. Passes
+    /// repeat until one moves nothing (at most `RESELL_PASSES`). An item left alone on its
+    /// robot that another takes empties that route.
+    pub fn resell(&mut self, sc: &Scenario, sched: &mut Schedule) {
+        for _ in 0..RESELL_PASSES {
+            let mut moved = false;
+            for m in 0..sc.items.len() {
+                let movable = sched
+                    .plans
+                    .iter()
+                    .any(|p| p.active && !p.linked && own_items(p).contains(&m));
+                if movable && self.resale(sc, sched, &[m]) {
+                    moved = true;
+                }
+            }
+            if !moved {
+                break;
+            }
+        }
+    }
+
+    /// Takes `items` out of `sched` and auctions them again (insertion bids only) among the
+    /// robots still in use; keeps the result when every item found a robot and the schedule is
+    /// cheaper. Returns whether it did.
+    fn resale(&mut self, sc: &Scenario, sched: &mut Schedule, items: &[ItemIdx]) -> bool {
+        let mut cand = sched.clone();
+        let mut changed = Vec::new();
+        for (r, p) in cand.plans.iter_mut().enumerate() {
+            let before = p.actions.len();
+            p.actions
+                .retain(|a| a.item.is_none_or(|m| !items.contains(&m)));
+            if p.actions.len() != before {
+                p.dirty = true;
+                changed.push(r);
+            }
+        }
+        let mut ok = crate::stn::refresh(sc, &mut cand, &changed, &mut self.stn).is_ok();
+        if ok {
+            let active: Vec<bool> = cand.plans.iter().map(|p| p.active).collect();
+            for p in &mut cand.plans {
+                p.active &= p.is_used();
+            }
+            let opts = self.opts;
+            self.opts.transfers = false;
+            self.opts.joint = false;
+            let mut pending = items.to_vec();
+            ok = self.run(sc, &mut cand, &mut pending).is_empty();
+            self.opts = opts;
+            for (p, a) in cand.plans.iter_mut().zip(active) {
+                p.active = a;
+            }
+        }
+        let before = sched.cost().0;
+        if ok && cand.cost().0 < before - 1e-9 * before.abs().max(1.0) {
+            *sched = cand;
+            true
+        } else {
+            // The bid cache has seen the candidate's versions: never reuse them.
+            sched.next_id = sched.next_id.max(cand.next_id);
+            sched.next_version = sched.next_version.max(cand.next_version);
+            false
+        }
+    }
+}
+
+/// The items a plan serves alone (Retrieve and Deliver its own, none aboard at its start).
+fn own_items(p: &crate::schedule::Plan) -> Vec<ItemIdx> {
+    p.actions
+        .iter()
+        .filter(|a| a.kind == ActionKind::Retrieve && !a.carried)
+        .filter_map(|a| a.item)
+        .collect()
+}
+
 fn offer(slot: &mut Option<Bid>, bid: Bid) {
     if slot.as_ref().is_none_or(|b| bid.cost() < b.cost()) {
         *slot = Some(bid);
@@ -938,12 +1051,53 @@ pub fn rejection_reason(sc: &Scenario, m: ItemIdx) -> String {
     "no robot, alone or with a hand-over, can fit it into its schedule without missing a hard time window or exceeding its capacity".to_string()
 }
 
+/// Fleet sizes below the first construction's that [`solve`] also opens in parallel (a fixed
+/// cost per robot): one and two fewer (chosen on half of Li & Lim's 100-task set).
+pub const FEWER_ROUTES_TRIED: usize = 2;
+
+/// Most passes of [`Auction::resell`] (each moves at least one item or is the last; on Li & Lim's
+/// 100-task set a handful suffice).
+const RESELL_PASSES: usize = 100;
+
 /// Plans every item of a scenario offline (all known at time 0): Algorithm 1 from empty plans.
+///
+/// With a fixed cost per robot (fewest vehicles first) this is the auction under the fleet rule
+/// (see the module documentation), followed by two re-auctions on the robots in use:
+/// [`Auction::empty_routes`] (a route's items put back on sale to the others) and
+/// [`Auction::resell`] (each item put back on sale). The robots that needs sets a fleet size
+/// `m`; the auction then runs again opening `m`, `m − 1`, … `m − FEWER_ROUTES_TRIED` routes at
+/// once (seeded farthest apart, then filled by regret in parallel), each followed by the same
+/// re-auctions, and the cheapest schedule (fewest rejections first) is returned. Deterministic.
+/// Without a fixed cost: Algorithm 1 alone, as in the paper.
 pub fn solve(sc: &Scenario, opts: AuctionOptions) -> (Schedule, AuctionStats) {
+    let (mut sched, mut stats) = construct(sc, opts, 0);
+    if sc.params.robot_fixed_cost > 0.0 {
+        let m = sched.plans.iter().filter(|p| p.is_used()).count();
+        for fewer in 0..=FEWER_ROUTES_TRIED.min(m.saturating_sub(1)) {
+            let (cand, st) = construct(sc, opts, m - fewer);
+            stats.add(&st);
+            let key = |s: &Schedule| (s.rejected.len(), s.cost().0);
+            if key(&cand) < key(&sched) {
+                sched = cand;
+            }
+        }
+    }
+    (sched, stats)
+}
+
+/// One construction of [`solve`]: the auction from empty plans, `open_routes` robots brought
+/// into use first; with a fixed cost per robot, then the re-auctions.
+fn construct(sc: &Scenario, opts: AuctionOptions, open_routes: usize) -> (Schedule, AuctionStats) {
     let mut sched = Schedule::empty(sc);
     let mut auction = Auction::new(opts);
+    auction.open_routes = open_routes;
     crate::stn::refresh_all(sc, &mut sched, &mut auction.stn).expect("empty plans have no cycles");
     let mut pending: Vec<ItemIdx> = (0..sc.items.len()).collect();
     auction.run(sc, &mut sched, &mut pending);
+    if sc.params.robot_fixed_cost > 0.0 {
+        auction.open_routes = 0;
+        auction.empty_routes(sc, &mut sched);
+        auction.resell(sc, &mut sched);
+    }
     (sched, auction.stats)
 }
