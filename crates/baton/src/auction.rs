@@ -1064,11 +1064,11 @@ const RESELL_PASSES: usize = 100;
 /// With a fixed cost per robot (fewest vehicles first) this is the auction under the fleet rule
 /// (see the module documentation), followed by two re-auctions on the robots in use:
 /// [`Auction::empty_routes`] (a route's items put back on sale to the others) and
-/// [`Auction::resell`] (each item put back on sale). The robots that needs sets a fleet size
-/// `m`; the auction then runs again opening `m`, `m − 1`, … `m − FEWER_ROUTES_TRIED` routes at
-/// once (seeded farthest apart, then filled by regret in parallel), each followed by the same
-/// re-auctions, and the cheapest schedule (fewest rejections first) is returned. Deterministic.
-/// Without a fixed cost: Algorithm 1 alone, as in the paper.
+/// [`Auction::resell`] (each item put back on sale). With `m` the robots that schedule uses,
+/// the auction then runs again opening `m`, `m − 1`, … `m − FEWER_ROUTES_TRIED` routes at once
+/// ([`Auction::open_routes`]: seeded farthest apart, then filled by regret in parallel), each
+/// followed by the same re-auctions, and the cheapest schedule (fewest rejections first) is
+/// returned. Deterministic. Without a fixed cost: Algorithm 1 alone, as in the paper.
 pub fn solve(sc: &Scenario, opts: AuctionOptions) -> (Schedule, AuctionStats) {
     let (mut sched, mut stats) = construct(sc, opts, 0);
     if sc.params.robot_fixed_cost > 0.0 {
