@@ -80,6 +80,19 @@ impl History {
             .map_or(0.0, |e| e.time + e.duration)
     }
 
+    /// The earliest robot `r` can begin an action at `loc`: its last recorded action's end,
+    /// plus the drive from there on `base` (the map as built) at the robot's speed. Reported
+    /// times come from the robots' clocks and reports reach the server late; a begin earlier
+    /// than this (by a clock's jitter) is recorded at this time instead, so the history never
+    /// has a robot somewhere sooner than it could drive there.
+    pub fn ready_at(&self, sc: &Scenario, base: &dyn Map, r: RobotIdx, loc: Option<NodeId>) -> f64 {
+        let Some(last) = self.robots[r].entries.last() else {
+            return 0.0;
+        };
+        let from = last.location.as_deref().and_then(|n| base.node(n));
+        last.time + last.duration + leg(base, from, loc).over(sc.robots[r].speed).0
+    }
+
     /// Records action `a` of robot `r` as begun at `time`.
     pub fn record(&mut self, sc: &Scenario, r: RobotIdx, a: &Action, time: f64) {
         let mut e = entry(

@@ -441,7 +441,10 @@ impl Core {
             let Some(a) = plan.actions.iter().find(|a| a.id == id).copied() else {
                 continue;
             };
-            let mut when = time.min(t).max(self.history.free_at(r));
+            let sc = self.planner.scenario();
+            let mut when = time
+                .min(t)
+                .max(self.history.ready_at(sc, &*self.base, r, a.loc));
             let partner_half = if a.kind.is_transfer() {
                 let p = a.partner.unwrap_or(r);
                 let half = self.planner.schedule().plans[p]
@@ -449,8 +452,8 @@ impl Core {
                     .iter()
                     .find(|b| b.link == a.link && b.kind.is_transfer())
                     .copied();
-                if half.is_some() {
-                    when = when.max(self.history.free_at(p));
+                if let Some(h) = half {
+                    when = when.max(self.history.ready_at(sc, &*self.base, p, h.loc));
                 }
                 half.map(|h| (p, h))
             } else {
