@@ -41,6 +41,14 @@ const serveArgs = ['serve', '--map', scenario, '--fleet', scenario, '--data', jo
   '--dead-timeout', '1e9', '--delay-threshold', '1e9', '--sync', 'normal'];
 if (!transfers) serveArgs.push('--no-transfers');
 const server = spawn(baton, serveArgs, { stdio: ['ignore', 'ignore', 'pipe'] });
+// However this script ends (an error, a signal, or its output closed early, e.g. piped into
+// `head`: EPIPE), the server goes with it.
+process.on('exit', () => {
+  server.kill();
+  rmSync(dir, { recursive: true, force: true });
+});
+for (const sig of ['SIGINT', 'SIGTERM', 'SIGPIPE']) process.on(sig, () => process.exit(1));
+process.stdout.on('error', () => process.exit(1));
 const url = await new Promise((resolve, reject) => {
   let buf = '';
   server.stderr.on('data', (d) => {
