@@ -765,3 +765,28 @@ fn a_transfer_budget_bounds_the_hand_overs_looked_at() {
     assert_cost(&plan(Some(100)), 24.0, &sc);
     assert_cost(&plan(None), 24.0, &sc);
 }
+
+/// Found by `cache_changes_nothing` on a graph map with a one-way edge (cost 200 with the bid
+/// cache, 189 without, before the fixes of plan versions and of last round's transfer reuse).
+#[test]
+fn a_graph_with_a_one_way_edge_plans_the_same_with_and_without_the_cache() {
+    let sc = baton::format::read_scenario(include_str!("data/graph-cache-on-off.json"))
+        .expect("valid scenario");
+    let (on, _) = solve(&sc, AuctionOptions::default());
+    let (off, _) = solve(
+        &sc,
+        AuctionOptions {
+            cache: false,
+            ..AuctionOptions::default()
+        },
+    );
+    assert_valid(&sc, &on);
+    assert_eq!(
+        on.cost().0,
+        off.cost().0,
+        "{}\n{}",
+        describe(&sc, &on),
+        describe(&sc, &off)
+    );
+    assert_eq!(on.cost().0, 189.0);
+}
