@@ -999,17 +999,7 @@ impl Auction {
     /// cheaper. Returns whether it did.
     fn resale(&mut self, sc: &Scenario, sched: &mut Schedule, items: &[ItemIdx]) -> bool {
         let mut cand = sched.clone();
-        let mut changed = Vec::new();
-        for (r, p) in cand.plans.iter_mut().enumerate() {
-            let before = p.actions.len();
-            p.actions
-                .retain(|a| a.item.is_none_or(|m| !items.contains(&m)));
-            if p.actions.len() != before {
-                p.dirty = true;
-                changed.push(r);
-            }
-        }
-        let mut ok = crate::stn::refresh(sc, &mut cand, &changed, &mut self.stn).is_ok();
+        let mut ok = crate::moves::remove_items(sc, &mut cand, items, &mut self.stn);
         if ok {
             let active: Vec<bool> = cand.plans.iter().map(|p| p.active).collect();
             for p in &mut cand.plans {

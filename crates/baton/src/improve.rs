@@ -24,9 +24,9 @@
 use crate::auction::{Auction, AuctionOptions};
 use crate::insert::{best_insertion, insertion_move};
 use crate::model::{ItemIdx, RobotIdx, Scenario};
-use crate::moves::{apply, Evaluator};
+use crate::moves::{apply, remove_items, Evaluator};
 use crate::schedule::{Action, ActionKind, Schedule};
-use crate::stn::{refresh, Stn};
+use crate::stn::Stn;
 use crate::transfer::{best_joint, TransferScratch};
 use crate::units::Cost;
 use rand::seq::SliceRandom;
@@ -151,21 +151,6 @@ fn layout(sched: &Schedule, movable: &dyn Fn(ItemIdx) -> bool) -> Layout {
         movable: items,
         routes,
     }
-}
-
-/// Removes every action on the items of `gone` from the schedule and refreshes the plans.
-fn remove_items(sc: &Scenario, sched: &mut Schedule, gone: &[ItemIdx], stn: &mut Stn) -> bool {
-    let mut changed = Vec::new();
-    for (r, p) in sched.plans.iter_mut().enumerate() {
-        let before = p.actions.len();
-        p.actions
-            .retain(|a| a.item.is_none_or(|m| !gone.contains(&m)));
-        if p.actions.len() != before {
-            p.dirty = true;
-            changed.push(r);
-        }
-    }
-    refresh(sc, sched, &changed, stn).is_ok()
 }
 
 fn used_robots(sched: &Schedule) -> usize {

@@ -139,6 +139,22 @@ pub fn apply(
     }
 }
 
+/// Removes every action on the items of `gone` (with their transfers) from the schedule and
+/// refreshes the plans that changed; false when the result does not time (a deadlock).
+pub fn remove_items(sc: &Scenario, sched: &mut Schedule, gone: &[ItemIdx], stn: &mut Stn) -> bool {
+    let mut changed = Vec::new();
+    for (r, p) in sched.plans.iter_mut().enumerate() {
+        let before = p.actions.len();
+        p.actions
+            .retain(|a| a.item.is_none_or(|m| !gone.contains(&m)));
+        if p.actions.len() != before {
+            p.dirty = true;
+            changed.push(r);
+        }
+    }
+    refresh(sc, sched, &changed, stn).is_ok()
+}
+
 /// Kind of the action that gives a robot custody of `m` in `seq` (Retrieve or TransferReceive)
 /// and of the one that ends it, with their positions.
 pub fn custody(seq: &[Action], m: ItemIdx) -> Option<(usize, usize)> {
