@@ -716,14 +716,10 @@ fn a_deadline_after_a_hand_over_binds_the_partner() {
     );
 }
 
-/// Found by `medium_fleets` (cache on 98, off 93.5): an item with no transfer bids in one round
-/// (no joining robot could make a hand-over of it pay, judged from its holder's chain through
-/// other robots) must be looked at afresh when one of those robots changes, even though neither
-/// its holder nor the joining robot did. The cache must never change the outcome.
-#[test]
-fn bids_for_an_item_come_back_when_its_holders_chain_changes() {
-    let sc = baton::format::read_scenario(include_str!("data/hopeless-holder-changes.json"))
-        .expect("valid scenario");
+/// Solves the scenario file offline with the bid cache and without; asserts the plan with it is
+/// valid and both cost the same. Returns both.
+fn same_with_and_without_cache(json: &str) -> (Schedule, Schedule) {
+    let sc = baton::format::read_scenario(json).expect("valid scenario");
     let (on, _) = solve(&sc, AuctionOptions::default());
     let (off, _) = solve(
         &sc,
@@ -740,6 +736,16 @@ fn bids_for_an_item_come_back_when_its_holders_chain_changes() {
         describe(&sc, &on),
         describe(&sc, &off)
     );
+    (on, off)
+}
+
+/// Found by `medium_fleets` (cache on 98, off 93.5): an item with no transfer bids in one round
+/// (no joining robot could make a hand-over of it pay, judged from its holder's chain through
+/// other robots) must be looked at afresh when one of those robots changes, even though neither
+/// its holder nor the joining robot did. The cache must never change the outcome.
+#[test]
+fn bids_for_an_item_come_back_when_its_holders_chain_changes() {
+    let (on, off) = same_with_and_without_cache(include_str!("data/hopeless-holder-changes.json"));
     assert_eq!(transfer_count(&on), transfer_count(&off));
 }
 
@@ -770,23 +776,6 @@ fn a_transfer_budget_bounds_the_hand_overs_looked_at() {
 /// cache, 189 without, before the fixes of plan versions and of last round's transfer reuse).
 #[test]
 fn a_graph_with_a_one_way_edge_plans_the_same_with_and_without_the_cache() {
-    let sc = baton::format::read_scenario(include_str!("data/graph-cache-on-off.json"))
-        .expect("valid scenario");
-    let (on, _) = solve(&sc, AuctionOptions::default());
-    let (off, _) = solve(
-        &sc,
-        AuctionOptions {
-            cache: false,
-            ..AuctionOptions::default()
-        },
-    );
-    assert_valid(&sc, &on);
-    assert_eq!(
-        on.cost().0,
-        off.cost().0,
-        "{}\n{}",
-        describe(&sc, &on),
-        describe(&sc, &off)
-    );
+    let (on, _) = same_with_and_without_cache(include_str!("data/graph-cache-on-off.json"));
     assert_eq!(on.cost().0, 189.0);
 }
