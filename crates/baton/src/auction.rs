@@ -233,10 +233,10 @@ pub struct Auction {
     /// Most transfer bids one run ([`Auction::run`]) looks at, over all its rounds: the pairs
     /// left after the cheap filters count (cache hits included, so the count and the outcome
     /// do not depend on the cache), in their usual order; past the budget a round keeps the
-    /// first ones, and later rounds place the run's items by insertion and joint bids alone. `None`: no limit, the paper's
-    /// auction. A bound on the work a fleet server does for one request or report when the
-    /// live set is large and plans are linked by many hand-overs; deterministic, so replaying
-    /// a log gives the same schedule.
+    /// first ones, and later rounds place the run's items by insertion and joint bids alone.
+    /// `None`: no limit, the paper's auction. A bound on the work a fleet server does for one
+    /// request or report when the live set is large and plans are linked by many hand-overs;
+    /// deterministic, so replaying a log gives the same schedule.
     pub transfer_budget: Option<u64>,
     /// Counters.
     pub stats: AuctionStats,
@@ -394,11 +394,8 @@ impl Auction {
                 }
             }
             // Line 7: transfer bids for planned items, owned by the joining robot.
+            // Past the budget: no more transfer bids in this run.
             let within = self.transfer_budget.is_none_or(|b| self.run_jobs < b);
-            if !within {
-                // Past the budget: no more transfer bids, and none of last round's to reuse.
-                prev.clear();
-            }
             if self.opts.transfers && within {
                 custody_list.clear();
                 for (r, p) in sched.plans.iter().enumerate() {
