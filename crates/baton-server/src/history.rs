@@ -72,14 +72,6 @@ impl History {
         });
     }
 
-    /// When robot `r` finished its last recorded action.
-    pub fn free_at(&self, r: RobotIdx) -> f64 {
-        self.robots[r]
-            .entries
-            .last()
-            .map_or(0.0, |e| e.time + e.duration)
-    }
-
     /// The earliest robot `r` can begin an action at `loc`: its last recorded action's end,
     /// plus the drive from there on `base` (the map as built) at the robot's speed. Reported
     /// times come from the robots' clocks and reports reach the server late; a begin earlier
