@@ -30,7 +30,7 @@ use crate::stn::Stn;
 use crate::transfer::{
     best_joint, best_transfer_parts, holder_side, within_budget, Holder, TransferScratch,
 };
-use crate::units::Cost;
+use crate::units::{Cost, Time};
 use rayon::prelude::*;
 use smallvec::SmallVec;
 use std::collections::HashMap;
@@ -238,6 +238,25 @@ pub struct Auction {
     /// request or report when the live set is large and plans are linked by many hand-overs;
     /// deterministic, so replaying a log gives the same schedule.
     pub transfer_budget: Option<u64>,
+    /// Most robots one group of plans tied together by planned hand-overs may hold after a
+    /// transfer bid (see [`tie_groups`]): a transfer between two robots of different groups
+    /// whose sizes add up to more is not bid. `None`: no limit, the paper's auction.
+    ///
+    /// Every evaluation walks the part of a tied group downstream of the change, so the cost
+    /// of a bid grows with the group. In a busy fleet that plans a hand-over at almost every
+    /// meeting, unbounded groups grow to most of the fleet (20–40 of 80 robots in the server's
+    /// load benchmark) and each bid walks them; the bound keeps the work per bid flat. Joint
+    /// bids (an item no single robot can serve in time) are not bounded: they decide whether
+    /// a request is accepted at all. Deterministic: the groups are those of the schedule.
+    pub max_tied: Option<usize>,
+    /// Longest a robot may be planned to stand at a meeting point waiting for its partner, in
+    /// a hand-over a transfer bid creates ([`Evaluator::max_handover_wait`]); `None`: no
+    /// limit, the paper's auction. The cost of a schedule does not price a robot's idle time,
+    /// so in a saturated stream of requests the auction happily plans a robot to wait ten
+    /// minutes for a partner when it has nothing else planned yet, and the requests that come
+    /// meanwhile find it busy waiting. Joint bids are not bounded (they decide whether a
+    /// request is accepted at all).
+    pub max_handover_wait: Option<Time>,
     /// Counters.
     pub stats: AuctionStats,
     ev: Evaluator,
@@ -285,6 +304,7 @@ impl Auction {
         sched: &mut Schedule,
         pending: &mut Vec<ItemIdx>,
     ) -> Vec<Rejection> {
+        self.ev.max_handover_wait = self.max_handover_wait.map(|t| t.0);
         // Robots this run changed (for `TransferScope::Touched`).
         let mut touched: Vec<RobotIdx> = Vec::new();
         self.run_jobs = 0;
@@ -423,6 +443,7 @@ impl Auction {
                 // (the filters read only their two plans; a part that read a changed plan is
                 // recomputed).
                 let boxes = plan_boxes(sc, sched);
+                let groups = self.max_tied.map(|cap| (cap, tie_groups(sched)));
                 jobs.clear();
                 for &(m, r) in &custody_list {
                     let acts = &sched.plans[r].actions;
@@ -458,6 +479,12 @@ impl Auction {
                         }
                         if s == r || (scoped && !touched[r] && !touched[s]) {
                             continue;
+                        }
+                        if let Some((cap, (group, size))) = &groups {
+                            let (a, b) = (group[r], group[s]);
+                            if a != b && size[a] + size[b] > *cap {
+                                continue;
+                            }
                         }
                         if self.opts.cache && !first && !fresh && !changed[s] {
                             // Same plans as last round: the same filter outcome.
@@ -542,6 +569,11 @@ impl Auction {
                 if items_done.contains(&mv.item) || deps.iter().any(|&(x, _)| changed[x]) {
                     continue;
                 }
+                // Two hand-overs won in one round may each join two groups within the bound
+                // and together exceed it: the bound holds against the schedule as it is now.
+                if mv.kind == MoveKind::Transfer && self.joins_too_many(sched, &mv) {
+                    continue;
+                }
                 if let Ok(refreshed) = apply(sc, sched, &mv, &mut self.stn) {
                     // The scope grows with the robots the run's items land on, not with the
                     // hand-overs it makes: each would bring in another robot's every pair, and
@@ -578,6 +610,19 @@ impl Auction {
         self.prev = prev;
     }
 
+    /// Whether applying transfer `mv` would tie groups of plans into one larger than
+    /// [`Auction::max_tied`].
+    fn joins_too_many(&self, sched: &Schedule, mv: &Move) -> bool {
+        let Some(cap) = self.max_tied else {
+            return false;
+        };
+        let (group, size) = tie_groups(sched);
+        let mut seen: Vec<usize> = mv.changes.iter().map(|(x, _)| group[*x]).collect();
+        seen.sort_unstable();
+        seen.dedup();
+        seen.len() > 1 && seen.iter().map(|&g| size[g]).sum::<usize>() > cap
+    }
+
     fn reads(&self, sched: &Schedule) -> Deps {
         self.ev
             .reads
@@ -605,7 +650,13 @@ impl Auction {
         self.stats.cache_misses += 1;
         self.ev.begin_reads(sched.plans.len());
         self.ev.note_read(r);
+        // A hard-window item is not refused for the waits its insertion makes at hand-overs.
+        let limit = self.ev.max_handover_wait;
+        if sc.window_kind(m) == crate::model::WindowKind::Hard {
+            self.ev.max_handover_wait = None;
+        }
         let bid = best_insertion(sc, sched, r, m, &mut self.ev, &mut self.scratch);
+        self.ev.max_handover_wait = limit;
         let deps = self.reads(sched);
         if self.opts.cache {
             self.ins_cache.insert(
@@ -705,7 +756,11 @@ impl Auction {
             let (results, evals): (Vec<_>, Vec<u64>) = todo
                 .par_iter()
                 .map_init(
-                    || (Evaluator::default(), TransferScratch::default()),
+                    || {
+                        let mut ev = Evaluator::default();
+                        ev.max_handover_wait = self.max_handover_wait.map(|t| t.0);
+                        (ev, TransferScratch::default())
+                    },
                     |(ev, ws), &(i, h)| {
                         let before = ev.evaluations;
                         let out = one(ev, ws, &jobs_ref[i], &holders[h]);
@@ -753,6 +808,7 @@ impl Auction {
     ) -> Option<Move> {
         let nr = sched.plans.len();
         let mut best: Option<Move> = None;
+        let limit = self.ev.max_handover_wait.take();
         for &m in pending {
             for r in (0..nr).filter(|&r| sched.plans[r].active) {
                 for s in (0..nr).filter(|&s| sched.plans[s].active) {
@@ -764,6 +820,7 @@ impl Auction {
                 }
             }
         }
+        self.ev.max_handover_wait = limit;
         best
     }
 
@@ -772,6 +829,37 @@ impl Auction {
         self.ins_cache.clear();
         self.tr_cache.clear();
     }
+}
+
+/// The groups of robots whose plans are tied together by planned hand-overs (a transfer's two
+/// halves tie their robots; ties chain): for each robot the index of its group, and each
+/// group's size. A robot with no hand-over planned is a group of its own.
+pub fn tie_groups(sched: &Schedule) -> (Vec<usize>, Vec<usize>) {
+    let n = sched.plans.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn root(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    for (r, p) in sched.plans.iter().enumerate() {
+        for a in &p.actions {
+            if let Some(s) = a.partner.filter(|&s| s < n) {
+                let (x, y) = (root(&mut parent, r), root(&mut parent, s));
+                if x != y {
+                    parent[x.max(y)] = x.min(y);
+                }
+            }
+        }
+    }
+    let mut size = vec![0; n];
+    let group: Vec<usize> = (0..n).map(|r| root(&mut parent, r)).collect();
+    for &g in &group {
+        size[g] += 1;
+    }
+    (group, size)
 }
 
 /// Bounding boxes of every robot's planned path, on maps where a path stays in the box of its

@@ -22,6 +22,11 @@ const NONE: u32 = u32::MAX;
 pub struct Evaluator {
     /// Candidate evaluations made (for statistics).
     pub evaluations: u64,
+    /// Longest a robot may stand at a meeting point waiting for its partner: a candidate that
+    /// plans a longer wait at the hand-over it creates, or makes a wait at a planned hand-over
+    /// longer than this and than it was, is infeasible. `None`: no limit (the paper's rule).
+    /// (Robots falling behind their plans can still make waits grow.)
+    pub max_handover_wait: Option<f64>,
     /// Robots whose plans the evaluations since [`Evaluator::begin_reads`] depended on.
     pub reads: Vec<RobotIdx>,
     read_mark: Vec<bool>,
@@ -43,6 +48,11 @@ pub struct Evaluator {
     /// For a TransferSend at a station: its receive and the send's duration (the item waits
     /// there: the receive is no earlier than the send plus its duration).
     after: Vec<(u32, f64)>,
+    /// Whether each node is a half of the hand-over the candidate creates.
+    fresh: Vec<bool>,
+    /// For a half of a hand-over already planned: how long its robot waits there now (with
+    /// `max_handover_wait` only; a candidate may not make a wait longer than both).
+    old_wait: Vec<f64>,
 }
 
 #[inline]
@@ -74,6 +84,28 @@ fn find_mate(
     changed
         .iter()
         .find_map(|&(r, seq)| seq.iter().position(is_mate).map(|j| (r, j)))
+}
+
+/// How long robot `x` waits now at its planned action `id` beyond its own arrival.
+fn stored_wait(sc: &Scenario, sched: &Schedule, x: RobotIdx, id: u64, map: Metric<'_>) -> f64 {
+    let plan = &sched.plans[x];
+    let Some(j) = plan
+        .actions
+        .iter()
+        .position(|b| b.id == id)
+        .filter(|&j| j > 0)
+    else {
+        return 0.0;
+    };
+    let (a, b) = (&plan.actions[j - 1], &plan.actions[j]);
+    let own = plan.times[j - 1].0 + a.dur.0 + map.leg(a.loc, b.loc).0 / sc.robots[x].speed;
+    (plan.times[j].0 - own).max(0.0)
+}
+
+/// Whether a robot arriving at `arr` and leaving at `t` waits longer than `max`.
+#[inline]
+fn too_long(t: f64, arr: f64, max: f64) -> bool {
+    t - arr > max * (1.0 + 1e-12) + 1e-9
 }
 
 #[inline]
@@ -241,7 +273,7 @@ impl Evaluator {
         if self.slot_of.len() < sched.plans.len() {
             self.slot_of.resize(sched.plans.len(), NONE);
         }
-        if let Some(fast) = chains_delta(sc, sched, changed) {
+        if let Some(fast) = chains_delta(sc, sched, changed, self.max_handover_wait) {
             for &(r, _) in changed {
                 self.note_read(r);
             }
@@ -298,6 +330,10 @@ impl Evaluator {
         self.mate.resize(n, NONE);
         self.after.clear();
         self.after.resize(n, (NONE, 0.0));
+        self.fresh.clear();
+        self.fresh.resize(n, false);
+        self.old_wait.clear();
+        self.old_wait.resize(n, 0.0);
         self.node_slot.clear();
         for k in 0..self.robots.len() {
             let x = self.robots[k];
@@ -321,6 +357,10 @@ impl Evaluator {
                     let h = (self.base[pk] + j - self.aff[pk]) as u32;
                     if !sc.is_station(a.loc) {
                         self.mate[g] = h;
+                        self.fresh[g] = a.link == crate::moves::NEW_LINK;
+                        if self.max_handover_wait.is_some() && !self.fresh[g] {
+                            self.old_wait[g] = stored_wait(sc, sched, x, a.id, map);
+                        }
                     } else if a.kind == ActionKind::TransferSend {
                         self.after[g] = (h, a.dur.0);
                     }
@@ -369,6 +409,20 @@ impl Evaluator {
             }
             if late_hi(hi, t) {
                 return None;
+            }
+            if let Some(w) = self.max_handover_wait {
+                if m != NONE {
+                    for g in [r, m as usize] {
+                        let limit = if self.fresh[g] {
+                            w
+                        } else {
+                            w.max(self.old_wait[g])
+                        };
+                        if too_long(t, self.arr[g], limit) {
+                            return None;
+                        }
+                    }
+                }
             }
             for g in [r, m as usize] {
                 if g == NONE as usize {
@@ -469,6 +523,7 @@ fn chains_delta(
     sc: &Scenario,
     sched: &Schedule,
     changed: &[(RobotIdx, &[Action])],
+    max_wait: Option<f64>,
 ) -> Option<Option<Cost>> {
     if changed.is_empty() || changed.len() > 2 {
         return None;
@@ -546,6 +601,12 @@ fn chains_delta(
         }
         if t.iter().any(|&x| late_hi(hi.0, x)) {
             return Some(None);
+        }
+        if let Some(w) = max_wait {
+            let station = sc.is_station(s0[tie[0]].loc);
+            if !station && (too_long(t[0], a0, w) || too_long(t[1], a1, w)) {
+                return Some(None);
+            }
         }
         for (k, &(r, seq)) in changed.iter().enumerate() {
             let w = &mut walks[k];

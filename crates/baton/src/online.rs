@@ -51,6 +51,12 @@ pub struct PlannerConfig {
     /// Most transfer bids (item, holder, joining robot) one request, report or re-plan may
     /// look at, over all its rounds; `None`: no limit (see [`crate::auction::Auction::transfer_budget`]).
     pub transfer_budget: Option<u64>,
+    /// Most robots a group of plans tied by hand-overs may grow to through a transfer bid;
+    /// `None`: no limit (see [`crate::auction::Auction::max_tied`]).
+    pub max_tied: Option<usize>,
+    /// Longest a robot may be planned to wait for its partner at a hand-over a transfer bid
+    /// creates; `None`: no limit (see [`crate::auction::Auction::max_handover_wait`]).
+    pub max_handover_wait: Option<Time>,
     /// A robot whose next action will start this much later than planned is delayed.
     pub delay_threshold: Time,
     /// A robot not heard from for this long is dead.
@@ -63,6 +69,8 @@ impl Default for PlannerConfig {
             auction: AuctionOptions::default(),
             transfer_scope: TransferScope::All,
             transfer_budget: None,
+            max_tied: None,
+            max_handover_wait: None,
             delay_threshold: Time(5.0),
             dead_timeout: Time(10.0),
         }
@@ -252,6 +260,8 @@ impl Planner {
         let mut auction = Auction::new(cfg.auction);
         auction.scope = cfg.transfer_scope;
         auction.transfer_budget = cfg.transfer_budget;
+        auction.max_tied = cfg.max_tied;
+        auction.max_handover_wait = cfg.max_handover_wait;
         refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans have no cycles");
         let n = sc.items.len();
         let mut items = vec![ItemState::Planned; n];

@@ -319,6 +319,43 @@ proptest! {
     }
 
     #[test]
+    fn bounds_on_ties_and_hand_over_waits_hold(
+        sc in scenarios(GenOpts { windows: Windows::Soft, ..GenOpts::busy() })
+    ) {
+        // Soft windows: no joint bids and no hard-window exemption, so both bounds hold for
+        // every hand-over the auction plans.
+        let mut auction = Auction::new(AuctionOptions::default());
+        auction.max_tied = Some(2);
+        auction.max_handover_wait = Some(baton::units::Time(1.0));
+        let mut sched = Schedule::empty(&sc);
+        refresh_all(&sc, &mut sched, &mut Stn::default()).unwrap();
+        let mut pending: Vec<ItemIdx> = (0..sc.items.len()).collect();
+        let rejected = auction.run(&sc, &mut sched, &mut pending);
+        prop_assert!(rejected.is_empty());
+        valid(&sc, &sched, "with bounds on ties and waits")?;
+        let (group, size) = baton::auction::tie_groups(&sched);
+        for &g in &group {
+            prop_assert!(size[g] <= 2, "a group of {} robots in {}", size[g], describe(&sc, &sched));
+        }
+        for (r, p) in sched.plans.iter().enumerate() {
+            for j in 1..p.actions.len() {
+                let (a, b) = (&p.actions[j - 1], &p.actions[j]);
+                if b.kind.is_transfer() && !sc.is_station(b.loc) {
+                    let own = p.times[j - 1].0
+                        + a.dur.0
+                        + baton::map::leg(&*sc.map, a.loc, b.loc).0 / sc.robots[r].speed;
+                    let wait = p.times[j].0 - own;
+                    prop_assert!(
+                        wait <= 1.0 + 1e-6,
+                        "robot {r} waits {wait} at action {j} in {}",
+                        describe(&sc, &sched)
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
     fn action_ids_are_unique(sc in scenarios(GenOpts::default())) {
         for opts in [AuctionOptions::default(), no_transfers()] {
             let (sched, _) = solve(&sc, opts);

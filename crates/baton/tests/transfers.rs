@@ -13,6 +13,7 @@ use baton::moves::{apply, seq_dist, NEW_LINK};
 use baton::schedule::{Action, ActionKind, Schedule};
 use baton::stn::Stn;
 use baton::transfer::{best_transfer, Part, TransferScratch};
+use baton::units::Time;
 use common::{
     assert_valid, close, describe, hand_schedule, item, no_transfers, robot, transfer_count,
     transfers_of, ItemExt, RobotExt, ScenarioBuilder, Step,
@@ -778,4 +779,89 @@ fn a_transfer_budget_bounds_the_hand_overs_looked_at() {
 fn a_graph_with_a_one_way_edge_plans_the_same_with_and_without_the_cache() {
     let (on, _) = same_with_and_without_cache(include_str!("data/graph-cache-on-off.json"));
     assert_eq!(on.cost().0, 189.0);
+}
+
+/// A bound on the robots tied together by hand-overs: at one robot per group no transfer can
+/// tie two plans, so the item goes by insertion; at two the crossing's hand-over is made.
+#[test]
+fn a_bound_on_tied_robots_stops_a_hand_over_that_would_exceed_it() {
+    let sc = crossing(ScenarioBuilder::grid(10, 10)).build();
+    let plan = |max_tied: Option<usize>| {
+        let mut auction = Auction::new(AuctionOptions::default());
+        auction.max_tied = max_tied;
+        let mut sched = Schedule::empty(&sc);
+        baton::stn::refresh_all(&sc, &mut sched, &mut Stn::default()).unwrap();
+        let rejected = auction.run(&sc, &mut sched, &mut vec![0]);
+        assert!(rejected.is_empty());
+        assert_valid(&sc, &sched);
+        sched
+    };
+    let alone = plan(Some(1));
+    assert_eq!(transfer_count(&alone), 0);
+    assert_cost(&alone, 26.0, &sc);
+    let paired = plan(Some(2));
+    assert_eq!(transfer_count(&paired), 1);
+    assert_cost(&paired, 24.0, &sc);
+    let (group, size) = baton::auction::tie_groups(&paired);
+    assert_eq!(group[0], group[1]);
+    assert_eq!(size[group[0]], 2);
+}
+
+/// How long the robot that arrives first stands at the meeting point of `sched`'s hand-overs.
+fn handover_waits(sc: &Scenario, sched: &Schedule) -> Vec<f64> {
+    let mut waits = Vec::new();
+    for (r, p) in sched.plans.iter().enumerate() {
+        for j in 1..p.actions.len() {
+            let (a, b) = (&p.actions[j - 1], &p.actions[j]);
+            if b.kind.is_transfer() {
+                let own = p.times[j - 1].0
+                    + a.dur.0
+                    + baton::map::leg(&*sc.map, a.loc, b.loc).0 / sc.robots[r].speed;
+                waits.push(p.times[j].0 - own);
+            }
+        }
+    }
+    waits
+}
+
+/// A bound on the wait at a hand-over. On the crossing with B available only at 2, A reaches
+/// the meeting point at 5 and stands there until B arrives at 7: the hand-over still saves 2
+/// blocks, and is made when a robot may wait 2, not when it may wait 1.
+#[test]
+fn a_bound_on_the_wait_at_a_hand_over_stops_a_longer_wait() {
+    let b = ScenarioBuilder::grid(10, 10);
+    let (a0, a1, b0, b1) = (b.at(0, 5), b.at(10, 5), b.at(5, 0), b.at(5, 10));
+    let (p, d) = (b.at(2, 5), b.at(5, 8));
+    let sc = b
+        .robot(robot("A", a0).ends(a1))
+        .robot(robot("B", b0).ends(b1).available_at(2.0))
+        .item(item("m", p, d, 0.0, 20.0))
+        .build();
+    let plan = |wait: Option<f64>| {
+        let mut auction = Auction::new(AuctionOptions::default());
+        auction.max_handover_wait = wait.map(Time);
+        let mut sched = Schedule::empty(&sc);
+        baton::stn::refresh_all(&sc, &mut sched, &mut Stn::default()).unwrap();
+        let rejected = auction.run(&sc, &mut sched, &mut vec![0]);
+        assert!(rejected.is_empty());
+        assert_valid(&sc, &sched);
+        sched
+    };
+    let free = plan(None);
+    assert_eq!(transfer_count(&free), 1);
+    assert_cost(&free, 24.0, &sc);
+    assert_eq!(
+        handover_waits(&sc, &free)
+            .iter()
+            .copied()
+            .fold(0.0, f64::max),
+        2.0
+    );
+    let two = plan(Some(2.0));
+    assert_eq!(transfer_count(&two), 1);
+    assert_cost(&two, 24.0, &sc);
+    let one = plan(Some(1.0));
+    assert!(handover_waits(&sc, &one).iter().all(|&w| w <= 1.0 + 1e-9));
+    assert_eq!(transfer_count(&one), 0);
+    assert_cost(&one, 26.0, &sc);
 }
