@@ -259,11 +259,40 @@ async fn load(a: FleetSimArgs) -> Outcome {
         "live items    mean {:.0}, min {}, max {}",
         r.live_mean, r.live_min, r.live_max
     );
-    println!("delivered     {}", r.delivered);
+    println!(
+        "delivered     {} (request to delivery: mean {:.1} server minutes, {:+.1} against the \
+         time promised at acceptance; {:.2} hand-overs each)",
+        r.delivered,
+        r.in_system / 60.0,
+        r.slip / 60.0,
+        r.handovers
+    );
+    println!(
+        "hand-overs    {} halves; a robot stood {:.1} server minutes at the meeting point \
+         for its partner at each, on average",
+        r.halves.0,
+        r.halves.1 / 60.0
+    );
     println!(
         "durable       {} of {} acknowledged requests found after reopening the store",
         r.durable, r.acknowledged
     );
+    println!("engine time   over the whole run (warm-up included):");
+    let rows = r
+        .engine
+        .ops
+        .iter()
+        .map(|(k, t)| (*k, t))
+        .chain([("commit", &r.engine.commits), ("batch", &r.engine.batches)]);
+    for (kind, t) in rows {
+        println!(
+            "  {kind:<12} {:>7} × mean {:>7.3} ms, max {:>8.1} ms, total {:>6.1} s",
+            t.count,
+            1000.0 * t.seconds / t.count.max(1) as f64,
+            1000.0 * t.max,
+            t.seconds
+        );
+    }
     Ok(if r.durable == r.acknowledged && r.errors == 0 {
         ExitCode::SUCCESS
     } else {

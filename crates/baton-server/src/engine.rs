@@ -21,12 +21,18 @@ use baton::model::Scenario;
 use baton::online::PlannerConfig;
 use std::collections::HashMap;
 use std::sync::mpsc;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio::sync::{broadcast, oneshot, watch};
 
 /// Most jobs run in one transaction.
 pub const MAX_BATCH: usize = 256;
+
+/// Engine time after which a batch stops taking jobs and commits: every answer of a batch waits
+/// for its commit, so a burst of requests that each plan for a few milliseconds is answered in
+/// slices of about this much instead of all at the end of the burst. Jobs left over run first in
+/// the next batch, in order.
+pub const BATCH_SLICE: Duration = Duration::from_millis(4);
 
 type Job = Box<dyn FnOnce(&mut Ctx<'_>) + Send>;
 type Deferred = Box<dyn FnOnce(bool) + Send>;
@@ -34,6 +40,37 @@ type Deferred = Box<dyn FnOnce(bool) + Send>;
 enum Msg {
     Run(Job),
     Stop,
+}
+
+/// Engine-side time of one kind of op (planning only: the commit is counted apart).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OpTime {
+    /// Ops of this kind applied.
+    pub count: u64,
+    /// Seconds spent applying them.
+    pub seconds: f64,
+    /// The longest one, in seconds.
+    pub max: f64,
+}
+
+/// Where the engine thread's time went since it started: each kind of op, and the commits.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EngineTimes {
+    /// By op kind (`request`, `report`, `tick`, …), in name order.
+    pub ops: std::collections::BTreeMap<&'static str, OpTime>,
+    /// Transaction commits (one per batch).
+    pub commits: OpTime,
+    /// Whole batches: their jobs (ops, plan revisions written, answers built), the commit and
+    /// what follows it.
+    pub batches: OpTime,
+}
+
+impl OpTime {
+    fn add(&mut self, secs: f64) {
+        self.count += 1;
+        self.seconds += secs;
+        self.max = self.max.max(secs);
+    }
 }
 
 /// What a job sees: the core, the open transaction and the time.
@@ -47,6 +84,7 @@ pub struct Ctx<'a> {
     creds: Vec<(String, Caller)>,
     events: Vec<EventView>,
     failed: Option<String>,
+    times: &'a Mutex<EngineTimes>,
 }
 
 impl Ctx<'_> {
@@ -70,6 +108,9 @@ impl Ctx<'_> {
         let started = Instant::now();
         let applied = self.core.apply(t, &op)?;
         let took = started.elapsed().as_secs_f64();
+        if let Ok(mut t) = self.times.lock() {
+            t.ops.entry(op_kind(&op)).or_default().add(took);
+        }
         if took > 0.1 {
             tracing::warn!(
                 "slow op: {} took {:.0} ms ({} events)",
@@ -187,6 +228,14 @@ pub struct Engine {
     pub clock: Clock,
     /// Planner thresholds (fixed per store).
     pub planner: PlannerConfig,
+    times: Arc<Mutex<EngineTimes>>,
+}
+
+impl Engine {
+    /// Where the engine thread's time went so far (for benchmarks and diagnostics).
+    pub fn times(&self) -> EngineTimes {
+        self.times.lock().map(|t| t.clone()).unwrap_or_default()
+    }
 }
 
 impl std::fmt::Debug for Engine {
@@ -236,6 +285,7 @@ struct Worker {
     scenario: Scenario,
     planner: PlannerConfig,
     checkpoint_stop: Arc<std::sync::atomic::AtomicBool>,
+    times: Arc<Mutex<EngineTimes>>,
 }
 
 impl Drop for Worker {
@@ -322,6 +372,20 @@ impl Engine {
                     .transfer_budget
                     .map_or_else(|| "none".to_string(), |n| n.to_string()),
             )?;
+            b.set_meta(
+                "max_handover_wait",
+                &settings
+                    .planner
+                    .max_handover_wait
+                    .map_or_else(|| "none".to_string(), |t| t.0.to_string()),
+            )?;
+            b.set_meta(
+                "max_tied",
+                &settings
+                    .planner
+                    .max_tied
+                    .map_or_else(|| "none".to_string(), |n| n.to_string()),
+            )?;
             b.credential(
                 &CredentialRow {
                     hash: hash_secret(&token),
@@ -357,6 +421,14 @@ impl Engine {
             None | Some("none") => None,
             Some(v) => v.parse().ok(),
         };
+        planner.max_tied = match store.meta("max_tied")?.as_deref() {
+            None | Some("none") => None,
+            Some(v) => v.parse().ok(),
+        };
+        planner.max_handover_wait = match store.meta("max_handover_wait")?.as_deref() {
+            None | Some("none") => None,
+            Some(v) => v.parse().ok().map(baton::units::Time),
+        };
         let clock = if manual_clock {
             Clock::manual()
         } else {
@@ -389,6 +461,7 @@ impl Engine {
         let (rev_tx, revisions) = watch::channel(Arc::new(core.revisions()));
         let (events, _) = broadcast::channel(4096);
         let (tx, rx) = mpsc::channel();
+        let times = Arc::new(Mutex::new(EngineTimes::default()));
         let worker = Worker {
             core,
             store,
@@ -401,6 +474,7 @@ impl Engine {
             scenario: sc,
             planner,
             checkpoint_stop,
+            times: Arc::clone(&times),
         };
         std::thread::Builder::new()
             .name("baton-engine".into())
@@ -414,6 +488,7 @@ impl Engine {
                 creds,
                 clock,
                 planner,
+                times,
             },
             new_operator_token,
             new_robot_tokens,
@@ -487,19 +562,21 @@ impl Engine {
 impl Worker {
     fn run(mut self, rx: mpsc::Receiver<Msg>) {
         let mut last_tick = Instant::now();
+        let mut jobs: std::collections::VecDeque<Job> = std::collections::VecDeque::new();
+        let mut stop = false;
         loop {
             let wait = self.tick.saturating_sub(last_tick.elapsed());
-            let mut jobs: Vec<Job> = Vec::new();
-            let mut stop = false;
-            match rx.recv_timeout(wait) {
-                Ok(Msg::Run(j)) => jobs.push(j),
-                Ok(Msg::Stop) => stop = true,
-                Err(mpsc::RecvTimeoutError::Timeout) => {}
-                Err(mpsc::RecvTimeoutError::Disconnected) => stop = true,
+            if jobs.is_empty() && !stop {
+                match rx.recv_timeout(wait) {
+                    Ok(Msg::Run(j)) => jobs.push_back(j),
+                    Ok(Msg::Stop) => stop = true,
+                    Err(mpsc::RecvTimeoutError::Timeout) => {}
+                    Err(mpsc::RecvTimeoutError::Disconnected) => stop = true,
+                }
             }
             while !stop && jobs.len() < MAX_BATCH {
                 match rx.try_recv() {
-                    Ok(Msg::Run(j)) => jobs.push(j),
+                    Ok(Msg::Run(j)) => jobs.push_back(j),
                     Ok(Msg::Stop) => stop = true,
                     Err(_) => break,
                 }
@@ -509,18 +586,35 @@ impl Worker {
                 last_tick = Instant::now();
             }
             if !jobs.is_empty() || tick {
-                self.batch(jobs, tick);
+                self.batch(&mut jobs, tick);
             }
-            if stop {
+            // Stop once every job queued before the stop has run.
+            if stop && jobs.is_empty() {
                 return;
             }
         }
     }
 
-    fn batch(&mut self, jobs: Vec<Job>, tick: bool) {
+    /// Runs queued jobs from the front in one transaction until [`BATCH_SLICE`] is spent (at
+    /// least one job), commits, and releases their answers.
+    fn batch(&mut self, jobs: &mut std::collections::VecDeque<Job>, tick: bool) {
+        let started = Instant::now();
+        self.batch_inner(jobs, tick, started);
+        if let Ok(mut t) = self.times.lock() {
+            t.batches.add(started.elapsed().as_secs_f64());
+        }
+    }
+
+    fn batch_inner(
+        &mut self,
+        jobs: &mut std::collections::VecDeque<Job>,
+        tick: bool,
+        started: Instant,
+    ) {
         let now = self.clock.now();
         let Ok(batch) = self.store.begin() else {
             // Cannot even start a transaction: run nothing, answer nothing (senders see 503).
+            jobs.clear();
             return;
         };
         let mut ctx = Ctx {
@@ -532,9 +626,13 @@ impl Worker {
             creds: Vec::new(),
             events: Vec::new(),
             failed: None,
+            times: &self.times,
         };
-        for job in jobs {
+        while let Some(job) = jobs.pop_front() {
             job(&mut ctx);
+            if started.elapsed() >= BATCH_SLICE {
+                break;
+            }
         }
         if tick {
             if let Err(e) = ctx.apply(Op::Tick) {
@@ -554,13 +652,20 @@ impl Worker {
                 drop(batch);
                 false
             }
-            None => match batch.commit() {
-                Ok(()) => true,
-                Err(e) => {
-                    tracing::error!("commit failed: {e}");
-                    false
+            None => {
+                let started = Instant::now();
+                let committed = batch.commit();
+                if let Ok(mut t) = self.times.lock() {
+                    t.commits.add(started.elapsed().as_secs_f64());
                 }
-            },
+                match committed {
+                    Ok(()) => true,
+                    Err(e) => {
+                        tracing::error!("commit failed: {e}");
+                        false
+                    }
+                }
+            }
         };
         if ok {
             for (h, c) in creds {

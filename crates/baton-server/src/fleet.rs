@@ -159,6 +159,11 @@ pub struct RobotOutcome {
     pub retries: usize,
     /// It died by a fault.
     pub died: bool,
+    /// Transfer halves it did.
+    pub handovers: usize,
+    /// Server seconds it stood at meeting points past its own readiness (arrival, or the
+    /// planned time) before the transfer began: waiting for the partner.
+    pub handover_wait: f64,
 }
 
 /// The server clock as the fleet sees it.
@@ -286,6 +291,7 @@ pub async fn run_fleet(
             heartbeat,
             report_hops: opts.report_hops,
             last_report: f64::NEG_INFINITY,
+            stood_at: None,
             faults: opts
                 .faults
                 .iter()
@@ -330,6 +336,10 @@ struct Bot {
     heartbeat: f64,
     report_hops: bool,
     last_report: f64,
+    /// The node where the server last heard the robot standing (not driving), if it is still
+    /// there: a robot that reaches a meeting point before its partner says so at once, so the
+    /// partner learns it can hand over without waiting for a heartbeat.
+    stood_at: Option<String>,
     faults: Vec<Fault>,
     out: RobotOutcome,
     stop: watch::Receiver<bool>,
@@ -508,6 +518,7 @@ impl Bot {
             self.free
         };
         self.idle = false;
+        self.stood_at = None;
         let arrival = depart + dist / self.speed;
         let next = self.map.name(hop);
         if self.report_hops || self.clock.now() - self.last_report >= self.heartbeat {
@@ -556,9 +567,11 @@ impl Bot {
             t = t.max(self.clock.now()); // it learnt of this action only now
         }
         if a.kind.starts_with("transfer") && !a.partner_ready {
-            // Wait for the partner (its arrival revises our plan) or the heartbeat.
+            // Say it is here (once), then wait for the partner (its arrival revises our plan)
+            // or the heartbeat.
             self.idle = true;
-            if self.clock.now() - self.last_report >= self.heartbeat {
+            let announced = self.stood_at.as_deref() == Some(self.node.as_str());
+            if !announced || self.clock.now() - self.last_report >= self.heartbeat {
                 self.report_standing(shared).await;
             } else {
                 let rev = plan.revision;
@@ -581,6 +594,10 @@ impl Bot {
             return; // re-decide: the plan may have changed while waiting
         }
         let (free0, held0) = (self.free, self.held.clone());
+        if a.kind.starts_with("transfer") {
+            self.out.handovers += 1;
+            self.out.handover_wait += t - self.free.max(a.not_before);
+        }
         self.free = t + a.duration;
         self.idle = false;
         if let Some(item) = &a.item {
@@ -604,6 +621,7 @@ impl Bot {
             Some(Sent::Ok(p)) => {
                 self.out.actions += 1;
                 self.pending.clear();
+                self.stood_at = Some(self.node.clone());
                 self.adopt(shared, *p);
             }
             Some(Sent::Refused) => {
@@ -634,6 +652,7 @@ impl Bot {
         match self.send(st).await {
             Some(Sent::Ok(p)) => {
                 self.pending.clear();
+                self.stood_at = Some(self.node.clone());
                 self.adopt(shared, *p);
             }
             Some(Sent::Refused) => {

@@ -90,6 +90,19 @@ pub struct Options {
 /// 33 s and the run never finished its window; at 2,000, 3.9 requests/s; at 300, 19.3.
 pub const DEFAULT_TRANSFER_BUDGET: u64 = 300;
 
+/// Most robots a group of plans tied together by planned hand-overs may hold
+/// (`PlannerConfig::max_tied`): 2, so a robot is tied to at most one partner at a time and a
+/// chain of hand-overs is not planned. Each bid walks the tied group downstream of its change;
+/// in the load benchmark (docs/server.md) unbounded groups grew to 20–40 of the 80 robots and
+/// a request took 24 ms to plan on average, against 2.2 ms at this bound.
+pub const DEFAULT_MAX_TIED: usize = 2;
+
+/// Longest a robot may be planned to stand at a meeting point for its partner, in server
+/// seconds (`PlannerConfig::max_handover_wait`). A schedule's cost does not price idle robots,
+/// and without a bound a busy fleet planned hand-overs that kept robots waiting for minutes
+/// while requests queued for them.
+pub const DEFAULT_MAX_HANDOVER_WAIT: f64 = 60.0;
+
 impl Options {
     /// Options for `scenario` in `data_dir` with default thresholds (delayed 30 s late, dead
     /// after 60 s silent) at real time.
@@ -105,6 +118,8 @@ impl Options {
                     // Bounded work per request at large live sets (see `TransferScope`).
                     transfer_scope: baton::auction::TransferScope::Touched,
                     transfer_budget: Some(DEFAULT_TRANSFER_BUDGET),
+                    max_tied: Some(DEFAULT_MAX_TIED),
+                    max_handover_wait: Some(Time(DEFAULT_MAX_HANDOVER_WAIT)),
                     ..PlannerConfig::default()
                 },
                 speedup: 1.0,
@@ -235,6 +250,13 @@ pub async fn run(
     app: axum::Router,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
+    use axum::serve::ListenerExt;
+    // Replies go out at once (no Nagle delay on small writes): robots and clients wait on them.
+    let listener = listener.tap_io(|tcp| {
+        if let Err(e) = tcp.set_nodelay(true) {
+            tracing::debug!("TCP_NODELAY not set on a connection: {e}");
+        }
+    });
     axum::serve(listener, app)
         .with_graceful_shutdown(shutdown)
         .await

@@ -10,7 +10,7 @@
 //! else.
 
 use crate::fleet::{run_fleet, FleetOptions, SimRobot};
-use crate::wire::{NewRequest, Stats, Window};
+use crate::wire::{NewRequest, RequestList, Stats, Window};
 use crate::{Durability, Options, Server};
 use baton::model::Scenario;
 use baton::units::Time;
@@ -102,6 +102,18 @@ pub struct LoadReport {
     pub durable: usize,
     /// Robots, live target, offered rate, speed-up (for the table).
     pub setup: String,
+    /// Where the engine thread's time went over the whole run (warm-up included).
+    pub engine: crate::engine::EngineTimes,
+    /// Mean server seconds from request to delivery, over the items delivered.
+    pub in_system: f64,
+    /// Hand-overs per delivered item.
+    pub handovers: f64,
+    /// Mean server seconds by which a delivery came after the time planned when it was
+    /// accepted (negative: sooner).
+    pub slip: f64,
+    /// Transfer halves done by the fleet, and the mean server seconds a robot stood at the
+    /// meeting point for its partner per half.
+    pub halves: (usize, f64),
 }
 
 /// The paper's grid with `robots` robots (stations, capacity 3, budget 5 blocks), at one block
@@ -216,10 +228,13 @@ pub async fn run_load(
     type Lat = (Instant, f64, bool, bool); // when answered, ms, accepted, error
     let lats: Arc<Mutex<Vec<Lat>>> = Arc::default();
     let acked: Arc<Mutex<Vec<String>>> = Arc::default();
+    // Delivery time planned when each request was accepted, by id.
+    let promised: Arc<Mutex<std::collections::HashMap<String, f64>>> = Arc::default();
     let mut clients = Vec::new();
     let per_client = o.rate / o.clients as f64;
     for c in 0..o.clients {
         let (client, base, op) = (client.clone(), base.clone(), operator.clone());
+        let promised = Arc::clone(&promised);
         let (live, sent, lats, acked, names) = (
             Arc::clone(&live),
             Arc::clone(&sent),
@@ -230,10 +245,14 @@ pub async fn run_load(
         let (live_cap, max) = (o.live_target, o.max_requests);
         let mut rng = rand::rngs::StdRng::seed_from_u64(o.seed * 1000 + c as u64);
         clients.push(tokio::spawn(async move {
-            let gap = Duration::from_secs_f64(1.0 / per_client.max(1e-6));
+            // Each client is a Poisson process (exponential gaps, seeded), so together they
+            // offer `rate` requests per second as independent people would, not in lockstep
+            // bursts of one request per client.
+            let mean_gap = 1.0 / per_client.max(1e-6);
             let mut next = Instant::now();
             while Instant::now() < end {
-                next += gap;
+                let u: f64 = rng.gen_range(f64::EPSILON..1.0);
+                next += Duration::from_secs_f64(-u.ln() * mean_gap);
                 if let Some(d) = next.checked_duration_since(Instant::now()) {
                     tokio::time::sleep(d).await;
                 } else {
@@ -274,6 +293,12 @@ pub async fn run_load(
                     Ok(r) if r.status().is_success() => {
                         let accepted = r.status() == reqwest::StatusCode::CREATED;
                         let v: serde_json::Value = r.json().await.unwrap_or_default();
+                        if let (Some(id), Some(t)) = (v["id"].as_str(), v["delivery_time"].as_f64())
+                        {
+                            if let Ok(mut p) = promised.lock() {
+                                p.insert(id.to_string(), t);
+                            }
+                        }
                         (true, accepted, v["id"].as_str().map(str::to_string))
                     }
                     _ => (false, false, None),
@@ -299,10 +324,33 @@ pub async fn run_load(
         .await?
         .json()
         .await?;
+    let done: RequestList = client
+        .get(format!("{base}/api/v1/requests?status=delivered"))
+        .bearer_auth(&operator)
+        .send()
+        .await?
+        .json()
+        .await?;
+    let in_system: Vec<f64> = done
+        .requests
+        .iter()
+        .filter_map(|v| v.delivery_time.map(|t| t - v.created))
+        .collect();
+    let handovers: u32 = done.requests.iter().map(|v| v.handovers).sum();
+    let slips: Vec<f64> = {
+        let p = promised.lock().map(|p| p.clone()).unwrap_or_default();
+        done.requests
+            .iter()
+            .filter_map(|v| Some(v.delivery_time? - p.get(&v.id)?))
+            .collect()
+    };
     let _ = stop_tx.send(true);
     let _ = sampler.await;
-    let _ = fleet.await;
+    let outs = fleet.await.ok().and_then(Result::ok).unwrap_or_default();
+    let halves: usize = outs.iter().map(|o| o.handovers).sum();
+    let waited: f64 = outs.iter().map(|o| o.handover_wait).sum();
     let _ = srv.await;
+    let engine_times = server.engine.times();
     server.engine.stop();
     drop(server);
 
@@ -355,6 +403,11 @@ pub async fn run_load(
         delivered: stats.delivered,
         acknowledged: acked.len(),
         durable,
+        engine: engine_times,
+        in_system: in_system.iter().sum::<f64>() / in_system.len().max(1) as f64,
+        handovers: f64::from(handovers) / in_system.len().max(1) as f64,
+        halves: (halves, waited / halves.max(1) as f64),
+        slip: slips.iter().sum::<f64>() / slips.len().max(1) as f64,
         setup: format!(
             "{} robots, live target {}, {} req/s offered by {} clients, speed-up {}×, {:?} sync, transfers {}",
             o.robots,
