@@ -147,6 +147,13 @@ try {
       one('requests', () => b._views.requestsTable.render(m.requests, now));
       one('robots', () => b._views.robotsTable.render(m));
       one('log', () => b._views.eventLog.render(m.log));
+      // The same three with no rows kept: every row in view built anew (the first drawing
+      // after sign-in; a full redraw keeps the rows and writes only what changed).
+      if (b._views.eventLog.virt.clear) {
+        one('requests, rows new', () => { b._views.requestsTable.virt.clear(); b._views.requestsTable.render(m.requests, now); });
+        one('robots, rows new', () => { b._views.robotsTable.virt.clear(); b._views.robotsTable.render(m); });
+        one('log, rows new', () => { b._views.eventLog.virt.clear(); b._views.eventLog.render(m.log); });
+      }
     }
     const full = [];
     for (let i = 0; i < rounds; i++) {

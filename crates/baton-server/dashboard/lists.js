@@ -1,8 +1,10 @@
 // The lists: requests (live status, cancel), robots (operator actions) and the event log.
 //
-// Only the rows in view (and a few either side) exist in the DOM, built as one HTML string
-// (every value escaped) and parsed once; spacer rows above and below stand for the rest. So
-// drawing 240 requests costs what drawing 25 does, and one event re-makes one row.
+// Only the rows in view (and one either side) exist in the DOM; spacer rows above and below
+// stand for the rest. So drawing 240 requests costs what drawing 17 does. Rows are kept, keyed
+// by what they show (a request, a robot, an event): drawing again writes only the attributes,
+// classes and texts that changed, so an unchanged row costs nothing to lay out again, and a row
+// that leaves the view is reused for one that enters it.
 
 import { statusText, clockText, duration } from './state.js';
 
@@ -15,19 +17,50 @@ const ROW_PX = 27; // matches --row in style.css
 const LOG_PX = 18; // matches --logrow in style.css
 const LIVE = new Set(['planned', 'picked_up', 'returning']);
 
+// What a row shows, as make(key) returns it: `attrs` the values of the row's attributes (named
+// by the shape), `cls` and `text` each text part's class and text (a table row's cells but the
+// last when the shape has `html`; a list item itself), `html` the markup of the last cell
+// (buttons; every value in it escaped).
 export class VirtualRows {
-  // make(key) -> the row's HTML; rows have a fixed height `rowHeight` (CSS), which is what
-  // makes the arithmetic exact. `cols` > 0 for table rows (the spacers span them).
-  constructor(body, scroller, tag, rowHeight, cols, make) {
+  // shape: {tag: 'tr' | 'li', cells: ['th', 'td', 'td.class', …] (table rows), attrs: [names],
+  // html: the last cell holds markup}. Rows have a fixed height `rowHeight` (CSS), which is what makes
+  // the arithmetic exact.
+  constructor(body, scroller, rowHeight, shape, make) {
     this.body = body;
     this.scroller = scroller;
-    this.tag = tag;
     this.h = rowHeight;
-    this.spacer = cols ? `<tr class="spacer" aria-hidden="true"><td colspan="${cols}"></td></tr>` : `<li class="spacer" aria-hidden="true"></li>`;
+    this.shape = shape;
     this.make = make;
     this.keys = [];
-    this.shown = new Map(); // key -> {el, html}
+    this.shown = new Map(); // key -> row {el, parts, texts, html, spec}, in order
+    this.pool = []; // rows out of the DOM, for reuse
     this.maxHeight = 352;
+    const spacer = () => {
+      const s = document.createElement(shape.tag);
+      s.className = 'spacer';
+      s.setAttribute('aria-hidden', 'true');
+      if (shape.cells) {
+        const td = document.createElement('td');
+        td.colSpan = shape.cells.length;
+        s.append(td);
+      }
+      return s;
+    };
+    this.top = spacer();
+    this.bottom = spacer();
+    body.replaceChildren(this.top, this.bottom);
+    this.proto = document.createElement(shape.tag);
+    for (const cell of shape.cells || []) {
+      const [tag, cls] = cell.split('.');
+      const c = document.createElement(tag);
+      if (tag === 'th') c.scope = 'row';
+      if (cls) c.className = cls;
+      this.proto.append(c);
+    }
+    const parts = shape.cells ? [...this.proto.children] : [this.proto];
+    if (shape.html) parts.pop();
+    for (const p of parts) p.append(document.createTextNode(''));
+    this.nParts = parts.length;
     // Scroll position and size are kept from events: reading them while drawing would force a
     // layout of the page in the middle of a redraw.
     this.scrollTop = 0;
@@ -52,7 +85,37 @@ export class VirtualRows {
     return this.keys.includes(key);
   }
 
-  // Builds the rows in view from scratch.
+  // A new row, empty (texts '', no attributes, only the shape's classes).
+  newRow() {
+    const el = this.proto.cloneNode(true);
+    const parts = this.shape.cells ? [...el.children] : [el];
+    const html = this.shape.html ? parts.pop() : null;
+    const blank = {
+      attrs: this.shape.attrs.map(() => null),
+      cls: parts.map((p) => p.className),
+      text: parts.map(() => ''),
+      html: '',
+    };
+    return { el, parts, texts: parts.map((p) => p.firstChild), html, spec: blank };
+  }
+
+  // Writes what changed between the row's last spec and `spec`.
+  fill(row, spec) {
+    const old = row.spec;
+    for (let i = 0; i < this.nParts; i++) {
+      if (old.cls[i] !== spec.cls[i]) row.parts[i].className = spec.cls[i];
+      if (old.text[i] !== spec.text[i]) row.texts[i].data = spec.text[i];
+    }
+    const names = this.shape.attrs;
+    for (let i = 0; i < names.length; i++) {
+      if (old.attrs[i] !== spec.attrs[i]) row.el.setAttribute(names[i], spec.attrs[i]);
+    }
+    if (row.html && old.html !== spec.html) row.html.innerHTML = spec.html;
+    row.spec = spec;
+  }
+
+  // Draws the rows in view: those already shown are kept (and moved if their order changed),
+  // those that left the view are reused for those that entered it.
   render() {
     // The scroller's own height is fixed (CSS containment: what changes inside it never makes
     // the rest of the page lay out again); it fits the rows, up to its maximum.
@@ -62,31 +125,48 @@ export class VirtualRows {
       const fit = `${view}px`;
       if (this.scroller.style.height !== fit) this.scroller.style.height = fit;
     }
-    // Laying out a row costs far more than building its HTML: only the rows in view, and one
-    // either side (a sticky table header covers the first row in view).
+    // Laying out a row costs far more than making it: only the rows in view, and one either
+    // side (a sticky table header covers the first row in view).
     const first = Math.max(0, Math.floor(this.scrollTop / this.h) - 1);
     const last = Math.min(this.keys.length, Math.ceil((this.scrollTop + view) / this.h) + 1);
-    const html = [];
-    for (let i = first; i < last; i++) html.push(this.make(this.keys[i]));
-    this.body.innerHTML = this.spacer + html.join('') + this.spacer;
-    this.body.firstElementChild.style.height = `${first * this.h}px`;
-    this.body.lastElementChild.style.height = `${(this.keys.length - last) * this.h}px`;
-    this.shown = new Map();
-    let e = this.body.firstElementChild.nextElementSibling;
-    for (let i = first; i < last && e; i++, e = e.nextElementSibling) this.shown.set(this.keys[i], { el: e, html: html[i - first] });
+    const want = new Map();
+    for (let i = first; i < last; i++) want.set(this.keys[i], null);
+    // Rows that left the view go first, so the kept ones, still in order, stay where they are.
+    for (const [k, row] of this.shown) {
+      if (want.has(k)) {
+        want.set(k, row);
+      } else {
+        row.el.remove();
+        this.pool.push(row);
+      }
+    }
+    let prev = this.top;
+    for (const [k, kept] of want) {
+      const row = kept || this.pool.pop() || this.newRow();
+      this.fill(row, this.make(k));
+      if (prev.nextSibling !== row.el) this.body.insertBefore(row.el, prev.nextSibling);
+      prev = row.el;
+      want.set(k, row);
+    }
+    this.shown = want;
+    const above = `${first * this.h}px`;
+    const below = `${(this.keys.length - last) * this.h}px`;
+    if (this.top.style.height !== above) this.top.style.height = above;
+    if (this.bottom.style.height !== below) this.bottom.style.height = below;
   }
 
-  // Re-makes one row if it is in view and changed.
+  // Forgets the rows kept: the next render builds every row in view anew (the benchmark
+  // measures that too: it is what the first drawing after sign-in costs).
+  clear() {
+    for (const row of this.shown.values()) row.el.remove();
+    this.shown = new Map();
+    this.pool = [];
+  }
+
+  // Writes one row again, if it is in view (only what changed).
   refresh(key) {
-    const old = this.shown.get(key);
-    if (!old) return;
-    const html = this.make(key);
-    if (html === old.html) return;
-    const t = document.createElement('template');
-    t.innerHTML = html;
-    const e = t.content.firstElementChild;
-    old.el.replaceWith(e);
-    this.shown.set(key, { el: e, html });
+    const row = this.shown.get(key);
+    if (row) this.fill(row, this.make(key));
   }
 }
 
@@ -95,7 +175,8 @@ export class RequestsTable {
   constructor(tbody, scroller, onCancel) {
     this.requests = new Map();
     this.now = 0;
-    this.virt = new VirtualRows(tbody, scroller, 'tr', ROW_PX, 8, (id) => this.row(this.requests.get(id), this.now));
+    const shape = { tag: 'tr', cells: ['th', 'td', 'td', 'td', 'td', 'td', 'td', 'td'], attrs: ['id', 'data-status'], html: true };
+    this.virt = new VirtualRows(tbody, scroller, ROW_PX, shape, (id) => this.row(this.requests.get(id) || { id, status: '?' }, this.now));
     tbody.addEventListener('click', (e) => {
       const b = e.target.closest('button[data-cancel]');
       if (b) onCancel(b.getAttribute('data-cancel'));
@@ -103,20 +184,26 @@ export class RequestsTable {
   }
 
   row(q, now) {
-    if (!q) return '';
+    const when = (t) => (t == null ? '—' : t > now ? `${clockText(t)} (in ${duration(t - now)})` : clockText(t));
     const late = q.status === 'delivered' && (q.delivery_time ?? 0) > q.latest + 0.05;
     const robots = q.robots && q.robots.length ? q.robots.join(' → ') : '—';
-    const when = (t) => (t == null ? '—' : t > now ? `${clockText(t)} (in ${duration(t - now)})` : clockText(t));
     const cancel = LIVE.has(q.status) && q.status !== 'returning'
       ? `<button type="button" data-cancel="${esc(q.id)}" aria-label="Cancel request ${esc(q.id)}">Cancel</button>` : '';
-    return `<tr id="req-${esc(q.id)}" data-status="${esc(q.status)}"><th scope="row">${esc(q.id)}</th>` +
-      `<td>${esc(q.pickup)} → ${esc(q.dropoff)}</td>` +
-      `<td class="window">${clockText(q.earliest)}–${clockText(q.latest)} ${esc(q.window)}</td>` +
-      `<td class="status st-${esc(q.status)}${late ? ' late' : ''}">${esc(statusText(q))}</td>` +
-      `<td class="robots">${esc(robots)}</td><td class="time pickup">${when(q.pickup_time)}</td>` +
-      `<td class="time delivery">${when(q.delivery_time)}</td><td>${cancel}</td></tr>`;
+    return {
+      attrs: [`req-${q.id}`, String(q.status ?? '')],
+      cls: ['', '', 'window', `status st-${q.status}${late ? ' late' : ''}`, 'robots', 'time pickup', 'time delivery'],
+      text: [
+        String(q.id ?? ''),
+        `${q.pickup ?? ''} → ${q.dropoff ?? ''}`,
+        `${clockText(q.earliest)}–${clockText(q.latest)} ${q.window ?? ''}`,
+        statusText(q),
+        robots,
+        when(q.pickup_time),
+        when(q.delivery_time),
+      ],
+      html: cancel,
+    };
   }
-
   // Re-renders one request's row in place (a new request goes on top).
   update(q, now) {
     this.requests.set(q.id, q);
@@ -147,7 +234,8 @@ export class RobotsTable {
   constructor(tbody, scroller, onAction) {
     this.model = null;
     this.operator = false;
-    this.virt = new VirtualRows(tbody, scroller, 'tr', ROW_PX, 7, (id) => this.row(id, this.model));
+    const shape = { tag: 'tr', cells: ['th', 'td', 'td', 'td', 'td', 'td', 'td.op-only'], attrs: ['id', 'data-status', 'data-planned'], html: true };
+    this.virt = new VirtualRows(tbody, scroller, ROW_PX, shape, (id) => this.row(id, this.model));
     tbody.addEventListener('click', (e) => {
       const b = e.target.closest('button[data-act]');
       if (b) onAction(b.getAttribute('data-act'), b.getAttribute('data-robot'));
@@ -166,7 +254,7 @@ export class RobotsTable {
         next = next || a;
       }
     }
-    const at = r.moving ? `${r.from} → ${r.node}` : r.node;
+    const at = r.moving ? `${r.from ?? ''} → ${r.node ?? ''}` : String(r.node ?? '');
     const nextText = next ? `${next.kind.replace('_', ' ')} ${next.item ?? ''} at ${next.location ?? '—'}` : '—';
     let act = '';
     if (this.operator && r.status !== 'dead' && r.status !== 'decommissioned') {
@@ -175,10 +263,13 @@ export class RobotsTable {
     } else if (this.operator && r.status === 'dead') {
       act = '<span class="muted">back when it reports</span>';
     }
-    return `<tr id="robot-${esc(id)}" data-status="${esc(r.status)}" data-planned="${work}"><th scope="row">${esc(id)}</th>` +
-      `<td class="rstatus rs-${esc(r.status)}">${esc(r.status)}</td><td>${esc(at)}</td>` +
-      `<td class="held">${r.held && r.held.length ? esc(r.held.join(', ')) : '—'}</td><td class="planned">${work}</td>` +
-      `<td>${esc(nextText)}</td><td class="op-only">${act}</td></tr>`;
+    const status = String(r.status ?? '');
+    return {
+      attrs: [`robot-${id}`, status, String(work)],
+      cls: ['', `rstatus rs-${status}`, '', 'held', 'planned', ''],
+      text: [String(id), status, at, r.held && r.held.length ? r.held.join(', ') : '—', String(work), nextText],
+      html: act,
+    };
   }
 
   update(id, model) {
@@ -222,16 +313,17 @@ export function eventText(e) {
   return `${clockText(e.time)}  ${WORDS[e.kind] || e.kind}  ${who.join(' ')}${rev}${more}`;
 }
 
-// Newest first. Keys are positions from the newest, so a new event shifts every key by one
-// and the rows in view are simply built again (a few dozen lines).
+// Newest first. Rows are keyed by the event they show, so a new event adds one row on top
+// and moves the others down; the one that leaves the view is reused.
 export class EventLog {
   constructor(list, keep = 300) {
     this.keep = keep;
     this.hideRevisions = false;
     this.events = [];
-    this.virt = new VirtualRows(list, list, 'li', LOG_PX, 0, (i) => {
-      const e = this.events[this.events.length - 1 - i];
-      return `<li class="ev ev-${esc(e.kind)}" data-kind="${esc(e.kind)}">${esc(eventText(e))}</li>`;
+    const shape = { tag: 'li', cells: null, attrs: ['data-kind'], html: false };
+    this.virt = new VirtualRows(list, list, LOG_PX, shape, (e) => {
+      const kind = String(e.kind ?? '');
+      return { attrs: [kind], cls: [`ev ev-${kind}`], text: [eventText(e)], html: '' };
     });
     this.virt.maxHeight = 0; // the log keeps its CSS height
   }
@@ -244,7 +336,7 @@ export class EventLog {
   }
 
   sync() {
-    if (this.virt.keys.length !== this.events.length) this.virt.setKeys(this.events.map((_, i) => i));
+    this.virt.setKeys(this.events.slice().reverse());
     this.virt.render();
   }
 
