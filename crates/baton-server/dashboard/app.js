@@ -388,6 +388,7 @@ async function start() {
 
 function init() {
   mapView = new MapView($('map'), $('map-base'));
+  mapView.onResize = () => invalidate({ map: true });
   timeline = new Timeline($('timeline'), $('tl-scroll'), $('tl-space'));
   timeline.onScroll = () => invalidate({ timeline: true });
   requestsTable = new RequestsTable($('requests').tBodies[0], $('req-scroll'), cancelRequest);

@@ -16,13 +16,26 @@ export class MapView {
     this.selected = { pickup: null, dropoff: null, edge: null };
     this.scale = 1;
     this.sprites = new Sprites();
+    // The canvas's size is kept from a ResizeObserver: reading it while drawing would force a
+    // layout of the page in the middle of a frame (the rows an event changed just before).
+    this.boxW = 0;
+    this.boxH = 0;
+    this.onResize = null;
+    new ResizeObserver((entries) => {
+      for (const e of entries) {
+        this.boxW = Math.round(e.contentRect.width);
+        this.boxH = Math.round(e.contentRect.height);
+      }
+      if (this.onResize) this.onResize();
+    }).observe(canvas);
   }
 
   // Fits the canvas to its box (CSS pixels × device pixel ratio).
   resize() {
     const dpr = window.devicePixelRatio || 1;
-    const w = Math.max(200, this.canvas.clientWidth);
-    const h = Math.max(160, this.canvas.clientHeight);
+    // Before the observer's first report (the first drawing), the size is read once.
+    const w = Math.max(200, this.boxW || this.canvas.clientWidth);
+    const h = Math.max(160, this.boxH || this.canvas.clientHeight);
     if (this.canvas.width !== Math.round(w * dpr) || this.canvas.height !== Math.round(h * dpr)) {
       this.canvas.width = Math.round(w * dpr);
       this.canvas.height = Math.round(h * dpr);
