@@ -23,8 +23,8 @@ const LIVE = new Set(['planned', 'picked_up', 'returning']);
 // (buttons; every value in it escaped).
 export class VirtualRows {
   // shape: {tag: 'tr' | 'li', cells: ['th', 'td', 'td.class', …] (table rows), attrs: [names],
-  // html: the last cell holds markup}. Rows have a fixed height `rowHeight` (CSS), which is what makes
-  // the arithmetic exact.
+  // html: the last cell holds markup}. Rows have a fixed height `rowHeight` (CSS), which is
+  // what makes the arithmetic exact.
   constructor(body, scroller, rowHeight, shape, make) {
     this.body = body;
     this.scroller = scroller;
@@ -49,18 +49,10 @@ export class VirtualRows {
     this.top = spacer();
     this.bottom = spacer();
     body.replaceChildren(this.top, this.bottom);
-    this.proto = document.createElement(shape.tag);
-    for (const cell of shape.cells || []) {
-      const [tag, cls] = cell.split('.');
-      const c = document.createElement(tag);
-      if (tag === 'th') c.scope = 'row';
-      if (cls) c.className = cls;
-      this.proto.append(c);
-    }
-    const parts = shape.cells ? [...this.proto.children] : [this.proto];
-    if (shape.html) parts.pop();
-    for (const p of parts) p.append(document.createTextNode(''));
-    this.nParts = parts.length;
+    // The cells' tags and fixed classes ('td.op-only'); all cells but the markup one hold text.
+    this.cells = (shape.cells || []).map((c) => c.split('.'));
+    this.nParts = shape.cells ? this.cells.length - (shape.html ? 1 : 0) : 1;
+    this.template = document.createElement('template');
     // Scroll position and size are kept from events: reading them while drawing would force a
     // layout of the page in the middle of a redraw.
     this.scrollTop = 0;
@@ -85,18 +77,31 @@ export class VirtualRows {
     return this.keys.includes(key);
   }
 
-  // A new row, empty (texts '', no attributes, only the shape's classes).
-  newRow() {
-    const el = this.proto.cloneNode(true);
-    const parts = this.shape.cells ? [...el.children] : [el];
-    const html = this.shape.html ? parts.pop() : null;
-    const blank = {
-      attrs: this.shape.attrs.map(() => null),
-      cls: parts.map((p) => p.className),
-      text: parts.map(() => ''),
-      html: '',
-    };
-    return { el, parts, texts: parts.map((p) => p.firstChild), html, spec: blank };
+  // New rows showing `specs`, built as one HTML string (every value escaped) parsed at once:
+  // cheaper than making their elements one by one.
+  build(specs) {
+    const s = this.shape;
+    const attrs = (spec) => s.attrs.map((n, i) => ` ${n}="${esc(spec.attrs[i])}"`).join('');
+    const cls = (c) => (c ? ` class="${esc(c)}"` : '');
+    const html = specs.map((spec) => {
+      if (!s.cells) return `<${s.tag}${cls(spec.cls[0])}${attrs(spec)}>${esc(spec.text[0])}</${s.tag}>`;
+      let h = `<${s.tag}${attrs(spec)}>`;
+      this.cells.forEach(([tag, fixed], i) => {
+        const scope = tag === 'th' ? ' scope="row"' : '';
+        h += i < this.nParts
+          ? `<${tag}${scope}${cls(spec.cls[i])}>${esc(spec.text[i])}</${tag}>`
+          : `<${tag}${scope}${cls(fixed)}>${spec.html}</${tag}>`;
+      });
+      return `${h}</${s.tag}>`;
+    });
+    this.template.innerHTML = html.join('');
+    return [...this.template.content.children].map((el, i) => {
+      const parts = s.cells ? [...el.children] : [el];
+      const cell = s.html ? parts.pop() : null;
+      // An empty cell has no text node after parsing: give it one to write into.
+      const texts = parts.map((p) => p.firstChild || p.appendChild(document.createTextNode('')));
+      return { el, parts, texts, html: cell, spec: specs[i] };
+    });
   }
 
   // Writes what changed between the row's last spec and `spec`.
@@ -140,13 +145,27 @@ export class VirtualRows {
         this.pool.push(row);
       }
     }
-    let prev = this.top;
+    // Kept rows and rows from the pool are written (what changed); those still missing are
+    // built together.
+    const missing = [];
     for (const [k, kept] of want) {
-      const row = kept || this.pool.pop() || this.newRow();
-      this.fill(row, this.make(k));
+      const spec = this.make(k);
+      const row = kept || this.pool.pop();
+      if (row) {
+        this.fill(row, spec);
+        want.set(k, row);
+      } else {
+        missing.push([k, spec]);
+      }
+    }
+    if (missing.length) {
+      const built = this.build(missing.map(([, spec]) => spec));
+      missing.forEach(([k], i) => want.set(k, built[i]));
+    }
+    let prev = this.top;
+    for (const row of want.values()) {
       if (prev.nextSibling !== row.el) this.body.insertBefore(row.el, prev.nextSibling);
       prev = row.el;
-      want.set(k, row);
     }
     this.shown = want;
     const above = `${first * this.h}px`;
