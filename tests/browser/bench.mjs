@@ -8,7 +8,9 @@
 //   - a full redraw: every pane rebuilt from the model (map base layer and overlay, timelines,
 //     the requests and robots tables, the event log), forced to pixels and layout;
 //   - one event applied: the model patched, its request row, robot rows and log line updated,
-//     layout forced; and the same plus the frame it schedules (map and timelines redrawn).
+//     layout forced; and the same plus the frame it schedules (map and timelines redrawn);
+//   - each pane alone, and the tables and log also with no rows kept (built anew, as at the
+//     first sign-in; a full redraw keeps them and writes only what changed).
 // Prints the figures (median, 95th percentile, max). It asserts nothing: it is a measurement.
 
 import { chromium } from 'playwright-core';
