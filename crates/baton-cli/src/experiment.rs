@@ -38,6 +38,11 @@ pub struct Fig6Args {
     /// Worker threads (default: one per available core).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     jobs: Option<u32>,
+    /// One run at a time, its planner's transfer bids on all the worker threads: the
+    /// per-request latency of a planner with the machine to itself (the default runs one run
+    /// per thread, for the shortest wall time; costs are the same either way).
+    #[arg(long)]
+    sequential: bool,
     /// Directory for the results (created if missing).
     #[arg(long, short, default_value = "out/fig6")]
     out: PathBuf,
@@ -63,6 +68,7 @@ fn fig6(args: Fig6Args) -> Outcome {
     exp.robots = args.robots as usize;
     exp.base_seed = args.seed;
     exp.sim.improve_per_minute = args.improve_per_minute;
+    exp.sequential = args.sequential;
     if !args.items.is_empty() {
         exp.sizes = args.items.iter().map(|&n| n as usize).collect();
     }

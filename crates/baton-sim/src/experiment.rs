@@ -43,6 +43,11 @@ pub struct Fig6 {
     pub base_seed: u64,
     /// Simulator settings (the planner's auction switches are set per arm).
     pub sim: SimConfig,
+    /// Runs one after another, each planner's transfer bids on all of [`run_all`]'s threads:
+    /// the latency of a planner that has the machine to itself. `false` (the default): one run
+    /// per thread, for the shortest wall time. Results are the same either way (the auction's
+    /// outcome does not depend on threads); only the latency figures differ.
+    pub sequential: bool,
 }
 
 impl Fig6 {
@@ -54,6 +59,7 @@ impl Fig6 {
             robots: 80,
             base_seed: 1,
             sim: SimConfig::default(),
+            sequential: false,
         }
     }
 
@@ -203,15 +209,17 @@ pub fn run_all(
     // Largest first, so no big run is left alone at the end while the other threads idle.
     specs.sort_by_key(|s| std::cmp::Reverse(s.items));
     let started = Instant::now();
+    let one = |spec: &RunSpec| {
+        let r = run_one(*spec, exp.robots, &exp.sim);
+        done(&r);
+        r
+    };
     let mut results: Vec<RunResult> = pool.install(|| {
-        specs
-            .par_iter()
-            .map(|&spec| {
-                let r = run_one(spec, exp.robots, &exp.sim);
-                done(&r);
-                r
-            })
-            .collect()
+        if exp.sequential {
+            specs.iter().map(one).collect()
+        } else {
+            specs.par_iter().map(one).collect()
+        }
     });
     let wall = started.elapsed().as_secs_f64();
     let size_rank = |items: usize| exp.sizes.iter().position(|&n| n == items);
@@ -611,6 +619,28 @@ mod tests {
         assert_eq!(Fig6::paper().sizes.last(), Some(&240));
         assert_eq!(latency_text(250.4), "250 µs");
         assert_eq!(latency_text(2500.0), "2.5 ms");
+    }
+
+    #[test]
+    fn runs_in_sequence_give_the_same_results_as_runs_in_parallel() {
+        let exp = Fig6 {
+            sizes: vec![12],
+            trials: 2,
+            robots: 6,
+            ..Fig6::paper()
+        };
+        let (par, _) = run_all(&exp, 2, &|_| {}).unwrap();
+        let seq_exp = Fig6 {
+            sequential: true,
+            ..exp.clone()
+        };
+        let (seq, _) = run_all(&seq_exp, 2, &|_| {}).unwrap();
+        let key = |r: &RunResult| (r.spec, r.cost, r.transfers_made, r.delivered, r.valid);
+        assert_eq!(par.len(), 4);
+        assert_eq!(
+            par.iter().map(key).collect::<Vec<_>>(),
+            seq.iter().map(key).collect::<Vec<_>>()
+        );
     }
 
     #[test]
