@@ -295,6 +295,20 @@ impl Drop for Worker {
     }
 }
 
+/// A planner bound as stored in `meta`: its value, or `none` for no bound.
+fn bound_text<T: ToString>(bound: Option<T>) -> String {
+    bound.map_or_else(|| "none".to_string(), |v| v.to_string())
+}
+
+/// A planner bound read back from `meta` (see [`bound_text`]): `None` when unbounded, and for
+/// stores made before the setting existed.
+fn meta_bound<T: std::str::FromStr>(store: &Store, key: &str) -> Result<Option<T>, StoreError> {
+    Ok(match store.meta(key)?.as_deref() {
+        None | Some("none") => None,
+        Some(v) => v.parse().ok(),
+    })
+}
+
 fn meta_f64(store: &Store, key: &str) -> Result<Option<f64>, StoreError> {
     Ok(store.meta(key)?.and_then(|v| v.parse().ok()))
 }
@@ -365,27 +379,13 @@ impl Engine {
                     baton::auction::TransferScope::Touched => "touched",
                 },
             )?;
-            b.set_meta(
-                "transfer_budget",
-                &settings
-                    .planner
-                    .transfer_budget
-                    .map_or_else(|| "none".to_string(), |n| n.to_string()),
-            )?;
+            let p = &settings.planner;
+            b.set_meta("transfer_budget", &bound_text(p.transfer_budget))?;
             b.set_meta(
                 "max_handover_wait",
-                &settings
-                    .planner
-                    .max_handover_wait
-                    .map_or_else(|| "none".to_string(), |t| t.0.to_string()),
+                &bound_text(p.max_handover_wait.map(|t| t.0)),
             )?;
-            b.set_meta(
-                "max_tied",
-                &settings
-                    .planner
-                    .max_tied
-                    .map_or_else(|| "none".to_string(), |n| n.to_string()),
-            )?;
+            b.set_meta("max_tied", &bound_text(p.max_tied))?;
             b.credential(
                 &CredentialRow {
                     hash: hash_secret(&token),
@@ -415,20 +415,12 @@ impl Engine {
             Some("touched") => baton::auction::TransferScope::Touched,
             _ => baton::auction::TransferScope::All,
         };
-        // The budget a store was made with (stores from before it had none), so a replay
-        // re-plans exactly as the live server did.
-        planner.transfer_budget = match store.meta("transfer_budget")?.as_deref() {
-            None | Some("none") => None,
-            Some(v) => v.parse().ok(),
-        };
-        planner.max_tied = match store.meta("max_tied")?.as_deref() {
-            None | Some("none") => None,
-            Some(v) => v.parse().ok(),
-        };
-        planner.max_handover_wait = match store.meta("max_handover_wait")?.as_deref() {
-            None | Some("none") => None,
-            Some(v) => v.parse().ok().map(baton::units::Time),
-        };
+        // The bounds a store was made with (stores from before a bound existed had none), so
+        // a replay re-plans exactly as the live server did.
+        planner.transfer_budget = meta_bound(&store, "transfer_budget")?;
+        planner.max_tied = meta_bound(&store, "max_tied")?;
+        planner.max_handover_wait =
+            meta_bound::<f64>(&store, "max_handover_wait")?.map(baton::units::Time);
         let clock = if manual_clock {
             Clock::manual()
         } else {

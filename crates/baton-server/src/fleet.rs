@@ -161,8 +161,8 @@ pub struct RobotOutcome {
     pub died: bool,
     /// Transfer halves it did.
     pub handovers: usize,
-    /// Server seconds it stood at meeting points past its own readiness (arrival, or the
-    /// planned time) before the transfer began: waiting for the partner.
+    /// Server seconds it stood at meeting points past its own readiness (its arrival, or the
+    /// earliest the action may begin) before the transfer began: waiting for the partner.
     pub handover_wait: f64,
 }
 
@@ -200,7 +200,8 @@ fn http<E: std::fmt::Display>(e: E) -> FleetError {
     FleetError::Http(e.to_string())
 }
 
-async fn get_json<T: serde::de::DeserializeOwned>(
+/// `GET url` (with a bearer token when given) decoded from JSON; a non-2xx status is an error.
+pub(crate) async fn get_json<T: serde::de::DeserializeOwned>(
     client: &reqwest::Client,
     url: &str,
     token: Option<&str>,

@@ -9,7 +9,7 @@
 //! Bounded in count and in time, and loopback only: it binds 127.0.0.1 and talks to nothing
 //! else.
 
-use crate::fleet::{run_fleet, FleetOptions, SimRobot};
+use crate::fleet::{get_json, run_fleet, FleetOptions, SimRobot};
 use crate::wire::{NewRequest, RequestList, Stats, Window};
 use crate::{Durability, Options, Server};
 use baton::model::Scenario;
@@ -317,20 +317,13 @@ pub async fn run_load(
     for c in clients {
         let _ = c.await;
     }
-    let stats: Stats = client
-        .get(format!("{base}/api/v1/stats"))
-        .bearer_auth(&operator)
-        .send()
-        .await?
-        .json()
-        .await?;
-    let done: RequestList = client
-        .get(format!("{base}/api/v1/requests?status=delivered"))
-        .bearer_auth(&operator)
-        .send()
-        .await?
-        .json()
-        .await?;
+    let stats: Stats = get_json(&client, &format!("{base}/api/v1/stats"), Some(&operator)).await?;
+    let done: RequestList = get_json(
+        &client,
+        &format!("{base}/api/v1/requests?status=delivered"),
+        Some(&operator),
+    )
+    .await?;
     let in_system: Vec<f64> = done
         .requests
         .iter()

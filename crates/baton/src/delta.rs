@@ -86,20 +86,25 @@ fn find_mate(
         .find_map(|&(r, seq)| seq.iter().position(is_mate).map(|j| (r, j)))
 }
 
-/// How long robot `x` waits now at its planned action `id` beyond its own arrival.
-fn stored_wait(sc: &Scenario, sched: &Schedule, x: RobotIdx, id: u64, map: Metric<'_>) -> f64 {
-    let plan = &sched.plans[x];
-    let Some(j) = plan
+/// How long robot `t` waits at its action `j` (≥ 1) beyond its own arrival (for its partner, or
+/// for a window): the most that action can move earlier when only its partner changes.
+pub(crate) fn wait_at(sc: &Scenario, sched: &Schedule, t: RobotIdx, j: usize) -> f64 {
+    let plan = &sched.plans[t];
+    let (a, b) = (&plan.actions[j - 1], &plan.actions[j]);
+    let own = plan.times[j - 1].0
+        + a.dur.0
+        + Metric::of(&*sc.map).leg(a.loc, b.loc).0 / sc.robots[t].speed;
+    (plan.times[j].0 - own).max(0.0)
+}
+
+/// How long robot `x` waits now at its planned action `id` (0 if it has none past its Start).
+fn stored_wait(sc: &Scenario, sched: &Schedule, x: RobotIdx, id: u64) -> f64 {
+    sched.plans[x]
         .actions
         .iter()
         .position(|b| b.id == id)
         .filter(|&j| j > 0)
-    else {
-        return 0.0;
-    };
-    let (a, b) = (&plan.actions[j - 1], &plan.actions[j]);
-    let own = plan.times[j - 1].0 + a.dur.0 + map.leg(a.loc, b.loc).0 / sc.robots[x].speed;
-    (plan.times[j].0 - own).max(0.0)
+        .map_or(0.0, |j| wait_at(sc, sched, x, j))
 }
 
 /// Whether a robot arriving at `arr` and leaving at `t` waits longer than `max`.
@@ -359,7 +364,7 @@ impl Evaluator {
                         self.mate[g] = h;
                         self.fresh[g] = a.link == crate::moves::NEW_LINK;
                         if self.max_handover_wait.is_some() && !self.fresh[g] {
-                            self.old_wait[g] = stored_wait(sc, sched, x, a.id, map);
+                            self.old_wait[g] = stored_wait(sc, sched, x, a.id);
                         }
                     } else if a.kind == ActionKind::TransferSend {
                         self.after[g] = (h, a.dur.0);

@@ -21,6 +21,7 @@
 //! Joint bids ([`best_joint`]) use the "s delivers" variant on a plan with the new item virtually
 //! inserted, so an item no single robot can serve in time can still be accepted.
 
+use crate::delta::wait_at;
 use crate::insert::{fixed_prefix, item_actions};
 use crate::map::{Metric, NodeId};
 use crate::model::{ItemIdx, RobotIdx, Scenario, WindowKind};
@@ -623,17 +624,6 @@ fn detour(sc: &Scenario, rs: &[Action], i: usize) -> f64 {
     (map.leg(rs[i - 1].loc, rs[i].loc) + map.leg(rs[i].loc, rs[i + 1].loc)
         - map.leg(rs[i - 1].loc, rs[i + 1].loc))
     .0
-}
-
-/// How long robot `t` waits at its action `j` beyond its own arrival (for its partner, or for a
-/// window): the most that action can move earlier when only its partner changes.
-fn wait_at(sc: &Scenario, sched: &Schedule, t: RobotIdx, j: usize) -> f64 {
-    let plan = &sched.plans[t];
-    let (a, b) = (&plan.actions[j - 1], &plan.actions[j]);
-    let own = plan.times[j - 1].0
-        + a.dur.0
-        + Metric::of(&*sc.map).leg(a.loc, b.loc).0 / sc.robots[t].speed;
-    (plan.times[j].0 - own).max(0.0)
 }
 
 /// Where the other half of r's transfer action `a` is: robot and position.

@@ -22,7 +22,7 @@ use baton::moves::{apply, custody, Move};
 use baton::schedule::{Rejection, Schedule};
 use baton::stn::{refresh_all, Stn};
 use baton::transfer::{best_joint, best_transfer, Part, TransferScratch};
-use common::{close, describe, no_transfers, report, scenarios, GenOpts, Windows};
+use common::{close, describe, handover_waits, no_transfers, report, scenarios, GenOpts, Windows};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 use std::collections::HashSet;
@@ -337,21 +337,12 @@ proptest! {
         for &g in &group {
             prop_assert!(size[g] <= 2, "a group of {} robots in {}", size[g], describe(&sc, &sched));
         }
-        for (r, p) in sched.plans.iter().enumerate() {
-            for j in 1..p.actions.len() {
-                let (a, b) = (&p.actions[j - 1], &p.actions[j]);
-                if b.kind.is_transfer() && !sc.is_station(b.loc) {
-                    let own = p.times[j - 1].0
-                        + a.dur.0
-                        + baton::map::leg(&*sc.map, a.loc, b.loc).0 / sc.robots[r].speed;
-                    let wait = p.times[j].0 - own;
-                    prop_assert!(
-                        wait <= 1.0 + 1e-6,
-                        "robot {r} waits {wait} at action {j} in {}",
-                        describe(&sc, &sched)
-                    );
-                }
-            }
+        for (r, j, wait) in handover_waits(&sc, &sched) {
+            prop_assert!(
+                wait <= 1.0 + 1e-6,
+                "robot {r} waits {wait} at action {j} in {}",
+                describe(&sc, &sched)
+            );
         }
     }
 

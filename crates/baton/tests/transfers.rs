@@ -15,8 +15,8 @@ use baton::stn::Stn;
 use baton::transfer::{best_transfer, Part, TransferScratch};
 use baton::units::Time;
 use common::{
-    assert_valid, close, describe, hand_schedule, item, no_transfers, robot, transfer_count,
-    transfers_of, ItemExt, RobotExt, ScenarioBuilder, Step,
+    assert_valid, close, describe, hand_schedule, handover_waits, item, no_transfers, robot,
+    transfer_count, transfers_of, ItemExt, RobotExt, ScenarioBuilder, Step,
 };
 
 fn assert_cost(sched: &Schedule, want: f64, sc: &Scenario) {
@@ -750,22 +750,25 @@ fn bids_for_an_item_come_back_when_its_holders_chain_changes() {
     assert_eq!(transfer_count(&on), transfer_count(&off));
 }
 
+/// Item 0 of `sc` placed on its empty schedule by an auction `set` has configured: placed, and
+/// the plan valid.
+fn plan_first_item(sc: &Scenario, set: impl FnOnce(&mut Auction)) -> Schedule {
+    let mut auction = Auction::new(AuctionOptions::default());
+    set(&mut auction);
+    let mut sched = Schedule::empty(sc);
+    baton::stn::refresh_all(sc, &mut sched, &mut Stn::default()).unwrap();
+    let rejected = auction.run(sc, &mut sched, &mut vec![0]);
+    assert!(rejected.is_empty());
+    assert_valid(sc, &sched);
+    sched
+}
+
 /// A transfer budget bounds the bids a run looks at: with none left the auction makes no
 /// hand-over (and still places the item), with enough it makes the same one as without a bound.
 #[test]
 fn a_transfer_budget_bounds_the_hand_overs_looked_at() {
     let sc = crossing(ScenarioBuilder::grid(10, 10)).build();
-    let plan = |budget: Option<u64>| {
-        let mut auction = Auction::new(AuctionOptions::default());
-        auction.transfer_budget = budget;
-        let mut sched = Schedule::empty(&sc);
-        baton::stn::refresh_all(&sc, &mut sched, &mut Stn::default()).unwrap();
-        let mut pending = vec![0];
-        let rejected = auction.run(&sc, &mut sched, &mut pending);
-        assert!(rejected.is_empty());
-        assert_valid(&sc, &sched);
-        sched
-    };
+    let plan = |budget: Option<u64>| plan_first_item(&sc, |a| a.transfer_budget = budget);
     assert_eq!(transfer_count(&plan(Some(0))), 0);
     assert_cost(&plan(Some(0)), 26.0, &sc);
     assert_eq!(transfer_count(&plan(Some(100))), 1);
@@ -786,16 +789,7 @@ fn a_graph_with_a_one_way_edge_plans_the_same_with_and_without_the_cache() {
 #[test]
 fn a_bound_on_tied_robots_stops_a_hand_over_that_would_exceed_it() {
     let sc = crossing(ScenarioBuilder::grid(10, 10)).build();
-    let plan = |max_tied: Option<usize>| {
-        let mut auction = Auction::new(AuctionOptions::default());
-        auction.max_tied = max_tied;
-        let mut sched = Schedule::empty(&sc);
-        baton::stn::refresh_all(&sc, &mut sched, &mut Stn::default()).unwrap();
-        let rejected = auction.run(&sc, &mut sched, &mut vec![0]);
-        assert!(rejected.is_empty());
-        assert_valid(&sc, &sched);
-        sched
-    };
+    let plan = |max_tied: Option<usize>| plan_first_item(&sc, |a| a.max_tied = max_tied);
     let alone = plan(Some(1));
     assert_eq!(transfer_count(&alone), 0);
     assert_cost(&alone, 26.0, &sc);
@@ -805,23 +799,6 @@ fn a_bound_on_tied_robots_stops_a_hand_over_that_would_exceed_it() {
     let (group, size) = baton::auction::tie_groups(&paired);
     assert_eq!(group[0], group[1]);
     assert_eq!(size[group[0]], 2);
-}
-
-/// How long the robot that arrives first stands at the meeting point of `sched`'s hand-overs.
-fn handover_waits(sc: &Scenario, sched: &Schedule) -> Vec<f64> {
-    let mut waits = Vec::new();
-    for (r, p) in sched.plans.iter().enumerate() {
-        for j in 1..p.actions.len() {
-            let (a, b) = (&p.actions[j - 1], &p.actions[j]);
-            if b.kind.is_transfer() {
-                let own = p.times[j - 1].0
-                    + a.dur.0
-                    + baton::map::leg(&*sc.map, a.loc, b.loc).0 / sc.robots[r].speed;
-                waits.push(p.times[j].0 - own);
-            }
-        }
-    }
-    waits
 }
 
 /// A bound on the wait at a hand-over. On the crossing with B available only at 2, A reaches
@@ -837,23 +814,14 @@ fn a_bound_on_the_wait_at_a_hand_over_stops_a_longer_wait() {
         .robot(robot("B", b0).ends(b1).available_at(2.0))
         .item(item("m", p, d, 0.0, 20.0))
         .build();
-    let plan = |wait: Option<f64>| {
-        let mut auction = Auction::new(AuctionOptions::default());
-        auction.max_handover_wait = wait.map(Time);
-        let mut sched = Schedule::empty(&sc);
-        baton::stn::refresh_all(&sc, &mut sched, &mut Stn::default()).unwrap();
-        let rejected = auction.run(&sc, &mut sched, &mut vec![0]);
-        assert!(rejected.is_empty());
-        assert_valid(&sc, &sched);
-        sched
-    };
+    let plan = |wait: Option<f64>| plan_first_item(&sc, |a| a.max_handover_wait = wait.map(Time));
     let free = plan(None);
     assert_eq!(transfer_count(&free), 1);
     assert_cost(&free, 24.0, &sc);
     assert_eq!(
         handover_waits(&sc, &free)
             .iter()
-            .copied()
+            .map(|w| w.2)
             .fold(0.0, f64::max),
         2.0
     );
@@ -861,7 +829,7 @@ fn a_bound_on_the_wait_at_a_hand_over_stops_a_longer_wait() {
     assert_eq!(transfer_count(&two), 1);
     assert_cost(&two, 24.0, &sc);
     let one = plan(Some(1.0));
-    assert!(handover_waits(&sc, &one).iter().all(|&w| w <= 1.0 + 1e-9));
+    assert!(handover_waits(&sc, &one).iter().all(|w| w.2 <= 1.0 + 1e-9));
     assert_eq!(transfer_count(&one), 0);
     assert_cost(&one, 26.0, &sc);
 }

@@ -377,6 +377,24 @@ pub fn transfers_of(sched: &Schedule, m: ItemIdx) -> usize {
         .count()
 }
 
+/// Each transfer half of `sched` away from a station, as (robot, position, how long the robot
+/// stands there past its own arrival: waiting for its partner).
+pub fn handover_waits(sc: &Scenario, sched: &Schedule) -> Vec<(RobotIdx, usize, f64)> {
+    let mut waits = Vec::new();
+    for (r, p) in sched.plans.iter().enumerate() {
+        for j in 1..p.actions.len() {
+            let (a, b) = (&p.actions[j - 1], &p.actions[j]);
+            if b.kind.is_transfer() && !sc.is_station(b.loc) {
+                let own = p.times[j - 1].0
+                    + a.dur.0
+                    + baton::map::leg(&*sc.map, a.loc, b.loc).0 / sc.robots[r].speed;
+                waits.push((r, j, p.times[j].0 - own));
+            }
+        }
+    }
+    waits
+}
+
 /// Number of transfers in a schedule.
 pub fn transfer_count(sched: &Schedule) -> usize {
     sched
