@@ -159,11 +159,12 @@ struct PartBid {
     deps: Deps,
 }
 
-/// A cached transfer bid: both parts under one key.
-#[derive(Clone, Debug, Default)]
-struct TrEntry {
-    parts: [Option<PartBid>; 2],
-}
+/// A cached transfer bid: both parts, shared with the round's jobs (a clone is a count).
+type Parts = [Option<Arc<PartBid>>; 2];
+
+/// The cached transfer bids of one item and its holder, by joining robot: one lookup serves
+/// the holder's whole row of pairs, which lie together in memory.
+type TrRow = Vec<Parts>;
 
 /// One transfer bid to place: item `m` held by `r`, joining robot `s`, and its parts once known.
 #[derive(Clone, Debug)]
@@ -171,7 +172,7 @@ struct TransferJob {
     m: ItemIdx,
     r: RobotIdx,
     s: RobotIdx,
-    parts: [Option<PartBid>; 2],
+    parts: Parts,
 }
 
 impl TransferJob {
@@ -197,10 +198,26 @@ impl TransferJob {
     }
 
     /// Whether a part read a plan marked in `changed`.
-    fn stale(part: &Option<PartBid>, changed: &[bool]) -> bool {
+    fn stale(part: &Option<Arc<PartBid>>, changed: &[bool]) -> bool {
         part.as_ref()
             .is_some_and(|p| p.deps.iter().any(|&(x, _)| changed[x]))
     }
+}
+
+/// The parts of a cached transfer bid that still hold (the tail part against tail versions),
+/// each counted in `hits`.
+fn holding_parts(sched: &Schedule, cached: Option<&Parts>, hits: &mut u64) -> Parts {
+    let mut parts = [None, None];
+    for (k, part) in cached.into_iter().flatten().enumerate() {
+        if let Some(pb) = part
+            .as_ref()
+            .filter(|pb| deps_hold(sched, &pb.deps, k == 1))
+        {
+            *hits += 1;
+            parts[k] = Some(Arc::clone(pb));
+        }
+    }
+    parts
 }
 
 /// Fewest bids to compute before the work is spread over threads.
@@ -264,7 +281,9 @@ pub struct Auction {
     ws: TransferScratch,
     scratch: Vec<crate::schedule::Action>,
     ins_cache: FastMap<u64, InsEntry>,
-    tr_cache: FastMap<u64, TrEntry>,
+    /// Transfer bids by `key(m, r)`: item and holder. Rows of pairs no longer in custody
+    /// are dropped at the start of each round, so the cache holds the live items only.
+    tr_cache: FastMap<u64, TrRow>,
     jobs: Vec<TransferJob>,
     prev: Vec<Option<TransferJob>>,
     /// Transfer bids looked at in the current run (against `transfer_budget`).
@@ -276,9 +295,10 @@ pub struct Auction {
     pub open_routes: usize,
 }
 
+/// A cache key of an item and a robot: the item in bits 40 and up.
 #[inline]
-fn key(m: ItemIdx, r: RobotIdx, s: RobotIdx) -> u64 {
-    ((m as u64) << 40) ^ ((r as u64) << 20) ^ s as u64
+fn key(m: ItemIdx, r: RobotIdx) -> u64 {
+    ((m as u64) << 40) ^ r as u64
 }
 
 impl Auction {
@@ -308,6 +328,13 @@ impl Auction {
         // Robots this run changed (for `TransferScope::Touched`).
         let mut touched: Vec<RobotIdx> = Vec::new();
         self.run_jobs = 0;
+        if self.ins_cache.len() > pending.len() * sched.plans.len() {
+            // Insertion bids of items placed in earlier runs are never read again.
+            let mut items = pending.clone();
+            items.sort_unstable();
+            self.ins_cache
+                .retain(|&k, _| items.binary_search(&((k >> 40) as ItemIdx)).is_ok());
+        }
         // Items aboard at the start with no Deliver yet get one first: they cannot be refused.
         pending.retain(|&m| {
             let holder = sched.plans.iter().position(|p| {
@@ -436,6 +463,12 @@ impl Auction {
                         }
                     }
                 }
+                if self.opts.cache && self.tr_cache.len() > custody_list.len() {
+                    // Rows of items delivered or handed on are never read again.
+                    let mut live: Vec<u64> = custody_list.iter().map(|&(m, r)| key(m, r)).collect();
+                    live.sort_unstable();
+                    self.tr_cache.retain(|k, _| live.binary_search(k).is_ok());
+                }
                 // Cheap filters and cache lookups in order; the bids left to compute are
                 // computed (in parallel when worth it), then every bid is offered in the same
                 // order, so results never depend on the cache or on threads. After the first
@@ -468,9 +501,14 @@ impl Auction {
                     let reuse = if first || fresh || !self.opts.cache {
                         None
                     } else {
-                        prev_at.get(&key(m, r, 0)).copied()
+                        prev_at.get(&key(m, r)).copied()
                     };
                     let mut at = reuse.map_or(0..0, |(a, b)| a..b);
+                    let row = if self.opts.cache {
+                        self.tr_cache.get(&key(m, r))
+                    } else {
+                        None
+                    };
                     for s in 0..nr {
                         let mut last = None;
                         if at.start < at.end && prev[at.start].as_ref().is_some_and(|j| j.s == s) {
@@ -506,7 +544,8 @@ impl Auction {
                             .as_ref()
                             .is_some_and(|b| b.far(s, pts, sc.robots[s].budget.0));
                         if !far && sched.plans[s].active && within_budget(sc, sched, s, ends) {
-                            let parts = self.cached_transfer(sched, m, r, s);
+                            let cached = row.and_then(|row| row.get(s));
+                            let parts = holding_parts(sched, cached, &mut self.stats.cache_hits);
                             jobs.push(TransferJob { m, r, s, parts });
                         }
                     }
@@ -531,7 +570,7 @@ impl Auction {
                         .iter()
                         .take_while(|j| j.m == m && j.r == r)
                         .count();
-                    prev_at.insert(key(m, r, 0), (i, j));
+                    prev_at.insert(key(m, r), (i, j));
                     i = j;
                 }
                 prev.clear();
@@ -638,7 +677,7 @@ impl Auction {
         r: RobotIdx,
         m: ItemIdx,
     ) -> (Option<Insertion>, Deps) {
-        let k = key(m, r, 0);
+        let k = key(m, r);
         if self.opts.cache {
             if let Some(e) = self.ins_cache.get(&k) {
                 if deps_hold(sched, &e.deps, false) {
@@ -668,32 +707,6 @@ impl Auction {
             );
         }
         (bid, deps)
-    }
-
-    /// The cached parts of the transfer bid (m, r, s) that still hold.
-    fn cached_transfer(
-        &mut self,
-        sched: &Schedule,
-        m: ItemIdx,
-        r: RobotIdx,
-        s: RobotIdx,
-    ) -> [Option<PartBid>; 2] {
-        if !self.opts.cache {
-            return [None, None];
-        }
-        let Some(e) = self.tr_cache.get(&key(m, r, s)) else {
-            return [None, None];
-        };
-        let mut parts = [None, None];
-        for (k, part) in e.parts.iter().enumerate() {
-            if let Some(pb) = part {
-                if deps_hold(sched, &pb.deps, k == 1) {
-                    self.stats.cache_hits += 1;
-                    parts[k] = Some(pb.clone());
-                }
-            }
-        }
-        parts
     }
 
     /// Computes the parts of `jobs`' transfer bids that the cache did not answer, on the rayon
@@ -781,20 +794,28 @@ impl Auction {
             self.ws = ws;
             out
         };
+        // Jobs of one item and holder are contiguous: one row lookup each.
+        let mut row: Option<(u64, &mut TrRow)> = None;
         for (&(i, _), res) in todo.iter().zip(results) {
             let j = &mut jobs[i];
-            let entry = if self.opts.cache {
-                Some(self.tr_cache.entry(key(j.m, j.r, j.s)).or_default())
-            } else {
-                None
-            };
-            let mut entry = entry;
-            for (k, part) in res.into_iter().enumerate() {
+            let k = key(j.m, j.r);
+            if self.opts.cache && row.as_ref().is_none_or(|(rk, _)| *rk != k) {
+                let new = self
+                    .tr_cache
+                    .entry(k)
+                    .or_insert_with(|| vec![[None, None]; nr]);
+                row = Some((k, new));
+            }
+            for (c, part) in res.into_iter().enumerate() {
                 if let Some(pb) = part {
-                    if let Some(e) = entry.as_mut() {
-                        e.parts[k] = Some(pb.clone());
+                    let pb = Arc::new(pb);
+                    if let Some((_, row)) = row.as_mut() {
+                        if row.len() <= j.s {
+                            row.resize(nr, [None, None]); // a robot joined since
+                        }
+                        row[j.s][c] = Some(Arc::clone(&pb));
                     }
-                    j.parts[k] = Some(pb);
+                    j.parts[c] = Some(pb);
                 }
             }
         }
