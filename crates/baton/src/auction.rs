@@ -33,6 +33,7 @@ use crate::transfer::{
 use crate::units::{Cost, Time};
 use rayon::prelude::*;
 use smallvec::SmallVec;
+use std::cell::RefCell;
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 use std::sync::Arc;
@@ -218,6 +219,40 @@ fn holding_parts(sched: &Schedule, cached: Option<&Parts>, hits: &mut u64) -> Pa
         }
     }
     parts
+}
+
+thread_local! {
+    /// The scratch space of a thread computing transfer bids for [`Auction`], kept between
+    /// calls: fresh buffers for every call cost more than the bids themselves on small rounds.
+    static WORKER: RefCell<Option<(Evaluator, TransferScratch)>> = const { RefCell::new(None) };
+}
+
+/// A thread's scratch space while it computes transfer bids, handed back to the thread when
+/// dropped.
+struct Worker {
+    ev: Evaluator,
+    ws: TransferScratch,
+}
+
+impl Worker {
+    /// The thread's scratch space (new if it has none), with the auction's wait bound.
+    fn take(max_handover_wait: Option<f64>) -> Self {
+        let (mut ev, ws) = WORKER
+            .try_with(|w| w.borrow_mut().take())
+            .ok()
+            .flatten()
+            .unwrap_or_default();
+        ev.max_handover_wait = max_handover_wait;
+        Worker { ev, ws }
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        let kept = (std::mem::take(&mut self.ev), std::mem::take(&mut self.ws));
+        // A thread being torn down has no slot left; its scratch goes with it.
+        let _ = WORKER.try_with(|w| *w.borrow_mut() = Some(kept));
+    }
 }
 
 /// Fewest bids to compute before the work is spread over threads.
@@ -762,22 +797,21 @@ impl Auction {
                 }
                 out
             };
-        let results: Vec<[Option<PartBid>; 2]> = if self.opts.parallel && todo.len() >= PARALLEL_MIN
-        {
+        // On a pool of one thread the split only costs.
+        let parallel =
+            self.opts.parallel && todo.len() >= PARALLEL_MIN && rayon::current_num_threads() > 1;
+        let results: Vec<[Option<PartBid>; 2]> = if parallel {
             let jobs_ref = &*jobs;
             let holders = &holders;
+            let limit = self.max_handover_wait.map(|t| t.0);
             let (results, evals): (Vec<_>, Vec<u64>) = todo
                 .par_iter()
                 .map_init(
-                    || {
-                        let mut ev = Evaluator::default();
-                        ev.max_handover_wait = self.max_handover_wait.map(|t| t.0);
-                        (ev, TransferScratch::default())
-                    },
-                    |(ev, ws), &(i, h)| {
-                        let before = ev.evaluations;
-                        let out = one(ev, ws, &jobs_ref[i], &holders[h]);
-                        (out, ev.evaluations - before)
+                    || Worker::take(limit),
+                    |w, &(i, h)| {
+                        let before = w.ev.evaluations;
+                        let out = one(&mut w.ev, &mut w.ws, &jobs_ref[i], &holders[h]);
+                        (out, w.ev.evaluations - before)
                     },
                 )
                 .unzip();
