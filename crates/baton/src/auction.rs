@@ -173,6 +173,8 @@ struct TransferJob {
     m: ItemIdx,
     r: RobotIdx,
     s: RobotIdx,
+    /// The item's holder side, in this round's list.
+    h: usize,
     parts: Parts,
 }
 
@@ -443,6 +445,7 @@ impl Auction {
         let mut best: Vec<Option<Bid>> = vec![None; nr];
         let mut changed = vec![false; nr];
         let mut custody_list: Vec<(ItemIdx, RobotIdx)> = Vec::new();
+        let mut holders: Vec<Option<Holder>> = Vec::new();
         // This round's transfer bids, and last round's, to reuse where neither robot changed
         // since; the buffers are kept between calls.
         let mut jobs = std::mem::take(&mut self.jobs);
@@ -513,6 +516,7 @@ impl Auction {
                 let boxes = plan_boxes(sc, sched);
                 let groups = self.max_tied.map(|cap| (cap, tie_groups(sched)));
                 jobs.clear();
+                holders.clear();
                 for &(m, r) in &custody_list {
                     let acts = &sched.plans[r].actions;
                     let Some((p, q)) = custody(acts, m) else {
@@ -526,6 +530,9 @@ impl Auction {
                     if holder.as_ref().is_some_and(|h| h.hopeless(sc, sched)) {
                         continue;
                     }
+                    let h = holders.len();
+                    holders.push(holder);
+                    let holder = &holders[h];
                     // Whether m had bids last round depended on the plans its holder side
                     // read (hopeless or not): when one of them changed, every pair is looked
                     // at afresh (the bid cache still answers the parts that hold).
@@ -562,6 +569,7 @@ impl Auction {
                         if self.opts.cache && !first && !fresh && !changed[s] {
                             // Same plans as last round: the same filter outcome.
                             if let Some(mut job) = last {
+                                job.h = h;
                                 for part in &mut job.parts {
                                     if TransferJob::stale(part, &changed) {
                                         *part = None;
@@ -581,7 +589,7 @@ impl Auction {
                         if !far && sched.plans[s].active && within_budget(sc, sched, s, ends) {
                             let cached = row.and_then(|row| row.get(s));
                             let parts = holding_parts(sched, cached, &mut self.stats.cache_hits);
-                            jobs.push(TransferJob { m, r, s, parts });
+                            jobs.push(TransferJob { m, r, s, h, parts });
                         }
                     }
                 }
@@ -591,7 +599,7 @@ impl Auction {
                     jobs.truncate(left);
                 }
                 self.run_jobs += jobs.len() as u64;
-                self.compute_transfer_bids(sc, sched, &mut jobs);
+                self.compute_transfer_bids(sc, sched, &mut jobs, &holders);
                 for job in &jobs {
                     if let Some((mv, deps)) = job.result(sched) {
                         offer(&mut best[job.s], Bid::Other(mv, deps));
@@ -746,26 +754,24 @@ impl Auction {
 
     /// Computes the parts of `jobs`' transfer bids that the cache did not answer, on the rayon
     /// pool when there are enough of them, and caches them. What a bid shares with every other
-    /// bid for the same item and holder ([`Holder`]) is computed once; both parts of a bid are
-    /// searched in one pass.
-    fn compute_transfer_bids(&mut self, sc: &Scenario, sched: &Schedule, jobs: &mut [TransferJob]) {
+    /// bid for the same item and holder ([`Holder`], in `holders`, computed once per round) is
+    /// computed once; both parts of a bid are searched in one pass.
+    fn compute_transfer_bids(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        jobs: &mut [TransferJob],
+        holders: &[Option<Holder>],
+    ) {
         let nr = sched.plans.len();
-        let mut holders: Vec<Option<Holder>> = Vec::new();
         let mut todo: Vec<(usize, usize)> = Vec::new();
-        let mut last: Option<(ItemIdx, RobotIdx)> = None;
         for (i, j) in jobs.iter().enumerate() {
             let missing = j.parts.iter().filter(|p| p.is_none()).count();
             if missing == 0 {
                 continue;
             }
             self.stats.cache_misses += missing as u64;
-            // Jobs of one item and holder are contiguous.
-            if last != Some((j.m, j.r)) {
-                self.ev.begin_reads(nr);
-                holders.push(holder_side(sc, sched, j.m, j.r, &mut self.ev));
-                last = Some((j.m, j.r));
-            }
-            todo.push((i, holders.len() - 1));
+            todo.push((i, j.h));
         }
         let one =
             |ev: &mut Evaluator, ws: &mut TransferScratch, j: &TransferJob, h: &Option<Holder>| {
@@ -802,7 +808,6 @@ impl Auction {
             self.opts.parallel && todo.len() >= PARALLEL_MIN && rayon::current_num_threads() > 1;
         let results: Vec<[Option<PartBid>; 2]> = if parallel {
             let jobs_ref = &*jobs;
-            let holders = &holders;
             let limit = self.max_handover_wait.map(|t| t.0);
             let (results, evals): (Vec<_>, Vec<u64>) = todo
                 .par_iter()

@@ -114,6 +114,8 @@ fn transfer_pair(
 
 struct Search<'a> {
     sc: &'a Scenario,
+    /// The map's distances (looked up once: the grid case is read through the trait object).
+    map: Metric<'a>,
     sched: &'a Schedule,
     m: ItemIdx,
     r: RobotIdx,
@@ -198,7 +200,7 @@ impl Search<'_> {
             return Some(self.removable);
         };
         let sc = self.sc;
-        let map = Metric::of(&*sc.map);
+        let map = self.map;
         let (pr, ps) = (&self.sched.plans[self.r], &self.sched.plans[self.s]);
         let ss = &ps.actions;
         let (vr, vs) = (sc.robots[self.r].speed, sc.robots[self.s].speed);
@@ -219,7 +221,7 @@ impl Search<'_> {
             return Some(self.removable);
         };
         let sc = self.sc;
-        let map = Metric::of(&*sc.map);
+        let map = self.map;
         let pr = &self.sched.plans[self.r];
         let rs = &pr.actions;
         let (vr, vs) = (sc.robots[self.r].speed, sc.robots[self.s].speed);
@@ -270,7 +272,7 @@ impl Search<'_> {
         ws: &mut TransferScratch,
     ) {
         let sc = self.sc;
-        let map = Metric::of(&*sc.map);
+        let map = self.map;
         let ps = &self.sched.plans[self.s];
         let ss = &ps.actions;
         let rel = rs[q];
@@ -457,7 +459,7 @@ impl Search<'_> {
     /// after its action `k` (in place of the acquisition when `k == p`).
     fn s_retrieves(&mut self, p: usize, q: usize, ev: &mut Evaluator, ws: &mut TransferScratch) {
         let sc = self.sc;
-        let map = Metric::of(&*sc.map);
+        let map = self.map;
         let pr = &self.sched.plans[self.r];
         let rs = &pr.actions;
         let ps = &self.sched.plans[self.s];
@@ -861,6 +863,7 @@ fn search_transfer(
     let p_ = &sc.params;
     let mut search = Search {
         sc,
+        map: Metric::of(&*sc.map),
         sched,
         m,
         r,
@@ -1001,6 +1004,7 @@ pub fn best_joint(
     };
     let mut search = Search {
         sc,
+        map: Metric::of(&*sc.map),
         sched,
         m,
         r,
