@@ -65,6 +65,16 @@ pub struct TransferScratch {
     best_s: [Vec<Action>; 2],
     pts: Vec<NodeId>,
     base: Vec<Action>,
+    exhaustive: bool,
+}
+
+impl TransferScratch {
+    /// With `on`, searches with this scratch price every candidate: no lower bound skips one
+    /// (capacity, windows, the budget r_B and the candidate classes still apply). The best
+    /// bids must be the same either way; tests compare the two.
+    pub fn set_exhaustive(&mut self, on: bool) {
+        self.exhaustive = on;
+    }
 }
 
 /// Least distance from `x` to robot `s`'s planned path.
@@ -116,6 +126,8 @@ struct Search<'a> {
     sc: &'a Scenario,
     /// The map's distances (looked up once: the grid case is read through the trait object).
     map: Metric<'a>,
+    /// Price every candidate (see [`TransferScratch::set_exhaustive`]).
+    exhaustive: bool,
     sched: &'a Schedule,
     m: ItemIdx,
     r: RobotIdx,
@@ -335,8 +347,10 @@ impl Search<'_> {
                 );
                 for pi in 0..ws.pts.len() {
                     let x = Some(ws.pts[pi]);
-                    let Some(removable) = self.removable_delivering(rs, k, q, l, ws.pts[pi]) else {
-                        continue;
+                    let removable = match self.removable_delivering(rs, k, q, l, ws.pts[pi]) {
+                        Some(r) => r,
+                        None if self.exhaustive => f64::INFINITY,
+                        None => continue,
                     };
                     // r: the send joins leg (k, next) and the release leaves.
                     let dr = if k + 1 == q {
@@ -397,6 +411,7 @@ impl Search<'_> {
                         + pen_x
                         + pen_r
                         >= self.best[c]
+                        && !self.exhaustive
                     {
                         continue;
                     }
@@ -426,6 +441,7 @@ impl Search<'_> {
                         .max(pen_x);
                         if dc * (dr + ds - base) + self.fixed - removable + pen + pen_r
                             >= self.best[c]
+                            && !self.exhaustive
                         {
                             continue;
                         }
@@ -510,8 +526,10 @@ impl Search<'_> {
                 );
                 for pi in 0..ws.pts.len() {
                     let x = Some(ws.pts[pi]);
-                    let Some(removable) = self.removable_retrieving(p, q, k, ws.pts[pi]) else {
-                        continue;
+                    let removable = match self.removable_retrieving(p, q, k, ws.pts[pi]) {
+                        Some(r) => r,
+                        None if self.exhaustive => f64::INFINITY,
+                        None => continue,
                     };
                     let dr =
                         dr_drop - d(prev.loc, rs[k + 1].loc) + d(prev.loc, x) + d(x, rs[k + 1].loc);
@@ -537,6 +555,7 @@ impl Search<'_> {
                     let pen_send = (kt * wait_send + kv * detour_send) * run(l + 1);
                     if dc * (dr + ds_send - base) + self.fixed - removable + pen_send
                         >= self.loosest(1)
+                        && !self.exhaustive
                     {
                         continue;
                     }
@@ -576,7 +595,9 @@ impl Search<'_> {
                             )
                         }
                         .max(pen_send);
-                        if dc * (dr + ds - base) + self.fixed - removable + pen >= self.best[c] {
+                        if dc * (dr + ds - base) + self.fixed - removable + pen >= self.best[c]
+                            && !self.exhaustive
+                        {
                             continue;
                         }
                         if !r_built {
@@ -864,6 +885,7 @@ fn search_transfer(
     let mut search = Search {
         sc,
         map: Metric::of(&*sc.map),
+        exhaustive: ws.exhaustive,
         sched,
         m,
         r,
@@ -953,8 +975,8 @@ fn search_transfer(
             } else {
                 search.fixed - dc * detour(sc, rs, p) + visit(1) - chain.others_b - gain_m
             };
-            search.ok[0][c] = best_a < search.best[c];
-            search.ok[1][c] = best_b < search.best[c];
+            search.ok[0][c] = best_a < search.best[c] || search.exhaustive;
+            search.ok[1][c] = best_b < search.best[c] || search.exhaustive;
             if !search.ok[0][c] && !search.ok[1][c] {
                 *wanted = false;
             }
@@ -1005,6 +1027,7 @@ pub fn best_joint(
     let mut search = Search {
         sc,
         map: Metric::of(&*sc.map),
+        exhaustive: ws.exhaustive,
         sched,
         m,
         r,

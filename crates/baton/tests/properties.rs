@@ -8,7 +8,9 @@
 //! - the bid cache changes nothing;
 //! - action ids are unique;
 //! - every bid's predicted cost change (insertion, transfer, joint) is the change its move makes
-//!   when applied, and the result is still valid.
+//!   when applied, and the result is still valid;
+//! - the transfer search's lower bounds skip no better bid: it finds what pricing every
+//!   candidate finds.
 
 mod common;
 
@@ -21,7 +23,7 @@ use baton::model::{ItemIdx, Scenario, WindowKind};
 use baton::moves::{apply, custody, Move};
 use baton::schedule::{Rejection, Schedule};
 use baton::stn::{refresh_all, Stn};
-use baton::transfer::{best_joint, best_transfer, Part, TransferScratch};
+use baton::transfer::{best_joint, best_transfer, holder_side, Part, TransferScratch};
 use common::{close, describe, handover_waits, no_transfers, report, scenarios, GenOpts, Windows};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
@@ -165,6 +167,70 @@ fn predicted_is_realized(sc: &Scenario) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// On the schedule `solve` makes (with and without transfers), every transfer bid of every
+/// class and every joint bid is as good with the search's lower bounds as with every candidate
+/// priced, and an item whose holder side is hopeless has no bid at all.
+fn bounds_skip_nothing_better(sc: &Scenario) -> Result<(), TestCaseError> {
+    let nr = sc.robots.len();
+    let mut ev = Evaluator::default();
+    let (mut fast, mut full) = (TransferScratch::default(), TransferScratch::default());
+    full.set_exhaustive(true);
+    let same = |a: &Option<Move>, b: &Option<Move>| match (a, b) {
+        (None, None) => true,
+        (Some(a), Some(b)) => close(a.delta.0, b.delta.0, 1e-9 * a.delta.0.abs().max(1.0)),
+        _ => false,
+    };
+    for opts in [AuctionOptions::default(), no_transfers()] {
+        let (sched, _) = solve(sc, opts);
+        for m in 0..sc.items.len() {
+            for r in 0..nr {
+                if custody(&sched.plans[r].actions, m).is_none() {
+                    continue;
+                }
+                let hopeless =
+                    holder_side(sc, &sched, m, r, &mut ev).is_some_and(|h| h.hopeless(sc, &sched));
+                for s in (0..nr).filter(|&s| s != r) {
+                    for part in [Part::All, Part::Head, Part::Tail] {
+                        let a = best_transfer(sc, &sched, m, r, s, &mut ev, &mut fast, part);
+                        let b = best_transfer(sc, &sched, m, r, s, &mut ev, &mut full, part);
+                        prop_assert!(
+                            same(&a, &b),
+                            "item {m} from robot {r} to {s} ({part:?}): with bounds {:?}, \
+                             every candidate {:?}\nplan:{}",
+                            a.map(|mv| mv.delta.0),
+                            b.map(|mv| mv.delta.0),
+                            describe(sc, &sched)
+                        );
+                        prop_assert!(
+                            !hopeless || b.is_none(),
+                            "item {m} of robot {r} is hopeless, yet robot {s} has a {:?} bid",
+                            b.map(|mv| mv.delta.0)
+                        );
+                    }
+                }
+            }
+            if sched.is_planned(m) {
+                continue;
+            }
+            for r in 0..nr {
+                for s in 0..nr {
+                    let a = best_joint(sc, &sched, m, r, s, &mut ev, &mut fast);
+                    let b = best_joint(sc, &sched, m, r, s, &mut ev, &mut full);
+                    prop_assert!(
+                        same(&a, &b),
+                        "joint bid for item {m} by {r} and {s}: with bounds {:?}, every \
+                         candidate {:?}\nplan:{}",
+                        a.map(|mv| mv.delta.0),
+                        b.map(|mv| mv.delta.0),
+                        describe(sc, &sched)
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 fn with_cache(cache: bool) -> AuctionOptions {
     AuctionOptions {
         cache,
@@ -284,6 +350,16 @@ proptest! {
     #[test]
     fn predicted_cost_changes_are_realized(sc in scenarios(GenOpts::default())) {
         predicted_is_realized(&sc)?;
+    }
+
+    #[test]
+    fn transfer_bounds_skip_nothing_better(sc in scenarios(GenOpts::default())) {
+        bounds_skip_nothing_better(&sc)?;
+    }
+
+    #[test]
+    fn transfer_bounds_skip_nothing_better_when_busy(sc in scenarios(GenOpts::busy())) {
+        bounds_skip_nothing_better(&sc)?;
     }
 
     #[test]
