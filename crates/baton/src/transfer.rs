@@ -77,6 +77,14 @@ impl TransferScratch {
     }
 }
 
+/// Position of the first hand-over in `actions` (their length if none).
+fn first_tie(actions: &[Action]) -> usize {
+    actions
+        .iter()
+        .position(|a| a.kind.is_transfer())
+        .unwrap_or(actions.len())
+}
+
 /// Least distance from `x` to robot `s`'s planned path.
 pub fn dist_to_plan(sc: &Scenario, seq: &[Action], x: NodeId) -> Dist {
     let map = &*sc.map;
@@ -128,6 +136,11 @@ struct Search<'a> {
     map: Metric<'a>,
     /// Price every candidate (see [`TransferScratch::set_exhaustive`]).
     exhaustive: bool,
+    /// s's first hand-over (its length if none). Up to it, s's stored times are its own:
+    /// nothing ties them to the plans a candidate changes, so they hold in the candidate.
+    /// From it on, a tie can make them earlier (the changed robots' later actions gain) or,
+    /// at a station, later; bounds then do without them.
+    s_tie: usize,
     sched: &'a Schedule,
     m: ItemIdx,
     r: RobotIdx,
@@ -198,8 +211,9 @@ impl Search<'_> {
 
     /// For "s delivers" with the hand-over after r's action `k` and s's action `l` at `x`: the
     /// most lateness any such candidate can remove (`None`: none can meet m's hard deadline).
-    /// Unlinked r and s keep their stored times up to `k` and `l`, so the hand-over is no
-    /// earlier than both can reach `x`, and m's delivery no earlier than that plus the drive on.
+    /// r keeps its stored times up to `k` (what changes is after it), and so does s up to `l`
+    /// before its first tie, so the hand-over is no earlier than both can reach `x`, and m's
+    /// delivery no earlier than that plus the drive on.
     fn removable_delivering(
         &self,
         rs: &[Action],
@@ -217,7 +231,11 @@ impl Search<'_> {
         let ss = &ps.actions;
         let (vr, vs) = (sc.robots[self.r].speed, sc.robots[self.s].speed);
         let t_r = pr.times[k].0 + rs[k].dur.0 + map.leg(rs[k].loc, Some(x)).0 / vr;
-        let t_s = ps.times[l].0 + ss[l].dur.0 + map.leg(ss[l].loc, Some(x)).0 / vs;
+        let t_s = if l < self.s_tie {
+            ps.times[l].0 + ss[l].dur.0 + map.leg(ss[l].loc, Some(x)).0 / vs
+        } else {
+            f64::NEG_INFINITY
+        };
         let t_meet = t_r.max(t_s).max(sc.items[self.m].earliest.0);
         let t_del = t_meet + sc.params.transfer_duration.0 + map.leg(Some(x), rs[q].loc).0 / vs;
         Some(chain.others_a + self.m_gain(chain, t_del)?)
@@ -247,6 +265,7 @@ impl Search<'_> {
         }
         let mut others = chain.others_b;
         if k == p && chain.n_b != u32::MAX {
+            // r's next action is no earlier than r receiving m there allows.
             let next = t_s.max(t_r)
                 + sc.params.transfer_duration.0
                 + map.leg(Some(x), rs[p + 1].loc).0 / vr;
@@ -367,39 +386,70 @@ impl Search<'_> {
                     // Whatever the release position, s drives at least ds_recv + d(x, next),
                     // and its actions from l + 1 on are that much later.
                     let detour_x = (ds_recv + d(x, ss[l + 1].loc) - dist_s).max(0.0);
-                    let (wait, wait_r, pen_t) = if stored {
+                    // With a relay, `ahead` is how much earlier than now t's half can be: s
+                    // hands m on no earlier than `t_rel`.
+                    let (wait, wait_r, pen_t, ahead) = if stored {
                         let t_r = pr.times[k].0 + rs[k].dur.0 + d(rs[k].loc, x) / vr;
                         let t_s = ps.times[l].0 + ss[l].dur.0 + d(ss[l].loc, x) / vs;
-                        let pen_t = relay.map_or(0.0, |(t_tie, run_t)| {
-                            let t_rel = t_r.max(t_s).max(earliest)
+                        // s's arrival, as a lower bound (see `Search::s_tie`).
+                        let known = l < self.s_tie;
+                        let t_s_lo = if known { t_s } else { f64::NEG_INFINITY };
+                        let (pen_t, ahead) = relay.map_or((0.0, 0.0), |(t_tie, run_t)| {
+                            let t_rel = t_r.max(t_s_lo).max(earliest)
                                 + sc.params.transfer_duration.0
                                 + d(x, rel.loc) / vs;
-                            kt * (t_rel - t_tie).max(0.0) * run_t
+                            (
+                                kt * (t_rel - t_tie).max(0.0) * run_t,
+                                (t_tie - t_rel).max(0.0),
+                            )
                         });
                         // At a station r may leave the item and go on: it never waits for s.
                         let wait_r = if sc.is_station(x) {
                             0.0
                         } else {
-                            (t_s.max(earliest) - t_r).max(0.0)
+                            (t_s_lo.max(earliest) - t_r).max(0.0)
                         };
-                        ((t_r.max(earliest) - t_s).max(0.0), wait_r, pen_t)
+                        let wait = if known {
+                            (t_r.max(earliest) - t_s).max(0.0)
+                        } else {
+                            0.0
+                        };
+                        (wait, wait_r, pen_t, ahead)
                     } else {
-                        (0.0, 0.0, 0.0)
+                        (0.0, 0.0, 0.0, 0.0)
                     };
-                    let pen_x = (kt * wait + kv * detour_x) * run(l + 1);
+                    // What s's detours and waits push onto its late deliveries, while nothing
+                    // before them can get earlier (see `Search::s_tie`).
+                    let s_pens = l < self.s_tie;
+                    let pen_x = if s_pens {
+                        (kt * wait + kv * detour_x) * run(l + 1)
+                    } else {
+                        0.0
+                    };
                     // r's side, when r delivers m itself and nothing waits in between: r
                     // reaches the action after its Deliver later by `net` (earlier when
                     // negative), which bounds what its downstream can gain, and a delay adds
                     // lateness to its late deliveries there.
+                    // With a relay (r's release a hand-over to t, which s takes over), gains
+                    // have two sources: r after its release (at most −net) and t's half (at
+                    // most `ahead`), and whatever lies downstream of either gains at most the
+                    // larger.
                     let (removable, pen_r) = match self.chain {
                         _ if pen_t > 0.0 => (removable, pen_t),
-                        Some(ch) if smooth && ch.direct && ch.others_a.is_finite() => {
+                        Some(ch)
+                            if smooth
+                                && ch.others_a.is_finite()
+                                && (ch.direct || relay.is_some()) =>
+                        {
                             let net = wait_r + (dr - dist_r) / vr + sc.params.transfer_duration.0
                                 - rel.dur.0
                                 - wait_q;
-                            let others = ch
-                                .others_a
-                                .min(sc.params.k_late * f64::from(ch.n_a) * (-net).max(0.0));
+                            let (late, gain) = if ch.direct {
+                                (ch.n_a, (-net).max(0.0))
+                            } else {
+                                (ch.n_a.saturating_add(ch.n_t), (-net).max(ahead))
+                            };
+                            let others = ch.others_a.min(sc.params.k_late * f64::from(late) * gain);
                             (
                                 removable - ch.others_a + others,
                                 kt * net.max(0.0) * run_r(q + 1),
@@ -439,6 +489,8 @@ impl Search<'_> {
                             )
                         }
                         .max(pen_x);
+                        // A tie of s up to the release could let what follows it gain.
+                        let pen = if l2 < self.s_tie { pen } else { pen_x };
                         if dc * (dr + ds - base) + self.fixed - removable + pen + pen_r
                             >= self.best[c]
                             && !self.exhaustive
@@ -539,20 +591,30 @@ impl Search<'_> {
                     // s's actions after the send are at least its detour later, and s waits
                     // there for r, who gets there no earlier than from its stored time.
                     let detour_send = (ds_send - dist_s).max(0.0);
-                    let (kp, tp) = if k == p {
-                        (p - 1, &rs[p - 1])
-                    } else {
-                        (k, &rs[k])
-                    };
-                    let t_r = pr.times[kp].0 + tp.dur.0 + d(tp.loc, x) / vr;
+                    // r reaches x no sooner than straight from its action before the
+                    // acquisition, nor (after it) than from its action k, which can be earlier
+                    // than now by at most what the acquisition took.
+                    let before = &rs[p - 1];
+                    let mut t_r = pr.times[p - 1].0 + before.dur.0 + d(before.loc, x) / vr;
+                    if k > p {
+                        let save = self.chain.map_or(f64::INFINITY, |ch| ch.save_p);
+                        t_r = t_r.max(pr.times[k].0 - save + rs[k].dur.0 + d(rs[k].loc, x) / vr);
+                    }
                     let t_s = ps.times[l].0 + ss[l].dur.0 + d(ss[l].loc, x) / vs;
                     // At a station s leaves the item for r and goes on.
-                    let wait_send = if sc.is_station(x) {
+                    let wait_send = if sc.is_station(x) || l >= self.s_tie {
                         0.0
                     } else {
                         (t_r - t_s).max(0.0)
                     };
-                    let pen_send = (kt * wait_send + kv * detour_send) * run(l + 1);
+                    // As in "s delivers": s's penalties while nothing before them can get
+                    // earlier (the acquisition comes before the send).
+                    let s_pens = l < self.s_tie;
+                    let pen_send = if s_pens {
+                        (kt * wait_send + kv * detour_send) * run(l + 1)
+                    } else {
+                        0.0
+                    };
                     if dc * (dr + ds_send - base) + self.fixed - removable + pen_send
                         >= self.loosest(1)
                         && !self.exhaustive
@@ -583,7 +645,11 @@ impl Search<'_> {
                         };
                         // s waits at the pickup for m's window.
                         let t_acq = ps.times[l2].0 + ss[l2].dur.0 + d(ss[l2].loc, acq.loc) / vs;
-                        let wait_acq = (earliest - t_acq).max(0.0);
+                        let wait_acq = if l2 < self.s_tie {
+                            (earliest - t_acq).max(0.0)
+                        } else {
+                            0.0
+                        };
                         let pen = if l2 == l {
                             (kt * wait_acq + kv * (ds - dist_s).max(0.0)) * run(l + 1)
                         } else {
@@ -595,6 +661,7 @@ impl Search<'_> {
                             )
                         }
                         .max(pen_send);
+                        let pen = if s_pens { pen } else { 0.0 };
                         if dc * (dr + ds - base) + self.fixed - removable + pen >= self.best[c]
                             && !self.exhaustive
                         {
@@ -633,8 +700,14 @@ struct Chain {
     direct: bool,
     /// Most priced lateness everything but a direct m can lose when r no longer releases m.
     others_a: f64,
-    /// How many of the actions behind `others_a` are late (when `direct`).
+    /// How many of r's own actions behind `others_a` (and what they reach through ties) are
+    /// late.
     n_a: u32,
+    /// When r's release is a hand-over to a third robot: how many actions downstream of that
+    /// robot's half (and what they reach through ties) are late (0 otherwise).
+    n_t: u32,
+    /// The most r's actions after its acquisition can get earlier when r no longer makes it.
+    save_p: f64,
     /// The same when r no longer acquires m (infinite when r holds it from the start).
     others_b: f64,
     /// How many of the actions behind `others_b` are late, when they are r's own and what
@@ -660,8 +733,10 @@ fn mate_of(sched: &Schedule, a: &Action) -> Option<(RobotIdx, usize)> {
 /// took, and so does everything downstream of them through transfer ties (times are max-plus in
 /// their predecessors). When that action was a hand-over with a third robot t, t's half can move
 /// earlier by at most what t waits there now, plus that saving. s only gains actions, so nothing
-/// of s gets earlier; and ties can only delay r's and s's earlier actions, so their stored times
-/// are lower bounds.
+/// of s gets earlier on its own account; r's actions before the change keep their stored times
+/// (a tie making them earlier would close a cycle through the change). s's actions keep theirs
+/// only before s's first tie: through a tie they can gain what r's later actions gain, so the
+/// bounds read s's stored times only up to it (`Search::s_tie`).
 fn chain_bounds(
     sc: &Scenario,
     sched: &Schedule,
@@ -679,10 +754,13 @@ fn chain_bounds(
     let direct = rs[q].kind == ActionKind::Deliver;
     let skip_q = direct.then_some(q);
     let (mut others_a, n_a) = ev.downstream_late(sc, sched, r, q + 1, save_q, None);
+    let mut n_t = 0;
     if rs[q].kind == ActionKind::TransferSend {
         let (t, j) = mate_of(sched, &rs[q])?;
-        others_a +=
-            ev.downstream_lateness(sc, sched, t, j, wait_at(sc, sched, t, j) + save_q, None);
+        let (tied, late) =
+            ev.downstream_late(sc, sched, t, j, wait_at(sc, sched, t, j) + save_q, None);
+        others_a += tied;
+        n_t = late;
     }
     let (others_b, n_b) = match rs[p].kind {
         _ if rs[p].carried => (f64::INFINITY, u32::MAX),
@@ -705,6 +783,8 @@ fn chain_bounds(
         direct,
         others_a,
         n_a,
+        n_t,
+        save_p,
         others_b,
         n_b,
     })
@@ -886,6 +966,7 @@ fn search_transfer(
         sc,
         map: Metric::of(&*sc.map),
         exhaustive: ws.exhaustive,
+        s_tie: first_tie(&sched.plans[s].actions),
         sched,
         m,
         r,
@@ -928,7 +1009,13 @@ fn search_transfer(
         let ps = &sched.plans[s];
         for l in fs..ss.len() - 1 {
             let here = map.leg(ss[l].loc, ss[l + 1].loc).0;
-            let run = ps.late_run.get(l + 1).map_or(0.0, |&n| f64::from(n));
+            // s's late deliveries a detour at l pushes back, while nothing before can get
+            // earlier (see `Search::s_tie`).
+            let run = if l < search.s_tie {
+                ps.late_run.get(l + 1).map_or(0.0, |&n| f64::from(n))
+            } else {
+                0.0
+            };
             for (v, &loc) in locs.iter().enumerate() {
                 let det =
                     ((map.leg(ss[l].loc, loc) + map.leg(loc, ss[l + 1].loc)).0 - here).max(0.0);
@@ -950,8 +1037,12 @@ fn search_transfer(
             } else if rs[p].carried {
                 sched.plans[r].times[0].0
                     + map.dist(rs[0].loc.unwrap_or(it.dropoff), it.dropoff).0 / vmax
-            } else {
+            } else if rs[p].kind == ActionKind::Retrieve {
                 it.earliest.0 + rs[p].dur.0 + map.dist(it.pickup, it.dropoff).0 / vmax
+            } else {
+                // m came to r from another robot, which may be faster than both.
+                let fastest = sc.robots.iter().map(|x| x.speed).fold(vmax, f64::max);
+                it.earliest.0 + map.dist(it.pickup, it.dropoff).0 / fastest
             };
             let gain_m = search
                 .m_gain(chain, t0 + p_.transfer_duration.0)
@@ -1028,6 +1119,7 @@ pub fn best_joint(
         sc,
         map: Metric::of(&*sc.map),
         exhaustive: ws.exhaustive,
+        s_tie: first_tie(&sched.plans[s].actions),
         sched,
         m,
         r,
