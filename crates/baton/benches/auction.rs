@@ -12,10 +12,10 @@
 //!   (empty bid cache), on the same snapshot: the new item and every transfer the 40 planned
 //!   items still admit.
 //! - `with_transfers/cold/40-planned-with-transfers`: the same on a snapshot planned with
-//!   transfers, so only what the new item changes is left to do (the online case).
-//!
-//! A warm-cache variant needs `Auction: Clone` (to copy the auction that built the snapshot),
-//! which it is not.
+//!   transfers, so only what the new item changes is left to do.
+//! - `with_transfers/warm/40-planned-with-transfers`: the same snapshot, each iteration on a copy
+//!   of the auction that planned it (its bid cache as that left it, copying not timed): the
+//!   online case, where the planner keeps its auction between requests.
 //!
 //! Before the groups run, the candidate evaluations and cache hit rate of one with-transfers
 //! auction are printed with the cache on and off.
@@ -128,6 +128,17 @@ fn snapshot(planned: usize, opts: AuctionOptions) -> Snapshot {
     (sc, sched, planned)
 }
 
+/// [`snapshot`] with transfers, and the auction that planned it.
+fn warm_snapshot(planned: usize) -> (Snapshot, Auction) {
+    let sc = paper_grid(planned + 1, SEED);
+    let mut sched = Schedule::empty(&sc);
+    refresh_all(&sc, &mut sched, &mut Stn::default()).expect("empty plans");
+    let mut pending: Vec<ItemIdx> = (0..planned).collect();
+    let mut auction = Auction::new(AuctionOptions::default());
+    auction.run(&sc, &mut sched, &mut pending);
+    ((sc, sched, planned), auction)
+}
+
 /// Scenario, schedule of all items but the last, and the last item.
 type Snapshot = (Scenario, Schedule, ItemIdx);
 
@@ -166,7 +177,13 @@ fn print_stats(what: &str, (sc, sched, m): &Snapshot) {
     }
 }
 
-fn bench(c: &mut Criterion, small: &Snapshot, big: &Snapshot, online: &Snapshot) {
+fn bench(
+    c: &mut Criterion,
+    small: &Snapshot,
+    big: &Snapshot,
+    online: &Snapshot,
+    warm: &(Snapshot, Auction),
+) {
     let mut g = c.benchmark_group("insert_only");
     for (label, (sc, sched, m)) in [("40", small), ("240", big)] {
         g.bench_function(label, |b| {
@@ -201,6 +218,17 @@ fn bench(c: &mut Criterion, small: &Snapshot, big: &Snapshot, online: &Snapshot)
             )
         });
     }
+    let ((sc, sched, m), auction) = warm;
+    g.bench_function("warm/40-planned-with-transfers", |b| {
+        b.iter_batched(
+            || (sched.clone(), auction.clone()),
+            |(mut s, mut a)| {
+                black_box(a.run(sc, &mut s, &mut vec![*m]));
+                (s, a)
+            },
+            BatchSize::SmallInput,
+        )
+    });
     g.finish();
 }
 
@@ -208,9 +236,25 @@ fn main() {
     let small = snapshot(40, no_transfers());
     let big = snapshot(240, no_transfers());
     let online = snapshot(40, AuctionOptions::default());
+    let warm = warm_snapshot(40);
     print_stats("the 40-item snapshot planned without transfers", &small);
     print_stats("the 40-item snapshot planned with transfers", &online);
+    {
+        let ((sc, sched, m), auction) = &warm;
+        let (mut s, mut a) = (sched.clone(), auction.clone());
+        let before = a.stats;
+        a.run(sc, &mut s, &mut vec![*m]);
+        let hits = a.stats.cache_hits - before.cache_hits;
+        let bids = hits + a.stats.cache_misses - before.cache_misses;
+        println!(
+            "  with the auction that planned it (warm cache): {} rounds, {} candidate \
+             evaluations, {bids} bids, {hits} cache hits ({:.1}%)",
+            a.stats.rounds - before.rounds,
+            a.stats.evaluations - before.evaluations,
+            100.0 * hits as f64 / bids.max(1) as f64
+        );
+    }
     let mut c = Criterion::default().configure_from_args();
-    bench(&mut c, &small, &big, &online);
+    bench(&mut c, &small, &big, &online, &warm);
     c.final_summary();
 }
