@@ -386,14 +386,16 @@ impl Search<'_> {
                     // Whatever the release position, s drives at least ds_recv + d(x, next),
                     // and its actions from l + 1 on are that much later.
                     let detour_x = (ds_recv + d(x, ss[l + 1].loc) - dist_s).max(0.0);
+                    // s's stored times hold in the candidate up to l (see `Search::s_tie`):
+                    // only then do its arrival bound the hand-over and its detours and waits
+                    // price its late deliveries.
+                    let s_known = l < self.s_tie;
                     // With a relay, `ahead` is how much earlier than now t's half can be: s
                     // hands m on no earlier than `t_rel`.
                     let (wait, wait_r, pen_t, ahead) = if stored {
                         let t_r = pr.times[k].0 + rs[k].dur.0 + d(rs[k].loc, x) / vr;
                         let t_s = ps.times[l].0 + ss[l].dur.0 + d(ss[l].loc, x) / vs;
-                        // s's arrival, as a lower bound (see `Search::s_tie`).
-                        let known = l < self.s_tie;
-                        let t_s_lo = if known { t_s } else { f64::NEG_INFINITY };
+                        let t_s_lo = if s_known { t_s } else { f64::NEG_INFINITY };
                         let (pen_t, ahead) = relay.map_or((0.0, 0.0), |(t_tie, run_t)| {
                             let t_rel = t_r.max(t_s_lo).max(earliest)
                                 + sc.params.transfer_duration.0
@@ -409,19 +411,11 @@ impl Search<'_> {
                         } else {
                             (t_s_lo.max(earliest) - t_r).max(0.0)
                         };
-                        let wait = if known {
-                            (t_r.max(earliest) - t_s).max(0.0)
-                        } else {
-                            0.0
-                        };
-                        (wait, wait_r, pen_t, ahead)
+                        ((t_r.max(earliest) - t_s).max(0.0), wait_r, pen_t, ahead)
                     } else {
                         (0.0, 0.0, 0.0, 0.0)
                     };
-                    // What s's detours and waits push onto its late deliveries, while nothing
-                    // before them can get earlier (see `Search::s_tie`).
-                    let s_pens = l < self.s_tie;
-                    let pen_x = if s_pens {
+                    let pen_x = if s_known {
                         (kt * wait + kv * detour_x) * run(l + 1)
                     } else {
                         0.0
@@ -602,13 +596,14 @@ impl Search<'_> {
                     }
                     let t_s = ps.times[l].0 + ss[l].dur.0 + d(ss[l].loc, x) / vs;
                     // At a station s leaves the item for r and goes on.
-                    let wait_send = if sc.is_station(x) || l >= self.s_tie {
+                    let wait_send = if sc.is_station(x) {
                         0.0
                     } else {
                         (t_r - t_s).max(0.0)
                     };
-                    // As in "s delivers": s's penalties while nothing before them can get
-                    // earlier (the acquisition comes before the send).
+                    // As in "s delivers": s's waits and detours price its late deliveries only
+                    // while its stored times hold up to the send (and so up to the
+                    // acquisition, which comes before it).
                     let s_pens = l < self.s_tie;
                     let pen_send = if s_pens {
                         (kt * wait_send + kv * detour_send) * run(l + 1)
@@ -645,11 +640,7 @@ impl Search<'_> {
                         };
                         // s waits at the pickup for m's window.
                         let t_acq = ps.times[l2].0 + ss[l2].dur.0 + d(ss[l2].loc, acq.loc) / vs;
-                        let wait_acq = if l2 < self.s_tie {
-                            (earliest - t_acq).max(0.0)
-                        } else {
-                            0.0
-                        };
+                        let wait_acq = (earliest - t_acq).max(0.0);
                         let pen = if l2 == l {
                             (kt * wait_acq + kv * (ds - dist_s).max(0.0)) * run(l + 1)
                         } else {
