@@ -343,6 +343,12 @@ impl Search<'_> {
         } else {
             None
         };
+        // r delivers m itself: s's release of m is its delivery.
+        let m_direct = stored && self.chain.is_some_and(|ch| ch.direct);
+        let m_hard = sc.window_kind(self.m) == WindowKind::Hard;
+        let latest_m = sc.items[self.m].latest.0;
+        let k_late = sc.params.k_late;
+        let old_m = self.chain.map_or(0.0, |ch| ch.old_m);
         for k in p..q {
             let next = if k + 1 == q { &rs[q + 1] } else { &rs[k + 1] };
             // No wait among r's actions between the hand-over and its release: a delay at the
@@ -392,10 +398,17 @@ impl Search<'_> {
                     let s_known = l < self.s_tie;
                     // With a relay, `ahead` is how much earlier than now t's half can be: s
                     // hands m on no earlier than `t_rel`.
-                    let (wait, wait_r, pen_t, ahead) = if stored {
+                    let (wait, wait_r, pen_t, ahead, t_meet) = if stored {
                         let t_r = pr.times[k].0 + rs[k].dur.0 + d(rs[k].loc, x) / vr;
                         let t_s = ps.times[l].0 + ss[l].dur.0 + d(ss[l].loc, x) / vs;
-                        let t_s_lo = if s_known { t_s } else { f64::NEG_INFINITY };
+                        // Past s's first tie, s reaches x no earlier than from its last
+                        // action before the tie.
+                        let t_s_lo = if s_known {
+                            t_s
+                        } else {
+                            let j = self.s_tie - 1;
+                            ps.times[j].0 + ss[j].dur.0 + d(ss[j].loc, x) / vs
+                        };
                         let (pen_t, ahead) = relay.map_or((0.0, 0.0), |(t_tie, run_t)| {
                             let t_rel = t_r.max(t_s_lo).max(earliest)
                                 + sc.params.transfer_duration.0
@@ -411,9 +424,25 @@ impl Search<'_> {
                         } else {
                             (t_s_lo.max(earliest) - t_r).max(0.0)
                         };
-                        ((t_r.max(earliest) - t_s).max(0.0), wait_r, pen_t, ahead)
+                        (
+                            (t_r.max(earliest) - t_s).max(0.0),
+                            wait_r,
+                            pen_t,
+                            ahead,
+                            t_r.max(t_s_lo).max(earliest),
+                        )
                     } else {
-                        (0.0, 0.0, 0.0, 0.0)
+                        (0.0, 0.0, 0.0, 0.0, f64::NEG_INFINITY)
+                    };
+                    // m's delivery by s straight from the hand-over, and its priced lateness
+                    // there: the least m's lateness can be whatever s's release position.
+                    let t_del_x = t_meet + sc.params.transfer_duration.0 + d(x, rel.loc) / vs;
+                    let m_lb_x = (t_del_x - latest_m).max(0.0) * k_late;
+                    // `removable` counts m's most gain; its lateness can grow instead.
+                    let m_pen_x = if m_direct && !m_hard {
+                        ((m_lb_x - old_m) * (1.0 - 1e-9)).max(0.0)
+                    } else {
+                        0.0
                     };
                     let pen_x = if s_known {
                         (kt * wait + kv * detour_x) * run(l + 1)
@@ -428,8 +457,11 @@ impl Search<'_> {
                     // have two sources: r after its release (at most −net) and t's half (at
                     // most `ahead`), and whatever lies downstream of either gains at most the
                     // larger.
+                    // Two bounds on r's and t's side, the tighter one counts: t's half can get
+                    // no earlier and pushes back t's late deliveries (`pen_t`), or (with no
+                    // wait between) r's gain after the release is bounded by `net`.
+                    let by_t = (removable, pen_t);
                     let (removable, pen_r) = match self.chain {
-                        _ if pen_t > 0.0 => (removable, pen_t),
                         Some(ch)
                             if smooth
                                 && ch.others_a.is_finite()
@@ -444,16 +476,22 @@ impl Search<'_> {
                                 (ch.n_a.saturating_add(ch.n_t), (-net).max(ahead))
                             };
                             let others = ch.others_a.min(sc.params.k_late * f64::from(late) * gain);
-                            (
+                            let by_r = (
                                 removable - ch.others_a + others,
                                 kt * net.max(0.0) * run_r(q + 1),
-                            )
+                            );
+                            if by_r.1 - by_r.0 >= by_t.1 - by_t.0 {
+                                by_r
+                            } else {
+                                by_t
+                            }
                         }
-                        _ => (removable, 0.0),
+                        _ => by_t,
                     };
                     if dc * (dr + ds_recv + d(x, ss[l + 1].loc) - base) + self.fixed - removable
                         + pen_x
                         + pen_r
+                        + m_pen_x
                         >= self.best[c]
                         && !self.exhaustive
                     {
@@ -485,6 +523,27 @@ impl Search<'_> {
                         .max(pen_x);
                         // A tie of s up to the release could let what follows it gain.
                         let pen = if l2 < self.s_tie { pen } else { pen_x };
+                        // When r delivered m itself, m's lateness can grow as well as shrink:
+                        // s reaches the release no earlier than from its stored time at l2
+                        // (before its first tie). `removable` counted m's most gain at the
+                        // hand-over; this adds what that leaves out.
+                        let m_pen = if m_direct && l2 > l && l2 < self.s_tie {
+                            let t_del = ps.times[l2].0 + ss[l2].dur.0 + d(ss[l2].loc, rel.loc) / vs;
+                            if m_hard && t_del > latest_m + 1e-9 * latest_m.abs().max(1.0) {
+                                if !self.exhaustive {
+                                    continue;
+                                }
+                                0.0
+                            } else if m_hard {
+                                0.0
+                            } else {
+                                let lb = (t_del.max(t_del_x) - latest_m).max(0.0) * k_late;
+                                ((lb - old_m.min(m_lb_x)) * (1.0 - 1e-9)).max(0.0)
+                            }
+                        } else {
+                            m_pen_x
+                        };
+                        let pen = pen + m_pen;
                         if dc * (dr + ds - base) + self.fixed - removable + pen + pen_r
                             >= self.best[c]
                             && !self.exhaustive
@@ -550,6 +609,9 @@ impl Search<'_> {
         let kt = kv * vs;
         let earliest = sc.items[self.m].earliest.0;
         let run = |i: usize| ps.late_run.get(i).map_or(0.0, |&n| f64::from(n));
+        let run_r = |i: usize| pr.late_run.get(i).map_or(0.0, |&n| f64::from(n));
+        let m_hard = sc.window_kind(self.m) == WindowKind::Hard;
+        let (latest_m, k_late) = (sc.items[self.m].latest.0, sc.params.k_late);
         // r without its acquisition.
         let dr_drop = dist_r - d(rs[p - 1].loc, acq.loc) - d(acq.loc, rs[p + 1].loc)
             + d(rs[p - 1].loc, rs[p + 1].loc);
@@ -610,7 +672,51 @@ impl Search<'_> {
                     } else {
                         0.0
                     };
-                    if dc * (dr + ds_send - base) + self.fixed - removable + pen_send
+                    // r receives m no earlier than s can bring it (from m's pickup, and from
+                    // s's stored time at l while those hold), so r's next action may be later
+                    // than now: that pushes back r's late deliveries from it one for one.
+                    // r receives m no earlier than s can bring it (`at_x`), so r's next action
+                    // may be later than now: that pushes back r's late deliveries from it one
+                    // for one. When r delivers m itself, m's lateness can grow too, where
+                    // `removable` counted its most gain (from the time s can bring m alone); a
+                    // late m is among the deliveries pushed back, so then only the larger counts.
+                    let t_m = earliest + acq.dur.0 + d(acq.loc, x) / vs;
+                    let r_stored = self.chain.is_some() && !self.joint;
+                    let chain = self.chain;
+                    let r_pen = |at_x: f64| -> f64 {
+                        if !r_stored {
+                            return 0.0;
+                        }
+                        let next = t_r.max(at_x)
+                            + sc.params.transfer_duration.0
+                            + d(x, rs[k + 1].loc) / vr;
+                        let pen_r = kt * (next - pr.times[k + 1].0).max(0.0) * run_r(k + 1);
+                        match chain {
+                            Some(ch) if ch.direct && !m_hard => {
+                                let deliver = |t: f64| {
+                                    let t =
+                                        t + sc.params.transfer_duration.0 + d(x, rs[q].loc) / vr;
+                                    (t - latest_m).max(0.0) * k_late
+                                };
+                                let t_r0 =
+                                    pr.times[p - 1].0 + rs[p - 1].dur.0 + d(rs[p - 1].loc, x) / vr;
+                                let lb_gain = deliver(t_m.max(t_r0));
+                                let lb = deliver(t_r.max(at_x));
+                                let m_pen = ((lb - ch.old_m.min(lb_gain)) * (1.0 - 1e-9)).max(0.0);
+                                if ch.old_m > 0.0 {
+                                    pen_r.max(m_pen)
+                                } else {
+                                    pen_r + m_pen
+                                }
+                            }
+                            _ => pen_r,
+                        }
+                    };
+                    // s reaches x with m no earlier than from m's pickup, nor (while its stored
+                    // times hold) than from its action l.
+                    let at_x = if s_pens { t_m.max(t_s) } else { t_m };
+                    let pen_r = r_pen(at_x);
+                    if dc * (dr + ds_send - base) + self.fixed - removable + pen_send + pen_r
                         >= self.loosest(1)
                         && !self.exhaustive
                     {
@@ -653,7 +759,19 @@ impl Search<'_> {
                         }
                         .max(pen_send);
                         let pen = if s_pens { pen } else { 0.0 };
-                        if dc * (dr + ds - base) + self.fixed - removable + pen >= self.best[c]
+                        // s picks m up no earlier than from its stored time at l2, or at its
+                        // last action before its first tie when l2 is past it.
+                        let j = l2.min(self.s_tie - 1);
+                        let t_pick = ps.times[j].0 + ss[j].dur.0 + d(ss[j].loc, acq.loc) / vs;
+                        let pen_r = if r_stored {
+                            let at_x2 =
+                                at_x.max(t_pick.max(earliest) + acq.dur.0 + d(acq.loc, x) / vs);
+                            r_pen(at_x2).max(pen_r)
+                        } else {
+                            pen_r
+                        };
+                        if dc * (dr + ds - base) + self.fixed - removable + pen + pen_r
+                            >= self.best[c]
                             && !self.exhaustive
                         {
                             continue;
