@@ -444,11 +444,18 @@ impl Search<'_> {
                     } else {
                         0.0
                     };
+                    // s leaves the hand-over no earlier than `t_meet` allows, whatever its
+                    // stored times: its next action is no earlier than `t_next_s`, which pushes
+                    // back its late deliveries from there one for one.
+                    let t_next_s =
+                        t_meet + sc.params.transfer_duration.0 + d(x, ss[l + 1].loc) / vs;
+                    let pen_next = kt * (t_next_s - ps.times[l + 1].0).max(0.0) * run(l + 1);
                     let pen_x = if s_known {
                         (kt * wait + kv * detour_x) * run(l + 1)
                     } else {
                         0.0
-                    };
+                    }
+                    .max(pen_next);
                     // r's side, when r delivers m itself and nothing waits in between: r
                     // reaches the action after its Deliver later by `net` (earlier when
                     // negative), which bounds what its downstream can gain, and a delay adds
@@ -499,10 +506,30 @@ impl Search<'_> {
                     }
                     let (send, recv) = transfer_pair(sc, self.m, self.r, self.s, ws.pts[pi]);
                     let mut r_built = false;
+                    // s's own drive and work from action l + 1 to l2 (none for l2 = l + 1).
+                    let mut own_s = 0.0;
                     for l2 in l..ss.len() - 1 {
                         if l2 > l && ps.load[l2] + size > cap {
                             break; // carrying m through action l2 overloads s, and so on after
                         }
+                        if l2 > l + 1 {
+                            own_s += ss[l2 - 1].dur.0 + d(ss[l2 - 1].loc, ss[l2].loc) / vs;
+                        }
+                        // s reaches the release no earlier than from the hand-over through its
+                        // actions in between, nor (before its first tie) than from its stored
+                        // time at l2; what follows the release is pushed back from there.
+                        let t_del = if l2 == l {
+                            t_del_x
+                        } else {
+                            let own = t_next_s + own_s + ss[l2].dur.0 + d(ss[l2].loc, rel.loc) / vs;
+                            if l2 < self.s_tie {
+                                own.max(ps.times[l2].0 + ss[l2].dur.0 + d(ss[l2].loc, rel.loc) / vs)
+                            } else {
+                                own
+                            }
+                        };
+                        let t_after = t_del + rel.dur.0 + d(rel.loc, ss[l2 + 1].loc) / vs;
+                        let pen_after = kt * (t_after - ps.times[l2 + 1].0).max(0.0) * run(l2 + 1);
                         let ds = if l2 == l {
                             ds_recv + d(x, rel.loc) + d(rel.loc, ss[l + 1].loc)
                         } else {
@@ -522,13 +549,12 @@ impl Search<'_> {
                         }
                         .max(pen_x);
                         // A tie of s up to the release could let what follows it gain.
-                        let pen = if l2 < self.s_tie { pen } else { pen_x };
+                        let pen = if l2 < self.s_tie { pen } else { pen_x }.max(pen_after);
                         // When r delivered m itself, m's lateness can grow as well as shrink:
                         // s reaches the release no earlier than from its stored time at l2
                         // (before its first tie). `removable` counted m's most gain at the
                         // hand-over; this adds what that leaves out.
-                        let m_pen = if m_direct && l2 > l && l2 < self.s_tie {
-                            let t_del = ps.times[l2].0 + ss[l2].dur.0 + d(ss[l2].loc, rel.loc) / vs;
+                        let m_pen = if m_direct && l2 > l {
                             if m_hard && t_del > latest_m + 1e-9 * latest_m.abs().max(1.0) {
                                 if !self.exhaustive {
                                     continue;
@@ -617,6 +643,10 @@ impl Search<'_> {
             + d(rs[p - 1].loc, rs[p + 1].loc);
         for k in p..q {
             let prev = if k == p { &rs[p - 1] } else { &rs[k] };
+            // r's own drive and work from action k + 1 to its release.
+            let own_r: f64 = (k + 1..q)
+                .map(|j| rs[j].dur.0 + d(rs[j].loc, rs[j + 1].loc) / vr)
+                .sum();
             for l in sfix..ss.len() - 1 {
                 if ps.load[l] + size > cap {
                     if first_only {
@@ -691,6 +721,8 @@ impl Search<'_> {
                             + sc.params.transfer_duration.0
                             + d(x, rs[k + 1].loc) / vr;
                         let pen_r = kt * (next - pr.times[k + 1].0).max(0.0) * run_r(k + 1);
+                        // r delivers m no earlier than its own drive and work from k + 1 allow.
+                        let lb = (next + own_r - latest_m).max(0.0) * k_late;
                         match chain {
                             Some(ch) if ch.direct && !m_hard => {
                                 let deliver = |t: f64| {
@@ -701,7 +733,6 @@ impl Search<'_> {
                                 let t_r0 =
                                     pr.times[p - 1].0 + rs[p - 1].dur.0 + d(rs[p - 1].loc, x) / vr;
                                 let lb_gain = deliver(t_m.max(t_r0));
-                                let lb = deliver(t_r.max(at_x));
                                 let m_pen = ((lb - ch.old_m.min(lb_gain)) * (1.0 - 1e-9)).max(0.0);
                                 if ch.old_m > 0.0 {
                                     pen_r.max(m_pen)
@@ -716,6 +747,13 @@ impl Search<'_> {
                     // times hold) than from its action l.
                     let at_x = if s_pens { t_m.max(t_s) } else { t_m };
                     let pen_r = r_pen(at_x);
+                    // Whatever its stored times, s's next action after the send is no earlier
+                    // than from `at_x`, which pushes back its late deliveries from there.
+                    let s_next = |at_x: f64| {
+                        let t = at_x + sc.params.transfer_duration.0 + d(x, ss[l + 1].loc) / vs;
+                        kt * (t - ps.times[l + 1].0).max(0.0) * run(l + 1)
+                    };
+                    let pen_send = pen_send.max(s_next(at_x));
                     if dc * (dr + ds_send - base) + self.fixed - removable + pen_send + pen_r
                         >= self.loosest(1)
                         && !self.exhaustive
@@ -763,13 +801,21 @@ impl Search<'_> {
                         // last action before its first tie when l2 is past it.
                         let j = l2.min(self.s_tie - 1);
                         let t_pick = ps.times[j].0 + ss[j].dur.0 + d(ss[j].loc, acq.loc) / vs;
+                        let t_picked = t_pick.max(earliest) + acq.dur.0;
+                        let at_x2 = at_x.max(t_picked + d(acq.loc, x) / vs);
                         let pen_r = if r_stored {
-                            let at_x2 =
-                                at_x.max(t_pick.max(earliest) + acq.dur.0 + d(acq.loc, x) / vs);
                             r_pen(at_x2).max(pen_r)
                         } else {
                             pen_r
                         };
+                        // s's actions after the pickup and after the send are no earlier than
+                        // those times allow.
+                        let pen = pen.max(s_next(at_x2)).max(if l2 < l {
+                            let t = t_picked + d(acq.loc, ss[l2 + 1].loc) / vs;
+                            kt * (t - ps.times[l2 + 1].0).max(0.0) * run(l2 + 1)
+                        } else {
+                            0.0
+                        });
                         if dc * (dr + ds - base) + self.fixed - removable + pen + pen_r
                             >= self.best[c]
                             && !self.exhaustive
@@ -941,6 +987,10 @@ pub struct Holder {
     q: usize,
     chain: Option<Chain>,
     removable: f64,
+    /// r's detour to its release and to its acquisition of m (what r saves in distance when
+    /// it no longer makes that action).
+    det_q: f64,
+    det_p: f64,
     reads: Vec<RobotIdx>,
 }
 
@@ -960,11 +1010,11 @@ impl Holder {
         let rs = &sched.plans[self.r].actions;
         let dc = sc.params.distance_cost;
         let tc = sc.params.transfer_cost;
-        let a = tc - dc * detour(sc, rs, self.q) - ch.others_a - ch.old_m;
+        let a = tc - dc * self.det_q - ch.others_a - ch.old_m;
         let b = if rs[self.p].carried {
             f64::INFINITY
         } else {
-            tc - dc * detour(sc, rs, self.p) - ch.others_b - ch.old_m
+            tc - dc * self.det_p - ch.others_b - ch.old_m
         };
         a.min(b) >= -1e-7
     }
@@ -998,6 +1048,8 @@ pub fn holder_side(
         q,
         chain,
         removable,
+        det_q: detour(sc, rs, q),
+        det_p: detour(sc, rs, p),
         reads,
     })
 }
@@ -1168,12 +1220,12 @@ fn search_transfer(
             let best_a = if tail && q - 1 <= fr {
                 f64::INFINITY
             } else {
-                search.fixed - dc * detour(sc, rs, q) + visit(0) - chain.others_a - gain_m
+                search.fixed - dc * holder.det_q + visit(0) - chain.others_a - gain_m
             };
             let best_b = if rs[p].carried || (tail && p - 1 <= fr) {
                 f64::INFINITY
             } else {
-                search.fixed - dc * detour(sc, rs, p) + visit(1) - chain.others_b - gain_m
+                search.fixed - dc * holder.det_p + visit(1) - chain.others_b - gain_m
             };
             search.ok[0][c] = best_a < search.best[c] || search.exhaustive;
             search.ok[1][c] = best_b < search.best[c] || search.exhaustive;
