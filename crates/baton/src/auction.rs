@@ -846,16 +846,26 @@ impl Auction {
                 row = Some((k, new));
             }
             for (c, part) in res.into_iter().enumerate() {
-                if let Some(pb) = part {
-                    let pb = Arc::new(pb);
-                    if let Some((_, row)) = row.as_mut() {
+                let Some(pb) = part else {
+                    continue;
+                };
+                let pb = match row.as_mut() {
+                    Some((_, row)) => {
                         if row.len() <= j.s {
                             row.resize(nr, [None, None]); // a robot joined since
                         }
-                        row[j.s][c] = Some(Arc::clone(&pb));
+                        let slot = &mut row[j.s][c];
+                        // The stale part it replaces is usually held by nothing else: its
+                        // allocation is reused.
+                        match slot.as_mut().and_then(Arc::get_mut) {
+                            Some(old) => *old = pb,
+                            None => *slot = Some(Arc::new(pb)),
+                        }
+                        slot.clone()
                     }
-                    j.parts[c] = Some(pb);
-                }
+                    None => Some(Arc::new(pb)),
+                };
+                j.parts[c] = pb;
             }
         }
     }

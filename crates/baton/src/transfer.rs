@@ -310,7 +310,12 @@ impl Search<'_> {
         let dc = sc.params.distance_cost;
         let (cap, size) = (sc.robots[self.s].capacity, sc.items[self.m].size);
         let d = |a: Option<NodeId>, b: Option<NodeId>| map.leg(a, b).0;
-        let dist_r = seq_dist(sc, rs).0;
+        // A joint bid's r plan is not the stored one.
+        let dist_r = if self.joint {
+            seq_dist(sc, rs).0
+        } else {
+            self.sched.plans[self.r].dist.0
+        };
         let dist_s = ps.dist.0;
         let base = self.base_dist;
         let (fr, fs) = (fixed_prefix(rs), fixed_prefix(ss));
@@ -1177,7 +1182,9 @@ fn search_transfer(
             } else {
                 0.0
             };
-            for (v, &loc) in locs.iter().enumerate() {
+            // An acquisition r cannot give up (m aboard) needs no bound.
+            let nv = if rs[p].carried { 1 } else { 2 };
+            for (v, &loc) in locs[..nv].iter().enumerate() {
                 let det =
                     ((map.leg(ss[l].loc, loc) + map.leg(loc, ss[l + 1].loc)).0 - here).max(0.0);
                 let cost = det * (dc + kv * run);
