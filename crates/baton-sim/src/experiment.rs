@@ -209,8 +209,16 @@ pub fn run_all(
     // Largest first, so no big run is left alone at the end while the other threads idle.
     specs.sort_by_key(|s| std::cmp::Reverse(s.items));
     let started = Instant::now();
+    // With several runs at once, every thread of the pool is busy with a run of its own: a
+    // planner splitting its bids over the pool only pays for the split, and a thread waiting
+    // for a share another thread took may start a whole run of its own meanwhile. Each planner
+    // then computes its bids on its own thread.
+    let mut sim = exp.sim.clone();
+    if !exp.sequential && pool.current_num_threads() > 1 {
+        sim.planner.auction.parallel = false;
+    }
     let one = |spec: &RunSpec| {
-        let r = run_one(*spec, exp.robots, &exp.sim);
+        let r = run_one(*spec, exp.robots, &sim);
         done(&r);
         r
     };
