@@ -118,7 +118,16 @@ try {
   await waitFor(page, `a planned route for ${victim} on the map`, (id) => window.baton.model.route(id).length > 1, victim);
   await page.click(`#robot-${victim} button[data-act=dead]`);
   await waitFor(page, 'the operator told the robot is marked dead', () => /marked dead/.test(document.querySelector('#op-answer').textContent));
-  await waitFor(page, `${victim}'s row dead with nothing planned`, () => window.__seenGone === true);
+  // The demo robot reports again within a server second of being marked dead and is back at
+  // once; when both events reach the page in one chunk (a busy machine), the row goes from
+  // working to working and never shows the death. Then the log must show it dead and back.
+  await waitFor(page, `${victim}'s row dead with nothing planned, or the log showing it dead and back`, (id) => {
+    if (window.__seenGone === true) return true;
+    const lines = window.baton.logText().split('\n');
+    const dead = lines.findIndex((l) => l.includes(`robot dead  ${id}`));
+    const back = lines.findIndex((l) => l.includes(`robot back  ${id}`));
+    return dead >= 0 && back >= 0 && back < dead;
+  }, victim);
   await waitFor(page, 'the death in the event log', (id) => window.baton.logText().includes(`robot dead  ${id}`), victim);
   await waitFor(page, 'the death on the timeline', (id) => (window.baton.model.marks.get(id) || []).some((m) => m.kind === 'dead'), victim);
   say(`${victim} left the plan; wait for ${a} and ${b} to be re-planned on other robots`);
