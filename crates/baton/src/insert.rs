@@ -234,9 +234,26 @@ fn linked_insertion(
         p.robot_fixed_cost
     };
     let d = |a: &Action, b: &Action| map.leg(a.loc, b.loc).0;
+    // An insertion only adds to r's work, so no time of any plan gets earlier (times are
+    // max-plus in their predecessors) and no lateness shrinks: r's stored times bound its times
+    // after the change from below, m is no earlier at its dropoff than from them, and a delay
+    // at an action pushes back the late deliveries of r's own run from it (`Plan::late_run`)
+    // one for one. Shaded a little so rounding never prunes a candidate that could win.
+    let speed = sc.robots[r].speed;
+    let kl = p.k_late * (1.0 - 1e-9);
+    let (lo_p, _) = bounds(sc, r, &pa, plan.start_time);
+    let (lo_d, _) = bounds(sc, r, &da, plan.start_time);
+    let soft = sc.window_kind(m) == crate::model::WindowKind::Soft;
+    let latest = sc.items[m].latest.0;
+    let t = &plan.times;
+    let run = |k: usize| f64::from(plan.late_run.get(k).copied().unwrap_or(0));
+    // A delay of the action at k to no earlier than `at`: the lateness it adds to r's run.
+    let pushed = |k: usize, at: f64| (at - t[k].0).max(0.0) * kl * run(k);
     let mut best: Option<Insertion> = None;
     let mut best_cost = f64::INFINITY;
     for i in fixed_prefix(acts)..n - 1 {
+        let tp = (t[i].0 + acts[i].dur.0 + d(&acts[i], &pa) / speed).max(lo_p.0);
+        let left_p = tp + pa.dur.0;
         for j in i..n - 1 {
             let dd = if i == j {
                 d(&acts[i], &pa) + d(&pa, &da) + d(&da, &acts[i + 1]) - d(&acts[i], &acts[i + 1])
@@ -246,7 +263,28 @@ fn linked_insertion(
                     + d(&da, &acts[j + 1])
                     - d(&acts[j], &acts[j + 1])
             };
-            if p.distance_cost * dd + fixed >= best_cost {
+            let lb = p.distance_cost * dd + fixed;
+            if lb >= best_cost {
+                continue;
+            }
+            let (td, push) = if i == j {
+                let td = (left_p + d(&pa, &da) / speed).max(lo_d.0);
+                let next = td + da.dur.0 + d(&da, &acts[i + 1]) / speed;
+                (td, pushed(i + 1, next))
+            } else {
+                let next_p = left_p + d(&pa, &acts[i + 1]) / speed;
+                let td = (t[j].0 + acts[j].dur.0 + d(&acts[j], &da) / speed)
+                    .max(next_p)
+                    .max(lo_d.0);
+                let next_d = td + da.dur.0 + d(&da, &acts[j + 1]) / speed;
+                (td, pushed(i + 1, next_p).max(pushed(j + 1, next_d)))
+            };
+            let own = if soft {
+                (td - latest).max(0.0) * kl
+            } else {
+                0.0
+            };
+            if lb + own + push >= best_cost {
                 continue;
             }
             let ins = Insertion {

@@ -18,12 +18,16 @@ use baton::auction::{solve, Auction, AuctionOptions};
 use baton::check::Rule;
 use baton::delta::Evaluator;
 use baton::format::plan_file;
-use baton::insert::{best_insertion, carried_delivery_move, insertion_move};
+use baton::insert::{
+    best_insertion, carried_delivery_move, fixed_prefix, insertion_move, item_actions, materialize,
+    Insertion,
+};
 use baton::model::{ItemIdx, Scenario, WindowKind};
-use baton::moves::{apply, custody, Move};
+use baton::moves::{apply, capacity_ok, custody, Move};
 use baton::schedule::{Rejection, Schedule};
 use baton::stn::{refresh_all, Stn};
 use baton::transfer::{best_joint, best_transfer, holder_side, Part, TransferScratch};
+use baton::units::Cost;
 use common::{close, describe, handover_waits, no_transfers, report, scenarios, GenOpts, Windows};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
@@ -170,6 +174,61 @@ fn predicted_is_realized(sc: &Scenario) -> Result<(), TestCaseError> {
 /// On the schedule `solve` makes (with and without transfers), every transfer bid of every
 /// class and every joint bid is as good with the search's lower bounds as with every candidate
 /// priced, and an item whose holder side is hopeless has no bid at all.
+/// `best_insertion` against every position pair priced: the last item inserted into every
+/// robot's plan of a schedule solved with transfers (so plans are tied by hand-overs and the
+/// general insertion search with its lower bounds runs) for all the other items.
+fn insertion_bounds_hold(sc: &Scenario) -> Result<(), TestCaseError> {
+    let Some(m) = sc.items.len().checked_sub(1) else {
+        return Ok(());
+    };
+    let mut sched = Schedule::empty(sc);
+    let mut auction = Auction::new(AuctionOptions::default());
+    refresh_all(sc, &mut sched, auction.stn()).expect("empty plans");
+    let mut first: Vec<ItemIdx> = (0..m).collect();
+    auction.run(sc, &mut sched, &mut first);
+    if sched.is_planned(m) {
+        return Ok(()); // aboard at the start
+    }
+    let (pa, da) = item_actions(sc, m);
+    let mut ev = Evaluator::default();
+    let mut seq = Vec::new();
+    for r in 0..sc.robots.len() {
+        let fast = best_insertion(sc, &sched, r, m, &mut ev, &mut seq).map(|i| i.delta.0);
+        let acts = &sched.plans[r].actions;
+        let mut full: Option<f64> = None;
+        if sc.items[m].size <= sc.robots[r].capacity {
+            for i in fixed_prefix(acts)..acts.len() - 1 {
+                for j in i..acts.len() - 1 {
+                    let ins = Insertion {
+                        delta: Cost::ZERO,
+                        after_pickup: i,
+                        after_deliver: j,
+                    };
+                    materialize(acts, &ins, pa, da, &mut seq);
+                    if !capacity_ok(sc, r, &seq) {
+                        continue;
+                    }
+                    if let Some(c) = ev.delta(sc, &sched, &[(r, seq.as_slice())]) {
+                        full = Some(full.map_or(c.0, |f: f64| f.min(c.0)));
+                    }
+                }
+            }
+        }
+        let same = match (fast, full) {
+            (None, None) => true,
+            (Some(a), Some(b)) => close(a, b, 1e-9 * a.abs().max(1.0)),
+            _ => false,
+        };
+        prop_assert!(
+            same,
+            "item {m} into robot {r} (linked: {}): with bounds {fast:?}, every pair {full:?}\nplan:{}",
+            sched.plans[r].linked,
+            describe(sc, &sched)
+        );
+    }
+    Ok(())
+}
+
 fn bounds_skip_nothing_better(sc: &Scenario) -> Result<(), TestCaseError> {
     let nr = sc.robots.len();
     let mut ev = Evaluator::default();
@@ -360,6 +419,11 @@ proptest! {
     #[test]
     fn transfer_bounds_skip_nothing_better_when_busy(sc in scenarios(GenOpts::busy())) {
         bounds_skip_nothing_better(&sc)?;
+    }
+
+    #[test]
+    fn insertion_bounds_skip_nothing_better(sc in scenarios(GenOpts::busy())) {
+        insertion_bounds_hold(&sc)?;
     }
 
     #[test]
