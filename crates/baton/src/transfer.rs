@@ -556,9 +556,8 @@ impl Search<'_> {
                         // A tie of s up to the release could let what follows it gain.
                         let pen = if l2 < self.s_tie { pen } else { pen_x }.max(pen_after);
                         // When r delivered m itself, m's lateness can grow as well as shrink:
-                        // s reaches the release no earlier than from its stored time at l2
-                        // (before its first tie). `removable` counted m's most gain at the
-                        // hand-over; this adds what that leaves out.
+                        // s delivers it no earlier than `t_del`. `removable` counted m's most
+                        // gain at the hand-over; this adds what that leaves out.
                         let m_pen = if m_direct && l2 > l {
                             if m_hard && t_del > latest_m + 1e-9 * latest_m.abs().max(1.0) {
                                 if !self.exhaustive {
@@ -707,9 +706,6 @@ impl Search<'_> {
                     } else {
                         0.0
                     };
-                    // r receives m no earlier than s can bring it (from m's pickup, and from
-                    // s's stored time at l while those hold), so r's next action may be later
-                    // than now: that pushes back r's late deliveries from it one for one.
                     // r receives m no earlier than s can bring it (`at_x`), so r's next action
                     // may be later than now: that pushes back r's late deliveries from it one
                     // for one. When r delivers m itself, m's lateness can grow too, where
