@@ -209,66 +209,45 @@ impl Search<'_> {
         Some((chain.old_m - new).max(0.0))
     }
 
-    /// For "s delivers" with the hand-over after r's action `k` and s's action `l` at `x`: the
-    /// most lateness any such candidate can remove (`None`: none can meet m's hard deadline).
-    /// r keeps its stored times up to `k` (what changes is after it), and so does s up to `l`
-    /// before its first tie, so the hand-over is no earlier than both can reach `x`, and m's
-    /// delivery no earlier than that plus the drive on.
-    fn removable_delivering(
+    /// For "s delivers", when m's delivery can be no earlier than `t_del` (see where it is
+    /// computed): the most lateness any such candidate can remove (`None`: none can meet m's
+    /// hard deadline).
+    fn removable_delivering(&self, t_del: f64) -> Option<f64> {
+        let Some(chain) = &self.chain else {
+            return Some(self.removable);
+        };
+        Some(chain.others_a + self.m_gain(chain, t_del)?)
+    }
+
+    /// For "s retrieves" with the hand-over at `x`: as [`Search::removable_delivering`]. r can
+    /// receive m there no earlier than `t0` (s cannot pick m up before its window opens, nor can
+    /// r reach `x` before its stored time at the action before the Retrieve allows), and
+    /// deliver it no earlier than `t_del`.
+    /// With the hand-over in place of the acquisition (`k == p`), r's next action is no earlier
+    /// than r receiving m there allows, which bounds what everything after it can gain.
+    fn removable_retrieving(
         &self,
-        rs: &[Action],
+        p: usize,
         k: usize,
-        q: usize,
-        l: usize,
         x: NodeId,
+        t0: f64,
+        t_del: f64,
     ) -> Option<f64> {
         let Some(chain) = &self.chain else {
             return Some(self.removable);
         };
-        let sc = self.sc;
-        let map = self.map;
-        let (pr, ps) = (&self.sched.plans[self.r], &self.sched.plans[self.s]);
-        let ss = &ps.actions;
-        let (vr, vs) = (sc.robots[self.r].speed, sc.robots[self.s].speed);
-        let t_r = pr.times[k].0 + rs[k].dur.0 + map.leg(rs[k].loc, Some(x)).0 / vr;
-        let t_s = if l < self.s_tie {
-            ps.times[l].0 + ss[l].dur.0 + map.leg(ss[l].loc, Some(x)).0 / vs
-        } else {
-            f64::NEG_INFINITY
-        };
-        let t_meet = t_r.max(t_s).max(sc.items[self.m].earliest.0);
-        let t_del = t_meet + sc.params.transfer_duration.0 + map.leg(Some(x), rs[q].loc).0 / vs;
-        Some(chain.others_a + self.m_gain(chain, t_del)?)
-    }
-
-    /// For "s retrieves" with the hand-over at `x`: as [`Search::removable_delivering`]. s cannot
-    /// pick m up before its window opens, nor can r reach `x` before its stored time at the
-    /// action before the Retrieve allows.
-    /// With the hand-over in place of the acquisition (`k == p`), r's next action is no earlier
-    /// than r receiving m there allows, which bounds what everything after it can gain.
-    fn removable_retrieving(&self, p: usize, q: usize, k: usize, x: NodeId) -> Option<f64> {
-        let Some(chain) = &self.chain else {
-            return Some(self.removable);
-        };
-        let sc = self.sc;
-        let map = self.map;
-        let pr = &self.sched.plans[self.r];
-        let rs = &pr.actions;
-        let (vr, vs) = (sc.robots[self.r].speed, sc.robots[self.s].speed);
-        let acq = &rs[p];
-        let t_s = sc.items[self.m].earliest.0 + acq.dur.0 + map.leg(acq.loc, Some(x)).0 / vs;
-        let t_r = pr.times[p - 1].0 + rs[p - 1].dur.0 + map.leg(rs[p - 1].loc, Some(x)).0 / vr;
-        let t_del =
-            t_s.max(t_r) + sc.params.transfer_duration.0 + map.leg(Some(x), rs[q].loc).0 / vr;
         if !chain.others_b.is_finite() {
             return Some(self.removable);
         }
+        let sc = self.sc;
+        let pr = &self.sched.plans[self.r];
+        let rs = &pr.actions;
         let mut others = chain.others_b;
         if k == p && chain.n_b != u32::MAX {
             // r's next action is no earlier than r receiving m there allows.
-            let next = t_s.max(t_r)
+            let next = t0
                 + sc.params.transfer_duration.0
-                + map.leg(Some(x), rs[p + 1].loc).0 / vr;
+                + self.map.leg(Some(x), rs[p + 1].loc).0 / sc.robots[self.r].speed;
             let tau = (pr.times[p + 1].0 - next).max(0.0);
             others = others.min(sc.params.k_late * f64::from(chain.n_b) * tau);
         }
@@ -377,11 +356,6 @@ impl Search<'_> {
                 );
                 for pi in 0..ws.pts.len() {
                     let x = Some(ws.pts[pi]);
-                    let removable = match self.removable_delivering(rs, k, q, l, ws.pts[pi]) {
-                        Some(r) => r,
-                        None if self.exhaustive => f64::INFINITY,
-                        None => continue,
-                    };
                     // r: the send joins leg (k, next) and the release leaves.
                     let dr = if k + 1 == q {
                         dist_r - d(rs[k].loc, rel.loc) - d(rel.loc, rs[q + 1].loc)
@@ -443,6 +417,11 @@ impl Search<'_> {
                     // there: the least m's lateness can be whatever s's release position.
                     let t_del_x = t_meet + sc.params.transfer_duration.0 + d(x, rel.loc) / vs;
                     let m_lb_x = (t_del_x - latest_m).max(0.0) * k_late;
+                    let removable = match self.removable_delivering(t_del_x) {
+                        Some(r) => r,
+                        None if self.exhaustive => f64::INFINITY,
+                        None => continue,
+                    };
                     // `removable` counts m's most gain; its lateness can grow instead.
                     let m_pen_x = if m_direct && !m_hard {
                         ((m_lb_x - old_m) * (1.0 - 1e-9)).max(0.0)
@@ -668,7 +647,15 @@ impl Search<'_> {
                 );
                 for pi in 0..ws.pts.len() {
                     let x = Some(ws.pts[pi]);
-                    let removable = match self.removable_retrieving(p, q, k, ws.pts[pi]) {
+                    // s brings m to x no earlier than from m's pickup at its window's opening,
+                    // and r gets there no earlier than straight from its action before the
+                    // acquisition: r receives m no earlier than `t0`, and (when it delivers
+                    // m itself) delivers it no earlier than `t_del0`.
+                    let t_m = earliest + acq.dur.0 + d(acq.loc, x) / vs;
+                    let t_r0 = pr.times[p - 1].0 + rs[p - 1].dur.0 + d(rs[p - 1].loc, x) / vr;
+                    let t0 = t_m.max(t_r0);
+                    let t_del0 = t0 + sc.params.transfer_duration.0 + d(x, rs[q].loc) / vr;
+                    let removable = match self.removable_retrieving(p, k, ws.pts[pi], t0, t_del0) {
                         Some(r) => r,
                         None if self.exhaustive => f64::INFINITY,
                         None => continue,
@@ -684,8 +671,7 @@ impl Search<'_> {
                     // r reaches x no sooner than straight from its action before the
                     // acquisition, nor (after it) than from its action k, which can be earlier
                     // than now by at most what the acquisition took.
-                    let before = &rs[p - 1];
-                    let mut t_r = pr.times[p - 1].0 + before.dur.0 + d(before.loc, x) / vr;
+                    let mut t_r = t_r0;
                     if k > p {
                         let save = self.chain.map_or(f64::INFINITY, |ch| ch.save_p);
                         t_r = t_r.max(pr.times[k].0 - save + rs[k].dur.0 + d(rs[k].loc, x) / vr);
@@ -711,9 +697,10 @@ impl Search<'_> {
                     // for one. When r delivers m itself, m's lateness can grow too, where
                     // `removable` counted its most gain (from the time s can bring m alone); a
                     // late m is among the deliveries pushed back, so then only the larger counts.
-                    let t_m = earliest + acq.dur.0 + d(acq.loc, x) / vs;
                     let r_stored = self.chain.is_some() && !self.joint;
                     let chain = self.chain;
+                    // m's priced lateness at `t_del0`: what `removable` let it fall to.
+                    let lb_gain = (t_del0 - latest_m).max(0.0) * k_late;
                     let r_pen = |at_x: f64| -> f64 {
                         if !r_stored {
                             return 0.0;
@@ -722,18 +709,11 @@ impl Search<'_> {
                             + sc.params.transfer_duration.0
                             + d(x, rs[k + 1].loc) / vr;
                         let pen_r = kt * (next - pr.times[k + 1].0).max(0.0) * run_r(k + 1);
-                        // r delivers m no earlier than its own drive and work from k + 1 allow.
-                        let lb = (next + own_r - latest_m).max(0.0) * k_late;
                         match chain {
                             Some(ch) if ch.direct && !m_hard => {
-                                let deliver = |t: f64| {
-                                    let t =
-                                        t + sc.params.transfer_duration.0 + d(x, rs[q].loc) / vr;
-                                    (t - latest_m).max(0.0) * k_late
-                                };
-                                let t_r0 =
-                                    pr.times[p - 1].0 + rs[p - 1].dur.0 + d(rs[p - 1].loc, x) / vr;
-                                let lb_gain = deliver(t_m.max(t_r0));
+                                // r delivers m no earlier than its own drive and work from
+                                // k + 1 allow.
+                                let lb = (next + own_r - latest_m).max(0.0) * k_late;
                                 let m_pen = ((lb - ch.old_m.min(lb_gain)) * (1.0 - 1e-9)).max(0.0);
                                 if ch.old_m > 0.0 {
                                     pen_r.max(m_pen)
@@ -804,11 +784,7 @@ impl Search<'_> {
                         let t_pick = ps.times[j].0 + ss[j].dur.0 + d(ss[j].loc, acq.loc) / vs;
                         let t_picked = t_pick.max(earliest) + acq.dur.0;
                         let at_x2 = at_x.max(t_picked + d(acq.loc, x) / vs);
-                        let pen_r = if r_stored {
-                            r_pen(at_x2).max(pen_r)
-                        } else {
-                            pen_r
-                        };
+                        let pen_r = r_pen(at_x2).max(pen_r);
                         // s's actions after the pickup and after the send are no earlier than
                         // those times allow.
                         let pen = pen.max(s_next(at_x2)).max(if l2 < l {
