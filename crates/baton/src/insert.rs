@@ -243,8 +243,6 @@ fn linked_insertion(
     let kl = p.k_late * (1.0 - 1e-9);
     let (lo_p, _) = bounds(sc, r, &pa, plan.start_time);
     let (lo_d, _) = bounds(sc, r, &da, plan.start_time);
-    let soft = sc.window_kind(m) == crate::model::WindowKind::Soft;
-    let latest = sc.items[m].latest.0;
     let t = &plan.times;
     let run = |k: usize| f64::from(plan.late_run.get(k).copied().unwrap_or(0));
     // A delay of the action at k to no earlier than `at`: the lateness it adds to r's run.
@@ -279,11 +277,7 @@ fn linked_insertion(
                 let next_d = td + da.dur.0 + d(&da, &acts[j + 1]) / speed;
                 (td, pushed(i + 1, next_p).max(pushed(j + 1, next_d)))
             };
-            let own = if soft {
-                (td - latest).max(0.0) * kl
-            } else {
-                0.0
-            };
+            let own = lateness(sc, &da, Time(td)).0 * kl;
             if lb + own + push >= best_cost {
                 continue;
             }

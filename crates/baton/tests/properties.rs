@@ -9,8 +9,8 @@
 //! - action ids are unique;
 //! - every bid's predicted cost change (insertion, transfer, joint) is the change its move makes
 //!   when applied, and the result is still valid;
-//! - the transfer search's lower bounds skip no better bid: it finds what pricing every
-//!   candidate finds.
+//! - the transfer search's and the insertion search's lower bounds skip no better bid: they
+//!   find what pricing every candidate finds.
 
 mod common;
 
@@ -171,9 +171,6 @@ fn predicted_is_realized(sc: &Scenario) -> Result<(), TestCaseError> {
     Ok(())
 }
 
-/// On the schedule `solve` makes (with and without transfers), every transfer bid of every
-/// class and every joint bid is as good with the search's lower bounds as with every candidate
-/// priced, and an item whose holder side is hopeless has no bid at all.
 /// `best_insertion` against every position pair priced: the last item inserted into every
 /// robot's plan of a schedule solved with transfers (so plans are tied by hand-overs and the
 /// general insertion search with its lower bounds runs) for all the other items.
@@ -229,6 +226,9 @@ fn insertion_bounds_hold(sc: &Scenario) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// On the schedule `solve` makes (with and without transfers), every transfer bid of every
+/// class and every joint bid is as good with the search's lower bounds as with every candidate
+/// priced, and an item whose holder side is hopeless has no bid at all.
 fn bounds_skip_nothing_better(sc: &Scenario) -> Result<(), TestCaseError> {
     let nr = sc.robots.len();
     let mut ev = Evaluator::default();
