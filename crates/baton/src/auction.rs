@@ -199,12 +199,6 @@ impl TransferJob {
             .collect();
         Some((best.clone(), deps))
     }
-
-    /// Whether a part read a plan marked in `changed`.
-    fn stale(part: &Option<Arc<PartBid>>, changed: &[bool]) -> bool {
-        part.as_ref()
-            .is_some_and(|p| p.deps.iter().any(|&(x, _)| changed[x]))
-    }
 }
 
 /// The parts of a cached transfer bid that still hold (the tail part against tail versions),
@@ -322,7 +316,15 @@ pub struct Auction {
     /// are dropped at the start of each round, so the cache holds the live items only.
     tr_cache: FastMap<u64, TrRow>,
     jobs: Vec<TransferJob>,
+    /// The last round's transfer bids (see [`Auction::rounds`]), where each item and holder's
+    /// lie, and — when they are the last run's final round, still valid for the schedule it
+    /// left — the plan versions they were made against (empty otherwise).
     prev: Vec<Option<TransferJob>>,
+    prev_at: FastMap<u64, (usize, usize)>,
+    prev_versions: Vec<u64>,
+    /// What a transfer bid for an item shares with every joining robot, by `key(m, r)`, with
+    /// the plans it read and their versions: recomputed only when one of them changed.
+    holder_cache: FastMap<u64, (Arc<Option<Holder>>, Deps)>,
     /// Transfer bids looked at in the current run (against `transfer_budget`).
     run_jobs: u64,
     /// With a fixed cost per robot: how many robots to bring into use before any item is
@@ -445,14 +447,32 @@ impl Auction {
         let mut best: Vec<Option<Bid>> = vec![None; nr];
         let mut changed = vec![false; nr];
         let mut custody_list: Vec<(ItemIdx, RobotIdx)> = Vec::new();
-        let mut holders: Vec<Option<Holder>> = Vec::new();
+        let mut holders: Vec<Arc<Option<Holder>>> = Vec::new();
         // This round's transfer bids, and last round's, to reuse where neither robot changed
         // since; the buffers are kept between calls.
         let mut jobs = std::mem::take(&mut self.jobs);
         let mut prev = std::mem::take(&mut self.prev);
-        prev.clear();
-        let mut prev_at: FastMap<u64, (usize, usize)> = FastMap::default();
+        let mut prev_at = std::mem::take(&mut self.prev_at);
         let mut first = true;
+        // The last run's final round still stands for the plans whose versions have not moved
+        // since: the first round treats those as unchanged, as later rounds do. Only with the
+        // paper's rules (the scope and the budget depend on the run).
+        if self.opts.cache
+            && self.scope == TransferScope::All
+            && self.transfer_budget.is_none()
+            && self.prev_versions.len() == nr
+        {
+            for (x, c) in changed.iter_mut().enumerate() {
+                *c = sched.plans[x].version != self.prev_versions[x];
+            }
+            first = false;
+        } else {
+            prev.clear();
+            prev_at.clear();
+        }
+        self.prev_versions.clear();
+        // Whether `prev` holds bids of this run's latest round.
+        let mut prev_fresh;
         // Fixed cost per robot: the fleet rule, which needs every item's bids.
         let fleet = sc.params.robot_fixed_cost > 0.0;
         let mut item_bids: Vec<ItemBids> = Vec::new();
@@ -481,7 +501,9 @@ impl Auction {
             // Line 7: transfer bids for planned items, owned by the joining robot.
             // Past the budget: no more transfer bids in this run.
             let within = self.transfer_budget.is_none_or(|b| self.run_jobs < b);
+            prev_fresh = false;
             if self.opts.transfers && within {
+                prev_fresh = true;
                 custody_list.clear();
                 for (r, p) in sched.plans.iter().enumerate() {
                     for a in &p.actions {
@@ -501,11 +523,16 @@ impl Auction {
                         }
                     }
                 }
-                if self.opts.cache && self.tr_cache.len() > custody_list.len() {
+                if self.opts.cache
+                    && (self.tr_cache.len() > custody_list.len()
+                        || self.holder_cache.len() > custody_list.len())
+                {
                     // Rows of items delivered or handed on are never read again.
                     let mut live: Vec<u64> = custody_list.iter().map(|&(m, r)| key(m, r)).collect();
                     live.sort_unstable();
                     self.tr_cache.retain(|k, _| live.binary_search(k).is_ok());
+                    self.holder_cache
+                        .retain(|k, _| live.binary_search(k).is_ok());
                 }
                 // Cheap filters and cache lookups in order; the bids left to compute are
                 // computed (in parallel when worth it), then every bid is offered in the same
@@ -525,14 +552,34 @@ impl Auction {
                     let ends = [acts[p].loc, acts[q].loc];
                     let pts = ends.map(|e| e.map(|n| sc.map.coords(n)));
                     // No joining robot can make a transfer of m pay: no bids to place.
-                    self.ev.begin_reads(nr);
-                    let holder = holder_side(sc, sched, m, r, &mut self.ev);
-                    if holder.as_ref().is_some_and(|h| h.hopeless(sc, sched)) {
+                    let cached = self
+                        .holder_cache
+                        .get(&key(m, r))
+                        .filter(|(_, deps)| self.opts.cache && deps_hold(sched, deps, false));
+                    let holder = match cached {
+                        Some((h, _)) => Arc::clone(h),
+                        None => {
+                            self.ev.begin_reads(nr);
+                            let h = Arc::new(holder_side(sc, sched, m, r, &mut self.ev));
+                            // `hopeless` reads r's plan too.
+                            self.ev.note_read(r);
+                            if self.opts.cache {
+                                let deps = self.reads(sched);
+                                self.holder_cache.insert(key(m, r), (Arc::clone(&h), deps));
+                            }
+                            h
+                        }
+                    };
+                    if holder
+                        .as_ref()
+                        .as_ref()
+                        .is_some_and(|h| h.hopeless(sc, sched))
+                    {
                         continue;
                     }
                     let h = holders.len();
                     holders.push(holder);
-                    let holder = &holders[h];
+                    let holder = &*holders[h];
                     // Whether m had bids last round depended on the plans its holder side
                     // read (hopeless or not): when one of them changed, every pair is looked
                     // at afresh (the bid cache still answers the parts that hold).
@@ -566,15 +613,25 @@ impl Auction {
                                 continue;
                             }
                         }
-                        if self.opts.cache && !first && !fresh && !changed[s] {
+                        if self.opts.cache
+                            && !first
+                            && !fresh
+                            && !changed[s]
+                            && sched.plans[s].active
+                        {
                             // Same plans as last round: the same filter outcome.
                             if let Some(mut job) = last {
                                 job.h = h;
-                                for part in &mut job.parts {
-                                    if TransferJob::stale(part, &changed) {
-                                        *part = None;
-                                    } else {
+                                // Each part against the versions it was cached under (the
+                                // tail part's tail versions: a Start that moved leaves it).
+                                for (k, part) in job.parts.iter_mut().enumerate() {
+                                    if part
+                                        .as_ref()
+                                        .is_some_and(|p| deps_hold(sched, &p.deps, k == 1))
+                                    {
                                         self.stats.cache_hits += 1;
+                                    } else {
+                                        *part = None;
                                     }
                                 }
                                 jobs.push(job);
@@ -599,6 +656,9 @@ impl Auction {
                     jobs.truncate(left);
                 }
                 self.run_jobs += jobs.len() as u64;
+                // What last round's bids this round did not take is not needed again; dropped
+                // now, the cache's stale parts are held by nothing and their allocations reused.
+                prev.clear();
                 self.compute_transfer_bids(sc, sched, &mut jobs, &holders);
                 for job in &jobs {
                     if let Some((mv, deps)) = job.result(sched) {
@@ -687,9 +747,17 @@ impl Auction {
                 break;
             }
         }
-        prev.clear();
+        if prev_fresh {
+            // The final round changed nothing: its bids stand for the schedule as left.
+            self.prev_versions
+                .extend(sched.plans.iter().map(|p| p.version));
+        } else {
+            prev.clear();
+            prev_at.clear();
+        }
         self.jobs = jobs;
         self.prev = prev;
+        self.prev_at = prev_at;
     }
 
     /// Whether applying transfer `mv` would tie groups of plans into one larger than
@@ -761,7 +829,7 @@ impl Auction {
         sc: &Scenario,
         sched: &Schedule,
         jobs: &mut [TransferJob],
-        holders: &[Option<Holder>],
+        holders: &[Arc<Option<Holder>>],
     ) {
         let nr = sched.plans.len();
         let mut todo: Vec<(usize, usize)> = Vec::new();
@@ -898,6 +966,10 @@ impl Auction {
     pub fn clear_cache(&mut self) {
         self.ins_cache.clear();
         self.tr_cache.clear();
+        self.holder_cache.clear();
+        self.prev.clear();
+        self.prev_at.clear();
+        self.prev_versions.clear();
     }
 }
 

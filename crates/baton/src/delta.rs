@@ -53,6 +53,19 @@ pub struct Evaluator {
     /// For a half of a hand-over already planned: how long its robot waits there now (with
     /// `max_handover_wait` only; a candidate may not make a wait longer than both).
     old_wait: Vec<f64>,
+    /// For each node: when its lateness starts (a soft Deliver's `latest`; ∞ for others).
+    due: Vec<f64>,
+    /// Scratch for [`Evaluator::drop_gain`]'s sequence.
+    dropped: Vec<Action>,
+    /// Price every move with the general walk of its whole region (see
+    /// [`Evaluator::set_plain`]).
+    plain: bool,
+    /// [`Evaluator::delays_only`]: the changed robot's new positions' old positions, the
+    /// nodes to look at again, and which nodes moved.
+    old_pos: Vec<u32>,
+    work: Vec<(u32, u32)>,
+    ties: Vec<(u32, u32, u32, u32)>,
+    moved: Vec<bool>,
 }
 
 #[inline]
@@ -84,6 +97,18 @@ fn find_mate(
     changed
         .iter()
         .find_map(|&(r, seq)| seq.iter().position(is_mate).map(|j| (r, j)))
+}
+
+/// When action `a` starts being late: its item's `latest` for a soft-window Deliver (see
+/// [`lateness`]), ∞ for every other action.
+#[inline]
+fn due(sc: &Scenario, a: &Action) -> f64 {
+    match (a.kind, a.item) {
+        (ActionKind::Deliver, Some(m)) if sc.window_kind(m) == crate::model::WindowKind::Soft => {
+            sc.items[m].latest.0
+        }
+        _ => f64::INFINITY,
+    }
 }
 
 /// How long robot `t` waits at its action `j` (≥ 1) beyond its own arrival (for its partner, or
@@ -119,6 +144,14 @@ fn late_hi(hi: f64, t: f64) -> bool {
 }
 
 impl Evaluator {
+    /// With `on`, every move is priced by timing its whole downstream region in topological
+    /// order, as the general case does: the shortcuts for two untied chains and for moves
+    /// that only insert actions are off. The results must be the same either way; tests
+    /// compare the two.
+    pub fn set_plain(&mut self, on: bool) {
+        self.plain = on;
+    }
+
     fn mark(&mut self, x: RobotIdx, pos: usize, len: usize) {
         let s = self.slot_of[x];
         if s == NONE {
@@ -274,9 +307,31 @@ impl Evaluator {
         sched: &Schedule,
         changed: &[(RobotIdx, &[Action])],
     ) -> Option<Cost> {
+        self.delta_below(sc, sched, changed, f64::INFINITY)
+    }
+
+    /// [`Evaluator::delta`] for a search that only wants moves cheaper than `cutoff`: `None`
+    /// also when the change is sure to cost at least that, which the general walk of a tied
+    /// region may find before it has timed the whole region (the lateness timed so far, less
+    /// all the lateness the region had, only grows). A result below `cutoff` is exact.
+    pub fn delta_below(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        changed: &[(RobotIdx, &[Action])],
+        cutoff: f64,
+    ) -> Option<Cost> {
         self.evaluations += 1;
         if self.slot_of.len() < sched.plans.len() {
             self.slot_of.resize(sched.plans.len(), NONE);
+        }
+        if self.plain {
+            self.robots.clear();
+            self.aff.clear();
+            self.scanned.clear();
+            let out = self.delta_inner(sc, sched, changed, f64::INFINITY);
+            self.cleanup();
+            return out;
         }
         if let Some(fast) = chains_delta(sc, sched, changed, self.max_handover_wait) {
             for &(r, _) in changed {
@@ -284,10 +339,19 @@ impl Evaluator {
             }
             return fast;
         }
+        if let [(r, seq)] = *changed {
+            if let Some(first) = self.inserted_only(sched, r, seq) {
+                self.robots.clear();
+                self.base.clear();
+                let out = self.delays_only(sc, sched, r, seq, first);
+                self.cleanup();
+                return out;
+            }
+        }
         self.robots.clear();
         self.aff.clear();
         self.scanned.clear();
-        let out = self.delta_inner(sc, sched, changed);
+        let out = self.delta_inner(sc, sched, changed, cutoff);
         self.cleanup();
         out
     }
@@ -297,8 +361,149 @@ impl Evaluator {
         sc: &Scenario,
         sched: &Schedule,
         changed: &[(RobotIdx, &[Action])],
+        cutoff: f64,
     ) -> Option<Cost> {
+        let p = &sc.params;
+        // Each changed robot's distance, sends and fixed cost: known before any timing, they
+        // leave the lateness a budget to stay under `cutoff`.
+        let mut terms = [(Cost::ZERO, Cost::ZERO, Cost::ZERO); 4];
+        let mut fixed = 0.0;
+        for (term, &(r, seq)) in terms.iter_mut().zip(changed) {
+            let plan = &sched.plans[r];
+            let old_sends = plan
+                .actions
+                .iter()
+                .filter(|a| a.kind == ActionKind::TransferSend)
+                .count();
+            let sends = seq
+                .iter()
+                .filter(|a| a.kind == ActionKind::TransferSend)
+                .count();
+            let used = seq.iter().any(|a| a.item.is_some());
+            let fixed_cost = match (used, plan.is_used()) {
+                (true, false) => p.robot_fixed_cost,
+                (false, true) => -p.robot_fixed_cost,
+                _ => 0.0,
+            };
+            *term = (
+                (seq_dist(sc, seq) - plan.dist).priced(p.distance_cost),
+                Cost(p.transfer_cost * (sends as f64 - old_sends as f64)),
+                Cost(fixed_cost),
+            );
+            fixed += (term.0).0 + (term.1).0 + (term.2).0;
+        }
+        self.time_region(sc, sched, changed, cutoff - fixed)?;
+        // 5. Price what changed.
+        let mut delta = Cost::ZERO;
+        for k in 0..self.robots.len() {
+            let x = self.robots[k];
+            let plan = &sched.plans[x];
+            let seq = seq_of(sched, changed, x);
+            // Before the region, actions and times are the stored ones: only suffixes differ.
+            let aff = self.aff[k];
+            let mut late = Time::ZERO;
+            for (i, a) in seq.iter().enumerate().skip(aff) {
+                late += lateness(sc, a, Time(self.t[self.base[k] + i - aff]));
+            }
+            for (a, &t) in plan.actions.iter().zip(&plan.times).skip(aff) {
+                late -= lateness(sc, a, t);
+            }
+            delta += late.priced(p.k_late);
+        }
+        for &(dist, sends, fixed) in &terms[..changed.len()] {
+            delta += dist;
+            delta += sends;
+            if fixed != Cost::ZERO {
+                delta += fixed;
+            }
+        }
+        Some(delta)
+    }
+
+    /// What robot `r` dropping its action at `pos` (a Retrieve or a Deliver), and nothing else,
+    /// would give: the priced lateness every action but r's action at `skip` (a stored position
+    /// after `pos`) would lose, and that action's priced lateness then (0 without `skip`).
+    ///
+    /// Dropping an action only saves time, so no time of that schedule is later than now. A
+    /// candidate that drops the same action and adds others (a hand-over on r, the moved action
+    /// and its half on another robot) only adds constraints to it — an added action delays what
+    /// follows it by the triangle inequality, and a new tie or wait only delays — so every one
+    /// of its times is no earlier than these: these bound, action by action, what lateness it
+    /// can remove. Records the robots read; `None` when a transfer half has no partner.
+    pub fn drop_gain(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        r: RobotIdx,
+        pos: usize,
+        skip: Option<usize>,
+    ) -> Option<(f64, f64)> {
+        let plan = &sched.plans[r];
+        let mut seq = std::mem::take(&mut self.dropped);
+        seq.clear();
+        seq.extend_from_slice(&plan.actions[..pos]);
+        seq.extend_from_slice(&plan.actions[pos + 1..]);
+        if self.slot_of.len() < sched.plans.len() {
+            self.slot_of.resize(sched.plans.len(), NONE);
+        }
+        self.robots.clear();
+        self.aff.clear();
+        self.scanned.clear();
+        // Waits at planned hand-overs grow when robots get there sooner: no bound here.
+        let limit = self.max_handover_wait.take();
+        let changed = [(r, seq.as_slice())];
+        let out = self
+            .time_region(sc, sched, &changed, f64::INFINITY)
+            .map(|()| {
+                let (mut gain, mut m_after) = (Time::ZERO, Time::ZERO);
+                for k in 0..self.robots.len() {
+                    let x = self.robots[k];
+                    let plan = &sched.plans[x];
+                    let new = seq_of(sched, &changed, x);
+                    let aff = self.aff[k];
+                    // In r's new sequence, stored position `j > pos` is at `j - 1`.
+                    let skip_new = skip.filter(|_| x == r).map(|j| j - 1);
+                    let skip_old = skip.filter(|_| x == r);
+                    for (i, a) in new.iter().enumerate().skip(aff) {
+                        let l = lateness(sc, a, Time(self.t[self.base[k] + i - aff]));
+                        if Some(i) == skip_new {
+                            m_after += l;
+                        } else {
+                            gain -= l;
+                        }
+                    }
+                    for (j, (a, &t)) in plan.actions.iter().zip(&plan.times).enumerate().skip(aff) {
+                        if Some(j) != skip_old {
+                            gain += lateness(sc, a, t);
+                        }
+                    }
+                }
+                // (r's region starts at `pos`, before `skip`: both sums see it.)
+                (
+                    gain.priced(sc.params.k_late).0.max(0.0),
+                    m_after.priced(sc.params.k_late).0,
+                )
+            });
+        self.max_handover_wait = limit;
+        self.cleanup();
+        self.dropped = seq;
+        out
+    }
+
+    /// Times the region downstream of `changed` (steps 1–4 of [`Evaluator::delta`]) into
+    /// `self.t`; `None` on a deadlock, a missed hard bound or an unpaired transfer half.
+    ///
+    /// With a finite `budget`, gives up (`None`) as soon as the lateness change is sure to be
+    /// at least that (priced): what is timed so far, less all the lateness the region had.
+    fn time_region(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        changed: &[(RobotIdx, &[Action])],
+        budget: f64,
+    ) -> Option<()> {
         let map = Metric::of(&*sc.map);
+        let bounded = budget.is_finite();
         // 1. First changed position of each changed robot; 2. close under transfer ties.
         let mut seeds = [(0usize, 0usize); 4];
         let ns = changed.len().min(4);
@@ -325,6 +530,7 @@ impl Evaluator {
             &mut self.lo,
             &mut self.hi,
             &mut self.step,
+            &mut self.due,
         ] {
             v.clear();
             v.resize(n, f64::NEG_INFINITY);
@@ -355,6 +561,9 @@ impl Evaluator {
                 self.hi[g] = hi.0;
                 if let Some(b) = seq.get(i + 1) {
                     self.step[g] = a.dur.0 + map.leg(a.loc, b.loc).0 / speed;
+                }
+                if bounded {
+                    self.due[g] = due(sc, a);
                 }
                 if a.kind.is_transfer() {
                     let (p, j) = find_mate(sched, changed, a)?;
@@ -389,6 +598,20 @@ impl Evaluator {
                 self.indeg[w as usize] += 1;
             }
         }
+        // The lateness the region has now, all of which a candidate could at best remove.
+        let k_late = sc.params.k_late;
+        let mut late_old = 0.0;
+        if bounded {
+            for k in 0..self.robots.len() {
+                let plan = &sched.plans[self.robots[k]];
+                for (a, &t) in plan.actions.iter().zip(&plan.times).skip(self.aff[k]) {
+                    late_old += lateness(sc, a, t).0;
+                }
+            }
+        }
+        // Shaded so rounding never gives up on a candidate that stays under the budget.
+        let give_up = budget + 1e-9 * budget.abs().max(1.0) + 1e-9;
+        let mut late_new = 0.0;
         // 4. Times in topological order.
         self.stack.clear();
         let mut reps = 0;
@@ -429,6 +652,16 @@ impl Evaluator {
                     }
                 }
             }
+            if bounded {
+                for g in [r, m as usize] {
+                    if g != NONE as usize {
+                        late_new += (t - self.due[g]).max(0.0);
+                    }
+                }
+                if (late_new - late_old) * k_late > give_up {
+                    return None;
+                }
+            }
             for g in [r, m as usize] {
                 if g == NONE as usize {
                     continue;
@@ -464,45 +697,214 @@ impl Evaluator {
         if done != reps {
             return None; // deadlock
         }
-        // 5. Price what changed.
+        Some(())
+    }
+
+    /// When `seq` is robot `r`'s plan with actions inserted and nothing else changed (no
+    /// action dropped or reordered, none inserted a transfer half): the first inserted position,
+    /// with `old_pos` set to each new position's old one (`NONE` for the inserted).
+    fn inserted_only(&mut self, sched: &Schedule, r: RobotIdx, seq: &[Action]) -> Option<usize> {
+        let plan = &sched.plans[r].actions;
+        if seq.len() <= plan.len() {
+            return None;
+        }
+        self.old_pos.clear();
+        let mut o = 0;
+        let mut first = None;
+        for (i, a) in seq.iter().enumerate() {
+            if o < plan.len() && a.id != 0 && a.id == plan[o].id {
+                self.old_pos.push(o as u32);
+                o += 1;
+            } else if a.id == 0 && !a.kind.is_transfer() && i > 0 {
+                self.old_pos.push(NONE);
+                first.get_or_insert(i);
+            } else {
+                return None;
+            }
+        }
+        (o == plan.len()).then_some(first?)
+    }
+
+    /// The slot of robot `x` in the delay walk, its times copied in on first use (the changed
+    /// robot `r` is slot 0, set up by the caller).
+    fn walk_slot(&mut self, sched: &Schedule, x: RobotIdx) -> usize {
+        let k = self.slot_of[x];
+        if k != NONE {
+            return k as usize;
+        }
+        let k = self.robots.len();
+        self.slot_of[x] = k as u32;
+        self.robots.push(x);
+        self.base.push(self.t.len());
+        self.t.extend(sched.plans[x].times.iter().map(|t| t.0));
+        self.moved.resize(self.t.len(), false);
+        k
+    }
+
+    /// [`Evaluator::delta`] when robot `r`'s new sequence only inserts actions into its plan
+    /// (positions from `first` on; see [`Evaluator::inserted_only`]), as an insertion does.
+    ///
+    /// Added actions only delay: every time of the result is no earlier than the stored one
+    /// (times are max-plus in their predecessors, and an inserted action delays what follows
+    /// it by the triangle inequality). So the result is found by pushing delays forward from
+    /// the inserted actions, along each robot's plan and across its hand-overs, looking at an
+    /// action again only when one before it (on its robot or its partner's) got later; the
+    /// walk stops wherever waiting absorbs the delay. Only actions that move are priced and
+    /// checked against their hard bounds and the hand-over wait bound, and only robots the walk
+    /// reaches are read; the rest of a tied group is never looked at. No deadlock can arise.
+    fn delays_only(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        r: RobotIdx,
+        seq: &[Action],
+        first: usize,
+    ) -> Option<Cost> {
+        let map = Metric::of(&*sc.map);
+        let plan_r = &sched.plans[r];
+        // Slot 0: r's new sequence, stored times for the old actions.
+        self.t.clear();
+        self.moved.clear();
+        self.slot_of[r] = 0;
+        self.robots.push(r);
+        self.base.push(0);
+        for &o in &self.old_pos {
+            self.t.push(if o == NONE {
+                f64::NEG_INFINITY
+            } else {
+                plan_r.times[o as usize].0
+            });
+        }
+        self.moved.resize(self.t.len(), false);
+        self.work.clear();
+        self.ties.clear();
+        for i in first..seq.len() {
+            if self.old_pos[i] == NONE {
+                self.work.push((0, i as u32));
+            }
+        }
+        // The sequence of the robot in slot `k`.
+        let seq_k = |k: usize, robots: &[RobotIdx]| -> &[Action] {
+            if k == 0 {
+                seq
+            } else {
+                &sched.plans[robots[k]].actions
+            }
+        };
+        let mut w = 0;
+        while w < self.work.len() {
+            let (k, i) = self.work[w];
+            w += 1;
+            let (k, i) = (k as usize, i as usize);
+            let x = self.robots[k];
+            let sq = seq_k(k, &self.robots);
+            let a = &sq[i];
+            let speed = sc.robots[x].speed;
+            let start = sched.plans[x].start_time;
+            let (lo, mut hi) = bounds(sc, x, a, start);
+            let arr = {
+                let b = &sq[i - 1];
+                self.t[self.base[k] + i - 1] + b.dur.0 + map.leg(b.loc, a.loc).0 / speed
+            };
+            let mut t = lo.0.max(arr);
+            // The other half of a hand-over: merged (same time), or at a station an edge from
+            // the send to the receive.
+            let mut mate: Option<(usize, usize)> = None;
+            if a.kind.is_transfer() {
+                let (p, j) = find_mate(sched, &[(r, seq)], a)?;
+                let pk = self.walk_slot(sched, p);
+                let psq = seq_k(pk, &self.robots);
+                if !sc.is_station(a.loc) {
+                    let b = &psq[j - 1];
+                    let (plo, phi) = bounds(sc, p, &psq[j], sched.plans[p].start_time);
+                    let parr = self.t[self.base[pk] + j - 1]
+                        + b.dur.0
+                        + map.leg(b.loc, psq[j].loc).0 / sc.robots[p].speed;
+                    t = t.max(plo.0).max(parr);
+                    hi = hi.min(phi);
+                    mate = Some((pk, j));
+                } else if a.kind == ActionKind::TransferReceive {
+                    t = t.max(self.t[self.base[pk] + j] + psq[j].dur.0);
+                }
+            }
+            let g = self.base[k] + i;
+            let old = self.t[g];
+            if old != f64::NEG_INFINITY && t <= old + 1e-9 * old.abs().max(1.0) {
+                continue; // absorbed
+            }
+            // Times only grow as the walk goes, so a missed bound stays missed.
+            if late_hi(hi.0, t) {
+                return None;
+            }
+            if let (Some(_), Some((pk, j))) = (self.max_handover_wait, mate) {
+                self.ties.push((k as u32, i as u32, pk as u32, j as u32));
+            }
+            self.t[g] = t;
+            self.moved[g] = true;
+            if i + 1 < sq.len() {
+                self.work.push((k as u32, i as u32 + 1));
+            }
+            if let Some((pk, j)) = mate {
+                let h = self.base[pk] + j;
+                self.t[h] = t;
+                self.moved[h] = true;
+                if j + 1 < seq_k(pk, &self.robots).len() {
+                    self.work.push((pk as u32, j as u32 + 1));
+                }
+            } else if a.kind == ActionKind::TransferSend && sc.is_station(a.loc) {
+                // The receive waits for the send.
+                let pk = self.slot_of[a.partner?] as usize;
+                let psq = seq_k(pk, &self.robots);
+                let j = psq
+                    .iter()
+                    .position(|b| b.link == a.link && b.kind == ActionKind::TransferReceive)?;
+                self.work.push((pk as u32, j as u32));
+            }
+        }
+        // Waits at planned hand-overs that moved, from the final times (an arrival there may
+        // still have grown after the hand-over was first moved): none longer than both the
+        // bound and what it was.
+        if let Some(limit) = self.max_handover_wait {
+            for &(k, i, pk, j) in &self.ties {
+                let (k, i, pk, j) = (k as usize, i as usize, pk as usize, j as usize);
+                let t = self.t[self.base[k] + i];
+                for (k, i) in [(k, i), (pk, j)] {
+                    let y = self.robots[k];
+                    let sq = seq_k(k, &self.robots);
+                    let b = &sq[i - 1];
+                    let arr = self.t[self.base[k] + i - 1]
+                        + b.dur.0
+                        + map.leg(b.loc, sq[i].loc).0 / sc.robots[y].speed;
+                    let was = stored_wait(sc, sched, y, sq[i].id);
+                    if too_long(t, arr, limit.max(was)) {
+                        return None;
+                    }
+                }
+            }
+        }
+        // Price what moved: lateness, and r's distance.
         let p = &sc.params;
-        let mut delta = Cost::ZERO;
+        let mut late = Time::ZERO;
         for k in 0..self.robots.len() {
             let x = self.robots[k];
-            let plan = &sched.plans[x];
-            let seq = seq_of(sched, changed, x);
-            // Before the region, actions and times are the stored ones: only suffixes differ.
-            let aff = self.aff[k];
-            let mut late = Time::ZERO;
-            for (i, a) in seq.iter().enumerate().skip(aff) {
-                late += lateness(sc, a, Time(self.t[self.base[k] + i - aff]));
+            let sq = seq_k(k, &self.robots);
+            let stored = &sched.plans[x].times;
+            for (i, a) in sq.iter().enumerate() {
+                let g = self.base[k] + i;
+                if !self.moved[g] {
+                    continue;
+                }
+                late += lateness(sc, a, Time(self.t[g]));
+                let o = if k == 0 { self.old_pos[i] as usize } else { i };
+                if k != 0 || self.old_pos[i] != NONE {
+                    late -= lateness(sc, a, stored[o]);
+                }
             }
-            for (a, &t) in plan.actions.iter().zip(&plan.times).skip(aff) {
-                late -= lateness(sc, a, t);
-            }
-            delta += late.priced(p.k_late);
         }
-        for &(r, seq) in changed {
-            let plan = &sched.plans[r];
-            let old_sends = plan
-                .actions
-                .iter()
-                .filter(|a| a.kind == ActionKind::TransferSend)
-                .count();
-            let sends = seq
-                .iter()
-                .filter(|a| a.kind == ActionKind::TransferSend)
-                .count();
-            let used = seq.iter().any(|a| a.item.is_some());
-            delta += (seq_dist(sc, seq) - plan.dist).priced(p.distance_cost);
-            delta += Cost(p.transfer_cost * (sends as f64 - old_sends as f64));
-            if used != plan.is_used() {
-                delta += Cost(if used {
-                    p.robot_fixed_cost
-                } else {
-                    -p.robot_fixed_cost
-                });
-            }
+        let mut delta = late.priced(p.k_late);
+        delta += (seq_dist(sc, seq) - plan_r.dist).priced(p.distance_cost);
+        if !plan_r.is_used() && seq.iter().any(|a| a.item.is_some()) {
+            delta += Cost(p.robot_fixed_cost);
         }
         Some(delta)
     }

@@ -290,7 +290,7 @@ fn linked_insertion(
             if !capacity_ok(sc, r, scratch) {
                 continue;
             }
-            if let Some(delta) = ev.delta(sc, sched, &[(r, scratch.as_slice())]) {
+            if let Some(delta) = ev.delta_below(sc, sched, &[(r, scratch.as_slice())], best_cost) {
                 if delta.0 < best_cost {
                     best_cost = delta.0;
                     best = Some(Insertion { delta, ..ins });

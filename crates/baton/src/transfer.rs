@@ -251,7 +251,8 @@ impl Search<'_> {
             let tau = (pr.times[p + 1].0 - next).max(0.0);
             others = others.min(sc.params.k_late * f64::from(chain.n_b) * tau);
         }
-        Some(others + self.m_gain(chain, t_del)?)
+        let m_most = (chain.old_m - chain.m_floor_b).max(0.0);
+        Some(others + self.m_gain(chain, t_del)?.min(m_most))
     }
 
     /// Prices the candidate in `ws.r_seq` / `ws.s_seq` (capacity already checked) and keeps it
@@ -261,7 +262,12 @@ impl Search<'_> {
             return;
         }
         let changed = [(self.r, ws.r_seq.as_slice()), (self.s, ws.s_seq.as_slice())];
-        if let Some(delta) = ev.delta(self.sc, self.sched, &changed) {
+        let cutoff = if self.exhaustive {
+            f64::INFINITY
+        } else {
+            self.best[c]
+        };
+        if let Some(delta) = ev.delta_below(self.sc, self.sched, &changed, cutoff) {
             if delta.0 < self.best[c] {
                 self.best[c] = delta.0;
                 ws.best_r[c].clone_from(&ws.r_seq);
@@ -700,7 +706,9 @@ impl Search<'_> {
                     let r_stored = self.chain.is_some() && !self.joint;
                     let chain = self.chain;
                     // m's priced lateness at `t_del0`: what `removable` let it fall to.
-                    let lb_gain = (t_del0 - latest_m).max(0.0) * k_late;
+                    // (No lower than m's floor either, which `removable` also applies.)
+                    let lb_gain = ((t_del0 - latest_m).max(0.0) * k_late)
+                        .max(self.chain.map_or(0.0, |ch| ch.m_floor_b));
                     let r_pen = |at_x: f64| -> f64 {
                         if !r_stored {
                             return 0.0;
@@ -845,6 +853,10 @@ struct Chain {
     /// How many of the actions behind `others_b` are late, when they are r's own and what
     /// they reach through ties (`u32::MAX` otherwise).
     n_b: u32,
+    /// When r delivers m itself and acquires it by a Retrieve: the least priced lateness m's
+    /// delivery can have in an "s retrieves" candidate (that of the schedule with only the
+    /// Retrieve dropped; 0 when unknown).
+    m_floor_b: f64,
 }
 
 fn detour(sc: &Scenario, rs: &[Action], i: usize) -> f64 {
@@ -906,6 +918,26 @@ fn chain_bounds(
         }
         _ => (f64::INFINITY, u32::MAX),
     };
+    // The exact gains of the schedule with only that action dropped bound them better still
+    // (see `Evaluator::drop_gain`), shaded up a little for rounding. With a relay the dropped
+    // half's partner would be left unpaired: the bounds above stand alone.
+    let shade = |g: f64| g * (1.0 + 1e-9) + 1e-9;
+    if direct {
+        if let Some((gain, _)) = ev.drop_gain(sc, sched, r, q, None) {
+            others_a = others_a.min(shade(gain));
+        }
+    }
+    let mut others_b = others_b;
+    let mut m_floor_b = 0.0;
+    if rs[p].kind == ActionKind::Retrieve && !rs[p].carried {
+        // `others_b` leaves out m's delivery only when r makes it (m's own bounds cover it);
+        // when r hands m on, its delivery is downstream and counts.
+        if let Some((gain, m_after)) = ev.drop_gain(sc, sched, r, p, skip_q) {
+            others_b = others_b.min(shade(gain));
+            // r still delivers m in "s retrieves": no earlier than there.
+            m_floor_b = m_after * (1.0 - 1e-9);
+        }
+    }
     Some(Chain {
         old_m: if direct {
             lateness(sc, &rs[q], pr.times[q]).0 * sc.params.k_late
@@ -919,6 +951,7 @@ fn chain_bounds(
         save_p,
         others_b,
         n_b,
+        m_floor_b,
     })
 }
 

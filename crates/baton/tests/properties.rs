@@ -10,7 +10,9 @@
 //! - every bid's predicted cost change (insertion, transfer, joint) is the change its move makes
 //!   when applied, and the result is still valid;
 //! - the transfer search's and the insertion search's lower bounds skip no better bid: they
-//!   find what pricing every candidate finds.
+//!   find what pricing every candidate finds;
+//! - the evaluator's shortcuts (untied chains, moves that only insert actions) price every
+//!   insertion into a tied plan as timing the whole region does.
 
 mod common;
 
@@ -226,6 +228,71 @@ fn insertion_bounds_hold(sc: &Scenario) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// On a schedule solved with transfers (plans tied by hand-overs), every insertion of the last
+/// item into every robot's plan at every position pair, and every single action of it alone,
+/// priced with the evaluator's shortcuts and with the general walk of the whole region: the
+/// same cost (or both infeasible), with and without a hand-over wait bound.
+fn shortcuts_match_the_region_walk(sc: &Scenario) -> Result<(), TestCaseError> {
+    let Some(m) = sc.items.len().checked_sub(1) else {
+        return Ok(());
+    };
+    let mut sched = Schedule::empty(sc);
+    let mut auction = Auction::new(AuctionOptions::default());
+    refresh_all(sc, &mut sched, auction.stn()).expect("empty plans");
+    let mut first: Vec<ItemIdx> = (0..m).collect();
+    auction.run(sc, &mut sched, &mut first);
+    if sched.is_planned(m) {
+        return Ok(()); // aboard at the start
+    }
+    let (pa, da) = item_actions(sc, m);
+    let mut seq = Vec::new();
+    for wait in [None, Some(1.0)] {
+        let mut fast = Evaluator::default();
+        let mut plain = Evaluator::default();
+        plain.set_plain(true);
+        fast.max_handover_wait = wait;
+        plain.max_handover_wait = wait;
+        for r in 0..sc.robots.len() {
+            let acts = &sched.plans[r].actions;
+            for i in fixed_prefix(acts)..acts.len() - 1 {
+                for j in i..acts.len() - 1 {
+                    let ins = Insertion {
+                        delta: Cost::ZERO,
+                        after_pickup: i,
+                        after_deliver: j,
+                    };
+                    materialize(acts, &ins, pa, da, &mut seq);
+                    let mut one = |seq: &[baton::schedule::Action]| -> Result<(), TestCaseError> {
+                        let a = fast.delta(sc, &sched, &[(r, seq)]).map(|c| c.0);
+                        let b = plain.delta(sc, &sched, &[(r, seq)]).map(|c| c.0);
+                        let same = match (a, b) {
+                            (None, None) => true,
+                            (Some(a), Some(b)) => close(a, b, 1e-9 * b.abs().max(1.0)),
+                            _ => false,
+                        };
+                        prop_assert!(
+                            same,
+                            "robot {r} (linked: {}), wait bound {wait:?}: shortcut {a:?}, region walk \
+                             {b:?}\nsequence: {seq:?}\nplan:{}",
+                            sched.plans[r].linked,
+                            describe(sc, &sched)
+                        );
+                        Ok(())
+                    };
+                    one(&seq)?;
+                    // The Deliver alone (as for an item aboard).
+                    if i == j {
+                        let mut only_d = acts.to_vec();
+                        only_d.insert(j + 1, da);
+                        one(&only_d)?;
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// On the schedule `solve` makes (with and without transfers), every transfer bid of every
 /// class and every joint bid is as good with the search's lower bounds as with every candidate
 /// priced, and an item whose holder side is hopeless has no bid at all.
@@ -424,6 +491,11 @@ proptest! {
     #[test]
     fn insertion_bounds_skip_nothing_better(sc in scenarios(GenOpts::busy())) {
         insertion_bounds_hold(&sc)?;
+    }
+
+    #[test]
+    fn evaluator_shortcuts_match_the_region_walk(sc in scenarios(GenOpts::busy())) {
+        shortcuts_match_the_region_walk(&sc)?;
     }
 
     #[test]
