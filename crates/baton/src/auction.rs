@@ -25,7 +25,7 @@
 use crate::insert::{best_insertion, carried_delivery_move, insertion_move, Insertion};
 use crate::model::{ItemIdx, RobotIdx, Scenario};
 use crate::moves::{apply, custody, Evaluator, Move, MoveKind};
-use crate::schedule::{ActionKind, Rejection, Schedule};
+use crate::schedule::{Action, ActionKind, Rejection, Schedule};
 use crate::stn::Stn;
 use crate::transfer::{
     best_joint, best_transfer_parts, holder_side, within_budget, Holder, TransferScratch,
@@ -218,34 +218,41 @@ fn holding_parts(sched: &Schedule, cached: Option<&Parts>, hits: &mut u64) -> Pa
 }
 
 thread_local! {
-    /// The scratch space of a thread computing transfer bids for [`Auction`], kept between
-    /// calls: fresh buffers for every call cost more than the bids themselves on small rounds.
-    static WORKER: RefCell<Option<(Evaluator, TransferScratch)>> = const { RefCell::new(None) };
+    /// The scratch space of a thread computing bids for [`Auction`], kept between calls:
+    /// fresh buffers for every call cost more than the bids themselves on small rounds.
+    static WORKER: RefCell<Option<Scratch>> = const { RefCell::new(None) };
 }
 
-/// A thread's scratch space while it computes transfer bids, handed back to the thread when
-/// dropped.
+/// A worker thread's evaluator, transfer scratch and insertion scratch.
+type Scratch = (Evaluator, TransferScratch, Vec<Action>);
+
+/// A thread's scratch space while it computes bids, handed back to the thread when dropped.
 struct Worker {
     ev: Evaluator,
     ws: TransferScratch,
+    seq: Vec<Action>,
 }
 
 impl Worker {
     /// The thread's scratch space (new if it has none), with the auction's wait bound.
     fn take(max_handover_wait: Option<f64>) -> Self {
-        let (mut ev, ws) = WORKER
+        let (mut ev, ws, seq) = WORKER
             .try_with(|w| w.borrow_mut().take())
             .ok()
             .flatten()
             .unwrap_or_default();
         ev.max_handover_wait = max_handover_wait;
-        Worker { ev, ws }
+        Worker { ev, ws, seq }
     }
 }
 
 impl Drop for Worker {
     fn drop(&mut self) {
-        let kept = (std::mem::take(&mut self.ev), std::mem::take(&mut self.ws));
+        let kept = (
+            std::mem::take(&mut self.ev),
+            std::mem::take(&mut self.ws),
+            std::mem::take(&mut self.seq),
+        );
         // A thread being torn down has no slot left; its scratch goes with it.
         let _ = WORKER.try_with(|w| *w.borrow_mut() = Some(kept));
     }
@@ -253,6 +260,8 @@ impl Drop for Worker {
 
 /// Fewest bids to compute before the work is spread over threads.
 const PARALLEL_MIN: usize = 64;
+/// The same for insertion bids (each prices up to every position pair of a plan).
+const PARALLEL_INSERT_MIN: usize = 16;
 
 /// Bid owned by one robot this round, with the plans it read.
 #[derive(Clone, Debug)]
@@ -358,6 +367,26 @@ impl Auction {
     /// insert; on return it holds nothing: each was inserted, or rejected (hard windows only)
     /// and listed in the returned rejections (also appended to `sched.rejected`).
     pub fn run(
+        &mut self,
+        sc: &Scenario,
+        sched: &mut Schedule,
+        pending: &mut Vec<ItemIdx>,
+    ) -> Vec<Rejection> {
+        // Called from outside the rayon pool, the run itself goes onto a pool thread: the
+        // pool's threads that wait for work after a parallel step spin for a while, and on a
+        // machine with as many cores as the pool has threads they would compete with the
+        // calling thread's serial steps. Insertion-only runs are too short to pay the handoff.
+        if self.opts.parallel
+            && self.opts.transfers
+            && rayon::current_thread_index().is_none()
+            && rayon::current_num_threads() > 1
+        {
+            return rayon::scope(|_| self.run_here(sc, sched, pending));
+        }
+        self.run_here(sc, sched, pending)
+    }
+
+    fn run_here(
         &mut self,
         sc: &Scenario,
         sched: &mut Schedule,
@@ -483,15 +512,12 @@ impl Auction {
             // Line 5: insertion bids for unassigned items.
             for &m in pending.iter() {
                 let mut ib = ItemBids::default();
-                for (r, slot) in best.iter_mut().enumerate() {
-                    if !sched.plans[r].active {
-                        continue;
-                    }
-                    if let (Some(ins), deps) = self.insertion_bid(sc, sched, r, m) {
+                for (r, bid, deps) in self.insertion_bids(sc, sched, m) {
+                    if let Some(ins) = bid {
                         if fleet {
                             ib.note(sched, Bid::Insert(r, m, ins, deps.clone()));
                         }
-                        offer(slot, Bid::Insert(r, m, ins, deps));
+                        offer(&mut best[r], Bid::Insert(r, m, ins, deps));
                     }
                 }
                 if fleet {
@@ -781,43 +807,91 @@ impl Auction {
             .collect()
     }
 
-    fn insertion_bid(
+    /// Every active robot's insertion bid for item `m`, in robot order, with the plans each
+    /// read: from the cache where those still hold, the rest computed (on the rayon pool when
+    /// there are enough of them; the order of the results never depends on it) and cached.
+    fn insertion_bids(
         &mut self,
         sc: &Scenario,
         sched: &Schedule,
-        r: RobotIdx,
         m: ItemIdx,
-    ) -> (Option<Insertion>, Deps) {
-        let k = key(m, r);
-        if self.opts.cache {
-            if let Some(e) = self.ins_cache.get(&k) {
-                if deps_hold(sched, &e.deps, false) {
-                    self.stats.cache_hits += 1;
-                    return (e.bid, e.deps.clone());
+    ) -> Vec<(RobotIdx, Option<Insertion>, Deps)> {
+        let nr = sched.plans.len();
+        let mut out = Vec::with_capacity(nr);
+        let mut todo: Vec<usize> = Vec::new();
+        for r in (0..nr).filter(|&r| sched.plans[r].active) {
+            if self.opts.cache {
+                if let Some(e) = self.ins_cache.get(&key(m, r)) {
+                    if deps_hold(sched, &e.deps, false) {
+                        self.stats.cache_hits += 1;
+                        out.push((r, e.bid, e.deps.clone()));
+                        continue;
+                    }
                 }
             }
+            self.stats.cache_misses += 1;
+            todo.push(out.len());
+            out.push((r, None, Deps::new()));
         }
-        self.stats.cache_misses += 1;
-        self.ev.begin_reads(sched.plans.len());
-        self.ev.note_read(r);
         // A hard-window item is not refused for the waits its insertion makes at hand-overs.
-        let limit = self.ev.max_handover_wait;
-        if sc.window_kind(m) == crate::model::WindowKind::Hard {
-            self.ev.max_handover_wait = None;
+        let hard = sc.window_kind(m) == crate::model::WindowKind::Hard;
+        let one = |ev: &mut Evaluator, seq: &mut Vec<Action>, r: RobotIdx| {
+            ev.begin_reads(nr);
+            ev.note_read(r);
+            let limit = ev.max_handover_wait;
+            if hard {
+                ev.max_handover_wait = None;
+            }
+            let bid = best_insertion(sc, sched, r, m, ev, seq);
+            ev.max_handover_wait = limit;
+            let deps: Deps = ev
+                .reads
+                .iter()
+                .map(|&x| (x, sched.plans[x].version))
+                .collect();
+            (bid, deps)
+        };
+        let parallel = self.opts.parallel
+            && todo.len() >= PARALLEL_INSERT_MIN
+            && rayon::current_num_threads() > 1;
+        let robots: Vec<RobotIdx> = todo.iter().map(|&i| out[i].0).collect();
+        let results: Vec<(Option<Insertion>, Deps)> = if parallel {
+            let limit = self.ev.max_handover_wait;
+            let (results, evals): (Vec<_>, Vec<u64>) = robots
+                .par_iter()
+                .map_init(
+                    || Worker::take(limit),
+                    |w, &r| {
+                        let before = w.ev.evaluations;
+                        let res = one(&mut w.ev, &mut w.seq, r);
+                        (res, w.ev.evaluations - before)
+                    },
+                )
+                .unzip();
+            self.ev.evaluations += evals.iter().sum::<u64>();
+            results
+        } else {
+            let mut ev = std::mem::take(&mut self.ev);
+            let mut seq = std::mem::take(&mut self.scratch);
+            let results = robots.iter().map(|&r| one(&mut ev, &mut seq, r)).collect();
+            self.ev = ev;
+            self.scratch = seq;
+            results
+        };
+        for (&i, (bid, deps)) in todo.iter().zip(results) {
+            if self.opts.cache {
+                self.ins_cache.insert(
+                    key(m, out[i].0),
+                    InsEntry {
+                        deps: deps.clone(),
+                        bid,
+                    },
+                );
+            }
+            out[i].1 = bid;
+            out[i].2 = deps;
         }
-        let bid = best_insertion(sc, sched, r, m, &mut self.ev, &mut self.scratch);
-        self.ev.max_handover_wait = limit;
-        let deps = self.reads(sched);
-        if self.opts.cache {
-            self.ins_cache.insert(
-                k,
-                InsEntry {
-                    deps: deps.clone(),
-                    bid,
-                },
-            );
-        }
-        (bid, deps)
+        out
     }
 
     /// Computes the parts of `jobs`' transfer bids that the cache did not answer, on the rayon

@@ -53,6 +53,8 @@ pub struct Evaluator {
     /// For a half of a hand-over already planned: how long its robot waits there now (with
     /// `max_handover_wait` only; a candidate may not make a wait longer than both).
     old_wait: Vec<f64>,
+    /// The transfer halves met while closing a region: (slot, position, partner, position).
+    found: Vec<(u32, u32, u32, u32)>,
     /// For each node: when its lateness starts (a soft Deliver's `latest`; ∞ for others).
     due: Vec<f64>,
     /// Scratch for [`Evaluator::drop_gain`]'s sequence.
@@ -270,6 +272,7 @@ impl Evaluator {
         seeds: &[(RobotIdx, usize)],
         changed: &[(RobotIdx, &[Action])],
     ) -> Option<()> {
+        self.found.clear();
         for &(r, f) in seeds {
             let len = seq_of(sched, changed, r).len();
             self.mark(r, f, len);
@@ -285,11 +288,12 @@ impl Evaluator {
                 self.scanned[k] = from;
                 let x = self.robots[k];
                 let seq = seq_of(sched, changed, x);
-                for a in &seq[from..to] {
+                for (i, a) in seq.iter().enumerate().take(to).skip(from) {
                     if !a.kind.is_transfer() {
                         continue;
                     }
                     let (p, j) = find_mate(sched, changed, a)?;
+                    self.found.push((k as u32, i as u32, p as u32, j as u32));
                     self.mark(p, j, seq_of(sched, changed, p).len());
                     grew = true;
                 }
@@ -546,6 +550,9 @@ impl Evaluator {
         self.old_wait.clear();
         self.old_wait.resize(n, 0.0);
         self.node_slot.clear();
+        // The hand-overs' other halves, as the region's closing found them, in node order.
+        self.found.sort_unstable();
+        let mut next_found = 0;
         for k in 0..self.robots.len() {
             let x = self.robots[k];
             let seq = seq_of(sched, changed, x);
@@ -566,7 +573,15 @@ impl Evaluator {
                     self.due[g] = due(sc, a);
                 }
                 if a.kind.is_transfer() {
-                    let (p, j) = find_mate(sched, changed, a)?;
+                    // Every transfer half of the region was met while closing it, in this
+                    // order once sorted.
+                    let (p, j) = match self.found.get(next_found) {
+                        Some(&(fk, fi, p, j)) if (fk as usize, fi as usize) == (k, i) => {
+                            next_found += 1;
+                            (p as usize, j as usize)
+                        }
+                        _ => find_mate(sched, changed, a)?,
+                    };
                     let pk = self.slot_of[p] as usize;
                     let h = (self.base[pk] + j - self.aff[pk]) as u32;
                     if !sc.is_station(a.loc) {
