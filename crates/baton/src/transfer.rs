@@ -66,6 +66,106 @@ pub struct TransferScratch {
     pts: Vec<NodeId>,
     base: Vec<Action>,
     exhaustive: bool,
+    /// The joining robot's runs through ties (see [`TiedRuns`]).
+    runs: TiedRuns,
+}
+
+/// For each action `i` of the joining robot s, found when first asked for: how many late soft
+/// deliveries a delay of that action's time pushes back one for one. Itself if late, then, as
+/// far as each next action starts right when the one before it lets it (no wait), along the
+/// robot's plan and across each hand-over to the partner's next action, the longest such run;
+/// the plan of `avoid` (the robot giving the item up, whose dropped action changes its ties)
+/// is never entered. A hand-over at a station (an edge, not a tie) is not followed.
+///
+/// In a candidate, every edge these runs follow is still there (the actions a candidate adds
+/// to s keep the old edges' bounds by the triangle inequality, and nothing else of the robots
+/// reached changes), and each action on a run starts right at its predecessor's time plus
+/// the step between them: so when the candidate's time of action `i` is later than the
+/// stored one by δ, so is every action on the run, whatever their stored times become.
+#[derive(Clone, Debug, Default)]
+struct TiedRuns {
+    s: RobotIdx,
+    avoid: RobotIdx,
+    /// Per robot, the offset of its plan's actions in `memo` (empty until first needed).
+    off: Vec<usize>,
+    /// Runs found, by action; entries of other epochs are stale.
+    memo: Vec<(u32, u32)>,
+    epoch: u32,
+}
+
+impl TiedRuns {
+    /// Starts on the runs of robot `s`'s actions, never entering `avoid`'s plan.
+    fn begin(&mut self, s: RobotIdx, avoid: RobotIdx) {
+        self.s = s;
+        self.avoid = avoid;
+        self.off.clear();
+        self.epoch = self.epoch.wrapping_add(1);
+        if self.epoch == 0 {
+            self.memo.clear();
+            self.epoch = 1;
+        }
+    }
+
+    /// The run from action `i` of s.
+    fn at(&mut self, sc: &Scenario, sched: &Schedule, i: usize) -> f64 {
+        let ps = &sched.plans[self.s];
+        if !ps.linked {
+            // No hand-over: the action, then its plan's own run from the next one
+            // (`Plan::late_run` counts from an action that does not wait).
+            let own = u32::from(lateness(sc, &ps.actions[i], ps.times[i]).0 > 0.0);
+            let next = ps.late_run.get(i + 1).copied().unwrap_or(0);
+            return f64::from(own + next);
+        }
+        if self.off.is_empty() {
+            let mut n = 0;
+            for p in &sched.plans {
+                self.off.push(n);
+                n += p.actions.len();
+            }
+            if self.memo.len() < n {
+                self.memo.resize(n, (0, 0));
+            }
+        }
+        f64::from(self.run(sc, sched, self.s, i))
+    }
+
+    fn run(&mut self, sc: &Scenario, sched: &Schedule, x: RobotIdx, i: usize) -> u32 {
+        if x == self.avoid {
+            return 0;
+        }
+        let g = self.off[x] + i;
+        if self.memo[g].0 == self.epoch {
+            return self.memo[g].1;
+        }
+        let map = Metric::of(&*sc.map);
+        let plan = &sched.plans[x];
+        let a = &plan.actions[i];
+        // Whether the action after `j` on robot `y` starts right when `j` lets it.
+        let tight = |y: RobotIdx, j: usize| {
+            let p = &sched.plans[y];
+            p.actions.get(j + 1).is_some_and(|b| {
+                let at = p.times[j].0
+                    + p.actions[j].dur.0
+                    + map.leg(p.actions[j].loc, b.loc).0 / sc.robots[y].speed;
+                p.times[j + 1].0 <= at + 1e-9 * at.abs().max(1.0)
+            })
+        };
+        self.memo[g] = (self.epoch, 0); // (the plans have no cycles; a guard all the same)
+        let mut best = 0;
+        if tight(x, i) {
+            best = self.run(sc, sched, x, i + 1);
+        }
+        if a.kind.is_transfer() && !sc.is_station(a.loc) {
+            if let Some((p, j)) = mate_of(sched, a) {
+                if p != self.avoid && tight(p, j) {
+                    best = best.max(self.run(sc, sched, p, j + 1));
+                }
+            }
+        }
+        let v = u32::from(lateness(sc, a, plan.times[i]).0 > 0.0) + best;
+        self.memo[g] = (self.epoch, v);
+        v
+    }
 }
 
 impl TransferScratch {
@@ -287,6 +387,21 @@ impl Search<'_> {
         ev: &mut Evaluator,
         ws: &mut TransferScratch,
     ) {
+        // s's runs through ties (see `tied_runs`), set by the caller.
+        let mut runs = std::mem::take(&mut ws.runs);
+        self.s_delivers_with(rs, p, q, ev, ws, &mut runs);
+        ws.runs = runs;
+    }
+
+    fn s_delivers_with(
+        &mut self,
+        rs: &[Action],
+        p: usize,
+        q: usize,
+        ev: &mut Evaluator,
+        ws: &mut TransferScratch,
+        runs: &mut TiedRuns,
+    ) {
         let sc = self.sc;
         let map = self.map;
         let ps = &self.sched.plans[self.s];
@@ -439,7 +554,12 @@ impl Search<'_> {
                     // back its late deliveries from there one for one.
                     let t_next_s =
                         t_meet + sc.params.transfer_duration.0 + d(x, ss[l + 1].loc) / vs;
-                    let pen_next = kt * (t_next_s - ps.times[l + 1].0).max(0.0) * run(l + 1);
+                    let late_next = t_next_s - ps.times[l + 1].0;
+                    let pen_next = if late_next > 0.0 {
+                        kt * late_next * runs.at(sc, self.sched, l + 1)
+                    } else {
+                        0.0
+                    };
                     let pen_x = if s_known {
                         (kt * wait + kv * detour_x) * run(l + 1)
                     } else {
@@ -519,7 +639,12 @@ impl Search<'_> {
                             }
                         };
                         let t_after = t_del + rel.dur.0 + d(rel.loc, ss[l2 + 1].loc) / vs;
-                        let pen_after = kt * (t_after - ps.times[l2 + 1].0).max(0.0) * run(l2 + 1);
+                        let late_after = t_after - ps.times[l2 + 1].0;
+                        let pen_after = if late_after > 0.0 {
+                            kt * late_after * runs.at(sc, self.sched, l2 + 1)
+                        } else {
+                            0.0
+                        };
                         let ds = if l2 == l {
                             ds_recv + d(x, rel.loc) + d(rel.loc, ss[l + 1].loc)
                         } else {
@@ -594,6 +719,20 @@ impl Search<'_> {
     /// "s retrieves": s takes over r's acquisition of m at `p` and sends m to r, who receives it
     /// after its action `k` (in place of the acquisition when `k == p`).
     fn s_retrieves(&mut self, p: usize, q: usize, ev: &mut Evaluator, ws: &mut TransferScratch) {
+        // s's runs through ties (see `tied_runs`), set by the caller.
+        let mut runs = std::mem::take(&mut ws.runs);
+        self.s_retrieves_with(p, q, ev, ws, &mut runs);
+        ws.runs = runs;
+    }
+
+    fn s_retrieves_with(
+        &mut self,
+        p: usize,
+        q: usize,
+        ev: &mut Evaluator,
+        ws: &mut TransferScratch,
+        runs: &mut TiedRuns,
+    ) {
         let sc = self.sc;
         let map = self.map;
         let pr = &self.sched.plans[self.r];
@@ -738,11 +877,16 @@ impl Search<'_> {
                     let pen_r = r_pen(at_x);
                     // Whatever its stored times, s's next action after the send is no earlier
                     // than from `at_x`, which pushes back its late deliveries from there.
-                    let s_next = |at_x: f64| {
+                    let s_next = |at_x: f64, runs: &mut TiedRuns| {
                         let t = at_x + sc.params.transfer_duration.0 + d(x, ss[l + 1].loc) / vs;
-                        kt * (t - ps.times[l + 1].0).max(0.0) * run(l + 1)
+                        let late = t - ps.times[l + 1].0;
+                        if late > 0.0 {
+                            kt * late * runs.at(sc, self.sched, l + 1)
+                        } else {
+                            0.0
+                        }
                     };
-                    let pen_send = pen_send.max(s_next(at_x));
+                    let pen_send = pen_send.max(s_next(at_x, runs));
                     if dc * (dr + ds_send - base) + self.fixed - removable + pen_send + pen_r
                         >= self.loosest(1)
                         && !self.exhaustive
@@ -795,9 +939,14 @@ impl Search<'_> {
                         let pen_r = r_pen(at_x2).max(pen_r);
                         // s's actions after the pickup and after the send are no earlier than
                         // those times allow.
-                        let pen = pen.max(s_next(at_x2)).max(if l2 < l {
+                        let pen = pen.max(s_next(at_x2, runs)).max(if l2 < l {
                             let t = t_picked + d(acq.loc, ss[l2 + 1].loc) / vs;
-                            kt * (t - ps.times[l2 + 1].0).max(0.0) * run(l2 + 1)
+                            let late = t - ps.times[l2 + 1].0;
+                            if late > 0.0 {
+                                kt * late * runs.at(sc, self.sched, l2 + 1)
+                            } else {
+                                0.0
+                            }
                         } else {
                             0.0
                         });
@@ -1250,6 +1399,7 @@ fn search_transfer(
         }
         search.want = want;
     }
+    ws.runs.begin(s, r);
     search.s_delivers(rs, p, q, ev, ws);
     search.s_retrieves(p, q, ev, ws);
     let found = |c: usize| {
@@ -1311,6 +1461,7 @@ pub fn best_joint(
     let rs = &sched.plans[r].actions;
     let n = rs.len();
     let mut base = std::mem::take(&mut ws.base);
+    ws.runs.begin(s, r);
     for i in fixed_prefix(rs)..n - 1 {
         base.clear();
         base.extend_from_slice(&rs[..=i]);
