@@ -283,6 +283,17 @@ impl Search<'_> {
         self.sc.params.k_late / self.sc.robots[self.s].speed * (1.0 - 1e-9)
     }
 
+    /// The most any action's time can get earlier in a candidate of variant `v` (0: s
+    /// delivers, 1: s retrieves) than it is now (see `Chain::tau_a`); ∞ without the chain
+    /// bounds (a joint bid's r plan is not the stored one).
+    #[inline]
+    fn tau(&self, v: usize) -> f64 {
+        match (&self.chain, self.joint) {
+            (Some(ch), false) => [ch.tau_a, ch.tau_b][v],
+            _ => f64::INFINITY,
+        }
+    }
+
     /// The bound a candidate of variant `v` in any searched class must beat.
     #[inline]
     fn loosest(&self, v: usize) -> f64 {
@@ -503,11 +514,14 @@ impl Search<'_> {
                         let t_s = ps.times[l].0 + ss[l].dur.0 + d(ss[l].loc, x) / vs;
                         // Past s's first tie, s reaches x no earlier than from its last
                         // action before the tie.
+                        // Nor, whatever its ties, than from its stored time at l less the most
+                        // any action can get earlier (`Chain::tau_a`).
                         let t_s_lo = if s_known {
                             t_s
                         } else {
                             let j = self.s_tie - 1;
-                            ps.times[j].0 + ss[j].dur.0 + d(ss[j].loc, x) / vs
+                            (ps.times[j].0 + ss[j].dur.0 + d(ss[j].loc, x) / vs)
+                                .max(t_s - self.tau(0))
                         };
                         let (pen_t, ahead) = relay.map_or((0.0, 0.0), |(t_tie, run_t)| {
                             let t_rel = t_r.max(t_s_lo).max(earliest)
@@ -632,10 +646,12 @@ impl Search<'_> {
                             t_del_x
                         } else {
                             let own = t_next_s + own_s + ss[l2].dur.0 + d(ss[l2].loc, rel.loc) / vs;
+                            let from_l2 =
+                                ps.times[l2].0 + ss[l2].dur.0 + d(ss[l2].loc, rel.loc) / vs;
                             if l2 < self.s_tie {
-                                own.max(ps.times[l2].0 + ss[l2].dur.0 + d(ss[l2].loc, rel.loc) / vs)
+                                own.max(from_l2)
                             } else {
-                                own
+                                own.max(from_l2 - self.tau(0))
                             }
                         };
                         let t_after = t_del + rel.dur.0 + d(rel.loc, ss[l2 + 1].loc) / vs;
@@ -873,7 +889,11 @@ impl Search<'_> {
                     };
                     // s reaches x with m no earlier than from m's pickup, nor (while its stored
                     // times hold) than from its action l.
-                    let at_x = if s_pens { t_m.max(t_s) } else { t_m };
+                    let at_x = if s_pens {
+                        t_m.max(t_s)
+                    } else {
+                        t_m.max(t_s - self.tau(1))
+                    };
                     let pen_r = r_pen(at_x);
                     // Whatever its stored times, s's next action after the send is no earlier
                     // than from `at_x`, which pushes back its late deliveries from there.
@@ -934,6 +954,14 @@ impl Search<'_> {
                         // last action before its first tie when l2 is past it.
                         let j = l2.min(self.s_tie - 1);
                         let t_pick = ps.times[j].0 + ss[j].dur.0 + d(ss[j].loc, acq.loc) / vs;
+                        let t_pick = if l2 < self.s_tie {
+                            t_pick
+                        } else {
+                            t_pick.max(
+                                ps.times[l2].0 + ss[l2].dur.0 + d(ss[l2].loc, acq.loc) / vs
+                                    - self.tau(1),
+                            )
+                        };
                         let t_picked = t_pick.max(earliest) + acq.dur.0;
                         let at_x2 = at_x.max(t_picked + d(acq.loc, x) / vs);
                         let pen_r = r_pen(at_x2).max(pen_r);
@@ -997,6 +1025,15 @@ struct Chain {
     n_t: u32,
     /// The most r's actions after its acquisition can get earlier when r no longer makes it.
     save_p: f64,
+    /// The most any action of any robot can get earlier than now in an "s delivers"
+    /// candidate: a candidate only adds actions and ties (which only delay) besides dropping
+    /// r's release, which lets r's next action get earlier by at most `save_q`, and — when the
+    /// release was a hand-over to t — t's half by at most what t waits there now; everything
+    /// else follows those by the edges it had (times are max-plus in their predecessors), and
+    /// a path holds both at most once each.
+    tau_a: f64,
+    /// The same for "s retrieves" (r's acquisition dropped; ∞ when m is aboard at the start).
+    tau_b: f64,
     /// The same when r no longer acquires m (infinite when r holds it from the start).
     others_b: f64,
     /// How many of the actions behind `others_b` are late, when they are r's own and what
@@ -1048,13 +1085,24 @@ fn chain_bounds(
     let skip_q = direct.then_some(q);
     let (mut others_a, n_a) = ev.downstream_late(sc, sched, r, q + 1, save_q, None);
     let mut n_t = 0;
+    let mut tau_a = save_q;
     if rs[q].kind == ActionKind::TransferSend {
         let (t, j) = mate_of(sched, &rs[q])?;
-        let (tied, late) =
-            ev.downstream_late(sc, sched, t, j, wait_at(sc, sched, t, j) + save_q, None);
+        let wait_t = wait_at(sc, sched, t, j);
+        let (tied, late) = ev.downstream_late(sc, sched, t, j, wait_t + save_q, None);
         others_a += tied;
         n_t = late;
+        tau_a += wait_t;
     }
+    let tau_b = match rs[p].kind {
+        _ if rs[p].carried => f64::INFINITY,
+        ActionKind::Retrieve => save_p,
+        ActionKind::TransferReceive => {
+            let (t, j) = mate_of(sched, &rs[p])?;
+            save_p + wait_at(sc, sched, t, j)
+        }
+        _ => f64::INFINITY,
+    };
     let (others_b, n_b) = match rs[p].kind {
         _ if rs[p].carried => (f64::INFINITY, u32::MAX),
         ActionKind::Retrieve => ev.downstream_late(sc, sched, r, p + 1, save_p, skip_q),
@@ -1098,6 +1146,8 @@ fn chain_bounds(
         n_a,
         n_t,
         save_p,
+        tau_a,
+        tau_b,
         others_b,
         n_b,
         m_floor_b,
