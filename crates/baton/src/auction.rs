@@ -260,7 +260,7 @@ impl Drop for Worker {
 
 /// Fewest bids to compute before the work is spread over threads.
 const PARALLEL_MIN: usize = 64;
-/// The same for insertion bids (each prices up to every position pair of a plan).
+/// The same for insertion bids into plans tied by hand-overs.
 const PARALLEL_INSERT_MIN: usize = 16;
 
 /// Bid owned by one robot this round, with the plans it read.
@@ -321,6 +321,8 @@ pub struct Auction {
     ws: TransferScratch,
     scratch: Vec<crate::schedule::Action>,
     ins_cache: FastMap<u64, InsEntry>,
+    /// [`Auction::insertion_bids`]' buffer, kept between rounds.
+    ins_bids: Vec<(RobotIdx, Option<Insertion>, Deps)>,
     /// Transfer bids by `key(m, r)`: item and holder. Rows of pairs no longer in custody
     /// are dropped at the start of each round, so the cache holds the live items only.
     tr_cache: FastMap<u64, TrRow>,
@@ -509,10 +511,27 @@ impl Auction {
             self.stats.rounds += 1;
             best.iter_mut().for_each(|b| *b = None);
             item_bids.clear();
-            // Line 5: insertion bids for unassigned items.
+            // Line 5: insertion bids for unassigned items. Only plans tied by hand-overs make
+            // them dear (priced through the network of their group; a chain's every position
+            // pair is checked in O(1), faster than a handoff to another thread): with enough of
+            // those, the bids the cache does not answer are computed on the pool.
+            let spread = self.opts.parallel
+                && rayon::current_num_threads() > 1
+                && sched.plans.iter().filter(|p| p.active && p.linked).count()
+                    >= PARALLEL_INSERT_MIN;
             for &m in pending.iter() {
                 let mut ib = ItemBids::default();
-                for (r, bid, deps) in self.insertion_bids(sc, sched, m) {
+                let mut bids = std::mem::take(&mut self.ins_bids);
+                if spread {
+                    self.insertion_bids(sc, sched, m, &mut bids);
+                } else {
+                    bids.clear();
+                    for r in (0..nr).filter(|&r| sched.plans[r].active) {
+                        let (bid, deps) = self.insertion_bid(sc, sched, r, m);
+                        bids.push((r, bid, deps));
+                    }
+                }
+                for (r, bid, deps) in bids.drain(..) {
                     if let Some(ins) = bid {
                         if fleet {
                             ib.note(sched, Bid::Insert(r, m, ins, deps.clone()));
@@ -520,6 +539,7 @@ impl Auction {
                         offer(&mut best[r], Bid::Insert(r, m, ins, deps));
                     }
                 }
+                self.ins_bids = bids;
                 if fleet {
                     item_bids.push(ib);
                 }
@@ -807,17 +827,59 @@ impl Auction {
             .collect()
     }
 
-    /// Every active robot's insertion bid for item `m`, in robot order, with the plans each
-    /// read: from the cache where those still hold, the rest computed (on the rayon pool when
-    /// there are enough of them; the order of the results never depends on it) and cached.
+    /// Robot `r`'s insertion bid for item `m`, with the plans it read: from the cache when
+    /// those still hold, else computed and cached.
+    fn insertion_bid(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        r: RobotIdx,
+        m: ItemIdx,
+    ) -> (Option<Insertion>, Deps) {
+        let k = key(m, r);
+        if self.opts.cache {
+            if let Some(e) = self.ins_cache.get(&k) {
+                if deps_hold(sched, &e.deps, false) {
+                    self.stats.cache_hits += 1;
+                    return (e.bid, e.deps.clone());
+                }
+            }
+        }
+        self.stats.cache_misses += 1;
+        self.ev.begin_reads(sched.plans.len());
+        self.ev.note_read(r);
+        // A hard-window item is not refused for the waits its insertion makes at hand-overs.
+        let limit = self.ev.max_handover_wait;
+        if sc.window_kind(m) == crate::model::WindowKind::Hard {
+            self.ev.max_handover_wait = None;
+        }
+        let bid = best_insertion(sc, sched, r, m, &mut self.ev, &mut self.scratch);
+        self.ev.max_handover_wait = limit;
+        let deps = self.reads(sched);
+        if self.opts.cache {
+            self.ins_cache.insert(
+                k,
+                InsEntry {
+                    deps: deps.clone(),
+                    bid,
+                },
+            );
+        }
+        (bid, deps)
+    }
+
+    /// Every active robot's insertion bid for item `m` into `out`, in robot order, as
+    /// [`Auction::insertion_bid`] gives them, the ones the cache does not answer computed on
+    /// the rayon pool when there are enough (the results never depend on it).
     fn insertion_bids(
         &mut self,
         sc: &Scenario,
         sched: &Schedule,
         m: ItemIdx,
-    ) -> Vec<(RobotIdx, Option<Insertion>, Deps)> {
+        out: &mut Vec<(RobotIdx, Option<Insertion>, Deps)>,
+    ) {
         let nr = sched.plans.len();
-        let mut out = Vec::with_capacity(nr);
+        out.clear();
         let mut todo: Vec<usize> = Vec::new();
         for r in (0..nr).filter(|&r| sched.plans[r].active) {
             if self.opts.cache {
@@ -851,11 +913,9 @@ impl Auction {
                 .collect();
             (bid, deps)
         };
-        let parallel = self.opts.parallel
-            && todo.len() >= PARALLEL_INSERT_MIN
-            && rayon::current_num_threads() > 1;
-        let robots: Vec<RobotIdx> = todo.iter().map(|&i| out[i].0).collect();
-        let results: Vec<(Option<Insertion>, Deps)> = if parallel {
+        let parallel = todo.len() >= PARALLEL_INSERT_MIN;
+        if parallel {
+            let robots: Vec<RobotIdx> = todo.iter().map(|&i| out[i].0).collect();
             let limit = self.ev.max_handover_wait;
             let (results, evals): (Vec<_>, Vec<u64>) = robots
                 .par_iter()
@@ -869,29 +929,33 @@ impl Auction {
                 )
                 .unzip();
             self.ev.evaluations += evals.iter().sum::<u64>();
-            results
+            for (&i, (bid, deps)) in todo.iter().zip(results) {
+                out[i].1 = bid;
+                out[i].2 = deps;
+            }
         } else {
             let mut ev = std::mem::take(&mut self.ev);
             let mut seq = std::mem::take(&mut self.scratch);
-            let results = robots.iter().map(|&r| one(&mut ev, &mut seq, r)).collect();
+            for &i in &todo {
+                let (bid, deps) = one(&mut ev, &mut seq, out[i].0);
+                out[i].1 = bid;
+                out[i].2 = deps;
+            }
             self.ev = ev;
             self.scratch = seq;
-            results
-        };
-        for (&i, (bid, deps)) in todo.iter().zip(results) {
-            if self.opts.cache {
+        }
+        if self.opts.cache {
+            for &i in &todo {
+                let (r, bid, ref deps) = out[i];
                 self.ins_cache.insert(
-                    key(m, out[i].0),
+                    key(m, r),
                     InsEntry {
                         deps: deps.clone(),
                         bid,
                     },
                 );
             }
-            out[i].1 = bid;
-            out[i].2 = deps;
         }
-        out
     }
 
     /// Computes the parts of `jobs`' transfer bids that the cache did not answer, on the rayon

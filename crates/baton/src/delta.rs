@@ -7,7 +7,11 @@
 //! topological order from the stored times just before it, and prices only what changed. A
 //! deadlock created by the candidate is a cycle through its new tie, which lies in the region,
 //! so it is found here too. A tie at a station is an edge (receive ≥ send + its duration), not a
-//! merged node, as in [`crate::stn`]. Scratch buffers are reused; nothing is allocated once warm.
+//! merged node, as in [`crate::stn`]. Two shortcuts price the common cases without the region:
+//! two untied chains meeting at one new tie, and a move that only inserts actions into one plan
+//! (delays pushed forward from the inserted actions, stopping where waiting absorbs them).
+//! [`Evaluator::delta_below`] gives up early on a move sure to cost more than a cutoff. Scratch
+//! buffers are reused; nothing is allocated once warm.
 
 use crate::map::Metric;
 use crate::model::{RobotIdx, Scenario};
