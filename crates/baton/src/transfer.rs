@@ -91,6 +91,8 @@ struct TiedRuns {
     /// Runs found, by action; entries of other epochs are stale.
     memo: Vec<(u32, u32)>,
     epoch: u32,
+    /// The robots whose plans the runs found so far read: the bid depends on them.
+    read: Vec<RobotIdx>,
 }
 
 impl TiedRuns {
@@ -99,6 +101,7 @@ impl TiedRuns {
         self.s = s;
         self.avoid = avoid;
         self.off.clear();
+        self.read.clear();
         self.epoch = self.epoch.wrapping_add(1);
         if self.epoch == 0 {
             self.memo.clear();
@@ -136,6 +139,9 @@ impl TiedRuns {
         let g = self.off[x] + i;
         if self.memo[g].0 == self.epoch {
             return self.memo[g].1;
+        }
+        if !self.read.contains(&x) {
+            self.read.push(x);
         }
         let map = Metric::of(&*sc.map);
         let plan = &sched.plans[x];
@@ -1452,6 +1458,11 @@ fn search_transfer(
     ws.runs.begin(s, r);
     search.s_delivers(rs, p, q, ev, ws);
     search.s_retrieves(p, q, ev, ws);
+    // What the bounds read of other plans through s's ties decided which candidates were
+    // priced: the bid depends on those plans too.
+    for &x in &ws.runs.read {
+        ev.note_read(x);
+    }
     let found = |c: usize| {
         (want[c] && search.best[c] < -1e-7).then(|| Move {
             kind: MoveKind::Transfer,
@@ -1522,6 +1533,9 @@ pub fn best_joint(
         search.s_delivers(&base, i + 1, base.len() - 2, ev, ws);
     }
     ws.base = base;
+    for &x in &ws.runs.read {
+        ev.note_read(x);
+    }
     search.best[0].is_finite().then(|| Move {
         kind: MoveKind::Joint,
         item: m,
