@@ -771,6 +771,8 @@ impl Evaluator {
     /// walk stops wherever waiting absorbs the delay. Only actions that move are priced and
     /// checked against their hard bounds and the hand-over wait bound, and only robots the walk
     /// reaches are read; the rest of a tied group is never looked at. No deadlock can arise.
+    /// (So an action already past its hard bound, which the world can make happen online, stops
+    /// only the moves that delay it; the general walk refuses every move upstream of it.)
     fn delays_only(
         &mut self,
         sc: &Scenario,
