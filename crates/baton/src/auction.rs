@@ -158,6 +158,16 @@ struct InsEntry {
 struct PartBid {
     bid: Option<Arc<Move>>,
     deps: Deps,
+    /// The robots of `deps` as a bit set (see [`robot_mask`]).
+    mask: u128,
+}
+
+/// The robots of `deps` as a bit set, or all ones when one of them is past bit 127 (then the
+/// versions are compared instead).
+fn robot_mask(deps: &Deps) -> u128 {
+    deps.iter()
+        .try_fold(0u128, |m, &(x, _)| (x < 128).then(|| m | 1 << x))
+        .unwrap_or(u128::MAX)
 }
 
 /// A cached transfer bid: both parts, shared with the round's jobs (a clone is a count).
@@ -176,6 +186,14 @@ struct TransferJob {
     /// The item's holder side, in this round's list.
     h: usize,
     parts: Parts,
+    /// Each part's [`PartBid::mask`], kept here so that checking a part kept from the last
+    /// round reads nothing behind its pointer.
+    masks: [u128; 2],
+}
+
+/// The masks of `parts`.
+fn part_masks(parts: &Parts) -> [u128; 2] {
+    [0, 1].map(|k| parts[k].as_ref().map_or(0, |p| p.mask))
 }
 
 impl TransferJob {
@@ -332,7 +350,7 @@ pub struct Auction {
     /// left — the plan versions they were made against (empty otherwise).
     prev: Vec<Option<TransferJob>>,
     prev_at: FastMap<u64, (usize, usize)>,
-    prev_versions: Vec<u64>,
+    prev_versions: Vec<(u64, u64)>,
     /// What a transfer bid for an item shares with every joining robot, by `key(m, r)`, with
     /// the plans it read and their versions: recomputed only when one of them changed.
     holder_cache: FastMap<u64, (Arc<Option<Holder>>, Deps)>,
@@ -488,20 +506,22 @@ impl Auction {
         // The last run's final round still stands for the plans whose versions have not moved
         // since: the first round treats those as unchanged, as later rounds do. Only with the
         // paper's rules (the scope and the budget depend on the run).
+        // The plans' (version, tail version) when the bids in `prev` were last looked at.
+        let mut seen = std::mem::take(&mut self.prev_versions);
         if self.opts.cache
             && self.scope == TransferScope::All
             && self.transfer_budget.is_none()
-            && self.prev_versions.len() == nr
+            && seen.len() == nr
         {
             for (x, c) in changed.iter_mut().enumerate() {
-                *c = sched.plans[x].version != self.prev_versions[x];
+                *c = sched.plans[x].version != seen[x].0;
             }
             first = false;
         } else {
             prev.clear();
             prev_at.clear();
+            seen.clear();
         }
-        self.prev_versions.clear();
         // Whether `prev` holds bids of this run's latest round.
         let mut prev_fresh;
         // Fixed cost per robot: the fleet rule, which needs every item's bids.
@@ -587,6 +607,19 @@ impl Auction {
                 // (the filters read only their two plans; a part that read a changed plan is
                 // recomputed).
                 let boxes = plan_boxes(sc, sched);
+                // The robots whose plan (and whose plan's tail) changed since the last look,
+                // against which the bids kept from then are checked; the look is now.
+                let mut moved = [0u128; 2];
+                for (x, p) in sched.plans.iter().enumerate().take(128) {
+                    if let Some(&(v, tv)) = seen.get(x) {
+                        moved[0] |= u128::from(p.version != v) << x;
+                        moved[1] |= u128::from(p.tail_version != tv) << x;
+                    } else {
+                        moved = [u128::MAX; 2];
+                    }
+                }
+                seen.clear();
+                seen.extend(sched.plans.iter().map(|p| (p.version, p.tail_version)));
                 let groups = self.max_tied.map(|cap| (cap, tie_groups(sched)));
                 jobs.clear();
                 holders.clear();
@@ -669,12 +702,17 @@ impl Auction {
                             if let Some(mut job) = last {
                                 job.h = h;
                                 // Each part against the versions it was cached under (the
-                                // tail part's tail versions: a Start that moved leaves it).
+                                // tail part's tail versions: a Start that moved leaves it):
+                                // none of its robots moved since last round's look.
                                 for (k, part) in job.parts.iter_mut().enumerate() {
-                                    if part
-                                        .as_ref()
-                                        .is_some_and(|p| deps_hold(sched, &p.deps, k == 1))
-                                    {
+                                    let mask = job.masks[k];
+                                    let holds = if mask != u128::MAX {
+                                        part.is_some() && mask & moved[k] == 0
+                                    } else {
+                                        part.as_ref()
+                                            .is_some_and(|p| deps_hold(sched, &p.deps, k == 1))
+                                    };
+                                    if holds {
                                         self.stats.cache_hits += 1;
                                     } else {
                                         *part = None;
@@ -692,7 +730,15 @@ impl Auction {
                         if !far && sched.plans[s].active && within_budget(sc, sched, s, ends) {
                             let cached = row.and_then(|row| row.get(s));
                             let parts = holding_parts(sched, cached, &mut self.stats.cache_hits);
-                            jobs.push(TransferJob { m, r, s, h, parts });
+                            let masks = part_masks(&parts);
+                            jobs.push(TransferJob {
+                                m,
+                                r,
+                                s,
+                                h,
+                                parts,
+                                masks,
+                            });
                         }
                     }
                 }
@@ -794,9 +840,9 @@ impl Auction {
             }
         }
         if prev_fresh {
-            // The final round changed nothing: its bids stand for the schedule as left.
-            self.prev_versions
-                .extend(sched.plans.iter().map(|p| p.version));
+            // The final round changed nothing: its bids stand for the schedule as left, and
+            // `seen` holds the versions they were looked at under.
+            self.prev_versions = seen;
         } else {
             prev.clear();
             prev_at.clear();
@@ -1001,9 +1047,11 @@ impl Auction {
                                 (x, if k == 0 { p.version } else { p.tail_version })
                             })
                             .collect();
+                        let mask = robot_mask(&deps);
                         out[k] = Some(PartBid {
                             bid: bid.map(Arc::new),
                             deps,
+                            mask,
                         });
                     }
                 }
@@ -1055,6 +1103,7 @@ impl Auction {
                 let Some(pb) = part else {
                     continue;
                 };
+                j.masks[c] = pb.mask;
                 let pb = match row.as_mut() {
                     Some((_, row)) => {
                         if row.len() <= j.s {
