@@ -96,6 +96,14 @@ struct TiedRuns {
 }
 
 impl TiedRuns {
+    /// Records the plans the runs found so far read as the current bid's dependencies: their
+    /// stored times decided which candidates were priced.
+    fn note_reads(&self, ev: &mut Evaluator) {
+        for &x in &self.read {
+            ev.note_read(x);
+        }
+    }
+
     /// Starts on the runs of robot `s`'s actions, never entering `avoid`'s plan.
     fn begin(&mut self, s: RobotIdx, avoid: RobotIdx) {
         self.s = s;
@@ -106,6 +114,23 @@ impl TiedRuns {
         if self.epoch == 0 {
             self.memo.clear();
             self.epoch = 1;
+        }
+    }
+
+    /// What a delay of s's action `i` by `delay` (when positive) costs at least, at `per_unit`
+    /// per unit of time for each late delivery on its run.
+    fn penalty(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        i: usize,
+        per_unit: f64,
+        delay: f64,
+    ) -> f64 {
+        if delay > 0.0 {
+            per_unit * delay * self.at(sc, sched, i)
+        } else {
+            0.0
         }
     }
 
@@ -403,20 +428,6 @@ impl Search<'_> {
         q: usize,
         ev: &mut Evaluator,
         ws: &mut TransferScratch,
-    ) {
-        // s's runs through ties (see `tied_runs`), set by the caller.
-        let mut runs = std::mem::take(&mut ws.runs);
-        self.s_delivers_with(rs, p, q, ev, ws, &mut runs);
-        ws.runs = runs;
-    }
-
-    fn s_delivers_with(
-        &mut self,
-        rs: &[Action],
-        p: usize,
-        q: usize,
-        ev: &mut Evaluator,
-        ws: &mut TransferScratch,
         runs: &mut TiedRuns,
     ) {
         let sc = self.sc;
@@ -574,12 +585,8 @@ impl Search<'_> {
                     // back its late deliveries from there one for one.
                     let t_next_s =
                         t_meet + sc.params.transfer_duration.0 + d(x, ss[l + 1].loc) / vs;
-                    let late_next = t_next_s - ps.times[l + 1].0;
-                    let pen_next = if late_next > 0.0 {
-                        kt * late_next * runs.at(sc, self.sched, l + 1)
-                    } else {
-                        0.0
-                    };
+                    let pen_next =
+                        runs.penalty(sc, self.sched, l + 1, kt, t_next_s - ps.times[l + 1].0);
                     let pen_x = if s_known {
                         (kt * wait + kv * detour_x) * run(l + 1)
                     } else {
@@ -661,12 +668,8 @@ impl Search<'_> {
                             }
                         };
                         let t_after = t_del + rel.dur.0 + d(rel.loc, ss[l2 + 1].loc) / vs;
-                        let late_after = t_after - ps.times[l2 + 1].0;
-                        let pen_after = if late_after > 0.0 {
-                            kt * late_after * runs.at(sc, self.sched, l2 + 1)
-                        } else {
-                            0.0
-                        };
+                        let pen_after =
+                            runs.penalty(sc, self.sched, l2 + 1, kt, t_after - ps.times[l2 + 1].0);
                         let ds = if l2 == l {
                             ds_recv + d(x, rel.loc) + d(rel.loc, ss[l + 1].loc)
                         } else {
@@ -740,14 +743,7 @@ impl Search<'_> {
 
     /// "s retrieves": s takes over r's acquisition of m at `p` and sends m to r, who receives it
     /// after its action `k` (in place of the acquisition when `k == p`).
-    fn s_retrieves(&mut self, p: usize, q: usize, ev: &mut Evaluator, ws: &mut TransferScratch) {
-        // s's runs through ties (see `tied_runs`), set by the caller.
-        let mut runs = std::mem::take(&mut ws.runs);
-        self.s_retrieves_with(p, q, ev, ws, &mut runs);
-        ws.runs = runs;
-    }
-
-    fn s_retrieves_with(
+    fn s_retrieves(
         &mut self,
         p: usize,
         q: usize,
@@ -905,12 +901,7 @@ impl Search<'_> {
                     // than from `at_x`, which pushes back its late deliveries from there.
                     let s_next = |at_x: f64, runs: &mut TiedRuns| {
                         let t = at_x + sc.params.transfer_duration.0 + d(x, ss[l + 1].loc) / vs;
-                        let late = t - ps.times[l + 1].0;
-                        if late > 0.0 {
-                            kt * late * runs.at(sc, self.sched, l + 1)
-                        } else {
-                            0.0
-                        }
+                        runs.penalty(sc, self.sched, l + 1, kt, t - ps.times[l + 1].0)
                     };
                     let pen_send = pen_send.max(s_next(at_x, runs));
                     if dc * (dr + ds_send - base) + self.fixed - removable + pen_send + pen_r
@@ -975,12 +966,7 @@ impl Search<'_> {
                         // those times allow.
                         let pen = pen.max(s_next(at_x2, runs)).max(if l2 < l {
                             let t = t_picked + d(acq.loc, ss[l2 + 1].loc) / vs;
-                            let late = t - ps.times[l2 + 1].0;
-                            if late > 0.0 {
-                                kt * late * runs.at(sc, self.sched, l2 + 1)
-                            } else {
-                                0.0
-                            }
+                            runs.penalty(sc, self.sched, l2 + 1, kt, t - ps.times[l2 + 1].0)
                         } else {
                             0.0
                         });
@@ -1455,14 +1441,12 @@ fn search_transfer(
         }
         search.want = want;
     }
-    ws.runs.begin(s, r);
-    search.s_delivers(rs, p, q, ev, ws);
-    search.s_retrieves(p, q, ev, ws);
-    // What the bounds read of other plans through s's ties decided which candidates were
-    // priced: the bid depends on those plans too.
-    for &x in &ws.runs.read {
-        ev.note_read(x);
-    }
+    let mut runs = std::mem::take(&mut ws.runs);
+    runs.begin(s, r);
+    search.s_delivers(rs, p, q, ev, ws, &mut runs);
+    search.s_retrieves(p, q, ev, ws, &mut runs);
+    runs.note_reads(ev);
+    ws.runs = runs;
     let found = |c: usize| {
         (want[c] && search.best[c] < -1e-7).then(|| Move {
             kind: MoveKind::Transfer,
@@ -1522,7 +1506,8 @@ pub fn best_joint(
     let rs = &sched.plans[r].actions;
     let n = rs.len();
     let mut base = std::mem::take(&mut ws.base);
-    ws.runs.begin(s, r);
+    let mut runs = std::mem::take(&mut ws.runs);
+    runs.begin(s, r);
     for i in fixed_prefix(rs)..n - 1 {
         base.clear();
         base.extend_from_slice(&rs[..=i]);
@@ -1530,12 +1515,11 @@ pub fn best_joint(
         base.extend_from_slice(&rs[i + 1..n - 1]);
         base.push(da);
         base.push(rs[n - 1]);
-        search.s_delivers(&base, i + 1, base.len() - 2, ev, ws);
+        search.s_delivers(&base, i + 1, base.len() - 2, ev, ws, &mut runs);
     }
     ws.base = base;
-    for &x in &ws.runs.read {
-        ev.note_read(x);
-    }
+    runs.note_reads(ev);
+    ws.runs = runs;
     search.best[0].is_finite().then(|| Move {
         kind: MoveKind::Joint,
         item: m,
