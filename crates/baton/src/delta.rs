@@ -16,7 +16,7 @@
 use crate::map::Metric;
 use crate::model::{RobotIdx, Scenario};
 use crate::moves::seq_dist;
-use crate::schedule::{bounds, lateness, Action, ActionKind, Schedule};
+use crate::schedule::{bounds, due, lateness, Action, ActionKind, Schedule};
 use crate::units::{Cost, Time};
 
 const NONE: u32 = u32::MAX;
@@ -105,18 +105,6 @@ fn find_mate(
         .find_map(|&(r, seq)| seq.iter().position(is_mate).map(|j| (r, j)))
 }
 
-/// When action `a` starts being late: its item's `latest` for a soft-window Deliver (see
-/// [`lateness`]), ∞ for every other action.
-#[inline]
-fn due(sc: &Scenario, a: &Action) -> f64 {
-    match (a.kind, a.item) {
-        (ActionKind::Deliver, Some(m)) if sc.window_kind(m) == crate::model::WindowKind::Soft => {
-            sc.items[m].latest.0
-        }
-        _ => f64::INFINITY,
-    }
-}
-
 /// How long robot `t` waits at its action `j` (≥ 1) beyond its own arrival (for its partner, or
 /// for a window): the most that action can move earlier when only its partner changes.
 pub(crate) fn wait_at(sc: &Scenario, sched: &Schedule, t: RobotIdx, j: usize) -> f64 {
@@ -151,8 +139,9 @@ fn late_hi(hi: f64, t: f64) -> bool {
 
 impl Evaluator {
     /// With `on`, every move is priced by timing its whole downstream region in topological
-    /// order, as the general case does: the shortcuts for two untied chains and for moves
-    /// that only insert actions are off. The results must be the same either way; tests
+    /// order, as the general case does (giving up early only under [`Evaluator::delta_below`]'s
+    /// cutoff): the shortcuts for two untied chains and for moves that only insert actions are
+    /// off. The results must be the same either way; tests
     /// compare the two.
     pub fn set_plain(&mut self, on: bool) {
         self.plain = on;
@@ -333,27 +322,21 @@ impl Evaluator {
         if self.slot_of.len() < sched.plans.len() {
             self.slot_of.resize(sched.plans.len(), NONE);
         }
-        if self.plain {
-            self.robots.clear();
-            self.aff.clear();
-            self.scanned.clear();
-            let out = self.delta_inner(sc, sched, changed, f64::INFINITY);
-            self.cleanup();
-            return out;
-        }
-        if let Some(fast) = chains_delta(sc, sched, changed, self.max_handover_wait) {
-            for &(r, _) in changed {
-                self.note_read(r);
+        if !self.plain {
+            if let Some(fast) = chains_delta(sc, sched, changed, self.max_handover_wait) {
+                for &(r, _) in changed {
+                    self.note_read(r);
+                }
+                return fast;
             }
-            return fast;
-        }
-        if let [(r, seq)] = *changed {
-            if let Some(first) = self.inserted_only(sched, r, seq) {
-                self.robots.clear();
-                self.base.clear();
-                let out = self.delays_only(sc, sched, r, seq, first);
-                self.cleanup();
-                return out;
+            if let [(r, seq)] = *changed {
+                if let Some(first) = self.inserted_only(sched, r, seq) {
+                    self.robots.clear();
+                    self.base.clear();
+                    let out = self.delays_only(sc, sched, r, seq, first);
+                    self.cleanup();
+                    return out;
+                }
             }
         }
         self.robots.clear();
@@ -421,9 +404,7 @@ impl Evaluator {
         for &(dist, sends, fixed) in &terms[..changed.len()] {
             delta += dist;
             delta += sends;
-            if fixed != Cost::ZERO {
-                delta += fixed;
-            }
+            delta += fixed;
         }
         Some(delta)
     }
@@ -574,7 +555,7 @@ impl Evaluator {
                     self.step[g] = a.dur.0 + map.leg(a.loc, b.loc).0 / speed;
                 }
                 if bounded {
-                    self.due[g] = due(sc, a);
+                    self.due[g] = due(sc, a).0;
                 }
                 if a.kind.is_transfer() {
                     // Every transfer half of the region was met while closing it, in this

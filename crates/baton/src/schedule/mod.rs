@@ -193,15 +193,22 @@ pub fn bounds(sc: &Scenario, robot: RobotIdx, a: &Action, start: Time) -> (Time,
     }
 }
 
+/// When an action starts being late: its item's `latest` for a soft-window Deliver, ∞ for
+/// every other action (see [`lateness`]).
+#[inline]
+pub fn due(sc: &Scenario, a: &Action) -> Time {
+    match (a.kind, a.item) {
+        (ActionKind::Deliver, Some(m)) if sc.window_kind(m) == WindowKind::Soft => {
+            sc.items[m].latest
+        }
+        _ => Time::INFINITY,
+    }
+}
+
 /// Lateness of an action: time past the item's `latest` for a soft-window Deliver, else zero.
 #[inline]
 pub fn lateness(sc: &Scenario, a: &Action, t: Time) -> Time {
-    match (a.kind, a.item) {
-        (ActionKind::Deliver, Some(m)) if sc.window_kind(m) == WindowKind::Soft => {
-            (t - sc.items[m].latest).max(Time::ZERO)
-        }
-        _ => Time::ZERO,
-    }
+    (t - due(sc, a)).max(Time::ZERO)
 }
 
 impl Schedule {
