@@ -276,6 +276,35 @@ impl Drop for Worker {
     }
 }
 
+/// The plans `ev` read since its reads began, with their versions: a bid's dependencies.
+fn reads_of(ev: &Evaluator, sched: &Schedule) -> Deps {
+    ev.reads
+        .iter()
+        .map(|&x| (x, sched.plans[x].version))
+        .collect()
+}
+
+/// Robot `r`'s insertion bid for item `m`, computed with `ev`, and the plans it read. A
+/// hard-window item is not refused for the waits its insertion makes at hand-overs.
+fn insertion_for(
+    sc: &Scenario,
+    sched: &Schedule,
+    r: RobotIdx,
+    m: ItemIdx,
+    ev: &mut Evaluator,
+    seq: &mut Vec<Action>,
+) -> (Option<Insertion>, Deps) {
+    ev.begin_reads(sched.plans.len());
+    ev.note_read(r);
+    let limit = ev.max_handover_wait;
+    if sc.window_kind(m) == crate::model::WindowKind::Hard {
+        ev.max_handover_wait = None;
+    }
+    let bid = best_insertion(sc, sched, r, m, ev, seq);
+    ev.max_handover_wait = limit;
+    (bid, reads_of(ev, sched))
+}
+
 /// Fewest bids to compute before the work is spread over threads.
 const PARALLEL_MIN: usize = 64;
 /// The same for insertion bids into plans tied by hand-overs.
@@ -503,11 +532,11 @@ impl Auction {
         let mut prev = std::mem::take(&mut self.prev);
         let mut prev_at = std::mem::take(&mut self.prev_at);
         let mut first = true;
+        // The plans' (version, tail version) when the bids in `prev` were last looked at.
+        let mut seen = std::mem::take(&mut self.prev_versions);
         // The last run's final round still stands for the plans whose versions have not moved
         // since: the first round treats those as unchanged, as later rounds do. Only with the
         // paper's rules (the scope and the budget depend on the run).
-        // The plans' (version, tail version) when the bids in `prev` were last looked at.
-        let mut seen = std::mem::take(&mut self.prev_versions);
         if self.opts.cache
             && self.scope == TransferScope::All
             && self.transfer_budget.is_none()
@@ -866,11 +895,39 @@ impl Auction {
     }
 
     fn reads(&self, sched: &Schedule) -> Deps {
-        self.ev
-            .reads
-            .iter()
-            .map(|&x| (x, sched.plans[x].version))
-            .collect()
+        reads_of(&self.ev, sched)
+    }
+
+    /// Robot `r`'s cached insertion bid for item `m`, if the plans it read still hold
+    /// (counted as a hit; a miss is counted too).
+    fn cached_insertion(
+        &mut self,
+        sched: &Schedule,
+        r: RobotIdx,
+        m: ItemIdx,
+    ) -> Option<(Option<Insertion>, Deps)> {
+        if self.opts.cache {
+            if let Some(e) = self.ins_cache.get(&key(m, r)) {
+                if deps_hold(sched, &e.deps, false) {
+                    self.stats.cache_hits += 1;
+                    return Some((e.bid, e.deps.clone()));
+                }
+            }
+        }
+        self.stats.cache_misses += 1;
+        None
+    }
+
+    fn cache_insertion(&mut self, r: RobotIdx, m: ItemIdx, bid: Option<Insertion>, deps: &Deps) {
+        if self.opts.cache {
+            self.ins_cache.insert(
+                key(m, r),
+                InsEntry {
+                    deps: deps.clone(),
+                    bid,
+                },
+            );
+        }
     }
 
     /// Robot `r`'s insertion bid for item `m`, with the plans it read: from the cache when
@@ -882,35 +939,11 @@ impl Auction {
         r: RobotIdx,
         m: ItemIdx,
     ) -> (Option<Insertion>, Deps) {
-        let k = key(m, r);
-        if self.opts.cache {
-            if let Some(e) = self.ins_cache.get(&k) {
-                if deps_hold(sched, &e.deps, false) {
-                    self.stats.cache_hits += 1;
-                    return (e.bid, e.deps.clone());
-                }
-            }
+        if let Some(hit) = self.cached_insertion(sched, r, m) {
+            return hit;
         }
-        self.stats.cache_misses += 1;
-        self.ev.begin_reads(sched.plans.len());
-        self.ev.note_read(r);
-        // A hard-window item is not refused for the waits its insertion makes at hand-overs.
-        let limit = self.ev.max_handover_wait;
-        if sc.window_kind(m) == crate::model::WindowKind::Hard {
-            self.ev.max_handover_wait = None;
-        }
-        let bid = best_insertion(sc, sched, r, m, &mut self.ev, &mut self.scratch);
-        self.ev.max_handover_wait = limit;
-        let deps = self.reads(sched);
-        if self.opts.cache {
-            self.ins_cache.insert(
-                k,
-                InsEntry {
-                    deps: deps.clone(),
-                    bid,
-                },
-            );
-        }
+        let (bid, deps) = insertion_for(sc, sched, r, m, &mut self.ev, &mut self.scratch);
+        self.cache_insertion(r, m, bid, &deps);
         (bid, deps)
     }
 
@@ -924,43 +957,18 @@ impl Auction {
         m: ItemIdx,
         out: &mut Vec<(RobotIdx, Option<Insertion>, Deps)>,
     ) {
-        let nr = sched.plans.len();
         out.clear();
         let mut todo: Vec<usize> = Vec::new();
-        for r in (0..nr).filter(|&r| sched.plans[r].active) {
-            if self.opts.cache {
-                if let Some(e) = self.ins_cache.get(&key(m, r)) {
-                    if deps_hold(sched, &e.deps, false) {
-                        self.stats.cache_hits += 1;
-                        out.push((r, e.bid, e.deps.clone()));
-                        continue;
-                    }
+        for r in (0..sched.plans.len()).filter(|&r| sched.plans[r].active) {
+            match self.cached_insertion(sched, r, m) {
+                Some((bid, deps)) => out.push((r, bid, deps)),
+                None => {
+                    todo.push(out.len());
+                    out.push((r, None, Deps::new()));
                 }
             }
-            self.stats.cache_misses += 1;
-            todo.push(out.len());
-            out.push((r, None, Deps::new()));
         }
-        // A hard-window item is not refused for the waits its insertion makes at hand-overs.
-        let hard = sc.window_kind(m) == crate::model::WindowKind::Hard;
-        let one = |ev: &mut Evaluator, seq: &mut Vec<Action>, r: RobotIdx| {
-            ev.begin_reads(nr);
-            ev.note_read(r);
-            let limit = ev.max_handover_wait;
-            if hard {
-                ev.max_handover_wait = None;
-            }
-            let bid = best_insertion(sc, sched, r, m, ev, seq);
-            ev.max_handover_wait = limit;
-            let deps: Deps = ev
-                .reads
-                .iter()
-                .map(|&x| (x, sched.plans[x].version))
-                .collect();
-            (bid, deps)
-        };
-        let parallel = todo.len() >= PARALLEL_INSERT_MIN;
-        if parallel {
+        if todo.len() >= PARALLEL_INSERT_MIN {
             let robots: Vec<RobotIdx> = todo.iter().map(|&i| out[i].0).collect();
             let limit = self.ev.max_handover_wait;
             let (results, evals): (Vec<_>, Vec<u64>) = robots
@@ -969,7 +977,7 @@ impl Auction {
                     || Worker::take(limit),
                     |w, &r| {
                         let before = w.ev.evaluations;
-                        let res = one(&mut w.ev, &mut w.seq, r);
+                        let res = insertion_for(sc, sched, r, m, &mut w.ev, &mut w.seq);
                         (res, w.ev.evaluations - before)
                     },
                 )
@@ -980,27 +988,16 @@ impl Auction {
                 out[i].2 = deps;
             }
         } else {
-            let mut ev = std::mem::take(&mut self.ev);
-            let mut seq = std::mem::take(&mut self.scratch);
             for &i in &todo {
-                let (bid, deps) = one(&mut ev, &mut seq, out[i].0);
+                let (bid, deps) =
+                    insertion_for(sc, sched, out[i].0, m, &mut self.ev, &mut self.scratch);
                 out[i].1 = bid;
                 out[i].2 = deps;
             }
-            self.ev = ev;
-            self.scratch = seq;
         }
-        if self.opts.cache {
-            for &i in &todo {
-                let (r, bid, ref deps) = out[i];
-                self.ins_cache.insert(
-                    key(m, r),
-                    InsEntry {
-                        deps: deps.clone(),
-                        bid,
-                    },
-                );
-            }
+        for &i in &todo {
+            let (r, bid, ref deps) = out[i];
+            self.cache_insertion(r, m, bid, deps);
         }
     }
 
