@@ -26,7 +26,7 @@ use baton::insert::{
 };
 use baton::model::{ItemIdx, Scenario, WindowKind};
 use baton::moves::{apply, capacity_ok, custody, Move};
-use baton::schedule::{Rejection, Schedule};
+use baton::schedule::{Action, Rejection, Schedule};
 use baton::stn::{refresh_all, Stn};
 use baton::transfer::{best_joint, best_transfer, holder_side, Part, TransferScratch};
 use baton::units::Cost;
@@ -173,21 +173,37 @@ fn predicted_is_realized(sc: &Scenario) -> Result<(), TestCaseError> {
     Ok(())
 }
 
-/// `best_insertion` against every position pair priced: the last item inserted into every
-/// robot's plan of a schedule solved with transfers (so plans are tied by hand-overs and the
-/// general insertion search with its lower bounds runs) for all the other items.
-fn insertion_bounds_hold(sc: &Scenario) -> Result<(), TestCaseError> {
-    let Some(m) = sc.items.len().checked_sub(1) else {
-        return Ok(());
-    };
+/// The schedule an auction with transfers makes of every item but the last (plans tied by
+/// hand-overs), and that last item; `None` without items, or when the last is aboard at the
+/// start.
+fn solved_but_last(sc: &Scenario) -> Option<(Schedule, ItemIdx)> {
+    let m = sc.items.len().checked_sub(1)?;
     let mut sched = Schedule::empty(sc);
     let mut auction = Auction::new(AuctionOptions::default());
     refresh_all(sc, &mut sched, auction.stn()).expect("empty plans");
     let mut first: Vec<ItemIdx> = (0..m).collect();
     auction.run(sc, &mut sched, &mut first);
-    if sched.is_planned(m) {
-        return Ok(()); // aboard at the start
-    }
+    (!sched.is_planned(m)).then_some((sched, m))
+}
+
+/// Every pair of positions an item's Retrieve and Deliver can be inserted at in `acts`.
+fn position_pairs(acts: &[Action]) -> impl Iterator<Item = Insertion> + '_ {
+    (fixed_prefix(acts)..acts.len() - 1).flat_map(move |i| {
+        (i..acts.len() - 1).map(move |j| Insertion {
+            delta: Cost::ZERO,
+            after_pickup: i,
+            after_deliver: j,
+        })
+    })
+}
+
+/// `best_insertion` against every position pair priced: the last item inserted into every
+/// robot's plan of a schedule solved with transfers (so plans are tied by hand-overs and the
+/// general insertion search with its lower bounds runs) for all the other items.
+fn insertion_bounds_hold(sc: &Scenario) -> Result<(), TestCaseError> {
+    let Some((sched, m)) = solved_but_last(sc) else {
+        return Ok(());
+    };
     let (pa, da) = item_actions(sc, m);
     let mut ev = Evaluator::default();
     let mut seq = Vec::new();
@@ -196,20 +212,13 @@ fn insertion_bounds_hold(sc: &Scenario) -> Result<(), TestCaseError> {
         let acts = &sched.plans[r].actions;
         let mut full: Option<f64> = None;
         if sc.items[m].size <= sc.robots[r].capacity {
-            for i in fixed_prefix(acts)..acts.len() - 1 {
-                for j in i..acts.len() - 1 {
-                    let ins = Insertion {
-                        delta: Cost::ZERO,
-                        after_pickup: i,
-                        after_deliver: j,
-                    };
-                    materialize(acts, &ins, pa, da, &mut seq);
-                    if !capacity_ok(sc, r, &seq) {
-                        continue;
-                    }
-                    if let Some(c) = ev.delta(sc, &sched, &[(r, seq.as_slice())]) {
-                        full = Some(full.map_or(c.0, |f: f64| f.min(c.0)));
-                    }
+            for ins in position_pairs(acts) {
+                materialize(acts, &ins, pa, da, &mut seq);
+                if !capacity_ok(sc, r, &seq) {
+                    continue;
+                }
+                if let Some(c) = ev.delta(sc, &sched, &[(r, seq.as_slice())]) {
+                    full = Some(full.map_or(c.0, |f: f64| f.min(c.0)));
                 }
             }
         }
@@ -233,17 +242,9 @@ fn insertion_bounds_hold(sc: &Scenario) -> Result<(), TestCaseError> {
 /// priced with the evaluator's shortcuts and with the general walk of the whole region: the
 /// same cost (or both infeasible), with and without a hand-over wait bound.
 fn shortcuts_match_the_region_walk(sc: &Scenario) -> Result<(), TestCaseError> {
-    let Some(m) = sc.items.len().checked_sub(1) else {
+    let Some((sched, m)) = solved_but_last(sc) else {
         return Ok(());
     };
-    let mut sched = Schedule::empty(sc);
-    let mut auction = Auction::new(AuctionOptions::default());
-    refresh_all(sc, &mut sched, auction.stn()).expect("empty plans");
-    let mut first: Vec<ItemIdx> = (0..m).collect();
-    auction.run(sc, &mut sched, &mut first);
-    if sched.is_planned(m) {
-        return Ok(()); // aboard at the start
-    }
     let (pa, da) = item_actions(sc, m);
     let mut seq = Vec::new();
     for wait in [None, Some(1.0)] {
@@ -254,38 +255,31 @@ fn shortcuts_match_the_region_walk(sc: &Scenario) -> Result<(), TestCaseError> {
         plain.max_handover_wait = wait;
         for r in 0..sc.robots.len() {
             let acts = &sched.plans[r].actions;
-            for i in fixed_prefix(acts)..acts.len() - 1 {
-                for j in i..acts.len() - 1 {
-                    let ins = Insertion {
-                        delta: Cost::ZERO,
-                        after_pickup: i,
-                        after_deliver: j,
+            for ins in position_pairs(acts) {
+                materialize(acts, &ins, pa, da, &mut seq);
+                let mut one = |seq: &[Action]| -> Result<(), TestCaseError> {
+                    let a = fast.delta(sc, &sched, &[(r, seq)]).map(|c| c.0);
+                    let b = plain.delta(sc, &sched, &[(r, seq)]).map(|c| c.0);
+                    let same = match (a, b) {
+                        (None, None) => true,
+                        (Some(a), Some(b)) => close(a, b, 1e-9 * b.abs().max(1.0)),
+                        _ => false,
                     };
-                    materialize(acts, &ins, pa, da, &mut seq);
-                    let mut one = |seq: &[baton::schedule::Action]| -> Result<(), TestCaseError> {
-                        let a = fast.delta(sc, &sched, &[(r, seq)]).map(|c| c.0);
-                        let b = plain.delta(sc, &sched, &[(r, seq)]).map(|c| c.0);
-                        let same = match (a, b) {
-                            (None, None) => true,
-                            (Some(a), Some(b)) => close(a, b, 1e-9 * b.abs().max(1.0)),
-                            _ => false,
-                        };
-                        prop_assert!(
-                            same,
-                            "robot {r} (linked: {}), wait bound {wait:?}: shortcut {a:?}, region walk \
+                    prop_assert!(
+                        same,
+                        "robot {r} (linked: {}), wait bound {wait:?}: shortcut {a:?}, region walk \
                              {b:?}\nsequence: {seq:?}\nplan:{}",
-                            sched.plans[r].linked,
-                            describe(sc, &sched)
-                        );
-                        Ok(())
-                    };
-                    one(&seq)?;
-                    // The Deliver alone (as for an item aboard).
-                    if i == j {
-                        let mut only_d = acts.to_vec();
-                        only_d.insert(j + 1, da);
-                        one(&only_d)?;
-                    }
+                        sched.plans[r].linked,
+                        describe(sc, &sched)
+                    );
+                    Ok(())
+                };
+                one(&seq)?;
+                // The Deliver alone (as for an item aboard).
+                if ins.after_pickup == ins.after_deliver {
+                    let mut only_d = acts.to_vec();
+                    only_d.insert(ins.after_deliver + 1, da);
+                    one(&only_d)?;
                 }
             }
         }
