@@ -159,6 +159,17 @@ impl Evaluator {
         }
     }
 
+    /// Empties the region (its robots, their first affected and scanned positions) before a
+    /// walk closes a new one.
+    fn start_region(&mut self, sched: &Schedule) {
+        if self.slot_of.len() < sched.plans.len() {
+            self.slot_of.resize(sched.plans.len(), NONE);
+        }
+        self.robots.clear();
+        self.aff.clear();
+        self.scanned.clear();
+    }
+
     fn cleanup(&mut self) {
         for i in 0..self.robots.len() {
             let x = self.robots[i];
@@ -231,12 +242,7 @@ impl Evaluator {
             }
             return (late * sc.params.k_late, n);
         }
-        if self.slot_of.len() < sched.plans.len() {
-            self.slot_of.resize(sched.plans.len(), NONE);
-        }
-        self.robots.clear();
-        self.aff.clear();
-        self.scanned.clear();
+        self.start_region(sched);
         let ok = self.close_region(sched, &[(r, from)], &[]);
         let (mut late, mut n) = (0.0, 0);
         for k in 0..self.robots.len() {
@@ -339,9 +345,7 @@ impl Evaluator {
                 }
             }
         }
-        self.robots.clear();
-        self.aff.clear();
-        self.scanned.clear();
+        self.start_region(sched);
         let out = self.delta_inner(sc, sched, changed, cutoff);
         self.cleanup();
         out
@@ -432,12 +436,7 @@ impl Evaluator {
         seq.clear();
         seq.extend_from_slice(&plan.actions[..pos]);
         seq.extend_from_slice(&plan.actions[pos + 1..]);
-        if self.slot_of.len() < sched.plans.len() {
-            self.slot_of.resize(sched.plans.len(), NONE);
-        }
-        self.robots.clear();
-        self.aff.clear();
-        self.scanned.clear();
+        self.start_region(sched);
         // Waits at planned hand-overs grow when robots get there sooner: no bound here.
         let limit = self.max_handover_wait.take();
         let changed = [(r, seq.as_slice())];
