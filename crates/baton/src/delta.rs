@@ -66,12 +66,50 @@ pub struct Evaluator {
     /// Price every move with the general walk of its whole region (see
     /// [`Evaluator::set_plain`]).
     plain: bool,
+    /// For [`Evaluator::drop_gain`] of a transfer half: the link its other half no longer
+    /// pairs on (that half is then an action tied to nothing), and that half's robot and
+    /// position, where the region starts too.
+    free: Option<(u64, RobotIdx, usize)>,
     /// [`Evaluator::delays_only`]: the changed robot's new positions' old positions, the
     /// nodes to look at again, and which nodes moved.
     old_pos: Vec<u32>,
     work: Vec<(u32, u32)>,
     ties: Vec<(u32, u32, u32, u32)>,
     moved: Vec<bool>,
+}
+
+/// The times of the schedule with one action of one robot dropped and nothing else changed
+/// (those [`Evaluator::drop_gain`] finds), kept over the region that drop can make earlier, by
+/// stored position. As `drop_gain` explains, a move that drops the same action and otherwise
+/// only inserts actions (a transfer taking that action over) has no time earlier than these;
+/// [`Evaluator::exceeds_from_floors`] prices such moves from below by pushing delays forward
+/// from them.
+#[derive(Clone, Debug, Default)]
+pub struct Floors {
+    /// The robot whose action was dropped, and that action's stored position.
+    r: RobotIdx,
+    dropped: usize,
+    /// Per robot of the region: the robot, its first stored position with a floor, and where
+    /// its floors start in `t` (before that position its stored times are its floors).
+    robots: Vec<(RobotIdx, u32, u32)>,
+    /// The floors (r's dropped position holds a NaN, never read).
+    t: Vec<f64>,
+    /// Σ over the region of stored lateness less lateness at the floors, the dropped action's
+    /// stored lateness included (unpriced): what a move loses at most, all in all, by getting
+    /// actions earlier.
+    gain: f64,
+}
+
+impl Floors {
+    /// The floor of robot `x`'s stored action `o`.
+    fn of(&self, sched: &Schedule, x: RobotIdx, o: usize) -> f64 {
+        match self.robots.iter().find(|e| e.0 == x) {
+            Some(&(_, start, base)) if o >= start as usize => {
+                self.t[base as usize + o - start as usize]
+            }
+            _ => sched.plans[x].times[o].0,
+        }
+    }
 }
 
 #[inline]
@@ -288,7 +326,7 @@ impl Evaluator {
                 let x = self.robots[k];
                 let seq = seq_of(sched, changed, x);
                 for (i, a) in seq.iter().enumerate().take(to).skip(from) {
-                    if !a.kind.is_transfer() {
+                    if !a.kind.is_transfer() || self.free.is_some_and(|f| f.0 == a.link) {
                         continue;
                     }
                     let (p, j) = find_mate(sched, changed, a)?;
@@ -413,8 +451,8 @@ impl Evaluator {
         Some(delta)
     }
 
-    /// What robot `r` dropping its action at `pos` (a Retrieve or a Deliver), and nothing else,
-    /// would give: the priced lateness every action but r's action at `skip` (a stored position
+    /// What robot `r` dropping its action at `pos` (a Retrieve or a Deliver, or a transfer half,
+    /// whose other half is then tied to nothing), and nothing else, would give: the priced lateness every action but r's action at `skip` (a stored position
     /// after `pos`) would lose, and that action's priced lateness then (0 without `skip`).
     ///
     /// Dropping an action only saves time, so no time of that schedule is later than now. A
@@ -430,8 +468,15 @@ impl Evaluator {
         r: RobotIdx,
         pos: usize,
         skip: Option<usize>,
+        floors: Option<&mut Floors>,
     ) -> Option<(f64, f64)> {
         let plan = &sched.plans[r];
+        let a = &plan.actions[pos];
+        if a.kind.is_transfer() {
+            // Its other half is left tied to nothing.
+            let (t, j) = find_mate(sched, &[], a)?;
+            self.free = Some((a.link, t, j));
+        }
         let mut seq = std::mem::take(&mut self.dropped);
         seq.clear();
         seq.extend_from_slice(&plan.actions[..pos]);
@@ -472,10 +517,55 @@ impl Evaluator {
                     m_after.priced(sc.params.k_late).0,
                 )
             });
+        self.free = None;
+        if let (Some(_), Some(f)) = (out, floors) {
+            self.keep_floors(sc, sched, r, pos, &changed, f);
+        }
         self.max_handover_wait = limit;
         self.cleanup();
         self.dropped = seq;
         out
+    }
+
+    /// Keeps the times [`Evaluator::drop_gain`] just found (robot `r`'s action at `pos`
+    /// dropped) as floors, by stored position, with what the drop gains (see [`Floors`]).
+    fn keep_floors(
+        &self,
+        sc: &Scenario,
+        sched: &Schedule,
+        r: RobotIdx,
+        pos: usize,
+        changed: &[(RobotIdx, &[Action])],
+        f: &mut Floors,
+    ) {
+        f.r = r;
+        f.dropped = pos;
+        f.robots.clear();
+        f.t.clear();
+        let mut gain = 0.0;
+        for k in 0..self.robots.len() {
+            let x = self.robots[k];
+            let plan = &sched.plans[x];
+            let new = seq_of(sched, changed, x);
+            let aff = self.aff[k];
+            f.robots.push((x, aff as u32, f.t.len() as u32));
+            for (j, (a, &t)) in plan.actions.iter().zip(&plan.times).enumerate().skip(aff) {
+                gain += lateness(sc, a, t).0;
+                // In r's new sequence, stored position `j > pos` is at `j - 1`.
+                let i = match j {
+                    _ if x != r || j < pos => j,
+                    _ if j == pos => {
+                        f.t.push(f64::NAN); // never read: no candidate has it
+                        continue;
+                    }
+                    _ => j - 1,
+                };
+                let d = self.t[self.base[k] + i - aff];
+                gain -= lateness(sc, &new[i], Time(d)).0;
+                f.t.push(d);
+            }
+        }
+        f.gain = gain;
     }
 
     /// Times the region downstream of `changed` (steps 1–4 of [`Evaluator::delta`]) into
@@ -493,8 +583,8 @@ impl Evaluator {
         let map = Metric::of(&*sc.map);
         let bounded = budget.is_finite();
         // 1. First changed position of each changed robot; 2. close under transfer ties.
-        let mut seeds = [(0usize, 0usize); 4];
-        let ns = changed.len().min(4);
+        let mut seeds = [(0usize, 0usize); 5];
+        let mut ns = changed.len().min(4);
         for (slot, &(r, seq)) in seeds.iter_mut().zip(changed) {
             let plan = &sched.plans[r].actions;
             let mut f = 0;
@@ -504,6 +594,10 @@ impl Evaluator {
             *slot = (r, f.max(1));
         }
         debug_assert!(changed.len() <= 4, "moves change at most four robots");
+        if let Some((_, t, j)) = self.free {
+            seeds[ns] = (t, j);
+            ns += 1;
+        }
         self.close_region(sched, &seeds[..ns], changed)?;
         // 3. Nodes of the region, flattened per robot.
         self.base.clear();
@@ -556,7 +650,7 @@ impl Evaluator {
                 if bounded {
                     self.due[g] = due(sc, a).0;
                 }
-                if a.kind.is_transfer() {
+                if a.kind.is_transfer() && self.free.is_none_or(|f| f.0 != a.link) {
                     // Every transfer half of the region was met while closing it, in this
                     // order once sorted.
                     let (p, j) = match self.found.get(next_found) {
@@ -908,6 +1002,207 @@ impl Evaluator {
             delta += Cost(p.robot_fixed_cost);
         }
         Some(delta)
+    }
+
+    /// The slot of robot `x` in [`Evaluator::exceeds_from_floors`]'s walk, its floors copied in
+    /// on first use, with each position's stored position in `old_pos` (`NONE` for an
+    /// inserted action). `None` when `x`'s sequence is not its plan with actions inserted (and,
+    /// for the floors' robot, the dropped action left out).
+    fn floor_slot(
+        &mut self,
+        sched: &Schedule,
+        changed: &[(RobotIdx, &[Action])],
+        floors: &Floors,
+        x: RobotIdx,
+    ) -> Option<usize> {
+        let k = self.slot_of[x];
+        if k != NONE {
+            return Some(k as usize);
+        }
+        let k = self.robots.len();
+        self.slot_of[x] = k as u32;
+        self.robots.push(x);
+        self.base.push(self.t.len());
+        let plan = &sched.plans[x].actions;
+        let seq = seq_of(sched, changed, x);
+        let mut o = 0;
+        for a in seq {
+            if x == floors.r && o == floors.dropped {
+                o += 1;
+            }
+            if o < plan.len() && a.id != 0 && a.id == plan[o].id {
+                self.old_pos.push(o as u32);
+                self.t.push(floors.of(sched, x, o));
+                o += 1;
+            } else {
+                self.old_pos.push(NONE);
+                self.t.push(f64::NEG_INFINITY);
+            }
+        }
+        if x == floors.r && o == floors.dropped {
+            o += 1;
+        }
+        self.moved.resize(self.t.len(), false);
+        (o == plan.len() && (x != floors.r || floors.dropped < plan.len())).then_some(k)
+    }
+
+    /// Whether a move that drops the action `floors` dropped and otherwise only inserts
+    /// actions (a transfer taking it over) surely costs at least `cutoff`, or is infeasible:
+    /// priced from below without timing its region. No time of the move is earlier than the
+    /// floors (see [`Floors`]), so, as in [`Evaluator::delays_only`], its times are found by
+    /// pushing delays forward from the inserted actions over the floors, and every time the
+    /// walk holds meanwhile is a lower bound. The lateness the move adds over the floors, less
+    /// all the floors gain, bounds its lateness change from below; the walk stops as soon as
+    /// that and the move's distance and transfer terms reach `cutoff` (or a hard bound is
+    /// missed). `false` when it cannot tell (the move is not of that shape, or the walk runs
+    /// long, as around a deadlock, which the exact pricing then finds). Records the robots
+    /// read.
+    pub fn exceeds_from_floors(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        changed: &[(RobotIdx, &[Action])],
+        floors: &Floors,
+        cutoff: f64,
+    ) -> bool {
+        if !cutoff.is_finite() {
+            return false;
+        }
+        if self.slot_of.len() < sched.plans.len() {
+            self.slot_of.resize(sched.plans.len(), NONE);
+        }
+        self.robots.clear();
+        self.base.clear();
+        self.t.clear();
+        self.old_pos.clear();
+        self.moved.clear();
+        let out = self.floors_walk(sc, sched, changed, floors, cutoff) == Some(true);
+        self.cleanup();
+        // A candidate priced here is not priced again.
+        self.evaluations += u64::from(out);
+        out
+    }
+
+    fn floors_walk(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        changed: &[(RobotIdx, &[Action])],
+        floors: &Floors,
+        cutoff: f64,
+    ) -> Option<bool> {
+        let p = &sc.params;
+        let map = Metric::of(&*sc.map);
+        let mut fixed = 0.0;
+        for &(x, seq) in changed {
+            let plan = &sched.plans[x];
+            let sends = |s: &[Action]| {
+                s.iter()
+                    .filter(|a| a.kind == ActionKind::TransferSend)
+                    .count() as f64
+            };
+            fixed += (seq_dist(sc, seq) - plan.dist).0 * p.distance_cost
+                + p.transfer_cost * (sends(seq) - sends(&plan.actions));
+            match (seq.iter().any(|a| a.item.is_some()), plan.is_used()) {
+                (true, false) => fixed += p.robot_fixed_cost,
+                (false, true) => fixed -= p.robot_fixed_cost,
+                _ => {}
+            }
+        }
+        // Shaded so rounding never refuses a move the exact pricing would keep.
+        let base = fixed - p.k_late * floors.gain;
+        let shade = 1e-9 * (cutoff.abs() + base.abs() + p.k_late * floors.gain.abs() + 1.0);
+        let over = |added: f64| base + p.k_late * added > cutoff + shade;
+        self.work.clear();
+        let mut nodes = 0;
+        for &(x, _) in changed {
+            let k = self.floor_slot(sched, changed, floors, x)?;
+            let b = self.base[k];
+            for i in 0..self.t.len() - b {
+                if self.old_pos[b + i] == NONE {
+                    if i == 0 {
+                        return None;
+                    }
+                    self.work.push((k as u32, i as u32));
+                }
+            }
+            nodes += self.t.len() - b;
+        }
+        let limit = 16 * nodes + 64;
+        let mut added = 0.0;
+        let seq_k = |k: usize, robots: &[RobotIdx]| seq_of(sched, changed, robots[k]);
+        let mut w = 0;
+        while w < self.work.len() {
+            if w > limit {
+                return None;
+            }
+            let (k, i) = self.work[w];
+            w += 1;
+            let (k, i) = (k as usize, i as usize);
+            let x = self.robots[k];
+            let sq = seq_k(k, &self.robots);
+            let a = &sq[i];
+            let speed = sc.robots[x].speed;
+            let (lo, mut hi) = bounds(sc, x, a, sched.plans[x].start_time);
+            let b = &sq[i - 1];
+            let arr = self.t[self.base[k] + i - 1] + b.dur.0 + map.leg(b.loc, a.loc).0 / speed;
+            let mut t = lo.0.max(arr);
+            let mut mate: Option<(usize, usize)> = None;
+            if a.kind.is_transfer() {
+                let Some((y, j)) = find_mate(sched, changed, a) else {
+                    return Some(true); // unpaired: infeasible
+                };
+                let pk = self.floor_slot(sched, changed, floors, y)?;
+                let psq = seq_k(pk, &self.robots);
+                if !sc.is_station(a.loc) {
+                    let c = &psq[j - 1];
+                    let (plo, phi) = bounds(sc, y, &psq[j], sched.plans[y].start_time);
+                    let parr = self.t[self.base[pk] + j - 1]
+                        + c.dur.0
+                        + map.leg(c.loc, psq[j].loc).0 / sc.robots[y].speed;
+                    t = t.max(plo.0).max(parr);
+                    hi = hi.min(phi);
+                    mate = Some((pk, j));
+                } else if a.kind == ActionKind::TransferReceive {
+                    t = t.max(self.t[self.base[pk] + j] + psq[j].dur.0);
+                }
+            }
+            let g = self.base[k] + i;
+            let old = self.t[g];
+            if let Some((pk, j)) = mate {
+                t = t.max(self.t[self.base[pk] + j]);
+            }
+            // (Leaving a rounding-sized delay out keeps every time a lower bound.)
+            if old != f64::NEG_INFINITY && t <= old + 1e-9 * old.abs().max(1.0) {
+                continue; // absorbed
+            }
+            if late_hi(hi.0, t) {
+                return Some(true); // no time of the move is earlier: infeasible
+            }
+            added += (lateness(sc, a, Time(t)) - lateness(sc, a, Time(old))).0;
+            self.t[g] = t;
+            if i + 1 < sq.len() {
+                self.work.push((k as u32, i as u32 + 1));
+            }
+            if let Some((pk, j)) = mate {
+                let h = self.base[pk] + j;
+                let psq = seq_k(pk, &self.robots);
+                added +=
+                    (lateness(sc, &psq[j], Time(t)) - lateness(sc, &psq[j], Time(self.t[h]))).0;
+                self.t[h] = t;
+                if j + 1 < psq.len() {
+                    self.work.push((pk as u32, j as u32 + 1));
+                }
+            } else if a.kind == ActionKind::TransferSend && sc.is_station(a.loc) {
+                let (y, j) = find_mate(sched, changed, a)?;
+                let pk = self.floor_slot(sched, changed, floors, y)?;
+                self.work.push((pk as u32, j as u32));
+            }
+            if over(added) {
+                return Some(true);
+            }
+        }
+        Some(false)
     }
 
     #[inline]

@@ -21,7 +21,7 @@
 //! Joint bids ([`best_joint`]) use the "s delivers" variant on a plan with the new item virtually
 //! inserted, so an item no single robot can serve in time can still be accepted.
 
-use crate::delta::wait_at;
+use crate::delta::{wait_at, Floors};
 use crate::insert::{fixed_prefix, item_actions};
 use crate::map::{Metric, NodeId};
 use crate::model::{ItemIdx, RobotIdx, Scenario, WindowKind};
@@ -296,6 +296,8 @@ struct Search<'a> {
     ok: [[bool; 2]; 2],
     /// Best cost per class so far.
     best: [f64; 2],
+    /// Per variant, the holder's floors (see [`Holder`]).
+    floors: [Option<&'a Floors>; 2],
 }
 
 impl Search<'_> {
@@ -399,7 +401,7 @@ impl Search<'_> {
 
     /// Prices the candidate in `ws.r_seq` / `ws.s_seq` (capacity already checked) and keeps it
     /// if best of its class `c`.
-    fn consider(&mut self, ev: &mut Evaluator, ws: &mut TransferScratch, c: usize) {
+    fn consider(&mut self, ev: &mut Evaluator, ws: &mut TransferScratch, v: usize, c: usize) {
         if self.joint && !capacity_ok(self.sc, self.r, &ws.r_seq) {
             return;
         }
@@ -409,6 +411,11 @@ impl Search<'_> {
         } else {
             self.best[c]
         };
+        if let Some(f) = self.floors[v] {
+            if ev.exceeds_from_floors(self.sc, self.sched, &changed, f, cutoff) {
+                return;
+            }
+        }
         if let Some(delta) = ev.delta_below(self.sc, self.sched, &changed, cutoff) {
             if delta.0 < self.best[c] {
                 self.best[c] = delta.0;
@@ -734,7 +741,7 @@ impl Search<'_> {
                         ws.s_seq.extend_from_slice(&ss[l + 1..=l2]);
                         ws.s_seq.push(rel);
                         ws.s_seq.extend_from_slice(&ss[l2 + 1..]);
-                        self.consider(ev, ws, c);
+                        self.consider(ev, ws, 0, c);
                     }
                 }
             }
@@ -990,7 +997,7 @@ impl Search<'_> {
                         ws.s_seq.extend_from_slice(&ss[l2 + 1..=l]);
                         ws.s_seq.push(send);
                         ws.s_seq.extend_from_slice(&ss[l + 1..]);
-                        self.consider(ev, ws, c);
+                        self.consider(ev, ws, 1, c);
                     }
                 }
             }
@@ -1066,6 +1073,7 @@ fn chain_bounds(
     p: usize,
     q: usize,
     ev: &mut Evaluator,
+    floors: &mut [Option<Floors>; 2],
 ) -> Option<Chain> {
     let pr = &sched.plans[r];
     let rs = &pr.actions;
@@ -1112,8 +1120,24 @@ fn chain_bounds(
     // half's partner would be left unpaired: the bounds above stand alone.
     let shade = |g: f64| g * (1.0 + 1e-9) + 1e-9;
     if direct {
-        if let Some((gain, _)) = ev.drop_gain(sc, sched, r, q, None) {
+        let mut f = Floors::default();
+        if let Some((gain, _)) = ev.drop_gain(sc, sched, r, q, None, Some(&mut f)) {
             others_a = others_a.min(shade(gain));
+            floors[0] = Some(f);
+        }
+    }
+    // With a relay, the times with that half dropped and its partner's half tied to nothing
+    // are floors all the same (a candidate ties that half again, which only delays).
+    if rs[q].kind == ActionKind::TransferSend {
+        let mut f = Floors::default();
+        if ev.drop_gain(sc, sched, r, q, None, Some(&mut f)).is_some() {
+            floors[0] = Some(f);
+        }
+    }
+    if rs[p].kind == ActionKind::TransferReceive && !rs[p].carried {
+        let mut f = Floors::default();
+        if ev.drop_gain(sc, sched, r, p, None, Some(&mut f)).is_some() {
+            floors[1] = Some(f);
         }
     }
     let mut others_b = others_b;
@@ -1121,8 +1145,10 @@ fn chain_bounds(
     if rs[p].kind == ActionKind::Retrieve && !rs[p].carried {
         // `others_b` leaves out m's delivery only when r makes it (m's own bounds cover it);
         // when r hands m on, its delivery is downstream and counts.
-        if let Some((gain, m_after)) = ev.drop_gain(sc, sched, r, p, skip_q) {
+        let mut f = Floors::default();
+        if let Some((gain, m_after)) = ev.drop_gain(sc, sched, r, p, skip_q, Some(&mut f)) {
             others_b = others_b.min(shade(gain));
+            floors[1] = Some(f);
             // r still delivers m in "s retrieves": no earlier than there.
             m_floor_b = m_after * (1.0 - 1e-9);
         }
@@ -1193,6 +1219,12 @@ pub struct Holder {
     det_q: f64,
     det_p: f64,
     reads: Vec<RobotIdx>,
+    /// Per variant (0: s delivers, 1: s retrieves), the times with only r's release (resp.
+    /// acquisition) of m dropped, and with a relay the other half of that hand-over tied to
+    /// nothing: a candidate of that variant only inserts actions into that schedule and ties
+    /// that half again, so it prices from below on these (see
+    /// [`Evaluator::exceeds_from_floors`]).
+    floors: [Option<Floors>; 2],
 }
 
 impl Holder {
@@ -1234,7 +1266,8 @@ pub fn holder_side(
     let rs = &sched.plans[r].actions;
     let (p, q) = custody(rs, m)?;
     let before = ev.reads.len();
-    let chain = chain_bounds(sc, sched, r, p, q, ev);
+    let mut floors = [None, None];
+    let chain = chain_bounds(sc, sched, r, p, q, ev, &mut floors);
     // Only r's actions from its acquisition on (and what they hold up through ties) can get
     // earlier; everything on s only gets later.
     let removable = match &chain {
@@ -1252,6 +1285,7 @@ pub fn holder_side(
         det_q: detour(sc, rs, q),
         det_p: detour(sc, rs, p),
         reads,
+        floors,
     })
 }
 
@@ -1348,6 +1382,10 @@ fn search_transfer(
         ok: [[true; 2]; 2],
         // Transfer bids are valid only when they lower total cost.
         best: [-1e-7; 2],
+        floors: match holder.chain {
+            Some(_) => [holder.floors[0].as_ref(), holder.floors[1].as_ref()],
+            None => [None, None],
+        },
     };
     // Whole-bid bounds, per variant and class: r saves at most the detour to its release (s
     // delivers) or its acquisition (s retrieves) — a hand-over point lies on its route or costs
@@ -1501,6 +1539,7 @@ pub fn best_joint(
         want: [true, false],
         ok: [[true; 2]; 2],
         best: [f64::INFINITY; 2],
+        floors: [None, None],
     };
     let (pa, da) = item_actions(sc, m);
     let rs = &sched.plans[r].actions;
