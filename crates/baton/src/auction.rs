@@ -177,6 +177,11 @@ type Parts = [Option<Arc<PartBid>>; 2];
 /// the holder's whole row of pairs, which lie together in memory.
 type TrRow = Vec<Parts>;
 
+/// The transfer bids of one round for one item and holder (`key(m, r)`), one per joining robot
+/// that passed the filters (in robot order, but for the robots that changed since the round
+/// before, which come last).
+type JobBlock = (u64, Vec<TransferJob>);
+
 /// One transfer bid to place: item `m` held by `r`, joining robot `s`, and its parts once known.
 #[derive(Clone, Debug)]
 struct TransferJob {
@@ -373,13 +378,13 @@ pub struct Auction {
     /// Transfer bids by `key(m, r)`: item and holder. Rows of pairs no longer in custody
     /// are dropped at the start of each round, so the cache holds the live items only.
     tr_cache: FastMap<u64, TrRow>,
-    jobs: Vec<TransferJob>,
-    /// The last round's transfer bids (see [`Auction::rounds`]), where each item and holder's
-    /// lie, and — when they are the last run's final round, still valid for the schedule it
-    /// left — the plan versions they were made against (empty otherwise).
-    prev: Vec<Option<TransferJob>>,
-    prev_at: FastMap<u64, (usize, usize)>,
+    /// The last round's transfer bids (see [`Auction::rounds`]) by item and holder, and —
+    /// when they are the last run's final round, still valid for the schedule it left — the
+    /// plan versions they were made against (empty otherwise).
+    blocks: Vec<JobBlock>,
     prev_versions: Vec<(u64, u64)>,
+    /// The round before's blocks while a round makes its own (a buffer).
+    old_blocks: Vec<JobBlock>,
     /// What a transfer bid for an item shares with every joining robot, by `key(m, r)`, with
     /// the plans it read and their versions: recomputed only when one of them changed.
     holder_cache: FastMap<u64, (Arc<Option<Holder>>, Deps)>,
@@ -526,13 +531,15 @@ impl Auction {
         let mut changed = vec![false; nr];
         let mut custody_list: Vec<(ItemIdx, RobotIdx)> = Vec::new();
         let mut holders: Vec<Arc<Option<Holder>>> = Vec::new();
-        // This round's transfer bids, and last round's, to reuse where neither robot changed
-        // since; the buffers are kept between calls.
-        let mut jobs = std::mem::take(&mut self.jobs);
-        let mut prev = std::mem::take(&mut self.prev);
-        let mut prev_at = std::mem::take(&mut self.prev_at);
+        // This round's transfer bids by item and holder, kept in place into the next round
+        // where neither robot changed since, and last round's while this round's are made; the
+        // buffers are kept between calls.
+        let mut blocks = std::mem::take(&mut self.blocks);
+        let mut old_blocks = std::mem::take(&mut self.old_blocks);
+        let mut at: FastMap<u64, usize> = FastMap::default();
+        let mut changed_list: Vec<RobotIdx> = Vec::new();
         let mut first = true;
-        // The plans' (version, tail version) when the bids in `prev` were last looked at.
+        // The plans' (version, tail version) when the bids in `blocks` were last looked at.
         let mut seen = std::mem::take(&mut self.prev_versions);
         // The last run's final round still stands for the plans whose versions have not moved
         // since: the first round treats those as unchanged, as later rounds do. Only with the
@@ -547,11 +554,10 @@ impl Auction {
             }
             first = false;
         } else {
-            prev.clear();
-            prev_at.clear();
+            blocks.clear();
             seen.clear();
         }
-        // Whether `prev` holds bids of this run's latest round.
+        // Whether `blocks` holds bids of this run's latest round.
         let mut prev_fresh;
         // Fixed cost per robot: the fleet rule, which needs every item's bids.
         let fleet = sc.params.robot_fixed_cost > 0.0;
@@ -630,11 +636,12 @@ impl Auction {
                         .retain(|k, _| live.binary_search(k).is_ok());
                 }
                 // Cheap filters and cache lookups in order; the bids left to compute are
-                // computed (in parallel when worth it), then every bid is offered in the same
-                // order, so results never depend on the cache or on threads. After the first
-                // round, a pair of robots neither of which changed keeps last round's outcome
-                // (the filters read only their two plans; a part that read a changed plan is
-                // recomputed).
+                // computed (in parallel when worth it), then every bid is offered in item and
+                // holder order (an item and holder's bids each go to a different joining
+                // robot, so their own order does not matter), and results never depend on the
+                // cache or on threads. After the first round, a pair of robots neither of
+                // which changed keeps last round's outcome in place (the filters read only
+                // their two plans; a part that read a changed plan is recomputed).
                 let boxes = plan_boxes(sc, sched);
                 // The robots whose plan (and whose plan's tail) changed since the last look,
                 // against which the bids kept from then are checked; the look is now.
@@ -650,9 +657,22 @@ impl Auction {
                 seen.clear();
                 seen.extend(sched.plans.iter().map(|p| (p.version, p.tail_version)));
                 let groups = self.max_tied.map(|cap| (cap, tie_groups(sched)));
-                jobs.clear();
+                // Whether the pair of r and s may place a bid at all this round.
+                let allowed = |r: RobotIdx, s: RobotIdx| {
+                    s != r
+                        && (!scoped || touched[r] || touched[s])
+                        && groups.as_ref().is_none_or(|(cap, (group, size))| {
+                            let (a, b) = (group[r], group[s]);
+                            a == b || size[a] + size[b] <= *cap
+                        })
+                };
+                std::mem::swap(&mut old_blocks, &mut blocks);
+                blocks.clear();
+                at.clear();
+                changed_list.clear();
+                changed_list.extend((0..nr).filter(|&x| changed[x]));
                 holders.clear();
-                for &(m, r) in &custody_list {
+                for (i, &(m, r)) in custody_list.iter().enumerate() {
                     let acts = &sched.plans[r].actions;
                     let Some((p, q)) = custody(acts, m) else {
                         continue;
@@ -695,70 +715,37 @@ impl Auction {
                         || holder
                             .as_ref()
                             .is_some_and(|h| h.reads().iter().any(|&x| changed[x]));
-                    let reuse = if first || fresh || !self.opts.cache {
-                        None
+                    let k = key(m, r);
+                    // Last round's block of this item and holder: usually where it was.
+                    let found = if old_blocks.get(i).is_some_and(|b| b.0 == k) {
+                        Some(i)
                     } else {
-                        prev_at.get(&key(m, r)).copied()
+                        if at.is_empty() {
+                            at.extend(old_blocks.iter().enumerate().map(|(j, b)| (b.0, j)));
+                        }
+                        at.get(&k).copied()
                     };
-                    let mut at = reuse.map_or(0..0, |(a, b)| a..b);
+                    let mut jobs =
+                        found.map_or_else(Vec::new, |j| std::mem::take(&mut old_blocks[j].1));
                     let row = if self.opts.cache {
-                        self.tr_cache.get(&key(m, r))
+                        self.tr_cache.get(&k)
                     } else {
                         None
                     };
-                    for s in 0..nr {
-                        let mut last = None;
-                        if at.start < at.end && prev[at.start].as_ref().is_some_and(|j| j.s == s) {
-                            last = prev[at.start].take();
-                            at.start += 1;
-                        }
-                        if s == r || (scoped && !touched[r] && !touched[s]) {
-                            continue;
-                        }
-                        if let Some((cap, (group, size))) = &groups {
-                            let (a, b) = (group[r], group[s]);
-                            if a != b && size[a] + size[b] > *cap {
-                                continue;
-                            }
-                        }
-                        if self.opts.cache
-                            && !first
-                            && !fresh
-                            && !changed[s]
-                            && sched.plans[s].active
-                        {
-                            // Same plans as last round: the same filter outcome.
-                            if let Some(mut job) = last {
-                                job.h = h;
-                                // Each part against the versions it was cached under (the
-                                // tail part's tail versions: a Start that moved leaves it):
-                                // none of its robots moved since last round's look.
-                                for (k, part) in job.parts.iter_mut().enumerate() {
-                                    let mask = job.masks[k];
-                                    let holds = if mask != u128::MAX {
-                                        part.is_some() && mask & moved[k] == 0
-                                    } else {
-                                        part.as_ref()
-                                            .is_some_and(|p| deps_hold(sched, &p.deps, k == 1))
-                                    };
-                                    if holds {
-                                        self.stats.cache_hits += 1;
-                                    } else {
-                                        *part = None;
-                                    }
-                                }
-                                jobs.push(job);
-                            }
-                            continue;
+                    // The filters, then the cache, for a pair looked at afresh.
+                    let mut hits = 0;
+                    let look = |s: RobotIdx, jobs: &mut Vec<TransferJob>, hits: &mut u64| {
+                        if !allowed(r, s) || !sched.plans[s].active {
+                            return;
                         }
                         // The box test is cheaper than the budget test, which is cheaper than
                         // a cache lookup.
                         let far = boxes
                             .as_ref()
                             .is_some_and(|b| b.far(s, pts, sc.robots[s].budget.0));
-                        if !far && sched.plans[s].active && within_budget(sc, sched, s, ends) {
+                        if !far && within_budget(sc, sched, s, ends) {
                             let cached = row.and_then(|row| row.get(s));
-                            let parts = holding_parts(sched, cached, &mut self.stats.cache_hits);
+                            let parts = holding_parts(sched, cached, hits);
                             let masks = part_masks(&parts);
                             jobs.push(TransferJob {
                                 m,
@@ -769,36 +756,70 @@ impl Auction {
                                 masks,
                             });
                         }
+                    };
+                    if first || fresh || !self.opts.cache {
+                        jobs.clear();
+                        for s in 0..nr {
+                            look(s, &mut jobs, &mut hits);
+                        }
+                    } else {
+                        // After the first round, a pair of robots neither of which changed
+                        // keeps last round's outcome in place (the filters read only their two
+                        // plans); each part is checked against the versions it was cached
+                        // under (the tail part's tail versions: a Start that moved leaves
+                        // it): none of its robots moved since last round's look. A pair
+                        // whose joining robot changed is looked at afresh.
+                        jobs.retain_mut(|job| {
+                            let s = job.s;
+                            if changed[s] || !allowed(r, s) || !sched.plans[s].active {
+                                return false;
+                            }
+                            job.h = h;
+                            for (k, part) in job.parts.iter_mut().enumerate() {
+                                let mask = job.masks[k];
+                                let holds = if mask != u128::MAX {
+                                    part.is_some() && mask & moved[k] == 0
+                                } else {
+                                    part.as_ref()
+                                        .is_some_and(|p| deps_hold(sched, &p.deps, k == 1))
+                                };
+                                if holds {
+                                    hits += 1;
+                                } else {
+                                    *part = None;
+                                }
+                            }
+                            true
+                        });
+                        for &s in &changed_list {
+                            look(s, &mut jobs, &mut hits);
+                        }
                     }
+                    self.stats.cache_hits += hits;
+                    blocks.push((k, jobs));
                 }
-                if let Some(b) = self.transfer_budget {
-                    // The first bids in order, up to the budget (the same whatever the cache).
-                    let left = b.saturating_sub(self.run_jobs) as usize;
-                    jobs.truncate(left);
-                }
-                self.run_jobs += jobs.len() as u64;
                 // What last round's bids this round did not take is not needed again; dropped
                 // now, the cache's stale parts are held by nothing and their allocations reused.
-                prev.clear();
-                self.compute_transfer_bids(sc, sched, &mut jobs, &holders);
-                for job in &jobs {
+                old_blocks.clear();
+                if let Some(b) = self.transfer_budget {
+                    // The first bids in order, up to the budget (the same whatever the cache:
+                    // by joining robot within a block).
+                    let mut left = b.saturating_sub(self.run_jobs) as usize;
+                    for (_, jobs) in &mut blocks {
+                        if jobs.len() > left {
+                            jobs.sort_unstable_by_key(|j| j.s);
+                            jobs.truncate(left);
+                        }
+                        left -= jobs.len();
+                    }
+                }
+                self.run_jobs += blocks.iter().map(|b| b.1.len() as u64).sum::<u64>();
+                self.compute_transfer_bids(sc, sched, &mut blocks, &holders);
+                for job in blocks.iter().flat_map(|b| &b.1) {
                     if let Some((mv, deps)) = job.result(sched) {
                         offer(&mut best[job.s], Bid::Other(mv, deps));
                     }
                 }
-                prev_at.clear();
-                let mut i = 0;
-                while i < jobs.len() {
-                    let (m, r) = (jobs[i].m, jobs[i].r);
-                    let j = i + jobs[i..]
-                        .iter()
-                        .take_while(|j| j.m == m && j.r == r)
-                        .count();
-                    prev_at.insert(key(m, r), (i, j));
-                    i = j;
-                }
-                prev.clear();
-                prev.extend(jobs.drain(..).map(Some));
             }
             first = false;
             // Lines 11-17: winners cheapest first, conflicting bids dropped.
@@ -873,12 +894,10 @@ impl Auction {
             // `seen` holds the versions they were looked at under.
             self.prev_versions = seen;
         } else {
-            prev.clear();
-            prev_at.clear();
+            blocks.clear();
         }
-        self.jobs = jobs;
-        self.prev = prev;
-        self.prev_at = prev_at;
+        self.blocks = blocks;
+        self.old_blocks = old_blocks;
     }
 
     /// Whether applying transfer `mv` would tie groups of plans into one larger than
@@ -1001,7 +1020,7 @@ impl Auction {
         }
     }
 
-    /// Computes the parts of `jobs`' transfer bids that the cache did not answer, on the rayon
+    /// Computes the parts of the transfer bids in `blocks` that the cache did not answer, on the rayon
     /// pool when there are enough of them, and caches them. What a bid shares with every other
     /// bid for the same item and holder ([`Holder`], in `holders`, computed once per round) is
     /// computed once; both parts of a bid are searched in one pass.
@@ -1009,18 +1028,21 @@ impl Auction {
         &mut self,
         sc: &Scenario,
         sched: &Schedule,
-        jobs: &mut [TransferJob],
+        blocks: &mut [JobBlock],
         holders: &[Arc<Option<Holder>>],
     ) {
         let nr = sched.plans.len();
-        let mut todo: Vec<(usize, usize)> = Vec::new();
-        for (i, j) in jobs.iter().enumerate() {
-            let missing = j.parts.iter().filter(|p| p.is_none()).count();
-            if missing == 0 {
-                continue;
+        // (block, job in it, holder)
+        let mut todo: Vec<(usize, usize, usize)> = Vec::new();
+        for (b, (_, jobs)) in blocks.iter().enumerate() {
+            for (i, j) in jobs.iter().enumerate() {
+                let missing = j.parts.iter().filter(|p| p.is_none()).count();
+                if missing == 0 {
+                    continue;
+                }
+                self.stats.cache_misses += missing as u64;
+                todo.push((b, i, j.h));
             }
-            self.stats.cache_misses += missing as u64;
-            todo.push((i, j.h));
         }
         let one =
             |ev: &mut Evaluator, ws: &mut TransferScratch, j: &TransferJob, h: &Option<Holder>| {
@@ -1058,15 +1080,15 @@ impl Auction {
         let parallel =
             self.opts.parallel && todo.len() >= PARALLEL_MIN && rayon::current_num_threads() > 1;
         let results: Vec<[Option<PartBid>; 2]> = if parallel {
-            let jobs_ref = &*jobs;
+            let blocks_ref = &*blocks;
             let limit = self.max_handover_wait.map(|t| t.0);
             let (results, evals): (Vec<_>, Vec<u64>) = todo
                 .par_iter()
                 .map_init(
                     || Worker::take(limit),
-                    |w, &(i, h)| {
+                    |w, &(b, i, h)| {
                         let before = w.ev.evaluations;
-                        let out = one(&mut w.ev, &mut w.ws, &jobs_ref[i], &holders[h]);
+                        let out = one(&mut w.ev, &mut w.ws, &blocks_ref[b].1[i], &holders[h]);
                         (out, w.ev.evaluations - before)
                     },
                 )
@@ -1078,7 +1100,7 @@ impl Auction {
             let mut ws = std::mem::take(&mut self.ws);
             let out = todo
                 .iter()
-                .map(|&(i, h)| one(&mut ev, &mut ws, &jobs[i], &holders[h]))
+                .map(|&(b, i, h)| one(&mut ev, &mut ws, &blocks[b].1[i], &holders[h]))
                 .collect();
             self.ev = ev;
             self.ws = ws;
@@ -1086,8 +1108,8 @@ impl Auction {
         };
         // Jobs of one item and holder are contiguous: one row lookup each.
         let mut row: Option<(u64, &mut TrRow)> = None;
-        for (&(i, _), res) in todo.iter().zip(results) {
-            let j = &mut jobs[i];
+        for (&(b, i, _), res) in todo.iter().zip(results) {
+            let j = &mut blocks[b].1[i];
             let k = key(j.m, j.r);
             if self.opts.cache && row.as_ref().is_none_or(|(rk, _)| *rk != k) {
                 let new = self
@@ -1151,8 +1173,7 @@ impl Auction {
         self.ins_cache.clear();
         self.tr_cache.clear();
         self.holder_cache.clear();
-        self.prev.clear();
-        self.prev_at.clear();
+        self.blocks.clear();
         self.prev_versions.clear();
     }
 }

@@ -525,6 +525,42 @@ proptest! {
     }
 
     #[test]
+    fn cache_changes_nothing_under_the_servers_rules(
+        sc in scenarios(GenOpts::busy()),
+        budget in 1u64..120,
+    ) {
+        // The fleet server's rules: one run per request, transfers only among the robots the
+        // request touched, a budget on the transfer bids looked at (small here, so that it
+        // cuts rounds short), and at most two plans tied together. Items aboard come first.
+        let aboard: Vec<ItemIdx> = sc.robots.iter().flat_map(|r| r.carrying.clone()).collect();
+        let mut order = aboard.clone();
+        order.extend((0..sc.items.len()).filter(|m| !aboard.contains(m)));
+        let mut plans = Vec::new();
+        for cache in [true, false] {
+            let mut sched = Schedule::empty(&sc);
+            let mut auction = Auction::new(with_cache(cache));
+            auction.scope = baton::auction::TransferScope::Touched;
+            auction.transfer_budget = Some(budget);
+            auction.max_tied = Some(2);
+            refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans");
+            for &m in &order {
+                auction.run(&sc, &mut sched, &mut vec![m]);
+            }
+            valid(&sc, &sched, "one request at a time")?;
+            plans.push(sched);
+        }
+        let kinds = |s: &Schedule| -> Vec<Vec<_>> {
+            s.plans.iter().map(|p| p.actions.iter().map(|a| (a.kind, a.item)).collect()).collect()
+        };
+        prop_assert!(
+            kinds(&plans[0]) == kinds(&plans[1]),
+            "cache on:{}\noff:{}",
+            describe(&sc, &plans[0]),
+            describe(&sc, &plans[1])
+        );
+    }
+
+    #[test]
     fn bounds_on_ties_and_hand_over_waits_hold(
         sc in scenarios(GenOpts { windows: Windows::Soft, ..GenOpts::busy() })
     ) {
