@@ -101,14 +101,15 @@ pub struct Floors {
 }
 
 impl Floors {
-    /// The floor of robot `x`'s stored action `o`.
-    fn of(&self, sched: &Schedule, x: RobotIdx, o: usize) -> f64 {
-        match self.robots.iter().find(|e| e.0 == x) {
-            Some(&(_, start, base)) if o >= start as usize => {
-                self.t[base as usize + o - start as usize]
-            }
-            _ => sched.plans[x].times[o].0,
-        }
+    /// Robot `x`'s floors by stored position: its stored times before `start`, then `t` from
+    /// `base` on (`start` past its plan when it has none here).
+    fn of(&self, x: RobotIdx) -> (usize, usize) {
+        self.robots
+            .iter()
+            .find(|e| e.0 == x)
+            .map_or((usize::MAX, 0), |&(_, start, base)| {
+                (start as usize, base as usize)
+            })
     }
 }
 
@@ -1023,16 +1024,32 @@ impl Evaluator {
         self.slot_of[x] = k as u32;
         self.robots.push(x);
         self.base.push(self.t.len());
-        let plan = &sched.plans[x].actions;
-        let seq = seq_of(sched, changed, x);
+        let plan = &sched.plans[x];
+        let (start, base) = floors.of(x);
+        let floor = |o: usize| {
+            if o >= start {
+                floors.t[base + o - start]
+            } else {
+                plan.times[o].0
+            }
+        };
+        let Some(&(_, seq)) = changed.iter().find(|c| c.0 == x) else {
+            // Not changed: its plan, every action where it was.
+            for o in 0..plan.actions.len() {
+                self.old_pos.push(o as u32);
+                self.t.push(floor(o));
+            }
+            return (x != floors.r).then_some(k);
+        };
+        let acts = &plan.actions;
         let mut o = 0;
         for a in seq {
             if x == floors.r && o == floors.dropped {
                 o += 1;
             }
-            if o < plan.len() && a.id != 0 && a.id == plan[o].id {
+            if o < acts.len() && a.id != 0 && a.id == acts[o].id {
                 self.old_pos.push(o as u32);
-                self.t.push(floors.of(sched, x, o));
+                self.t.push(floor(o));
                 o += 1;
             } else {
                 self.old_pos.push(NONE);
@@ -1042,8 +1059,7 @@ impl Evaluator {
         if x == floors.r && o == floors.dropped {
             o += 1;
         }
-        self.moved.resize(self.t.len(), false);
-        (o == plan.len() && (x != floors.r || floors.dropped < plan.len())).then_some(k)
+        (o == acts.len() && (x != floors.r || floors.dropped < acts.len())).then_some(k)
     }
 
     /// Whether a move that drops the action `floors` dropped and otherwise only inserts
@@ -1053,8 +1069,8 @@ impl Evaluator {
     /// pushing delays forward from the inserted actions over the floors, and every time the
     /// walk holds meanwhile is a lower bound. The lateness the move adds over the floors, less
     /// all the floors gain, bounds its lateness change from below; the walk stops as soon as
-    /// that and the move's distance and transfer terms reach `cutoff` (or a hard bound is
-    /// missed). `false` when it cannot tell (the move is not of that shape, or the walk runs
+    /// that and `fixed` (the move's distance, transfer and fixed-cost terms, priced, which the
+    /// caller knows) reach `cutoff` (or a hard bound is missed). `false` when it cannot tell (the move is not of that shape, or the walk runs
     /// long, as around a deadlock, which the exact pricing then finds). Records the robots
     /// read.
     pub fn exceeds_from_floors(
@@ -1063,6 +1079,7 @@ impl Evaluator {
         sched: &Schedule,
         changed: &[(RobotIdx, &[Action])],
         floors: &Floors,
+        fixed: f64,
         cutoff: f64,
     ) -> bool {
         if !cutoff.is_finite() {
@@ -1075,8 +1092,7 @@ impl Evaluator {
         self.base.clear();
         self.t.clear();
         self.old_pos.clear();
-        self.moved.clear();
-        let out = self.floors_walk(sc, sched, changed, floors, cutoff) == Some(true);
+        let out = self.floors_walk(sc, sched, changed, floors, fixed, cutoff) == Some(true);
         self.cleanup();
         // A candidate priced here is not priced again.
         self.evaluations += u64::from(out);
@@ -1089,26 +1105,11 @@ impl Evaluator {
         sched: &Schedule,
         changed: &[(RobotIdx, &[Action])],
         floors: &Floors,
+        fixed: f64,
         cutoff: f64,
     ) -> Option<bool> {
         let p = &sc.params;
         let map = Metric::of(&*sc.map);
-        let mut fixed = 0.0;
-        for &(x, seq) in changed {
-            let plan = &sched.plans[x];
-            let sends = |s: &[Action]| {
-                s.iter()
-                    .filter(|a| a.kind == ActionKind::TransferSend)
-                    .count() as f64
-            };
-            fixed += (seq_dist(sc, seq) - plan.dist).0 * p.distance_cost
-                + p.transfer_cost * (sends(seq) - sends(&plan.actions));
-            match (seq.iter().any(|a| a.item.is_some()), plan.is_used()) {
-                (true, false) => fixed += p.robot_fixed_cost,
-                (false, true) => fixed -= p.robot_fixed_cost,
-                _ => {}
-            }
-        }
         // Shaded so rounding never refuses a move the exact pricing would keep.
         let base = fixed - p.k_late * floors.gain;
         let shade = 1e-9 * (cutoff.abs() + base.abs() + p.k_late * floors.gain.abs() + 1.0);

@@ -399,9 +399,17 @@ impl Search<'_> {
         Some(others + self.m_gain(chain, t_del)?.min(m_most))
     }
 
-    /// Prices the candidate in `ws.r_seq` / `ws.s_seq` (capacity already checked) and keeps it
-    /// if best of its class `c`.
-    fn consider(&mut self, ev: &mut Evaluator, ws: &mut TransferScratch, v: usize, c: usize) {
+    /// Prices the candidate in `ws.r_seq` / `ws.s_seq` (capacity already checked) of variant
+    /// `v` and keeps it if best of its class `c`; `fixed` is its distance, transfer and
+    /// fixed-cost terms (priced).
+    fn consider(
+        &mut self,
+        ev: &mut Evaluator,
+        ws: &mut TransferScratch,
+        v: usize,
+        c: usize,
+        fixed: f64,
+    ) {
         if self.joint && !capacity_ok(self.sc, self.r, &ws.r_seq) {
             return;
         }
@@ -412,7 +420,7 @@ impl Search<'_> {
             self.best[c]
         };
         if let Some(f) = self.floors[v] {
-            if ev.exceeds_from_floors(self.sc, self.sched, &changed, f, cutoff) {
+            if ev.exceeds_from_floors(self.sc, self.sched, &changed, f, fixed, cutoff) {
                 return;
             }
         }
@@ -741,7 +749,7 @@ impl Search<'_> {
                         ws.s_seq.extend_from_slice(&ss[l + 1..=l2]);
                         ws.s_seq.push(rel);
                         ws.s_seq.extend_from_slice(&ss[l2 + 1..]);
-                        self.consider(ev, ws, 0, c);
+                        self.consider(ev, ws, 0, c, dc * (dr + ds - base) + self.fixed);
                     }
                 }
             }
@@ -997,7 +1005,7 @@ impl Search<'_> {
                         ws.s_seq.extend_from_slice(&ss[l2 + 1..=l]);
                         ws.s_seq.push(send);
                         ws.s_seq.extend_from_slice(&ss[l + 1..]);
-                        self.consider(ev, ws, 1, c);
+                        self.consider(ev, ws, 1, c, dc * (dr + ds - base) + self.fixed);
                     }
                 }
             }
