@@ -1046,9 +1046,9 @@ struct Chain {
     /// How many of the actions behind `others_b` are late, when they are r's own and what
     /// they reach through ties (`u32::MAX` otherwise).
     n_b: u32,
-    /// When r delivers m itself and acquires it by a Retrieve: the least priced lateness m's
-    /// delivery can have in an "s retrieves" candidate (that of the schedule with only the
-    /// Retrieve dropped; 0 when unknown).
+    /// When r delivers m itself and acquires it (by a Retrieve, or from another robot): the
+    /// least priced lateness m's delivery can have in an "s retrieves" candidate (that of the
+    /// schedule with only the acquisition dropped; 0 when unknown).
     m_floor_b: f64,
 }
 
@@ -1124,33 +1124,23 @@ fn chain_bounds(
         _ => (f64::INFINITY, u32::MAX),
     };
     // The exact gains of the schedule with only that action dropped bound them better still
-    // (see `Evaluator::drop_gain`), shaded up a little for rounding. With a relay the dropped
-    // half's partner would be left unpaired: the bounds above stand alone.
+    // (see `Evaluator::drop_gain`), shaded up a little for rounding. With a relay, that
+    // hand-over's other half is tied to nothing there: a candidate ties it again, which only
+    // delays. Those times are the candidates' floors too.
     let shade = |g: f64| g * (1.0 + 1e-9) + 1e-9;
-    if direct {
-        let mut f = Floors::default();
-        if let Some((gain, _)) = ev.drop_gain(sc, sched, r, q, None, Some(&mut f)) {
-            others_a = others_a.min(shade(gain));
-            floors[0] = Some(f);
-        }
-    }
-    // With a relay, the times with that half dropped and its partner's half tied to nothing
-    // are floors all the same (a candidate ties that half again, which only delays).
-    if rs[q].kind == ActionKind::TransferSend {
-        let mut f = Floors::default();
-        if ev.drop_gain(sc, sched, r, q, None, Some(&mut f)).is_some() {
-            floors[0] = Some(f);
-        }
-    }
-    if rs[p].kind == ActionKind::TransferReceive && !rs[p].carried {
-        let mut f = Floors::default();
-        if ev.drop_gain(sc, sched, r, p, None, Some(&mut f)).is_some() {
-            floors[1] = Some(f);
-        }
+    let mut f = Floors::default();
+    if let Some((gain, _)) = ev.drop_gain(sc, sched, r, q, None, Some(&mut f)) {
+        others_a = others_a.min(shade(gain));
+        floors[0] = Some(f);
     }
     let mut others_b = others_b;
     let mut m_floor_b = 0.0;
-    if rs[p].kind == ActionKind::Retrieve && !rs[p].carried {
+    if !rs[p].carried
+        && matches!(
+            rs[p].kind,
+            ActionKind::Retrieve | ActionKind::TransferReceive
+        )
+    {
         // `others_b` leaves out m's delivery only when r makes it (m's own bounds cover it);
         // when r hands m on, its delivery is downstream and counts.
         let mut f = Floors::default();
