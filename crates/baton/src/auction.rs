@@ -177,10 +177,11 @@ type Parts = [Option<Arc<PartBid>>; 2];
 /// the holder's whole row of pairs, which lie together in memory.
 type TrRow = Vec<Parts>;
 
-/// The transfer bids of one round for one item and holder (`key(m, r)`), one per joining robot
+/// The transfer bids of one round for one item and holder (`key(m, r)`, and its holder side's
+/// index in the round's list), one per joining robot
 /// that passed the filters (in robot order, but for the robots that changed since the round
 /// before, which come last).
-type JobBlock = (u64, Vec<TransferJob>);
+type JobBlock = (u64, usize, Vec<TransferJob>);
 
 /// One transfer bid to place: item `m` held by `r`, joining robot `s`, and its parts once known.
 #[derive(Clone, Debug)]
@@ -188,8 +189,6 @@ struct TransferJob {
     m: ItemIdx,
     r: RobotIdx,
     s: RobotIdx,
-    /// The item's holder side, in this round's list.
-    h: usize,
     parts: Parts,
     /// Each part's [`PartBid::mask`], kept here so that checking a part kept from the last
     /// round reads nothing behind its pointer.
@@ -538,6 +537,7 @@ impl Auction {
         let mut old_blocks = std::mem::take(&mut self.old_blocks);
         let mut at: FastMap<u64, usize> = FastMap::default();
         let mut changed_list: Vec<RobotIdx> = Vec::new();
+        let mut stale: Vec<bool> = Vec::new();
         let mut first = true;
         // The plans' (version, tail version) when the bids in `blocks` were last looked at.
         let mut seen = std::mem::take(&mut self.prev_versions);
@@ -657,20 +657,25 @@ impl Auction {
                 seen.clear();
                 seen.extend(sched.plans.iter().map(|p| (p.version, p.tail_version)));
                 let groups = self.max_tied.map(|cap| (cap, tie_groups(sched)));
-                // Whether the pair of r and s may place a bid at all this round.
+                // Whether a hand-over between r and s would keep the tie groups within bounds,
+                // and whether the pair may place a bid at all this round.
+                let tied_ok = |r: RobotIdx, s: RobotIdx| {
+                    groups.as_ref().is_none_or(|(cap, (group, size))| {
+                        let (a, b) = (group[r], group[s]);
+                        a == b || size[a] + size[b] <= *cap
+                    })
+                };
                 let allowed = |r: RobotIdx, s: RobotIdx| {
-                    s != r
-                        && (!scoped || touched[r] || touched[s])
-                        && groups.as_ref().is_none_or(|(cap, (group, size))| {
-                            let (a, b) = (group[r], group[s]);
-                            a == b || size[a] + size[b] <= *cap
-                        })
+                    s != r && (!scoped || touched[r] || touched[s]) && tied_ok(r, s)
                 };
                 std::mem::swap(&mut old_blocks, &mut blocks);
                 blocks.clear();
                 at.clear();
                 changed_list.clear();
                 changed_list.extend((0..nr).filter(|&x| changed[x]));
+                // Robots whose pairs kept from last round are looked at afresh.
+                stale.clear();
+                stale.extend((0..nr).map(|x| changed[x] || !sched.plans[x].active));
                 holders.clear();
                 for (i, &(m, r)) in custody_list.iter().enumerate() {
                     let acts = &sched.plans[r].actions;
@@ -726,7 +731,7 @@ impl Auction {
                         at.get(&k).copied()
                     };
                     let mut jobs =
-                        found.map_or_else(Vec::new, |j| std::mem::take(&mut old_blocks[j].1));
+                        found.map_or_else(Vec::new, |j| std::mem::take(&mut old_blocks[j].2));
                     let row = if self.opts.cache {
                         self.tr_cache.get(&k)
                     } else {
@@ -751,7 +756,6 @@ impl Auction {
                                 m,
                                 r,
                                 s,
-                                h,
                                 parts,
                                 masks,
                             });
@@ -769,12 +773,13 @@ impl Auction {
                         // under (the tail part's tail versions: a Start that moved leaves
                         // it): none of its robots moved since last round's look. A pair
                         // whose joining robot changed is looked at afresh.
+                        // (The scope cannot have changed for a pair of robots neither of which
+                        // changed: a robot comes into it when its plan changes.)
                         jobs.retain_mut(|job| {
                             let s = job.s;
-                            if changed[s] || !allowed(r, s) || !sched.plans[s].active {
+                            if stale[s] || !tied_ok(r, s) {
                                 return false;
                             }
-                            job.h = h;
                             for (k, part) in job.parts.iter_mut().enumerate() {
                                 let mask = job.masks[k];
                                 let holds = if mask != u128::MAX {
@@ -796,7 +801,7 @@ impl Auction {
                         }
                     }
                     self.stats.cache_hits += hits;
-                    blocks.push((k, jobs));
+                    blocks.push((k, h, jobs));
                 }
                 // What last round's bids this round did not take is not needed again; dropped
                 // now, the cache's stale parts are held by nothing and their allocations reused.
@@ -805,7 +810,7 @@ impl Auction {
                     // The first bids in order, up to the budget (the same whatever the cache:
                     // by joining robot within a block).
                     let mut left = b.saturating_sub(self.run_jobs) as usize;
-                    for (_, jobs) in &mut blocks {
+                    for (_, _, jobs) in &mut blocks {
                         if jobs.len() > left {
                             jobs.sort_unstable_by_key(|j| j.s);
                             jobs.truncate(left);
@@ -813,9 +818,9 @@ impl Auction {
                         left -= jobs.len();
                     }
                 }
-                self.run_jobs += blocks.iter().map(|b| b.1.len() as u64).sum::<u64>();
+                self.run_jobs += blocks.iter().map(|b| b.2.len() as u64).sum::<u64>();
                 self.compute_transfer_bids(sc, sched, &mut blocks, &holders);
-                for job in blocks.iter().flat_map(|b| &b.1) {
+                for job in blocks.iter().flat_map(|b| &b.2) {
                     if let Some((mv, deps)) = job.result(sched) {
                         offer(&mut best[job.s], Bid::Other(mv, deps));
                     }
@@ -1034,14 +1039,14 @@ impl Auction {
         let nr = sched.plans.len();
         // (block, job in it, holder)
         let mut todo: Vec<(usize, usize, usize)> = Vec::new();
-        for (b, (_, jobs)) in blocks.iter().enumerate() {
+        for (b, &(_, h, ref jobs)) in blocks.iter().enumerate() {
             for (i, j) in jobs.iter().enumerate() {
                 let missing = j.parts.iter().filter(|p| p.is_none()).count();
                 if missing == 0 {
                     continue;
                 }
                 self.stats.cache_misses += missing as u64;
-                todo.push((b, i, j.h));
+                todo.push((b, i, h));
             }
         }
         let one =
@@ -1088,7 +1093,7 @@ impl Auction {
                     || Worker::take(limit),
                     |w, &(b, i, h)| {
                         let before = w.ev.evaluations;
-                        let out = one(&mut w.ev, &mut w.ws, &blocks_ref[b].1[i], &holders[h]);
+                        let out = one(&mut w.ev, &mut w.ws, &blocks_ref[b].2[i], &holders[h]);
                         (out, w.ev.evaluations - before)
                     },
                 )
@@ -1100,7 +1105,7 @@ impl Auction {
             let mut ws = std::mem::take(&mut self.ws);
             let out = todo
                 .iter()
-                .map(|&(b, i, h)| one(&mut ev, &mut ws, &blocks[b].1[i], &holders[h]))
+                .map(|&(b, i, h)| one(&mut ev, &mut ws, &blocks[b].2[i], &holders[h]))
                 .collect();
             self.ev = ev;
             self.ws = ws;
@@ -1109,7 +1114,7 @@ impl Auction {
         // Jobs of one item and holder are contiguous: one row lookup each.
         let mut row: Option<(u64, &mut TrRow)> = None;
         for (&(b, i, _), res) in todo.iter().zip(results) {
-            let j = &mut blocks[b].1[i];
+            let j = &mut blocks[b].2[i];
             let k = key(j.m, j.r);
             if self.opts.cache && row.as_ref().is_none_or(|(rk, _)| *rk != k) {
                 let new = self
