@@ -877,16 +877,17 @@ impl Auction {
                     }
                     items_done.push(mv.item);
                     applied += 1;
+                    if mv.kind != MoveKind::Transfer {
+                        pending.retain(|&m| m != mv.item);
+                        // Its insertion bids are never read again.
+                        for x in 0..nr {
+                            self.ins_cache.remove(&key(mv.item, x));
+                        }
+                    }
                     match mv.kind {
-                        MoveKind::Insert => {
-                            pending.retain(|&m| m != mv.item);
-                            self.stats.inserts += 1;
-                        }
+                        MoveKind::Insert => self.stats.inserts += 1,
                         MoveKind::Transfer => self.stats.transfers += 1,
-                        MoveKind::Joint => {
-                            pending.retain(|&m| m != mv.item);
-                            self.stats.joints += 1;
-                        }
+                        MoveKind::Joint => self.stats.joints += 1,
                     }
                 }
             }
