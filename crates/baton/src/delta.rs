@@ -378,7 +378,7 @@ impl Evaluator {
                 if let Some(first) = self.inserted_only(sched, r, seq) {
                     self.robots.clear();
                     self.base.clear();
-                    let out = self.delays_only(sc, sched, r, seq, first);
+                    let out = self.delays_only(sc, sched, r, seq, first, cutoff);
                     self.cleanup();
                     return out;
                 }
@@ -847,7 +847,9 @@ impl Evaluator {
     /// checked against their hard bounds and the hand-over wait bound, and only robots the walk
     /// reaches are read; the rest of a tied group is never looked at. No deadlock can arise.
     /// (So an action already past its hard bound, which the world can make happen online, stops
-    /// only the moves that delay it; the general walk refuses every move upstream of it.)
+    /// only the moves that delay it; the general walk refuses every move upstream of it.) With
+    /// a finite `cutoff` ([`Evaluator::delta_below`]'s) it gives up as soon as the lateness
+    /// added so far, which only grows, and r's distance reach it.
     fn delays_only(
         &mut self,
         sc: &Scenario,
@@ -855,9 +857,24 @@ impl Evaluator {
         r: RobotIdx,
         seq: &[Action],
         first: usize,
+        cutoff: f64,
     ) -> Option<Cost> {
         let map = Metric::of(&*sc.map);
         let plan_r = &sched.plans[r];
+        let p = &sc.params;
+        // r's distance and fixed cost, known before any timing: the lateness the walk adds
+        // (which only grows) gets what is left of `cutoff`.
+        let dist = (seq_dist(sc, seq) - plan_r.dist).priced(p.distance_cost);
+        let fixed = (!plan_r.is_used() && seq.iter().any(|a| a.item.is_some()))
+            .then_some(Cost(p.robot_fixed_cost));
+        let known = dist.0 + fixed.map_or(0.0, |c| c.0);
+        // Shaded so rounding never gives up on a move the exact sum keeps under `cutoff`.
+        let over = |added: f64| {
+            let total = known + p.k_late * added;
+            cutoff.is_finite()
+                && total > cutoff + 1e-9 * (cutoff.abs() + known.abs() + total.abs() + 1.0)
+        };
+        let mut added = 0.0;
         // Slot 0: r's new sequence, stored times for the old actions.
         self.t.clear();
         self.moved.clear();
@@ -935,6 +952,7 @@ impl Evaluator {
             if let (Some(_), Some((pk, j))) = (self.max_handover_wait, mate) {
                 self.ties.push((k as u32, i as u32, pk as u32, j as u32));
             }
+            added += (lateness(sc, a, Time(t)) - lateness(sc, a, Time(old))).0;
             self.t[g] = t;
             self.moved[g] = true;
             if i + 1 < sq.len() {
@@ -942,6 +960,8 @@ impl Evaluator {
             }
             if let Some((pk, j)) = mate {
                 let h = self.base[pk] + j;
+                let b = &seq_k(pk, &self.robots)[j];
+                added += (lateness(sc, b, Time(t)) - lateness(sc, b, Time(self.t[h]))).0;
                 self.t[h] = t;
                 self.moved[h] = true;
                 if j + 1 < seq_k(pk, &self.robots).len() {
@@ -955,6 +975,10 @@ impl Evaluator {
                     .iter()
                     .position(|b| b.link == a.link && b.kind == ActionKind::TransferReceive)?;
                 self.work.push((pk as u32, j as u32));
+            }
+            // Every time only grows from here: sure to cost at least `cutoff`.
+            if over(added) {
+                return None;
             }
         }
         // Waits at planned hand-overs that moved, from the final times (an arrival there may
@@ -979,7 +1003,6 @@ impl Evaluator {
             }
         }
         // Price what moved: lateness, and r's distance.
-        let p = &sc.params;
         let mut late = Time::ZERO;
         for k in 0..self.robots.len() {
             let x = self.robots[k];
@@ -998,9 +1021,9 @@ impl Evaluator {
             }
         }
         let mut delta = late.priced(p.k_late);
-        delta += (seq_dist(sc, seq) - plan_r.dist).priced(p.distance_cost);
-        if !plan_r.is_used() && seq.iter().any(|a| a.item.is_some()) {
-            delta += Cost(p.robot_fixed_cost);
+        delta += dist;
+        if let Some(fixed) = fixed {
+            delta += fixed;
         }
         Some(delta)
     }
