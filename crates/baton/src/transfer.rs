@@ -1046,9 +1046,9 @@ struct Chain {
     /// How many of the actions behind `others_b` are late, when they are r's own and what
     /// they reach through ties (`u32::MAX` otherwise).
     n_b: u32,
-    /// When r delivers m itself and acquires it (by a Retrieve, or from another robot): the
-    /// least priced lateness m's delivery can have in an "s retrieves" candidate (that of the
-    /// schedule with only the acquisition dropped; 0 when unknown).
+    /// When r delivers m itself and acquires it by a Retrieve: the least priced lateness m's
+    /// delivery can have in an "s retrieves" candidate (that of the schedule with only the
+    /// Retrieve dropped; 0 when unknown).
     m_floor_b: f64,
 }
 
@@ -1124,13 +1124,17 @@ fn chain_bounds(
         _ => (f64::INFINITY, u32::MAX),
     };
     // The exact gains of the schedule with only that action dropped bound them better still
-    // (see `Evaluator::drop_gain`), shaded up a little for rounding. With a relay, that
-    // hand-over's other half is tied to nothing there: a candidate ties it again, which only
-    // delays. Those times are the candidates' floors too.
+    // (see `Evaluator::drop_gain`), shaded up a little for rounding. Those times are the
+    // candidates' floors too. With a relay, that hand-over's other half is tied to nothing
+    // there (a candidate ties it again, which only delays): floors all the same, but their
+    // gains are not used as bounds (a case the bounds property found, where they pruned a
+    // winning candidate, is not understood yet).
     let shade = |g: f64| g * (1.0 + 1e-9) + 1e-9;
     let mut f = Floors::default();
     if let Some((gain, _)) = ev.drop_gain(sc, sched, r, q, None, Some(&mut f)) {
-        others_a = others_a.min(shade(gain));
+        if direct {
+            others_a = others_a.min(shade(gain));
+        }
         floors[0] = Some(f);
     }
     let mut others_b = others_b;
@@ -1145,10 +1149,12 @@ fn chain_bounds(
         // when r hands m on, its delivery is downstream and counts.
         let mut f = Floors::default();
         if let Some((gain, m_after)) = ev.drop_gain(sc, sched, r, p, skip_q, Some(&mut f)) {
-            others_b = others_b.min(shade(gain));
+            if rs[p].kind == ActionKind::Retrieve {
+                others_b = others_b.min(shade(gain));
+                // r still delivers m in "s retrieves": no earlier than there.
+                m_floor_b = m_after * (1.0 - 1e-9);
+            }
             floors[1] = Some(f);
-            // r still delivers m in "s retrieves": no earlier than there.
-            m_floor_b = m_after * (1.0 - 1e-9);
         }
     }
     Some(Chain {
