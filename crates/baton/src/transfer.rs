@@ -848,10 +848,12 @@ impl Search<'_> {
                     let detour_send = (ds_send - dist_s).max(0.0);
                     // r reaches x no sooner than straight from its action before the
                     // acquisition, nor (after it) than from its action k, which can be earlier
-                    // than now by at most what the acquisition took.
+                    // than now by at most what dropping the acquisition saves anything.
                     let mut t_r = t_r0;
                     if k > p {
-                        let save = self.chain.map_or(f64::INFINITY, |ch| ch.save_p);
+                        // (Not only what r saves: dropping a relay's half lets its partner go
+                        // sooner, and r's later hand-overs with it too; `Chain::tau_b`.)
+                        let save = self.tau(1);
                         t_r = t_r.max(pr.times[k].0 - save + rs[k].dur.0 + d(rs[k].loc, x) / vr);
                     }
                     let t_s = ps.times[l].0 + ss[l].dur.0 + d(ss[l].loc, x) / vs;
@@ -1030,8 +1032,6 @@ struct Chain {
     /// When r's release is a hand-over to a third robot: how many actions downstream of that
     /// robot's half (and what they reach through ties) are late (0 otherwise).
     n_t: u32,
-    /// The most r's actions after its acquisition can get earlier when r no longer makes it.
-    save_p: f64,
     /// The most any action of any robot can get earlier than now in an "s delivers"
     /// candidate: a candidate only adds actions and ties (which only delay) besides dropping
     /// r's release, which lets r's next action get earlier by at most `save_q`, and — when the
@@ -1167,7 +1167,6 @@ fn chain_bounds(
         others_a,
         n_a,
         n_t,
-        save_p,
         tau_a,
         tau_b,
         others_b,
