@@ -1124,17 +1124,13 @@ fn chain_bounds(
         _ => (f64::INFINITY, u32::MAX),
     };
     // The exact gains of the schedule with only that action dropped bound them better still
-    // (see `Evaluator::drop_gain`), shaded up a little for rounding. Those times are the
-    // candidates' floors too. With a relay, that hand-over's other half is tied to nothing
-    // there (a candidate ties it again, which only delays): floors all the same, but their
-    // gains are not used as bounds (a case the bounds property found, where they pruned a
-    // winning candidate, is not understood yet).
+    // (see `Evaluator::drop_gain`), shaded up a little for rounding. With a relay, that
+    // hand-over's other half is tied to nothing there: a candidate ties it again, which only
+    // delays. Those times are the candidates' floors too.
     let shade = |g: f64| g * (1.0 + 1e-9) + 1e-9;
     let mut f = Floors::default();
     if let Some((gain, _)) = ev.drop_gain(sc, sched, r, q, None, Some(&mut f)) {
-        if direct {
-            others_a = others_a.min(shade(gain));
-        }
+        others_a = others_a.min(shade(gain));
         floors[0] = Some(f);
     }
     let mut others_b = others_b;
@@ -1149,11 +1145,9 @@ fn chain_bounds(
         // when r hands m on, its delivery is downstream and counts.
         let mut f = Floors::default();
         if let Some((gain, m_after)) = ev.drop_gain(sc, sched, r, p, skip_q, Some(&mut f)) {
-            if rs[p].kind == ActionKind::Retrieve {
-                others_b = others_b.min(shade(gain));
-                // r still delivers m in "s retrieves": no earlier than there.
-                m_floor_b = m_after * (1.0 - 1e-9);
-            }
+            others_b = others_b.min(shade(gain));
+            // r still delivers m in "s retrieves": no earlier than there.
+            m_floor_b = m_after * (1.0 - 1e-9);
             floors[1] = Some(f);
         }
     }

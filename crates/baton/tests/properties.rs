@@ -627,3 +627,43 @@ proptest! {
         predicted_is_realized(&sc)?;
     }
 }
+
+/// The case the bounds property found once (with a relay's drop gains used as bounds, and r's
+/// action after a relay's acquisition taken to get earlier by at most what r saves): robot r0
+/// hands m3, m0 and m5 to r2, and dropping r2's acquisition of m3 lets r0 go sooner and r2's
+/// later receives from r0 with it. Every bid found with the bounds is the one found by pricing
+/// every candidate.
+#[test]
+fn bounds_hold_when_a_relay_partner_goes_sooner() {
+    use common::{item, robot, ItemExt, RobotExt, ScenarioBuilder};
+    let sc = ScenarioBuilder::grid(1, 6)
+        .params(|p| {
+            p.k_late = 11.0;
+            p.distance_cost = 1.5;
+            p.transfer_cost = 0.0;
+            p.retrieve_duration = baton::units::Time(0.5);
+        })
+        .robot(robot("r0", 3).cap(2).moving_at(0.5).holding(0))
+        .robot(robot("r1", 10).cap(1).moving_at(1.5))
+        .robot(robot("r2", 8).cap(3).moving_at(1.5))
+        .item(item("m0", 0, 10, 0.0, 200.0))
+        .item(baton::model::Item {
+            pickup_duration: Some(baton::units::Time(1.0)),
+            ..item("m1", 12, 12, 4.0, 5.0).sized(2).soft()
+        })
+        .item(baton::model::Item {
+            pickup_duration: Some(baton::units::Time(0.0)),
+            ..item("m2", 0, 3, 12.0, 14.5).hard()
+        })
+        .item(item("m3", 7, 0, 0.0, 0.0))
+        .item(item("m4", 10, 4, 2.5, 5.0))
+        .item(item("m5", 6, 0, 0.5, 10.5))
+        .build();
+    let (sched, _) = solve(&sc, AuctionOptions::default());
+    assert!(
+        common::transfer_count(&sched) > 0,
+        "the case is about relays: {}",
+        describe(&sc, &sched)
+    );
+    bounds_skip_nothing_better(&sc).unwrap();
+}
