@@ -18,7 +18,8 @@
 //!   online case, where the planner keeps its auction between requests.
 //!
 //! Before the groups run, the candidate evaluations and cache hit rate of one with-transfers
-//! auction are printed with the cache on and off.
+//! auction are printed with the cache on and off, and the spread of the warm auction over
+//! single timed runs (mean, median, p99, slowest), for the worst case Criterion's means hide.
 
 use baton::auction::{Auction, AuctionOptions, AuctionStats};
 use baton::map::{GridMap, Map, NodeId};
@@ -31,7 +32,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 const ROBOTS: usize = 80;
 const SEED: u64 = 7;
@@ -177,6 +178,33 @@ fn print_stats(what: &str, (sc, sched, m): &Snapshot) {
     }
 }
 
+/// Runs of the warm auction timed one by one, for its spread and worst case (Criterion reports
+/// means of batches).
+const SPREAD_RUNS: usize = 1000;
+
+/// Mean, median, 99th percentile and slowest of [`SPREAD_RUNS`] warm auctions, each on a fresh
+/// copy of the snapshot and of the auction that planned it (copying not timed).
+fn print_spread(((sc, sched, m), auction): &(Snapshot, Auction)) {
+    let mut us: Vec<f64> = (0..SPREAD_RUNS)
+        .map(|_| {
+            let (mut s, mut a) = (sched.clone(), auction.clone());
+            let t0 = Instant::now();
+            black_box(a.run(sc, &mut s, &mut vec![*m]));
+            t0.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
+    us.sort_by(f64::total_cmp);
+    let at = |q: f64| us[((us.len() - 1) as f64 * q).round() as usize];
+    println!(
+        "  warm, {SPREAD_RUNS} runs timed one by one: mean {:.0} µs, median {:.0} µs, p99 {:.0} µs, \
+         slowest {:.0} µs",
+        us.iter().sum::<f64>() / us.len() as f64,
+        at(0.5),
+        at(0.99),
+        at(1.0)
+    );
+}
+
 fn bench(
     c: &mut Criterion,
     small: &Snapshot,
@@ -254,6 +282,7 @@ fn main() {
             100.0 * hits as f64 / bids.max(1) as f64
         );
     }
+    print_spread(&warm);
     let mut c = Criterion::default().configure_from_args();
     bench(&mut c, &small, &big, &online, &warm);
     c.final_summary();

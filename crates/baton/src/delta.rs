@@ -912,34 +912,20 @@ impl Evaluator {
             let x = self.robots[k];
             let sq = seq_k(k, &self.robots);
             let a = &sq[i];
-            let speed = sc.robots[x].speed;
-            let start = sched.plans[x].start_time;
-            let (lo, mut hi) = bounds(sc, x, a, start);
-            let arr = {
-                let b = &sq[i - 1];
-                self.t[self.base[k] + i - 1] + b.dur.0 + map.leg(b.loc, a.loc).0 / speed
+            let half = if a.kind.is_transfer() {
+                let (y, j) = find_mate(sched, &[(r, seq)], a)?;
+                Some((y, self.walk_slot(sched, y), j))
+            } else {
+                None
             };
-            let mut t = lo.0.max(arr);
-            // The other half of a hand-over: merged (same time), or at a station an edge from
-            // the send to the receive.
-            let mut mate: Option<(usize, usize)> = None;
-            if a.kind.is_transfer() {
-                let (p, j) = find_mate(sched, &[(r, seq)], a)?;
-                let pk = self.walk_slot(sched, p);
-                let psq = seq_k(pk, &self.robots);
-                if !sc.is_station(a.loc) {
-                    let b = &psq[j - 1];
-                    let (plo, phi) = bounds(sc, p, &psq[j], sched.plans[p].start_time);
-                    let parr = self.t[self.base[pk] + j - 1]
-                        + b.dur.0
-                        + map.leg(b.loc, psq[j].loc).0 / sc.robots[p].speed;
-                    t = t.max(plo.0).max(parr);
-                    hi = hi.min(phi);
-                    mate = Some((pk, j));
-                } else if a.kind == ActionKind::TransferReceive {
-                    t = t.max(self.t[self.base[pk] + j] + psq[j].dur.0);
-                }
-            }
+            let (t, hi, merged) = earliest_at(
+                sc,
+                sched,
+                &self.t,
+                (x, sq, self.base[k], i),
+                half.map(|(y, pk, j)| (y, seq_k(pk, &self.robots), self.base[pk], j)),
+            );
+            let mate = half.filter(|_| merged).map(|(_, pk, j)| (pk, j));
             let g = self.base[k] + i;
             let old = self.t[g];
             if old != f64::NEG_INFINITY && t <= old + 1e-9 * old.abs().max(1.0) {
@@ -1132,7 +1118,6 @@ impl Evaluator {
         cutoff: f64,
     ) -> Option<bool> {
         let p = &sc.params;
-        let map = Metric::of(&*sc.map);
         // Shaded so rounding never refuses a move the exact pricing would keep.
         let base = fixed - p.k_late * floors.gain;
         let shade = 1e-9 * (cutoff.abs() + base.abs() + p.k_late * floors.gain.abs() + 1.0);
@@ -1166,33 +1151,25 @@ impl Evaluator {
             let x = self.robots[k];
             let sq = seq_k(k, &self.robots);
             let a = &sq[i];
-            let speed = sc.robots[x].speed;
-            let (lo, mut hi) = bounds(sc, x, a, sched.plans[x].start_time);
-            let b = &sq[i - 1];
-            let arr = self.t[self.base[k] + i - 1] + b.dur.0 + map.leg(b.loc, a.loc).0 / speed;
-            let mut t = lo.0.max(arr);
-            let mut mate: Option<(usize, usize)> = None;
-            if a.kind.is_transfer() {
+            let half = if a.kind.is_transfer() {
                 let Some((y, j)) = find_mate(sched, changed, a) else {
                     return Some(true); // unpaired: infeasible
                 };
-                let pk = self.floor_slot(sched, changed, floors, y)?;
-                let psq = seq_k(pk, &self.robots);
-                if !sc.is_station(a.loc) {
-                    let c = &psq[j - 1];
-                    let (plo, phi) = bounds(sc, y, &psq[j], sched.plans[y].start_time);
-                    let parr = self.t[self.base[pk] + j - 1]
-                        + c.dur.0
-                        + map.leg(c.loc, psq[j].loc).0 / sc.robots[y].speed;
-                    t = t.max(plo.0).max(parr);
-                    hi = hi.min(phi);
-                    mate = Some((pk, j));
-                } else if a.kind == ActionKind::TransferReceive {
-                    t = t.max(self.t[self.base[pk] + j] + psq[j].dur.0);
-                }
-            }
+                Some((y, self.floor_slot(sched, changed, floors, y)?, j))
+            } else {
+                None
+            };
+            let (mut t, hi, merged) = earliest_at(
+                sc,
+                sched,
+                &self.t,
+                (x, sq, self.base[k], i),
+                half.map(|(y, pk, j)| (y, seq_k(pk, &self.robots), self.base[pk], j)),
+            );
+            let mate = half.filter(|_| merged).map(|(_, pk, j)| (pk, j));
             let g = self.base[k] + i;
             let old = self.t[g];
+            // A relay's half the floors left untied can be later there than this one.
             if let Some((pk, j)) = mate {
                 t = t.max(self.t[self.base[pk] + j]);
             }
@@ -1238,6 +1215,41 @@ impl Evaluator {
             g
         }
     }
+}
+
+/// One step of the delay walks ([`Evaluator::delays_only`], `floors_walk`): the earliest time
+/// action `i` of robot `x`'s sequence `sq` (its times in `t` from `base` on) can take, from its
+/// predecessor's time there and its window, and the latest its hard bound allows. `half` is a
+/// hand-over's other half (robot, sequence, base, position). Away from a station the two are
+/// merged (one time): its window and arrival count too, and the third value says so. At a
+/// station only a receive waits, for its send to end.
+fn earliest_at(
+    sc: &Scenario,
+    sched: &Schedule,
+    t: &[f64],
+    (x, sq, base, i): (RobotIdx, &[Action], usize, usize),
+    half: Option<(RobotIdx, &[Action], usize, usize)>,
+) -> (f64, Time, bool) {
+    let map = Metric::of(&*sc.map);
+    let arrival = |y: RobotIdx, sq: &[Action], base: usize, i: usize| {
+        let b = &sq[i - 1];
+        t[base + i - 1] + b.dur.0 + map.leg(b.loc, sq[i].loc).0 / sc.robots[y].speed
+    };
+    let a = &sq[i];
+    let (lo, mut hi) = bounds(sc, x, a, sched.plans[x].start_time);
+    let mut at = lo.0.max(arrival(x, sq, base, i));
+    let mut merged = false;
+    if let Some((y, psq, pbase, j)) = half {
+        if !sc.is_station(a.loc) {
+            let (plo, phi) = bounds(sc, y, &psq[j], sched.plans[y].start_time);
+            at = at.max(plo.0).max(arrival(y, psq, pbase, j));
+            hi = hi.min(phi);
+            merged = true;
+        } else if a.kind == ActionKind::TransferReceive {
+            at = at.max(t[pbase + j] + psq[j].dur.0);
+        }
+    }
+    (at, hi, merged)
 }
 
 /// The common case of [`Evaluator::delta`], without the general machinery: one or two robots
