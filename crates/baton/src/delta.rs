@@ -920,6 +920,7 @@ impl Evaluator {
             };
             let (t, hi, merged) = earliest_at(
                 sc,
+                map,
                 sched,
                 &self.t,
                 (x, sq, self.base[k], i),
@@ -1118,6 +1119,7 @@ impl Evaluator {
         cutoff: f64,
     ) -> Option<bool> {
         let p = &sc.params;
+        let map = Metric::of(&*sc.map);
         // Shaded so rounding never refuses a move the exact pricing would keep.
         let base = fixed - p.k_late * floors.gain;
         let shade = 1e-9 * (cutoff.abs() + base.abs() + p.k_late * floors.gain.abs() + 1.0);
@@ -1161,6 +1163,7 @@ impl Evaluator {
             };
             let (mut t, hi, merged) = earliest_at(
                 sc,
+                map,
                 sched,
                 &self.t,
                 (x, sq, self.base[k], i),
@@ -1217,32 +1220,44 @@ impl Evaluator {
     }
 }
 
-/// One step of the delay walks ([`Evaluator::delays_only`], `floors_walk`): the earliest time
-/// action `i` of robot `x`'s sequence `sq` (its times in `t` from `base` on) can take, from its
-/// predecessor's time there and its window, and the latest its hard bound allows. `half` is a
-/// hand-over's other half (robot, sequence, base, position). Away from a station the two are
-/// merged (one time): its window and arrival count too, and the third value says so. At a
-/// station only a receive waits, for its send to end.
+/// One step of the delay walks ([`Evaluator::delays_only`], `floors_walk`; `map` is the
+/// scenario's, made once per walk): the earliest time action `i` of robot `x`'s sequence `sq`
+/// (its times in `t` from `base` on) can take, from its predecessor's time there and its
+/// window, and the latest its hard bound allows. `half` is a hand-over's other half (robot,
+/// sequence, base, position). Away from a station the two are merged (one time): its window
+/// and arrival count too, and the third value says so. At a station only a receive waits, for
+/// its send to end.
+#[inline(always)]
 fn earliest_at(
     sc: &Scenario,
+    map: Metric,
     sched: &Schedule,
     t: &[f64],
     (x, sq, base, i): (RobotIdx, &[Action], usize, usize),
     half: Option<(RobotIdx, &[Action], usize, usize)>,
 ) -> (f64, Time, bool) {
-    let map = Metric::of(&*sc.map);
-    let arrival = |y: RobotIdx, sq: &[Action], base: usize, i: usize| {
+    // (Inlined by hand: the walks' hottest step.)
+    #[inline(always)]
+    fn arrival(
+        sc: &Scenario,
+        map: Metric,
+        t: &[f64],
+        y: RobotIdx,
+        sq: &[Action],
+        base: usize,
+        i: usize,
+    ) -> f64 {
         let b = &sq[i - 1];
         t[base + i - 1] + b.dur.0 + map.leg(b.loc, sq[i].loc).0 / sc.robots[y].speed
-    };
+    }
     let a = &sq[i];
     let (lo, mut hi) = bounds(sc, x, a, sched.plans[x].start_time);
-    let mut at = lo.0.max(arrival(x, sq, base, i));
+    let mut at = lo.0.max(arrival(sc, map, t, x, sq, base, i));
     let mut merged = false;
     if let Some((y, psq, pbase, j)) = half {
         if !sc.is_station(a.loc) {
             let (plo, phi) = bounds(sc, y, &psq[j], sched.plans[y].start_time);
-            at = at.max(plo.0).max(arrival(y, psq, pbase, j));
+            at = at.max(plo.0).max(arrival(sc, map, t, y, psq, pbase, j));
             hi = hi.min(phi);
             merged = true;
         } else if a.kind == ActionKind::TransferReceive {
