@@ -193,6 +193,9 @@ fn config(cases: u32) -> ProptestConfig {
         cases,
         max_shrink_iters: 2_000,
         failure_persistence: None,
+        // The insertion cases skip scenarios whose last item starts aboard (about one in six),
+        // so a long hunt needs room for as many skips as its cases bring.
+        max_global_rejects: (cases / 2).max(1024),
         ..ProptestConfig::default()
     }
 }
