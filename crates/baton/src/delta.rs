@@ -954,13 +954,8 @@ impl Evaluator {
                 if j + 1 < seq_k(pk, &self.robots).len() {
                     self.work.push((pk as u32, j as u32 + 1));
                 }
-            } else if a.kind == ActionKind::TransferSend && sc.is_station(a.loc) {
-                // The receive waits for the send.
-                let pk = self.slot_of[a.partner?] as usize;
-                let psq = seq_k(pk, &self.robots);
-                let j = psq
-                    .iter()
-                    .position(|b| b.link == a.link && b.kind == ActionKind::TransferReceive)?;
+            } else if let (Some((_, pk, j)), ActionKind::TransferSend) = (half, a.kind) {
+                // At a station: the receive waits for the send.
                 self.work.push((pk as u32, j as u32));
             }
             // Every time only grows from here: sure to cost at least `cutoff`.
@@ -1080,9 +1075,9 @@ impl Evaluator {
     /// walk holds meanwhile is a lower bound. The lateness the move adds over the floors, less
     /// all the floors gain, bounds its lateness change from below; the walk stops as soon as
     /// that and `fixed` (the move's distance, transfer and fixed-cost terms, priced, which the
-    /// caller knows) reach `cutoff` (or a hard bound is missed). `false` when it cannot tell (the move is not of that shape, or the walk runs
-    /// long, as around a deadlock, which the exact pricing then finds). Records the robots
-    /// read.
+    /// caller knows) reach `cutoff` (or a hard bound is missed). `false` when it cannot tell
+    /// (the move is not of that shape, or the walk runs long, as around a deadlock, which the
+    /// exact pricing then finds). Records the robots read.
     pub fn exceeds_from_floors(
         &mut self,
         sc: &Scenario,
@@ -1197,9 +1192,8 @@ impl Evaluator {
                 if j + 1 < psq.len() {
                     self.work.push((pk as u32, j as u32 + 1));
                 }
-            } else if a.kind == ActionKind::TransferSend && sc.is_station(a.loc) {
-                let (y, j) = find_mate(sched, changed, a)?;
-                let pk = self.floor_slot(sched, changed, floors, y)?;
+            } else if let (Some((_, pk, j)), ActionKind::TransferSend) = (half, a.kind) {
+                // At a station: the receive waits for the send.
                 self.work.push((pk as u32, j as u32));
             }
             if over(added) {
