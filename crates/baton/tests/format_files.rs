@@ -400,8 +400,8 @@ fn maps_are_checked() {
         ),
         (
             json!({ "kind": "grid", "width": 70000, "height": 70000 }),
-            code::INVALID_VALUE,
-            "map",
+            code::OUT_OF_RANGE,
+            "map.width",
         ),
         (
             json!({ "kind": "hex", "width": 3, "height": 3 }),

@@ -3,6 +3,7 @@
 //!
 //! `null` counts as absent everywhere: an optional field may be written either way.
 
+use super::bounds;
 use super::error::{code, FieldError};
 use serde::de::DeserializeOwned;
 use serde_json::{Map as JsonMap, Value};
@@ -11,6 +12,9 @@ use serde_json::{Map as JsonMap, Value};
 #[derive(Debug, Default)]
 pub(super) struct Sink {
     pub errors: Vec<FieldError>,
+    /// Paths of numbers too large for JSON's `f64` (`1e400`), already reported as
+    /// `out_of_range` by [`parse`]; later complaints about the stand-in value there are dropped.
+    overflowed: Vec<String>,
 }
 
 impl Sink {
@@ -22,6 +26,9 @@ impl Sink {
         reason: impl Into<String>,
         hint: impl Into<String>,
     ) {
+        if self.overflowed.iter().any(|p| p == path) {
+            return;
+        }
         self.errors.push(FieldError::new(code, path, reason, hint));
     }
     /// Number of problems so far (to tell whether a section added any).
@@ -44,6 +51,15 @@ pub(super) fn idx(base: &str, i: usize) -> String {
     format!("{base}[{i}]")
 }
 
+/// A bound as a person reads it: `1e9`, `1000000`, `0.000001` → `1e-6`.
+pub(super) fn show(x: f64) -> String {
+    if x != 0.0 && (x.abs() >= 1e7 || x.abs() < 1e-3) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// How a value's type reads in a sentence.
 pub(super) fn type_name(v: &Value) -> &'static str {
     match v {
@@ -57,23 +73,103 @@ pub(super) fn type_name(v: &Value) -> &'static str {
 }
 
 /// Parses JSON text, reporting a syntax error with its line and column.
+///
+/// A number too large for `f64` (`1e400`) is not a syntax error but a value out of range: it is
+/// replaced by a stand-in string and reported as `out_of_range` at its field's path, so the user
+/// learns which field it is (up to [`MAX_OVERFLOWS`] of them; more are a syntax problem).
 pub(super) fn parse(json: &str, sink: &mut Sink) -> Option<Value> {
-    match serde_json::from_str::<Value>(json) {
-        Ok(v) => Some(v),
-        Err(e) => {
-            let reason = format!(
-                "not valid JSON at line {}, column {}: {e}",
-                e.line(),
-                e.column()
-            );
-            sink.push(
-                code::NOT_JSON,
-                "",
-                reason,
-                "fix the JSON syntax at that position (a validator or `jq .` shows it)",
-            );
-            None
+    let mut text = std::borrow::Cow::Borrowed(json);
+    let mut overflows = 0;
+    loop {
+        let e = match serde_json::from_str::<Value>(&text) {
+            Ok(v) => {
+                if overflows > 0 {
+                    report_overflows(&v, String::new(), sink);
+                }
+                return Some(v);
+            }
+            Err(e) => e,
+        };
+        if overflows < MAX_OVERFLOWS && e.to_string().starts_with("number out of range") {
+            if let Some(patched) = replace_number_at(&text, e.line(), e.column()) {
+                text = std::borrow::Cow::Owned(patched);
+                overflows += 1;
+                continue;
+            }
         }
+        let reason = format!(
+            "not valid JSON at line {}, column {}: {e}",
+            e.line(),
+            e.column()
+        );
+        sink.push(
+            code::NOT_JSON,
+            "",
+            reason,
+            "fix the JSON syntax at that position (a validator or `jq .` shows it)",
+        );
+        return None;
+    }
+}
+
+/// Most numbers beyond `f64` one file may hold and still have each named by its field.
+const MAX_OVERFLOWS: usize = 64;
+
+/// Marks the stand-in string of a number beyond `f64`; the literal follows it.
+const OVERFLOW_MARK: &str = "\u{0}baton:out_of_range:";
+
+/// The text with the number literal at (1-based) `line`, `column` replaced by a stand-in string
+/// carrying the literal, or `None` when no number is there.
+fn replace_number_at(text: &str, line: usize, column: usize) -> Option<String> {
+    let line_start = if line <= 1 {
+        0
+    } else {
+        text.match_indices('\n').nth(line - 2)?.0 + 1
+    };
+    let at = (line_start + column).min(text.len());
+    let bytes = text.as_bytes();
+    let is_num = |b: u8| b.is_ascii_digit() || matches!(b, b'-' | b'+' | b'.' | b'e' | b'E');
+    let mut start = at;
+    while start > 0 && is_num(bytes[start - 1]) {
+        start -= 1;
+    }
+    let mut end = at;
+    while end < bytes.len() && is_num(bytes[end]) {
+        end += 1;
+    }
+    let literal = text.get(start..end)?;
+    if !literal.bytes().any(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    let stand_in = Value::String(format!("{OVERFLOW_MARK}{literal}")).to_string();
+    Some(format!("{}{stand_in}{}", &text[..start], &text[end..]))
+}
+
+/// Reports every stand-in of [`replace_number_at`] in `v` at its path.
+fn report_overflows(v: &Value, path: String, sink: &mut Sink) {
+    match v {
+        Value::String(s) => {
+            if let Some(literal) = s.strip_prefix(OVERFLOW_MARK) {
+                let reason = format!(
+                    "the number {literal} is beyond the largest number a file may hold ({:e})",
+                    f64::MAX
+                );
+                let hint = "use a number within the field's bounds (docs/formats.md, Bounds)";
+                sink.push(code::OUT_OF_RANGE, &path, reason, hint);
+                sink.overflowed.push(path);
+            }
+        }
+        Value::Array(list) => {
+            for (i, x) in list.iter().enumerate() {
+                report_overflows(x, idx(&path, i), sink);
+            }
+        }
+        Value::Object(fields) => {
+            for (k, x) in fields {
+                report_overflows(x, key(&path, k), sink);
+            }
+        }
+        _ => {}
     }
 }
 
@@ -140,11 +236,6 @@ impl<'a> Obj<'a> {
     /// Path of field `k`.
     pub fn at(&self, k: &str) -> String {
         key(&self.path, k)
-    }
-
-    /// Path of the object itself.
-    pub fn path(&self) -> &str {
-        &self.path
     }
 
     /// The object at field `k`.
@@ -233,8 +324,48 @@ impl<'a> Obj<'a> {
         }
     }
 
-    /// A number that must be `≥ 0`.
-    pub fn non_negative(&self, k: &str, required: bool, sink: &mut Sink) -> Option<f64> {
+    /// Field `k` beyond `bound` (a phrase such as "the time horizon of ±1e9"): `out_of_range`,
+    /// quoting the value as written (integers exactly, others as [`show`] writes them).
+    fn out_of_range(&self, k: &str, bound: &str, hint: String, sink: &mut Sink) {
+        let written = match self.value(k) {
+            Some(Value::Number(n)) if n.is_f64() => show(n.as_f64().unwrap_or(f64::NAN)),
+            Some(v) => v.to_string(),
+            None => String::new(),
+        };
+        let reason = format!("`{k}` is {written}, beyond {bound}");
+        sink.push(code::OUT_OF_RANGE, &self.at(k), reason, hint);
+    }
+
+    /// A finite number of magnitude at most `limit`; `what` names the bound in the reason
+    /// ("the time horizon").
+    pub fn within(
+        &self,
+        k: &str,
+        required: bool,
+        limit: f64,
+        what: &str,
+        sink: &mut Sink,
+    ) -> Option<f64> {
+        let x = self.num(k, required, sink)?;
+        if x.abs() > limit {
+            let bound = format!("{what} of ±{}", show(limit));
+            let hint = format!(
+                "use a number from -{0} to {0} (docs/formats.md, Bounds)",
+                show(limit)
+            );
+            self.out_of_range(k, &bound, hint, sink);
+            return None;
+        }
+        Some(x)
+    }
+
+    /// A time: a finite number within [`bounds::TIME_LIMIT`] of zero.
+    pub fn time(&self, k: &str, required: bool, sink: &mut Sink) -> Option<f64> {
+        self.within(k, required, bounds::TIME_LIMIT, "the time horizon", sink)
+    }
+
+    /// A number from `0` to `max`.
+    pub fn non_negative(&self, k: &str, required: bool, max: f64, sink: &mut Sink) -> Option<f64> {
         let x = self.num(k, required, sink)?;
         if x < 0.0 {
             let reason = format!("`{k}` is {x}, but it cannot be negative");
@@ -246,11 +377,27 @@ impl<'a> Obj<'a> {
             );
             return None;
         }
+        if x > max {
+            let bound = format!("the largest `{k}` a file may hold, {}", show(max));
+            let hint = format!(
+                "use a number from 0 to {} (docs/formats.md, Bounds)",
+                show(max)
+            );
+            self.out_of_range(k, &bound, hint, sink);
+            return None;
+        }
         Some(x)
     }
 
-    /// A number that must be `> 0`.
-    pub fn positive(&self, k: &str, required: bool, sink: &mut Sink) -> Option<f64> {
+    /// A number from `min` (> 0) to `max`.
+    pub fn positive(
+        &self,
+        k: &str,
+        required: bool,
+        min: f64,
+        max: f64,
+        sink: &mut Sink,
+    ) -> Option<f64> {
         let x = self.num(k, required, sink)?;
         if x <= 0.0 {
             let reason = format!("`{k}` is {x}, but it must be greater than zero");
@@ -262,10 +409,22 @@ impl<'a> Obj<'a> {
             );
             return None;
         }
+        if x < min || x > max {
+            let bound = format!("the range of `{k}`, {} to {}", show(min), show(max));
+            let hint = format!(
+                "use a number from {} to {} (docs/formats.md, Bounds)",
+                show(min),
+                show(max)
+            );
+            self.out_of_range(k, &bound, hint, sink);
+            return None;
+        }
         Some(x)
     }
 
-    /// A whole number in `min..=max`.
+    /// A whole number in `min..=max`, read exactly (`9007199254740993` is not `2^53`); `max` is
+    /// at most [`bounds::MAX_EXACT_INT`]. Below `min` or fractional: `invalid_value`; above
+    /// `max`: `out_of_range`.
     pub fn whole(
         &self,
         k: &str,
@@ -275,7 +434,7 @@ impl<'a> Obj<'a> {
         sink: &mut Sink,
     ) -> Option<u64> {
         let x = self.num(k, required, sink)?;
-        if x.fract() != 0.0 || x < min as f64 || x > max as f64 {
+        if x.fract() != 0.0 || x < min as f64 {
             let reason = format!("`{k}` is {x}, but it must be a whole number from {min} to {max}");
             sink.push(
                 code::INVALID_VALUE,
@@ -285,7 +444,35 @@ impl<'a> Obj<'a> {
             );
             return None;
         }
-        Some(x as u64)
+        // An integer literal is read exactly; a float form (`1e3`, `12.0`) only below 2^53.
+        let exact = match self.value(k) {
+            Some(Value::Number(n)) => n
+                .as_u64()
+                .or_else(|| (x <= bounds::MAX_EXACT_INT as f64).then_some(x as u64)),
+            _ => None,
+        };
+        match exact {
+            Some(n) if n <= max => Some(n),
+            _ => {
+                let bound = format!("the largest `{k}` a file may hold, {max}");
+                let hint =
+                    format!("use a whole number from {min} to {max} (docs/formats.md, Bounds)");
+                self.out_of_range(k, &bound, hint, sink);
+                None
+            }
+        }
+    }
+
+    /// The number of elements of array `k` (already read as `len`), refused above `max` so a
+    /// file cannot ask for absurd memory; `what` names one element ("robots").
+    pub fn count(&self, k: &str, len: usize, max: usize, what: &str, sink: &mut Sink) -> bool {
+        if len <= max {
+            return true;
+        }
+        let reason = format!("`{k}` has {len} {what}, more than the {max} a file may hold");
+        let hint = format!("split the file, or use at most {max} {what} (docs/formats.md, Bounds)");
+        sink.push(code::OUT_OF_RANGE, &self.at(k), reason, hint);
+        false
     }
 
     /// A boolean.
@@ -368,7 +555,7 @@ mod tests {
         let o = Obj::new(&v, "items[0]".into(), "an item", &mut sink).unwrap();
         assert_eq!(o.str("a", true, &mut sink), Some("x"));
         assert_eq!(o.num("a", true, &mut sink), None);
-        assert_eq!(o.non_negative("n", true, &mut sink), None);
+        assert_eq!(o.non_negative("n", true, 1.0, &mut sink), None);
         assert_eq!(o.whole("c", true, 1, 10, &mut sink), None);
         assert_eq!(o.num("z", false, &mut sink), None);
         assert_eq!(o.num("z", true, &mut sink), None);
@@ -400,5 +587,83 @@ mod tests {
             "{}",
             sink.errors[0].reason
         );
+    }
+
+    #[test]
+    fn numbers_beyond_their_bounds_are_out_of_range() {
+        let v = json!({
+            "t": 1e10, "tn": -1e10, "ok": -1e9, "d": 2e9, "s": 1e-7, "c": 1_000_001,
+            "big": 18446744073709551616.0_f64, "odd": 9007199254740993_u64, "f": 1e3
+        });
+        let mut sink = Sink::default();
+        let o = Obj::new(&v, "items[3]".into(), "an item", &mut sink).unwrap();
+        assert_eq!(o.time("t", true, &mut sink), None);
+        assert_eq!(o.time("tn", true, &mut sink), None);
+        assert_eq!(o.time("ok", true, &mut sink), Some(-1e9));
+        assert_eq!(o.non_negative("d", true, 1e9, &mut sink), None);
+        assert_eq!(o.positive("s", true, 1e-6, 1e6, &mut sink), None);
+        assert_eq!(o.whole("c", true, 1, 1_000_000, &mut sink), None);
+        assert_eq!(o.whole("big", true, 0, 1 << 53, &mut sink), None);
+        assert_eq!(o.whole("odd", true, 0, 1 << 53, &mut sink), None);
+        assert_eq!(
+            o.whole("odd", true, 0, u64::MAX, &mut sink),
+            Some(9007199254740993)
+        );
+        assert_eq!(o.whole("f", true, 0, 1000, &mut sink), Some(1000));
+        assert!(!o.count("t", 3, 2, "things", &mut sink));
+        let got: Vec<_> = sink.errors.iter().map(|e| e.path.as_str()).collect();
+        assert_eq!(
+            got,
+            [
+                "items[3].t",
+                "items[3].tn",
+                "items[3].d",
+                "items[3].s",
+                "items[3].c",
+                "items[3].big",
+                "items[3].odd",
+                "items[3].t"
+            ]
+        );
+        assert!(sink.errors.iter().all(|e| e.code == code::OUT_OF_RANGE));
+        let t = &sink.errors[0];
+        assert!(
+            t.reason.contains("1e10") && t.reason.contains("±1e9"),
+            "{t:?}"
+        );
+        assert!(
+            sink.errors[5].reason.contains("1.8446744073709552e19"),
+            "{:?}",
+            sink.errors[5]
+        );
+    }
+
+    #[test]
+    fn numbers_beyond_f64_are_named_by_their_field() {
+        let mut sink = Sink::default();
+        let text = "{\n \"items\": [{ \"id\": \"é\", \"release\": 1e400 }],\n \"x\": -2E+999, \"y\": [1, 1e309] }";
+        let v = parse(text, &mut sink).expect("parsed with stand-ins");
+        let got: Vec<_> = sink
+            .errors
+            .iter()
+            .map(|e| (e.code.as_str(), e.path.as_str()))
+            .collect();
+        assert_eq!(
+            got,
+            [
+                (code::OUT_OF_RANGE, "items[0].release"),
+                (code::OUT_OF_RANGE, "x"),
+                (code::OUT_OF_RANGE, "y[1]")
+            ]
+        );
+        assert!(sink.errors[0].reason.contains("1e400"));
+        // Reading the stand-in as a number adds nothing: the field is already reported.
+        let o = Obj::new(&v, String::new(), "a file", &mut sink).unwrap();
+        assert_eq!(o.num("x", true, &mut sink), None);
+        assert_eq!(sink.errors.len(), 3);
+        // A real syntax error is still one.
+        let mut sink = Sink::default();
+        assert!(parse("{\"a\": 1e400 oops}", &mut sink).is_none());
+        assert_eq!(sink.errors[0].code, code::NOT_JSON);
     }
 }

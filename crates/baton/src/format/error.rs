@@ -17,6 +17,9 @@ pub mod code {
     pub const WRONG_TYPE: &str = "wrong_type";
     /// A value of the right type but outside what the field allows.
     pub const INVALID_VALUE: &str = "invalid_value";
+    /// A number (or a count of elements) beyond the documented bounds of its field (see
+    /// [`crate::format::bounds`]): too large to compute with safely, or beyond any horizon.
+    pub const OUT_OF_RANGE: &str = "out_of_range";
     /// A location that is not a node of the map.
     pub const UNKNOWN_NODE: &str = "unknown_node";
     /// A reference to an item id that no item has.
@@ -31,6 +34,12 @@ pub mod code {
     pub const CARRIED_TWICE: &str = "carried_twice";
     /// Items aboard at the start that do not fit the robot.
     pub const OVER_CAPACITY: &str = "over_capacity";
+    /// A place no path leads to where every plan must go: a robot's end from its start, the
+    /// dropoff of an item aboard, a soft-window item's pickup or dropoff.
+    pub const UNREACHABLE: &str = "unreachable";
+    /// A deadline no plan can meet even driving straight there: a robot's `end_latest`, the
+    /// `latest` of a hard-window item aboard at the start.
+    pub const IMPOSSIBLE_WINDOW: &str = "impossible_window";
 }
 
 /// One problem in a file.

@@ -8,9 +8,11 @@
 //!
 //! ## Layout
 //! - `error`: [`FormatError`], [`FieldError`] and the error [`code`]s.
+//! - [`bounds`]: the largest numbers and counts a file may hold, each with why it is safe.
 //! - `decode`: walking parsed JSON field by field, collecting errors.
 //! - `wire`: the scenario's serde types.
-//! - `read`, `read_map`: [`read_scenario`].
+//! - `read`, `read_map`: [`read_scenario`]; `feasible`: the checks that need distances (an end
+//!   or dropoff no path reaches, a deadline no plan can meet).
 //! - `write`: [`write_scenario`].
 //! - [`plan`]: the plan file's serde types; `plan_io`: [`read_plan`], [`write_plan`], [`plan_file`].
 //!
@@ -30,8 +32,10 @@
 //! assert!(err.has("missing_field", "map"));
 //! ```
 
+pub mod bounds;
 mod decode;
 mod error;
+mod feasible;
 pub mod plan;
 mod plan_io;
 mod read;

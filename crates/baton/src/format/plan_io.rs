@@ -2,6 +2,7 @@
 //! structural problem reported at once. Whether a plan is *correct* for a scenario is the
 //! checker's business ([`crate::check`]); this reader only checks that the file is well formed.
 
+use super::bounds::{MAX_EXACT_INT, MAX_ITEMS, MAX_ROBOTS, PLAN_TIME_LIMIT, PLAN_TOTAL_LIMIT};
 use super::decode::{check_format, idx, parse, Obj, Sink};
 use super::error::{code, FormatError};
 use super::plan::{ActionEntry, ActionKindWire, PlanFile, RobotPlan, Summary, PLAN_FORMAT};
@@ -122,7 +123,9 @@ fn read(json: &str, sink: &mut Sink) -> Option<PlanFile> {
     if !check_format(&root, PLAN_FORMAT, sink) {
         return None;
     }
-    let robots = root.objects("robots", true, "a robot plan", sink);
+    let robots = root
+        .objects("robots", true, "a robot plan", sink)
+        .filter(|l| root.count("robots", l.len(), MAX_ROBOTS, "robots", sink));
     let mut seen: HashMap<&str, usize> = HashMap::new();
     let mut out = Vec::new();
     for (i, o) in robots.iter().flatten().enumerate() {
@@ -148,7 +151,13 @@ fn read(json: &str, sink: &mut Sink) -> Option<PlanFile> {
             .iter()
             .map(|a| a.as_ref().and_then(|a| action(a, sink)))
             .collect();
-        let died_at = o.num("died_at", false, sink);
+        let died_at = o.within(
+            "died_at",
+            false,
+            PLAN_TIME_LIMIT,
+            "a plan's time bound",
+            sink,
+        );
         out.push(RobotPlan {
             id: id.unwrap_or_default().to_string(),
             actions: actions.into_iter().flatten().collect(),
@@ -173,13 +182,13 @@ const KINDS: &str =
     "\"start\", \"retrieve\", \"deliver\", \"transfer_send\", \"transfer_receive\", \"visit\", \"return\", \"end\"";
 
 fn action(o: &Obj<'_>, sink: &mut Sink) -> Option<ActionEntry> {
-    let id = o.whole("id", false, 0, u64::MAX, sink);
+    let id = o.whole("id", false, 0, MAX_EXACT_INT, sink);
     let kind = o.word::<ActionKindWire>("kind", true, KINDS, sink);
     let item = o.str("item", false, sink).map(str::to_string);
     let partner = o.str("partner", false, sink).map(str::to_string);
     let location = o.str("location", false, sink).map(str::to_string);
-    let time = o.num("time", true, sink);
-    let duration = o.non_negative("duration", false, sink);
+    let time = o.within("time", true, PLAN_TIME_LIMIT, "a plan's time bound", sink);
+    let duration = o.non_negative("duration", false, PLAN_TIME_LIMIT, sink);
     let carried = o.bool("carried", false, sink);
     if let Some(kind) = kind {
         use ActionKindWire as K;
@@ -233,12 +242,11 @@ fn kind_name(k: ActionKindWire) -> String {
 fn ids(root: &Obj<'_>, k: &str, sink: &mut Sink) -> Vec<String> {
     let base = root.at(k);
     let mut out = Vec::new();
-    for (i, v) in root
+    let list = root
         .array(k, false, sink)
-        .unwrap_or_default()
-        .iter()
-        .enumerate()
-    {
+        .filter(|l| root.count(k, l.len(), MAX_ITEMS, "item ids", sink))
+        .unwrap_or_default();
+    for (i, v) in list.iter().enumerate() {
         match v {
             Value::String(s) => out.push(s.clone()),
             other => {
@@ -260,18 +268,18 @@ fn ids(root: &Obj<'_>, k: &str, sink: &mut Sink) -> Vec<String> {
 
 fn summary(root: &Obj<'_>, sink: &mut Sink) -> Option<Summary> {
     let o = root.object("summary", true, "the summary", sink)?;
-    let count = |k: &str, sink: &mut Sink| {
-        o.whole(k, true, 0, u32::MAX as u64, sink)
-            .map(|n| n as usize)
+    let count = |k: &str, max: usize, sink: &mut Sink| {
+        o.whole(k, true, 0, max as u64, sink).map(|n| n as usize)
     };
-    let cost = o.num("cost", true, sink);
-    let distance = o.non_negative("distance", true, sink);
-    let lateness = o.non_negative("lateness", true, sink);
-    let late_items = count("late_items", sink);
-    let transfers = count("transfers", sink);
-    let delivered = count("delivered", sink);
-    let rejected = count("rejected", sink);
-    let robots_used = count("robots_used", sink);
+    let total = "a plan's total bound";
+    let cost = o.within("cost", true, PLAN_TOTAL_LIMIT, total, sink);
+    let distance = o.non_negative("distance", true, PLAN_TOTAL_LIMIT, sink);
+    let lateness = o.non_negative("lateness", true, PLAN_TOTAL_LIMIT, sink);
+    let late_items = count("late_items", MAX_ITEMS, sink);
+    let transfers = count("transfers", u32::MAX as usize, sink);
+    let delivered = count("delivered", MAX_ITEMS, sink);
+    let rejected = count("rejected", MAX_ITEMS, sink);
+    let robots_used = count("robots_used", MAX_ROBOTS, sink);
     Some(Summary {
         cost: cost?,
         distance: distance?,

@@ -4,8 +4,12 @@
 //! field decoded on its own, so one bad field never hides the next. A scenario is built only when
 //! nothing at all was wrong.
 
+use super::bounds::{
+    MAX_BUDGET, MAX_CAPACITY, MAX_DURATION, MAX_ITEMS, MAX_PRICE, MAX_ROBOTS, MAX_SPEED, MIN_SPEED,
+};
 use super::decode::{check_format, parse, Obj, Sink};
 use super::error::{code, FormatError};
+use super::feasible::check_feasible;
 use super::read_map::{read_map, MapRead};
 use super::wire::{ChooserWire, WindowsWire, SCENARIO_FORMAT};
 use crate::model::{Item, ItemIdx, Params, Robot, Scenario, TransferChooser, WindowKind};
@@ -55,14 +59,17 @@ fn read(json: &str, sink: &mut Sink) -> Option<Scenario> {
     if !sink.errors.is_empty() {
         return None;
     }
-    Some(Scenario {
+    let sc = Scenario {
         map: map.map?,
         transfer_points: map.transfer_points,
         stations: map.stations,
         params: params?,
         robots: robots.list.into_iter().collect::<Option<_>>()?,
         items: items.list.into_iter().collect::<Option<_>>()?,
-    })
+    };
+    // Only a scenario whose every field is right can be asked what its distances allow.
+    check_feasible(&sc, sink);
+    sink.errors.is_empty().then_some(sc)
 }
 
 fn window_kind(w: WindowsWire) -> WindowKind {
@@ -83,18 +90,33 @@ fn read_params(root: &Obj<'_>, sink: &mut Sink) -> Option<Params> {
         return root.value("params").is_none().then_some(p);
     };
     let before = sink.len();
-    let cost = |k: &str, slot: &mut f64, sink: &mut Sink| {
-        if let Some(x) = o.non_negative(k, false, sink) {
+    let set = |k: &str, max: f64, slot: &mut f64, sink: &mut Sink| {
+        if let Some(x) = o.non_negative(k, false, max, sink) {
             *slot = x;
         }
     };
-    cost("k_late", &mut p.k_late, sink);
-    cost("distance_cost", &mut p.distance_cost, sink);
-    cost("transfer_cost", &mut p.transfer_cost, sink);
-    cost("robot_fixed_cost", &mut p.robot_fixed_cost, sink);
-    cost("retrieve_duration", &mut p.retrieve_duration.0, sink);
-    cost("deliver_duration", &mut p.deliver_duration.0, sink);
-    cost("transfer_duration", &mut p.transfer_duration.0, sink);
+    set("k_late", MAX_PRICE, &mut p.k_late, sink);
+    set("distance_cost", MAX_PRICE, &mut p.distance_cost, sink);
+    set("transfer_cost", MAX_PRICE, &mut p.transfer_cost, sink);
+    set("robot_fixed_cost", MAX_PRICE, &mut p.robot_fixed_cost, sink);
+    set(
+        "retrieve_duration",
+        MAX_DURATION,
+        &mut p.retrieve_duration.0,
+        sink,
+    );
+    set(
+        "deliver_duration",
+        MAX_DURATION,
+        &mut p.deliver_duration.0,
+        sink,
+    );
+    set(
+        "transfer_duration",
+        MAX_DURATION,
+        &mut p.transfer_duration.0,
+        sink,
+    );
     if let Some(w) = o.word::<WindowsWire>("windows", false, WINDOWS, sink) {
         p.windows = window_kind(w);
     }
@@ -122,6 +144,7 @@ struct Items {
 fn read_items(root: &Obj<'_>, map: &MapRead, sink: &mut Sink) -> Items {
     let list = root
         .objects("items", true, "an item", sink)
+        .filter(|l| root.count("items", l.len(), MAX_ITEMS, "items", sink))
         .unwrap_or_default();
     let mut out = Items {
         list: Vec::with_capacity(list.len()),
@@ -147,7 +170,7 @@ fn read_items(root: &Obj<'_>, map: &MapRead, sink: &mut Sink) -> Items {
                     }
                 }
             }
-            let size = o.whole("size", false, 1, u32::MAX as u64, sink);
+            let size = o.whole("size", false, 1, MAX_CAPACITY, sink);
             out.sizes.push((size.unwrap_or(1) as u32, size.is_some()));
             item(o, id, size, map, sink)
         });
@@ -168,13 +191,13 @@ fn item(
 ) -> Option<Item> {
     let pickup = map.field(o, "pickup", true, sink);
     let dropoff = map.field(o, "dropoff", true, sink);
-    let earliest = o.num("earliest", true, sink);
-    let latest = o.num("latest", true, sink);
-    let release = o.num("release", false, sink);
-    let pickup_latest = o.num("pickup_latest", false, sink);
-    let dropoff_earliest = o.num("dropoff_earliest", false, sink);
-    let pickup_duration = o.non_negative("pickup_duration", false, sink);
-    let dropoff_duration = o.non_negative("dropoff_duration", false, sink);
+    let earliest = o.time("earliest", true, sink);
+    let latest = o.time("latest", true, sink);
+    let release = o.time("release", false, sink);
+    let pickup_latest = o.time("pickup_latest", false, sink);
+    let dropoff_earliest = o.time("dropoff_earliest", false, sink);
+    let pickup_duration = o.non_negative("pickup_duration", false, MAX_DURATION, sink);
+    let dropoff_duration = o.non_negative("dropoff_duration", false, MAX_DURATION, sink);
     let windows = o.word::<WindowsWire>("windows", false, WINDOWS, sink);
     let mut inverted = |k: &str, reason: String, hint: &str| {
         sink.push(code::INVERTED_WINDOW, &o.at(k), reason, hint)
@@ -236,6 +259,7 @@ struct Robots {
 fn read_robots(root: &Obj<'_>, map: &MapRead, items: &Items, sink: &mut Sink) -> Robots {
     let list = root
         .objects("robots", true, "a robot", sink)
+        .filter(|l| root.count("robots", l.len(), MAX_ROBOTS, "robots", sink))
         .unwrap_or_default();
     let mut out = Robots {
         list: Vec::with_capacity(list.len()),
@@ -266,12 +290,12 @@ fn read_robots(root: &Obj<'_>, map: &MapRead, items: &Items, sink: &mut Sink) ->
         let start = map.field(o, "start", true, sink);
         let end = map.field(o, "end", false, sink);
         let capacity = o
-            .whole("capacity", true, 1, u32::MAX as u64, sink)
+            .whole("capacity", true, 1, MAX_CAPACITY, sink)
             .map(|c| c as u32);
-        let speed = o.positive("speed", true, sink);
-        let budget = o.non_negative("budget", false, sink);
-        let available_from = o.num("available_from", false, sink);
-        let end_latest = o.num("end_latest", false, sink);
+        let speed = o.positive("speed", true, MIN_SPEED, MAX_SPEED, sink);
+        let budget = o.non_negative("budget", false, MAX_BUDGET, sink);
+        let available_from = o.time("available_from", false, sink);
+        let end_latest = o.time("end_latest", false, sink);
         if let Some(c) = capacity {
             out.max_capacity = Some(out.max_capacity.map_or(c, |m| m.max(c)));
         }

@@ -1,7 +1,8 @@
 //! Reading `map`: the map itself, then `transfer_points`, and the node-name resolver every other
 //! section uses.
 
-use super::decode::{idx, Obj, Sink};
+use super::bounds::{MAX_COORD, MAX_EDGES, MAX_LENGTH, MAX_NODES, MIN_LENGTH};
+use super::decode::{idx, show, Obj, Sink};
 use super::error::code;
 use super::wire::MapKindWire;
 use crate::map::{EuclideanMap, GraphEdge, GraphMap, GridMap, Map, NodeId};
@@ -137,24 +138,38 @@ pub(super) fn read_map(root: &Obj<'_>, sink: &mut Sink) -> MapRead {
 }
 
 fn grid(o: &Obj<'_>, sink: &mut Sink) -> Option<GridMap> {
-    let width = o.whole("width", true, 1, u32::MAX as u64, sink);
-    let height = o.whole("height", true, 0, u32::MAX as u64, sink);
-    let block = o.positive("block", false, sink);
+    let width = o.whole("width", true, 1, MAX_NODES - 1, sink);
+    let height = o.whole("height", true, 0, MAX_NODES - 1, sink);
+    let block = o.positive("block", false, MIN_LENGTH, MAX_LENGTH, sink);
     let (width, height) = (width?, height?);
-    // Node ids are u32, so the number of intersections must fit.
+    // The grid keeps a table of its intersections: their number is bounded, not only their ids.
     let nodes = (width + 1).saturating_mul(height + 1);
-    if nodes > u32::MAX as u64 {
+    if nodes > MAX_NODES {
         let reason = format!(
-            "a {width}×{height} grid has {nodes} intersections, more than {}",
-            u32::MAX
+            "a {width}×{height} grid has {nodes} intersections, more than the {MAX_NODES} a map may have"
         );
-        sink.push(code::INVALID_VALUE, o.path(), reason, "use a smaller grid");
+        let hint = "use a smaller grid, or a larger `block` (docs/formats.md, Bounds)";
+        sink.push(code::OUT_OF_RANGE, &o.at("width"), reason, hint);
         return None;
     }
     let block = match o.value("block") {
         None => 1.0,
         Some(_) => block?,
     };
+    // Node coordinates are `x · block`: the extent is bounded like a Euclidean map's.
+    let extent = width.max(height) as f64 * block;
+    if extent > MAX_COORD {
+        let reason = format!(
+            "a grid {} blocks of {} across is {} long, more than the {} a coordinate may reach",
+            width.max(height),
+            show(block),
+            show(extent),
+            show(MAX_COORD)
+        );
+        let hint = "use a shorter `block` or a smaller grid (docs/formats.md, Bounds)";
+        sink.push(code::OUT_OF_RANGE, &o.at("block"), reason, hint);
+        return None;
+    }
     Some(GridMap::new(width as u32, height as u32, block))
 }
 
@@ -167,7 +182,9 @@ struct Nodes {
 }
 
 fn nodes(o: &Obj<'_>, sink: &mut Sink) -> Option<Nodes> {
-    let list = o.objects("nodes", true, "a node", sink)?;
+    let list = o
+        .objects("nodes", true, "a node", sink)
+        .filter(|l| o.count("nodes", l.len(), MAX_NODES as usize, "nodes", sink))?;
     let mut out = Nodes {
         points: Vec::with_capacity(list.len()),
         index: HashMap::new(),
@@ -202,8 +219,8 @@ fn nodes(o: &Obj<'_>, sink: &mut Sink) -> Option<Nodes> {
                 out.index.insert(id.to_string(), i as NodeId);
             }
         }
-        let x = n.num("x", true, sink);
-        let y = n.num("y", true, sink);
+        let x = n.within("x", true, MAX_COORD, "the coordinate bound", sink);
+        let y = n.within("y", true, MAX_COORD, "the coordinate bound", sink);
         match (id, x, y) {
             (Some(id), Some(x), Some(y)) => out.points.push((id.to_string(), x, y)),
             _ => out.ok = false,
@@ -219,7 +236,9 @@ fn euclidean(o: &Obj<'_>, sink: &mut Sink) -> Option<EuclideanMap> {
 
 fn graph(o: &Obj<'_>, sink: &mut Sink) -> Option<GraphMap> {
     let nodes = nodes(o, sink);
-    let list = o.objects("edges", true, "an edge", sink)?;
+    let list = o
+        .objects("edges", true, "an edge", sink)
+        .filter(|l| o.count("edges", l.len(), MAX_EDGES, "edges", sink))?;
     let mut edges = Vec::with_capacity(list.len());
     let mut ok = true;
     for e in list.iter() {
@@ -244,7 +263,7 @@ fn graph(o: &Obj<'_>, sink: &mut Sink) -> Option<GraphMap> {
         };
         let from = end("from", sink);
         let to = end("to", sink);
-        let length = e.positive("length", true, sink);
+        let length = e.positive("length", true, MIN_LENGTH, MAX_LENGTH, sink);
         let directed = e.bool("directed", false, sink);
         let directed_ok = directed.is_some() || e.value("directed").is_none();
         match (from, to, length) {
