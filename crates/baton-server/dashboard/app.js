@@ -1,11 +1,11 @@
 // The dashboard's wiring: sign-in, loading snapshots from the API, the live event stream,
 // the request form, cancelling, operator actions, and drawing at most once per frame.
 
-import { Api, errorText } from './api.js';
+import { Api, Backoff, Connection, errorText } from './api.js';
 import { Model, clockText, duration } from './state.js';
 import { MapView } from './mapview.js';
 import { Timeline } from './timeline.js';
-import { RequestsTable, RobotsTable, EventLog } from './lists.js';
+import { RequestsTable, RobotsTable, EventLog, LIVE } from './lists.js';
 
 const $ = (id) => document.getElementById(id);
 const KEY = 'baton.session';
@@ -54,7 +54,8 @@ function redrawAll() {
 // ---- events -------------------------------------------------------------------------------
 
 // Applies one event from the stream: the model first, then the one request row, the robot
-// rows and the log line it concerns; the canvases are redrawn in the next frame.
+// rows and the log line it concerns; the canvases are redrawn in the next frame. Any event
+// naming an item reloads that request (its status, robots and times are the server's).
 function applyEvent(ev) {
   const out = model.applyEvent(ev);
   if (!out) return;
@@ -71,31 +72,163 @@ function applyEvent(ev) {
   invalidate({ map: true, timeline: out.timeline || out.map });
   if (!paused) {
     if (out.schedule) refreshSoon('schedule');
-    if (out.requests || out.request) refreshSoon('requests', out.request);
+    if (out.requests || ev.item) refreshSoon('requests', ev.item);
     if (out.map) refreshSoon('map');
   }
 }
 
-async function listen() {
-  abort = new AbortController();
-  const signal = abort.signal;
-  let backoff = 500;
-  while (!signal.aborted) {
+// A line of the page's own in the log (the connection lost, the state reloaded).
+function logLine(kind, detail) {
+  const line = { seq: null, time: model.now(), kind, detail };
+  model.log.push(line);
+  eventLog.add(line);
+}
+
+// ---- the connection -----------------------------------------------------------------------
+//
+// While the server answers, the page follows the event stream and polls snapshots. When a
+// call gets no answer or the stream breaks, the page is down: the banner says so, the clock
+// stops at the server time last heard, polling stops, and the page tries again after waits
+// that grow (Backoff: 0.5 s doubling to 5 s, jittered). A try reloads every snapshot; when
+// one succeeds the page shows exactly the server's state (whatever happened meanwhile, a
+// restart included), the stream resumes from the snapshot's last event, and the banner goes.
+
+const conn = new Connection();
+const retry = new Backoff(500, 5000);
+let streamCtl = null; // aborts the open event stream (when a call finds the server gone)
+let generation = 0; // bumped at each reload: answers asked for before it are dropped
+const STEADY_MS = 10000; // a stream open this long resets the backoff
+
+conn.onLost = (why) => {
+  model.freeze(model.timeAt(conn.heardAt));
+  if (streamCtl) streamCtl.abort();
+  logLine('connection_lost', why);
+  $('conn').textContent = 'disconnected';
+  showBanner();
+};
+
+function showBanner() {
+  const b = $('banner');
+  if (conn.up) {
+    if (b.dataset.state === 'down') {
+      b.dataset.state = 'up';
+      const note = Object.assign(document.createElement('span'), { className: 'sr', textContent: 'Reconnected: the page shows the server\'s state again.' });
+      b.replaceChildren(note);
+    }
+    return;
+  }
+  if (b.dataset.state !== 'down') {
+    b.dataset.state = 'down';
+    const since = new Date(conn.heardAt).toLocaleTimeString();
+    const head = Object.assign(document.createElement('strong'), { textContent: 'Disconnected — reconnecting…' });
+    const body = Object.assign(document.createElement('span'), {
+      className: 'why',
+      textContent: `No answer from the server since ${since} (${conn.why}). The server clock is stopped at ${clockText(model.now())}; ` +
+        'what this page shows may be out of date until it reconnects, and nothing can be sent meanwhile.',
+    });
+    // The countdown changes every second: kept out of what a screen reader announces.
+    const next = Object.assign(document.createElement('span'), { className: 'retry' });
+    next.setAttribute('aria-hidden', 'true');
+    b.replaceChildren(head, ' ', body, ' ', next);
+  }
+  const wait = conn.nextTry == null ? null : Math.max(0, Math.ceil((conn.nextTry - Date.now()) / 1000));
+  b.querySelector('.retry').textContent = wait == null || wait === 0 ? 'Trying now…' : `Next try in ${wait} s (tried ${conn.tries} time${conn.tries === 1 ? '' : 's'}).`;
+}
+
+function pause(ms, signal) {
+  conn.nextTry = Date.now() + ms;
+  return new Promise((resolve) => {
+    const t = setTimeout(resolve, ms);
+    signal.addEventListener('abort', () => { clearTimeout(t); resolve(); }, { once: true });
+  });
+}
+
+// The event stream for session `a`, for as long as it is signed in: loads the state, follows
+// the stream from there, and on any break reloads and follows again.
+async function listen(a, signal) {
+  let waitFirst = false;
+  for (;;) {
+    const after = await reload(a, signal, waitFirst);
+    if (after == null) return;
+    streamCtl = new AbortController();
+    const stop = () => streamCtl.abort();
+    signal.addEventListener('abort', stop, { once: true });
+    const opened = performance.now();
+    let why = 'the server closed the event stream';
     try {
       $('conn').textContent = 'live';
-      await api.stream(model.lastSeq, applyEvent, signal);
-      backoff = 500;
+      await a.stream(after, applyEvent, streamCtl.signal);
     } catch (e) {
       if (signal.aborted) return;
       if (e.status === 401) return signOut('the server no longer knows this key');
+      why = e.status === 0 ? 'the event stream broke' : e.message;
+      if (e.status === 0) conn.lost(why);
     }
-    if (signal.aborted) return;
-    $('conn').textContent = 'reconnecting…';
-    await new Promise((r) => setTimeout(r, backoff));
-    backoff = Math.min(8000, backoff * 2);
-    refreshSoon('schedule');
-    refreshSoon('requests');
+    signal.removeEventListener('abort', stop);
+    if (signal.aborted || api !== a) return;
+    const lasted = performance.now() - opened;
+    if (lasted >= STEADY_MS) retry.reset();
+    // A stream that ends at once from a server that answers (a connection limit, say) is
+    // not opened again at once: the next try waits its turn.
+    waitFirst = lasted < STEADY_MS / 5;
+    if (conn.up) $('conn').textContent = `reconnecting (${why})…`;
   }
+}
+
+// Reloads every snapshot until it succeeds (tries after the first wait their backoff);
+// returns the event id to resume the stream after, or null when signed out meanwhile.
+async function reload(a, signal, waitFirst) {
+  for (let n = 0; ; n++) {
+    if (n > 0 || waitFirst) await pause(retry.next(), signal);
+    if (signal.aborted || api !== a) return null;
+    if (!conn.up) conn.tries += 1;
+    conn.nextTry = null;
+    if (!conn.up) showBanner();
+    const got = await loadState(a);
+    if (signal.aborted || api !== a) return null;
+    if (got.signOut) {
+      signOut(got.why);
+      return null;
+    }
+    if (got.ok) return resynced(got);
+    conn.lost(got.why);
+  }
+}
+
+// Applies a full set of snapshots; back up if the page was down. Returns the resume id.
+function resynced(got) {
+  generation += 1;
+  const after = model.resync(got);
+  dirtyRequests.clear();
+  fillNodes();
+  redrawAll();
+  if (!conn.up) {
+    // Back after an outage: the next one starts with short waits again. (A stream that keeps
+    // ending at once while the server answers never gets here: its waits keep growing.)
+    retry.reset();
+    const down = conn.back();
+    logLine('resynced', `the server was unreachable for ${duration(down / 1000)}; everything reloaded from it`);
+    showBanner();
+  }
+  return after;
+}
+
+// Every snapshot, in an order that makes them one consistent starting point for the stream:
+// the schedule first (its last_event says which events it reflects), the rest after it (so
+// they reflect at least those). {ok, clock, map, robots, schedule, requests} or {ok: false,
+// why, signOut?}.
+async function loadState(a) {
+  const first = await Promise.all([a.get('/api/v1/clock'), a.get('/api/v1/schedule')]);
+  const rest = first.every((r) => r.ok)
+    ? await Promise.all([a.get('/api/v1/map'), a.get('/api/v1/robots'), a.get('/api/v1/requests')])
+    : [];
+  const all = [...first, ...rest];
+  if (all.some((r) => r.status === 401)) return { ok: false, signOut: true, why: 'the server does not know this key' };
+  const bad = all.find((r) => !r.ok);
+  if (bad) return { ok: false, why: bad.status === 0 ? bad.data.message : `the server answers ${bad.status}: ${errorText(bad)}` };
+  const [clock, schedule] = first;
+  const [map, robots, requests] = rest;
+  return { ok: true, clock: clock.data, schedule: schedule.data, map: map.data, robots: robots.data.robots, requests: requests.data.requests };
 }
 
 // ---- snapshots ----------------------------------------------------------------------------
@@ -104,38 +237,63 @@ const pending = { schedule: false, requests: false, map: false };
 const dirtyRequests = new Set();
 const lastRun = { schedule: 0, requests: 0, map: 0 };
 const MIN_GAP = { schedule: 400, requests: 700, map: 200 };
+let holdUntil = 0; // performance.now() before which no refresh runs (the server asked to wait)
+const pollRetry = new Backoff(1000, 30000);
 
 function refreshSoon(what, id) {
   if (id) dirtyRequests.add(id);
   if (pending[what]) return;
   pending[what] = true;
-  const wait = Math.max(0, lastRun[what] + MIN_GAP[what] - performance.now());
+  const wait = Math.max(0, lastRun[what] + MIN_GAP[what] - performance.now(), holdUntil - performance.now());
   const session = api;
+  const gen = generation;
   setTimeout(() => {
     pending[what] = false;
     lastRun[what] = performance.now();
-    // Signed out (or in again) meanwhile: this refresh belonged to the old session.
-    if (api && api === session) refresh[what](session);
+    // Signed out (or in again) meanwhile: this refresh belonged to the old session. Down:
+    // the reload after reconnecting brings everything.
+    if (api && api === session && conn.up && gen === generation) refresh[what](session, gen);
+    else if (id && api === session) dirtyRequests.add(id);
   }, wait);
 }
 
+// After each refresh: an answer that says "later" (429, 503) holds refreshes back for its
+// Retry-After or a growing wait; a good one lets them run at their pace again.
+function paced(answers) {
+  const slow = answers.find((r) => r.status === 429 || r.status === 503);
+  if (!slow) {
+    if (answers.every((r) => r.ok)) pollRetry.reset();
+    return;
+  }
+  const ms = slow.retryAfter != null ? slow.retryAfter * 1000 : pollRetry.next();
+  holdUntil = performance.now() + ms;
+}
+
 // Each refresh runs for the session `a` it was asked in, and drops its answer if the page
-// signed out (or in as someone else) while it waited.
+// signed out (or in as someone else), or reloaded everything, while it waited.
+const stale = (a, gen) => api !== a || gen !== generation;
 const refresh = {
-  async schedule(a) {
+  async schedule(a, gen) {
     const [s, r] = await Promise.all([a.get('/api/v1/schedule'), a.get('/api/v1/robots')]);
-    if (api !== a) return;
+    paced([s, r]);
+    if (stale(a, gen)) return;
     if (s.ok) model.setSchedule(s.data);
     if (r.ok) model.setRobots(r.data.robots);
     invalidate({ map: true, timeline: true, robots: true });
   },
-  async requests(a) {
-    // The live ones (their planned times move), and those just settled.
-    const ids = [...dirtyRequests];
-    dirtyRequests.clear();
+  async requests(a, gen) {
+    // The live ones (their planned times move), and those that settled: named by an event,
+    // or shown as live here but no longer live on the server (settled without an event).
     const live = await a.get('/api/v1/requests?status=live');
-    const liveIds = new Set(live.ok ? live.data.requests.map((q) => q.id) : []);
-    const gone = ids.filter((id) => !liveIds.has(id));
+    paced([live]);
+    if (stale(a, gen)) return;
+    if (!live.ok) return;
+    const liveIds = new Set(live.data.requests.map((q) => q.id));
+    for (const q of model.requests.values()) {
+      if (LIVE.has(q.status) && !liveIds.has(q.id)) dirtyRequests.add(q.id);
+    }
+    const gone = [...dirtyRequests].filter((id) => !liveIds.has(id));
+    dirtyRequests.clear();
     let settled = [];
     if (gone.length > 30) {
       const all = await a.get('/api/v1/requests');
@@ -144,14 +302,14 @@ const refresh = {
       const got = await Promise.all(gone.map((id) => a.get(`/api/v1/requests/${encodeURIComponent(id)}`)));
       settled = got.filter((g) => g.ok).map((g) => g.data);
     }
-    if (api !== a) return;
-    if (live.ok) model.setRequests(live.data.requests);
+    if (stale(a, gen)) return;
+    model.setRequests(live.data.requests);
     model.setRequests(settled);
     invalidate({ requests: true });
   },
-  async map(a) {
+  async map(a, gen) {
     const m = await a.get('/api/v1/map');
-    if (api !== a) return;
+    if (stale(a, gen)) return;
     if (m.ok) {
       model.setMap(m.data);
       fillNodes();
@@ -160,25 +318,13 @@ const refresh = {
   },
 };
 
-async function loadAll() {
-  const [clock, map, sched, robots, reqs] = await Promise.all([
-    api.get('/api/v1/clock'),
-    api.get('/api/v1/map'),
-    api.get('/api/v1/schedule'),
-    api.get('/api/v1/robots'),
-    api.get('/api/v1/requests'),
-  ]);
-  for (const r of [sched, robots, reqs]) {
-    if (r.status === 401) return signOut('the server does not know this key');
-    if (!r.ok) throw new Error(errorText(r));
-  }
-  if (clock.ok) model.setClock(clock.data);
-  if (map.ok) model.setMap(map.data);
-  model.setRobots(robots.data.robots);
-  model.setSchedule(sched.data);
-  model.setRequests(reqs.data.requests);
-  fillNodes();
-  redrawAll();
+// One request again from the server (after a cancel it refused: the row must say why).
+async function reloadRequest(id) {
+  const a = api;
+  const r = await a.get(`/api/v1/requests/${encodeURIComponent(id)}`);
+  if (api !== a || !r.ok) return;
+  model.setRequests([r.data]);
+  requestsTable.update(r.data, model.now());
 }
 
 function fillNodes() {
@@ -263,6 +409,8 @@ async function cancelRequest(id) {
   } else {
     out.className = 'error';
     out.textContent = `Could not cancel ${id}: ${errorText(r)}`;
+    // Refused because it is settled (dropped, delivered…): the row shows what it is now.
+    if (r.status !== 0) reloadRequest(id);
   }
 }
 
@@ -351,6 +499,10 @@ function signOut(why) {
   sessionStorage.removeItem(KEY);
   if (abort) abort.abort();
   api = null;
+  conn.reset();
+  model.freeze(null);
+  $('banner').dataset.state = '';
+  $('banner').replaceChildren();
   $('app').hidden = true;
   $('signin').hidden = false;
   $('signout').hidden = true;
@@ -365,6 +517,7 @@ async function start() {
   const s = JSON.parse(sessionStorage.getItem(KEY) || 'null');
   if (!s) return signOut();
   api = new Api(s.token);
+  api.onContact = (ok) => conn.contact(ok);
   role = s.role;
   model = new Model();
   window.baton.model = model;
@@ -374,13 +527,9 @@ async function start() {
   $('signin').hidden = true;
   $('app').hidden = false;
   $('signout').hidden = false;
-  try {
-    await loadAll();
-  } catch (e) {
-    $('answer').className = 'error';
-    $('answer').textContent = `Could not load: ${e.message}`;
-  }
-  listen();
+  $('conn').textContent = 'connecting…';
+  abort = new AbortController();
+  listen(api, abort.signal);
   return null;
 }
 
@@ -401,6 +550,8 @@ function init() {
     frame: () => { Object.assign(dirty, { map: true, timeline: true }); frame(); },
     pause: (p) => { paused = p; },
     logText: () => eventLog.text(),
+    // The connection as the page sees it (up, when it was lost and came back, tries).
+    conn: () => conn.snapshot(),
     get _views() { return { mapView, timeline, requestsTable, robotsTable, eventLog }; },
     // Where node `id` is drawn on the map, in page pixels (for tests that click the map).
     nodePixel: (id) => {
@@ -438,11 +589,15 @@ function init() {
   });
   window.addEventListener('resize', () => invalidate({ map: true, timeline: true }));
   // Robots move between events: positions every second, planned times every few.
-  setInterval(() => { if (api && !paused) refreshSoon('schedule'); }, 1000);
+  // While the server is unreachable neither runs: the clock shows the time it stopped at.
+  setInterval(() => { if (api && !paused && conn.up) refreshSoon('schedule'); }, 1000);
   setInterval(() => {
     if (!api) return;
-    $('clock').textContent = `server time ${clockText(model.now())}${model.clock.speedup !== 1 ? ` (×${model.clock.speedup})` : ''}`;
-    if (!paused) invalidate({ map: true, timeline: true });
+    const speed = model.clock.speedup !== 1 ? ` (×${model.clock.speedup})` : '';
+    $('clock').textContent = `server time ${clockText(model.now())}${conn.up ? speed : ' — stopped'}`;
+    $('clock').classList.toggle('stopped', !conn.up);
+    if (!conn.up) showBanner();
+    if (!paused && conn.up) invalidate({ map: true, timeline: true });
   }, 250);
   if (sessionStorage.getItem(KEY)) start();
   else signOut();

@@ -15,7 +15,7 @@ export function esc(s) {
 
 const ROW_PX = 27; // matches --row in style.css
 const LOG_PX = 18; // matches --logrow in style.css
-const LIVE = new Set(['planned', 'picked_up', 'returning']);
+export const LIVE = new Set(['planned', 'picked_up', 'returning']);
 
 // What a row shows, as make(key) returns it: `attrs` the values of the row's attributes (named
 // by the shape), `cls` and `text` each text part's class and text (a table row's cells but the
@@ -308,6 +308,8 @@ const WORDS = {
   request_accepted: 'accepted',
   request_rejected: 'rejected',
   request_cancelled: 'cancelled',
+  request_dropped: 'dropped',
+  request_late: 'running late',
   plan_revised: 'plan revised',
   item_picked_up: 'picked up',
   item_transferred: 'handed over',
@@ -321,6 +323,9 @@ const WORDS = {
   robot_back: 'robot back',
   edge_blocked: 'edge blocked',
   edge_reopened: 'edge reopened',
+  // The page's own lines, not the server's events.
+  connection_lost: 'connection lost',
+  resynced: 'reconnected',
 };
 
 export function eventText(e) {

@@ -24,11 +24,23 @@ export class Model {
     this.lastSeq = 0;
     this.snapshotTime = -Infinity;
     this.snapshotSeq = 0; // events up to this one are in the last schedule snapshot
+    this.frozen = null; // server time the clock stopped at while the server is unreachable
   }
 
-  // Server time now, from the clock's epoch and speed-up.
+  // Server time now, from the clock's epoch and speed-up; while the server cannot be reached,
+  // the time it was last heard from (the page does not count time it cannot see).
   now() {
-    return (Date.now() / 1000 - this.clock.epoch_unix) * this.clock.speedup;
+    return this.frozen ?? this.timeAt(Date.now());
+  }
+
+  // Server time at wall-clock `ms` (milliseconds since the Unix epoch).
+  timeAt(ms) {
+    return (ms / 1000 - this.clock.epoch_unix) * this.clock.speedup;
+  }
+
+  // Stops the clock at server time `t` (null: runs again).
+  freeze(t) {
+    this.frozen = t;
   }
 
   setClock(c) {
@@ -58,6 +70,29 @@ export class Model {
 
   setRequests(list) {
     for (const q of list) this.requests.set(q.id, q);
+  }
+
+  // Replaces everything the server owns with a fresh set of snapshots (after a reconnect: the
+  // server may have restarted, and its history since may differ from what this page saw).
+  // `schedule.last_event` is the last event the snapshots reflect; the stream resumes from
+  // the smaller of it and the last event seen, so an event id the server reuses after a
+  // restart is not mistaken for one seen already. Returns the id to resume after.
+  // The timelines' marks and the log are history and stay.
+  resync({ clock, map, robots, schedule, requests }) {
+    this.clock = clock;
+    this.frozen = null;
+    if (map) this.setMap(map);
+    this.robots = new Map();
+    this.order = [];
+    this.plans = new Map();
+    this.setRobots(robots);
+    this.snapshotTime = -Infinity;
+    this.snapshotSeq = 0;
+    this.setSchedule(schedule);
+    this.requests = new Map();
+    this.setRequests(requests);
+    this.lastSeq = Math.min(this.lastSeq, this.snapshotSeq);
+    return this.lastSeq;
   }
 
   // The planned route of robot `id` as node indices (its node, then each action's location),
@@ -153,6 +188,16 @@ export class Model {
       case 'item_lost':
         advance('lost');
         break;
+      case 'request_dropped':
+        // An accepted request re-planning could no longer place: the server says rejected.
+        advance('rejected');
+        if (q && fresh && ev.detail) q.reason = ev.detail;
+        out.schedule = true;
+        break;
+      case 'request_late':
+        // Still going, expected to miss its window: the request's reload brings the times.
+        out.timeline = true;
+        break;
       case 'plan_revised':
         this.mark(ev.robot, { t: ev.time, kind: 'replan', revision: ev.revision });
         out.timeline = true;
@@ -200,8 +245,10 @@ export class Model {
 // What a person reads for a request's state.
 export function statusText(q) {
   switch (q.status) {
-    case 'planned':
-      return 'planned';
+    case 'planned': {
+      const late = (q.delivery_time ?? 0) - q.latest;
+      return late > 0.05 ? `planned, late by ${duration(late)}` : 'planned';
+    }
     case 'picked_up':
       return q.handovers > 0 ? `handed over${q.handovers > 1 ? ` ×${q.handovers}` : ''}` : 'picked up';
     case 'delivered': {
@@ -210,6 +257,9 @@ export function statusText(q) {
     }
     case 'returning':
       return 'cancelled, returning';
+    case 'rejected':
+      // Accepted once, then dropped by re-planning (a map change, a robot lost): say so.
+      return q.accepted ? `dropped${q.reason ? `: ${q.reason}` : ''}` : 'rejected';
     default:
       return q.status;
   }
