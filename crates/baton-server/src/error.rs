@@ -16,8 +16,15 @@ pub mod code {
     pub const UNAUTHORIZED: &str = "unauthorized";
     /// Valid credentials that may not do this (403).
     pub const FORBIDDEN: &str = "forbidden";
-    /// The body is not JSON, or not the JSON this route takes (400).
+    /// The body is not JSON (400): a syntax error, `NaN`, trailing characters. `field` is
+    /// where it broke, when inside a field.
     pub const MALFORMED_JSON: &str = "malformed_json";
+    /// The body is not valid UTF-8 (400).
+    pub const INVALID_UTF8: &str = "invalid_utf8";
+    /// A value of the wrong JSON type (400): a string for a number, an object for a list.
+    pub const WRONG_TYPE: &str = "wrong_type";
+    /// A field given twice in one object (400), or a query parameter given twice.
+    pub const DUPLICATE_FIELD: &str = "duplicate_field";
     /// A field the route does not know (400): usually a typo.
     pub const UNKNOWN_FIELD: &str = "unknown_field";
     /// A required field is absent (400).
@@ -152,23 +159,4 @@ impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         (self.status, Json(self.body())).into_response()
     }
-}
-
-/// Turns a serde_json error into a 400 with the field it concerns, when serde names it.
-pub fn from_json_error(e: &serde_json::Error) -> ApiError {
-    let msg = e.to_string();
-    // serde's messages: "unknown field `x`, expected one of …", "missing field `x`".
-    let quoted = msg
-        .split('`')
-        .nth(1)
-        .map(str::to_string)
-        .unwrap_or_default();
-    let (code, field) = if msg.starts_with("unknown field") {
-        (code::UNKNOWN_FIELD, quoted)
-    } else if msg.starts_with("missing field") {
-        (code::MISSING_FIELD, quoted)
-    } else {
-        (code::MALFORMED_JSON, String::new())
-    };
-    ApiError::new(StatusCode::BAD_REQUEST, code, field, msg)
 }

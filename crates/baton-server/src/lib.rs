@@ -18,7 +18,8 @@
 //! - [`ops`]: the input log's entries. [`store`]: SQLite, migrations. [`history`]: the executed
 //!   history as `baton-plan/1`.
 //! - [`auth`]: tokens, hashing, roles. [`error`]: the one HTTP error type. [`wire`]: API types.
-//! - [`clock`]: server time. [`setup`]: map and fleet files, the demo office.
+//! - [`clock`]: server time; [`humane`]: times and durations in words. [`ids`]: the id
+//!   grammar. [`setup`]: map and fleet files, the demo office.
 //! - [`fleet`]: simulated robots over HTTP (`baton fleet-sim`, `--demo`, tests).
 //! - [`load`]: the load benchmark (`baton bench load`).
 //!
@@ -46,6 +47,8 @@ pub mod engine;
 pub mod error;
 pub mod fleet;
 pub mod history;
+pub mod humane;
+pub mod ids;
 pub mod load;
 pub mod ops;
 pub mod setup;

@@ -8,7 +8,8 @@
 //!   "budget"}]}` with robots as in `baton-scenario/1` (`end` is the robot's station). Its
 //!   `params`, when given, win over the map file's.
 
-use baton::format::{read_scenario, FormatError};
+use crate::ids::id_problem;
+use baton::format::{read_scenario, FieldError, FormatError};
 use baton::model::Scenario;
 use serde_json::{json, Value};
 
@@ -67,7 +68,27 @@ pub fn scenario(map_text: &str, fleet_text: &str) -> Result<Scenario, SetupError
     if let Some(p) = params {
         doc["params"] = p;
     }
-    read_scenario(&doc.to_string()).map_err(SetupError::Invalid)
+    // Robot ids follow the server's one id grammar (they appear in URLs and logs), which is
+    // stricter than the scenario format's; both kinds of problem are reported together.
+    let mut errors: Vec<FieldError> = Vec::new();
+    for (i, r) in doc["robots"].as_array().into_iter().flatten().enumerate() {
+        if let Some(why) = r.get("id").and_then(Value::as_str).and_then(id_problem) {
+            errors.push(FieldError::new(
+                "invalid_value",
+                format!("robots[{i}].id"),
+                format!("the robot id {why}"),
+                "use ASCII letters, digits, `-`, `_` and `.` (no `..`), 1 to 64 characters",
+            ));
+        }
+    }
+    match read_scenario(&doc.to_string()) {
+        Ok(sc) if errors.is_empty() => Ok(sc),
+        Ok(_) => Err(SetupError::Invalid(FormatError { errors })),
+        Err(mut e) => {
+            e.errors.extend(errors);
+            Err(SetupError::Invalid(e))
+        }
+    }
 }
 
 /// The demo: the office floor and its four robots.
@@ -96,5 +117,26 @@ mod tests {
         };
         assert!(e.has("unknown_node", "robots[0].start"));
         assert!(e.has("invalid_value", "robots[0].capacity"));
+    }
+
+    #[test]
+    fn fleet_robot_ids_follow_the_id_grammar() {
+        let fleet = r#"{"robots": [
+            {"id": "ok-1", "start": "dock", "capacity": 1, "speed": 1},
+            {"id": "bot-1 ", "start": "dock", "capacity": 1, "speed": 1},
+            {"id": "..", "start": "dock", "capacity": 1, "speed": 1}]}"#;
+        let SetupError::Invalid(e) = scenario(OFFICE_MAP, fleet).unwrap_err() else {
+            panic!("expected an invalid scenario");
+        };
+        assert!(!e.has("invalid_value", "robots[0].id"));
+        assert!(e.has("invalid_value", "robots[1].id"));
+        assert!(e.has("invalid_value", "robots[2].id"));
+        // With another problem of the file, both are reported.
+        let fleet = r#"{"robots": [{"id": "a b", "start": "nowhere", "capacity": 1, "speed": 1}]}"#;
+        let SetupError::Invalid(e) = scenario(OFFICE_MAP, fleet).unwrap_err() else {
+            panic!("expected an invalid scenario");
+        };
+        assert!(e.has("unknown_node", "robots[0].start"));
+        assert!(e.has("invalid_value", "robots[0].id"));
     }
 }

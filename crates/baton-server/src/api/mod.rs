@@ -8,13 +8,14 @@
 //! been checked: 401 (middleware) comes before 403 (handler) comes before 413/400 (body).
 
 mod everyone;
+pub mod input;
 mod operators;
 mod people;
 mod robots;
 
 use crate::auth::{authenticate, Credentials};
 use crate::engine::Engine;
-use crate::error::{code, from_json_error, ApiError};
+use crate::error::{code, ApiError};
 use axum::body::Body;
 use axum::http::StatusCode;
 use axum::response::IntoResponse;
@@ -38,8 +39,12 @@ pub struct AppState {
     pub openapi: std::sync::Arc<serde_json::Value>,
 }
 
-/// Reads a JSON body of at most [`BODY_LIMIT`] bytes. Returns the value and the raw bytes.
-pub(crate) async fn read_json<T: DeserializeOwned>(body: Body) -> Result<(T, Vec<u8>), ApiError> {
+/// Reads a JSON body of at most [`BODY_LIMIT`] bytes and checks its own bounds
+/// ([`input::parse_body`]: every refusal names the field by its JSON path). Returns the value
+/// and the raw bytes.
+pub(crate) async fn read_json<T: DeserializeOwned + input::Admissible>(
+    body: Body,
+) -> Result<(T, Vec<u8>), ApiError> {
     let bytes = axum::body::to_bytes(body, BODY_LIMIT).await.map_err(|_| {
         ApiError::new(
             StatusCode::PAYLOAD_TOO_LARGE,
@@ -48,7 +53,7 @@ pub(crate) async fn read_json<T: DeserializeOwned>(body: Body) -> Result<(T, Vec
             format!("the body is larger than {BODY_LIMIT} bytes"),
         )
     })?;
-    let v = serde_json::from_slice(&bytes).map_err(|e| from_json_error(&e))?;
+    let v = input::parse_body(&bytes)?;
     Ok((v, bytes.to_vec()))
 }
 

@@ -1,13 +1,14 @@
 //! Operators: take robots out of service, declare them dead, close and reopen edges, add
 //! people, and export what happened.
 
+use super::input::Path;
 use super::{read_json, AppState};
 use crate::auth::Caller;
 use crate::error::{ApiError, ErrorBody};
 use crate::ops::Op;
 use crate::wire::{EdgeRef, MapView, NewPerson, PersonCredentials, Revised};
 use axum::body::Body;
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -142,6 +143,7 @@ pub async fn reopen_edge(
     responses(
         (status = 201, body = PersonCredentials), (status = 400, body = ErrorBody),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 413, body = ErrorBody),
+        (status = 422, description = "A name empty, over 100 characters, or with control, zero-width or bidi characters", body = ErrorBody),
     ),
     security(("bearer" = []))
 )]
@@ -155,7 +157,8 @@ pub async fn new_person(
     s.engine
         .run(move |ctx| {
             let id = format!("p{}", crate::auth::new_secret("").get(..8).unwrap_or("0"));
-            ctx.new_person(&id, &p.name)?;
+            // Admitted trimmed (api::input::name_problem); stored trimmed.
+            ctx.new_person(&id, p.name.trim())?;
             let key = ctx.new_credential("pk_", Caller::Person(id.clone()))?;
             Ok((StatusCode::CREATED, Json(PersonCredentials { id, key })))
         })

@@ -1,6 +1,7 @@
 //! People: make, read, list and cancel requests. A person sees and cancels only their own; the
 //! operator sees and cancels all (and may make requests, as the person `operator`).
 
+use super::input::{Path, Query};
 use super::{read_json, AppState};
 use crate::auth::{hash_secret, Caller};
 use crate::core::DEFAULT_WINDOW;
@@ -9,7 +10,7 @@ use crate::ops::{ItemSpec, Op};
 use crate::store::AnswerRow;
 use crate::wire::{NewRequest, RequestList, RequestStatus, RequestView, Window};
 use axum::body::Body;
-use axum::extract::{Path, Query, State};
+use axum::extract::State;
 use axum::http::{HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -40,6 +41,45 @@ fn idempotency_key(h: &HeaderMap) -> Result<Option<String>, ApiError> {
         return Err(bad());
     }
     Ok(Some(s.to_string()))
+}
+
+/// What an `Idempotency-Key` is compared by: the parsed request, not its bytes, so the same
+/// JSON with other whitespace, key order or number spelling (`600` or `600.0`) is the same
+/// request. Stored answers carry [`PARSED`]-prefixed hashes of the canonical form (the parsed
+/// [`NewRequest`] written back by serde_json, `size` filled with its default); answers stored
+/// by versions before it carry the hash of the raw body, still honoured for a byte-identical
+/// retry.
+struct RequestHashes {
+    /// `v2:` and the hash of the canonical form.
+    parsed: String,
+    /// Hash of the raw body, as older versions stored it.
+    raw: String,
+}
+
+/// Prefix of a canonical-form request hash.
+const PARSED: &str = "v2:";
+
+impl RequestHashes {
+    fn of(req: &NewRequest, raw: &[u8]) -> RequestHashes {
+        let canonical = NewRequest {
+            size: Some(req.size.unwrap_or(1)),
+            ..req.clone()
+        };
+        let text = serde_json::to_string(&canonical).unwrap_or_default();
+        RequestHashes {
+            parsed: format!("{PARSED}{}", hash_secret(&text)),
+            raw: hash_secret(&String::from_utf8_lossy(raw)),
+        }
+    }
+
+    /// Whether a stored hash is of this request.
+    fn matches(&self, stored: &str) -> bool {
+        if stored.starts_with(PARSED) {
+            stored == self.parsed
+        } else {
+            stored == self.raw
+        }
+    }
 }
 
 fn json_response(status: u16, body: String, replayed: bool) -> Response {
@@ -82,13 +122,14 @@ pub async fn post_request(
     let person = person_of(&caller)?;
     let key = idempotency_key(&headers)?;
     let (req, raw): (NewRequest, Vec<u8>) = read_json(body).await?;
-    let body_hash = hash_secret(&String::from_utf8_lossy(&raw));
+    let hashes = RequestHashes::of(&req, &raw);
+    let body_hash = hashes.parsed.clone();
     let (status, json, replayed) = s
         .engine
         .run(move |ctx| {
             if let Some(k) = &key {
                 if let Some(a) = ctx.answer(&person, k) {
-                    if a.body_hash != body_hash {
+                    if !hashes.matches(&a.body_hash) {
                         return Err(ApiError::invalid(
                             code::IDEMPOTENCY_KEY_REUSED,
                             "Idempotency-Key",
@@ -108,6 +149,7 @@ pub async fn post_request(
                 hard: req.window == Window::Hard,
                 size: req.size.unwrap_or(1),
             };
+            ctx.core.admit_request(now, &spec)?;
             let applied = ctx.apply(Op::Request {
                 person: person.clone(),
                 key: key.clone(),

@@ -1,13 +1,14 @@
 //! Robots: report state (the heartbeat), read the plan (long-polling for a newer revision), and
 //! the operator's registration and listing.
 
+use super::input::{Path, Query};
 use super::{read_json, AppState};
 use crate::auth::Caller;
 use crate::error::{code, ApiError, ErrorBody};
 use crate::ops::{Op, ReportSpec, RobotSpec};
 use crate::wire::{NewRobot, PlanView, RobotCredentials, RobotList, RobotView, StateReport};
 use axum::body::Body;
-use axum::extract::{Path, Query, State};
+use axum::extract::State;
 use axum::http::StatusCode;
 use axum::Json;
 use serde::Deserialize;
@@ -29,11 +30,18 @@ fn report_spec(id: String, st: StateReport, now: f64) -> Result<ReportSpec, ApiE
             }
             (p.next, true, Some(p.node), p.arrival)
         }
-        _ => {
+        (Some(_), Some(_)) => {
+            return Err(ApiError::invalid(
+                code::INVALID_VALUE,
+                "position",
+                "give exactly one of `node` (standing) or `position` (driving), not both",
+            ))
+        }
+        (None, None) => {
             return Err(ApiError::invalid(
                 code::INVALID_VALUE,
                 "node",
-                "give exactly one of `node` (standing) or `position` (driving)",
+                "give `node` (standing at a node) or `position` (driving along an edge)",
             ))
         }
     };

@@ -117,7 +117,48 @@ impl Core {
             .any(|e| (e.from, e.to) == (a, b) || (e.from, e.to) == (b, a))
     }
 
-    /// Validates a new request (used by the handler before hashing, and by `apply`).
+    /// Refuses request times outside the horizon of the server clock, naming the field. Only
+    /// new requests are judged so (by the handler, before the request is logged): the bound
+    /// moves with the clock and the setting, and a request some earlier version logged must
+    /// replay as it was answered.
+    ///
+    /// `earliest` no earlier than server time 0 and no later than now + [`Core::horizon`];
+    /// `latest` no later than now + horizon (both finite).
+    pub fn admit_request(&self, t: f64, s: &ItemSpec) -> Result<(), ApiError> {
+        finite("earliest", s.earliest)?;
+        finite("latest", s.latest)?;
+        let horizon = self.horizon();
+        let last = t + horizon;
+        if s.earliest < 0.0 {
+            return Err(ApiError::invalid(
+                code::INVALID_VALUE,
+                "earliest",
+                format!(
+                    "`earliest` ({}) is before the server clock's time 0 ({}); give a time from 0 (see GET /api/v1/clock), or leave it out for now",
+                    s.earliest,
+                    self.time_text(0.0)
+                ),
+            ));
+        }
+        for (field, v) in [("earliest", s.earliest), ("latest", s.latest)] {
+            if v > last {
+                return Err(ApiError::invalid(
+                    code::INVALID_VALUE,
+                    field,
+                    format!(
+                        "`{field}` ({v}) is {} from now, beyond the horizon of {} (at most {last:.0}, {})",
+                        self.span_text(v - t),
+                        self.span_text(horizon),
+                        self.time_text(last)
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Validates a request against the map, the fleet and the clock now (used by `apply`, so
+    /// also on replay).
     pub fn check_request(&self, t: f64, s: &ItemSpec) -> Result<(), ApiError> {
         self.node("pickup", &s.pickup)?;
         self.node("dropoff", &s.dropoff)?;
@@ -128,8 +169,12 @@ impl Core {
                 code::INVERTED_WINDOW,
                 "latest",
                 format!(
-                    "`latest` ({}) is before `earliest` ({}): the window is inverted",
-                    s.latest, s.earliest
+                    "`latest` ({}, {}) is {} before `earliest` ({}, {}): the window is inverted",
+                    s.latest,
+                    self.time_text(s.latest),
+                    self.span_text(s.earliest - s.latest),
+                    s.earliest,
+                    self.time_text(s.earliest)
                 ),
             ));
         }
@@ -138,8 +183,11 @@ impl Core {
                 code::PAST_WINDOW,
                 "latest",
                 format!(
-                    "`latest` ({}) has already passed (server time is {t:.1}); see GET /api/v1/clock",
-                    s.latest
+                    "`latest` ({}, {}) passed {} ago: it is {} now (server time {t:.1}, see GET /api/v1/clock)",
+                    s.latest,
+                    self.time_text(s.latest),
+                    self.span_text(t - s.latest),
+                    self.time_text(t)
                 ),
             ));
         }
@@ -163,6 +211,11 @@ impl Core {
         Ok(())
     }
 
+    /// A robot joining. The id grammar ([`crate::ids`]) and the bounds on capacity, speed and
+    /// budget are judged where a registration comes in (the API body, the fleet file), not
+    /// here: a robot some earlier version registered with an id outside today's grammar must
+    /// still replay, or its work would be lost to the upgrade. This keeps the rules that held
+    /// from the first version on.
     fn check_robot(&self, s: &RobotSpec) -> Result<(), ApiError> {
         if s.id.is_empty() || s.id.len() > 64 || s.id.chars().any(|c| c.is_control() || c == '/') {
             return Err(ApiError::invalid(

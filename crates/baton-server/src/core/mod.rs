@@ -7,6 +7,7 @@
 //! changing anything when it is refused; an op it accepts is one the caller must log.
 
 mod check;
+mod clock_text;
 mod views;
 
 use crate::error::{code, ApiError};
@@ -87,6 +88,8 @@ pub struct Core {
     event_seq: u64,
     last_t: f64,
     ops: u64,
+    /// Wall-clock epoch and request horizon (settings, not logged; see `clock_text`).
+    clock: clock_text::ClockSettings,
 }
 
 fn item_id(m: ItemIdx) -> String {
@@ -140,6 +143,7 @@ impl Core {
             event_seq: 0,
             last_t: 0.0,
             ops: 0,
+            clock: clock_text::ClockSettings::default(),
         };
         for r in 0..n {
             core.bots[r].sig = core.signature(r);

@@ -25,7 +25,7 @@ impl Core {
             .map(|&r| self.robot_id(r).to_string())
             .collect();
         let reason = match state {
-            ItemState::Rejected(why) => Some(why.clone()),
+            ItemState::Rejected(why) => Some(self.reason_text(why)),
             ItemState::Lost(r) => Some(format!("aboard robot {} when it died", self.robot_id(*r))),
             _ => None,
         };
