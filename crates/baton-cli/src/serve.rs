@@ -6,11 +6,13 @@ use crate::Outcome;
 use anyhow::{bail, Context};
 use baton::units::Time;
 use baton_server::fleet::{run_fleet, FleetOptions, SimRobot};
+use baton_server::ratelimit::{Rate, RateLimiter};
 use baton_server::wire::{NewRequest, Window};
-use baton_server::{Durability, Options, Server};
+use baton_server::{Durability, NetLimits, Options, RateLimits, Server};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
 use std::time::Duration;
 
 /// `baton serve`.
@@ -56,6 +58,77 @@ pub struct ServeArgs {
     /// With --demo: server seconds between demo requests (0: none).
     #[arg(long, default_value_t = 30.0)]
     pub demo_every: f64,
+    /// Wall seconds a request's head may take to arrive (from the connection's start, or from
+    /// its first byte on a kept-alive connection); then the connection is closed.
+    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    pub header_timeout: f64,
+    /// Wall seconds a request's body may take to arrive after its head (then 408).
+    #[arg(long, value_name = "S", default_value_t = 30.0)]
+    pub body_timeout: f64,
+    /// Wall seconds a kept-alive connection may stay idle before it is closed.
+    #[arg(long, value_name = "S", default_value_t = 60.0)]
+    pub idle_timeout: f64,
+    /// Connections served at once; beyond it new ones wait up to 1 s, then get a 503.
+    #[arg(long, value_name = "N", default_value_t = 1024)]
+    pub max_connections: usize,
+    /// On SIGINT/SIGTERM, wall seconds open connections (event streams, long-polls) may take
+    /// to finish before they are closed (at most 4, so the server exits within 5 s).
+    #[arg(long, value_name = "S", default_value_t = 3.0)]
+    pub shutdown_grace: f64,
+    /// Calls per second for each robot token, as RATE/BURST, RATE (burst 2×RATE) or `off`.
+    #[arg(long, value_name = "RATE[/BURST]|off", default_value = "100/200")]
+    pub rate_robot: String,
+    /// Calls per second for each person's key.
+    #[arg(long, value_name = "RATE[/BURST]|off", default_value = "10/50")]
+    pub rate_person: String,
+    /// Calls per second for the operator token.
+    #[arg(long, value_name = "RATE[/BURST]|off", default_value = "500/1000")]
+    pub rate_operator: String,
+    /// Calls per second from each client address without a valid credential (public routes,
+    /// missing or wrong keys).
+    #[arg(long, value_name = "RATE[/BURST]|off", default_value = "50/200")]
+    pub rate_anonymous: String,
+}
+
+/// Longest `--shutdown-grace`: with the demo's and the engine's own share, the process exits
+/// within 5 s of the signal.
+const MOST_GRACE: f64 = 4.0;
+
+/// The connection limits and rate limits the flags give.
+fn limits(a: &ServeArgs) -> anyhow::Result<(NetLimits, RateLimits)> {
+    let secs = |v: f64, name: &str| -> anyhow::Result<Duration> {
+        if !(v.is_finite() && v > 0.0 && v <= 86_400.0) {
+            bail!("{name} must be a number of seconds > 0 and at most 86400, not {v}");
+        }
+        Ok(Duration::from_secs_f64(v))
+    };
+    if !(a.shutdown_grace.is_finite() && (0.0..=MOST_GRACE).contains(&a.shutdown_grace)) {
+        bail!(
+            "--shutdown-grace must be a number of seconds from 0 to {MOST_GRACE}, not {}",
+            a.shutdown_grace
+        );
+    }
+    if a.max_connections == 0 {
+        bail!("--max-connections must be at least 1");
+    }
+    let net = NetLimits {
+        header_timeout: secs(a.header_timeout, "--header-timeout")?,
+        body_timeout: secs(a.body_timeout, "--body-timeout")?,
+        idle_timeout: secs(a.idle_timeout, "--idle-timeout")?,
+        max_connections: a.max_connections,
+        shutdown_grace: Duration::from_secs_f64(a.shutdown_grace),
+        ..NetLimits::default()
+    };
+    let rate = |text: &str, name: &str| {
+        Rate::parse_limit(text).map_err(|e| anyhow::anyhow!("{name}: {e}"))
+    };
+    let rates = RateLimits {
+        robot: rate(&a.rate_robot, "--rate-robot")?,
+        person: rate(&a.rate_person, "--rate-person")?,
+        operator: rate(&a.rate_operator, "--rate-operator")?,
+        anonymous: rate(&a.rate_anonymous, "--rate-anonymous")?,
+    };
+    Ok((net, rates))
 }
 
 fn read(path: &Path) -> anyhow::Result<String> {
@@ -69,7 +142,10 @@ pub fn run(a: ServeArgs) -> Outcome {
         .build()
         .context("cannot start the async runtime")?;
     crate::serve::init_logging();
-    rt.block_on(serve(a))
+    let out = rt.block_on(serve(a));
+    // Tasks still running (a client's request cut by the shutdown) are dropped, not waited for.
+    rt.shutdown_timeout(Duration::from_millis(200));
+    out
 }
 
 async fn serve(a: ServeArgs) -> Outcome {
@@ -95,6 +171,9 @@ async fn serve(a: ServeArgs) -> Outcome {
             bail!("{name} must be a number of seconds > 0");
         }
     }
+    let (net, rates) = limits(&a)?;
+    // Signal handlers first: a signal that arrives while the store opens is not lost.
+    let mut signals = Signals::new()?;
     let mut o = Options::new(&a.data, scenario);
     o.db = a.db.clone();
     o.settings.speedup = a.speedup.unwrap_or(if a.demo { 5.0 } else { 1.0 });
@@ -176,18 +255,158 @@ async fn serve(a: ServeArgs) -> Outcome {
         }
         tasks.push(tokio::spawn(print_events(engine.clone(), stop_rx.clone())));
     }
-    let app = baton_server::app(engine.clone());
-    let shutdown = async move {
-        let _ = tokio::signal::ctrl_c().await;
-        eprintln!("baton serve: shutting down");
-        let _ = stop_tx.send(true);
+    let limiter = RateLimiter::new(rates, engine.creds.clone());
+    let app = baton_server::api::app_with(engine.clone(), Arc::clone(&limiter));
+    let (http_stop, http_stopped) = tokio::sync::oneshot::channel::<()>();
+    let grace = net.shutdown_grace;
+    let mut http = tokio::spawn(baton_server::net::serve(listener, app, net, async move {
+        let _ = http_stopped.await;
+    }));
+    let signal = tokio::select! {
+        s = signals.first() => s,
+        r = &mut http => {
+            // The server stopped by itself (it does not, short of a panic): stop the rest.
+            engine.begin_shutdown();
+            let _ = stop_tx.send(true);
+            engine.stop();
+            r.context("the HTTP server failed")??;
+            bail!("the HTTP server stopped unexpectedly");
+        }
     };
-    baton_server::run(listener, app, shutdown).await?;
-    for t in tasks {
+    eprintln!(
+        "baton serve: {signal}: shutting down (clock stopped; open streams closed within {} s)",
+        grace.as_secs_f64()
+    );
+    signals.exit_on_second();
+    shut_down(Shutdown {
+        engine: &engine,
+        demo_stop: stop_tx,
+        demo_tasks: tasks,
+        http_stop,
+        http,
+        grace,
+    })
+    .await;
+    if limiter.refused() > 0 {
+        eprintln!(
+            "baton serve: {} calls were refused by the rate limits",
+            limiter.refused()
+        );
+    }
+    eprintln!("baton serve: stopped");
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What a shutdown stops, in order.
+struct Shutdown<'a> {
+    engine: &'a baton_server::Engine,
+    demo_stop: tokio::sync::watch::Sender<bool>,
+    demo_tasks: Vec<tokio::task::JoinHandle<()>>,
+    http_stop: tokio::sync::oneshot::Sender<()>,
+    http: tokio::task::JoinHandle<std::io::Result<()>>,
+    grace: Duration,
+}
+
+/// Longest the demo's robots and requests may take to stop.
+const DEMO_STOP: Duration = Duration::from_millis(500);
+/// Longest the engine may take to run the jobs queued before its stop (and commit them).
+const ENGINE_STOP: Duration = Duration::from_millis(1000);
+
+/// The graceful shutdown: (1) the engine's clock stops and event streams and long-polls are
+/// told to end, so nobody is declared dead by the shutdown; (2) the demo fleet and demo
+/// requests stop; (3) the HTTP server stops accepting and gives open connections `grace` to
+/// finish, then drops them; (4) the engine runs what was queued, commits, and its thread ends.
+/// Each step is bounded, so this returns within 0.5 + grace + 1 s (+ a margin) whatever the
+/// clients do.
+async fn shut_down(s: Shutdown<'_>) {
+    s.engine.begin_shutdown();
+    let _ = s.demo_stop.send(true);
+    let mut demo = s.demo_tasks;
+    let all = futures_join(&mut demo);
+    if tokio::time::timeout(DEMO_STOP, all).await.is_err() {
+        for t in &demo {
+            t.abort();
+        }
+    }
+    let _ = s.http_stop.send(());
+    let mut http = s.http;
+    match tokio::time::timeout(s.grace + Duration::from_millis(500), &mut http).await {
+        Ok(Ok(Err(e))) => eprintln!("baton serve: the HTTP server: {e}"),
+        Ok(_) => {}
+        Err(_) => http.abort(),
+    }
+    s.engine.stop();
+    if !engine_stopped(s.engine, ENGINE_STOP).await {
+        eprintln!(
+            "baton serve: the engine did not finish its queued work within {} s; exiting (what \
+             was not committed was not acknowledged)",
+            ENGINE_STOP.as_secs_f64()
+        );
+    }
+}
+
+/// Waits for every task in `tasks` (finished ones stay, so a timeout can abort the rest).
+async fn futures_join(tasks: &mut [tokio::task::JoinHandle<()>]) {
+    for t in tasks.iter_mut() {
         let _ = t.await;
     }
-    engine.stop();
-    Ok(ExitCode::SUCCESS)
+}
+
+/// Waits (at most `limit`) until the engine thread has ended: a job queued after
+/// [`baton_server::Engine::stop`] never runs, and its answer channel closes when the thread,
+/// having run and committed everything queued before the stop, drops its queue.
+async fn engine_stopped(engine: &baton_server::Engine, limit: Duration) -> bool {
+    tokio::time::timeout(limit, engine.call(|_| ()))
+        .await
+        .is_ok_and(|r| r.is_err())
+}
+
+/// SIGINT and SIGTERM, listened to from start-up on.
+struct Signals {
+    #[cfg(unix)]
+    int: tokio::signal::unix::Signal,
+    #[cfg(unix)]
+    term: tokio::signal::unix::Signal,
+}
+
+impl Signals {
+    fn new() -> anyhow::Result<Signals> {
+        #[cfg(unix)]
+        {
+            use tokio::signal::unix::{signal, SignalKind};
+            Ok(Signals {
+                int: signal(SignalKind::interrupt()).context("cannot listen for SIGINT")?,
+                term: signal(SignalKind::terminate()).context("cannot listen for SIGTERM")?,
+            })
+        }
+        #[cfg(not(unix))]
+        Ok(Signals {})
+    }
+
+    /// The first signal's name.
+    async fn first(&mut self) -> &'static str {
+        #[cfg(unix)]
+        {
+            tokio::select! {
+                _ = self.int.recv() => "SIGINT",
+                _ = self.term.recv() => "SIGTERM",
+            }
+        }
+        #[cfg(not(unix))]
+        {
+            let _ = tokio::signal::ctrl_c().await;
+            "Ctrl-C"
+        }
+    }
+
+    /// A second signal during the shutdown ends the process at once (status 130).
+    fn exit_on_second(mut self) {
+        tokio::spawn(async move {
+            let s = self.first().await;
+            eprintln!("baton serve: {s} again: exiting now");
+            std::process::exit(130);
+        });
+    }
 }
 
 /// Warnings and errors to stderr (`RUST_LOG` chooses more, e.g. `RUST_LOG=info`). Secrets are

@@ -61,6 +61,13 @@ pub mod code {
     pub const STORE_UNAVAILABLE: &str = "store_unavailable";
     /// The server is shutting down (503).
     pub const SHUTTING_DOWN: &str = "shutting_down";
+    /// Too many calls with this credential (or from this address without one) (429): wait the
+    /// `Retry-After` seconds.
+    pub const RATE_LIMITED: &str = "rate_limited";
+    /// The request body did not arrive within the body timeout (408).
+    pub const BODY_TIMEOUT: &str = "body_timeout";
+    /// The server has as many connections open as it serves (503): retry shortly.
+    pub const TOO_MANY_CONNECTIONS: &str = "too_many_connections";
 }
 
 /// An error as the API reports it.

@@ -22,6 +22,8 @@
 //!   grammar. [`setup`]: map and fleet files, the demo office.
 //! - [`fleet`]: simulated robots over HTTP (`baton fleet-sim`, `--demo`, tests).
 //! - [`load`]: the load benchmark (`baton bench load`).
+//! - [`net`]: the accept loop with timeouts, a connection cap and a bounded graceful shutdown;
+//!   [`ratelimit`]: per-credential rate limits (429).
 //!
 //! # Example
 //! ```no_run
@@ -50,13 +52,17 @@ pub mod history;
 pub mod humane;
 pub mod ids;
 pub mod load;
+pub mod net;
 pub mod ops;
+pub mod ratelimit;
 pub mod setup;
 pub mod store;
 pub mod wire;
 
 pub use api::app;
 pub use engine::{Engine, StoreSettings};
+pub use net::NetLimits;
+pub use ratelimit::RateLimits;
 pub use store::Durability;
 
 use baton::model::Scenario;
@@ -244,7 +250,8 @@ impl Server {
     }
 }
 
-/// Serves `app` on `listener` until `shutdown` resolves.
+/// Serves `app` on `listener` until `shutdown` resolves, with the default [`NetLimits`]
+/// (timeouts, connection cap, a graceful shutdown of at most 3 s): see [`net::serve`].
 ///
 /// # Errors
 /// I/O errors of the listener.
@@ -253,14 +260,5 @@ pub async fn run(
     app: axum::Router,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
-    use axum::serve::ListenerExt;
-    // Replies go out at once (no Nagle delay on small writes): robots and clients wait on them.
-    let listener = listener.tap_io(|tcp| {
-        if let Err(e) = tcp.set_nodelay(true) {
-            tracing::debug!("TCP_NODELAY not set on a connection: {e}");
-        }
-    });
-    axum::serve(listener, app)
-        .with_graceful_shutdown(shutdown)
-        .await
+    net::serve(listener, app, NetLimits::default(), shutdown).await
 }

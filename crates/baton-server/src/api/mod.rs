@@ -16,11 +16,13 @@ mod robots;
 use crate::auth::{authenticate, Credentials};
 use crate::engine::Engine;
 use crate::error::{code, ApiError};
+use crate::ratelimit::{RateLimiter, RateLimits};
 use axum::body::Body;
 use axum::http::StatusCode;
 use axum::response::IntoResponse;
 use axum::Router;
 use serde::de::DeserializeOwned;
+use std::sync::Arc;
 use tower_http::trace::TraceLayer;
 use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
 use utoipa::openapi::OpenApi;
@@ -106,8 +108,17 @@ pub fn routes(creds: Credentials) -> (Router<AppState>, OpenApi) {
     (router, api)
 }
 
-/// The whole application: routes, tracing, fallbacks, state.
+/// The whole application with the default rate limits ([`RateLimits::default`]): routes,
+/// tracing, rate limits, fallbacks, state.
 pub fn app(engine: Engine) -> Router {
+    let limiter = RateLimiter::new(RateLimits::default(), engine.creds.clone());
+    app_with(engine, limiter)
+}
+
+/// The whole application, limited by `limiter` (keep a handle to read
+/// [`RateLimiter::refused`]). The rate limit applies to every route, before authentication:
+/// 429 comes before 401, and neither reads the body.
+pub fn app_with(engine: Engine, limiter: Arc<RateLimiter>) -> Router {
     let (router, api) = routes(engine.creds.clone());
     let openapi = serde_json::to_value(&api).unwrap_or_default();
     let state = AppState {
@@ -126,6 +137,10 @@ pub fn app(engine: Engine) -> Router {
             )
             .into_response()
         })
+        .layer(axum::middleware::from_fn_with_state(
+            limiter,
+            crate::ratelimit::limit,
+        ))
         .layer(TraceLayer::new_for_http())
         .with_state(state)
 }
