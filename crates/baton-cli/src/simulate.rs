@@ -93,6 +93,11 @@ pub fn run(args: SimulateArgs) -> Outcome {
         eprintln!("note: `stations` are not simulated yet: hand-overs there are simultaneous");
         sc.stations.clear();
     }
+    // The simulator reports every interval, busy or idle: a span the reader allows can still
+    // be hours of reports (see baton::format::bounds::MAX_SIM_REPORTS).
+    if let Some(why) = baton::format::bounds::too_long_to_simulate(&sc, args.report_interval) {
+        bail!("{why}");
+    }
     let mut cfg = SimConfig {
         report_interval: Time(args.report_interval),
         seed: args.seed,

@@ -16,6 +16,9 @@
 //! `< 4 · MAX_PRICE · 1e36`) stay below `1e46` ([`PLAN_TOTAL_LIMIT`] is `1e60`), some 250
 //! orders of magnitude short of overflowing.
 
+use crate::map::NodeId;
+use crate::model::{Scenario, WindowKind};
+
 /// Largest magnitude of any time a scenario names (`earliest`, `latest`, `release`,
 /// `pickup_latest`, `dropoff_earliest`, `available_from`, `end_latest`): 10^9, which is 31
 /// years in seconds and 1,900 years in minutes. Times may be negative down to `−TIME_LIMIT`
@@ -92,9 +95,111 @@ pub const PLAN_TOTAL_LIMIT: f64 = 1e60;
 /// a browser or `jq`.
 pub const MAX_EXACT_INT: u64 = 1 << 53;
 
+/// Most robot reports a `baton simulate` run may need: two million. The simulator has every
+/// robot report every `report_interval` of simulated time, busy or idle, at about a microsecond
+/// each, so a run lasts at least its span divided by the interval, times the robots. Within the
+/// time horizon a single `release` of 10^9 would mean an hour of reports at the default interval:
+/// `baton simulate` refuses such a scenario up front, naming the field that sets the span and the
+/// interval that would do ([`least_span`]). A day at one report a second with twelve robots is
+/// about a million.
+pub const MAX_SIM_REPORTS: f64 = 2e6;
+
+/// A lower bound on when any execution of `sc` can be over, and the path of the field that
+/// sets it: the latest `release` (every request must be made), the earliest a soft-window item
+/// can be delivered (after its `earliest` or `dropoff_earliest`, at the fleet's top speed, with
+/// its pickup and dropoff durations), the
+/// earliest a robot can reach its end, the earliest an item aboard can reach its dropoff.
+/// Hard-window items count by their release only, as they may be rejected. `(0, "")` for an
+/// empty scenario. Unreachable pairs (refused by the reader) count as zero distance.
+pub fn least_span(sc: &Scenario) -> (f64, String) {
+    let map = &*sc.map;
+    let dist = |a: NodeId, b: NodeId| Some(map.dist(a, b).0).filter(|d| d.is_finite());
+    let top = sc.robots.iter().map(|r| r.speed).fold(0.0, f64::max);
+    let travel = |a: NodeId, b: NodeId| dist(a, b).map_or(0.0, |d| d / top);
+    let mut best = (0.0, String::new());
+    let mut consider = |t: f64, path: String| {
+        if t > best.0 {
+            best = (t, path);
+        }
+    };
+    for (i, it) in sc.items.iter().enumerate() {
+        consider(it.release.0, format!("items[{i}].release"));
+        if it.windows.unwrap_or(sc.params.windows) == WindowKind::Soft && top > 0.0 {
+            let from = it
+                .dropoff_earliest
+                .map_or(it.earliest.0, |d| d.0.max(it.earliest.0));
+            let field = if it.dropoff_earliest.is_some_and(|d| d.0 > it.earliest.0) {
+                "dropoff_earliest"
+            } else {
+                "earliest"
+            };
+            let pickup = it.pickup_duration.unwrap_or(sc.params.retrieve_duration).0;
+            let dropoff = it.dropoff_duration.unwrap_or(sc.params.deliver_duration).0;
+            let arrive = it.earliest.0 + pickup + travel(it.pickup, it.dropoff);
+            consider(from.max(arrive) + dropoff, format!("items[{i}].{field}"));
+        }
+    }
+    for (j, r) in sc.robots.iter().enumerate() {
+        consider(r.available_from.0, format!("robots[{j}].available_from"));
+        if let Some(d) = r.end.and_then(|e| dist(r.start, e)) {
+            consider(r.available_from.0 + d / r.speed, format!("robots[{j}].end"));
+        }
+        for (k, &m) in r.carrying.iter().enumerate() {
+            let t = r.available_from.0 + travel(r.start, sc.items[m].dropoff);
+            consider(t, format!("robots[{j}].carrying[{k}]"));
+        }
+    }
+    best
+}
+
+/// Why a simulation of `sc` reporting every `report_interval` would need more than
+/// [`MAX_SIM_REPORTS`] robot reports, naming the field that sets its span and the interval
+/// that would do; `None` when it would not.
+pub fn too_long_to_simulate(sc: &Scenario, report_interval: f64) -> Option<String> {
+    let (span, field) = least_span(sc);
+    let robots = sc.robots.len().max(1) as f64;
+    let reports = span / report_interval * robots;
+    (reports > MAX_SIM_REPORTS).then(|| {
+        format!(
+            "`{field}` makes the run last at least {span} time units: with {robots} robot(s) \
+             reporting every {report_interval} that is {reports:.3e} reports, more than the {MAX_SIM_REPORTS:e} \
+             a simulation may take; report less often (--report-interval {} or more)",
+            (span * robots / MAX_SIM_REPORTS).ceil()
+        )
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::format::read_scenario;
+
+    #[test]
+    fn the_least_span_names_its_field() {
+        let text = r#"{ "format": "baton-scenario/1", "map": { "kind": "grid", "width": 10, "height": 0 },
+            "robots": [{ "id": "r", "start": "0,0", "end": "10,0", "capacity": 1, "speed": 0.5 }],
+            "items": [{ "id": "a", "pickup": "0,0", "dropoff": "4,0", "earliest": 3, "latest": 9, "release": 2 }] }"#;
+        let sc = read_scenario(text).unwrap();
+        // The robot needs 20 to reach its end; the item is done at 3 + 4 / 0.5 = 11 at the earliest.
+        assert_eq!(least_span(&sc), (20.0, "robots[0].end".to_string()));
+        let late = text.replace(r#""release": 2"#, r#""release": 500"#);
+        let sc = read_scenario(&late).unwrap();
+        assert_eq!(least_span(&sc), (500.0, "items[0].release".to_string()));
+        let far = text
+            .replace(r#""earliest": 3"#, r#""earliest": 100"#)
+            .replace(r#""latest": 9"#, r#""latest": 200"#);
+        let sc = read_scenario(&far).unwrap();
+        assert_eq!(least_span(&sc), (108.0, "items[0].earliest".to_string()));
+        assert_eq!(too_long_to_simulate(&sc, 1.0), None);
+        let issue = text.replace(r#""release": 2"#, r#""release": 1e9"#);
+        let sc = read_scenario(&issue).unwrap();
+        let why = too_long_to_simulate(&sc, 1.0).unwrap();
+        assert!(
+            why.contains("items[0].release") && why.contains("--report-interval 500"),
+            "{why}"
+        );
+        assert_eq!(too_long_to_simulate(&sc, 500.0), None);
+    }
 
     /// The chain of the module doc, recomputed: plans of accepted scenarios stay inside the plan
     /// bounds, and those inside `f64`.

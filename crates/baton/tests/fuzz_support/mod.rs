@@ -417,6 +417,9 @@ pub enum Verdict {
     Accepted,
     /// The reader refused it (as every reader must refuse: see [`check_refusal`]).
     Refused,
+    /// The reader accepted it and the tool refused it before running, as documented (`baton
+    /// simulate` for a span of too many reports).
+    RefusedLater,
     /// A property failed: the message says which.
     Failed(String),
 }
@@ -427,6 +430,8 @@ pub struct Tally {
     pub tried: u64,
     pub accepted: u64,
     pub refused: u64,
+    /// Accepted by the reader, refused by the tool before running.
+    pub refused_later: u64,
     pub slowest: Duration,
     /// Failures seen when `BATON_FUZZ_KEEP_GOING` is set (otherwise the first one panics).
     pub failures: Vec<String>,
@@ -488,6 +493,7 @@ where
             match verdict {
                 Verdict::Accepted => tally.accepted += 1,
                 Verdict::Refused => tally.refused += 1,
+                Verdict::RefusedLater => tally.refused_later += 1,
                 Verdict::Failed(why) => fail(why),
             }
             if took > CASE_LIMIT {
@@ -524,10 +530,15 @@ pub fn check_refusal(e: &baton::format::FormatError) -> Result<(), String> {
 /// Prints the counts where `cargo test` shows them even without `--nocapture`.
 pub fn report(label: &str, tally: &Tally, took: Duration) {
     let line = format!(
-        "fuzz {label}: {} mutants tried, {} accepted, {} refused in {:.1} s (slowest case {:.3} s)\n",
+        "fuzz {label}: {} mutants tried, {} accepted, {} refused{} in {:.1} s (slowest case {:.3} s)\n",
         tally.tried,
         tally.accepted,
         tally.refused,
+        if tally.refused_later > 0 {
+            format!(" by the reader and {} before running", tally.refused_later)
+        } else {
+            String::new()
+        },
         took.as_secs_f64(),
         tally.slowest.as_secs_f64()
     );
