@@ -183,6 +183,7 @@ async function expectDown(page, what) {
   const b = await banner(page);
   expect(b.role === 'status' && b.live === 'polite', `the banner to be a polite status region (role ${b.role}, aria-live ${b.live})`);
   expect(/Disconnected — reconnecting…/.test(b.text) && b.height > 20, `the banner to say it is reconnecting, visibly (got "${b.text}", ${b.height} px)`);
+  await waitFor(page, 'the clock to say it is stopped', () => /stopped/.test(document.getElementById('clock').textContent));
   const [c1, c2] = await clockTwice(page, 2000);
   // At ×20 a running clock moves 40 s in 2 s; stopped, it does not move at all.
   expect(c1.now === c2.now && c1.text === c2.text, `the clock stopped (${c1.text} → ${c2.text})`);

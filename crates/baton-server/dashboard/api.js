@@ -1,4 +1,5 @@
-// Talking to the server. Every call carries the signed-in token as `Authorization: Bearer`;
+// Talking to the server: calls, the snapshots, the event stream, the backoff between tries
+// and the connection state. Every call carries the signed-in token as `Authorization: Bearer`;
 // the event stream is read with fetch (EventSource cannot send that header), so the server's
 // access control applies to the page exactly as to any other client.
 
@@ -56,6 +57,28 @@ export class Api {
   }
   del(path) {
     return this.call('DELETE', path);
+  }
+
+  // Every snapshot, in an order that makes them one consistent starting point for the event
+  // stream: the clock and the schedule first (the schedule's last_event says which events it
+  // reflects), the map, robots and requests after it (so they reflect at least those).
+  // {ok: true, clock, schedule, map, robots, requests} or {ok: false, why, signOut, retryAfter}:
+  // signOut when the server does not know the key, retryAfter (s) when it asks to slow down.
+  async snapshots() {
+    const first = await Promise.all([this.get('/api/v1/clock'), this.get('/api/v1/schedule')]);
+    const rest = first.every((r) => r.ok)
+      ? await Promise.all([this.get('/api/v1/map'), this.get('/api/v1/robots'), this.get('/api/v1/requests')])
+      : [];
+    const all = [...first, ...rest];
+    if (all.some((r) => r.status === 401)) return { ok: false, signOut: true, why: 'the server does not know this key' };
+    const bad = all.find((r) => !r.ok);
+    if (bad) {
+      const why = bad.status === 0 ? bad.data.message : `the server answers ${bad.status}: ${errorText(bad)}`;
+      return { ok: false, why, retryAfter: bad.status === 429 ? bad.retryAfter ?? 1 : null };
+    }
+    const [clock, schedule] = first;
+    const [map, robots, requests] = rest;
+    return { ok: true, clock: clock.data, schedule: schedule.data, map: map.data, robots: robots.data.robots, requests: requests.data.requests };
   }
 
   // Reads the Server-Sent Events stream, calling onEvent(EventView) for each event after

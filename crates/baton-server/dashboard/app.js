@@ -104,8 +104,15 @@ conn.onLost = (why) => {
   if (streamCtl) streamCtl.abort();
   logLine('connection_lost', why);
   $('conn').textContent = 'disconnected';
+  showClock();
   showBanner();
 };
+
+function showClock() {
+  const speed = model.clock.speedup !== 1 ? ` (×${model.clock.speedup})` : '';
+  $('clock').textContent = `server time ${clockText(model.now())}${conn.up ? speed : ' — stopped'}`;
+  $('clock').classList.toggle('stopped', !conn.up);
+}
 
 function showBanner() {
   const b = $('banner');
@@ -178,20 +185,27 @@ async function listen(a, signal) {
 // Reloads every snapshot until it succeeds (tries after the first wait their backoff);
 // returns the event id to resume the stream after, or null when signed out meanwhile.
 async function reload(a, signal, waitFirst) {
-  for (let n = 0; ; n++) {
-    if (n > 0 || waitFirst) await pause(retry.next(), signal);
+  let wait = waitFirst ? retry.next() : 0;
+  for (;;) {
+    if (wait > 0) await pause(wait, signal);
     if (signal.aborted || api !== a) return null;
     if (!conn.up) conn.tries += 1;
     conn.nextTry = null;
     if (!conn.up) showBanner();
-    const got = await loadState(a);
+    const got = await a.snapshots();
     if (signal.aborted || api !== a) return null;
     if (got.signOut) {
       signOut(got.why);
       return null;
     }
     if (got.ok) return resynced(got);
+    if (got.retryAfter != null && conn.up) {
+      // Reachable, only asking to slow down (a rate limit): wait as told, no banner.
+      wait = got.retryAfter * 1000;
+      continue;
+    }
     conn.lost(got.why);
+    wait = retry.next();
   }
 }
 
@@ -208,27 +222,10 @@ function resynced(got) {
     retry.reset();
     const down = conn.back();
     logLine('resynced', `the server was unreachable for ${duration(down / 1000)}; everything reloaded from it`);
+    showClock();
     showBanner();
   }
   return after;
-}
-
-// Every snapshot, in an order that makes them one consistent starting point for the stream:
-// the schedule first (its last_event says which events it reflects), the rest after it (so
-// they reflect at least those). {ok, clock, map, robots, schedule, requests} or {ok: false,
-// why, signOut?}.
-async function loadState(a) {
-  const first = await Promise.all([a.get('/api/v1/clock'), a.get('/api/v1/schedule')]);
-  const rest = first.every((r) => r.ok)
-    ? await Promise.all([a.get('/api/v1/map'), a.get('/api/v1/robots'), a.get('/api/v1/requests')])
-    : [];
-  const all = [...first, ...rest];
-  if (all.some((r) => r.status === 401)) return { ok: false, signOut: true, why: 'the server does not know this key' };
-  const bad = all.find((r) => !r.ok);
-  if (bad) return { ok: false, why: bad.status === 0 ? bad.data.message : `the server answers ${bad.status}: ${errorText(bad)}` };
-  const [clock, schedule] = first;
-  const [map, robots, requests] = rest;
-  return { ok: true, clock: clock.data, schedule: schedule.data, map: map.data, robots: robots.data.robots, requests: requests.data.requests };
 }
 
 // ---- snapshots ----------------------------------------------------------------------------
@@ -295,7 +292,8 @@ const refresh = {
     const gone = [...dirtyRequests].filter((id) => !liveIds.has(id));
     dirtyRequests.clear();
     let settled = [];
-    if (gone.length > 30) {
+    // Each by id while they are few (a person's key may make about ten calls a second).
+    if (gone.length > 8) {
       const all = await a.get('/api/v1/requests');
       if (all.ok) settled = all.data.requests;
     } else {
@@ -593,9 +591,7 @@ function init() {
   setInterval(() => { if (api && !paused && conn.up) refreshSoon('schedule'); }, 1000);
   setInterval(() => {
     if (!api) return;
-    const speed = model.clock.speedup !== 1 ? ` (×${model.clock.speedup})` : '';
-    $('clock').textContent = `server time ${clockText(model.now())}${conn.up ? speed : ' — stopped'}`;
-    $('clock').classList.toggle('stopped', !conn.up);
+    showClock();
     if (!conn.up) showBanner();
     if (!paused && conn.up) invalidate({ map: true, timeline: true });
   }, 250);
