@@ -80,7 +80,19 @@ fn path_text<'a>(segments: impl Iterator<Item = &'a Segment>) -> String {
     out
 }
 
+/// Appends a key: `a.b` for a plain key (letters, digits, `_`, `-`), `a["x y"]` (JSON-quoted)
+/// for any other, the empty key included, so every key can be named.
 fn join(path: &mut String, key: &str) {
+    let plain = !key.is_empty()
+        && key
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    if !plain {
+        path.push('[');
+        path.push_str(&serde_json::to_string(key).unwrap_or_default());
+        path.push(']');
+        return;
+    }
     if !path.is_empty() {
         path.push('.');
     }
@@ -94,11 +106,16 @@ fn quoted(msg: &str) -> Option<&str> {
 
 /// `parent.key`, unless the path already ends at `key`.
 fn child(parent: &str, key: &str) -> String {
-    if parent == key || parent.ends_with(&format!(".{key}")) {
+    let mut p = parent.to_string();
+    join(&mut p, key);
+    let last = &p[parent.len()..];
+    let last = last.strip_prefix('.').unwrap_or(last);
+    let ends_at_key = parent == last
+        || parent.ends_with(&format!(".{last}"))
+        || (last.starts_with('[') && parent.ends_with(last));
+    if ends_at_key {
         parent.to_string()
     } else {
-        let mut p = parent.to_string();
-        join(&mut p, key);
         p
     }
 }
