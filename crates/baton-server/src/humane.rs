@@ -61,7 +61,7 @@ impl ClockText {
     pub fn at(&self, t: f64, now: f64) -> String {
         let (w, n) = (self.wall(t), self.wall(now));
         if !(w.is_finite() && w.abs() < LARGEST_WALL) {
-            return format!("server time {t}");
+            return format!("server time {}", seconds(t));
         }
         let day = |x: f64| (x / 86_400.0).floor();
         let time = clock_of(w);
@@ -85,7 +85,16 @@ pub fn clock_time(t: f64, epoch_unix: f64, speedup: f64) -> String {
     if w.is_finite() && w.abs() < LARGEST_WALL {
         clock_of(w)
     } else {
-        format!("server time {t}")
+        format!("server time {}", seconds(t))
+    }
+}
+
+/// Server seconds as a number, in exponent form when huge ("1e300", not 301 digits).
+fn seconds(t: f64) -> String {
+    if t.abs() < 1e9 {
+        format!("{t}")
+    } else {
+        format!("{t:e}")
     }
 }
 

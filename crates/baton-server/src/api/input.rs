@@ -52,6 +52,18 @@ pub(crate) fn parse_body<T: DeserializeOwned + Admissible>(bytes: &[u8]) -> Resu
             ),
         ));
     }
+    // Every body is an object; serde would also read a struct from a list, by position.
+    let first = bytes.iter().position(|b| !b.is_ascii_whitespace());
+    if let Some(found) = first.and_then(|i| value_kind_at(bytes, i)) {
+        if found != "an object" {
+            return Err(ApiError::new(
+                StatusCode::BAD_REQUEST,
+                code::WRONG_TYPE,
+                "",
+                format!("the body must be a JSON object, found {found}"),
+            ));
+        }
+    }
     let mut de = serde_json::Deserializer::from_slice(bytes);
     let v: T = serde_path_to_error::deserialize(&mut de).map_err(|e| body_error(&e, bytes))?;
     de.end().map_err(|e| {
@@ -528,6 +540,8 @@ mod tests {
                 (422, "invalid_value", "window"),
             ),
             ("[1, 2]".to_string(), (400, "wrong_type", "")),
+            // A list is not read as a struct by position.
+            (r#"["a", "b", "soft"]"#.to_string(), (400, "wrong_type", "")),
             (format!("{{{base}}} x"), (400, "malformed_json", "")),
         ];
         for (body, want) in cases {
