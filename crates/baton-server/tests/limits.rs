@@ -276,7 +276,7 @@ async fn a_slow_body_gets_408_and_changes_nothing() {
 async fn connections_over_the_cap_are_not_served_while_the_cap_is_held() {
     let net = NetLimits {
         max_connections: 2,
-        queue_wait: Duration::from_millis(300),
+        queue_wait: Duration::from_secs(1),
         ..NetLimits::default()
     };
     let s = start(0.0, net, RateLimits::default()).await;
@@ -287,19 +287,25 @@ async fn connections_over_the_cap_are_not_served_while_the_cap_is_held() {
         assert_eq!(read_response(&mut c).await.map(|r| r.0), Some(200));
         held.push(c);
     }
-    // Over the cap: refused with a 503 (or closed), never served.
-    for i in 0..3 {
+    // Over the cap: after the wait, refused with a 503 and closed, never served.
+    let mut over = Vec::new();
+    for _ in 0..3 {
         let mut c = TcpStream::connect(s.addr).await.unwrap();
-        let _ = c.write_all(HEALTH).await;
-        let r = tokio::time::timeout(PATIENCE, read_response(&mut c))
-            .await
-            .expect("an over-the-cap connection left hanging");
-        if let Some((status, _, body)) = &r {
-            assert_eq!(*status, 503, "connection {i} over the cap: {body}");
-            let v: Value = serde_json::from_str(body).unwrap();
-            assert_eq!(v["code"], "too_many_connections");
-        }
-        assert!(closed(&mut c).await);
+        c.write_all(HEALTH).await.unwrap();
+        over.push(tokio::spawn(async move {
+            let r = tokio::time::timeout(PATIENCE, read_response(&mut c)).await;
+            (r, closed(&mut c).await)
+        }));
+    }
+    for (i, t) in over.into_iter().enumerate() {
+        let (r, closed) = t.await.unwrap();
+        let (status, _, body) = r
+            .expect("an over-the-cap connection left hanging")
+            .expect("closed without the 503");
+        assert_eq!(status, 503, "connection {i} over the cap: {body}");
+        let v: Value = serde_json::from_str(&body).unwrap();
+        assert_eq!(v["code"], "too_many_connections");
+        assert!(closed, "connection {i} kept open after the 503");
     }
     // A connection waiting when a slot frees is served.
     let mut waiting = TcpStream::connect(s.addr).await.unwrap();
