@@ -422,21 +422,30 @@ pub(crate) fn init_logging() {
 
 const DEMO_KEY_FILE: &str = "demo-person-key";
 
-/// The demo person's key: made once, kept in the data folder.
+/// The demo person's key: made once, kept in the data folder. The file is written (atomically)
+/// before the key is stored, and a key in the file that the store does not know (a kill came
+/// between the two) is stored now, so a kill at any moment leaves a key that works.
 async fn demo_person(server: &Server, data: &Path) -> anyhow::Result<String> {
     let file = data.join(DEMO_KEY_FILE);
-    if let Ok(k) = std::fs::read_to_string(&file) {
-        return Ok(k.trim().to_string());
+    let key = match std::fs::read_to_string(&file) {
+        Ok(k) if !k.trim().is_empty() => k.trim().to_string(),
+        _ => {
+            let k = baton_server::auth::new_secret("pk_");
+            baton_server::write_secret(&file, &format!("{k}\n"))?;
+            k
+        }
+    };
+    if server.engine.creds.lookup(&key).is_none() {
+        let k = key.clone();
+        server
+            .engine
+            .run(move |ctx| {
+                ctx.person_if_absent("demo", "demo person")?;
+                ctx.add_credential(&k, baton_server::auth::Caller::Person("demo".into()))
+            })
+            .await
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
     }
-    let key = server
-        .engine
-        .run(|ctx| {
-            ctx.new_person("demo", "demo person")?;
-            ctx.new_credential("pk_", baton_server::auth::Caller::Person("demo".into()))
-        })
-        .await
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    baton_server::write_secret(&file, &format!("{key}\n"))?;
     Ok(key)
 }
 

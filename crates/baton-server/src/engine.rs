@@ -12,7 +12,7 @@
 
 use crate::auth::{hash_secret, new_secret, Caller, Credentials};
 use crate::clock::Clock;
-use crate::core::{Applied, Core};
+use crate::core::{Applied, Core, ReportRules};
 use crate::error::ApiError;
 use crate::ops::Op;
 use crate::store::{AnswerRow, Batch, CredentialRow, Store, StoreError};
@@ -39,6 +39,9 @@ type Deferred = Box<dyn FnOnce(bool) + Send>;
 
 enum Msg {
     Run(Job),
+    /// Stop the clock: no more ticks (so nobody is declared dead or delayed while the server
+    /// shuts down); jobs still run.
+    Pause,
     Stop,
 }
 
@@ -161,8 +164,18 @@ impl Ctx<'_> {
     /// The store failed.
     pub fn new_credential(&mut self, prefix: &str, caller: Caller) -> Result<String, ApiError> {
         let secret = new_secret(prefix);
+        self.add_credential(&secret, caller)?;
+        Ok(secret)
+    }
+
+    /// Stores the hash of a secret made elsewhere (and already kept by its owner) for `caller`.
+    /// It works only once the batch commits.
+    ///
+    /// # Errors
+    /// The store failed.
+    pub fn add_credential(&mut self, secret: &str, caller: Caller) -> Result<(), ApiError> {
         let row = CredentialRow {
-            hash: hash_secret(&secret),
+            hash: hash_secret(secret),
             role: caller.role().to_string(),
             subject: caller.subject().to_string(),
         };
@@ -171,7 +184,7 @@ impl Ctx<'_> {
             return Err(self.store_err(e));
         }
         self.creds.push((row.hash, caller));
-        Ok(secret)
+        Ok(())
     }
 
     /// Stores a person.
@@ -181,6 +194,18 @@ impl Ctx<'_> {
     pub fn new_person(&mut self, id: &str, name: &str) -> Result<(), ApiError> {
         let t = self.now();
         if let Err(e) = self.batch.person(id, name, t) {
+            return Err(self.store_err(e));
+        }
+        Ok(())
+    }
+
+    /// Stores a person unless one with this id exists.
+    ///
+    /// # Errors
+    /// The store failed.
+    pub fn person_if_absent(&mut self, id: &str, name: &str) -> Result<(), ApiError> {
+        let t = self.now();
+        if let Err(e) = self.batch.person_if_absent(id, name, t) {
             return Err(self.store_err(e));
         }
         Ok(())
@@ -197,6 +222,7 @@ fn op_kind(op: &Op) -> &'static str {
         Op::Cancel { .. } => "cancel",
         Op::Report { .. } => "report",
         Op::Tick => "tick",
+        Op::Resume => "resume",
         Op::Register { .. } => "register",
         Op::Decommission { .. } => "decommission",
         Op::Dead { .. } => "dead",
@@ -229,9 +255,25 @@ pub struct Engine {
     /// Planner thresholds (fixed per store).
     pub planner: PlannerConfig,
     times: Arc<Mutex<EngineTimes>>,
+    closing: Arc<watch::Sender<bool>>,
 }
 
 impl Engine {
+    /// Begins a graceful shutdown: the clock stops first (the engine ticks no more, so no robot
+    /// is declared dead or delayed by the shutdown itself), then every event stream and
+    /// long-poll is told to end ([`Engine::closing`]). Requests and reports are still served
+    /// until [`Engine::stop`].
+    pub fn begin_shutdown(&self) {
+        let _ = self.tx.send(Msg::Pause);
+        self.closing.send_replace(true);
+    }
+
+    /// Becomes `true` when a shutdown has begun: long-lived responses (event streams,
+    /// long-polls) end when it does.
+    pub fn closing(&self) -> watch::Receiver<bool> {
+        self.closing.subscribe()
+    }
+
     /// Where the engine thread's time went so far (for benchmarks and diagnostics).
     pub fn times(&self) -> EngineTimes {
         self.times.lock().map(|t| t.clone()).unwrap_or_default()
@@ -270,6 +312,9 @@ pub enum OpenError {
     /// The stored scenario could not be read.
     #[error("the stored scenario is invalid: {0}")]
     Scenario(String),
+    /// The secrets of a new store could not be written (the store was not created).
+    #[error("cannot write the new store's secrets: {0}")]
+    Secrets(std::io::Error),
 }
 
 struct Worker {
@@ -286,6 +331,8 @@ struct Worker {
     planner: PlannerConfig,
     checkpoint_stop: Arc<std::sync::atomic::AtomicBool>,
     times: Arc<Mutex<EngineTimes>>,
+    /// Server time at which a shutdown stopped the clock ([`Engine::begin_shutdown`]).
+    frozen: Option<f64>,
 }
 
 impl Drop for Worker {
@@ -316,8 +363,25 @@ fn meta_f64(store: &Store, key: &str) -> Result<Option<f64>, StoreError> {
 /// A rebuilt core, the ops replayed, and the stored latest revision of each robot.
 type Rebuilt = (Core, u64, Vec<(String, u64)>);
 
-fn rebuild(store: &Store, sc: &Scenario, cfg: PlannerConfig) -> Result<Rebuilt, StoreError> {
+/// How reports are judged on a server whose clock runs `speedup` times real time: the clock
+/// tolerance is two wall-clock seconds (network and scheduling jitter), in server seconds.
+pub fn report_rules(speedup: f64) -> ReportRules {
+    ReportRules {
+        clock_tolerance: 2.0 * speedup.max(1.0),
+        ..ReportRules::default()
+    }
+}
+
+fn rebuild(
+    store: &Store,
+    sc: &Scenario,
+    cfg: PlannerConfig,
+    clock: &Clock,
+) -> Result<Rebuilt, StoreError> {
     let mut core = Core::new(sc.clone(), cfg);
+    core.set_report_rules(report_rules(clock.speedup()));
+    core.set_clock(clock.epoch_unix(), clock.speedup());
+    core.set_replaying(true);
     let mut n = 0;
     for (t, op) in store.ops()? {
         match core.apply(t, &op) {
@@ -325,8 +389,20 @@ fn rebuild(store: &Store, sc: &Scenario, cfg: PlannerConfig) -> Result<Rebuilt, 
             Err(e) => tracing::warn!("replay: op at t={t} refused: {e}"),
         }
     }
+    core.set_replaying(false);
     let stored = store.latest_revisions()?;
     Ok((core, n, stored))
+}
+
+/// Logs and applies [`Op::Resume`] at the clock's time now: the server can hear robots again,
+/// and the time it was down (or starting) counts against nobody.
+fn resume(core: &mut Core, store: &mut Store, clock: &Clock) -> Result<(), StoreError> {
+    let b = store.begin()?;
+    match core.apply(clock.now(), &Op::Resume) {
+        Ok(_) => b.log(core.last_time(), &Op::Resume)?,
+        Err(e) => tracing::warn!("resume refused: {e}"),
+    }
+    b.commit()
 }
 
 impl Engine {
@@ -342,6 +418,34 @@ impl Engine {
         settings: &StoreSettings,
         manual_clock: bool,
         tick: Duration,
+    ) -> Result<Opened, OpenError> {
+        Engine::open_with(
+            db,
+            durability,
+            scenario,
+            settings,
+            manual_clock,
+            tick,
+            &mut |_| Ok(()),
+        )
+    }
+
+    /// [`Engine::open`], with `keep_secrets` called with the secrets of a store being created
+    /// before its creation commits: a new store is there only once its secrets were kept (so
+    /// a kill at any moment leaves no store, or a store whose secrets were kept), and a store
+    /// whose `keep_secrets` failed is not created.
+    ///
+    /// # Errors
+    /// The store could not be opened or its contents read, or `keep_secrets` failed.
+    #[allow(clippy::too_many_arguments)]
+    pub fn open_with(
+        db: &std::path::Path,
+        durability: crate::store::Durability,
+        scenario: &Scenario,
+        settings: &StoreSettings,
+        manual_clock: bool,
+        tick: Duration,
+        keep_secrets: &mut dyn FnMut(&crate::Secrets) -> std::io::Result<()>,
     ) -> Result<Opened, OpenError> {
         let mut store = Store::open(db, durability)?;
         let checkpoint_stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -394,6 +498,11 @@ impl Engine {
                 },
                 0.0,
             )?;
+            keep_secrets(&crate::Secrets {
+                operator: Some(token.clone()),
+                robots: new_robot_tokens.clone(),
+            })
+            .map_err(OpenError::Secrets)?;
             b.commit()?;
             new_operator_token = Some(token);
         }
@@ -429,8 +538,9 @@ impl Engine {
             Clock::wall(epoch, speedup)
         };
         let t0 = Instant::now();
-        let (core, replayed, stored) = rebuild(&store, &sc, planner)?;
+        let (mut core, replayed, stored) = rebuild(&store, &sc, planner, &clock)?;
         let replay_seconds = t0.elapsed().as_secs_f64();
+        resume(&mut core, &mut store, &clock)?;
         let revision_mismatches = stored
             .iter()
             .filter(|(id, rev)| {
@@ -467,6 +577,7 @@ impl Engine {
             planner,
             checkpoint_stop,
             times: Arc::clone(&times),
+            frozen: None,
         };
         std::thread::Builder::new()
             .name("baton-engine".into())
@@ -481,6 +592,7 @@ impl Engine {
                 clock,
                 planner,
                 times,
+                closing: Arc::new(watch::channel(false).0),
             },
             new_operator_token,
             new_robot_tokens,
@@ -552,6 +664,14 @@ impl Engine {
 }
 
 impl Worker {
+    /// Stops the engine's clock: from now on every job runs at the time of the pause, so the
+    /// planner sees no time pass (nobody falls late or silent) while the server shuts down.
+    fn pause(&mut self) {
+        if self.frozen.is_none() {
+            self.frozen = Some(self.clock.now());
+        }
+    }
+
     fn run(mut self, rx: mpsc::Receiver<Msg>) {
         let mut last_tick = Instant::now();
         let mut jobs: std::collections::VecDeque<Job> = std::collections::VecDeque::new();
@@ -561,6 +681,7 @@ impl Worker {
             if jobs.is_empty() && !stop {
                 match rx.recv_timeout(wait) {
                     Ok(Msg::Run(j)) => jobs.push_back(j),
+                    Ok(Msg::Pause) => self.pause(),
                     Ok(Msg::Stop) => stop = true,
                     Err(mpsc::RecvTimeoutError::Timeout) => {}
                     Err(mpsc::RecvTimeoutError::Disconnected) => stop = true,
@@ -569,11 +690,12 @@ impl Worker {
             while !stop && jobs.len() < MAX_BATCH {
                 match rx.try_recv() {
                     Ok(Msg::Run(j)) => jobs.push_back(j),
+                    Ok(Msg::Pause) => self.pause(),
                     Ok(Msg::Stop) => stop = true,
                     Err(_) => break,
                 }
             }
-            let tick = last_tick.elapsed() >= self.tick;
+            let tick = self.frozen.is_none() && last_tick.elapsed() >= self.tick;
             if tick {
                 last_tick = Instant::now();
             }
@@ -603,7 +725,7 @@ impl Worker {
         tick: bool,
         started: Instant,
     ) {
-        let now = self.clock.now();
+        let now = self.frozen.unwrap_or_else(|| self.clock.now());
         let Ok(batch) = self.store.begin() else {
             // Cannot even start a transaction: run nothing, answer nothing (senders see 503).
             jobs.clear();
@@ -669,7 +791,7 @@ impl Worker {
             }
         } else {
             // Undo the batch in memory: rebuild from what the store holds.
-            match rebuild(&self.store, &self.scenario, self.planner) {
+            match rebuild(&self.store, &self.scenario, self.planner, &self.clock) {
                 Ok((core, _, _)) => self.core = core,
                 Err(e) => tracing::error!("rebuild after a failed commit failed: {e}"),
             }

@@ -68,6 +68,23 @@ pub mod code {
     pub const BODY_TIMEOUT: &str = "body_timeout";
     /// The server has as many connections open as it serves (503): retry shortly.
     pub const TOO_MANY_CONNECTIONS: &str = "too_many_connections";
+    /// A robot reported beginning an action that is in its plan but not next (409): actions
+    /// are begun in plan order; fetch the plan again.
+    pub const NOT_NEXT_ACTION: &str = "not_next_action";
+    /// A robot reported handing over, delivering or returning an item it does not hold, or
+    /// picking up one that is not waiting at its pickup (409).
+    pub const NOT_HOLDING: &str = "not_holding";
+    /// A robot reported being somewhere it could not have reached at its speed since its last
+    /// report, or driving faster than it can (409).
+    pub const UNREACHABLE: &str = "unreachable";
+    /// A robot reported beginning again, at another time, an action it already reported
+    /// begun (409); a retry of the same report is answered as before.
+    pub const ALREADY_DONE: &str = "already_done";
+    /// A robot reported driving between two nodes with no edge between them (422).
+    pub const NO_SUCH_EDGE: &str = "no_such_edge";
+    /// A reported time outside the window the server accepts (422): before the robot's
+    /// previous report, after the server's clock, or past the horizon.
+    pub const TIME_OUT_OF_RANGE: &str = "time_out_of_range";
 }
 
 /// An error as the API reports it.

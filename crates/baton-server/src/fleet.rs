@@ -532,8 +532,15 @@ impl Bot {
                 held: self.held.clone(),
                 ..StateReport::default()
             };
+            let retries = self.out.retries;
             if let Some(Sent::Ok(p)) = self.send(st).await {
                 self.adopt(shared, *p);
+            }
+            if self.out.retries > retries {
+                // The server could not be reached: the robot stood here meanwhile, so the
+                // hop starts again from now (and is reported again).
+                self.idle = true;
+                return;
             }
         }
         // Drive, with heartbeats on long edges.
@@ -567,6 +574,9 @@ impl Bot {
         if self.idle {
             t = t.max(self.clock.now()); // it learnt of this action only now
         }
+        // Never before a report the server has answered: that report said it was not begun
+        // (after an outage the robot's logical time may lie before it).
+        t = t.max(self.last_report);
         if a.kind.starts_with("transfer") && !a.partner_ready {
             // Say it is here (once), then wait for the partner (its arrival revises our plan)
             // or the heartbeat.
@@ -688,12 +698,16 @@ impl Bot {
                     }
                 }
                 Ok(resp) if resp.status() == StatusCode::CONFLICT => {
+                    let why = resp.text().await.unwrap_or_default();
+                    tracing::info!("robot {}: report refused: 409 {why}", self.id);
                     self.out.refused += 1;
                     self.last_report = self.clock.now();
                     return Some(Sent::Refused);
                 }
                 Ok(resp) if resp.status().is_client_error() => {
-                    tracing::warn!("robot {}: report refused: {}", self.id, resp.status());
+                    let status = resp.status();
+                    let why = resp.text().await.unwrap_or_default();
+                    tracing::warn!("robot {}: report refused: {status} {why}", self.id);
                     self.out.refused += 1;
                     return Some(Sent::Refused);
                 }
@@ -702,6 +716,9 @@ impl Bot {
             self.out.retries += 1;
             tokio::time::sleep(Duration::from_secs_f64(backoff)).await;
             backoff = (backoff * 2.0).min(1.0);
+            // Time spent waiting for the server is time the robot stood still: it is free no
+            // sooner than now (its logical time must not run behind the clock it reports on).
+            self.free = self.free.max(self.clock.now());
         }
     }
 }

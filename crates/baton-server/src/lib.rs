@@ -182,12 +182,20 @@ pub const OPERATOR_TOKEN_FILE: &str = "operator-token";
 /// Name of the robot tokens file (`{"robot id": "token"}`) in the data folder.
 pub const ROBOT_TOKENS_FILE: &str = "robot-tokens.json";
 
-/// Writes a secret file readable by the owner only.
+/// Writes a secret file readable by the owner only, atomically: the text goes to a temporary
+/// file in the same folder, is synced to disk, and is then renamed over `path` (and the
+/// folder synced), so a kill at any moment leaves the old file or the new one, never a part.
 ///
 /// # Errors
 /// I/O errors.
 pub fn write_secret(path: &Path, text: &str) -> std::io::Result<()> {
     use std::io::Write;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("secret");
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     let mut o = std::fs::OpenOptions::new();
     o.write(true).create(true).truncate(true);
     #[cfg(unix)]
@@ -195,8 +203,46 @@ pub fn write_secret(path: &Path, text: &str) -> std::io::Result<()> {
         use std::os::unix::fs::OpenOptionsExt;
         o.mode(0o600);
     }
-    let mut f = o.open(path)?;
-    f.write_all(text.as_bytes())
+    let mut f = o.open(&tmp)?;
+    f.write_all(text.as_bytes())?;
+    f.sync_all()?;
+    drop(f);
+    std::fs::rename(&tmp, path)?;
+    // The rename is durable once the folder is.
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
+/// Writes the secrets of a new store into the data folder (see [`Server::open`]).
+fn keep_secrets(data_dir: &Path, secrets: &Secrets) -> std::io::Result<()> {
+    let map: serde_json::Map<String, serde_json::Value> = secrets
+        .robots
+        .iter()
+        .map(|(id, t)| (id.clone(), serde_json::Value::String(t.clone())))
+        .collect();
+    let text = serde_json::to_string_pretty(&map).unwrap_or_default();
+    write_secret(&data_dir.join(ROBOT_TOKENS_FILE), &text)?;
+    if let Some(t) = &secrets.operator {
+        write_secret(&data_dir.join(OPERATOR_TOKEN_FILE), &format!("{t}\n"))?;
+    }
+    Ok(())
+}
+
+/// Makes the data folder (owner-only on Unix) if it does not exist.
+fn make_data_dir(dir: &Path) -> std::io::Result<()> {
+    if dir.is_dir() {
+        return Ok(());
+    }
+    let mut b = std::fs::DirBuilder::new();
+    b.recursive(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::DirBuilderExt;
+        b.mode(0o700);
+    }
+    b.create(dir)
 }
 
 /// Errors opening a server.
@@ -217,29 +263,24 @@ impl Server {
     /// # Errors
     /// The data folder or the store could not be used.
     pub fn open(o: Options) -> Result<Server, ServerError> {
-        std::fs::create_dir_all(&o.data_dir)?;
-        let opened = Engine::open(
+        make_data_dir(&o.data_dir)?;
+        // A new store's secrets are written before the store's creation commits: a kill at any
+        // moment of a first start leaves no store (the next start makes everything anew) or a
+        // store whose secrets are in the folder.
+        let data_dir = o.data_dir.clone();
+        let opened = Engine::open_with(
             &o.db_path(),
             o.durability,
             &o.scenario,
             &o.settings,
             o.manual_clock,
             o.tick,
+            &mut |s| keep_secrets(&data_dir, s),
         )?;
         let secrets = Secrets {
             operator: opened.new_operator_token,
             robots: opened.new_robot_tokens,
         };
-        if let Some(t) = &secrets.operator {
-            write_secret(&o.data_dir.join(OPERATOR_TOKEN_FILE), &format!("{t}\n"))?;
-            let map: serde_json::Map<String, serde_json::Value> = secrets
-                .robots
-                .iter()
-                .map(|(id, t)| (id.clone(), serde_json::Value::String(t.clone())))
-                .collect();
-            let text = serde_json::to_string_pretty(&map).unwrap_or_default();
-            write_secret(&o.data_dir.join(ROBOT_TOKENS_FILE), &text)?;
-        }
         Ok(Server {
             engine: opened.engine,
             secrets,

@@ -37,6 +37,9 @@ pub enum Op {
     },
     /// The periodic tick (logged only when it changed something, e.g. a robot declared dead).
     Tick,
+    /// The server started (or restarted) and can hear robots again: silence and lateness are
+    /// judged only on time from here on, so downtime declares nobody dead or delayed.
+    Resume,
     /// A robot joins.
     Register {
         /// The robot.

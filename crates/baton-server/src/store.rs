@@ -24,6 +24,9 @@ pub enum StoreError {
     /// SQLite failed.
     #[error("store: {0}")]
     Sqlite(#[from] rusqlite::Error),
+    /// The store's files could not be made owner-only.
+    #[error("store: {0}")]
+    Io(String),
     /// A stored row could not be decoded.
     #[error("store: row {what} could not be read: {why}")]
     Corrupt {
@@ -104,12 +107,41 @@ pub struct AnswerRow {
     pub answer: String,
 }
 
+/// Makes the store file (created empty if it does not exist yet) and its `-wal` and `-shm`
+/// files readable and writable by the owner only. SQLite gives the files it creates beside a
+/// database the database file's permissions, so a store made here stays owner-only.
+fn owner_only(path: &Path) -> Result<(), StoreError> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::{OpenOptionsExt, PermissionsExt};
+        let io = |e: std::io::Error| StoreError::Io(format!("{}: {e}", path.display()));
+        if !path.exists() {
+            std::fs::OpenOptions::new()
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .mode(0o600)
+                .open(path)
+                .map_err(io)?;
+        }
+        for suffix in ["", "-wal", "-shm"] {
+            let p = std::path::PathBuf::from(format!("{}{suffix}", path.display()));
+            if p.exists() {
+                std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o600)).map_err(io)?;
+            }
+        }
+    }
+    let _ = path;
+    Ok(())
+}
+
 impl Store {
     /// Opens (or creates) the store at `path` and brings its schema up to date.
     ///
     /// # Errors
     /// SQLite errors, or a store written by a newer server.
     pub fn open(path: &Path, durability: Durability) -> Result<Store, StoreError> {
+        owner_only(path)?;
         let conn = Connection::open(path)?;
         conn.pragma_update(None, "journal_mode", "WAL")?;
         let sync = match durability {
@@ -377,6 +409,18 @@ impl Batch<'_> {
     pub fn person(&self, id: &str, name: &str, t: f64) -> Result<(), StoreError> {
         self.tx.execute(
             "INSERT INTO people (id, name, created) VALUES (?1, ?2, ?3)",
+            params![id, name, t],
+        )?;
+        Ok(())
+    }
+
+    /// Stores a person unless one with this id exists.
+    ///
+    /// # Errors
+    /// SQLite errors.
+    pub fn person_if_absent(&self, id: &str, name: &str, t: f64) -> Result<(), StoreError> {
+        self.tx.execute(
+            "INSERT OR IGNORE INTO people (id, name, created) VALUES (?1, ?2, ?3)",
             params![id, name, t],
         )?;
         Ok(())

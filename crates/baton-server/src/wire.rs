@@ -403,7 +403,9 @@ pub struct EventView {
     /// `request_accepted`, `request_rejected`, `request_cancelled`, `plan_revised`,
     /// `item_picked_up`, `item_transferred`, `item_delivered`, `item_returned`, `item_lost`,
     /// `robot_registered`, `robot_decommissioned`, `robot_delayed`, `robot_dead`, `robot_back`,
-    /// `edge_blocked`, `edge_reopened` (also the SSE `event`).
+    /// `edge_blocked`, `edge_reopened`, `request_dropped` (an accepted request re-planning
+    /// could no longer place; `detail` says why), `request_late` (an accepted request now
+    /// expected to miss its window; `detail` says by how much) (also the SSE `event`).
     pub kind: String,
     /// The robot concerned.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -420,6 +422,10 @@ pub struct EventView {
     /// More, for people.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub detail: Option<String>,
+    /// Who may see it besides the operator: the request's owner (never sent; the event stream
+    /// is scoped by it).
+    #[serde(skip)]
+    pub owner: Option<String>,
 }
 
 /// `GET /api/v1/schedule`: every robot's plan.

@@ -51,8 +51,15 @@ async fn a_silent_robot_dies_loses_its_items_and_rejoins_for_new_work() {
     assert_eq!(r.status, 201);
     let id = r.body["id"].as_str().unwrap().to_string();
     let bot = r.body["robots"][0].as_str().unwrap().to_string();
-    // The robot reaches the kitchen and picks the item up.
-    at(&s, 20.0).await;
+    // The robot reaches the kitchen (34 s from the dock at its speed) and picks the item up;
+    // the others stand at the dock.
+    at(&s, 40.0).await;
+    for other in ["bot-1", "bot-2", "bot-3", "bot-4"]
+        .iter()
+        .filter(|b| **b != bot)
+    {
+        report(&s, other, json!({"node": "dock"})).await;
+    }
     let plan = report(&s, &bot, json!({"node": "kitchen"})).await.body;
     let retrieve = plan["actions"]
         .as_array()
@@ -72,14 +79,14 @@ async fn a_silent_robot_dies_loses_its_items_and_rejoins_for_new_work() {
         "picked_up"
     );
     // Everyone else keeps reporting; our robot falls silent.
-    at(&s, 50.0).await;
+    at(&s, 70.0).await;
     for other in ["bot-1", "bot-2", "bot-3", "bot-4"]
         .iter()
         .filter(|b| **b != bot)
     {
         report(&s, other, json!({"node": "dock"})).await;
     }
-    at(&s, 85.0).await; // 65 s silent > dead timeout 60
+    at(&s, 105.0).await; // 65 s silent > dead timeout 60
     s.engine.tick().await.unwrap();
     let evs = events(&s).await;
     assert!(has(&evs, "robot_dead", &bot), "{evs:?}");
@@ -90,7 +97,10 @@ async fn a_silent_robot_dies_loses_its_items_and_rejoins_for_new_work() {
         .iter()
         .filter(|b| **b != bot)
     {
-        assert!(!has(&evs, "robot_dead", other), "{other} reported in time");
+        assert!(
+            !has(&evs, "robot_dead", other),
+            "{other} reported in time: {evs:?}"
+        );
     }
     let view = s
         .get(&format!("/api/v1/robots/{bot}"), &s.operator)
@@ -102,7 +112,7 @@ async fn a_silent_robot_dies_loses_its_items_and_rejoins_for_new_work() {
         "lost"
     );
     // It reports again: back, working, and what it held stays lost.
-    at(&s, 90.0).await;
+    at(&s, 110.0).await;
     let plan = report(&s, &bot, json!({"node": "kitchen", "held": [id.clone()]}))
         .await
         .body;

@@ -10,10 +10,11 @@ use axum::http::HeaderMap;
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::Json;
 use std::convert::Infallible;
-use tokio_stream::wrappers::BroadcastStream;
+use tokio_stream::wrappers::{BroadcastStream, WatchStream};
 use tokio_stream::{Stream, StreamExt};
 
-/// Every robot's plan.
+/// The plans, scoped by role: the operator sees every plan; a robot its own plan and its
+/// partners' hand-overs with it; a person the actions on their own requests.
 #[utoipa::path(
     get, path = "/api/v1/schedule", tag = "everyone",
     responses((status = 200, body = ScheduleView), (status = 401, body = ErrorBody)),
@@ -21,11 +22,26 @@ use tokio_stream::{Stream, StreamExt};
 )]
 pub async fn get_schedule(
     State(s): State<AppState>,
-    _caller: Caller,
+    caller: Caller,
 ) -> Result<Json<ScheduleView>, ApiError> {
     s.engine
-        .call(|ctx| Json(ctx.core.schedule_view(ctx.now())))
+        .call(move |ctx| {
+            let scope = ctx.core.scope_of(&caller);
+            Json(ctx.core.schedule_view_for(&scope, ctx.now()))
+        })
         .await
+}
+
+/// Whether `caller` may see event `e`: the operator every event; a person the events on their
+/// own requests; a robot the events about itself (including hand-overs to it).
+pub fn may_see_event(caller: &Caller, e: &EventView) -> bool {
+    match caller {
+        Caller::Operator => true,
+        Caller::Person(p) => e.owner.as_deref() == Some(p.as_str()),
+        Caller::Robot(r) => {
+            e.robot.as_deref() == Some(r.as_str()) || e.to_robot.as_deref() == Some(r.as_str())
+        }
+    }
 }
 
 /// The map as robots should drive it now (blocked edges left out).
@@ -66,8 +82,10 @@ pub async fn get_stats(
     s.engine.call(|ctx| Json(ctx.core.stats(ctx.now()))).await
 }
 
-/// Server-Sent Events: every committed event as it happens (`event:` is its kind, `id:` its
-/// sequence number). Send `Last-Event-ID` to resume after a reconnect (recent events are kept).
+/// Server-Sent Events: every committed event the caller may see, as it happens (`event:` is
+/// its kind, `id:` its sequence number). The operator sees every event, a person those on
+/// their own requests, a robot those about itself. Send `Last-Event-ID` to resume after a
+/// reconnect (recent events are kept). The stream ends when the server shuts down.
 #[utoipa::path(
     get, path = "/api/v1/events", tag = "everyone",
     params(("Last-Event-ID" = Option<u64>, Header, description = "Resume after this event")),
@@ -79,7 +97,7 @@ pub async fn get_stats(
 )]
 pub async fn get_events(
     State(s): State<AppState>,
-    _caller: Caller,
+    caller: Caller,
     headers: HeaderMap,
 ) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, ApiError> {
     let last: Option<u64> = headers
@@ -106,12 +124,28 @@ pub async fn get_events(
             .json_data(&e)
             .unwrap_or_default()
     };
-    let old = tokio_stream::iter(backlog.into_iter().map(move |e| Ok(to_sse(e))));
+    let who = caller.clone();
+    let old = tokio_stream::iter(
+        backlog
+            .into_iter()
+            .filter(move |e| may_see_event(&who, e))
+            .map(move |e| Ok(to_sse(e))),
+    );
     let new = live.filter_map(move |r| match r {
-        Ok(e) if e.seq > upto => Some(Ok(to_sse(e))),
+        Ok(e) if e.seq > upto && may_see_event(&caller, &e) => Some(Ok(to_sse(e))),
         _ => None,
     });
-    Ok(Sse::new(old.chain(new)).keep_alive(KeepAlive::default()))
+    // Ends when a shutdown begins: `None` marks the end, merged into the events.
+    let closing = WatchStream::new(s.engine.closing())
+        .filter(|c| *c)
+        .map(|_| None);
+    let events = old
+        .chain(new)
+        .map(Some)
+        .merge(closing)
+        .take_while(Option::is_some)
+        .filter_map(|e| e);
+    Ok(Sse::new(events).keep_alive(KeepAlive::default()))
 }
 
 /// Who the credentials belong to (the dashboard asks at sign-in, to show the operator's

@@ -167,14 +167,19 @@ pub async fn get_plan(
     }
     let deadline = tokio::time::Instant::now() + Duration::from_secs_f64(wait.min(MAX_WAIT));
     let mut w = s.engine.revisions.clone();
+    let mut closing = s.engine.closing();
     loop {
         let rev = w.borrow_and_update().get(r).copied().unwrap_or(0);
-        if rev > after {
+        if rev > after || *closing.borrow_and_update() {
             break;
         }
-        match tokio::time::timeout_at(deadline, w.changed()).await {
-            Ok(Ok(())) => continue,
-            _ => break,
+        // A shutdown answers at once with the plan as it stands.
+        tokio::select! {
+            changed = tokio::time::timeout_at(deadline, w.changed()) => match changed {
+                Ok(Ok(())) => continue,
+                _ => break,
+            },
+            _ = closing.changed() => break,
         }
     }
     Ok(Json(plan_now(&s, id).await?.1))

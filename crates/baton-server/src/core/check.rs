@@ -1,12 +1,11 @@
 //! Validation: every op is checked against the current state before it changes anything, so a
 //! refused op leaves no trace and an accepted one is what gets logged.
 
-use super::{kind_word, status_of, Core};
+use super::{status_of, Core};
 use crate::error::{code, ApiError};
-use crate::ops::{ItemSpec, Op, ReportSpec, RobotSpec};
+use crate::ops::{ItemSpec, Op, RobotSpec};
 use baton::map::{MapKind, NodeId};
 use baton::online::ItemState;
-use baton::schedule::ActionKind;
 
 pub(super) fn finite(field: &str, v: f64) -> Result<f64, ApiError> {
     if v.is_finite() {
@@ -47,7 +46,7 @@ impl Core {
                 }
                 Ok(())
             }
-            Op::Tick => Ok(()),
+            Op::Tick | Op::Resume => Ok(()),
             Op::Register { robot } => self.check_robot(robot),
             Op::Decommission { robot } => {
                 let r = self.robot(robot)?;
@@ -105,7 +104,7 @@ impl Core {
         }
     }
 
-    fn has_edge(&self, a: NodeId, b: NodeId) -> bool {
+    pub(super) fn has_edge(&self, a: NodeId, b: NodeId) -> bool {
         let m = &*self.base;
         let edges = match m.kind() {
             MapKind::Euclidean => return false,
@@ -256,52 +255,6 @@ impl Core {
                 "`budget` must be a finite number ≥ 0",
             ));
         }
-        Ok(())
-    }
-
-    fn check_report(&self, t: f64, rep: &ReportSpec) -> Result<(), ApiError> {
-        let r = self.robot(&rep.robot)?;
-        self.node("node", &rep.at)?;
-        if let Some(f) = &rep.from {
-            self.node("position.node", f)?;
-        }
-        finite("ready_at", rep.ready_at)?;
-        let plan = &self.planner.schedule().plans[r];
-        for (i, &(id, time)) in rep.done.iter().enumerate() {
-            let field = format!("done[{i}].action");
-            finite(&format!("done[{i}].time"), time)?;
-            if self.done_ids.contains(&id) || rep.done[..i].iter().any(|d| d.0 == id) {
-                continue; // a retry, or the other half of a transfer: already recorded
-            }
-            let Some(a) = plan.actions.iter().find(|a| a.id == id) else {
-                return Err(ApiError::conflict(
-                    code::ACTION_NOT_IN_PLAN,
-                    field,
-                    format!(
-                        "action {id} is not in robot {}'s plan (revision {}): treat it as not done and fetch the plan again",
-                        rep.robot, self.bots[r].revision
-                    ),
-                ));
-            };
-            if matches!(a.kind, ActionKind::Start | ActionKind::End) || a.carried {
-                return Err(ApiError::invalid(
-                    code::INVALID_VALUE,
-                    field,
-                    format!("action {id} is a {} and is not reported", kind_word(a.kind)),
-                ));
-            }
-            if a.kind.is_transfer() && !self.partner_ready(r, a) {
-                return Err(ApiError::conflict(
-                    code::PARTNER_NOT_READY,
-                    field,
-                    format!(
-                        "transfer {id}: the partner is not at {} with this transfer next",
-                        a.loc.map(|n| self.base.name(n)).unwrap_or_default()
-                    ),
-                ));
-            }
-        }
-        let _ = t;
         Ok(())
     }
 }

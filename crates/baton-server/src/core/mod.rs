@@ -8,7 +8,11 @@
 
 mod check;
 mod clock_text;
+mod fate;
+mod reports;
 mod views;
+
+pub use views::Scope;
 
 use crate::error::{code, ApiError};
 use crate::history::History;
@@ -19,7 +23,7 @@ use baton::model::{Item, ItemIdx, Robot, RobotIdx, Scenario, WindowKind};
 use baton::online::{Event, ItemState, Planner, PlannerConfig, RobotState};
 use baton::schedule::{Action, ActionId, ActionKind};
 use baton::units::{Dist, Time};
-use std::collections::{HashMap, HashSet, VecDeque};
+use std::collections::{HashMap, VecDeque};
 use std::sync::Arc;
 
 /// How many recent events are kept for `Last-Event-ID` resumption.
@@ -82,7 +86,9 @@ pub struct Core {
     reqs: Vec<ReqRec>,
     bots: Vec<BotRec>,
     history: History,
-    done_ids: HashSet<ActionId>,
+    /// Actions recorded as begun, with the time the robot reported (`None` for a hand-over
+    /// half recorded with its partner's report).
+    done_ids: HashMap<ActionId, Option<f64>>,
     idem: HashMap<(String, String), ItemIdx>,
     events: VecDeque<EventView>,
     event_seq: u64,
@@ -90,6 +96,36 @@ pub struct Core {
     ops: u64,
     /// Wall-clock epoch and request horizon (settings, not logged; see `clock_text`).
     clock: clock_text::ClockSettings,
+    /// What each accepted request's owner was last told of its fate ([`fate`]).
+    fates: fate::Fates,
+    /// Replaying the stored log: reports were checked when they were first made, and are
+    /// trusted now (the report rules may have changed since; the log must replay as it ran).
+    replaying: bool,
+    /// How reports are judged ([`ReportRules`]).
+    rules: ReportRules,
+}
+
+/// How robot reports are judged (core/reports.rs). Times are server seconds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReportRules {
+    /// Clock skew allowed between a robot and the server: a reported time may lie this much
+    /// after the server's clock, or before the robot's previous report.
+    pub clock_tolerance: f64,
+    /// A robot may seem this much faster than its speed (0.1: 10%) before a move is refused
+    /// as impossible (odometry, rounding, a shorter path than the map's).
+    pub speed_tolerance: f64,
+    /// Latest a reported future time (`busy_until`, an arrival) may lie after now.
+    pub horizon: f64,
+}
+
+impl Default for ReportRules {
+    fn default() -> Self {
+        ReportRules {
+            clock_tolerance: 2.0,
+            speed_tolerance: 0.1,
+            horizon: 86_400.0,
+        }
+    }
 }
 
 fn item_id(m: ItemIdx) -> String {
@@ -137,13 +173,16 @@ impl Core {
             reqs: Vec::new(),
             bots: vec![BotRec::default(); n],
             history,
-            done_ids: HashSet::new(),
+            done_ids: HashMap::new(),
             idem: HashMap::new(),
             events: VecDeque::new(),
             event_seq: 0,
             last_t: 0.0,
             ops: 0,
             clock: clock_text::ClockSettings::default(),
+            fates: fate::Fates::default(),
+            replaying: false,
+            rules: ReportRules::default(),
         };
         for r in 0..n {
             core.bots[r].sig = core.signature(r);
@@ -151,6 +190,18 @@ impl Core {
         core
     }
 
+    /// Sets how robot reports are judged.
+    pub fn set_report_rules(&mut self, rules: ReportRules) {
+        self.rules = rules;
+    }
+    /// How robot reports are judged.
+    pub fn report_rules(&self) -> ReportRules {
+        self.rules
+    }
+    /// While `true`, logged reports are trusted (see the field's docs); set around a replay.
+    pub fn set_replaying(&mut self, on: bool) {
+        self.replaying = on;
+    }
     /// The planner.
     pub fn planner(&self) -> &Planner {
         &self.planner
@@ -211,6 +262,16 @@ impl Core {
     /// Map revision.
     pub fn map_revision(&self) -> u64 {
         self.map_rev
+    }
+    /// The scope a caller sees views in.
+    pub fn scope_of(&self, caller: &crate::auth::Caller) -> Scope {
+        use crate::auth::Caller;
+        match caller {
+            Caller::Operator => Scope::All,
+            Caller::Person(p) => Scope::Person(p.clone()),
+            // A robot the core does not know sees nothing of the fleet's plans.
+            Caller::Robot(id) => Scope::Robot(self.robot_index(id).unwrap_or(usize::MAX)),
+        }
     }
     /// Recent events with `seq > after`, oldest first.
     pub fn events_after(&self, after: u64) -> Vec<EventView> {
@@ -302,6 +363,11 @@ impl Core {
             Op::Tick => {
                 raw.extend(self.planner.advance(now, &[]));
             }
+            Op::Resume => {
+                // Not advanced first: the advance would judge the downtime. Robots get the
+                // clock tolerance on top of their dead timeout to reconnect.
+                self.planner.resume(now, Time(self.rules.clock_tolerance));
+            }
             Op::Register { robot } => {
                 raw.extend(self.planner.advance(now, &[]));
                 let r = self.register(robot)?;
@@ -354,6 +420,7 @@ impl Core {
         }
         self.absorb(t, raw, &mut out);
         self.update_revisions(t, &mut out);
+        self.note_fates(t, &mut out);
         if matches!(op, Op::Tick) {
             out.changed = !out.events.is_empty() || self.versions() != before;
         }
@@ -438,9 +505,10 @@ impl Core {
         let at = self.base.node(&rep.at).unwrap_or(0);
         let mut done = Vec::new();
         for &(id, time) in &rep.done {
-            if !self.done_ids.insert(id) {
+            if self.done_ids.contains_key(&id) {
                 continue;
             }
+            self.done_ids.insert(id, Some(time));
             let plan = &self.planner.schedule().plans[r];
             let Some(a) = plan.actions.iter().find(|a| a.id == id).copied() else {
                 continue;
@@ -465,7 +533,7 @@ impl Core {
             };
             self.history.record(self.planner.scenario(), r, &a, when);
             if let Some((p, h)) = partner_half {
-                self.done_ids.insert(h.id);
+                self.done_ids.insert(h.id, None);
                 self.history.record(self.planner.scenario(), p, &h, when);
             }
             if a.kind == ActionKind::Retrieve {
@@ -526,6 +594,9 @@ impl Core {
             item: item.map(item_id),
             revision: None,
             detail,
+            owner: item
+                .and_then(|m| self.reqs.get(m))
+                .map(|q| q.person.clone()),
         };
         self.events.push_back(ev.clone());
         if self.events.len() > EVENT_MEMORY {
@@ -573,7 +644,11 @@ impl Core {
                     self.push_event(out, t, "robot_dead", Some(robot), None, None)
                 }
                 Event::Lost { item, robot } => {
-                    self.push_event(out, t, "item_lost", Some(robot), Some(item), None)
+                    let why = format!(
+                        "it was aboard robot {} when the robot was declared dead",
+                        self.robot_id(robot)
+                    );
+                    self.push_event(out, t, "item_lost", Some(robot), Some(item), Some(why))
                 }
                 Event::Back { robot } => {
                     self.history.back(robot);

@@ -13,6 +13,17 @@ use baton::online::ItemState;
 use baton::schedule::bounds;
 use std::sync::Arc;
 
+/// Who is looking, for views scoped by role.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Scope {
+    /// The operator: everything.
+    All,
+    /// A robot.
+    Robot(RobotIdx),
+    /// A person, by id.
+    Person(String),
+}
+
 impl Core {
     /// A request as its owner sees it now.
     pub fn request_view(&self, m: ItemIdx) -> RequestView {
@@ -114,12 +125,46 @@ impl Core {
 
     /// Every plan.
     pub fn schedule_view(&self, now: f64) -> ScheduleView {
+        self.schedule_view_for(&Scope::All, now)
+    }
+
+    /// The plans, as much of them as `scope` may see: the operator every plan; a robot its own
+    /// plan and, of each partner's plan, the hand-overs with it; a person the actions on their
+    /// own requests (plans with none are left out).
+    pub fn schedule_view_for(&self, scope: &Scope, now: f64) -> ScheduleView {
+        let mut plans = Vec::new();
+        for r in 0..self.bots.len() {
+            let mut view = self.plan_view(r, now);
+            match scope {
+                Scope::All => {}
+                Scope::Robot(me) if *me == r => {}
+                Scope::Robot(me) => {
+                    let me = self.robot_id(*me);
+                    view.actions.retain(|a| a.partner.as_deref() == Some(me));
+                    view.held.clear();
+                    if view.actions.is_empty() {
+                        continue;
+                    }
+                }
+                Scope::Person(p) => {
+                    let mine = |item: &Option<String>| {
+                        item.as_deref()
+                            .and_then(super::parse_item_id)
+                            .is_some_and(|m| m < self.reqs.len() && self.reqs[m].person == *p)
+                    };
+                    view.actions.retain(|a| mine(&a.item));
+                    view.held.retain(|h| mine(&Some(h.clone())));
+                    if view.actions.is_empty() && view.held.is_empty() {
+                        continue;
+                    }
+                }
+            }
+            plans.push(view);
+        }
         ScheduleView {
             now,
             last_event: self.event_seq,
-            plans: (0..self.bots.len())
-                .map(|r| self.plan_view(r, now))
-                .collect(),
+            plans,
         }
     }
 

@@ -39,7 +39,10 @@ use crate::moves::{apply, Evaluator, Move};
 use crate::schedule::{Action, ActionId, ActionKind, Schedule};
 use crate::stn::{component, refresh, refresh_all, StnError};
 use crate::units::Time;
+use lateness::Lateness;
 use std::sync::Arc;
+
+mod lateness;
 
 /// Thresholds of the online planner.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -226,6 +229,19 @@ pub trait Replanner: Send + Sync + std::fmt::Debug {
     ) -> Result<Vec<crate::schedule::Rejection>, String>;
 }
 
+/// A robot's next action as delay detection sees it ([`Planner::next_leg`]).
+struct NextLeg {
+    id: ActionId,
+    /// Its planned time now.
+    planned: Time,
+    /// The earliest the robot can begin it on its own.
+    own: Time,
+    /// From the robot being free to beginning it: the last fixed action's duration and the drive.
+    drive: Time,
+    /// A hand-over the robot stands ready for: it waits for its partner, it is not late.
+    waits_for_partner: bool,
+}
+
 /// The online planner. `Clone`, so a state can be kept (for benchmarks, or to try a what-if).
 #[derive(Clone, Debug)]
 pub struct Planner {
@@ -238,8 +254,8 @@ pub struct Planner {
     items: Vec<ItemState>,
     alive: Vec<bool>,
     last_heard: Vec<Time>,
-    /// Each robot's next action and its planned time after the last revision.
-    planned: Vec<(ActionId, Time)>,
+    /// How far each robot is behind its plan ([`lateness`]).
+    lateness: Lateness,
     /// Plans requests instead of the auction when set.
     replanner: Option<Arc<dyn Replanner>>,
     /// The schedule improver for idle time ([`Planner::improve`]), made on first use.
@@ -286,7 +302,7 @@ impl Planner {
             items,
             alive: vec![true; nr],
             last_heard: vec![now; nr],
-            planned: Vec::new(),
+            lateness: Lateness::new(nr, now, 0),
             replanner: None,
             improver: None,
         }
@@ -429,6 +445,7 @@ impl Planner {
             rej.into_iter().find(|r| r.item == m).map(|r| r.reason)
         };
         let revised = self.changed_since(&before);
+        self.remember_planned();
         if let Some(reason) = rejected {
             self.items[m] = ItemState::Rejected(reason.clone());
             return Ok(Decision {
@@ -516,7 +533,16 @@ impl Planner {
         let now = self.now;
         let before = self.versions();
         let nr = self.sc.robots.len();
-        // Planned time of each robot's next action before this report, for delay detection.
+        // Planned times of each reporting robot's actions before its report, for delay detection.
+        let prev_times: Vec<(RobotIdx, Vec<(ActionId, Time)>)> = states
+            .iter()
+            .filter(|st| st.robot < nr)
+            .map(|st| {
+                let p = &self.sched.plans[st.robot];
+                let ts = p.actions.iter().map(|a| a.id).zip(p.times.iter().copied());
+                (st.robot, ts.collect())
+            })
+            .collect();
         let mut touched = Vec::new();
         for st in states {
             let r = st.robot;
@@ -558,27 +584,37 @@ impl Planner {
         if !orphans.is_empty() {
             self.replan(orphans);
         }
-        // Delays: a robot's own chain now starts its next action later than planned.
+        // Delays: how far each robot is behind what its plan promised (see [`lateness`]).
         let mut delayed = Vec::new();
-        for &r in &touched {
-            let plan = &self.sched.plans[r];
-            let first = fixed_prefix(&plan.actions) + 1;
-            if first + 1 >= plan.actions.len() {
-                continue; // nothing left but End
+        for r in 0..nr {
+            if !self.alive[r] || !self.sched.plans[r].active {
+                continue;
             }
-            let a = &plan.actions[first];
-            let prev = &plan.actions[first - 1];
-            let own = plan.times[first - 1].0
-                + prev.dur.0
-                + crate::map::leg(&*self.sc.map, prev.loc, a.loc).0 / self.sc.robots[r].speed;
-            if let Some(&(_, planned)) = self.planned.iter().find(|(id, _)| *id == a.id) {
-                if own - planned.0 > self.cfg.delay_threshold.0 {
-                    delayed.push(r);
-                }
+            let reported = touched.contains(&r);
+            let Some(next) = self.next_leg(r, if reported { Time::ZERO } else { now }) else {
+                continue;
+            };
+            if next.waits_for_partner {
+                continue;
+            }
+            let planned = prev_times
+                .iter()
+                .find(|(q, _)| *q == r)
+                .and_then(|(_, ts)| ts.iter().find(|(id, _)| *id == next.id))
+                .map_or(next.planned, |&(_, t)| t);
+            let fair = self.lateness.fair(r, next.id, planned, next.drive);
+            let late = if reported {
+                self.lateness.report(r, next.own, fair)
+            } else {
+                self.lateness.estimate(r, next.own, fair)
+            };
+            if late > self.cfg.delay_threshold {
+                delayed.push(r);
             }
         }
         for r in delayed {
             events.push(Event::Delayed { robot: r });
+            self.lateness.excuse(r, now);
             self.robot_delayed(r);
         }
         // Deaths: robots silent for too long.
@@ -598,15 +634,48 @@ impl Planner {
         events
     }
 
-    /// Records each robot's next action and its planned time (for delay detection).
-    fn remember_planned(&mut self) {
-        self.planned.clear();
-        for p in &self.sched.plans {
-            let first = fixed_prefix(&p.actions) + 1;
-            if first + 1 < p.actions.len() {
-                self.planned.push((p.actions[first].id, p.times[first]));
-            }
+    /// Robot `r`'s next action to begin (the first after its Start and carried Retrieves, not
+    /// its End), with the earliest it can begin it on its own when it can begin nothing before
+    /// `floor` (see [`lateness`]).
+    fn next_leg(&self, r: RobotIdx, floor: Time) -> Option<NextLeg> {
+        let plan = &self.sched.plans[r];
+        let first = fixed_prefix(&plan.actions) + 1;
+        if first + 1 >= plan.actions.len() {
+            return None; // nothing left but End
         }
+        let (a, prev) = (&plan.actions[first], &plan.actions[first - 1]);
+        let drive = prev.dur.0
+            + crate::map::leg(&*self.sc.map, prev.loc, a.loc).0 / self.sc.robots[r].speed;
+        let free = plan.times[first - 1].max(floor);
+        let here_and_free = prev.loc == a.loc && free.0 + prev.dur.0 <= self.now.0;
+        Some(NextLeg {
+            id: a.id,
+            planned: plan.times[first],
+            own: Time(free.0 + drive),
+            drive: Time(drive),
+            waits_for_partner: a.kind.is_transfer() && here_and_free,
+        })
+    }
+
+    /// The planner resumes at `now` after an outage (the server was down, or could not hear
+    /// the robots): every robot's silence and lateness are judged only on time from `now` on,
+    /// with `slack` more for robots to notice and reconnect (a client retrying with back-off),
+    /// so the outage itself declares nobody dead or delayed. Plans are unchanged.
+    pub fn resume(&mut self, now: Time, slack: Time) {
+        if now > self.now {
+            self.now = now;
+        }
+        let from = self.now + slack.max(Time::ZERO);
+        for r in 0..self.sc.robots.len() {
+            self.last_heard[r] = self.last_heard[r].max(from);
+            self.lateness.excuse(r, from);
+        }
+    }
+
+    /// Notes when the action ids made since the last call were made (for delay detection:
+    /// a robot is not late on work it was given only now).
+    fn remember_planned(&mut self) {
+        self.lateness.note_ids(self.sched.next_id, self.now);
     }
 
     /// Marks action `id` of robot `r` as begun: it leaves the plan and the item changes state.
@@ -876,6 +945,7 @@ impl Planner {
         self.sched.push_robot(&self.sc, r);
         self.alive.push(true);
         self.last_heard.push(self.now);
+        self.lateness.add_robot(self.now);
         let _ = refresh(&self.sc, &mut self.sched, &[r], self.auction.stn());
         self.remember_planned();
         Ok(r)

@@ -1,0 +1,630 @@
+//! A robot's report is a claim, checked against the plan and the map (core/reports.rs): each
+//! impossible report is refused with its code and changes nothing; and delay detection
+//! compares progress with what the plan promised, so a robot that stands still while it
+//! heartbeats is found late, and a hard window that can no longer be met is said at once.
+//! All on a manual clock, on the office floor (robots at the dock, 0.7 m/s) or on a grid
+//! where two robots' routes cross.
+
+mod common;
+
+use common::{serve, start, TestServer};
+use serde_json::{json, Value};
+use std::time::Duration;
+
+async fn events(s: &TestServer) -> Vec<Value> {
+    s.engine
+        .call(|ctx| ctx.core.events_after(0))
+        .await
+        .unwrap()
+        .into_iter()
+        .map(|e| serde_json::to_value(e).unwrap())
+        .collect()
+}
+
+fn count(evs: &[Value], kind: &str) -> usize {
+    evs.iter().filter(|e| e["kind"] == kind).count()
+}
+
+async fn at(s: &TestServer, t: f64) {
+    s.engine.clock.set(t);
+}
+
+async fn put_state(s: &TestServer, robot: &str, body: Value) -> common::Resp {
+    s.put(
+        &format!("/api/v1/robots/{robot}/state"),
+        &s.robot_token(robot),
+        body,
+    )
+    .await
+}
+
+async fn ok_state(s: &TestServer, robot: &str, body: Value) -> Value {
+    let r = put_state(s, robot, body).await;
+    assert_eq!(r.status, 200, "{robot}: {:?}", r.body);
+    r.body
+}
+
+/// Everything a refused report must leave as it was.
+async fn snapshot(s: &TestServer) -> Value {
+    json!({
+        "schedule": s.get("/api/v1/schedule", &s.operator).await.body["plans"],
+        "requests": s.get("/api/v1/requests", &s.operator).await.body,
+        "robots": s.get("/api/v1/robots", &s.operator).await.body,
+        "events": events(s).await.len(),
+        "history": s.get("/api/v1/history", &s.operator).await.body,
+    })
+}
+
+fn action(plan: &Value, kind: &str, item: &str) -> Value {
+    plan["actions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|a| a["kind"] == kind && a["item"] == item)
+        .unwrap_or_else(|| panic!("no {kind} of {item} in {plan}"))["id"]
+        .clone()
+}
+
+async fn refused(s: &TestServer, robot: &str, body: Value, status: u16, code: &str, field: &str) {
+    let before = snapshot(s).await;
+    let r = put_state(s, robot, body.clone()).await;
+    assert_eq!(
+        (r.status, r.body["code"].as_str(), r.body["field"].as_str()),
+        (status, Some(code), Some(field)),
+        "{body}: {:?}",
+        r.body
+    );
+    assert!(
+        !r.body["message"].as_str().unwrap_or("").is_empty(),
+        "a message for the integrator"
+    );
+    assert_eq!(
+        snapshot(s).await,
+        before,
+        "refused {body} changed the state"
+    );
+}
+
+/// Two requests from the kitchen to R204 for one robot, with the other robots out of service.
+async fn two_jobs(s: &TestServer) -> (String, Value, String, String) {
+    let ann = s.person("ann").await;
+    let r = s
+        .post(
+            "/api/v1/requests",
+            &ann,
+            json!({"pickup": "kitchen", "dropoff": "R204", "window": "soft"}),
+        )
+        .await;
+    assert_eq!(r.status, 201, "{r:?}");
+    let first = r.body["id"].as_str().unwrap().to_string();
+    let bot = r.body["robots"][0].as_str().unwrap().to_string();
+    for other in ["bot-1", "bot-2", "bot-3", "bot-4"] {
+        if other != bot {
+            let r = s
+                .post(
+                    &format!("/api/v1/robots/{other}/decommission"),
+                    &s.operator,
+                    json!({}),
+                )
+                .await;
+            assert_eq!(r.status, 200, "{:?}", r.body);
+        }
+    }
+    let r = s
+        .post(
+            "/api/v1/requests",
+            &ann,
+            json!({"pickup": "kitchen", "dropoff": "R204", "window": "soft"}),
+        )
+        .await;
+    assert_eq!(r.status, 201, "{r:?}");
+    let second = r.body["id"].as_str().unwrap().to_string();
+    let plan = s
+        .get(&format!("/api/v1/robots/{bot}/plan"), &s.robot_token(&bot))
+        .await
+        .body;
+    (bot, plan, first, second)
+}
+
+#[tokio::test]
+async fn impossible_reports_are_refused_with_their_code_and_change_nothing() {
+    let s = start(0.0).await;
+    let (bot, plan, first, second) = two_jobs(&s).await;
+    let next = plan["actions"][1].clone();
+    let (item_a, item_b) = if next["item"] == first.as_str() {
+        (first.clone(), second.clone())
+    } else {
+        (second.clone(), first.clone())
+    };
+    let get_a = action(&plan, "retrieve", &item_a);
+    let drop_a = action(&plan, "deliver", &item_a);
+    let get_b = action(&plan, "retrieve", &item_b);
+    // The kitchen is 26 m from the dock: 37 s at 0.7 m/s.
+    at(&s, 40.0).await;
+    // A delivery without its pickup.
+    refused(
+        &s,
+        &bot,
+        json!({"node": "kitchen", "done": [{"action": drop_a, "time": 40.0}]}),
+        409,
+        "not_next_action",
+        "done[0].action",
+    )
+    .await;
+    // An action out of plan order.
+    if get_b != get_a {
+        refused(
+            &s,
+            &bot,
+            json!({"node": "kitchen", "done": [{"action": get_b, "time": 40.0}, {"action": get_a, "time": 40.0}]}),
+            409,
+            "not_next_action",
+            "done[0].action",
+        )
+        .await;
+    }
+    // A retrieve claimed from somewhere else: standing in the lab (52 m from the kitchen)
+    // the moment it picked the item up in the kitchen.
+    refused(
+        &s,
+        &bot,
+        json!({"node": "lab", "done": [{"action": get_a, "time": 40.0}]}),
+        409,
+        "unreachable",
+        "node",
+    )
+    .await;
+    // A retrieve at the kitchen 10 s after leaving the dock, 26 m away.
+    refused(
+        &s,
+        &bot,
+        json!({"node": "kitchen", "done": [{"action": get_a, "time": 10.0}]}),
+        409,
+        "unreachable",
+        "done[0].time",
+    )
+    .await;
+    // A drive between two nodes with no edge between them.
+    refused(
+        &s,
+        &bot,
+        json!({"position": {"node": "dock", "next": "R101", "arrival": 60.0}}),
+        422,
+        "no_such_edge",
+        "position.next",
+    )
+    .await;
+    // A drive along an edge faster than the robot goes (dock – cx is 4 m: 5.7 s).
+    refused(
+        &s,
+        &bot,
+        json!({"position": {"node": "dock", "next": "cx", "arrival": 40.5}}),
+        422,
+        "time_out_of_range",
+        "position.arrival",
+    )
+    .await;
+    // Times far in the past, or absurd.
+    refused(
+        &s,
+        &bot,
+        json!({"node": "kitchen", "done": [{"action": get_a, "time": -960.0}]}),
+        422,
+        "time_out_of_range",
+        "done[0].time",
+    )
+    .await;
+    refused(
+        &s,
+        &bot,
+        json!({"node": "dock", "busy_until": -5000.0}),
+        422,
+        "time_out_of_range",
+        "busy_until",
+    )
+    .await;
+    refused(
+        &s,
+        &bot,
+        json!({"node": "dock", "busy_until": -1e12}),
+        422,
+        "time_out_of_range",
+        "busy_until",
+    )
+    .await;
+    refused(
+        &s,
+        &bot,
+        json!({"node": "dock", "busy_until": 1e12}),
+        422,
+        "time_out_of_range",
+        "busy_until",
+    )
+    .await;
+    // An action reported with a time after now.
+    refused(
+        &s,
+        &bot,
+        json!({"node": "kitchen", "done": [{"action": get_a, "time": 400.0}]}),
+        422,
+        "time_out_of_range",
+        "done[0].time",
+    )
+    .await;
+    // The true story is accepted: both picked up at 38 in plan order, the first delivered
+    // at R204 (54 m on) at 120.
+    ok_state(
+        &s,
+        &bot,
+        json!({"node": "kitchen", "done": [{"action": get_a, "time": 38.0}, {"action": get_b, "time": 38.0}]}),
+    )
+    .await;
+    at(&s, 120.0).await;
+    let plan = ok_state(&s, &bot, json!({"node": "R204", "busy_until": 120.0})).await;
+    let drop = plan["actions"][1].clone();
+    assert_eq!(drop["kind"], "deliver", "{plan}");
+    let delivered = drop["item"].as_str().unwrap().to_string();
+    let drop = drop["id"].clone();
+    ok_state(
+        &s,
+        &bot,
+        json!({"node": "R204", "done": [{"action": drop, "time": 120.0}]}),
+    )
+    .await;
+    // A retry of the same report is answered as before, and delivers nothing twice.
+    ok_state(
+        &s,
+        &bot,
+        json!({"node": "R204", "done": [{"action": drop, "time": 120.0}]}),
+    )
+    .await;
+    // A second delivery of it, at another time, is refused.
+    at(&s, 130.0).await;
+    refused(
+        &s,
+        &bot,
+        json!({"node": "R204", "done": [{"action": drop, "time": 130.0}]}),
+        409,
+        "already_done",
+        "done[0].action",
+    )
+    .await;
+    let _ = drop_a;
+    let item_a = delivered;
+    // The other one, so that the history is complete.
+    let plan = ok_state(&s, &bot, json!({"node": "R204", "busy_until": 130.0})).await;
+    let last = plan["actions"][1]["id"].clone();
+    ok_state(
+        &s,
+        &bot,
+        json!({"node": "R204", "done": [{"action": last, "time": 130.0}]}),
+    )
+    .await;
+    let evs = events(&s).await;
+    assert_eq!(count(&evs, "item_delivered"), 2, "{evs:?}");
+    let ann_view = s
+        .get(&format!("/api/v1/requests/{item_a}"), &s.operator)
+        .await
+        .body;
+    assert_eq!(ann_view["status"], "delivered");
+    assert!(ann_view["delivery_time"].as_f64() >= ann_view["pickup_time"].as_f64());
+    let report = s.check_history().await;
+    assert!(report.is_valid(), "{report}");
+    s.shutdown().await;
+}
+
+/// Two robots whose routes cross at (5,5); an item from (2,5) to (5,8) is handed over there.
+const CROSSING: &str = r#"{
+  "format": "baton-scenario/1",
+  "map": {"kind": "grid", "width": 10, "height": 10, "block": 1},
+  "params": {"windows": "soft", "k_late": 50, "distance_cost": 1, "transfer_cost": 4,
+             "robot_fixed_cost": 0, "retrieve_duration": 0, "deliver_duration": 0,
+             "transfer_duration": 0},
+  "robots": [
+    {"id": "A", "start": "0,5", "end": "10,5", "capacity": 1, "speed": 1, "budget": 100},
+    {"id": "B", "start": "5,0", "end": "5,10", "capacity": 1, "speed": 1, "budget": 100}
+  ],
+  "items": []
+}"#;
+
+#[tokio::test]
+async fn a_hand_over_half_without_its_partner_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = baton::format::read_scenario(CROSSING).unwrap();
+    let mut o = baton_server::Options::new(dir.path(), sc);
+    o.durability = baton_server::Durability::Normal;
+    o.manual_clock = true;
+    o.tick = Duration::from_secs(3600);
+    let s = serve(dir, o).await;
+    let key = s.person("ann").await;
+    let r = s
+        .post(
+            "/api/v1/requests",
+            &key,
+            json!({"pickup": "2,5", "dropoff": "5,8", "window": "soft"}),
+        )
+        .await;
+    assert_eq!(r.body["robots"], json!(["A", "B"]), "{r:?}");
+    let id = r.body["id"].as_str().unwrap().to_string();
+    let plan = s
+        .get("/api/v1/robots/A/plan", &s.robot_token("A"))
+        .await
+        .body;
+    let get = action(&plan, "retrieve", &id);
+    let send = action(&plan, "transfer_send", &id);
+    at(&s, 2.0).await;
+    ok_state(
+        &s,
+        "A",
+        json!({"node": "2,5", "done": [{"action": get, "time": 2.0}]}),
+    )
+    .await;
+    at(&s, 5.0).await;
+    // B has not said it stands at (5,5): A cannot have handed the item to it.
+    refused(
+        &s,
+        "A",
+        json!({"node": "5,5", "done": [{"action": send, "time": 5.0}]}),
+        409,
+        "partner_not_ready",
+        "done[0].action",
+    )
+    .await;
+    // Once B says it is there, the hand-over is accepted.
+    ok_state(&s, "B", json!({"node": "5,5"})).await;
+    ok_state(
+        &s,
+        "A",
+        json!({"node": "5,5", "done": [{"action": send, "time": 5.0}]}),
+    )
+    .await;
+    let v = s.get(&format!("/api/v1/requests/{id}"), &key).await.body;
+    assert_eq!(v["status"], "picked_up");
+    assert_eq!(v["robots"][0], "B", "{v}");
+    s.shutdown().await;
+}
+
+/// Edge lengths of the office floor on the routes these tests drive.
+fn length(a: &str, b: &str) -> f64 {
+    let edges = [
+        ("dock", "cx", 4.0),
+        ("cx", "cs3", 6.0),
+        ("cs3", "cs2", 10.0),
+        ("cs2", "kitchen", 6.0),
+        ("cx", "cn3", 6.0),
+        ("cn3", "cn4", 10.0),
+        ("cn4", "cn5", 10.0),
+        ("cn5", "R204", 6.0),
+    ];
+    edges
+        .iter()
+        .find(|(x, y, _)| (*x, *y) == (a, b) || (*x, *y) == (b, a))
+        .map(|e| e.2)
+        .unwrap_or_else(|| panic!("no edge {a} – {b} in the table"))
+}
+
+/// Drives `robot` (0.7 m/s) along `route` from time `t`, reporting each departure as robots
+/// do (and the others' heartbeats every 10 s), and returns the time it arrives.
+async fn drive(s: &TestServer, robot: &str, route: &[&str], mut t: f64) -> f64 {
+    let mut beat = t;
+    for w in route.windows(2) {
+        at(s, t).await;
+        let arrival = t + length(w[0], w[1]) / 0.7;
+        ok_state(
+            s,
+            robot,
+            json!({"position": {"node": w[0], "next": w[1], "arrival": arrival}}),
+        )
+        .await;
+        if t - beat >= 10.0 {
+            heartbeat_all(s, t, robot).await;
+            beat = t;
+        }
+        t = arrival;
+    }
+    t
+}
+
+/// Heartbeats from every robot at `t` (the parked ones at the dock).
+async fn heartbeat_all(s: &TestServer, t: f64, except: &str) {
+    for b in ["bot-1", "bot-2", "bot-3", "bot-4"] {
+        if b != except {
+            ok_state(s, b, json!({"node": "dock", "busy_until": t})).await;
+        }
+    }
+}
+
+#[tokio::test]
+async fn a_robot_that_heartbeats_standing_still_is_delayed_and_its_items_replanned() {
+    let s = start(0.0).await;
+    let ann = s.person("ann").await;
+    let r = s
+        .post(
+            "/api/v1/requests",
+            &ann,
+            json!({"pickup": "kitchen", "dropoff": "R204", "window": "soft"}),
+        )
+        .await;
+    let id = r.body["id"].as_str().unwrap().to_string();
+    let bot = r.body["robots"][0].as_str().unwrap().to_string();
+    // It stands at the dock and says so every second, while the others go to cs3, 16 m
+    // nearer the kitchen than the dock (10 m from the dock: 13 s). The delay threshold is
+    // 30 s, counted from the start's grace (the clock tolerance, 2 s): it must be found late
+    // by 32 s, give or take a heartbeat.
+    let mut delayed_at = None;
+    for k in 1..=45 {
+        let t = f64::from(k);
+        at(&s, t).await;
+        ok_state(&s, &bot, json!({"node": "dock", "busy_until": t})).await;
+        if k == 10 || k == 30 || k == 40 {
+            for b in ["bot-1", "bot-2", "bot-3", "bot-4"] {
+                if b != bot {
+                    let at = if k >= 30 { "cs3" } else { "dock" };
+                    ok_state(&s, b, json!({"node": at, "busy_until": t})).await;
+                }
+            }
+        }
+        let evs = events(&s).await;
+        if evs
+            .iter()
+            .any(|e| e["kind"] == "robot_delayed" && e["robot"] == bot.as_str())
+        {
+            delayed_at = Some(t);
+            break;
+        }
+    }
+    let t = delayed_at.expect("a robot standing still for 45 s was never delayed");
+    assert!(t <= 33.0, "delayed only at {t}");
+    let v = s.get(&format!("/api/v1/requests/{id}"), &ann).await.body;
+    assert_eq!(v["status"], "planned");
+    assert_ne!(
+        v["robots"][0],
+        bot.as_str(),
+        "re-planned on another robot: {v}"
+    );
+    s.shutdown().await;
+}
+
+#[tokio::test]
+async fn a_robot_busy_for_ten_minutes_on_its_first_report_after_new_work_is_delayed() {
+    let s = start(0.0).await;
+    let ann = s.person("ann").await;
+    at(&s, 5.0).await;
+    heartbeat_all(&s, 5.0, "").await;
+    let r = s
+        .post(
+            "/api/v1/requests",
+            &ann,
+            json!({"pickup": "kitchen", "dropoff": "R204", "window": "soft"}),
+        )
+        .await;
+    let id = r.body["id"].as_str().unwrap().to_string();
+    let bot = r.body["robots"][0].as_str().unwrap().to_string();
+    at(&s, 6.0).await;
+    ok_state(&s, &bot, json!({"node": "dock", "busy_until": 606.0})).await;
+    let evs = events(&s).await;
+    assert!(
+        evs.iter()
+            .any(|e| e["kind"] == "robot_delayed" && e["robot"] == bot.as_str()),
+        "{evs:?}"
+    );
+    let v = s.get(&format!("/api/v1/requests/{id}"), &ann).await.body;
+    assert_ne!(
+        v["robots"][0],
+        bot.as_str(),
+        "re-planned on an idle robot: {v}"
+    );
+    s.shutdown().await;
+}
+
+#[tokio::test]
+async fn a_hard_window_that_can_no_longer_be_met_is_said_at_once() {
+    let s = start(0.0).await;
+    let ann = s.person("ann").await;
+    // Kitchen → R204: 37 s to the kitchen, 77 s on to R204; due by 200.
+    let r = s
+        .post(
+            "/api/v1/requests",
+            &ann,
+            json!({"pickup": "kitchen", "dropoff": "R204", "window": "hard", "latest": 200.0}),
+        )
+        .await;
+    assert_eq!(r.status, 201, "{r:?}");
+    let id = r.body["id"].as_str().unwrap().to_string();
+    let bot = r.body["robots"][0].as_str().unwrap().to_string();
+    let plan = s
+        .get(&format!("/api/v1/robots/{bot}/plan"), &s.robot_token(&bot))
+        .await
+        .body;
+    let get = action(&plan, "retrieve", &id);
+    let there = drive(&s, &bot, &["dock", "cx", "cs3", "cs2", "kitchen"], 0.0).await;
+    at(&s, 38.0).await;
+    heartbeat_all(&s, 38.0, &bot).await;
+    ok_state(
+        &s,
+        &bot,
+        json!({"node": "kitchen", "done": [{"action": get, "time": there}]}),
+    )
+    .await;
+    // Then it stands in the kitchen with the item, heartbeating.
+    let mut told = None;
+    for k in 39..=190 {
+        let t = f64::from(k);
+        at(&s, t).await;
+        ok_state(&s, &bot, json!({"node": "kitchen", "busy_until": t})).await;
+        if k % 20 == 0 {
+            heartbeat_all(&s, t, &bot).await;
+        }
+        let evs = events(&s).await;
+        if let Some(e) = evs
+            .iter()
+            .find(|e| e["kind"] == "request_late" && e["item"] == id.as_str())
+        {
+            told = Some((t, e.clone()));
+            break;
+        }
+    }
+    let (t, e) = told.expect("never told the hard window was lost");
+    // 200 − 80 s of driving and delivering: lost from about 120 on, said then, not at 200.
+    assert!(t <= 125.0, "told only at {t}: {e}");
+    assert!(
+        e["detail"]
+            .as_str()
+            .unwrap_or("")
+            .contains("hard window can no longer be met"),
+        "{e}"
+    );
+    // The owner sees it on their own event stream's backlog too.
+    let mine = s.get("/api/v1/requests", &ann).await.body;
+    assert!(mine.to_string().contains(&id));
+    s.shutdown().await;
+}
+
+#[tokio::test]
+async fn an_accepted_request_dropped_by_replanning_is_an_event_with_a_reason() {
+    let s = start(0.0).await;
+    let ann = s.person("ann").await;
+    // Hard window; then every robot but its own is taken out of service, and its own dies.
+    let r = s
+        .post(
+            "/api/v1/requests",
+            &ann,
+            json!({"pickup": "kitchen", "dropoff": "R204", "window": "hard", "latest": 300.0}),
+        )
+        .await;
+    let id = r.body["id"].as_str().unwrap().to_string();
+    let bot = r.body["robots"][0].as_str().unwrap().to_string();
+    for other in ["bot-1", "bot-2", "bot-3", "bot-4"] {
+        if other != bot {
+            s.post(
+                &format!("/api/v1/robots/{other}/decommission"),
+                &s.operator,
+                json!({}),
+            )
+            .await;
+        }
+    }
+    let r = s
+        .post(
+            &format!("/api/v1/robots/{bot}/dead"),
+            &s.operator,
+            json!({}),
+        )
+        .await;
+    assert_eq!(r.status, 200, "{r:?}");
+    let v = s.get(&format!("/api/v1/requests/{id}"), &ann).await.body;
+    assert_eq!(v["status"], "rejected", "{v}");
+    let evs = events(&s).await;
+    let e = evs
+        .iter()
+        .find(|e| e["kind"] == "request_dropped" && e["item"] == id.as_str())
+        .unwrap_or_else(|| panic!("no request_dropped: {evs:?}"));
+    assert!(
+        e["detail"]
+            .as_str()
+            .unwrap_or("")
+            .starts_with("re-planning could no longer place it"),
+        "{e}"
+    );
+    s.shutdown().await;
+}
