@@ -332,6 +332,20 @@ fn a_first_start_killed_at_any_moment_leaves_a_usable_data_folder() {
             );
             let robots = tokens(&data);
             assert_eq!(robots.len(), 4, "kill {k}");
+            #[cfg(unix)]
+            for f in [
+                "baton.db",
+                "baton.db-wal",
+                "operator-token",
+                "robot-tokens.json",
+            ] {
+                use std::os::unix::fs::PermissionsExt;
+                let mode = std::fs::metadata(data.join(f))
+                    .unwrap_or_else(|e| panic!("kill {k}: {f}: {e}"))
+                    .permissions()
+                    .mode();
+                assert_eq!(mode & 0o777, 0o600, "kill {k}: {f} is {:o}", mode & 0o777);
+            }
             for r in robots {
                 let plan = c
                     .get(format!("{base}/api/v1/robots/{}/plan", r.id))

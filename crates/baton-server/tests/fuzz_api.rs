@@ -627,17 +627,26 @@ async fn mutated_api_inputs_are_answered_in_time_with_known_json_errors() {
         .collect();
     // A known gap of `baton-plan/1` (docs/server.md, "The executed history"): it cannot say
     // that a dead robot came back, so the items a robot held when it was declared dead read
-    // as lost with no death once it rejoins. Those items, and only those, are left out.
-    let evs = s.engine.call(|ctx| ctx.core.events_after(0)).await.unwrap();
-    let came_back = |r: &str, after: u64| {
-        evs.iter()
-            .any(|e| e.kind == "robot_back" && e.robot.as_deref() == Some(r) && e.seq > after)
-    };
-    let lost_by_returner: Vec<String> = evs
+    // as lost with no death once it rejoins. Those items (lost, aboard a robot that is alive
+    // now), and only those, are left out.
+    let robots_now = s.get("/api/v1/robots", &s.operator).await.body;
+    let alive: Vec<String> = robots_now["robots"]
+        .as_array()
+        .unwrap()
         .iter()
-        .filter(|e| e.kind == "item_lost")
-        .filter(|e| e.robot.as_deref().is_some_and(|r| came_back(r, e.seq)))
-        .filter_map(|e| e.item.clone())
+        .filter(|r| r["status"] != "dead")
+        .filter_map(|r| r["id"].as_str().map(str::to_string))
+        .collect();
+    let lost_by_returner: Vec<String> = list.body["requests"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["status"] == "lost")
+        .filter(|r| {
+            let why = r["reason"].as_str().unwrap_or("");
+            alive.iter().any(|b| why.contains(&format!("robot {b} ")))
+        })
+        .filter_map(|r| r["id"].as_str().map(str::to_string))
         .collect();
     let report = s.check_history().await;
     let broken: Vec<_> = report
