@@ -14,8 +14,10 @@
 //! Needs what `tests/dashboard.rs` needs (Node.js, Chromium, `tests/browser/node_modules`);
 //! without them it fails saying how to install them, it never skips.
 
+mod server;
+use server::free_port;
+
 use std::io::{BufRead, BufReader, Write};
-use std::net::TcpListener;
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::mpsc;
@@ -57,13 +59,6 @@ fn prerequisites() -> Result<(), String> {
         );
     }
     Ok(())
-}
-
-/// A loopback port nobody listens on now (the server must come back on the same one, so it
-/// cannot be port 0).
-fn free_port() -> u16 {
-    let l = TcpListener::bind("127.0.0.1:0").expect("a free loopback port");
-    l.local_addr().expect("its address").port()
 }
 
 /// Starts the demo on `port` with data in `data`: no random demo requests (the script makes

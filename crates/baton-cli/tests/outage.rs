@@ -3,6 +3,9 @@
 //! is lost and no accepted request is rejected. And a first start killed at any moment leaves
 //! a data folder the next start can use (its credentials files there and working).
 
+mod server;
+use server::{free_port, wait_up};
+
 use baton_server::fleet::{run_fleet, FleetOptions, SimRobot};
 use rand::{Rng, SeedableRng};
 use serde_json::{json, Value};
@@ -15,14 +18,6 @@ const PLACES: [&str; 12] = [
     "R101", "R102", "R103", "R104", "R201", "R202", "R203", "R204", "kitchen", "mailroom", "lab",
     "printer",
 ];
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
 
 fn examples() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
@@ -48,19 +43,6 @@ fn spawn(data: &Path, fleet: &Path, port: u16, speedup: f64, dead: f64) -> Child
         .stderr(Stdio::null())
         .spawn()
         .unwrap()
-}
-
-async fn wait_up(c: &reqwest::Client, base: &str) {
-    let end = Instant::now() + Duration::from_secs(60);
-    while Instant::now() < end {
-        if let Ok(r) = c.get(format!("{base}/healthz")).send().await {
-            if r.status().is_success() {
-                return;
-            }
-        }
-        tokio::time::sleep(Duration::from_millis(20)).await;
-    }
-    panic!("the server did not come up");
 }
 
 async fn get(c: &reqwest::Client, url: String, token: &str) -> Value {

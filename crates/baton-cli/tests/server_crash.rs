@@ -3,6 +3,9 @@
 //! (same answer for the same idempotency key, none duplicated) and is still delivered, and the
 //! executed history passes the checker.
 
+mod server;
+use server::{free_port, wait_up};
+
 use baton_server::fleet::{run_fleet, FleetOptions};
 use rand::Rng;
 use serde_json::{json, Value};
@@ -16,14 +19,6 @@ const SPEEDUP: &str = "40";
 const PLACES: [&str; 10] = [
     "R101", "R102", "R103", "R104", "R201", "R202", "R203", "R204", "kitchen", "mailroom",
 ];
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
 
 fn spawn(data: &Path, port: u16) -> Child {
     let ex = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
@@ -47,19 +42,6 @@ fn spawn(data: &Path, port: u16) -> Child {
         .stderr(Stdio::null())
         .spawn()
         .unwrap()
-}
-
-async fn wait_up(c: &reqwest::Client, base: &str) {
-    let end = Instant::now() + Duration::from_secs(20);
-    while Instant::now() < end {
-        if let Ok(r) = c.get(format!("{base}/healthz")).send().await {
-            if r.status().is_success() {
-                return;
-            }
-        }
-        tokio::time::sleep(Duration::from_millis(30)).await;
-    }
-    panic!("the server did not come up");
 }
 
 type Acks = Arc<Mutex<HashMap<String, (u16, Value)>>>;

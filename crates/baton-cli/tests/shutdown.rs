@@ -4,6 +4,9 @@
 //! and no request lost or rejected. Once with `--demo` (its own fleet and requests in the
 //! process), once with a map and fleet file and the fleet driving from this test.
 
+mod server;
+use server::{free_port, wait_up};
+
 use baton_server::fleet::{run_fleet, FleetOptions, SimRobot};
 use serde_json::{json, Value};
 use std::collections::HashMap;
@@ -13,14 +16,6 @@ use std::time::{Duration, Instant};
 
 /// The bound: a signalled server is gone within 5 s.
 const EXIT_BOUND: Duration = Duration::from_secs(5);
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
 
 fn examples() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
@@ -47,19 +42,6 @@ fn spawn(data: &Path, port: u16, args: &[String]) -> Child {
 
 fn log_of(data: &Path) -> String {
     std::fs::read_to_string(data.with_extension("log")).unwrap_or_default()
-}
-
-async fn wait_up(c: &reqwest::Client, base: &str) {
-    let end = Instant::now() + Duration::from_secs(30);
-    while Instant::now() < end {
-        if let Ok(r) = c.get(format!("{base}/healthz")).send().await {
-            if r.status().is_success() {
-                return;
-            }
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-    panic!("the server did not come up");
 }
 
 fn signal(child: &Child, name: &str) {
