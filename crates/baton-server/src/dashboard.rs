@@ -99,21 +99,27 @@ mod tests {
 
     #[test]
     fn every_module_the_page_imports_is_served() {
-        // Each `import … from "./x.js"` in a served file names a served file.
+        // Each `import … from './x.js'` (either quote) in a served file names a served file.
+        let mut imports = 0;
         for a in ASSETS {
             for line in a.text.lines() {
-                let Some(rest) = line.split(" from \"./").nth(1) else {
-                    continue;
-                };
-                let name = rest.split('"').next().unwrap_or_default();
-                let path = format!("/dashboard/{name}");
-                assert!(
-                    ASSETS.iter().any(|b| b.path == path),
-                    "{} imports {name}, which is not served",
-                    a.path
-                );
+                for quote in ['"', '\''] {
+                    let Some(rest) = line.split(&format!(" from {quote}./")).nth(1) else {
+                        continue;
+                    };
+                    let name = rest.split(quote).next().unwrap_or_default();
+                    let path = format!("/dashboard/{name}");
+                    assert!(
+                        ASSETS.iter().any(|b| b.path == path),
+                        "{} imports {name}, which is not served",
+                        a.path
+                    );
+                    imports += 1;
+                }
             }
         }
+        // The page is split into modules: the check above must have found their imports.
+        assert!(imports >= 5, "only {imports} module imports found");
         let html = ASSETS[0].text;
         assert!(html.contains("/dashboard/app.js") && html.contains("/dashboard/style.css"));
         assert!(!html.contains("http://") && !html.contains("https://"));

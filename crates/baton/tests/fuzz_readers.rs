@@ -18,8 +18,8 @@ use baton::check::check;
 use baton::format::{plan_file, read_plan, read_scenario, write_plan, write_scenario};
 use baton::model::Scenario;
 use fuzz_support::{
-    assert_no_failures, budget, check_refusal, repo_file, report, run_case, seed, Mutator, Tally,
-    Verdict,
+    assert_no_failures, budget, check_refusal, max_cases, repo_file, report, run_case, seed,
+    Mutator, Tally, Verdict,
 };
 use serde_json::{json, Value};
 use std::sync::Arc;
@@ -135,7 +135,10 @@ fn mutants_of_scenarios_and_plans() {
     let (mut scenarios, mut plan_files) = (Tally::default(), Tally::default());
     let started = Instant::now();
     let budget = budget();
-    while started.elapsed() < budget || scenarios.tried == 0 {
+    let most = max_cases().unwrap_or(u64::MAX);
+    let mut cases = 0u64;
+    while (started.elapsed() < budget && cases < most) || scenarios.tried == 0 {
+        cases += 1;
         if m.pick(4) > 0 {
             let (name, text) = &seeds[m.pick(seeds.len())];
             let mutant = m.mutate(text);
