@@ -2,7 +2,7 @@
 //! the map (edges, reachability at the robot's speed) and the clock before it changes anything.
 //! A refused report changes nothing, not even the robot's last-heard time.
 //!
-//! The rules (docs/server.md, "Robot reports"), with [`ReportRules`] giving the tolerances:
+//! The rules (docs/server.md, "Robot reports"), with [`super::ReportRules`] giving the tolerances:
 //! - **Order**: the actions reported begun (new ones; an action already recorded is a retry and
 //!   is skipped) must be the robot's next planned actions, in plan order (`not_next_action`), and
 //!   still in its plan (`action_not_in_plan`). Start, End and carried Retrieves are not reported.
@@ -23,7 +23,7 @@
 //! During a replay of the stored log the claims were judged when they were made and are
 //! trusted (`Core::replaying`); order and structure are checked again all the same.
 
-use super::{item_id, kind_word, Core, ReportRules};
+use super::{item_id, kind_word, Core};
 use crate::error::{code, ApiError};
 use crate::ops::ReportSpec;
 use baton::map::{leg, MapKind, NodeId};
@@ -229,8 +229,8 @@ impl Core {
     }
 
     /// The shortest time robot `r` needs from `a` to `b`, allowing for the speed tolerance.
-    fn drive_time(&self, r: RobotIdx, a: NodeId, b: NodeId, rules: &ReportRules) -> f64 {
-        let speed = self.sc().robots[r].speed * (1.0 + rules.speed_tolerance);
+    fn drive_time(&self, r: RobotIdx, a: NodeId, b: NodeId) -> f64 {
+        let speed = self.sc().robots[r].speed * (1.0 + self.rules.speed_tolerance);
         leg(&*self.base, Some(a), Some(b)).0 / speed
     }
 
@@ -244,7 +244,7 @@ impl Core {
         field: &str,
         what: &str,
     ) -> Result<(), ApiError> {
-        let need = self.drive_time(r, w.node, node, &self.rules);
+        let need = self.drive_time(r, w.node, node);
         if w.time + need <= time + self.rules.clock_tolerance {
             return Ok(());
         }
@@ -300,11 +300,9 @@ impl Core {
         from: Option<NodeId>,
         begun: &[(usize, Action, f64)],
     ) -> Result<(), ApiError> {
-        let last_report = self.bots[r]
-            .last_heard
-            .unwrap_or(t.min(self.last_known(r).time));
         let mut w = self.last_known(r);
-        let mut since = last_report;
+        // Nothing it reports may lie before its previous report (never heard: its plan's start).
+        let mut since = self.bots[r].last_heard.unwrap_or(t.min(w.time));
         for &(i, a, time) in begun {
             let field = format!("done[{i}].time");
             self.time_window(
@@ -346,11 +344,11 @@ impl Core {
                 // first be at `f` if that is later.
                 let left = match self.bots[r].drive {
                     Some((f0, dep, _)) if f0 == f && self.bots[r].at == Some((at, true)) => dep,
-                    _ => (w.time + self.drive_time(r, w.node, f, &self.rules))
+                    _ => (w.time + self.drive_time(r, w.node, f))
                         .max(t - self.rules.clock_tolerance)
                         .min(t),
                 };
-                let soonest = left + self.drive_time(r, f, at, &self.rules);
+                let soonest = left + self.drive_time(r, f, at);
                 self.time_window(
                     "position.arrival",
                     rep.ready_at,

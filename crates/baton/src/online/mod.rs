@@ -310,7 +310,7 @@ impl Planner {
     }
 
     fn remembered(mut self) -> Self {
-        self.remember_planned();
+        self.note_new_ids();
         self
     }
 
@@ -445,7 +445,7 @@ impl Planner {
             rej.into_iter().find(|r| r.item == m).map(|r| r.reason)
         };
         let revised = self.changed_since(&before);
-        self.remember_planned();
+        self.note_new_ids();
         if let Some(reason) = rejected {
             self.items[m] = ItemState::Rejected(reason.clone());
             return Ok(Decision {
@@ -626,7 +626,7 @@ impl Planner {
                 events.extend(self.robot_dead(r));
             }
         }
-        self.remember_planned();
+        self.note_new_ids();
         let revised = self.changed_since(&before);
         if !revised.is_empty() {
             events.push(Event::Revised { robots: revised });
@@ -674,7 +674,7 @@ impl Planner {
 
     /// Notes when the action ids made since the last call were made (for delay detection:
     /// a robot is not late on work it was given only now).
-    fn remember_planned(&mut self) {
+    fn note_new_ids(&mut self) {
         self.lateness.note_ids(self.sched.next_id, self.now);
     }
 
@@ -832,7 +832,7 @@ impl Planner {
             self.items[rej.item] =
                 ItemState::Rejected(format!("no longer feasible: {}", rej.reason));
         }
-        self.remember_planned();
+        self.note_new_ids();
     }
 
     /// Cancels an item: every action of it leaves the schedule; if it is aboard a robot, that
@@ -851,7 +851,7 @@ impl Planner {
                 let mv = self.return_move(h, m);
                 let _ = apply(&self.sc, &mut self.sched, &mv, self.auction.stn());
                 self.items[m] = ItemState::Returning(h);
-                self.remember_planned();
+                self.note_new_ids();
                 return Ok(self.changed_since(&before));
             }
             other => {
@@ -862,7 +862,7 @@ impl Planner {
             }
         }
         self.items[m] = ItemState::Cancelled;
-        self.remember_planned();
+        self.note_new_ids();
         Ok(self.changed_since(&before))
     }
 
@@ -947,7 +947,7 @@ impl Planner {
         self.last_heard.push(self.now);
         self.lateness.add_robot(self.now);
         let _ = refresh(&self.sc, &mut self.sched, &[r], self.auction.stn());
-        self.remember_planned();
+        self.note_new_ids();
         Ok(r)
     }
 
@@ -1044,7 +1044,7 @@ impl Planner {
         let movable = |m: ItemIdx| matches!(items[m], ItemState::Planned);
         let changed = imp.improve(&self.sc, &mut self.sched, budget, &movable, &[]);
         if !changed.is_empty() {
-            self.remember_planned();
+            self.note_new_ids();
         }
         changed
     }
