@@ -90,7 +90,7 @@ pub fn clock_time(t: f64, epoch_unix: f64, speedup: f64) -> String {
 }
 
 /// Server seconds as a number, in exponent form when huge ("1e300", not 301 digits).
-fn seconds(t: f64) -> String {
+pub(crate) fn seconds(t: f64) -> String {
     if t.abs() < 1e9 {
         format!("{t}")
     } else {

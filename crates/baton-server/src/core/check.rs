@@ -134,7 +134,7 @@ impl Core {
                 "earliest",
                 format!(
                     "`earliest` ({}) is before the server clock's time 0 ({}); give a time from 0 (see GET /api/v1/clock), or leave it out for now",
-                    s.earliest,
+                    crate::humane::seconds(s.earliest),
                     self.time_text(0.0)
                 ),
             ));
@@ -145,7 +145,8 @@ impl Core {
                     code::INVALID_VALUE,
                     field,
                     format!(
-                        "`{field}` ({v}) is {} from now, beyond the horizon of {} (at most {last:.0}, {})",
+                        "`{field}` ({}) is {} from now, beyond the horizon of {} (at most {last:.0}, {})",
+                        crate::humane::seconds(v),
                         self.span_text(v - t),
                         self.span_text(horizon),
                         self.time_text(last)
