@@ -15,6 +15,7 @@
 //! - [`auction`]: Algorithm 1.
 //! - [`improve`]: the schedule improver (ruin and recreate within a budget).
 //! - [`check`]: the independent schedule checker.
+//! - [`tol`]: every numeric tolerance the planner uses.
 //! - [`mod@format`]: the `baton-scenario/1` and `baton-plan/1` files.
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
@@ -32,5 +33,6 @@ pub mod online;
 pub mod points;
 pub mod schedule;
 pub mod stn;
+pub mod tol;
 pub mod transfer;
 pub mod units;
