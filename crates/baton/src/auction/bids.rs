@@ -1,0 +1,328 @@
+//! Algorithm 1, line 5: insertion bids for the unassigned items ([`Auction::insertion_round`]),
+//! and the joint bids tried when no robot can serve what is left alone
+//! ([`Auction::best_joint_any`]). Also what every kind of bid shares: [`Bid`], [`offer`] (a
+//! robot keeps its cheapest bid) and the per-thread scratch space ([`Worker`]).
+
+use super::book::{reads_of, InsEntry};
+use super::cache::{deps_hold, key, Deps, PartKind};
+use super::fleet::ItemBids;
+use super::{Auction, Round};
+use crate::insert::{best_insertion, Insertion};
+use crate::model::{ItemIdx, RobotIdx, Scenario, WindowKind};
+use crate::moves::{Evaluator, Move};
+use crate::schedule::{Action, Schedule};
+use crate::transfer::{best_joint, TransferScratch};
+use crate::units::Cost;
+use rayon::prelude::*;
+use std::cell::RefCell;
+use std::sync::Arc;
+
+/// Fewest insertion bids (into plans tied by hand-overs) to compute before the work is spread
+/// over threads.
+const PARALLEL_INSERT_MIN: usize = 16;
+
+/// A bid owned by one robot this round, with the plans it read.
+#[derive(Clone, Debug)]
+pub(super) enum Bid {
+    /// Robot `robot` inserts item `item`.
+    Insert {
+        robot: RobotIdx,
+        item: ItemIdx,
+        ins: Insertion,
+        deps: Deps,
+    },
+    /// A transfer bid's best part (its joining robot owns it).
+    Transfer(Arc<Move>, Deps),
+}
+
+impl Bid {
+    /// What the bid adds to the schedule's cost.
+    pub fn cost(&self) -> Cost {
+        match self {
+            Bid::Insert { ins, .. } => ins.delta,
+            Bid::Transfer(mv, _) => mv.delta,
+        }
+    }
+}
+
+/// Keeps `bid` in `slot` when it is cheaper than what `slot` holds.
+pub(super) fn offer(slot: &mut Option<Bid>, bid: Bid) {
+    if slot.as_ref().is_none_or(|b| bid.cost() < b.cost()) {
+        *slot = Some(bid);
+    }
+}
+
+/// One robot's insertion bid for an item, with the plans it read.
+#[derive(Clone, Debug)]
+pub(super) struct RobotInsertion {
+    robot: RobotIdx,
+    bid: Option<Insertion>,
+    deps: Deps,
+}
+
+thread_local! {
+    /// The scratch space of a thread computing bids for [`Auction`], kept between calls:
+    /// fresh buffers for every call cost more than the bids themselves on small rounds.
+    static WORKER: RefCell<Option<Scratch>> = const { RefCell::new(None) };
+}
+
+/// A worker thread's evaluator, transfer scratch and insertion scratch, as kept between calls.
+#[derive(Default)]
+struct Scratch {
+    ev: Evaluator,
+    ws: TransferScratch,
+    seq: Vec<Action>,
+}
+
+/// A thread's scratch space while it computes bids, handed back to the thread when dropped.
+pub(super) struct Worker {
+    /// The evaluator.
+    pub ev: Evaluator,
+    /// Transfer search buffers.
+    pub ws: TransferScratch,
+    /// Insertion buffer.
+    pub seq: Vec<Action>,
+}
+
+impl Worker {
+    /// The thread's scratch space (new if it has none), with the auction's wait bound.
+    pub fn take(max_handover_wait: Option<f64>) -> Self {
+        let Scratch { mut ev, ws, seq } = WORKER
+            .try_with(|w| w.borrow_mut().take())
+            .ok()
+            .flatten()
+            .unwrap_or_default();
+        ev.max_handover_wait = max_handover_wait;
+        Worker { ev, ws, seq }
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        let kept = Scratch {
+            ev: std::mem::take(&mut self.ev),
+            ws: std::mem::take(&mut self.ws),
+            seq: std::mem::take(&mut self.seq),
+        };
+        // A thread being torn down has no slot left; its scratch goes with it.
+        let _ = WORKER.try_with(|w| *w.borrow_mut() = Some(kept));
+    }
+}
+
+/// Robot `r`'s insertion bid for item `m`, computed with `ev`, and the plans it read. A
+/// hard-window item is not refused for the waits its insertion makes at hand-overs.
+fn insertion_for(
+    sc: &Scenario,
+    sched: &Schedule,
+    r: RobotIdx,
+    m: ItemIdx,
+    ev: &mut Evaluator,
+    seq: &mut Vec<Action>,
+) -> (Option<Insertion>, Deps) {
+    ev.begin_reads(sched.plans.len());
+    ev.note_read(r);
+    let limit = ev.max_handover_wait;
+    if sc.window_kind(m) == WindowKind::Hard {
+        ev.max_handover_wait = None;
+    }
+    let bid = best_insertion(sc, sched, r, m, ev, seq);
+    ev.max_handover_wait = limit;
+    (bid, reads_of(ev, sched))
+}
+
+impl Auction {
+    /// Every active robot's insertion bid for every pending item, offered to the robot (and,
+    /// under the fleet rule, noted per item in `round.item_bids`). Only plans tied by
+    /// hand-overs make them dear (priced through the network of their group; a chain's every
+    /// position pair is checked in O(1), faster than a handoff to another thread): with enough
+    /// of those, the bids the cache does not answer are computed on the pool.
+    pub(super) fn insertion_round(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        pending: &[ItemIdx],
+        round: &mut Round,
+    ) {
+        let spread = self.opts.parallel
+            && rayon::current_num_threads() > 1
+            && sched.plans.iter().filter(|p| p.active && p.linked).count() >= PARALLEL_INSERT_MIN;
+        for &m in pending {
+            let mut ib = ItemBids::default();
+            let mut bids = std::mem::take(&mut self.ins_bids);
+            if spread {
+                self.insertion_bids(sc, sched, m, &mut bids);
+            } else {
+                bids.clear();
+                for r in (0..sched.plans.len()).filter(|&r| sched.plans[r].active) {
+                    let (bid, deps) = self.insertion_bid(sc, sched, r, m);
+                    bids.push(RobotInsertion {
+                        robot: r,
+                        bid,
+                        deps,
+                    });
+                }
+            }
+            for RobotInsertion { robot, bid, deps } in bids.drain(..) {
+                let Some(ins) = bid else { continue };
+                if round.fleet {
+                    let deps = deps.clone();
+                    ib.note(
+                        sched,
+                        Bid::Insert {
+                            robot,
+                            item: m,
+                            ins,
+                            deps,
+                        },
+                    );
+                }
+                offer(
+                    &mut round.best[robot],
+                    Bid::Insert {
+                        robot,
+                        item: m,
+                        ins,
+                        deps,
+                    },
+                );
+            }
+            self.ins_bids = bids;
+            if round.fleet {
+                round.item_bids.push(ib);
+            }
+        }
+    }
+
+    /// Robot `r`'s cached insertion bid for item `m`, if the plans it read still hold
+    /// (counted as a hit; a miss is counted too).
+    fn cached_insertion(
+        &mut self,
+        sched: &Schedule,
+        r: RobotIdx,
+        m: ItemIdx,
+    ) -> Option<(Option<Insertion>, Deps)> {
+        if self.opts.cache {
+            if let Some(e) = self.book.insertions.get(&key(m, r)) {
+                if deps_hold(sched, &e.deps, PartKind::Head) {
+                    self.stats.cache_hits += 1;
+                    return Some((e.bid, e.deps.clone()));
+                }
+            }
+        }
+        self.stats.cache_misses += 1;
+        None
+    }
+
+    /// Caches robot `r`'s insertion bid for item `m` (with the cache on).
+    fn cache_insertion(&mut self, r: RobotIdx, m: ItemIdx, bid: Option<Insertion>, deps: &Deps) {
+        if self.opts.cache {
+            let deps = deps.clone();
+            self.book
+                .insertions
+                .insert(key(m, r), InsEntry { deps, bid });
+        }
+    }
+
+    /// Robot `r`'s insertion bid for item `m`, with the plans it read: from the cache when
+    /// those still hold, else computed and cached.
+    fn insertion_bid(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        r: RobotIdx,
+        m: ItemIdx,
+    ) -> (Option<Insertion>, Deps) {
+        if let Some(hit) = self.cached_insertion(sched, r, m) {
+            return hit;
+        }
+        let (bid, deps) = insertion_for(sc, sched, r, m, &mut self.ev, &mut self.scratch);
+        self.cache_insertion(r, m, bid, &deps);
+        (bid, deps)
+    }
+
+    /// Every active robot's insertion bid for item `m` into `out`, in robot order, as
+    /// [`Auction::insertion_bid`] gives them, the ones the cache does not answer computed on
+    /// the rayon pool when there are enough (the results never depend on it).
+    fn insertion_bids(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        m: ItemIdx,
+        out: &mut Vec<RobotInsertion>,
+    ) {
+        out.clear();
+        let mut todo: Vec<usize> = Vec::new();
+        for r in (0..sched.plans.len()).filter(|&r| sched.plans[r].active) {
+            let (bid, deps) = self.cached_insertion(sched, r, m).unwrap_or_else(|| {
+                todo.push(out.len());
+                (None, Deps::new())
+            });
+            out.push(RobotInsertion {
+                robot: r,
+                bid,
+                deps,
+            });
+        }
+        if todo.len() >= PARALLEL_INSERT_MIN {
+            let robots: Vec<RobotIdx> = todo.iter().map(|&i| out[i].robot).collect();
+            let limit = self.ev.max_handover_wait;
+            let (results, evals): (Vec<_>, Vec<u64>) = robots
+                .par_iter()
+                .map_init(
+                    || Worker::take(limit),
+                    |w, &r| {
+                        let before = w.ev.evaluations;
+                        let res = insertion_for(sc, sched, r, m, &mut w.ev, &mut w.seq);
+                        (res, w.ev.evaluations - before)
+                    },
+                )
+                .unzip();
+            self.ev.evaluations += evals.iter().sum::<u64>();
+            for (&i, (bid, deps)) in todo.iter().zip(results) {
+                out[i].bid = bid;
+                out[i].deps = deps;
+            }
+        } else {
+            for &i in &todo {
+                let (bid, deps) =
+                    insertion_for(sc, sched, out[i].robot, m, &mut self.ev, &mut self.scratch);
+                out[i].bid = bid;
+                out[i].deps = deps;
+            }
+        }
+        for &i in &todo {
+            let RobotInsertion {
+                robot,
+                bid,
+                ref deps,
+            } = out[i];
+            self.cache_insertion(robot, m, bid, deps);
+        }
+    }
+
+    /// The cheapest joint bid (one robot retrieves, another delivers) for any pending item,
+    /// hand-over waits unbounded (a joint bid decides whether a request is accepted at all).
+    pub(super) fn best_joint_any(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        pending: &[ItemIdx],
+    ) -> Option<Move> {
+        let nr = sched.plans.len();
+        let mut best: Option<Move> = None;
+        let limit = self.ev.max_handover_wait.take();
+        for &m in pending {
+            for r in (0..nr).filter(|&r| sched.plans[r].active) {
+                for s in (0..nr).filter(|&s| sched.plans[s].active) {
+                    if let Some(mv) = best_joint(sc, sched, m, r, s, &mut self.ev, &mut self.ws) {
+                        if best.as_ref().is_none_or(|b| mv.delta < b.delta) {
+                            best = Some(mv);
+                        }
+                    }
+                }
+            }
+        }
+        self.ev.max_handover_wait = limit;
+        best
+    }
+}

@@ -1,0 +1,373 @@
+//! The bid book: every bid the auction keeps from one round to the next, and from one run to
+//! the next ([`BidBook`]).
+//!
+//! Read the invariant on [`BidBook`] first; the methods are the steps of a round that touch the
+//! book, in the order a round calls them: [`BidBook::resume`] (start of a run),
+//! [`BidBook::list_custody`], [`BidBook::prune`], [`BidBook::begin_round`],
+//! [`BidBook::holder_for`] and [`BidBook::take_old_jobs`] (per item and holder),
+//! [`BidBook::cut_to_budget`], [`BidBook::store_parts`], [`BidBook::finish`] (end of a run).
+
+use super::cache::{
+    deps_hold, key, key_item, ByPart, Deps, FastMap, PartBid, PartKind, PlanRead, TrRow,
+    TransferJob,
+};
+use crate::insert::Insertion;
+use crate::model::{ItemIdx, RobotIdx, Scenario};
+use crate::moves::{custody, Evaluator};
+use crate::schedule::{ActionKind, Schedule};
+use crate::transfer::{holder_side, Holder};
+use std::sync::Arc;
+
+/// A cached insertion bid of one robot for one item, with the plans it read.
+#[derive(Clone, Debug)]
+pub(super) struct InsEntry {
+    /// The plans the bid read.
+    pub deps: Deps,
+    /// The cheapest insertion, if any is feasible.
+    pub bid: Option<Insertion>,
+}
+
+/// What a transfer bid for an item shares with every joining robot, with the plans it read.
+#[derive(Clone, Debug)]
+pub(super) struct HolderEntry {
+    /// The holder's side ([`crate::transfer::holder_side`]); `None`: no custody to split.
+    pub side: Arc<Option<Holder>>,
+    /// The plans it read.
+    pub deps: Deps,
+}
+
+/// An item in a robot's custody this round: it receives transfer bids (Algorithm 1, line 7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct Custody {
+    /// The item.
+    pub item: ItemIdx,
+    /// The robot that transports it (from its Retrieve or TransferReceive on).
+    pub holder: RobotIdx,
+}
+
+/// A plan's two versions when the kept transfer bids were last looked at.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct PlanVersions {
+    /// [`crate::schedule::Plan::version`].
+    pub plan: u64,
+    /// [`crate::schedule::Plan::tail_version`].
+    pub tail: u64,
+}
+
+/// The transfer bids of one round for one item and holder, one per joining robot that passed
+/// the filters (in robot order, but for the robots that changed since the round before, which
+/// come last).
+#[derive(Clone, Debug)]
+pub(super) struct JobBlock {
+    /// `key(item, holder)`.
+    pub key: u64,
+    /// Its holder side's index in [`BidBook::round_holders`].
+    pub holder: usize,
+    /// The bids, by joining robot.
+    pub jobs: Vec<TransferJob>,
+}
+
+/// Every bid the auction keeps between rounds and between runs.
+///
+/// **Invariant** (between two rounds, and between runs):
+/// 1. Each cache entry (`insertions`, `parts`, `holders`) is keyed by `key(item, robot)` and
+///    stores the plans it read with the versions it read ([`Deps`]; tail versions for a tail
+///    part). An entry is *used* only while [`deps_hold`]; a stale entry is never read, only
+///    overwritten or pruned.
+/// 2. `blocks` are the latest transfer round's bids: one [`JobBlock`] per entry of `custody`
+///    that was not hopeless, in custody order, keys distinct; `block.holder` indexes
+///    `round_holders`; every job of a block has the block's item and holder, a distinct joining
+///    robot, and `masks[k]` equal to its part's [`PartBid::mask`] (0 when the part is absent).
+///    After [`BidBook::store_parts`] every job has both parts.
+/// 3. `seen` holds the plans' versions when `blocks` were made. Between runs it is empty unless
+///    `blocks` are the final round of the last run (which changed nothing), so they still
+///    stand for the schedule it left wherever those versions have not moved.
+/// 4. `old_blocks` is empty outside a transfer round (from [`BidBook::begin_round`] to
+///    [`BidBook::end_blocks`]); it and `by_key` are buffers kept for their allocations.
+#[derive(Clone, Debug, Default)]
+pub(super) struct BidBook {
+    /// Insertion bids by `key(item, robot)`.
+    pub insertions: FastMap<u64, InsEntry>,
+    /// Transfer bids by `key(item, holder)`, one row per item and holder. Rows of pairs no
+    /// longer in custody are dropped at the start of each round, so it holds the live items only.
+    pub parts: FastMap<u64, TrRow>,
+    /// Holder sides by `key(item, holder)`: recomputed only when a plan one read changed.
+    pub holders: FastMap<u64, HolderEntry>,
+    /// This round's items in custody, in plan order.
+    pub custody: Vec<Custody>,
+    /// This round's holder sides that are not hopeless (indexed by [`JobBlock::holder`]).
+    pub round_holders: Vec<Arc<Option<Holder>>>,
+    /// The latest transfer round's bids.
+    pub blocks: Vec<JobBlock>,
+    /// The round before's blocks while a round makes its own.
+    old_blocks: Vec<JobBlock>,
+    /// `old_blocks`' indices by key, built when a block is not where it was.
+    by_key: FastMap<u64, usize>,
+    /// The plans' versions when `blocks` were made.
+    seen: Vec<PlanVersions>,
+}
+
+impl BidBook {
+    /// Start of a run of rounds. When `carry` (the paper's rules, cache on) and `seen` covers
+    /// every plan, the last run's final round stands: marks in `changed` the robots whose plan
+    /// moved since and returns true. Otherwise forgets the kept round and returns false.
+    pub fn resume(&mut self, sched: &Schedule, carry: bool, changed: &mut [bool]) -> bool {
+        if carry && self.seen.len() == sched.plans.len() {
+            for (x, c) in changed.iter_mut().enumerate() {
+                *c = sched.plans[x].version != self.seen[x].plan;
+            }
+            true
+        } else {
+            self.blocks.clear();
+            self.seen.clear();
+            false
+        }
+    }
+
+    /// End of a run of rounds: keeps the final round's blocks when `looked` (that round made
+    /// them and changed nothing), else forgets them.
+    pub fn finish(&mut self, looked: bool) {
+        if !looked {
+            self.blocks.clear();
+            self.seen.clear();
+        }
+    }
+
+    /// Forgets every bid.
+    pub fn clear(&mut self) {
+        self.insertions.clear();
+        self.parts.clear();
+        self.holders.clear();
+        self.blocks.clear();
+        self.seen.clear();
+    }
+
+    /// Lists the items in custody: once per item and holder (an item may come back to a robot
+    /// that handed it on; its bids are for its first custody).
+    pub fn list_custody(&mut self, sched: &Schedule) {
+        self.custody.clear();
+        for (r, p) in sched.plans.iter().enumerate() {
+            for a in &p.actions {
+                let Some(m) = a.item else { continue };
+                if matches!(a.kind, ActionKind::Retrieve | ActionKind::TransferReceive)
+                    && custody(&p.actions, m).is_some()
+                    && !self
+                        .custody
+                        .iter()
+                        .rev()
+                        .take_while(|c| c.holder == r)
+                        .any(|c| c.item == m)
+                {
+                    self.custody.push(Custody { item: m, holder: r });
+                }
+            }
+        }
+    }
+
+    /// Drops the transfer rows and holder sides of items no longer in custody (delivered or
+    /// handed on): they are never read again.
+    pub fn prune(&mut self) {
+        let n = self.custody.len();
+        if self.parts.len() > n || self.holders.len() > n {
+            let mut live: Vec<u64> = self.custody.iter().map(|c| key(c.item, c.holder)).collect();
+            live.sort_unstable();
+            self.parts.retain(|k, _| live.binary_search(k).is_ok());
+            self.holders.retain(|k, _| live.binary_search(k).is_ok());
+        }
+    }
+
+    /// Drops the insertion bids of items not in `pending` when there are more entries than
+    /// pending pairs: bids of items placed in earlier runs are never read again.
+    pub fn prune_insertions(&mut self, pending: &[ItemIdx], robots: usize) {
+        if self.insertions.len() > pending.len() * robots {
+            let mut items = pending.to_vec();
+            items.sort_unstable();
+            self.insertions
+                .retain(|&k, _| items.binary_search(&key_item(k)).is_ok());
+        }
+    }
+
+    /// Forgets item `m`'s insertion bids (it is placed).
+    pub fn forget_insertions(&mut self, m: ItemIdx, robots: usize) {
+        for x in 0..robots {
+            self.insertions.remove(&key(m, x));
+        }
+    }
+
+    /// Start of a transfer round: the robots whose plan (resp. plan tail) changed since the
+    /// kept blocks were made, as bit sets (all ones past robot 127 or without a record); the
+    /// kept blocks become `old_blocks`, and the versions now are recorded.
+    pub fn begin_round(&mut self, sched: &Schedule) -> ByPart<u128> {
+        let mut moved = ByPart([0u128; 2]);
+        for (x, p) in sched.plans.iter().enumerate().take(128) {
+            if let Some(v) = self.seen.get(x) {
+                moved[PartKind::Head] |= u128::from(p.version != v.plan) << x;
+                moved[PartKind::Tail] |= u128::from(p.tail_version != v.tail) << x;
+            } else {
+                moved = ByPart([u128::MAX; 2]);
+            }
+        }
+        self.seen.clear();
+        self.seen.extend(sched.plans.iter().map(|p| PlanVersions {
+            plan: p.version,
+            tail: p.tail_version,
+        }));
+        std::mem::swap(&mut self.old_blocks, &mut self.blocks);
+        self.blocks.clear();
+        self.by_key.clear();
+        self.round_holders.clear();
+        moved
+    }
+
+    /// End of making a round's blocks: what last round's bids this round did not take is not
+    /// needed again; dropped now, the cache's stale parts are held by nothing and their
+    /// allocations reused.
+    pub fn end_blocks(&mut self) {
+        self.old_blocks.clear();
+    }
+
+    /// Item `m`'s holder side on robot `r` (from the cache while the plans it read hold, else
+    /// computed with `ev` and cached), pushed to `round_holders`; its index there, or `None`
+    /// when no joining robot can make a transfer of m pay.
+    pub fn holder_for(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        m: ItemIdx,
+        r: RobotIdx,
+        ev: &mut Evaluator,
+        cache: bool,
+    ) -> Option<usize> {
+        let cached = self
+            .holders
+            .get(&key(m, r))
+            .filter(|e| cache && deps_hold(sched, &e.deps, PartKind::Head));
+        let side = match cached {
+            Some(e) => Arc::clone(&e.side),
+            None => {
+                ev.begin_reads(sched.plans.len());
+                let side = Arc::new(holder_side(sc, sched, m, r, ev));
+                // `hopeless` reads r's plan too.
+                ev.note_read(r);
+                if cache {
+                    let deps = reads_of(ev, sched);
+                    let side = Arc::clone(&side);
+                    self.holders.insert(key(m, r), HolderEntry { side, deps });
+                }
+                side
+            }
+        };
+        if side
+            .as_ref()
+            .as_ref()
+            .is_some_and(|h| h.hopeless(sc, sched))
+        {
+            return None;
+        }
+        self.round_holders.push(side);
+        Some(self.round_holders.len() - 1)
+    }
+
+    /// Last round's jobs for custody entry `i` with key `k` (usually where it was; empty when
+    /// it had no block), taken out of `old_blocks`.
+    pub fn take_old_jobs(&mut self, i: usize, k: u64) -> Vec<TransferJob> {
+        let found = if self.old_blocks.get(i).is_some_and(|b| b.key == k) {
+            Some(i)
+        } else {
+            if self.by_key.is_empty() {
+                let keys = self.old_blocks.iter().enumerate().map(|(j, b)| (b.key, j));
+                self.by_key.extend(keys);
+            }
+            self.by_key.get(&k).copied()
+        };
+        found.map_or_else(Vec::new, |j| std::mem::take(&mut self.old_blocks[j].jobs))
+    }
+
+    /// Keeps the first `left` jobs in block order (by joining robot within a block where the
+    /// cut falls), the same whatever the cache.
+    pub fn cut_to_budget(&mut self, mut left: usize) {
+        for b in &mut self.blocks {
+            if b.jobs.len() > left {
+                b.jobs.sort_unstable_by_key(|j| j.s);
+                b.jobs.truncate(left);
+            }
+            left -= b.jobs.len();
+        }
+    }
+
+    /// The jobs of this round's blocks, in block order.
+    pub fn jobs(&self) -> impl Iterator<Item = &TransferJob> {
+        self.blocks.iter().flat_map(|b| &b.jobs)
+    }
+
+    /// Puts the computed parts `results` of the jobs `todo` (block, job) into their jobs and,
+    /// with `cache`, into the transfer rows (reusing a stale part's allocation when nothing
+    /// else holds it).
+    pub fn store_parts(
+        &mut self,
+        todo: &[JobRef],
+        results: Vec<ByPart<Option<PartBid>>>,
+        cache: bool,
+        robots: usize,
+    ) {
+        // Jobs of one item and holder are contiguous: one row lookup each.
+        let mut row: Option<(u64, &mut TrRow)> = None;
+        for (at, res) in todo.iter().zip(results) {
+            let j = &mut self.blocks[at.block].jobs[at.job];
+            let k = key(j.m, j.r);
+            if cache && row.as_ref().is_none_or(|(rk, _)| *rk != k) {
+                let none = ByPart([None, None]);
+                row = Some((k, self.parts.entry(k).or_insert_with(|| vec![none; robots])));
+            }
+            for (c, part) in PartKind::BOTH.into_iter().zip(res.0) {
+                let Some(pb) = part else {
+                    continue;
+                };
+                j.masks[c] = pb.mask;
+                let pb = match row.as_mut() {
+                    Some((_, row)) => {
+                        if row.len() <= j.s {
+                            row.resize(robots, ByPart([None, None])); // a robot joined since
+                        }
+                        let slot = &mut row[j.s][c];
+                        // The stale part it replaces is usually held by nothing else: its
+                        // allocation is reused.
+                        match slot.as_mut().and_then(Arc::get_mut) {
+                            Some(old) => *old = pb,
+                            None => *slot = Some(Arc::new(pb)),
+                        }
+                        slot.clone()
+                    }
+                    None => Some(Arc::new(pb)),
+                };
+                j.parts[c] = pb;
+            }
+        }
+    }
+}
+
+/// Where a job to compute is: its block, its index in the block, and the block's holder side.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct JobRef {
+    /// Index in [`BidBook::blocks`].
+    pub block: usize,
+    /// Index in the block's jobs.
+    pub job: usize,
+    /// The block's [`JobBlock::holder`].
+    pub holder: usize,
+}
+
+/// The plans `ev` read since its reads began, with their versions: a bid's dependencies.
+pub(super) fn reads_of(ev: &Evaluator, sched: &Schedule) -> Deps {
+    ev.reads
+        .iter()
+        .map(|&x| PlanRead {
+            robot: x,
+            version: sched.plans[x].version,
+        })
+        .collect()
+}
+
+#[cfg(test)]
+#[path = "book_tests.rs"]
+mod tests;

@@ -1,0 +1,257 @@
+//! The bid book's invariant ([`BidBook`]), checked step by step and after real runs.
+
+use super::*;
+use crate::auction::cache::{PartBid, Parts};
+use crate::auction::{Auction, AuctionOptions};
+use crate::map::GridMap;
+use crate::model::{Item, Params, Robot, Scenario};
+use crate::stn::{refresh_all, Stn};
+use crate::units::{Dist, Time};
+
+/// A 20 × 20 grid, four robots at its corners and items across it, so that transfers pay.
+fn scenario() -> Scenario {
+    let w = 20;
+    let at = |x: u32, y: u32| y * (w + 1) + x;
+    let robot = |id: &str, start| Robot {
+        id: id.into(),
+        start,
+        end: None,
+        capacity: 2,
+        speed: 1.0,
+        budget: Dist(1e9),
+        available_from: Time::ZERO,
+        end_latest: None,
+        carrying: Vec::new(),
+    };
+    let item = |id: &str, pickup, dropoff| Item {
+        id: id.into(),
+        pickup,
+        dropoff,
+        earliest: Time::ZERO,
+        latest: Time(60.0),
+        release: Time::ZERO,
+        size: 1,
+        pickup_latest: None,
+        dropoff_earliest: None,
+        pickup_duration: None,
+        dropoff_duration: None,
+        windows: None,
+    };
+    Scenario {
+        map: Arc::new(GridMap::new(w, w, 1.0)),
+        transfer_points: None,
+        stations: Vec::new(),
+        params: Params::default(),
+        robots: vec![
+            robot("a", at(0, 0)),
+            robot("b", at(20, 0)),
+            robot("c", at(0, 20)),
+            robot("d", at(20, 20)),
+        ],
+        items: vec![
+            item("m0", at(1, 0), at(19, 1)),
+            item("m1", at(0, 2), at(2, 19)),
+            item("m2", at(19, 20), at(1, 19)),
+            item("m3", at(20, 18), at(18, 2)),
+            item("m4", at(10, 10), at(10, 0)),
+        ],
+    }
+}
+
+/// The empty schedule of `sc`, refreshed.
+fn empty(sc: &Scenario) -> Schedule {
+    let mut sched = Schedule::empty(sc);
+    refresh_all(sc, &mut sched, &mut Stn::default()).unwrap();
+    sched
+}
+
+/// A job of robot `s` for item 0 held by robot 0, with both parts and the given masks.
+fn job(s: RobotIdx, masks: [u128; 2]) -> TransferJob {
+    let part = |mask| {
+        Some(Arc::new(PartBid {
+            bid: None,
+            deps: Deps::new(),
+            mask,
+        }))
+    };
+    let parts: Parts = ByPart([part(masks[0]), part(masks[1])]);
+    TransferJob::new(0, 0, s, parts)
+}
+
+/// Asserts the invariant's points 2 and 3 on `book` for `sched`.
+fn assert_invariant(book: &BidBook, sched: &Schedule) {
+    let keys: Vec<u64> = book.custody.iter().map(|c| key(c.item, c.holder)).collect();
+    let mut last = None;
+    for b in &book.blocks {
+        let pos = keys.iter().position(|&k| k == b.key);
+        assert!(pos.is_some(), "a block of an item not in custody");
+        assert!(pos > last, "blocks out of custody order or repeated");
+        last = pos;
+        assert!(b.holder < book.round_holders.len());
+        let mut robots: Vec<RobotIdx> = b.jobs.iter().map(|j| j.s).collect();
+        robots.sort_unstable();
+        robots.dedup();
+        assert_eq!(robots.len(), b.jobs.len(), "two jobs of one joining robot");
+        for j in &b.jobs {
+            assert_eq!(key(j.m, j.r), b.key);
+            for k in PartKind::BOTH {
+                let part = j.parts[k].as_ref().expect("both parts computed");
+                assert_eq!(j.masks[k], part.mask);
+            }
+        }
+    }
+    assert!(book.old_blocks.is_empty());
+    if !book.seen.is_empty() {
+        assert_eq!(book.seen.len(), sched.plans.len());
+    }
+}
+
+#[test]
+fn resume_carries_only_a_complete_record_and_marks_what_moved() {
+    let sc = scenario();
+    let mut sched = empty(&sc);
+    let mut book = BidBook::default();
+    let mut changed = vec![false; 4];
+    assert!(
+        !book.resume(&sched, true, &mut changed),
+        "nothing recorded yet"
+    );
+    book.begin_round(&sched);
+    book.end_blocks();
+    assert!(book.resume(&sched, true, &mut changed));
+    assert_eq!(changed, [false; 4]);
+    sched.plans[1].version += 1;
+    assert!(book.resume(&sched, true, &mut changed));
+    assert_eq!(changed, [false, true, false, false]);
+    assert!(
+        !book.resume(&sched, false, &mut changed),
+        "other rules: not carried"
+    );
+    assert!(book.seen.is_empty() && book.blocks.is_empty());
+}
+
+#[test]
+fn begin_round_sees_moved_plans_and_moved_tails_apart() {
+    let sc = scenario();
+    let mut sched = empty(&sc);
+    let mut book = BidBook::default();
+    let first = book.begin_round(&sched);
+    assert_eq!(first, ByPart([u128::MAX; 2]), "no record: everything moved");
+    sched.plans[0].version += 1;
+    sched.plans[2].tail_version += 1;
+    let moved = book.begin_round(&sched);
+    assert_eq!(moved[PartKind::Head], 0b001);
+    assert_eq!(moved[PartKind::Tail], 0b100);
+    assert_eq!(book.begin_round(&sched), ByPart([0, 0]), "recorded again");
+}
+
+#[test]
+fn kept_parts_hold_while_their_robots_did_not_move() {
+    let sc = scenario();
+    let sched = empty(&sc);
+    let mut j = job(1, [0b011, 0b010]);
+    assert_eq!(j.keep_holding(&sched, &ByPart([0b100, 0b100])), 2);
+    assert_eq!(j.keep_holding(&sched, &ByPart([0b001, 0b001])), 1);
+    assert!(j.parts[PartKind::Head].is_none() && j.parts[PartKind::Tail].is_some());
+    // Past robot 127 the versions decide: no deps read, so the part holds whatever moved.
+    let mut far = job(2, [u128::MAX, u128::MAX]);
+    assert_eq!(far.keep_holding(&sched, &ByPart([u128::MAX; 2])), 2);
+}
+
+#[test]
+fn a_robot_past_127_makes_the_mask_all_ones() {
+    let read = |robot| PlanRead { robot, version: 0 };
+    let near: Deps = [read(0), read(127)].into_iter().collect();
+    assert_eq!(super::super::cache::robot_mask(&near), 1 | 1 << 127);
+    let far: Deps = [read(3), read(128)].into_iter().collect();
+    assert_eq!(super::super::cache::robot_mask(&far), u128::MAX);
+}
+
+#[test]
+fn old_jobs_are_found_where_they_were_or_by_key() {
+    let sc = scenario();
+    let sched = empty(&sc);
+    let mut book = BidBook::default();
+    for (k, s) in [(10, 1), (20, 2), (30, 3)] {
+        let jobs = vec![job(s, [0, 0])];
+        book.blocks.push(JobBlock {
+            key: k,
+            holder: 0,
+            jobs,
+        });
+    }
+    book.begin_round(&sched);
+    assert_eq!(book.take_old_jobs(0, 10)[0].s, 1, "in place");
+    assert_eq!(book.take_old_jobs(0, 30)[0].s, 3, "moved up");
+    assert!(book.take_old_jobs(1, 40).is_empty(), "new item");
+    assert!(book.take_old_jobs(2, 30).is_empty(), "taken once");
+    book.end_blocks();
+    assert!(book.old_blocks.is_empty());
+}
+
+#[test]
+fn the_budget_keeps_the_first_jobs_by_joining_robot() {
+    let mut book = BidBook::default();
+    let block = |key, robots: &[RobotIdx]| JobBlock {
+        key,
+        holder: 0,
+        jobs: robots.iter().map(|&s| job(s, [0, 0])).collect(),
+    };
+    book.blocks = vec![block(1, &[3, 1, 2]), block(2, &[5, 0, 4]), block(3, &[1])];
+    book.cut_to_budget(5);
+    let robots: Vec<Vec<RobotIdx>> = book
+        .blocks
+        .iter()
+        .map(|b| b.jobs.iter().map(|j| j.s).collect())
+        .collect();
+    assert_eq!(robots, [vec![3, 1, 2], vec![0, 4], vec![]]);
+}
+
+#[test]
+fn runs_leave_the_book_consistent_and_a_kept_round_stands() {
+    let sc = scenario();
+    let mut sched = empty(&sc);
+    let mut auction = Auction::new(AuctionOptions {
+        parallel: false,
+        ..AuctionOptions::default()
+    });
+    let mut pending: Vec<ItemIdx> = (0..sc.items.len()).collect();
+    assert!(auction.run(&sc, &mut sched, &mut pending).is_empty());
+    assert_invariant(&auction.book, &sched);
+    assert!(!auction.book.seen.is_empty(), "the final round is kept");
+    assert!(!auction.book.blocks.is_empty());
+    // Nothing changed since: the next run's first round is the kept one, every part a hit.
+    let (before, cost) = (auction.stats, sched.cost());
+    auction.run(&sc, &mut sched, &mut Vec::new());
+    assert_invariant(&auction.book, &sched);
+    assert_eq!(auction.stats.cache_misses, before.cache_misses);
+    assert!(auction.stats.cache_hits > before.cache_hits);
+    assert_eq!(sched.cost(), cost);
+    // Forgetting the cache forgets the kept round.
+    auction.clear_cache();
+    assert!(auction.book.seen.is_empty() && auction.book.blocks.is_empty());
+}
+
+#[test]
+fn list_custody_and_prune_follow_the_items_in_custody() {
+    let sc = scenario();
+    let mut sched = empty(&sc);
+    let mut auction = Auction::new(AuctionOptions {
+        parallel: false,
+        ..AuctionOptions::default()
+    });
+    auction.run(&sc, &mut sched, &mut (0..sc.items.len()).collect());
+    let mut book = auction.book.clone();
+    book.list_custody(&sched);
+    let mut items: Vec<ItemIdx> = book.custody.iter().map(|c| c.item).collect();
+    items.sort_unstable();
+    items.dedup();
+    assert_eq!(items, (0..sc.items.len()).collect::<Vec<_>>());
+    // With nothing in custody every transfer row and holder side goes.
+    book.custody.clear();
+    book.prune();
+    assert!(book.parts.is_empty() && book.holders.is_empty());
+    // Insertion bids of placed items go too.
+    book.prune_insertions(&[], sched.plans.len());
+    assert!(book.insertions.is_empty());
+}

@@ -1,0 +1,242 @@
+//! What a cached bid remembers: the plans it read with their versions ([`Deps`]), the keys the
+//! caches use, and the two parts of a transfer bid ([`PartKind`], [`PartBid`], [`TransferJob`]).
+//!
+//! Start with [`Deps`] and [`deps_hold`]: a bid holds while every plan it read keeps the version
+//! it read. The rest is how the transfer bids of one round are laid out so that checking that
+//! costs a bit test ([`TransferJob::keep_holding`]).
+
+use crate::model::{ItemIdx, RobotIdx};
+use crate::moves::Move;
+use crate::schedule::{Plan, Schedule};
+use smallvec::SmallVec;
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+use std::ops::{Index, IndexMut};
+use std::sync::Arc;
+
+/// A fast hasher for the packed integer keys of the bid caches.
+#[derive(Default)]
+pub(super) struct KeyHasher(u64);
+
+impl Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(5) ^ b as u64).wrapping_mul(0x517c_c1b7_2722_0a95);
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        // splitmix64's finalizer: every input bit reaches the low bits (bucket) and the high bits
+        // (tag) that the table uses.
+        let mut z = (self.0 ^ x).wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        self.0 = z ^ (z >> 31);
+    }
+}
+
+/// A hash map on [`key`]s.
+pub(super) type FastMap<K, V> = HashMap<K, V, BuildHasherDefault<KeyHasher>>;
+
+/// A cache key of an item and a robot: the item in bits 40 and up.
+#[inline]
+pub(super) fn key(m: ItemIdx, r: RobotIdx) -> u64 {
+    ((m as u64) << 40) ^ r as u64
+}
+
+/// The item of a [`key`].
+#[inline]
+pub(super) fn key_item(k: u64) -> ItemIdx {
+    (k >> 40) as ItemIdx
+}
+
+/// One plan a bid read, with the version it read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct PlanRead {
+    /// The robot whose plan it is.
+    pub robot: RobotIdx,
+    /// Its version (or tail version, for the tail part of a transfer bid) when read.
+    pub version: u64,
+}
+
+/// The plans a bid was computed from, with their versions: the bid holds while they do. Bids
+/// read two or three plans, so they are kept inline.
+pub(super) type Deps = SmallVec<[PlanRead; 4]>;
+
+/// The two parts of a transfer bid (see [`crate::transfer::Part`]): candidates that read the
+/// joining or holding robot's Start, and those that do not. The tail part is checked against
+/// each plan's `tail_version`, which a Start moving on schedule leaves alone.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum PartKind {
+    /// Candidates that read a Start: checked against plan versions.
+    Head,
+    /// Candidates that do not: checked against tail versions.
+    Tail,
+}
+
+impl PartKind {
+    /// Both kinds, in the order of [`crate::transfer::best_transfer_parts`]' arrays.
+    pub const BOTH: [PartKind; 2] = [PartKind::Head, PartKind::Tail];
+
+    /// The version of `plan` a part of this kind is checked against.
+    #[inline]
+    pub fn version(self, plan: &Plan) -> u64 {
+        match self {
+            PartKind::Head => plan.version,
+            PartKind::Tail => plan.tail_version,
+        }
+    }
+}
+
+/// One value per [`PartKind`], laid out as the `[head, tail]` arrays of
+/// [`crate::transfer::best_transfer_parts`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) struct ByPart<T>(pub [T; 2]);
+
+impl<T> Index<PartKind> for ByPart<T> {
+    type Output = T;
+    #[inline]
+    fn index(&self, k: PartKind) -> &T {
+        &self.0[k as usize]
+    }
+}
+
+impl<T> IndexMut<PartKind> for ByPart<T> {
+    #[inline]
+    fn index_mut(&mut self, k: PartKind) -> &mut T {
+        &mut self.0[k as usize]
+    }
+}
+
+/// Whether every plan a bid read still has the version it read (its tail version for the tail
+/// part of a transfer bid).
+pub(super) fn deps_hold(sched: &Schedule, deps: &Deps, kind: PartKind) -> bool {
+    deps.iter()
+        .all(|d| d.version == kind.version(&sched.plans[d.robot]))
+}
+
+/// The robots of `deps` as a bit set, or all ones when one of them is past bit 127 (then the
+/// versions are compared instead).
+pub(super) fn robot_mask(deps: &Deps) -> u128 {
+    deps.iter()
+        .try_fold(0u128, |m, d| (d.robot < 128).then(|| m | 1 << d.robot))
+        .unwrap_or(u128::MAX)
+}
+
+/// One part of a transfer bid: the best move of that part, shared since most are looked at and
+/// not applied, and the plans it read (with their versions for the head part, their tail
+/// versions for the tail part).
+#[derive(Clone, Debug)]
+pub(super) struct PartBid {
+    /// The part's best move, if any lowers the cost.
+    pub bid: Option<Arc<Move>>,
+    /// The plans it read.
+    pub deps: Deps,
+    /// The robots of `deps` as a bit set (see [`robot_mask`]).
+    pub mask: u128,
+}
+
+/// A transfer bid's parts, shared with the round's jobs (a clone is a count).
+pub(super) type Parts = ByPart<Option<Arc<PartBid>>>;
+
+/// The cached transfer bids of one item and its holder, by joining robot: one lookup serves
+/// the holder's whole row of pairs, which lie together in memory.
+pub(super) type TrRow = Vec<Parts>;
+
+/// One transfer bid to place: item `m` held by `r`, joining robot `s`, and its parts once known.
+#[derive(Clone, Debug)]
+pub(super) struct TransferJob {
+    /// The item.
+    pub m: ItemIdx,
+    /// The robot holding it.
+    pub r: RobotIdx,
+    /// The joining robot, who owns the bid.
+    pub s: RobotIdx,
+    /// Both parts; `None` for a part still to compute.
+    pub parts: Parts,
+    /// Each part's [`PartBid::mask`] (0 for none), kept here so that checking a part kept from
+    /// the last round reads nothing behind its pointer.
+    pub masks: ByPart<u128>,
+}
+
+impl TransferJob {
+    /// The job of the pair (`r`, `s`) for item `m`, with the parts already known.
+    pub fn new(m: ItemIdx, r: RobotIdx, s: RobotIdx, parts: Parts) -> Self {
+        let masks = ByPart(PartKind::BOTH.map(|k| parts[k].as_ref().map_or(0, |p| p.mask)));
+        TransferJob {
+            m,
+            r,
+            s,
+            parts,
+            masks,
+        }
+    }
+
+    /// The better of the two parts (tail on a tie), with the plans both read.
+    pub fn result(&self, sched: &Schedule) -> Option<(Arc<Move>, Deps)> {
+        let ByPart([head, tail]) = &self.parts;
+        let hb = head.as_ref().and_then(|p| p.bid.as_ref());
+        let tb = tail.as_ref().and_then(|p| p.bid.as_ref());
+        let best = match (hb, tb) {
+            (Some(h), Some(t)) => Some(if h.delta < t.delta { h } else { t }),
+            (h, t) => h.or(t),
+        }?;
+        // The tail part's deps hold tail versions; conflicts are checked on robots changed in
+        // this round, so the robots are what matters here.
+        let deps = self
+            .parts
+            .0
+            .iter()
+            .flatten()
+            .flat_map(|p| p.deps.iter())
+            .map(|d| PlanRead {
+                robot: d.robot,
+                version: sched.plans[d.robot].version,
+            })
+            .collect();
+        Some((best.clone(), deps))
+    }
+
+    /// Drops the parts of a job kept from the last round that read a plan which moved since
+    /// (`moved`: the robots whose plan, resp. plan tail, changed, as bit sets; robots past 127
+    /// compare versions); returns how many parts it keeps (cache hits).
+    pub fn keep_holding(&mut self, sched: &Schedule, moved: &ByPart<u128>) -> u64 {
+        let mut hits = 0;
+        for k in PartKind::BOTH {
+            let mask = self.masks[k];
+            let part = &mut self.parts[k];
+            let holds = if mask != u128::MAX {
+                part.is_some() && mask & moved[k] == 0
+            } else {
+                part.as_ref().is_some_and(|p| deps_hold(sched, &p.deps, k))
+            };
+            if holds {
+                hits += 1;
+            } else {
+                *part = None;
+            }
+        }
+        hits
+    }
+}
+
+/// The parts of a cached transfer bid that still hold (the tail part against tail versions),
+/// each counted in `hits`.
+pub(super) fn holding_parts(sched: &Schedule, cached: Option<&Parts>, hits: &mut u64) -> Parts {
+    let mut parts = ByPart([None, None]);
+    let Some(cached) = cached else {
+        return parts;
+    };
+    for k in PartKind::BOTH {
+        if let Some(pb) = cached[k]
+            .as_ref()
+            .filter(|pb| deps_hold(sched, &pb.deps, k))
+        {
+            *hits += 1;
+            parts[k] = Some(Arc::clone(pb));
+        }
+    }
+    parts
+}

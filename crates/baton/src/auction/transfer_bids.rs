@@ -1,0 +1,246 @@
+//! Algorithm 1, line 7: the transfer bids of a round, owned by the joining robot.
+//!
+//! [`Auction::transfer_round`] is the outline: list the items in custody, make one block of
+//! jobs per item and holder ([`Auction::block_for`]: the cheap filters, then what the cache or
+//! last round still answers), compute the parts nothing answered
+//! ([`Auction::compute_transfer_bids`], on the rayon pool when there are enough), and offer each
+//! job's better part to its joining robot. Results never depend on the cache or on threads.
+
+use super::bids::{offer, Bid, Worker};
+use super::book::JobRef;
+use super::cache::{holding_parts, robot_mask, ByPart, PartBid, PartKind, PlanRead, TransferJob};
+use super::filters::{HeldPortion, PairFilter};
+use super::{Auction, Round, TransferScope};
+use crate::model::Scenario;
+use crate::moves::{custody, Evaluator};
+use crate::schedule::Schedule;
+use crate::transfer::{best_transfer_parts, Holder, TransferScratch};
+use rayon::prelude::*;
+use std::sync::Arc;
+
+/// Fewest bids to compute before the work is spread over threads.
+const PARALLEL_MIN: usize = 64;
+
+impl Auction {
+    /// Places this round's transfer bids into `round.best`; returns whether it looked at any
+    /// (transfers on and the run's budget not spent), so the book's blocks are this round's.
+    ///
+    /// Cheap filters and cache lookups in order; the bids left to compute are computed, then
+    /// every bid is offered in item and holder order (an item and holder's bids each go to a
+    /// different joining robot, so their own order does not matter).
+    pub(super) fn transfer_round(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        round: &mut Round,
+    ) -> bool {
+        // Past the budget: no more transfer bids in this run.
+        let within = self.transfer_budget.is_none_or(|b| self.run_jobs < b);
+        if !self.opts.transfers || !within {
+            return false;
+        }
+        self.book.list_custody(sched);
+        if self.opts.cache {
+            self.book.prune();
+        }
+        let moved = self.book.begin_round(sched);
+        round.note_changes(sched);
+        {
+            let scoped = self.scope == TransferScope::Touched;
+            let filter = PairFilter::new(sc, sched, scoped, &round.touched, self.max_tied);
+            for i in 0..self.book.custody.len() {
+                self.block_for(sc, sched, i, &filter, &moved, round);
+            }
+        }
+        self.book.end_blocks();
+        if let Some(b) = self.transfer_budget {
+            self.book
+                .cut_to_budget(b.saturating_sub(self.run_jobs) as usize);
+        }
+        self.run_jobs += self
+            .book
+            .blocks
+            .iter()
+            .map(|b| b.jobs.len() as u64)
+            .sum::<u64>();
+        self.compute_transfer_bids(sc, sched);
+        for job in self.book.jobs() {
+            if let Some((mv, deps)) = job.result(sched) {
+                offer(&mut round.best[job.s], Bid::Transfer(mv, deps));
+            }
+        }
+        true
+    }
+
+    /// The block of jobs for custody entry `i`. After the first round, a pair of robots
+    /// neither of which changed keeps last round's outcome in place (the filters read only
+    /// their two plans); each part is checked against the versions it was cached under (the
+    /// tail part's tail versions: a Start that moved leaves it): none of its robots moved
+    /// since last round's look (`moved`). A pair whose joining robot changed is looked at
+    /// afresh, and so is every pair of a holder side that read a changed plan (whether the
+    /// item had bids depended on it). The scope cannot have changed for a pair of robots
+    /// neither of which changed: a robot comes into it when its plan changes.
+    fn block_for(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        i: usize,
+        filter: &PairFilter,
+        moved: &ByPart<u128>,
+        round: &Round,
+    ) {
+        let c = self.book.custody[i];
+        let (m, r) = (c.item, c.holder);
+        let acts = &sched.plans[r].actions;
+        let Some((p, q)) = custody(acts, m) else {
+            return;
+        };
+        let ends = [acts[p].loc, acts[q].loc];
+        let pts = ends.map(|e| e.map(|n| sc.map.coords(n)));
+        let held = HeldPortion { r, ends, pts };
+        let cache = self.opts.cache;
+        let Some(h) = self.book.holder_for(sc, sched, m, r, &mut self.ev, cache) else {
+            return;
+        };
+        let fresh = round.changed[r]
+            || self.book.round_holders[h]
+                .as_ref()
+                .as_ref()
+                .is_some_and(|h| h.reads().iter().any(|&x| round.changed[x]));
+        let k = super::cache::key(m, r);
+        let mut jobs = self.book.take_old_jobs(i, k);
+        let row = if cache { self.book.parts.get(&k) } else { None };
+        let mut hits = 0;
+        let look = |s, jobs: &mut Vec<TransferJob>, hits: &mut u64| {
+            if filter.passes(&held, s) {
+                let parts = holding_parts(sched, row.and_then(|row| row.get(s)), hits);
+                jobs.push(TransferJob::new(m, r, s, parts));
+            }
+        };
+        if round.first || fresh || !cache {
+            jobs.clear();
+            for s in 0..sched.plans.len() {
+                look(s, &mut jobs, &mut hits);
+            }
+        } else {
+            jobs.retain_mut(|job| {
+                if round.stale[job.s] || !filter.tied_ok(r, job.s) {
+                    return false;
+                }
+                hits += job.keep_holding(sched, moved);
+                true
+            });
+            for &s in &round.changed_list {
+                look(s, &mut jobs, &mut hits);
+            }
+        }
+        self.stats.cache_hits += hits;
+        let block = super::book::JobBlock {
+            key: k,
+            holder: h,
+            jobs,
+        };
+        self.book.blocks.push(block);
+    }
+
+    /// Computes the parts of this round's transfer bids that the cache did not answer, on the
+    /// rayon pool when there are enough of them, and caches them. What a bid shares with every
+    /// other bid for the same item and holder ([`Holder`], computed once per round) is computed
+    /// once; both parts of a bid are searched in one pass.
+    fn compute_transfer_bids(&mut self, sc: &Scenario, sched: &Schedule) {
+        let mut todo: Vec<JobRef> = Vec::new();
+        for (b, block) in self.book.blocks.iter().enumerate() {
+            for (i, j) in block.jobs.iter().enumerate() {
+                let missing = j.parts.0.iter().filter(|p| p.is_none()).count();
+                if missing == 0 {
+                    continue;
+                }
+                self.stats.cache_misses += missing as u64;
+                todo.push(JobRef {
+                    block: b,
+                    job: i,
+                    holder: block.holder,
+                });
+            }
+        }
+        // On a pool of one thread the split only costs.
+        let parallel =
+            self.opts.parallel && todo.len() >= PARALLEL_MIN && rayon::current_num_threads() > 1;
+        let book = &self.book;
+        let job = |at: &JobRef| {
+            (
+                &book.blocks[at.block].jobs[at.job],
+                &*book.round_holders[at.holder],
+            )
+        };
+        let results: Vec<ByPart<Option<PartBid>>> = if parallel {
+            let limit = self.max_handover_wait.map(|t| t.0);
+            let (results, evals): (Vec<_>, Vec<u64>) = todo
+                .par_iter()
+                .map_init(
+                    || Worker::take(limit),
+                    |w, at| {
+                        let before = w.ev.evaluations;
+                        let (j, h) = job(at);
+                        let out = search_parts(sc, sched, &mut w.ev, &mut w.ws, j, h);
+                        (out, w.ev.evaluations - before)
+                    },
+                )
+                .unzip();
+            self.ev.evaluations += evals.iter().sum::<u64>();
+            results
+        } else {
+            let (ev, ws) = (&mut self.ev, &mut self.ws);
+            todo.iter()
+                .map(|at| {
+                    let (j, h) = job(at);
+                    search_parts(sc, sched, ev, ws, j, h)
+                })
+                .collect()
+        };
+        let robots = sched.plans.len();
+        self.book
+            .store_parts(&todo, results, self.opts.cache, robots);
+    }
+}
+
+/// The missing parts of job `j` (holder side `h`), searched in one pass with `ev` and `ws`,
+/// each with the plans it read (tail versions for the tail part).
+fn search_parts(
+    sc: &Scenario,
+    sched: &Schedule,
+    ev: &mut Evaluator,
+    ws: &mut TransferScratch,
+    j: &TransferJob,
+    h: &Option<Holder>,
+) -> ByPart<Option<PartBid>> {
+    let want = PartKind::BOTH.map(|k| j.parts[k].is_none());
+    ev.begin_reads(sched.plans.len());
+    let bids = match h {
+        Some(h) => best_transfer_parts(sc, sched, h, j.s, ev, ws, want, true),
+        None => {
+            ev.note_read(j.r);
+            [None, None]
+        }
+    };
+    let mut out = ByPart([None, None]);
+    for ((k, bid), wanted) in PartKind::BOTH.into_iter().zip(bids).zip(want) {
+        if wanted {
+            let deps = ev
+                .reads
+                .iter()
+                .map(|&x| PlanRead {
+                    robot: x,
+                    version: k.version(&sched.plans[x]),
+                })
+                .collect();
+            let mask = robot_mask(&deps);
+            out[k] = Some(PartBid {
+                bid: bid.map(Arc::new),
+                deps,
+                mask,
+            });
+        }
+    }
+    out
+}
