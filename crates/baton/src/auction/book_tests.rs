@@ -65,6 +65,18 @@ fn empty(sc: &Scenario) -> Schedule {
     sched
 }
 
+/// An auction (on one thread) that planned every item of `sc`, and its schedule.
+fn planned(sc: &Scenario) -> (Auction, Schedule) {
+    let mut sched = empty(sc);
+    let mut auction = Auction::new(AuctionOptions {
+        parallel: false,
+        ..AuctionOptions::default()
+    });
+    let mut pending: Vec<ItemIdx> = (0..sc.items.len()).collect();
+    assert!(auction.run(sc, &mut sched, &mut pending).is_empty());
+    (auction, sched)
+}
+
 /// A job of robot `s` for item 0 held by robot 0, with both parts and the given masks.
 fn job(s: RobotIdx, masks: [u128; 2]) -> TransferJob {
     let part = |mask| {
@@ -210,13 +222,7 @@ fn the_budget_keeps_the_first_jobs_by_joining_robot() {
 #[test]
 fn runs_leave_the_book_consistent_and_a_kept_round_stands() {
     let sc = scenario();
-    let mut sched = empty(&sc);
-    let mut auction = Auction::new(AuctionOptions {
-        parallel: false,
-        ..AuctionOptions::default()
-    });
-    let mut pending: Vec<ItemIdx> = (0..sc.items.len()).collect();
-    assert!(auction.run(&sc, &mut sched, &mut pending).is_empty());
+    let (mut auction, mut sched) = planned(&sc);
     assert_invariant(&auction.book, &sched);
     assert!(!auction.book.seen.is_empty(), "the final round is kept");
     assert!(!auction.book.blocks.is_empty());
@@ -235,12 +241,7 @@ fn runs_leave_the_book_consistent_and_a_kept_round_stands() {
 #[test]
 fn list_custody_and_prune_follow_the_items_in_custody() {
     let sc = scenario();
-    let mut sched = empty(&sc);
-    let mut auction = Auction::new(AuctionOptions {
-        parallel: false,
-        ..AuctionOptions::default()
-    });
-    auction.run(&sc, &mut sched, &mut (0..sc.items.len()).collect());
+    let (auction, sched) = planned(&sc);
     let mut book = auction.book.clone();
     book.list_custody(&sched);
     let mut items: Vec<ItemIdx> = book.custody.iter().map(|c| c.item).collect();

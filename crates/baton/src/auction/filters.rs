@@ -141,6 +141,16 @@ pub(super) struct HeldPortion {
     pub pts: [Option<(f64, f64)>; 2],
 }
 
+/// The bound on tied groups with the schedule's groups ([`tie_groups`]).
+struct TieCap {
+    /// [`Auction::max_tied`].
+    cap: usize,
+    /// Each robot's group.
+    group: Vec<usize>,
+    /// Each group's size.
+    size: Vec<usize>,
+}
+
 /// The cheap filters of one transfer round, in the order they are cheapest.
 pub(super) struct PairFilter<'a> {
     sc: &'a Scenario,
@@ -149,7 +159,7 @@ pub(super) struct PairFilter<'a> {
     scoped: bool,
     touched: &'a [bool],
     /// [`Auction::max_tied`] with the schedule's [`tie_groups`].
-    groups: Option<(usize, (Vec<usize>, Vec<usize>))>,
+    ties: Option<TieCap>,
     boxes: Option<PlanBoxes>,
 }
 
@@ -167,16 +177,19 @@ impl<'a> PairFilter<'a> {
             sched,
             scoped,
             touched,
-            groups: max_tied.map(|cap| (cap, tie_groups(sched))),
+            ties: max_tied.map(|cap| {
+                let (group, size) = tie_groups(sched);
+                TieCap { cap, group, size }
+            }),
             boxes: PlanBoxes::of(sc, sched),
         }
     }
 
     /// Whether a hand-over between r and s would keep the tie groups within bounds.
     pub fn tied_ok(&self, r: RobotIdx, s: RobotIdx) -> bool {
-        self.groups.as_ref().is_none_or(|(cap, (group, size))| {
-            let (a, b) = (group[r], group[s]);
-            a == b || size[a] + size[b] <= *cap
+        self.ties.as_ref().is_none_or(|t| {
+            let (a, b) = (t.group[r], t.group[s]);
+            a == b || t.size[a] + t.size[b] <= t.cap
         })
     }
 

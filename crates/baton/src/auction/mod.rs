@@ -15,10 +15,10 @@
 //! | paper | here |
 //! |---|---|
 //! | 1: `bids_r ← ∞` | `Round::start` (every robot's best bid cleared) |
-//! | 2: `assigned_m` | `pending` holds the unassigned items; [`book::BidBook::list_custody`] the assigned ones |
-//! | 3–5: insertion bids `bid(m, r, insert(r_plan, m))` | [`Auction::insertion_round`] (`bids.rs`) |
-//! | 6–8: transfer bids `tbid(m, r₁, r₂, insert_transfer(…))` | [`Auction::transfer_round`] (`transfer_bids.rs`) |
-//! | 11–18: each robot's lowest bid wins, conflicting bids cancelled | [`Auction::award`] (`winners.rs`; [`Auction::fleet_rule`] in `fleet.rs` first) |
+//! | 2: `assigned_m` | `pending` holds the unassigned items; `book::BidBook::list_custody` the assigned ones |
+//! | 3–5: insertion bids `bid(m, r, insert(r_plan, m))` | `Auction::insertion_round` (`bids.rs`) |
+//! | 6–8: transfer bids `tbid(m, r₁, r₂, insert_transfer(…))` | `Auction::transfer_round` (`transfer_bids.rs`) |
+//! | 11–18: each robot's lowest bid wins, conflicting bids cancelled | `Auction::award` (`winners.rs`; `Auction::fleet_rule` in `fleet.rs` first) |
 //! | 19–21: repeat while a bid won | the `loop` of `Auction::rounds` |
 //!
 //! The files: `book.rs` the bid book (every bid kept between rounds, with its invariant),
@@ -37,7 +37,7 @@
 //!
 //! **Bid cache.** A bid depends only on the plans it reads; [`crate::stn::refresh`] bumps the
 //! version of every plan whose actions or times change, so a bid cached with the versions of its
-//! robots is reused until one of them changes (see [`book::BidBook`]).
+//! robots is reused until one of them changes (see `book::BidBook`).
 
 mod bids;
 mod book;
@@ -181,7 +181,7 @@ pub struct Auction {
     scratch: Vec<Action>,
     /// Every bid kept between rounds and between runs.
     book: BidBook,
-    /// [`Auction::insertion_round`]'s buffer, kept between rounds.
+    /// `Auction::insertion_round`'s buffer, kept between rounds.
     ins_bids: Vec<RobotInsertion>,
     /// Transfer bids looked at in the current run (against `transfer_budget`).
     run_jobs: u64,
