@@ -26,9 +26,13 @@ const PARALLEL_INSERT_MIN: usize = 16;
 pub(super) enum Bid {
     /// Robot `robot` inserts item `item`.
     Insert {
+        /// The robot that inserts.
         robot: RobotIdx,
+        /// The item it inserts.
         item: ItemIdx,
+        /// Where its Retrieve and Deliver go, and the cost change.
         ins: Insertion,
+        /// The plans the bid read.
         deps: Deps,
     },
     /// A transfer bid's best part (its joining robot owns it).
@@ -55,8 +59,11 @@ pub(super) fn offer(slot: &mut Option<Bid>, bid: Bid) {
 /// One robot's insertion bid for an item, with the plans it read.
 #[derive(Clone, Debug)]
 pub(super) struct RobotInsertion {
+    /// The robot.
     robot: RobotIdx,
+    /// Its cheapest insertion, if any is feasible.
     bid: Option<Insertion>,
+    /// The plans it read.
     deps: Deps,
 }
 
