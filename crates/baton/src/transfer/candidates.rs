@@ -46,35 +46,28 @@ pub(super) struct PerVariant<T>(pub [T; 2]);
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct PerClass<T>(pub [T; 2]);
 
-impl<T> Index<Variant> for PerVariant<T> {
-    type Output = T;
-    #[inline]
-    fn index(&self, v: Variant) -> &T {
-        &self.0[v as usize]
-    }
+/// Indexing of a two-value table by its enum.
+macro_rules! indexed_by {
+    ($table:ident, $key:ident) => {
+        impl<T> Index<$key> for $table<T> {
+            type Output = T;
+            #[inline]
+            fn index(&self, k: $key) -> &T {
+                &self.0[k as usize]
+            }
+        }
+
+        impl<T> IndexMut<$key> for $table<T> {
+            #[inline]
+            fn index_mut(&mut self, k: $key) -> &mut T {
+                &mut self.0[k as usize]
+            }
+        }
+    };
 }
 
-impl<T> IndexMut<Variant> for PerVariant<T> {
-    #[inline]
-    fn index_mut(&mut self, v: Variant) -> &mut T {
-        &mut self.0[v as usize]
-    }
-}
-
-impl<T> Index<Class> for PerClass<T> {
-    type Output = T;
-    #[inline]
-    fn index(&self, c: Class) -> &T {
-        &self.0[c as usize]
-    }
-}
-
-impl<T> IndexMut<Class> for PerClass<T> {
-    #[inline]
-    fn index_mut(&mut self, c: Class) -> &mut T {
-        &mut self.0[c as usize]
-    }
-}
+indexed_by!(PerVariant, Variant);
+indexed_by!(PerClass, Class);
 
 /// The candidate points for a hand-over between r's leg `r_leg` and s's leg `s_leg`, written
 /// to `out` best first ([`points::candidates`]).

@@ -78,6 +78,17 @@ struct Meeting {
     t_meet: f64,
 }
 
+impl Meeting {
+    /// Without r's stored plan (a joint bid): nothing known, no bound from the meeting.
+    const UNKNOWN: Meeting = Meeting {
+        wait: 0.0,
+        wait_r: 0.0,
+        pen_t: 0.0,
+        ahead: 0.0,
+        t_meet: f64::NEG_INFINITY,
+    };
+}
+
 impl Search<'_> {
     /// "s delivers" for r's plan `rs`, holding m from `p` to `q` (see the module doc).
     pub(super) fn s_delivers(
@@ -233,13 +244,7 @@ impl Search<'_> {
         let mt = if cu.stored {
             self.meeting(cu, k, l, x)
         } else {
-            Meeting {
-                wait: 0.0,
-                wait_r: 0.0,
-                pen_t: 0.0,
-                ahead: 0.0,
-                t_meet: f64::NEG_INFINITY,
-            }
+            Meeting::UNKNOWN
         };
         // m's delivery by s straight from the hand-over, and its priced lateness there: the
         // least m's lateness can be whatever s's release position.
@@ -260,17 +265,7 @@ impl Search<'_> {
         // its next action is no earlier than `t_next_s`, which pushes back its late
         // deliveries from there one for one.
         let t_next_s = mt.t_meet + rt.handover + self.d(x, ss[l + 1].loc) / rt.vs;
-        let pen_next = if self.on(Bound::TiedPush) {
-            runs.penalty(
-                self.sc,
-                self.sched,
-                l + 1,
-                rt.kt,
-                t_next_s - ps.times[l + 1].0,
-            )
-        } else {
-            0.0
-        };
+        let pen_next = self.pushed(runs, l + 1, t_next_s);
         let pen_s = if s_known && self.on(Bound::SDelay) {
             bounds::s_delay(rt.kt, mt.wait, rt.kv, detour_x, late_run(ps, l + 1))
         } else {
@@ -440,17 +435,7 @@ impl Search<'_> {
             }
         };
         let t_after = t_del + rel.dur.0 + self.d(rel.loc, ss[l2 + 1].loc) / rt.vs;
-        let pen_after = if self.on(Bound::TiedPush) {
-            runs.penalty(
-                self.sc,
-                self.sched,
-                l2 + 1,
-                rt.kt,
-                t_after - ps.times[l2 + 1].0,
-            )
-        } else {
-            0.0
-        };
+        let pen_after = self.pushed(runs, l2 + 1, t_after);
         // The release's detour delays s's actions after it.
         let dist_s = ps.dist.0;
         let pen = if !self.on(Bound::SDelay) {

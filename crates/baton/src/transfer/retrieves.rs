@@ -119,21 +119,8 @@ impl Search<'_> {
             Some(xn),
         );
         let (rs, ss) = (&pr.actions, &ps.actions);
-        let acq = &rs[p];
         let d = |a, b| self.d(a, b);
-        // s brings m to x no earlier than from m's pickup at its window's opening, and r gets
-        // there no earlier than straight from its action before the acquisition: r receives m
-        // no earlier than `t0`, and (when it delivers m itself) delivers it no earlier than
-        // `t_del0`.
-        let t_m = rt.earliest + acq.dur.0 + d(acq.loc, x) / rt.vs;
-        let t_r0 = pr.times[p - 1].0 + rs[p - 1].dur.0 + d(rs[p - 1].loc, x) / rt.vr;
-        let t0 = t_m.max(t_r0);
-        let t_del0 = t0 + rt.handover + d(x, rs[q].loc) / rt.vr;
-        let removable = match self.removable_retrieving(p, k, xn, t0, t_del0) {
-            Some(r) => r,
-            None if !self.on(Bound::MDeadline) => f64::INFINITY,
-            None => return None,
-        };
+        let (t_m, t_r0, removable, lb_gain) = self.earliest_receive((p, q, k), xn)?;
         let prev = if k == p { &rs[p - 1] } else { &rs[k] };
         let dr = dr_part + d(prev.loc, x) + d(x, rs[k + 1].loc);
         let dist_s = ps.dist.0;
@@ -141,15 +128,7 @@ impl Search<'_> {
         // s's actions after the send are at least its detour later, and s waits there for r,
         // who gets there no earlier than from its stored time.
         let detour_send = (ds_send - dist_s).max(0.0);
-        // r reaches x no sooner than straight from its action before the acquisition, nor
-        // (after it) than from its action k, which can be earlier than now by at most
-        // `max_advance` (dropping a relay's half lets its partner go sooner, and r's later
-        // hand-overs with it too).
-        let mut t_r = t_r0;
-        if k > p {
-            let save = self.max_advance(Variant::SRetrieves);
-            t_r = t_r.max(pr.times[k].0 - save + rs[k].dur.0 + d(rs[k].loc, x) / rt.vr);
-        }
+        let t_r = self.r_arrival(p, k, x, t_r0);
         let t_s = ps.times[l].0 + ss[l].dur.0 + d(ss[l].loc, x) / rt.vs;
         // At a station s leaves the item for r and goes on.
         let wait_send = if self.sc.is_station(x) {
@@ -165,10 +144,6 @@ impl Search<'_> {
         } else {
             0.0
         };
-        // m's priced lateness at `t_del0`: what `removable` let it fall to (no lower than m's
-        // floor either, which `removable` also applies).
-        let floor = self.holder.map_or(0.0, |hb| hb.m_floor(self.on));
-        let lb_gain = ((t_del0 - rt.latest).max(0.0) * rt.k_late).max(floor);
         // s reaches x with m no earlier than from m's pickup, nor (while its stored times
         // hold) than from its action l.
         let at_x = if s_pens {
@@ -202,6 +177,49 @@ impl Search<'_> {
             return None;
         }
         Some(h)
+    }
+
+    /// s brings m to x no earlier than `t_m` (from m's pickup at its window's opening), and r
+    /// gets there no earlier than `t_r0` (straight from its action before the acquisition):
+    /// r receives m no earlier than the later of the two, and (when it delivers m itself)
+    /// delivers it no earlier than `t_del0`. Returns (t_m, t_r0, the most lateness any
+    /// candidate can remove, m's priced lateness at `t_del0`: what that let m fall to, no
+    /// lower than m's floor either); `None` when m's hard deadline is missed.
+    fn earliest_receive(
+        &self,
+        (p, q, k): (usize, usize, usize),
+        xn: NodeId,
+    ) -> Option<(f64, f64, f64, f64)> {
+        let (pr, rt, x) = (&self.sched.plans[self.r], self.rates, Some(xn));
+        let (rs, acq) = (&pr.actions, &pr.actions[p]);
+        let t_m = rt.earliest + acq.dur.0 + self.d(acq.loc, x) / rt.vs;
+        let t_r0 = pr.times[p - 1].0 + rs[p - 1].dur.0 + self.d(rs[p - 1].loc, x) / rt.vr;
+        let t0 = t_m.max(t_r0);
+        let t_del0 = t0 + rt.handover + self.d(x, rs[q].loc) / rt.vr;
+        let removable = match self.removable_retrieving(p, k, xn, t0, t_del0) {
+            Some(r) => r,
+            None if !self.on(Bound::MDeadline) => f64::INFINITY,
+            None => return None,
+        };
+        let floor = self.holder.map_or(0.0, |hb| hb.m_floor(self.on));
+        let lb_gain = ((t_del0 - rt.latest).max(0.0) * rt.k_late).max(floor);
+        Some((t_m, t_r0, removable, lb_gain))
+    }
+
+    /// r reaches x no sooner than straight from its action before the acquisition (`t_r0`),
+    /// nor (after it) than from its action k, which can be earlier than now by at most
+    /// `max_advance` (dropping a relay's half lets its partner go sooner, and r's later
+    /// hand-overs with it too).
+    fn r_arrival(&self, p: usize, k: usize, x: Option<NodeId>, t_r0: f64) -> f64 {
+        let pr = &self.sched.plans[self.r];
+        let rs = &pr.actions;
+        let mut t_r = t_r0;
+        if k > p {
+            let save = self.max_advance(Variant::SRetrieves);
+            t_r =
+                t_r.max(pr.times[k].0 - save + rs[k].dur.0 + self.d(rs[k].loc, x) / self.rates.vr);
+        }
+        t_r
     }
 
     /// r receives m no earlier than s can bring it (`at_x`), so r's next action may be later
@@ -239,12 +257,9 @@ impl Search<'_> {
     /// Whatever its stored times, s's next action after the send is no earlier than from
     /// `at_x`, which pushes back its late deliveries from there (**TiedPush**).
     fn s_next_pushed(&self, h: &HandOver, at_x: f64, runs: &mut TiedRuns) -> f64 {
-        if !self.on(Bound::TiedPush) {
-            return 0.0;
-        }
-        let (ps, rt) = (&self.sched.plans[self.s], &self.rates);
-        let t = at_x + rt.handover + self.d(Some(h.x), ps.actions[h.l + 1].loc) / rt.vs;
-        runs.penalty(self.sc, self.sched, h.l + 1, rt.kt, t - ps.times[h.l + 1].0)
+        let (ss, rt) = (&self.sched.plans[self.s].actions, &self.rates);
+        let t = at_x + rt.handover + self.d(Some(h.x), ss[h.l + 1].loc) / rt.vs;
+        self.pushed(runs, h.l + 1, t)
     }
 
     /// The pickup positions l2 ≤ l of one hand-over (from l back), each bounded, built and
@@ -365,9 +380,8 @@ impl Search<'_> {
         // s's actions after the pickup and after the send are no earlier than those times
         // allow.
         let pen = pen.max(self.s_next_pushed(h, at_x2, runs));
-        let after_pickup = if l2 < l && self.on(Bound::TiedPush) {
-            let t = t_picked + d(acq.loc, ss[l2 + 1].loc) / rt.vs;
-            runs.penalty(self.sc, self.sched, l2 + 1, rt.kt, t - ps.times[l2 + 1].0)
+        let after_pickup = if l2 < l {
+            self.pushed(runs, l2 + 1, t_picked + d(acq.loc, ss[l2 + 1].loc) / rt.vs)
         } else {
             0.0
         };

@@ -8,6 +8,7 @@
 use super::bounds::{self, Bound, BoundSet};
 use super::candidates::{Class, PerClass, PerVariant, Variant};
 use super::holder::{Holder, HolderBounds};
+use super::tied_runs::TiedRuns;
 use crate::delta::Floors;
 use crate::insert::fixed_prefix;
 use crate::map::{Metric, NodeId};
@@ -193,6 +194,17 @@ impl<'a> Search<'a> {
     #[inline]
     pub(super) fn on(&self, b: Bound) -> bool {
         self.on.has(b)
+    }
+
+    /// **TiedPush**: what s's action `i`, no earlier than `t` in the candidate, pushes back
+    /// through ties (`bounds::tied_push`; 0 when off).
+    #[inline]
+    pub(super) fn pushed(&self, runs: &mut TiedRuns, i: usize, t: f64) -> f64 {
+        if !self.on(Bound::TiedPush) {
+            return 0.0;
+        }
+        let ps = &self.sched.plans[self.s];
+        runs.penalty(self.sc, self.sched, i, self.rates.kt, t - ps.times[i].0)
     }
 
     /// The most priced lateness m itself can lose if its delivery can be no earlier than
