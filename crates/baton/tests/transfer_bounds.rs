@@ -21,7 +21,7 @@ fn config() -> ProptestConfig {
     let cases = std::env::var("PROPTEST_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(384);
+        .unwrap_or(1024);
     ProptestConfig {
         cases,
         max_shrink_iters: 2_000,
@@ -56,8 +56,10 @@ impl Searches {
         }
     }
 
-    /// Runs `bid` with every bound set and fails naming the bound (or "all") whose result
-    /// differs from the search with every bound on.
+    /// Runs `bid` with every bound set and fails naming the bounds whose switching off alone
+    /// changes the result of the search with every bound on (an unsound term shows up with
+    /// the `Candidate` comparison it feeds, which is off with it), or "the bounds together"
+    /// when only pricing every candidate does.
     fn agree(
         &mut self,
         sc: &Scenario,
@@ -66,17 +68,20 @@ impl Searches {
         mut bid: impl FnMut(&mut TransferScratch) -> Option<Move>,
     ) -> Result<(), TestCaseError> {
         let reference = bid(&mut self.all);
+        let mut differ = Vec::new();
         for (b, ws) in &mut self.without {
             let got = bid(ws);
-            prop_assert!(
-                same(&reference, &got),
-                "{what}: bound {b:?} skips a better candidate: all bounds {:?}, {b:?} off {:?}\
-                 \nplan:{}",
-                cost(&reference),
-                cost(&got),
-                describe(sc, sched)
-            );
+            if !same(&reference, &got) {
+                differ.push(format!("{b:?} off: {:?}", cost(&got)));
+            }
         }
+        prop_assert!(
+            differ.is_empty(),
+            "{what}: a bound skips a better candidate: all bounds {:?}, {}\nplan:{}",
+            cost(&reference),
+            differ.join(", "),
+            describe(sc, sched)
+        );
         let full = bid(&mut self.none);
         prop_assert!(
             same(&reference, &full),
