@@ -133,6 +133,9 @@ impl Default for BoundSet {
 /// place (`visit`, its cheapest insertion there, with the lateness that detour adds), every
 /// transfer pays `fixed`, and at most `gain` (downstream) plus `gain_m` (m itself) of lateness
 /// can go.
+///
+/// Guard: `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+/// `Bound::WholeBid`).
 #[inline]
 pub(super) fn whole_bid(
     fixed: f64,
@@ -150,6 +153,9 @@ pub(super) fn whole_bid(
 /// now, when r delivers it itself; otherwise m's delivery is downstream and counted there, so
 /// 0). `None` when `t_del` misses m's hard deadline: no such candidate is feasible.
 /// Sound: m's lateness is non-decreasing in its delivery time.
+///
+/// Guard: `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+/// `Bound::MGain`, `Bound::MDeadline`).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub(super) fn m_gain(
@@ -171,10 +177,42 @@ pub(super) fn m_gain(
     Some((m_now - new).max(0.0))
 }
 
+/// **Hopeless** (docs/transfer-bounds.md): the least cost change of any transfer of the item,
+/// whoever joins, in one variant: r saves at most `saved_dist` of distance, at most `gain`
+/// (downstream) and `m_now` (m's own lateness) can go, and every transfer pays `tc`. When
+/// this is no gain for both variants, the auction asks no robot for a bid
+/// ([`super::Holder::hopeless`]). Sound as **WholeBid**, of which it is the part that does not
+/// depend on s (s's visit and fixed cost left out, both ≥ 0).
+///
+/// Guard: `properties::transfer_bounds_skip_nothing_better` (a hopeless holder has no bid
+/// with every candidate priced). Not switched: the search never reads it.
+#[inline]
+pub(super) fn hopeless(tc: f64, dc: f64, saved_dist: f64, gain: f64, m_now: f64) -> f64 {
+    tc - dc * saved_dist - gain - m_now
+}
+
+/// **MaxAdvance** (docs/transfer-bounds.md): the most any action of any robot can get earlier
+/// in a candidate than now: what dropping r's action saves r (`saved`: its detour, duration
+/// and wait), plus, when that action was a hand-over with a third robot, what that robot waits
+/// there now (`partner_wait`). A candidate only adds actions and ties (which only delay)
+/// besides that drop; times are max-plus in their predecessors, and a path holds each of the
+/// two at most once.
+///
+/// Guard: `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+/// `Bound::MaxAdvance`) and the regression `properties::bounds_hold_when_a_relay_partner_goes_sooner`.
+#[inline]
+pub(super) fn max_advance(saved: f64, partner_wait: Option<f64>) -> f64 {
+    partner_wait.map_or(saved, |w| saved + w)
+}
+
 /// **Candidate** (docs/transfer-bounds.md): a candidate's cost change is at least its distance
 /// change priced (`dist_cost`), plus the transfer and fixed costs, less the most lateness it can
 /// remove, plus the lateness it must add (`penalties`, summed in order). Sound when each term
 /// is: each is one of the rows below.
+///
+/// Guard: `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+/// `Bound::Candidate`) and `properties::transfer_bounds_skip_nothing_better` (all on against every
+/// candidate priced).
 #[inline]
 pub(super) fn candidate<const N: usize>(
     dist_cost: f64,
@@ -190,6 +228,9 @@ pub(super) fn candidate<const N: usize>(
 /// **DropGain** (docs/transfer-bounds.md): the exact gain of the schedule with only r's
 /// release (acquisition) dropped, shaded up a little for rounding. A candidate only adds
 /// actions and ties to that schedule, so none of its times is earlier than there.
+///
+/// Guard: `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+/// `Bound::DropGain`).
 #[inline]
 pub(super) fn shade_up(gain: f64) -> f64 {
     gain * (1.0 + tol::REL) + tol::REL
@@ -199,6 +240,9 @@ pub(super) fn shade_up(gain: f64) -> f64 {
 /// and drive `detour` further delays every action after it by at least that (while s's stored
 /// times hold, before its first tie), and so pushes back its `run` late deliveries one for one
 /// (`Plan::late_run`). `kt` prices a unit of time, `kv` a unit of distance.
+///
+/// Guard: `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+/// `Bound::SDelay`).
 #[inline]
 pub(super) fn s_delay(kt: f64, wait: f64, kv: f64, detour: f64, run: f64) -> f64 {
     (kt * wait + kv * detour) * run
@@ -208,6 +252,9 @@ pub(super) fn s_delay(kt: f64, wait: f64, kv: f64, detour: f64, run: f64) -> f64
 /// actions from it by `at_handover` (priced per late delivery), the release those after it by
 /// `at_release` more. Those after the release are late by at least the release's delay; the
 /// runs between the two by the hand-over's (`run_handover` − `run_release` of them at least).
+///
+/// Guard: `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+/// `Bound::SDelay`).
 #[inline]
 pub(super) fn s_delays_handover_then_release(
     at_handover: f64,
@@ -222,6 +269,9 @@ pub(super) fn s_delays_handover_then_release(
 /// **SDelay**, "s retrieves" with the pickup before the send: the pickup delays s's actions
 /// after it by `at_pickup`, the send those after it by `at_send` more (as
 /// [`s_delays_handover_then_release`], the earlier delay alone being the other bound).
+///
+/// Guard: `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+/// `Bound::SDelay`).
 #[inline]
 pub(super) fn s_delays_pickup_then_send(
     at_pickup: f64,
@@ -236,6 +286,9 @@ pub(super) fn s_delays_pickup_then_send(
 /// back, one for one at `per_unit`, each late delivery on its run through ties (`run`, asked
 /// only when the delay is positive: see `TiedRuns`). The edges a run follows are all still
 /// there in a candidate, so every action on it is later by the same amount.
+///
+/// Guard: `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+/// `Bound::TiedPush`).
 #[inline]
 pub(super) fn tied_push(per_unit: f64, delay: f64, run: impl FnOnce() -> f64) -> f64 {
     if delay > 0.0 {
@@ -249,6 +302,9 @@ pub(super) fn tied_push(per_unit: f64, delay: f64, run: impl FnOnce() -> f64) ->
 /// whose half (stored at `t_tie`) now waits for s to bring m at `t_rel` at the earliest: it
 /// pushes back t's `run_t` late deliveries by the difference. Also returns how much earlier
 /// than now t's half can be at most (the relay's gain, used by [`saved_time_gain`]).
+///
+/// Guard: `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+/// `Bound::RelayPush`).
 #[inline]
 pub(super) fn relay_push(kt: f64, t_rel: f64, t_tie: f64, run_t: f64) -> (f64, f64) {
     (
@@ -261,6 +317,9 @@ pub(super) fn relay_push(kt: f64, t_rel: f64, t_tie: f64, run_t: f64) -> (f64, f
 /// through ties) can get earlier by at most `gain` (the time r saves), so their lateness falls
 /// by at most `k_late` per unit for each of the `late` of them that are late, and never by more
 /// than the walked bound `walked`.
+///
+/// Guard: `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+/// `Bound::RSavedTime`).
 #[inline]
 pub(super) fn saved_time_gain(walked: f64, k_late: f64, late: u32, gain: f64) -> f64 {
     walked.min(k_late * f64::from(late) * gain)
@@ -269,6 +328,9 @@ pub(super) fn saved_time_gain(walked: f64, k_late: f64, late: u32, gain: f64) ->
 /// **RPush** (docs/transfer-bounds.md): r's next action after the change can be no earlier
 /// than `next`, so a delay past its stored time `stored` pushes back r's `run` late deliveries
 /// from there one for one.
+///
+/// Guard: `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+/// `Bound::RPush`).
 #[inline]
 pub(super) fn r_push(kt: f64, next: f64, stored: f64, run: f64) -> f64 {
     kt * (next - stored).max(0.0) * run
@@ -277,6 +339,9 @@ pub(super) fn r_push(kt: f64, next: f64, stored: f64, run: f64) -> f64 {
 /// **MLater** (docs/transfer-bounds.md): when r delivered m itself, m's priced lateness in the
 /// candidate is at least `lb`, while the removable bound let it fall to `credited`: the
 /// difference is lateness the other terms leave out (shaded down for rounding).
+///
+/// Guard: `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+/// `Bound::MLater`).
 #[inline]
 pub(super) fn m_growth(lb: f64, credited: f64) -> f64 {
     tol::shade_down(lb - credited).max(0.0)

@@ -11,7 +11,7 @@
 //! a cycle through the change). s's actions keep theirs only before s's first tie
 //! (`Search::s_tie`).
 
-use super::bounds::{shade_up, Bound, BoundSet};
+use super::bounds::{self, shade_up, Bound, BoundSet};
 use super::candidates::{PerVariant, Variant};
 use crate::delta::{wait_at, Floors};
 use crate::map::Metric;
@@ -115,7 +115,7 @@ impl Holder {
 
     /// Whether no transfer of this item can lower the cost, whoever joins: r saves at most the
     /// detour to its release or acquisition, the lateness that can go is bounded as in the
-    /// whole-bid bounds, and every transfer pays the transfer cost (`bounds::holder_hopeless`).
+    /// whole-bid bounds, and every transfer pays the transfer cost (`bounds::hopeless`).
     pub fn hopeless(&self, sc: &Scenario, sched: &Schedule) -> bool {
         let Some(hb) = &self.bounds else {
             return false;
@@ -125,7 +125,8 @@ impl Holder {
         let tc = sc.params.transfer_cost;
         let all = BoundSet::ALL;
         let gain = |v: Variant| {
-            tc - dc * self.saved_dist[v] - hb.max_downstream_gain(v, all) - hb.m_lateness
+            let most = hb.max_downstream_gain(v, all);
+            bounds::hopeless(tc, dc, self.saved_dist[v], most, hb.m_lateness)
         };
         let a = gain(Variant::SDelivers);
         let b = if rs[self.p].carried {
@@ -206,16 +207,16 @@ fn release_side(
     let rs = &sched.plans[r].actions;
     let (mut walk, n_a) = ev.downstream_late(sc, sched, r, q + 1, save_q, None);
     let mut n_t = 0;
-    let mut advance = save_q;
+    let mut partner_wait = None;
     if rs[q].kind == ActionKind::TransferSend {
         let (t, j) = mate_of(sched, &rs[q])?;
         let wait_t = wait_at(sc, sched, t, j);
         let (tied, late) = ev.downstream_late(sc, sched, t, j, wait_t + save_q, None);
         walk += tied;
         n_t = late;
-        advance += wait_t;
+        partner_wait = Some(wait_t);
     }
-    Some((walk, n_a, n_t, advance))
+    Some((walk, n_a, n_t, bounds::max_advance(save_q, partner_wait)))
 }
 
 /// What dropping r's acquisition `p` of m allows: (max advance, downstream walk, late count
@@ -237,14 +238,14 @@ fn acquisition_side(
     Some(match rs[p].kind {
         ActionKind::Retrieve => {
             let (walk, n) = ev.downstream_late(sc, sched, r, p + 1, save_p, skip_q);
-            (save_p, walk, Some(n))
+            (bounds::max_advance(save_p, None), walk, Some(n))
         }
         ActionKind::TransferReceive => {
             let (t, j) = mate_of(sched, &rs[p])?;
             let wait_t = wait_at(sc, sched, t, j);
             let own = ev.downstream_lateness(sc, sched, r, p + 1, save_p, skip_q);
             let tied = ev.downstream_lateness(sc, sched, t, j, wait_t + save_p, None);
-            (save_p + wait_t, own + tied, None)
+            (bounds::max_advance(save_p, Some(wait_t)), own + tied, None)
         }
         _ => (f64::INFINITY, f64::INFINITY, None),
     })
