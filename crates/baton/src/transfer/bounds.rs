@@ -19,41 +19,41 @@ use crate::tol;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Bound {
     /// A variant and class of candidates is skipped when even its cheapest conceivable
-    /// candidate cannot lower the cost ([`whole_bid`]).
+    /// candidate cannot lower the cost (`bounds::whole_bid`).
     WholeBid,
-    /// A candidate that cannot meet m's hard deadline is skipped ([`m_gain`]).
+    /// A candidate that cannot meet m's hard deadline is skipped (`bounds::m_gain`).
     MDeadline,
     /// A candidate (or a hand-over with all its release/pickup positions) is skipped when
-    /// its lower bound reaches the best so far ([`candidate`]).
+    /// its lower bound reaches the best so far (`bounds::candidate`).
     Candidate,
     /// The lateness r's later actions can lose is at most all of theirs, walked downstream
     /// with what r saves (`HolderBounds::downstream_walk`).
     DownstreamWalk,
     /// ... and at most the exact gain of the schedule with only r's action dropped
-    /// (`HolderBounds::drop_gain`, [`shade_up`]), which also floors m's delivery.
+    /// (`HolderBounds::drop_gain`, `bounds::shade_up`), which also floors m's delivery.
     DropGain,
     /// m loses at most its lateness now less its lateness at the earliest delivery
-    /// ([`m_gain`]).
+    /// (`bounds::m_gain`).
     MGain,
     /// No action gets earlier in a candidate than now by more than the holder's
     /// `max_advance`, so s's stored times less that bound its arrivals.
     MaxAdvance,
-    /// s's detours and waits push back s's late deliveries one for one ([`s_delay`],
-    /// [`s_delays_handover_then_release`], [`s_delays_pickup_then_send`]).
+    /// s's detours and waits push back s's late deliveries one for one (`bounds::s_delay`,
+    /// `bounds::s_delays_handover_then_release`, `bounds::s_delays_pickup_then_send`).
     SDelay,
     /// A known delay of one of s's actions pushes back its run of late deliveries through
-    /// ties ([`tied_push`]).
+    /// ties (`bounds::tied_push`).
     TiedPush,
     /// With a relay, the third robot's half is no earlier than s brings m, which pushes back
-    /// its late deliveries ([`relay_push`]).
+    /// its late deliveries (`bounds::relay_push`).
     RelayPush,
     /// r's later actions gain at most the time r saves, times how many of them are late
-    /// ([`saved_time_gain`]).
+    /// (`bounds::saved_time_gain`).
     RSavedTime,
     /// r's action after the change is no earlier than the hand-over allows, which pushes back
-    /// r's late deliveries ([`r_push`]).
+    /// r's late deliveries (`bounds::r_push`).
     RPush,
-    /// When r delivered m itself, m's own lateness can grow ([`m_growth`]).
+    /// When r delivered m itself, m's own lateness can grow (`bounds::m_growth`).
     MLater,
     /// A candidate is priced from below over the floors' schedule before any region walk
     /// (`Evaluator::exceeds_from_floors`).

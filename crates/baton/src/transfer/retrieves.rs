@@ -14,6 +14,7 @@ use super::TransferScratch;
 use crate::insert::fixed_prefix;
 use crate::map::NodeId;
 use crate::moves::Evaluator;
+use crate::schedule::Action;
 
 /// The bounds one hand-over (k, l, x) gives every pickup position before it.
 struct HandOver {
@@ -311,7 +312,7 @@ impl Search<'_> {
     }
 
     /// s's distance with the acquisition after l2 and the send at x after l.
-    fn s_dist_fetching(&self, h: &HandOver, acq: &crate::schedule::Action, l2: usize) -> f64 {
+    fn s_dist_fetching(&self, h: &HandOver, acq: &Action, l2: usize) -> f64 {
         let ps = &self.sched.plans[self.s];
         let (ss, l, x) = (&ps.actions, h.l, Some(h.x));
         let d = |a, b| self.d(a, b);
@@ -331,7 +332,7 @@ impl Search<'_> {
     fn pickup_penalty(
         &self,
         h: &HandOver,
-        acq: &crate::schedule::Action,
+        acq: &Action,
         (l2, ds): (usize, f64),
         runs: &mut TiedRuns,
     ) -> (f64, f64) {

@@ -13,7 +13,7 @@ use crate::delta::Floors;
 use crate::insert::fixed_prefix;
 use crate::map::{Metric, NodeId};
 use crate::model::{ItemIdx, RobotIdx, Scenario, WindowKind};
-use crate::schedule::{ActionKind, Plan, Schedule};
+use crate::schedule::{Action, ActionKind, Plan, Schedule};
 use crate::tol;
 
 /// Constants of one bid: prices, speeds and m's window.
@@ -369,7 +369,7 @@ impl<'a> Search<'a> {
 
     /// The earliest m can reach its dropoff in any candidate of the class (`tail`: one that
     /// reads no Start), before the hand-over's own duration.
-    fn earliest_delivery(&self, tail: bool, rs: &[crate::schedule::Action], p: usize) -> f64 {
+    fn earliest_delivery(&self, tail: bool, rs: &[Action], p: usize) -> f64 {
         let sc = self.sc;
         let it = &sc.items[self.m];
         let map = Metric::of(&*sc.map);
