@@ -4,86 +4,111 @@ use super::custody::Custody;
 use super::resolve::Run;
 use super::{Ctx, Rule};
 use crate::format::plan::ActionKindWire;
-use crate::model::WindowKind;
+use crate::model::{ItemIdx, WindowKind};
 
 /// Checks the outcome lists (`rejected`, `cancelled`, `lost`) against what the actions did.
 pub(super) fn check(ctx: &mut Ctx<'_>, runs: &[Run<'_>], custody: &Custody) {
     let sc = ctx.sc;
     let plan = ctx.plan;
     let n = sc.items.len();
-    let rejected = membership(ctx, "rejected", &plan.rejected, n);
-    let cancelled = membership(ctx, "cancelled", &plan.cancelled, n);
-    // In a plan `lost` is a format error (reported when resolving); do not count it twice.
-    let lost = if ctx.history() {
-        membership(ctx, "lost", &plan.lost, n)
-    } else {
-        vec![false; n]
+    let outcomes = Outcomes {
+        rejected: membership(ctx, "rejected", &plan.rejected, n),
+        cancelled: membership(ctx, "cancelled", &plan.cancelled, n),
+        // In a plan `lost` is a format error (reported when resolving); do not count it twice.
+        lost: if ctx.history() {
+            membership(ctx, "lost", &plan.lost, n)
+        } else {
+            vec![false; n]
+        },
     };
-
-    for (m, item) in sc.items.iter().enumerate() {
-        let id = &item.id;
-        // Online, an item can also be refused because no working robot is left to carry it,
-        // whatever its windows; a plan may only reject hard-window items.
-        if rejected[m] && sc.window_kind(m) != WindowKind::Hard && !ctx.history() {
-            ctx.push(
-                Rule::Accounting,
-                None,
-                Some(id),
-                None,
-                format!("item {id} is rejected but only hard-window items may be rejected"),
-            );
-        }
-        if cancelled[m] && !ctx.history() && custody.touched[m] {
-            ctx.push(
-                Rule::Accounting,
-                None,
-                Some(id),
-                None,
-                format!("item {id} is cancelled but still has actions in the plan"),
-            );
-        }
-        let outcomes: Vec<&str> = [
-            (custody.delivered[m], "delivered"),
-            (rejected[m], "rejected"),
-            (cancelled[m], "cancelled"),
-            (lost[m], "lost"),
-        ]
-        .into_iter()
-        .filter_map(|(yes, name)| yes.then_some(name))
-        .collect();
-        match outcomes.len() {
-            1 => {}
-            0 => {
-                let options = if ctx.history() {
-                    "delivered, rejected, lost or cancelled"
-                } else {
-                    "delivered, rejected or cancelled"
-                };
-                ctx.push(
-                    Rule::Accounting,
-                    None,
-                    Some(id),
-                    None,
-                    format!("item {id} is not accounted for: it must be {options}"),
-                );
-            }
-            _ => ctx.push(
-                Rule::Accounting,
-                None,
-                Some(id),
-                None,
-                format!(
-                    "item {id} is {} at once; it must be exactly one",
-                    outcomes.join(" and ")
-                ),
-            ),
-        }
+    for m in 0..n {
+        check_item(ctx, m, &outcomes, custody);
     }
-
     if !ctx.history() {
         return;
     }
-    // Lost means: aboard a robot when it died.
+    check_lost(ctx, runs, custody, &outcomes.lost);
+    check_returns(ctx, runs, &outcomes.cancelled);
+}
+
+/// Per item, the outcome lists it is in.
+struct Outcomes {
+    rejected: Vec<bool>,
+    cancelled: Vec<bool>,
+    lost: Vec<bool>,
+}
+
+/// Item `m` ends in exactly one outcome, and only in one it may have.
+fn check_item(ctx: &mut Ctx<'_>, m: ItemIdx, outcomes: &Outcomes, custody: &Custody) {
+    let sc = ctx.sc;
+    let id = &sc.items[m].id;
+    let Outcomes {
+        rejected,
+        cancelled,
+        lost,
+    } = outcomes;
+    // Online, an item can also be refused because no working robot is left to carry it,
+    // whatever its windows; a plan may only reject hard-window items.
+    if rejected[m] && sc.window_kind(m) != WindowKind::Hard && !ctx.history() {
+        ctx.push(
+            Rule::Accounting,
+            None,
+            Some(id),
+            None,
+            format!("item {id} is rejected but only hard-window items may be rejected"),
+        );
+    }
+    if cancelled[m] && !ctx.history() && custody.touched[m] {
+        ctx.push(
+            Rule::Accounting,
+            None,
+            Some(id),
+            None,
+            format!("item {id} is cancelled but still has actions in the plan"),
+        );
+    }
+    let held: Vec<&str> = [
+        (custody.delivered[m], "delivered"),
+        (rejected[m], "rejected"),
+        (cancelled[m], "cancelled"),
+        (lost[m], "lost"),
+    ]
+    .into_iter()
+    .filter_map(|(yes, name)| yes.then_some(name))
+    .collect();
+    match held.len() {
+        1 => {}
+        0 => {
+            let options = if ctx.history() {
+                "delivered, rejected, lost or cancelled"
+            } else {
+                "delivered, rejected or cancelled"
+            };
+            ctx.push(
+                Rule::Accounting,
+                None,
+                Some(id),
+                None,
+                format!("item {id} is not accounted for: it must be {options}"),
+            );
+        }
+        _ => ctx.push(
+            Rule::Accounting,
+            None,
+            Some(id),
+            None,
+            format!(
+                "item {id} is {} at once; it must be exactly one",
+                held.join(" and ")
+            ),
+        ),
+    }
+}
+
+/// Histories: `lost` lists exactly the items aboard a robot when it died.
+fn check_lost(ctx: &mut Ctx<'_>, runs: &[Run<'_>], custody: &Custody, lost: &[bool]) {
+    let sc = ctx.sc;
+    let n = sc.items.len();
     let mut held_by_dead = vec![false; n];
     for (ri, run) in runs.iter().enumerate().filter(|(_, r)| r.dead()) {
         for &m in &custody.held_at_end[ri] {
@@ -115,6 +140,11 @@ pub(super) fn check(ctx: &mut Ctx<'_>, runs: &[Run<'_>], custody: &Custody) {
             );
         }
     }
+}
+
+/// Histories: every returned item is listed in `cancelled`.
+fn check_returns(ctx: &mut Ctx<'_>, runs: &[Run<'_>], cancelled: &[bool]) {
+    let sc = ctx.sc;
     for run in runs {
         for a in &run.acts {
             if let (ActionKindWire::Return, Some(m)) = (a.kind, a.item) {

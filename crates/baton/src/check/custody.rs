@@ -184,46 +184,19 @@ fn chain(
         }
     }
 
-    let mut on_chain: HashSet<At> = HashSet::new();
-    match retrieves.first() {
-        None => ctx.push(
-            Rule::Route,
-            None,
-            Some(item),
-            None,
-            format!("item {item} is moved but never retrieved"),
-        ),
-        Some(&start) => {
-            on_chain.insert(start);
-            let mut holder = start;
-            loop {
-                let run = &runs[holder.0];
-                let next = run.acts[holder.1 + 1..].iter().find(|a| {
-                    a.item == Some(m) && releases(a.kind) && !flagged.contains(&(holder.0, a.pos))
-                });
-                let Some(rel) = next else { break };
-                let rel_at = (holder.0, rel.pos);
-                if !on_chain.insert(rel_at) {
-                    break;
-                }
-                let got = act(holder);
-                if rel.timed && got.timed && !geq(rel.time, got.time) {
-                    let msg = format!(
-                        "at {}, before robot {} acquired item {item} at {}",
-                        rel.time, run.id, got.time
-                    );
-                    ctx.at(Rule::Route, run, rel, msg);
-                }
-                if rel.kind != ActionKindWire::TransferSend {
-                    break; // delivered or returned: custody ends
-                }
-                match matching.send_to_recv.get(&rel_at) {
-                    Some(&recv) if on_chain.insert(recv) => holder = recv,
-                    _ => break, // unmatched (reported) or a cycle
-                }
-            }
+    let on_chain = match retrieves.first() {
+        None => {
+            ctx.push(
+                Rule::Route,
+                None,
+                Some(item),
+                None,
+                format!("item {item} is moved but never retrieved"),
+            );
+            HashSet::new()
         }
-    }
+        Some(&start) => follow(ctx, runs, matching, m, start, flagged),
+    };
     for &at in acts {
         let a = act(at);
         if releases(a.kind) && !on_chain.contains(&at) && !flagged.contains(&at) {
@@ -236,4 +209,48 @@ fn chain(
             ctx.at(Rule::Route, &runs[at.0], a, msg);
         }
     }
+}
+
+/// Follows item `m`'s custody from its first retrieve `start` through matched hand-overs, and
+/// reports releases before the holder acquired it. Returns the actions on the chain.
+fn follow(
+    ctx: &mut Ctx<'_>,
+    runs: &[Run<'_>],
+    matching: &Matching,
+    m: ItemIdx,
+    start: At,
+    flagged: &HashSet<At>,
+) -> HashSet<At> {
+    let sc = ctx.sc;
+    let item = &sc.items[m].id;
+    let mut on_chain: HashSet<At> = HashSet::new();
+    on_chain.insert(start);
+    let mut holder = start;
+    loop {
+        let run = &runs[holder.0];
+        let next = run.acts[holder.1 + 1..].iter().find(|a| {
+            a.item == Some(m) && releases(a.kind) && !flagged.contains(&(holder.0, a.pos))
+        });
+        let Some(rel) = next else { break };
+        let rel_at = (holder.0, rel.pos);
+        if !on_chain.insert(rel_at) {
+            break;
+        }
+        let got = &run.acts[holder.1];
+        if rel.timed && got.timed && !geq(rel.time, got.time) {
+            let msg = format!(
+                "at {}, before robot {} acquired item {item} at {}",
+                rel.time, run.id, got.time
+            );
+            ctx.at(Rule::Route, run, rel, msg);
+        }
+        if rel.kind != ActionKindWire::TransferSend {
+            break; // delivered or returned: custody ends
+        }
+        match matching.send_to_recv.get(&rel_at) {
+            Some(&recv) if on_chain.insert(recv) => holder = recv,
+            _ => break, // unmatched (reported) or a cycle
+        }
+    }
+    on_chain
 }

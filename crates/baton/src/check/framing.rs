@@ -1,9 +1,10 @@
 //! Start/end framing of one robot's plan, and the `carried` retrieves right after its start.
 
-use super::resolve::{Loc, Run};
+use super::resolve::{Act, Loc, Run};
 use super::{close, leq, Ctx, Rule};
 use crate::format::plan::ActionKindWire;
 use crate::map::NodeId;
+use crate::model::ItemIdx;
 
 /// Checks framing and carried items of one run.
 pub(super) fn check_run(ctx: &mut Ctx<'_>, run: &Run<'_>) {
@@ -22,6 +23,46 @@ pub(super) fn check_run(ctx: &mut Ctx<'_>, run: &Run<'_>) {
         );
         return;
     };
+    check_start(ctx, run, first);
+    let last_pos = run.acts.len() - 1;
+    match run.died_at {
+        Some(t) => check_died(ctx, run, t),
+        None => {
+            let last = &run.acts[last_pos];
+            if last.kind != ActionKindWire::End {
+                ctx.at(
+                    Rule::Framing,
+                    run,
+                    last,
+                    "the last action must be end".into(),
+                );
+            } else {
+                check_end(ctx, run, robot.end, robot.end_latest.map(|t| t.0));
+            }
+        }
+    }
+    for a in &run.acts {
+        let misplaced = match a.kind {
+            ActionKindWire::Start => a.pos != 0,
+            ActionKindWire::End => a.pos != last_pos,
+            _ => false,
+        };
+        if misplaced {
+            ctx.at(
+                Rule::Framing,
+                run,
+                a,
+                "start and end may only begin and finish a plan".into(),
+            );
+        }
+    }
+    check_carried(ctx, run);
+}
+
+/// The first action must be a start at the robot's start node and availability time.
+fn check_start(ctx: &mut Ctx<'_>, run: &Run<'_>, first: &Act<'_>) {
+    let sc = ctx.sc;
+    let robot = &sc.robots[run.robot];
     let start_name = sc.map.name(robot.start);
     if first.kind != ActionKindWire::Start {
         ctx.at(
@@ -51,56 +92,28 @@ pub(super) fn check_run(ctx: &mut Ctx<'_>, run: &Run<'_>) {
             );
         }
     }
+}
 
-    let last_pos = run.acts.len() - 1;
-    if let Some(t) = run.died_at {
-        for a in &run.acts {
-            if a.kind == ActionKindWire::End {
-                ctx.at(
-                    Rule::Framing,
-                    run,
-                    a,
-                    format!("a robot that died (at {t}) has no end"),
-                );
-            }
-            if a.timed && !leq(a.time, t) {
-                ctx.at(
-                    Rule::Framing,
-                    run,
-                    a,
-                    format!("happens at {} after the robot died at {t}", a.time),
-                );
-            }
-        }
-    } else {
-        let last = &run.acts[last_pos];
-        if last.kind != ActionKindWire::End {
-            ctx.at(
-                Rule::Framing,
-                run,
-                last,
-                "the last action must be end".into(),
-            );
-        } else {
-            check_end(ctx, run, robot.end, robot.end_latest.map(|t| t.0));
-        }
-    }
+/// A robot that died has no end and nothing after its death.
+fn check_died(ctx: &mut Ctx<'_>, run: &Run<'_>, t: f64) {
     for a in &run.acts {
-        let misplaced = match a.kind {
-            ActionKindWire::Start => a.pos != 0,
-            ActionKindWire::End => a.pos != last_pos,
-            _ => false,
-        };
-        if misplaced {
+        if a.kind == ActionKindWire::End {
             ctx.at(
                 Rule::Framing,
                 run,
                 a,
-                "start and end may only begin and finish a plan".into(),
+                format!("a robot that died (at {t}) has no end"),
+            );
+        }
+        if a.timed && !leq(a.time, t) {
+            ctx.at(
+                Rule::Framing,
+                run,
+                a,
+                format!("happens at {} after the robot died at {t}", a.time),
             );
         }
     }
-    check_carried(ctx, run);
 }
 
 fn check_end(ctx: &mut Ctx<'_>, run: &Run<'_>, station: Option<NodeId>, latest: Option<f64>) {
@@ -174,48 +187,8 @@ fn check_carried(ctx: &mut Ctx<'_>, run: &Run<'_>) {
             );
             continue;
         }
-        let Some(m) = a.item else { continue };
-        if !robot.carrying.contains(&m) {
-            ctx.at(
-                Rule::Carried,
-                run,
-                a,
-                format!(
-                    "robot {} does not carry item {} at its start",
-                    run.id, sc.items[m].id
-                ),
-            );
-        } else if found.contains(&m) {
-            ctx.at(
-                Rule::Carried,
-                run,
-                a,
-                "item already has a carried retrieve".into(),
-            );
-        } else {
-            found.push(m);
-        }
-        if a.loc != Loc::Node(robot.start) && a.loc != Loc::Unknown {
-            ctx.at(
-                Rule::Carried,
-                run,
-                a,
-                format!(
-                    "a carried retrieve happens at the start node {}",
-                    sc.map.name(robot.start)
-                ),
-            );
-        }
-        if a.timed && !close(a.time, robot.available_from.0) {
-            ctx.at(
-                Rule::Carried,
-                run,
-                a,
-                format!(
-                    "a carried retrieve happens at the start time {}",
-                    robot.available_from.0
-                ),
-            );
+        if let Some(m) = a.item {
+            check_carried_item(ctx, run, a, m, &mut found);
         }
     }
     for &m in &robot.carrying {
@@ -233,5 +206,60 @@ fn check_carried(ctx: &mut Ctx<'_>, run: &Run<'_>) {
                 ),
             );
         }
+    }
+}
+
+/// One carried retrieve of item `m` in the right place: the robot carries `m`, it is the only
+/// carried retrieve of `m`, and it happens at the start node and time.
+fn check_carried_item(
+    ctx: &mut Ctx<'_>,
+    run: &Run<'_>,
+    a: &Act<'_>,
+    m: ItemIdx,
+    found: &mut Vec<ItemIdx>,
+) {
+    let sc = ctx.sc;
+    let robot = &sc.robots[run.robot];
+    if !robot.carrying.contains(&m) {
+        ctx.at(
+            Rule::Carried,
+            run,
+            a,
+            format!(
+                "robot {} does not carry item {} at its start",
+                run.id, sc.items[m].id
+            ),
+        );
+    } else if found.contains(&m) {
+        ctx.at(
+            Rule::Carried,
+            run,
+            a,
+            "item already has a carried retrieve".into(),
+        );
+    } else {
+        found.push(m);
+    }
+    if a.loc != Loc::Node(robot.start) && a.loc != Loc::Unknown {
+        ctx.at(
+            Rule::Carried,
+            run,
+            a,
+            format!(
+                "a carried retrieve happens at the start node {}",
+                sc.map.name(robot.start)
+            ),
+        );
+    }
+    if a.timed && !close(a.time, robot.available_from.0) {
+        ctx.at(
+            Rule::Carried,
+            run,
+            a,
+            format!(
+                "a carried retrieve happens at the start time {}",
+                robot.available_from.0
+            ),
+        );
     }
 }

@@ -93,27 +93,7 @@ fn needs_item(kind: ActionKindWire) -> bool {
 /// Resolves every scenario robot's plan; unknown and repeated robots are reported and dropped.
 pub(super) fn resolve<'p>(ctx: &mut Ctx<'p>) -> Vec<Run<'p>> {
     let plan = ctx.plan;
-    if plan.format != PLAN_FORMAT {
-        ctx.push(
-            Rule::Format,
-            None,
-            None,
-            None,
-            format!("format is {:?}, expected {PLAN_FORMAT:?}", plan.format),
-        );
-    }
-    if ctx.mode == Mode::Plan && !plan.lost.is_empty() {
-        ctx.push(
-            Rule::Format,
-            None,
-            None,
-            None,
-            format!(
-                "a plan lists lost items ({}); only histories may",
-                plan.lost.join(", ")
-            ),
-        );
-    }
+    check_header(ctx);
     let mut seen = vec![false; ctx.sc.robots.len()];
     let mut runs = Vec::new();
     for rp in &plan.robots {
@@ -139,30 +119,7 @@ pub(super) fn resolve<'p>(ctx: &mut Ctx<'p>) -> Vec<Run<'p>> {
             continue;
         }
         seen[robot] = true;
-        let died_at = match (ctx.mode, rp.died_at) {
-            (_, None) => None,
-            (Mode::Plan, Some(t)) => {
-                ctx.push(
-                    Rule::Format,
-                    Some(id),
-                    None,
-                    None,
-                    format!("robot {id} has died_at {t} in a plan; only histories may"),
-                );
-                None
-            }
-            (Mode::History, Some(t)) if !t.is_finite() => {
-                ctx.push(
-                    Rule::Format,
-                    Some(id),
-                    None,
-                    None,
-                    format!("robot {id} has a non-finite died_at"),
-                );
-                None
-            }
-            (Mode::History, Some(t)) => Some(t),
-        };
+        let died_at = died_at(ctx, id, rp.died_at);
         let acts = rp
             .actions
             .iter()
@@ -176,6 +133,66 @@ pub(super) fn resolve<'p>(ctx: &mut Ctx<'p>) -> Vec<Run<'p>> {
             acts,
         });
     }
+    report_unplanned(ctx, &seen);
+    runs
+}
+
+/// The file's format tag, and `lost` only in histories.
+fn check_header(ctx: &mut Ctx<'_>) {
+    let plan = ctx.plan;
+    if plan.format != PLAN_FORMAT {
+        ctx.push(
+            Rule::Format,
+            None,
+            None,
+            None,
+            format!("format is {:?}, expected {PLAN_FORMAT:?}", plan.format),
+        );
+    }
+    if ctx.mode == Mode::Plan && !plan.lost.is_empty() {
+        ctx.push(
+            Rule::Format,
+            None,
+            None,
+            None,
+            format!(
+                "a plan lists lost items ({}); only histories may",
+                plan.lost.join(", ")
+            ),
+        );
+    }
+}
+
+/// A robot's `died_at`: kept in histories when finite, reported in plans.
+fn died_at(ctx: &mut Ctx<'_>, id: &str, died_at: Option<f64>) -> Option<f64> {
+    match (ctx.mode, died_at) {
+        (_, None) => None,
+        (Mode::Plan, Some(t)) => {
+            ctx.push(
+                Rule::Format,
+                Some(id),
+                None,
+                None,
+                format!("robot {id} has died_at {t} in a plan; only histories may"),
+            );
+            None
+        }
+        (Mode::History, Some(t)) if !t.is_finite() => {
+            ctx.push(
+                Rule::Format,
+                Some(id),
+                None,
+                None,
+                format!("robot {id} has a non-finite died_at"),
+            );
+            None
+        }
+        (Mode::History, Some(t)) => Some(t),
+    }
+}
+
+/// Every scenario robot needs a plan.
+fn report_unplanned(ctx: &mut Ctx<'_>, seen: &[bool]) {
     for (r, robot) in ctx.sc.robots.iter().enumerate() {
         if !seen[r] {
             ctx.push(
@@ -187,7 +204,6 @@ pub(super) fn resolve<'p>(ctx: &mut Ctx<'p>) -> Vec<Run<'p>> {
             );
         }
     }
-    runs
 }
 
 fn resolve_action<'p>(ctx: &mut Ctx<'p>, robot: &str, pos: usize, e: &'p ActionEntry) -> Act<'p> {
@@ -217,56 +233,35 @@ fn resolve_action<'p>(ctx: &mut Ctx<'p>, robot: &str, pos: usize, e: &'p ActionE
         ));
     }
 
-    let mut item = None;
-    match (needs_item(kind), item_name) {
-        (true, None) => problems.push((Rule::Format, here("has no item"))),
-        (true, Some(m)) => {
-            item = ctx.item_index(m);
-            if item.is_none() {
-                problems.push((
-                    Rule::Route,
-                    here(&format!("item {m} is not in the scenario")),
-                ));
-            }
-        }
-        (false, Some(_)) => problems.push((Rule::Format, here("must not name an item"))),
-        (false, None) => {}
-    }
-
-    let transfer = matches!(kind, TransferSend | TransferReceive);
-    let mut partner = None;
-    match (transfer, partner_name) {
-        (true, None) => problems.push((Rule::Format, here("has no partner"))),
-        (true, Some(p)) => {
-            partner = ctx.robot_index(p);
-            if partner.is_none() {
-                problems.push((
-                    Rule::TransferMatch,
-                    here(&format!("partner robot {p} is not in the scenario")),
-                ));
-            }
-        }
-        (false, Some(_)) => problems.push((Rule::Format, here("must not name a partner"))),
-        (false, None) => {}
-    }
-
-    let loc = match e.location.as_deref() {
-        None if kind == End => Loc::Wild,
-        None => {
-            problems.push((
-                Rule::Location,
-                here("has no location; only end may be the wildcard"),
-            ));
-            Loc::Unknown
-        }
-        Some(name) => match ctx.sc.map.node(name) {
-            Some(n) => Loc::Node(n),
-            None => {
-                problems.push((Rule::Location, here(&format!("unknown node {name:?}"))));
-                Loc::Unknown
-            }
-        },
+    let item_field = NameField {
+        needed: needs_item(kind),
+        noun: "item",
+        missing: "has no item",
+        forbidden: "must not name an item",
+        unknown_rule: Rule::Route,
     };
+    let item = resolve_name(
+        &item_field,
+        item_name,
+        |m| ctx.item_index(m),
+        &here,
+        &mut problems,
+    );
+    let partner_field = NameField {
+        needed: matches!(kind, TransferSend | TransferReceive),
+        noun: "partner robot",
+        missing: "has no partner",
+        forbidden: "must not name a partner",
+        unknown_rule: Rule::TransferMatch,
+    };
+    let partner = resolve_name(
+        &partner_field,
+        partner_name,
+        |p| ctx.robot_index(p),
+        &here,
+        &mut problems,
+    );
+    let loc = resolve_loc(ctx, kind, e.location.as_deref(), &here, &mut problems);
 
     for (rule, message) in problems {
         ctx.push(rule, Some(robot), item_name, Some(pos), message);
@@ -283,5 +278,75 @@ fn resolve_action<'p>(ctx: &mut Ctx<'p>, robot: &str, pos: usize, e: &'p ActionE
         dur: e.duration,
         timed: e.time.is_finite() && e.duration.is_finite(),
         carried: e.carried,
+    }
+}
+
+/// How an action's item or partner field is checked.
+struct NameField {
+    /// The action's kind needs the field.
+    needed: bool,
+    /// What the field names, for "… is not in the scenario".
+    noun: &'static str,
+    /// The problem when a needed field is absent.
+    missing: &'static str,
+    /// The problem when a field the kind must not have is present.
+    forbidden: &'static str,
+    /// The rule a name the scenario does not know breaks.
+    unknown_rule: Rule,
+}
+
+/// Resolves an item or partner name with `lookup`, noting its problems.
+fn resolve_name<T>(
+    field: &NameField,
+    name: Option<&str>,
+    lookup: impl FnOnce(&str) -> Option<T>,
+    here: &dyn Fn(&str) -> String,
+    problems: &mut Vec<(Rule, String)>,
+) -> Option<T> {
+    match (field.needed, name) {
+        (true, None) => {
+            problems.push((Rule::Format, here(field.missing)));
+            None
+        }
+        (true, Some(n)) => {
+            let found = lookup(n);
+            if found.is_none() {
+                let what = format!("{} {n} is not in the scenario", field.noun);
+                problems.push((field.unknown_rule, here(&what)));
+            }
+            found
+        }
+        (false, Some(_)) => {
+            problems.push((Rule::Format, here(field.forbidden)));
+            None
+        }
+        (false, None) => None,
+    }
+}
+
+/// Resolves an action's location; only `end` may be the wildcard.
+fn resolve_loc(
+    ctx: &Ctx<'_>,
+    kind: ActionKindWire,
+    location: Option<&str>,
+    here: &dyn Fn(&str) -> String,
+    problems: &mut Vec<(Rule, String)>,
+) -> Loc {
+    match location {
+        None if kind == ActionKindWire::End => Loc::Wild,
+        None => {
+            problems.push((
+                Rule::Location,
+                here("has no location; only end may be the wildcard"),
+            ));
+            Loc::Unknown
+        }
+        Some(name) => match ctx.sc.map.node(name) {
+            Some(n) => Loc::Node(n),
+            None => {
+                problems.push((Rule::Location, here(&format!("unknown node {name:?}"))));
+                Loc::Unknown
+            }
+        },
     }
 }
