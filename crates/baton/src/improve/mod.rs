@@ -1,0 +1,301 @@
+//! The schedule improver: ruin and recreate within a budget.
+//!
+//! Each iteration takes a copy of the current schedule, removes some items (every action on
+//! them, transfers included) and puts them back with the planner's own machinery: cheapest or
+//! regret insertion ([`crate::insert`]), then — when hand-overs are allowed, or an item fits
+//! nowhere alone — the auction's transfer and joint bids ([`crate::auction`]). Which items:
+//! - **related** (Shaw): a random seed and the items nearest to it in pickup, dropoff and
+//!   window; then items related to those;
+//! - **random**;
+//! - **a route**: every item of one robot;
+//! - **route elimination** (when robots have a fixed cost): every item of the robot serving the
+//!   fewest, which may not take them back; success saves a robot.
+//!
+//! A candidate that leaves a removed item unplanned is dropped. Candidates are accepted by
+//! simulated annealing on (items unserved, cost), the temperature cooling over the budget, and
+//! the best schedule seen is kept: [`Improver::improve`] never returns a worse schedule than it
+//! was given. Randomness comes from a seeded ChaCha generator and a budget may be counted in
+//! iterations, so a run is reproducible from its seed.
+//!
+//! **Versions.** Candidates bump plan versions from one counter that only grows, and the
+//! schedule handed back carries it, so a version names one plan content across every candidate:
+//! the bid caches (here and in the caller's auction) stay sound.
+//!
+//! **Reading order.** [`Improver::improve`] (the annealing loop) → `Improver::iteration` (one
+//! ruin and recreate) → `ruin.rs` (which items to take out) → `recreate.rs` (how to put them
+//! back).
+
+mod recreate;
+mod ruin;
+
+use crate::auction::{Auction, AuctionOptions};
+use crate::model::{ItemIdx, RobotIdx, Scenario};
+use crate::moves::{remove_items, Evaluator};
+use crate::schedule::{Action, Schedule};
+use crate::stn::Stn;
+use crate::tol;
+use crate::transfer::TransferScratch;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use ruin::{layout, Layout, Ruin};
+use std::time::{Duration, Instant};
+
+/// How long the improver may work.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Budget {
+    /// A number of ruin-and-recreate iterations (reproducible).
+    Iterations(u64),
+    /// Wall-clock time.
+    Time(Duration),
+}
+
+/// Switches of the improver.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ImproveOptions {
+    /// Allow transfer and joint bids when putting items back.
+    pub transfers: bool,
+    /// Seed of the random generator.
+    pub seed: u64,
+}
+
+impl Default for ImproveOptions {
+    fn default() -> Self {
+        ImproveOptions {
+            transfers: true,
+            seed: 1,
+        }
+    }
+}
+
+/// Counters, cumulative over the improver's life.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ImproveStats {
+    /// Ruin-and-recreate iterations.
+    pub iterations: u64,
+    /// Candidates that served every removed item.
+    pub feasible: u64,
+    /// Candidates accepted as the current schedule.
+    pub accepted: u64,
+    /// Candidates better than the best so far.
+    pub improvements: u64,
+    /// Robots emptied by route elimination.
+    pub routes_emptied: u64,
+}
+
+/// Ordering key of a schedule: fewer items unserved first, then cost.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Key {
+    unserved: usize,
+    cost: f64,
+}
+
+impl Key {
+    fn better(self, other: Key) -> bool {
+        self.unserved < other.unserved
+            || (self.unserved == other.unserved && self.cost < other.cost - tol::slack(other.cost))
+    }
+}
+
+/// The improver's state: its random generator, scratch space and an auction of its own (with
+/// its bid cache), kept across calls so an online planner improves a little between requests.
+#[derive(Clone, Debug)]
+pub struct Improver {
+    /// Switches.
+    pub opts: ImproveOptions,
+    /// Counters.
+    pub stats: ImproveStats,
+    rng: ChaCha8Rng,
+    auction: Auction,
+    ev: Evaluator,
+    stn: Stn,
+    ws: TransferScratch,
+    scratch: Vec<Action>,
+}
+
+/// The lowest starting temperature, so a schedule of cost zero still anneals.
+const MIN_TEMPERATURE: f64 = 1e-9;
+
+/// The smallest divisor in a ratio (a zero budget or a zero spread of relatedness).
+const MIN_DIVISOR: f64 = 1e-12;
+
+/// How far into `budget` iteration `i` (counted from 0), started at `started`, is: from 0 to
+/// 1, or `None` when the budget is spent.
+fn budget_fraction(budget: Budget, i: u64, started: Instant) -> Option<f64> {
+    match budget {
+        Budget::Iterations(n) => (i < n).then(|| i as f64 / n as f64),
+        Budget::Time(d) => {
+            let e = started.elapsed();
+            (e < d).then(|| e.as_secs_f64() / d.as_secs_f64().max(MIN_DIVISOR))
+        }
+    }
+}
+
+fn used_robots(sched: &Schedule) -> usize {
+    sched.plans.iter().filter(|p| p.is_used()).count()
+}
+
+impl Improver {
+    /// A new improver.
+    pub fn new(opts: ImproveOptions) -> Self {
+        let auction = Auction::new(AuctionOptions {
+            transfers: opts.transfers,
+            joint: opts.transfers,
+            cache: true,
+            parallel: true,
+        });
+        Improver {
+            opts,
+            stats: ImproveStats::default(),
+            rng: ChaCha8Rng::seed_from_u64(opts.seed),
+            auction,
+            ev: Evaluator::default(),
+            stn: Stn::default(),
+            ws: TransferScratch::default(),
+            scratch: Vec::new(),
+        }
+    }
+
+    /// Improves `sched` within `budget`. `movable` says which planned items may be taken out and
+    /// put back (online: those no robot has begun to move); `extra` lists unplanned items to try
+    /// to serve as well (offline: the rejected ones; a schedule serving more of them is better
+    /// whatever its cost). `sched` is replaced only by a better schedule (fewer unserved, or
+    /// equal and cheaper); its version and id counters always move on. Returns the robots whose
+    /// plans changed (none when nothing better was found).
+    pub fn improve(
+        &mut self,
+        sc: &Scenario,
+        sched: &mut Schedule,
+        budget: Budget,
+        movable: &dyn Fn(ItemIdx) -> bool,
+        extra: &[ItemIdx],
+    ) -> Vec<RobotIdx> {
+        let started = Instant::now();
+        let key = |s: &Schedule| Key {
+            unserved: extra.iter().filter(|&&m| !s.is_planned(m)).count(),
+            cost: s.cost().0,
+        };
+        let base_key = key(sched);
+        let mut best: Option<(Schedule, Key)> = None;
+        let mut cur = sched.clone();
+        let mut cur_key = base_key;
+        let (mut next_id, mut next_version) = (sched.next_id, sched.next_version);
+        // Temperature: a schedule 2 % worse (in cost without fixed costs) is accepted with
+        // probability 1/2 at first, a thousandth of that at the end.
+        let plain = |s: &Schedule| {
+            (s.cost().0 - sc.params.robot_fixed_cost * used_robots(s) as f64).max(0.0)
+        };
+        let t0 = (0.02 * plain(sched) / std::f64::consts::LN_2).max(MIN_TEMPERATURE);
+        let mut i: u64 = 0;
+        while let Some(frac) = budget_fraction(budget, i, started) {
+            i += 1;
+            self.stats.iterations += 1;
+            let lay = layout(&cur, movable);
+            if lay.movable.is_empty() && extra.iter().all(|&m| cur.is_planned(m)) {
+                break;
+            }
+            let mut cand = cur.clone();
+            cand.next_id = next_id;
+            cand.next_version = next_version;
+            let ok = self.iteration(sc, &mut cand, &lay, extra);
+            next_id = next_id.max(cand.next_id);
+            next_version = next_version.max(cand.next_version);
+            if !ok {
+                continue;
+            }
+            self.stats.feasible += 1;
+            let k = key(&cand);
+            let temp = t0 * (1e-3f64).powf(frac);
+            if !self.accepts(k, cur_key, temp) {
+                continue;
+            }
+            self.stats.accepted += 1;
+            let best_key = best.as_ref().map_or(base_key, |b| b.1);
+            if k.better(best_key) {
+                self.stats.improvements += 1;
+                best = Some((cand.clone(), k));
+            }
+            cur = cand;
+            cur_key = k;
+        }
+        let changed = match best {
+            Some((mut b, _)) => {
+                let changed = (0..b.plans.len())
+                    .filter(|&r| b.plans[r].version != sched.plans[r].version)
+                    .collect();
+                b.next_id = next_id;
+                b.next_version = next_version;
+                *sched = b;
+                changed
+            }
+            None => Vec::new(),
+        };
+        sched.next_id = sched.next_id.max(next_id);
+        sched.next_version = sched.next_version.max(next_version);
+        changed
+    }
+
+    /// Simulated annealing: a candidate with fewer items unserved is taken, one with more is
+    /// not; at equal service a cheaper one is taken and a dearer one with probability
+    /// `exp(-Δcost / temp)` (the generator is drawn only then).
+    fn accepts(&mut self, k: Key, cur: Key, temp: f64) -> bool {
+        if k.unserved != cur.unserved {
+            k.unserved < cur.unserved
+        } else {
+            let d = k.cost - cur.cost;
+            d < 0.0 || self.rng.gen::<f64>() < (-d / temp).exp()
+        }
+    }
+
+    /// One ruin and recreate on `cand`; false when a removed item could not be put back.
+    fn iteration(
+        &mut self,
+        sc: &Scenario,
+        cand: &mut Schedule,
+        lay: &Layout,
+        extra: &[ItemIdx],
+    ) -> bool {
+        let Ruin { gone, closed } = self.ruin(sc, cand, lay);
+        if !remove_items(sc, cand, &gone, &mut self.stn) {
+            return false;
+        }
+        let was_active = closed.map(|r| cand.plans[r].active);
+        if let Some(r) = closed {
+            cand.plans[r].active = false;
+        }
+        let mut pending: Vec<ItemIdx> = gone.clone();
+        pending.extend(
+            extra
+                .iter()
+                .copied()
+                .filter(|&m| !gone.contains(&m) && !cand.is_planned(m)),
+        );
+        let before_rejected = cand.rejected.len();
+        self.put_back(sc, cand, &mut pending);
+        if let (Some(r), Some(a)) = (closed, was_active) {
+            cand.plans[r].active = a;
+        }
+        cand.rejected.truncate(before_rejected);
+        let mut rejected = std::mem::take(&mut cand.rejected);
+        rejected.retain(|rej| !cand.is_planned(rej.item));
+        cand.rejected = rejected;
+        let ok = gone.iter().all(|&m| cand.is_planned(m));
+        if ok && closed.is_some() && !cand.plans[closed.unwrap()].is_used() {
+            self.stats.routes_emptied += 1;
+        }
+        ok
+    }
+}
+
+/// Improves an offline schedule (every planned item movable; rejected items retried) within
+/// `budget`; the schedule is replaced only by a better one.
+pub fn improve(
+    sc: &Scenario,
+    sched: &mut Schedule,
+    budget: Budget,
+    opts: ImproveOptions,
+) -> ImproveStats {
+    let extra: Vec<ItemIdx> = sched.rejected.iter().map(|r| r.item).collect();
+    let mut imp = Improver::new(opts);
+    imp.improve(sc, sched, budget, &|_| true, &extra);
+    imp.stats
+}
