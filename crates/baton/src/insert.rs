@@ -15,6 +15,7 @@ use crate::map::Metric;
 use crate::model::{ItemIdx, RobotIdx, Scenario};
 use crate::moves::{capacity_ok, Evaluator, Move, MoveKind};
 use crate::schedule::{bounds, lateness, Action, ActionKind, Plan, Schedule};
+use crate::tol;
 use crate::units::{Cost, Time};
 
 /// Best insertion found for one robot: Retrieve right after action `after_pickup`, Deliver right
@@ -27,11 +28,6 @@ pub struct Insertion {
     pub after_pickup: usize,
     /// Deliver goes after this action (≥ `after_pickup`).
     pub after_deliver: usize,
-}
-
-#[inline]
-fn eps(x: f64) -> f64 {
-    1e-9 * x.abs().max(1.0)
 }
 
 /// The Retrieve and Deliver actions of item `m` (ids 0: new).
@@ -87,11 +83,50 @@ pub fn best_insertion(
     if sc.items[m].size > sc.robots[r].capacity {
         return None;
     }
+    let item = NewItem::of(sc, plan, m);
     if plan.linked {
-        linked_insertion(sc, sched, r, m, ev, scratch)
+        linked_insertion(sc, sched, r, &item, ev, scratch)
     } else {
         ev.evaluations += 1;
-        chain_insertion(sc, plan, m)
+        ChainInsertion::new(sc, plan, &item).best()
+    }
+}
+
+/// The item being inserted: its new Retrieve and Deliver and the hard bounds on their times in
+/// the robot's plan.
+struct NewItem {
+    size: u32,
+    pickup: Action,
+    deliver: Action,
+    pickup_lo: f64,
+    pickup_hi: f64,
+    deliver_lo: f64,
+    deliver_hi: f64,
+}
+
+impl NewItem {
+    fn of(sc: &Scenario, plan: &Plan, m: ItemIdx) -> Self {
+        let (pickup, deliver) = item_actions(sc, m);
+        let (pickup_lo, pickup_hi) = bounds(sc, plan.robot, &pickup, plan.start_time);
+        let (deliver_lo, deliver_hi) = bounds(sc, plan.robot, &deliver, plan.start_time);
+        NewItem {
+            size: sc.items[m].size,
+            pickup,
+            deliver,
+            pickup_lo: pickup_lo.0,
+            pickup_hi: pickup_hi.0,
+            deliver_lo: deliver_lo.0,
+            deliver_hi: deliver_hi.0,
+        }
+    }
+}
+
+/// The robot's fixed cost when the plan does not use it yet (an insertion starts using it).
+fn fixed_cost_added(sc: &Scenario, plan: &Plan) -> f64 {
+    if plan.is_used() {
+        0.0
+    } else {
+        sc.params.robot_fixed_cost
     }
 }
 
@@ -103,7 +138,7 @@ fn pushed_lateness(sc: &Scenario, plan: &Plan, speed: f64, mut k: usize, mut new
     let mut late = Time::ZERO;
     let map = Metric::of(&*sc.map);
     while k < acts.len() {
-        if new_t <= t[k].0 + eps(t[k].0) {
+        if new_t <= t[k].0 + tol::slack(t[k].0) {
             break;
         }
         late += lateness(sc, &acts[k], Time(new_t)) - lateness(sc, &acts[k], t[k]);
@@ -116,123 +151,202 @@ fn pushed_lateness(sc: &Scenario, plan: &Plan, speed: f64, mut k: usize, mut new
     late
 }
 
-fn chain_insertion(sc: &Scenario, plan: &Plan, m: ItemIdx) -> Option<Insertion> {
-    let map = Metric::of(&*sc.map);
-    let robot = &sc.robots[plan.robot];
-    let speed = robot.speed;
-    let cap = robot.capacity;
-    let size = sc.items[m].size;
-    let (pa, da) = item_actions(sc, m);
-    let (lo_p, hi_p) = bounds(sc, plan.robot, &pa, plan.start_time);
-    let (lo_d, hi_d) = bounds(sc, plan.robot, &da, plan.start_time);
-    let (lo_p, hi_p, lo_d, hi_d) = (lo_p.0, hi_p.0, lo_d.0, hi_d.0);
-    let acts = &plan.actions;
-    let t = &plan.times;
-    let lat = &plan.latest;
-    let load = &plan.load;
-    let n = acts.len();
-    let p = &sc.params;
-    let (dc, kl) = (p.distance_cost, p.k_late);
-    let fixed = if plan.is_used() {
-        0.0
-    } else {
-        p.robot_fixed_cost
-    };
-    let own_late = |td: f64| lateness(sc, &da, Time(td)).0 * kl;
-    let d = |a: &Action, b: &Action| map.leg(a.loc, b.loc).0;
-    let mut best: Option<Insertion> = None;
-    let mut best_cost = f64::INFINITY;
-    for i in fixed_prefix(acts)..n - 1 {
-        if load[i] + size > cap {
-            continue;
+/// The cheapest insertion found so far.
+struct Best {
+    cost: f64,
+    found: Option<Insertion>,
+}
+
+impl Best {
+    /// Keeps the insertion after `after_pickup` and `after_deliver` when it costs less.
+    #[inline]
+    fn offer(&mut self, cost: f64, after_pickup: usize, after_deliver: usize) {
+        if cost < self.cost {
+            self.cost = cost;
+            self.found = Some(Insertion {
+                delta: Cost(cost),
+                after_pickup,
+                after_deliver,
+            });
         }
-        let (ai, b) = (&acts[i], &acts[i + 1]);
-        let d_in = d(ai, &pa);
-        let tp = (t[i].0 + ai.dur.0 + d_in / speed).max(lo_p);
-        if tp > hi_p + eps(hi_p) {
-            continue;
+    }
+}
+
+/// The Retrieve placed right after action `i` of a chain plan.
+struct Pickup {
+    i: usize,
+    /// Distance from action `i` to the pickup.
+    d_in: f64,
+    /// When the robot leaves the pickup.
+    leaves: f64,
+    /// Distance of the leg `i → i + 1` the Retrieve replaces.
+    base: f64,
+}
+
+/// Insertion into a chain plan (no transfers): every position pair checked in O(1) from the
+/// plan's stored earliest and latest times, its pushed lateness walked only for a candidate whose
+/// lower bound can still win.
+struct ChainInsertion<'a> {
+    sc: &'a Scenario,
+    plan: &'a Plan,
+    item: &'a NewItem,
+    map: Metric<'a>,
+    speed: f64,
+    capacity: u32,
+    distance_cost: f64,
+    k_late: f64,
+    fixed: f64,
+}
+
+impl<'a> ChainInsertion<'a> {
+    fn new(sc: &'a Scenario, plan: &'a Plan, item: &'a NewItem) -> Self {
+        let robot = &sc.robots[plan.robot];
+        ChainInsertion {
+            sc,
+            plan,
+            item,
+            map: Metric::of(&*sc.map),
+            speed: robot.speed,
+            capacity: robot.capacity,
+            distance_cost: sc.params.distance_cost,
+            k_late: sc.params.k_late,
+            fixed: fixed_cost_added(sc, plan),
         }
-        let dep_p = tp + pa.dur.0;
-        let base_ab = d(ai, b);
-        // Deliver right after the Retrieve.
-        {
-            let dpd = d(&pa, &da);
-            let td = (dep_p + dpd / speed).max(lo_d);
-            if td <= hi_d + eps(hi_d) {
-                let d_out = d(&da, b);
-                let nb = (td + da.dur.0 + d_out / speed).max(t[i + 1].0);
-                if nb <= lat[i + 1].0 + eps(lat[i + 1].0) {
-                    let lb = dc * (d_in + dpd + d_out - base_ab) + own_late(td) + fixed;
-                    if lb < best_cost {
-                        let c = lb + kl * pushed_lateness(sc, plan, speed, i + 1, nb).0;
-                        if c < best_cost {
-                            best_cost = c;
-                            best = Some(Insertion {
-                                delta: Cost(c),
-                                after_pickup: i,
-                                after_deliver: i,
-                            });
-                        }
-                    }
+    }
+
+    #[inline]
+    fn d(&self, a: &Action, b: &Action) -> f64 {
+        self.map.leg(a.loc, b.loc).0
+    }
+
+    /// The item's own lateness cost when delivered at `td`.
+    #[inline]
+    fn own_late(&self, td: f64) -> f64 {
+        lateness(self.sc, &self.item.deliver, Time(td)).0 * self.k_late
+    }
+
+    /// The cheapest position pair, if any keeps capacity and the hard bounds.
+    fn best(&self) -> Option<Insertion> {
+        let acts = &self.plan.actions;
+        let t = &self.plan.times;
+        let item = self.item;
+        let mut best = Best {
+            cost: f64::INFINITY,
+            found: None,
+        };
+        for i in fixed_prefix(acts)..acts.len() - 1 {
+            if self.plan.load[i] + item.size > self.capacity {
+                continue;
+            }
+            let (ai, b) = (&acts[i], &acts[i + 1]);
+            let d_in = self.d(ai, &item.pickup);
+            let tp = (t[i].0 + ai.dur.0 + d_in / self.speed).max(item.pickup_lo);
+            if tp > item.pickup_hi + tol::slack(item.pickup_hi) {
+                continue;
+            }
+            let pickup = Pickup {
+                i,
+                d_in,
+                leaves: tp + item.pickup.dur.0,
+                base: self.d(ai, b),
+            };
+            self.deliver_next(&pickup, &mut best);
+            self.deliver_later(&pickup, &mut best);
+        }
+        best.found
+    }
+
+    /// The Deliver right after the Retrieve.
+    #[inline]
+    fn deliver_next(&self, pickup: &Pickup, best: &mut Best) {
+        let (item, i) = (self.item, pickup.i);
+        let (b, next) = (&self.plan.actions[i + 1], i + 1);
+        let (t, lat) = (&self.plan.times, &self.plan.latest);
+        let dpd = self.d(&item.pickup, &item.deliver);
+        let td = (pickup.leaves + dpd / self.speed).max(item.deliver_lo);
+        if td <= item.deliver_hi + tol::slack(item.deliver_hi) {
+            let d_out = self.d(&item.deliver, b);
+            let nb = (td + item.deliver.dur.0 + d_out / self.speed).max(t[next].0);
+            if nb <= lat[next].0 + tol::slack(lat[next].0) {
+                let lb = self.distance_cost * (pickup.d_in + dpd + d_out - pickup.base)
+                    + self.own_late(td)
+                    + self.fixed;
+                if lb < best.cost {
+                    let pushed = pushed_lateness(self.sc, self.plan, self.speed, next, nb);
+                    best.offer(lb + self.k_late * pushed.0, i, i);
                 }
             }
         }
-        // Deliver after a later action j.
-        let d_pb = d(&pa, b);
-        let mut cur = (dep_p + d_pb / speed).max(t[i + 1].0);
+    }
+
+    /// The Deliver after a later action `j`, for every `j` until the delayed plan breaks a bound
+    /// or the load would exceed the capacity.
+    #[inline]
+    fn deliver_later(&self, pickup: &Pickup, best: &mut Best) {
+        let (sc, item, i) = (self.sc, self.item, pickup.i);
+        let acts = &self.plan.actions;
+        let (t, lat, load) = (&self.plan.times, &self.plan.latest, &self.plan.load);
+        let d_pb = self.d(&item.pickup, &acts[i + 1]);
+        let mut cur = (pickup.leaves + d_pb / self.speed).max(t[i + 1].0);
         let mut prefix_late = 0.0;
-        for j in i + 1..n - 1 {
-            if cur > lat[j].0 + eps(lat[j].0) || load[j] + size > cap {
+        for j in i + 1..acts.len() - 1 {
+            if tol::past(cur, lat[j].0) || load[j] + item.size > self.capacity {
                 break;
             }
             let (aj, c) = (&acts[j], &acts[j + 1]);
             prefix_late += (lateness(sc, aj, Time(cur)) - lateness(sc, aj, t[j])).0;
-            let d_jd = d(aj, &da);
-            let td = (cur + aj.dur.0 + d_jd / speed).max(lo_d);
-            if td <= hi_d + eps(hi_d) {
-                let d_dc = d(&da, c);
-                let nc = (td + da.dur.0 + d_dc / speed).max(t[j + 1].0);
-                if nc <= lat[j + 1].0 + eps(lat[j + 1].0) {
-                    let dd = d_in + d_pb - base_ab + d_jd + d_dc - d(aj, c);
-                    let lb = dc * dd + kl * prefix_late + own_late(td) + fixed;
-                    if lb < best_cost {
-                        let cost = lb + kl * pushed_lateness(sc, plan, speed, j + 1, nc).0;
-                        if cost < best_cost {
-                            best_cost = cost;
-                            best = Some(Insertion {
-                                delta: Cost(cost),
-                                after_pickup: i,
-                                after_deliver: j,
-                            });
-                        }
+            let d_jd = self.d(aj, &item.deliver);
+            let td = (cur + aj.dur.0 + d_jd / self.speed).max(item.deliver_lo);
+            if td <= item.deliver_hi + tol::slack(item.deliver_hi) {
+                let d_dc = self.d(&item.deliver, c);
+                let nc = (td + item.deliver.dur.0 + d_dc / self.speed).max(t[j + 1].0);
+                if nc <= lat[j + 1].0 + tol::slack(lat[j + 1].0) {
+                    let dd = pickup.d_in + d_pb - pickup.base + d_jd + d_dc - self.d(aj, c);
+                    let lb = self.distance_cost * dd
+                        + self.k_late * prefix_late
+                        + self.own_late(td)
+                        + self.fixed;
+                    if lb < best.cost {
+                        let pushed = pushed_lateness(sc, self.plan, self.speed, j + 1, nc);
+                        best.offer(lb + self.k_late * pushed.0, i, j);
                     }
                 }
             }
-            cur = (cur + aj.dur.0 + d(aj, c) / speed).max(t[j + 1].0);
+            cur = (cur + aj.dur.0 + self.d(aj, c) / self.speed).max(t[j + 1].0);
         }
     }
-    best
 }
 
+/// Extra distance of the Retrieve after action `i` and the Deliver after action `j ≥ i`.
+fn detour(map: &Metric<'_>, acts: &[Action], pa: &Action, da: &Action, i: usize, j: usize) -> f64 {
+    let d = |a: &Action, b: &Action| map.leg(a.loc, b.loc).0;
+    if i == j {
+        d(&acts[i], pa) + d(pa, da) + d(da, &acts[i + 1]) - d(&acts[i], &acts[i + 1])
+    } else {
+        d(&acts[i], pa) + d(pa, &acts[i + 1]) - d(&acts[i], &acts[i + 1])
+            + d(&acts[j], da)
+            + d(da, &acts[j + 1])
+            - d(&acts[j], &acts[j + 1])
+    }
+}
+
+/// Insertion into a plan linked to others by transfers: each position pair that a lower bound
+/// from the stored times cannot rule out is evaluated through the linked group's network.
 fn linked_insertion(
     sc: &Scenario,
     sched: &Schedule,
     r: RobotIdx,
-    m: ItemIdx,
+    item: &NewItem,
     ev: &mut Evaluator,
     scratch: &mut Vec<Action>,
 ) -> Option<Insertion> {
     let plan = &sched.plans[r];
     let acts = &plan.actions;
     let n = acts.len();
-    let (pa, da) = item_actions(sc, m);
+    let (pa, da) = (&item.pickup, &item.deliver);
     let map = Metric::of(&*sc.map);
     let p = &sc.params;
-    let fixed = if plan.is_used() {
-        0.0
-    } else {
-        p.robot_fixed_cost
-    };
+    let fixed = fixed_cost_added(sc, plan);
     let d = |a: &Action, b: &Action| map.leg(a.loc, b.loc).0;
     // An insertion only adds to r's work, so no time of any plan gets earlier (times are
     // max-plus in their predecessors) and no lateness shrinks: r's stored times bound its times
@@ -240,9 +354,7 @@ fn linked_insertion(
     // at an action pushes back the late deliveries of r's own run from it (`Plan::late_run`)
     // one for one. Shaded a little so rounding never prunes a candidate that could win.
     let speed = sc.robots[r].speed;
-    let kl = p.k_late * (1.0 - 1e-9);
-    let (lo_p, _) = bounds(sc, r, &pa, plan.start_time);
-    let (lo_d, _) = bounds(sc, r, &da, plan.start_time);
+    let kl = tol::shade_down(p.k_late);
     let t = &plan.times;
     let run = |k: usize| f64::from(plan.late_run.get(k).copied().unwrap_or(0));
     // A delay of the action at k to no earlier than `at`: the lateness it adds to r's run.
@@ -250,34 +362,26 @@ fn linked_insertion(
     let mut best: Option<Insertion> = None;
     let mut best_cost = f64::INFINITY;
     for i in fixed_prefix(acts)..n - 1 {
-        let tp = (t[i].0 + acts[i].dur.0 + d(&acts[i], &pa) / speed).max(lo_p.0);
+        let tp = (t[i].0 + acts[i].dur.0 + d(&acts[i], pa) / speed).max(item.pickup_lo);
         let left_p = tp + pa.dur.0;
         for j in i..n - 1 {
-            let dd = if i == j {
-                d(&acts[i], &pa) + d(&pa, &da) + d(&da, &acts[i + 1]) - d(&acts[i], &acts[i + 1])
-            } else {
-                d(&acts[i], &pa) + d(&pa, &acts[i + 1]) - d(&acts[i], &acts[i + 1])
-                    + d(&acts[j], &da)
-                    + d(&da, &acts[j + 1])
-                    - d(&acts[j], &acts[j + 1])
-            };
-            let lb = p.distance_cost * dd + fixed;
+            let lb = p.distance_cost * detour(&map, acts, pa, da, i, j) + fixed;
             if lb >= best_cost {
                 continue;
             }
             let (td, push) = if i == j {
-                let td = (left_p + d(&pa, &da) / speed).max(lo_d.0);
-                let next = td + da.dur.0 + d(&da, &acts[i + 1]) / speed;
+                let td = (left_p + d(pa, da) / speed).max(item.deliver_lo);
+                let next = td + da.dur.0 + d(da, &acts[i + 1]) / speed;
                 (td, pushed(i + 1, next))
             } else {
-                let next_p = left_p + d(&pa, &acts[i + 1]) / speed;
-                let td = (t[j].0 + acts[j].dur.0 + d(&acts[j], &da) / speed)
+                let next_p = left_p + d(pa, &acts[i + 1]) / speed;
+                let td = (t[j].0 + acts[j].dur.0 + d(&acts[j], da) / speed)
                     .max(next_p)
-                    .max(lo_d.0);
-                let next_d = td + da.dur.0 + d(&da, &acts[j + 1]) / speed;
+                    .max(item.deliver_lo);
+                let next_d = td + da.dur.0 + d(da, &acts[j + 1]) / speed;
                 (td, pushed(i + 1, next_p).max(pushed(j + 1, next_d)))
             };
-            let own = lateness(sc, &da, Time(td)).0 * kl;
+            let own = lateness(sc, da, Time(td)).0 * kl;
             if lb + own + push >= best_cost {
                 continue;
             }
@@ -286,7 +390,7 @@ fn linked_insertion(
                 after_pickup: i,
                 after_deliver: j,
             };
-            materialize(acts, &ins, pa, da, scratch);
+            materialize(acts, &ins, *pa, *da, scratch);
             if !capacity_ok(sc, r, scratch) {
                 continue;
             }
