@@ -4,7 +4,7 @@
 //! `null` counts as absent everywhere: an optional field may be written either way.
 
 use super::bounds;
-use super::error::{code, FieldError};
+use super::error::{code, FieldError, FormatError};
 use serde::de::DeserializeOwned;
 use serde_json::{Map as JsonMap, Value};
 
@@ -34,6 +34,35 @@ impl Sink {
     /// Number of problems so far (to tell whether a section added any).
     pub fn len(&self) -> usize {
         self.errors.len()
+    }
+    /// What a reader hands back: the value read, or every problem recorded (with one generic
+    /// problem naming `what` should a `None` come back without any, which no reader does by
+    /// construction; kept so no input panics).
+    pub fn finish<T>(mut self, got: Option<T>, what: &str) -> Result<T, FormatError> {
+        match got {
+            Some(v) if self.errors.is_empty() => Ok(v),
+            _ => {
+                if self.errors.is_empty() {
+                    self.push(
+                        code::INVALID_VALUE,
+                        "",
+                        format!("the {what} could not be read"),
+                        "check the file against docs/formats.md",
+                    );
+                }
+                Err(FormatError {
+                    errors: self.errors,
+                })
+            }
+        }
+    }
+    /// The (code, path) of every problem so far, for tests to compare with a list.
+    #[cfg(test)]
+    pub fn codes_and_paths(&self) -> Vec<(&str, &str)> {
+        self.errors
+            .iter()
+            .map(|e| (e.code.as_str(), e.path.as_str()))
+            .collect()
     }
 }
 
@@ -264,6 +293,18 @@ impl<'a> Obj<'a> {
         v
     }
 
+    /// Field `k` has an `invalid_value`.
+    fn invalid(
+        &self,
+        k: &str,
+        reason: impl Into<String>,
+        hint: impl Into<String>,
+        sink: &mut Sink,
+    ) {
+        sink.push(code::INVALID_VALUE, &self.at(k), reason, hint);
+    }
+
+    /// Field `k` holds `v`, not `label`: `wrong_type`.
     fn wrong_type(&self, k: &str, label: &str, v: &Value, sink: &mut Sink) {
         let reason = format!("`{k}` must be {label}, found {}", type_name(v));
         sink.push(
@@ -274,27 +315,38 @@ impl<'a> Obj<'a> {
         );
     }
 
+    /// Field `k` when `pick` accepts its value, else a `wrong_type` error saying it must be
+    /// `label`.
+    fn typed<T>(
+        &self,
+        k: &str,
+        required: bool,
+        label: &str,
+        sink: &mut Sink,
+        pick: impl FnOnce(&'a Value) -> Option<T>,
+    ) -> Option<T> {
+        let v = self.get(k, required, label, sink)?;
+        let got = pick(v);
+        if got.is_none() {
+            self.wrong_type(k, label, v, sink);
+        }
+        got
+    }
+
     /// A string field.
     pub fn str(&self, k: &str, required: bool, sink: &mut Sink) -> Option<&'a str> {
-        const LABEL: &str = "a string";
-        match self.get(k, required, LABEL, sink)? {
-            Value::String(s) => Some(s),
-            v => {
-                self.wrong_type(k, LABEL, v, sink);
-                None
-            }
-        }
+        self.typed(k, required, "a string", sink, Value::as_str)
     }
 
     /// A non-empty string used as an id.
     pub fn id(&self, k: &str, required: bool, sink: &mut Sink) -> Option<&'a str> {
         let s = self.str(k, required, sink)?;
         if s.is_empty() {
-            sink.push(
-                code::INVALID_VALUE,
-                &self.at(k),
+            self.invalid(
+                k,
                 format!("`{k}` is empty"),
                 "give it a non-empty name",
+                sink,
             );
             return None;
         }
@@ -309,12 +361,7 @@ impl<'a> Obj<'a> {
             Some(x) if x.is_finite() => Some(x),
             Some(x) => {
                 let reason = format!("`{k}` is {x}, not a finite number");
-                sink.push(
-                    code::INVALID_VALUE,
-                    &self.at(k),
-                    reason,
-                    "use a finite number",
-                );
+                self.invalid(k, reason, "use a finite number", sink);
                 None
             }
             None => {
@@ -369,12 +416,7 @@ impl<'a> Obj<'a> {
         let x = self.num(k, required, sink)?;
         if x < 0.0 {
             let reason = format!("`{k}` is {x}, but it cannot be negative");
-            sink.push(
-                code::INVALID_VALUE,
-                &self.at(k),
-                reason,
-                "use zero or a positive number",
-            );
+            self.invalid(k, reason, "use zero or a positive number", sink);
             return None;
         }
         if x > max {
@@ -401,12 +443,7 @@ impl<'a> Obj<'a> {
         let x = self.num(k, required, sink)?;
         if x <= 0.0 {
             let reason = format!("`{k}` is {x}, but it must be greater than zero");
-            sink.push(
-                code::INVALID_VALUE,
-                &self.at(k),
-                reason,
-                "use a positive number",
-            );
+            self.invalid(k, reason, "use a positive number", sink);
             return None;
         }
         if x < min || x > max {
@@ -436,12 +473,7 @@ impl<'a> Obj<'a> {
         let x = self.num(k, required, sink)?;
         if x.fract() != 0.0 || x < min as f64 {
             let reason = format!("`{k}` is {x}, but it must be a whole number from {min} to {max}");
-            sink.push(
-                code::INVALID_VALUE,
-                &self.at(k),
-                reason,
-                format!("use a whole number ≥ {min}"),
-            );
+            self.invalid(k, reason, format!("use a whole number ≥ {min}"), sink);
             return None;
         }
         // An integer literal is read exactly; a float form (`1e3`, `12.0`) only below 2^53.
@@ -477,26 +509,14 @@ impl<'a> Obj<'a> {
 
     /// A boolean.
     pub fn bool(&self, k: &str, required: bool, sink: &mut Sink) -> Option<bool> {
-        const LABEL: &str = "true or false";
-        match self.get(k, required, LABEL, sink)? {
-            Value::Bool(b) => Some(*b),
-            v => {
-                self.wrong_type(k, LABEL, v, sink);
-                None
-            }
-        }
+        self.typed(k, required, "true or false", sink, Value::as_bool)
     }
 
     /// An array.
     pub fn array(&self, k: &str, required: bool, sink: &mut Sink) -> Option<&'a [Value]> {
-        const LABEL: &str = "an array [ … ]";
-        match self.get(k, required, LABEL, sink)? {
-            Value::Array(a) => Some(a),
-            v => {
-                self.wrong_type(k, LABEL, v, sink);
-                None
-            }
-        }
+        self.typed(k, required, "an array [ … ]", sink, |v| {
+            v.as_array().map(Vec::as_slice)
+        })
     }
 
     /// An array of objects: each element, or `None` (with a `wrong_type` error) when an element is
@@ -531,12 +551,7 @@ impl<'a> Obj<'a> {
             Ok(t) => Some(t),
             Err(_) => {
                 let reason = format!("`{k}` is \"{s}\", which is not one of {choices}");
-                sink.push(
-                    code::INVALID_VALUE,
-                    &self.at(k),
-                    reason,
-                    format!("use one of {choices}"),
-                );
+                self.invalid(k, reason, format!("use one of {choices}"), sink);
                 None
             }
         }
@@ -544,126 +559,4 @@ impl<'a> Obj<'a> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use serde_json::json;
-
-    #[test]
-    fn fields_report_missing_wrong_type_and_range() {
-        let v = json!({ "a": "x", "n": -1, "c": 2.5, "z": null, "e": "" });
-        let mut sink = Sink::default();
-        let o = Obj::new(&v, "items[0]".into(), "an item", &mut sink).unwrap();
-        assert_eq!(o.str("a", true, &mut sink), Some("x"));
-        assert_eq!(o.num("a", true, &mut sink), None);
-        assert_eq!(o.non_negative("n", true, 1.0, &mut sink), None);
-        assert_eq!(o.whole("c", true, 1, 10, &mut sink), None);
-        assert_eq!(o.num("z", false, &mut sink), None);
-        assert_eq!(o.num("z", true, &mut sink), None);
-        assert_eq!(o.id("e", true, &mut sink), None);
-        let got: Vec<_> = sink
-            .errors
-            .iter()
-            .map(|e| (e.code.as_str(), e.path.as_str()))
-            .collect();
-        assert_eq!(
-            got,
-            [
-                (code::WRONG_TYPE, "items[0].a"),
-                (code::INVALID_VALUE, "items[0].n"),
-                (code::INVALID_VALUE, "items[0].c"),
-                (code::MISSING_FIELD, "items[0].z"),
-                (code::INVALID_VALUE, "items[0].e"),
-            ]
-        );
-    }
-
-    #[test]
-    fn syntax_errors_give_line_and_column() {
-        let mut sink = Sink::default();
-        assert!(parse("{\n  \"a\": 1,\n  oops\n}", &mut sink).is_none());
-        assert_eq!(sink.errors[0].code, code::NOT_JSON);
-        assert!(
-            sink.errors[0].reason.contains("line 3"),
-            "{}",
-            sink.errors[0].reason
-        );
-    }
-
-    #[test]
-    fn numbers_beyond_their_bounds_are_out_of_range() {
-        let v = json!({
-            "t": 1e10, "tn": -1e10, "ok": -1e9, "d": 2e9, "s": 1e-7, "c": 1_000_001,
-            "big": 18446744073709551616.0_f64, "odd": 9007199254740993_u64, "f": 1e3
-        });
-        let mut sink = Sink::default();
-        let o = Obj::new(&v, "items[3]".into(), "an item", &mut sink).unwrap();
-        assert_eq!(o.time("t", true, &mut sink), None);
-        assert_eq!(o.time("tn", true, &mut sink), None);
-        assert_eq!(o.time("ok", true, &mut sink), Some(-1e9));
-        assert_eq!(o.non_negative("d", true, 1e9, &mut sink), None);
-        assert_eq!(o.positive("s", true, 1e-6, 1e6, &mut sink), None);
-        assert_eq!(o.whole("c", true, 1, 1_000_000, &mut sink), None);
-        assert_eq!(o.whole("big", true, 0, 1 << 53, &mut sink), None);
-        assert_eq!(o.whole("odd", true, 0, 1 << 53, &mut sink), None);
-        assert_eq!(
-            o.whole("odd", true, 0, u64::MAX, &mut sink),
-            Some(9007199254740993)
-        );
-        assert_eq!(o.whole("f", true, 0, 1000, &mut sink), Some(1000));
-        assert!(!o.count("t", 3, 2, "things", &mut sink));
-        let got: Vec<_> = sink.errors.iter().map(|e| e.path.as_str()).collect();
-        assert_eq!(
-            got,
-            [
-                "items[3].t",
-                "items[3].tn",
-                "items[3].d",
-                "items[3].s",
-                "items[3].c",
-                "items[3].big",
-                "items[3].odd",
-                "items[3].t"
-            ]
-        );
-        assert!(sink.errors.iter().all(|e| e.code == code::OUT_OF_RANGE));
-        let t = &sink.errors[0];
-        assert!(
-            t.reason.contains("1e10") && t.reason.contains("±1e9"),
-            "{t:?}"
-        );
-        assert!(
-            sink.errors[5].reason.contains("1.8446744073709552e19"),
-            "{:?}",
-            sink.errors[5]
-        );
-    }
-
-    #[test]
-    fn numbers_beyond_f64_are_named_by_their_field() {
-        let mut sink = Sink::default();
-        let text = "{\n \"items\": [{ \"id\": \"é\", \"release\": 1e400 }],\n \"x\": -2E+999, \"y\": [1, 1e309] }";
-        let v = parse(text, &mut sink).expect("parsed with stand-ins");
-        let got: Vec<_> = sink
-            .errors
-            .iter()
-            .map(|e| (e.code.as_str(), e.path.as_str()))
-            .collect();
-        assert_eq!(
-            got,
-            [
-                (code::OUT_OF_RANGE, "items[0].release"),
-                (code::OUT_OF_RANGE, "x"),
-                (code::OUT_OF_RANGE, "y[1]")
-            ]
-        );
-        assert!(sink.errors[0].reason.contains("1e400"));
-        // Reading the stand-in as a number adds nothing: the field is already reported.
-        let o = Obj::new(&v, String::new(), "a file", &mut sink).unwrap();
-        assert_eq!(o.num("x", true, &mut sink), None);
-        assert_eq!(sink.errors.len(), 3);
-        // A real syntax error is still one.
-        let mut sink = Sink::default();
-        assert!(parse("{\"a\": 1e400 oops}", &mut sink).is_none());
-        assert_eq!(sink.errors[0].code, code::NOT_JSON);
-    }
-}
+mod tests;

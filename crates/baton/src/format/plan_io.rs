@@ -8,11 +8,13 @@ use super::error::{code, FormatError};
 use super::plan::{ActionEntry, ActionKindWire, PlanFile, RobotPlan, Summary, PLAN_FORMAT};
 use crate::model::{Scenario, WindowKind};
 use crate::schedule::{ActionKind, Schedule};
+use crate::tol;
 use serde_json::Value;
 use std::collections::HashMap;
 
-/// Tolerance for calling a delivery late, so rounding in the time computation is not lateness.
-const LATE_EPS: f64 = 1e-9;
+/// Tolerance for calling a delivery late, so rounding in the time computation is not lateness
+/// (absolute, [`tol::REL`] seconds).
+const LATE_EPS: f64 = tol::REL;
 
 /// Converts a planner schedule (times and costs already computed) into a plan file.
 pub fn plan_file(sc: &Scenario, sched: &Schedule) -> PlanFile {
@@ -99,22 +101,8 @@ pub fn write_plan(p: &PlanFile) -> String {
 /// without the item, partner or location their kind needs, duplicate robot ids.
 pub fn read_plan(json: &str) -> Result<PlanFile, FormatError> {
     let mut sink = Sink::default();
-    match read(json, &mut sink) {
-        Some(p) if sink.errors.is_empty() => Ok(p),
-        _ => {
-            if sink.errors.is_empty() {
-                sink.push(
-                    code::INVALID_VALUE,
-                    "",
-                    "the plan could not be read",
-                    "check the file against docs/formats.md",
-                );
-            }
-            Err(FormatError {
-                errors: sink.errors,
-            })
-        }
-    }
+    let got = read(json, &mut sink);
+    sink.finish(got, "plan")
 }
 
 fn read(json: &str, sink: &mut Sink) -> Option<PlanFile> {

@@ -25,24 +25,8 @@ const WINDOWS: &str = "\"hard\", \"soft\"";
 /// [`crate::format::code`]).
 pub fn read_scenario(json: &str) -> Result<Scenario, FormatError> {
     let mut sink = Sink::default();
-    let scenario = read(json, &mut sink);
-    match scenario {
-        Some(sc) if sink.errors.is_empty() => Ok(sc),
-        _ => {
-            if sink.errors.is_empty() {
-                // Unreachable by construction (every `None` records why); kept so no input panics.
-                sink.push(
-                    code::INVALID_VALUE,
-                    "",
-                    "the scenario could not be read",
-                    "check the file against docs/formats.md",
-                );
-            }
-            Err(FormatError {
-                errors: sink.errors,
-            })
-        }
-    }
+    let got = read(json, &mut sink);
+    sink.finish(got, "scenario")
 }
 
 fn read(json: &str, sink: &mut Sink) -> Option<Scenario> {

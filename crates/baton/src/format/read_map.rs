@@ -315,11 +315,7 @@ mod tests {
             "transfer_points": []
         }));
         assert!(m.map.is_none());
-        let got: Vec<_> = sink
-            .errors
-            .iter()
-            .map(|e| (e.code.as_str(), e.path.as_str()))
-            .collect();
+        let got = sink.codes_and_paths();
         assert_eq!(
             got,
             [

@@ -1,9 +1,10 @@
 //! Weighted graphs: a building's corridors and rooms, doors that can close.
 
+use super::points::{named_points_methods, NamedPoints};
 use super::{Map, MapKind, NodeId};
 use crate::units::Dist;
 use std::cmp::Ordering;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::BinaryHeap;
 use std::sync::OnceLock;
 
 /// One edge of a [`GraphMap`].
@@ -26,9 +27,7 @@ pub struct GraphEdge {
 /// nodes robots actually start legs from.
 #[derive(Debug)]
 pub struct GraphMap {
-    names: Vec<String>,
-    xy: Vec<(f64, f64)>,
-    index: HashMap<String, NodeId>,
+    points: NamedPoints,
     edges: Vec<GraphEdge>,
     /// Outgoing adjacency: (head, length).
     adj: Vec<Vec<(NodeId, f64)>>,
@@ -60,14 +59,7 @@ impl GraphMap {
     /// A graph from named nodes with coordinates and edges between node ids.
     pub fn new(nodes: Vec<(String, f64, f64)>, edges: Vec<GraphEdge>) -> Self {
         let n = nodes.len();
-        let mut names = Vec::with_capacity(n);
-        let mut xy = Vec::with_capacity(n);
-        let mut index = HashMap::with_capacity(n);
-        for (i, (name, x, y)) in nodes.into_iter().enumerate() {
-            index.insert(name.clone(), i as NodeId);
-            names.push(name);
-            xy.push((x, y));
-        }
+        let points = NamedPoints::new(nodes);
         let mut adj = vec![Vec::new(); n];
         for e in &edges {
             adj[e.from as usize].push((e.to, e.length));
@@ -77,9 +69,7 @@ impl GraphMap {
         }
         let rows = (0..n).map(|_| OnceLock::new()).collect();
         GraphMap {
-            names,
-            xy,
-            index,
+            points,
             edges,
             adj,
             rows,
@@ -94,9 +84,10 @@ impl GraphMap {
     /// The same graph without the edges for which `blocked` is true (a closed door).
     pub fn without_edges(&self, blocked: impl Fn(&GraphEdge) -> bool) -> GraphMap {
         let nodes = self
+            .points
             .names
             .iter()
-            .zip(&self.xy)
+            .zip(&self.points.xy)
             .map(|(n, &(x, y))| (n.clone(), x, y))
             .collect();
         let edges = self.edges.iter().filter(|e| !blocked(e)).cloned().collect();
@@ -108,7 +99,7 @@ impl GraphMap {
     }
 
     fn dijkstra(&self, src: NodeId) -> Row {
-        let n = self.names.len();
+        let n = self.points.names.len();
         let mut dist = vec![f64::INFINITY; n].into_boxed_slice();
         let mut pred = vec![NodeId::MAX; n].into_boxed_slice();
         let mut heap = BinaryHeap::new();
@@ -141,18 +132,7 @@ impl Map for GraphMap {
     fn kind(&self) -> MapKind {
         MapKind::Graph
     }
-    fn len(&self) -> usize {
-        self.names.len()
-    }
-    fn name(&self, n: NodeId) -> String {
-        self.names[n as usize].clone()
-    }
-    fn node(&self, name: &str) -> Option<NodeId> {
-        self.index.get(name).copied()
-    }
-    fn coords(&self, n: NodeId) -> (f64, f64) {
-        self.xy[n as usize]
-    }
+    named_points_methods!();
     fn graph_edges(&self) -> Option<&[GraphEdge]> {
         Some(&self.edges)
     }

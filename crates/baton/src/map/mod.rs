@@ -11,6 +11,7 @@
 mod euclid;
 mod graph;
 mod grid;
+mod points;
 
 pub use euclid::EuclideanMap;
 pub use graph::{GraphEdge, GraphMap};
@@ -22,8 +23,9 @@ use std::fmt::Debug;
 /// Dense node index into a map.
 pub type NodeId = u32;
 
-/// Relative tolerance used when deciding whether a node lies on a shortest path.
-pub const PATH_EPS: f64 = 1e-9;
+/// Relative tolerance used when deciding whether a node lies on a shortest path
+/// ([`crate::tol::REL`]).
+pub const PATH_EPS: f64 = crate::tol::REL;
 
 /// Which kind of map this is (formats and choosers dispatch on it).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -80,7 +82,8 @@ pub trait Map: Send + Sync + Debug {
     fn on_shortest_path(&self, a: NodeId, b: NodeId, x: NodeId) -> bool {
         let direct = self.dist(a, b).0;
         let via = self.dist(a, x).0 + self.dist(x, b).0;
-        direct.is_finite() && via <= direct + PATH_EPS * direct.max(1.0)
+        // Distances are never negative, so `slack(direct)` is `PATH_EPS · max(1, direct)`.
+        direct.is_finite() && via <= direct + crate::tol::slack(direct)
     }
 
     /// Least distance from `x` to a node of the shortest path from `a` to `b`
