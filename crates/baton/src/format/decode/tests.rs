@@ -1,3 +1,5 @@
+//! Tests of the field walker: every bad field reported at its path, numbers beyond `f64` named.
+
 use super::*;
 use serde_json::json;
 
