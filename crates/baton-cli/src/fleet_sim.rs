@@ -2,13 +2,14 @@
 //! server's real HTTP API (loopback), with faults on demand; and, with `--load`, the load
 //! benchmark (a server, 80 robots and request clients, all in this process on loopback).
 
+use crate::server_io::read_tokens;
 use crate::Outcome;
 use anyhow::{bail, Context};
-use baton_server::fleet::{parse_faults, run_fleet, FleetOptions, SimRobot};
-use baton_server::load::{run_load, LoadOptions};
+use baton_fleet::fleet::{parse_faults, run_fleet, FleetOptions};
+use baton_fleet::load::{run_load, LoadOptions};
 use baton_server::Durability;
 use clap::Args;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -77,57 +78,6 @@ pub struct FleetSimArgs {
     pub sync: String,
 }
 
-/// Reads robot tokens, keeping only the fleet file's robots when given.
-pub(crate) fn read_tokens(file: &Path, fleet: Option<&Path>) -> anyhow::Result<Vec<SimRobot>> {
-    let text = std::fs::read_to_string(file)
-        .with_context(|| format!("cannot read the token file {}", file.display()))?;
-    let map: std::collections::BTreeMap<String, String> = serde_json::from_str(&text)
-        .with_context(|| {
-            format!(
-                "{} is not a JSON object of robot id → token",
-                file.display()
-            )
-        })?;
-    let wanted: Option<Vec<String>> = match fleet {
-        None => None,
-        Some(f) => {
-            let text = std::fs::read_to_string(f)
-                .with_context(|| format!("cannot read the fleet file {}", f.display()))?;
-            let v: serde_json::Value = serde_json::from_str(&text)
-                .with_context(|| format!("{} is not JSON", f.display()))?;
-            let ids = v["robots"]
-                .as_array()
-                .map(|a| {
-                    a.iter()
-                        .filter_map(|r| r["id"].as_str().map(str::to_string))
-                        .collect()
-                })
-                .unwrap_or_default();
-            Some(ids)
-        }
-    };
-    let mut out = Vec::new();
-    match wanted {
-        None => {
-            for (id, token) in map {
-                out.push(SimRobot { id, token });
-            }
-        }
-        Some(ids) => {
-            for id in ids {
-                let Some(token) = map.get(&id) else {
-                    bail!("no token for robot {id:?} in {}", file.display());
-                };
-                out.push(SimRobot {
-                    id,
-                    token: token.clone(),
-                });
-            }
-        }
-    }
-    Ok(out)
-}
-
 /// Only loopback servers: a simulated fleet never drives against another machine.
 fn check_loopback(url: &str) -> anyhow::Result<()> {
     let host = url
@@ -153,7 +103,7 @@ pub fn run(a: FleetSimArgs) -> Outcome {
         .enable_all()
         .build()
         .context("cannot start the async runtime")?;
-    crate::serve::init_logging();
+    crate::server_io::init_logging();
     if a.load {
         return rt.block_on(load(a));
     }

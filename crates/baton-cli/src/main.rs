@@ -31,6 +31,7 @@
 //! - `experiment`: `baton experiment fig6`.
 //! - `serve`: `baton serve` (the HTTP API, `baton_server`).
 //! - `fleet_sim`: `baton fleet-sim`, and its `--load` benchmark.
+//! - `server_io`: what `serve` and `fleet_sim` share (logging, the robot token file).
 //! - `mip` (feature `mip`): `baton mip`, the optimal MIP baseline; `mip_bench`: `baton
 //!   mip-bench`, its time against problem size.
 //! - `example` (feature `mip`): `baton example cobot-a | cobot-b`, the paper's CoBot examples;
@@ -54,6 +55,7 @@ mod mip;
 #[cfg(feature = "mip")]
 mod mip_bench;
 mod serve;
+mod server_io;
 mod show;
 mod simulate;
 mod solve;

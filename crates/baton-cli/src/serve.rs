@@ -5,7 +5,7 @@
 use crate::Outcome;
 use anyhow::{bail, Context};
 use baton::units::Time;
-use baton_server::fleet::{run_fleet, FleetOptions, SimRobot};
+use baton_fleet::fleet::{run_fleet, FleetOptions, SimRobot};
 use baton_server::ratelimit::{Rate, RateLimiter};
 use baton_server::wire::{NewRequest, Window};
 use baton_server::{Durability, NetLimits, Options, RateLimits, Server};
@@ -141,7 +141,7 @@ pub fn run(a: ServeArgs) -> Outcome {
         .enable_all()
         .build()
         .context("cannot start the async runtime")?;
-    crate::serve::init_logging();
+    crate::server_io::init_logging();
     let out = rt.block_on(serve(a));
     // Tasks still running (a client's request cut by the shutdown) are dropped, not waited for.
     rt.shutdown_timeout(Duration::from_millis(200));
@@ -409,17 +409,6 @@ impl Signals {
     }
 }
 
-/// Warnings and errors to stderr (`RUST_LOG` chooses more, e.g. `RUST_LOG=info`). Secrets are
-/// never logged: requests are traced by method and path only.
-pub(crate) fn init_logging() {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .try_init();
-}
-
 const DEMO_KEY_FILE: &str = "demo-person-key";
 
 /// The demo person's key: made once, kept in the data folder. The file is written (atomically)
@@ -462,7 +451,7 @@ pub(crate) fn robot_tokens(server: &Server, data: &Path) -> anyhow::Result<Vec<S
             })
             .collect());
     }
-    crate::fleet_sim::read_tokens(&data.join(baton_server::ROBOT_TOKENS_FILE), None)
+    crate::server_io::read_tokens(&data.join(baton_server::ROBOT_TOKENS_FILE), None)
 }
 
 /// Posts a request between two random rooms every `every` wall seconds.

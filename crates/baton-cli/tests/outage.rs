@@ -6,7 +6,7 @@
 mod server;
 use server::{free_port, wait_up};
 
-use baton_server::fleet::{run_fleet, FleetOptions, SimRobot};
+use baton_fleet::fleet::{run_fleet, FleetOptions, SimRobot};
 use rand::{Rng, SeedableRng};
 use serde_json::{json, Value};
 use std::collections::HashMap;

@@ -6,7 +6,7 @@
 mod server;
 use server::{free_port, wait_up};
 
-use baton_server::fleet::{run_fleet, FleetOptions};
+use baton_fleet::fleet::{run_fleet, FleetOptions};
 use rand::Rng;
 use serde_json::{json, Value};
 use std::collections::HashMap;
@@ -98,7 +98,7 @@ async fn acknowledged_requests_survive_sigkill_and_are_delivered() {
         server: base.clone(),
         robots: tokens
             .iter()
-            .map(|(id, t)| baton_server::fleet::SimRobot {
+            .map(|(id, t)| baton_fleet::fleet::SimRobot {
                 id: id.clone(),
                 token: t.clone(),
             })

@@ -7,7 +7,7 @@
 mod server;
 use server::{free_port, wait_up};
 
-use baton_server::fleet::{run_fleet, FleetOptions, SimRobot};
+use baton_fleet::fleet::{run_fleet, FleetOptions, SimRobot};
 use serde_json::{json, Value};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};

@@ -1,6 +1,6 @@
 //! Baton's fleet server: the online planner behind an HTTP API, with an embedded SQLite store,
-//! a robot protocol, failure detection, access control, and simulated fleets that drive against
-//! the real API.
+//! a robot protocol, failure detection and access control. Its HTTP clients (simulated fleets,
+//! the load benchmark) are in the `baton-fleet` crate.
 //!
 //! People post pickup-and-delivery requests and are answered at once (accepted with the robots
 //! and planned times, or rejected with the reason). Robots report where they are and what they
@@ -20,8 +20,6 @@
 //! - [`auth`]: tokens, hashing, roles. [`error`]: the one HTTP error type. [`wire`]: API types.
 //! - [`clock`]: server time; [`humane`]: times and durations in words. [`ids`]: the id
 //!   grammar. [`setup`]: map and fleet files, the demo office.
-//! - [`fleet`]: simulated robots over HTTP (`baton fleet-sim`, `--demo`, tests).
-//! - [`load`]: the load benchmark (`baton bench load`).
 //! - [`net`]: the accept loop with timeouts, a connection cap and a bounded graceful shutdown;
 //!   [`ratelimit`]: per-credential rate limits (429).
 //!
@@ -47,11 +45,9 @@ pub mod core;
 pub mod dashboard;
 pub mod engine;
 pub mod error;
-pub mod fleet;
 pub mod history;
 pub mod humane;
 pub mod ids;
-pub mod load;
 pub mod net;
 pub mod ops;
 pub mod ratelimit;

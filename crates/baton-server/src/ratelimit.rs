@@ -357,7 +357,7 @@ mod tests {
 
     /// The load benchmark's heaviest credential: 16 Poisson clients offering 120 requests per
     /// second together, plus the live-set sampler at 10 per second, all with the operator token
-    /// (`load.rs`), for its 40 s. Not one call may be refused at the default operator rate.
+    /// (`baton-fleet`'s `load.rs`), for its 40 s. Not one call may be refused at the default operator rate.
     #[test]
     fn the_load_benchmarks_operator_traffic_is_never_limited() {
         use rand::{Rng, SeedableRng};

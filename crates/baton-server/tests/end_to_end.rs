@@ -4,7 +4,7 @@
 
 mod common;
 
-use baton_server::fleet::{run_fleet, Fault, FleetOptions};
+use baton_fleet::fleet::{run_fleet, Fault, FleetOptions};
 use common::{fleet_idle, start, TestServer};
 use serde_json::json;
 use std::time::Duration;

@@ -74,7 +74,7 @@ async fn serve_unlimited() -> TestServer {
         .secrets
         .robots
         .iter()
-        .map(|(id, token)| baton_server::fleet::SimRobot {
+        .map(|(id, token)| baton_fleet::fleet::SimRobot {
             id: id.clone(),
             token: token.clone(),
         })

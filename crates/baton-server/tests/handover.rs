@@ -7,7 +7,7 @@
 
 mod common;
 
-use baton_server::fleet::{run_fleet, FleetOptions};
+use baton_fleet::fleet::{run_fleet, FleetOptions};
 use common::{serve, TestServer};
 use serde_json::json;
 use std::time::{Duration, Instant};

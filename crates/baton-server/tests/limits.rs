@@ -7,7 +7,7 @@
 
 mod common;
 
-use baton_server::fleet::{run_fleet, FleetOptions, SimRobot};
+use baton_fleet::fleet::{run_fleet, FleetOptions, SimRobot};
 use baton_server::ratelimit::{Rate, RateLimiter};
 use baton_server::{NetLimits, RateLimits, Server};
 use serde_json::{json, Value};

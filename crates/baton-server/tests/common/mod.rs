@@ -1,7 +1,7 @@
 //! Shared fixtures: a server on a loopback port with a fresh store, and HTTP helpers.
 #![allow(dead_code)]
 
-use baton_server::fleet::SimRobot;
+use baton_fleet::fleet::SimRobot;
 use baton_server::{Options, Server};
 use serde_json::Value;
 use std::time::Duration;

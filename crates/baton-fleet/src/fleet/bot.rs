@@ -1,349 +1,44 @@
-//! Simulated robots that drive against a server over its real HTTP API: `baton fleet-sim`, the
-//! `--demo` fleet, the tests and the load benchmark all use this one implementation.
-//!
-//! Each robot is two tasks. A poller long-polls `GET /robots/{id}/plan?after=REV` and keeps the
-//! newest plan in a shared slot. The driver follows the plan hop by hop along the map's
-//! shortest paths at the robot's speed (committing to an edge once on it, and telling the server
-//! so), waits at a pickup until the window opens and at a meeting point until the partner is
-//! there, begins each action and reports it with `PUT /robots/{id}/state`, whose answer is the
-//! revised plan. It also reports every `heartbeat` while idle or waiting.
-//!
-//! Robots run on the server clock (synchronised once from `GET /api/v1/clock`, and kept a few
-//! milliseconds behind it so a reported time is never in the server's future). Each robot keeps
-//! its own *logical* time: an action begins at the robot's arrival (or when the window opens, or
-//! when the partner arrived), not when the task happened to wake up, so the times it reports are
-//! exactly what a robot driving at its speed would report, and the executed history passes the
-//! checker. A report the server refuses (`409 action_not_in_plan`, `partner_not_ready`) undoes
-//! the action: the robot did not do it. Failed requests (a server restarting) are retried with
-//! the same content.
-//!
-//! Faults on demand ([`Fault`]): a robot dies (stops for good, keeping what it holds), stalls
-//! (stops moving for a while but keeps reporting, so it falls behind its plan), or goes silent
-//! (neither moves nor reports for a while, then carries on).
+//! One simulated robot ([`Bot`]): it follows its plan hop by hop at its speed on its own logical
+//! clock, begins and reports actions, obeys its faults, and keeps the newest plan by
+//! long-polling ([`poll`]). Start reading at `Bot::run`.
 
-use crate::wire::{
-    ClockView, DoneAction, MapView, PlanAction, PlanView, Position, RobotList, StateReport,
-};
+use super::{fetch_map, get_json, Fault, RobotOutcome, Shared, SyncedClock};
 use baton::map::Map;
+use baton_server::wire::{DoneAction, PlanAction, PlanView, Position, StateReport};
 use reqwest::StatusCode;
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use tokio::sync::{watch, Notify};
 
-/// A fault to inject into one robot, at a server time.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Fault {
-    /// The robot stops for good at `at` (it keeps what it holds).
-    Dead {
-        /// Robot id.
-        robot: String,
-        /// Server time.
-        at: f64,
-    },
-    /// The robot stops moving at `at` for `secs`, still reporting.
-    Stall {
-        /// Robot id.
-        robot: String,
-        /// Server time.
-        at: f64,
-        /// Server seconds.
-        secs: f64,
-    },
-    /// The robot neither moves nor reports from `at` for `secs`.
-    Silent {
-        /// Robot id.
-        robot: String,
-        /// Server time.
-        at: f64,
-        /// Server seconds.
-        secs: f64,
-    },
-}
-
-impl Fault {
-    fn robot(&self) -> &str {
-        match self {
-            Fault::Dead { robot, .. }
-            | Fault::Stall { robot, .. }
-            | Fault::Silent { robot, .. } => robot,
-        }
-    }
-}
-
-/// Parses `dead:ROBOT@T`, `stall:ROBOT@T+SECS`, `silent:ROBOT@T+SECS`, comma-separated (times in
-/// server seconds).
-///
-/// # Errors
-/// The entry that could not be read, and why.
-pub fn parse_faults(spec: &str) -> Result<Vec<Fault>, String> {
-    let mut out = Vec::new();
-    for part in spec.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-        let (kind, rest) = part
-            .split_once(':')
-            .ok_or_else(|| format!("{part:?}: expected KIND:ROBOT@TIME"))?;
-        let (robot, when) = rest
-            .rsplit_once('@')
-            .ok_or_else(|| format!("{part:?}: expected ROBOT@TIME"))?;
-        let num = |s: &str| -> Result<f64, String> {
-            s.trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite() && *v >= 0.0)
-                .ok_or_else(|| format!("{part:?}: {s:?} is not a time ≥ 0"))
-        };
-        let robot = robot.to_string();
-        let f = match kind {
-            "dead" => Fault::Dead {
-                robot,
-                at: num(when)?,
-            },
-            "stall" | "silent" => {
-                let (at, secs) = when
-                    .split_once('+')
-                    .ok_or_else(|| format!("{part:?}: expected ROBOT@TIME+SECONDS"))?;
-                let (at, secs) = (num(at)?, num(secs)?);
-                if kind == "stall" {
-                    Fault::Stall { robot, at, secs }
-                } else {
-                    Fault::Silent { robot, at, secs }
-                }
-            }
-            other => {
-                return Err(format!(
-                    "{part:?}: unknown fault {other:?} (dead, stall, silent)"
-                ))
-            }
-        };
-        out.push(f);
-    }
-    Ok(out)
-}
-
-/// A robot to simulate.
-#[derive(Clone, Debug)]
-pub struct SimRobot {
-    /// Robot id.
-    pub id: String,
-    /// Its token.
-    pub token: String,
-}
-
-/// How to run a simulated fleet.
-#[derive(Clone, Debug)]
-pub struct FleetOptions {
-    /// Server base URL, e.g. `http://127.0.0.1:8080`.
-    pub server: String,
-    /// The robots.
-    pub robots: Vec<SimRobot>,
-    /// Faults to inject.
-    pub faults: Vec<Fault>,
-    /// Report at least this often (server seconds); default a quarter of the dead timeout.
-    pub heartbeat: Option<f64>,
-    /// Report each hop's departure (the planner then knows the edge a robot is on); off, robots
-    /// report only when they act and on heartbeats (less traffic, for load tests).
-    pub report_hops: bool,
-}
-
-/// What a robot did, when the fleet stops.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct RobotOutcome {
-    /// Robot id.
-    pub id: String,
-    /// Actions begun and accepted by the server.
-    pub actions: usize,
-    /// State reports sent (accepted).
-    pub reports: usize,
-    /// Reports refused (the action undone).
-    pub refused: usize,
-    /// Requests that failed and were retried.
-    pub retries: usize,
-    /// It died by a fault.
-    pub died: bool,
-    /// Transfer halves it did.
-    pub handovers: usize,
-    /// Server seconds it stood at meeting points past its own readiness (its arrival, or the
-    /// earliest the action may begin) before the transfer began: waiting for the partner.
-    pub handover_wait: f64,
-}
-
-/// The server clock as the fleet sees it.
-#[derive(Clone, Copy, Debug)]
-struct SyncedClock {
-    base: f64,
-    at: Instant,
-    speedup: f64,
-}
-
-impl SyncedClock {
-    fn now(&self) -> f64 {
-        self.base + self.at.elapsed().as_secs_f64() * self.speedup
-    }
-}
-
-struct Shared {
-    plan: Mutex<PlanView>,
-    changed: Notify,
-}
-
-/// A fleet client error (setting up; robots retry on their own).
-#[derive(Debug, thiserror::Error)]
-pub enum FleetError {
-    /// HTTP failed.
-    #[error("{0}")]
-    Http(String),
-    /// The server's answer made no sense.
-    #[error("{0}")]
-    Protocol(String),
-}
-
-fn http<E: std::fmt::Display>(e: E) -> FleetError {
-    FleetError::Http(e.to_string())
-}
-
-/// `GET url` (with a bearer token when given) decoded from JSON; a non-2xx status is an error.
-pub(crate) async fn get_json<T: serde::de::DeserializeOwned>(
-    client: &reqwest::Client,
-    url: &str,
-    token: Option<&str>,
-) -> Result<T, FleetError> {
-    let mut req = client.get(url);
-    if let Some(t) = token {
-        req = req.bearer_auth(t);
-    }
-    let resp = req.send().await.map_err(http)?;
-    if !resp.status().is_success() {
-        return Err(FleetError::Protocol(format!(
-            "GET {url}: {}",
-            resp.status()
-        )));
-    }
-    resp.json().await.map_err(http)
-}
-
-/// The map robots drive, built from `GET /api/v1/map`.
-async fn fetch_map(
-    client: &reqwest::Client,
-    server: &str,
-) -> Result<(u64, Arc<dyn Map>), FleetError> {
-    let view: MapView = get_json(client, &format!("{server}/api/v1/map"), None).await?;
-    let doc = serde_json::json!({
-        "format": baton::format::SCENARIO_FORMAT, "map": view.map, "robots": [], "items": [],
-    });
-    let sc = baton::format::read_scenario(&doc.to_string())
-        .map_err(|e| FleetError::Protocol(format!("the server's map: {e}")))?;
-    Ok((view.revision, sc.map))
-}
-
-/// Runs the fleet until `stop` turns true (or every robot died). Returns what each robot did.
-///
-/// # Errors
-/// The server could not be reached to start.
-pub async fn run_fleet(
-    opts: FleetOptions,
-    stop: watch::Receiver<bool>,
-) -> Result<Vec<RobotOutcome>, FleetError> {
-    let client = reqwest::Client::builder()
-        .pool_max_idle_per_host(opts.robots.len().max(1) * 2)
-        .build()
-        .map_err(http)?;
-    let server = opts.server.trim_end_matches('/').to_string();
-    let t0 = Instant::now();
-    let clock: ClockView = get_json(&client, &format!("{server}/api/v1/clock"), None).await?;
-    let rtt = t0.elapsed().as_secs_f64();
-    // Midpoint of the round trip, then a few milliseconds behind: never ahead of the server.
-    let margin = (0.005 + rtt) * clock.speedup;
-    let synced = SyncedClock {
-        base: clock.now + rtt / 2.0 * clock.speedup - margin,
-        at: Instant::now(),
-        speedup: clock.speedup,
-    };
-    let heartbeat = opts
-        .heartbeat
-        .unwrap_or(clock.dead_timeout / 4.0)
-        .max(0.001);
-    let first = opts.robots.first().map(|r| r.token.clone());
-    let list: RobotList = get_json(
-        &client,
-        &format!("{server}/api/v1/robots"),
-        first.as_deref(),
-    )
-    .await?;
-    let (map_rev, map) = fetch_map(&client, &server).await?;
-    let mut tasks = Vec::new();
-    for r in &opts.robots {
-        let view =
-            list.robots.iter().find(|v| v.id == r.id).ok_or_else(|| {
-                FleetError::Protocol(format!("the server has no robot {:?}", r.id))
-            })?;
-        let bot = Bot {
-            id: r.id.clone(),
-            token: r.token.clone(),
-            speed: view.speed,
-            node: view.node.clone(),
-            free: synced.now(),
-            idle: true,
-            held: view.held.clone(),
-            pending: Vec::new(),
-            client: client.clone(),
-            server: server.clone(),
-            clock: synced,
-            map: Arc::clone(&map),
-            map_rev,
-            heartbeat,
-            report_hops: opts.report_hops,
-            last_report: f64::NEG_INFINITY,
-            stood_at: None,
-            faults: opts
-                .faults
-                .iter()
-                .filter(|f| f.robot() == r.id)
-                .cloned()
-                .collect(),
-            out: RobotOutcome {
-                id: r.id.clone(),
-                ..RobotOutcome::default()
-            },
-            stop: stop.clone(),
-        };
-        tasks.push(tokio::spawn(bot.run()));
-    }
-    let mut outs = Vec::new();
-    for t in tasks {
-        if let Ok(o) = t.await {
-            outs.push(o);
-        }
-    }
-    Ok(outs)
-}
-
-struct Bot {
-    id: String,
-    token: String,
-    speed: f64,
-    node: String,
+/// A simulated robot: what it knows, where it is in its plan and what it did.
+pub(super) struct Bot {
+    pub(super) id: String,
+    pub(super) token: String,
+    pub(super) speed: f64,
+    pub(super) node: String,
     /// Logical time at which the robot is next free (after its last arrival or action).
-    free: f64,
+    pub(super) free: f64,
     /// True while it has nothing to do (or waits on the server): its next move starts no
     /// earlier than when it learns of it. False while working through its plan: it goes on at
     /// once, without waiting in logical time for the server's answer.
-    idle: bool,
-    held: Vec<String>,
-    pending: Vec<DoneAction>,
-    client: reqwest::Client,
-    server: String,
-    clock: SyncedClock,
-    map: Arc<dyn Map>,
-    map_rev: u64,
-    heartbeat: f64,
-    report_hops: bool,
-    last_report: f64,
+    pub(super) idle: bool,
+    pub(super) held: Vec<String>,
+    pub(super) pending: Vec<DoneAction>,
+    pub(super) client: reqwest::Client,
+    pub(super) server: String,
+    pub(super) clock: SyncedClock,
+    pub(super) map: Arc<dyn Map>,
+    pub(super) map_rev: u64,
+    pub(super) heartbeat: f64,
+    pub(super) report_hops: bool,
+    pub(super) last_report: f64,
     /// The node where the server last heard the robot standing (not driving), if it is still
     /// there: a robot that reaches a meeting point before its partner says so at once, so the
     /// partner learns it can hand over without waiting for a heartbeat.
-    stood_at: Option<String>,
-    faults: Vec<Fault>,
-    out: RobotOutcome,
-    stop: watch::Receiver<bool>,
+    pub(super) stood_at: Option<String>,
+    pub(super) faults: Vec<Fault>,
+    pub(super) out: RobotOutcome,
+    pub(super) stop: watch::Receiver<bool>,
 }
 
 enum Sent {
@@ -374,7 +69,7 @@ impl Bot {
         }
     }
 
-    async fn run(mut self) -> RobotOutcome {
+    pub(super) async fn run(mut self) -> RobotOutcome {
         let shared = Arc::new(Shared {
             plan: Mutex::new(PlanView {
                 robot: self.id.clone(),
@@ -765,38 +460,5 @@ async fn poll(
             }
             _ => tokio::time::sleep(Duration::from_millis(200)).await,
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn faults_parse() {
-        let f = parse_faults("dead:bot-2@120, stall:bot-1@60+30,silent:r@5+200").unwrap();
-        assert_eq!(
-            f,
-            vec![
-                Fault::Dead {
-                    robot: "bot-2".into(),
-                    at: 120.0
-                },
-                Fault::Stall {
-                    robot: "bot-1".into(),
-                    at: 60.0,
-                    secs: 30.0
-                },
-                Fault::Silent {
-                    robot: "r".into(),
-                    at: 5.0,
-                    secs: 200.0
-                },
-            ]
-        );
-        assert!(parse_faults("explode:r@1").is_err());
-        assert!(parse_faults("stall:r@1").is_err());
-        assert!(parse_faults("dead:r@-1").is_err());
-        assert!(parse_faults("").unwrap().is_empty());
     }
 }
