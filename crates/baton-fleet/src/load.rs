@@ -10,9 +10,8 @@
 //! else.
 
 //!
-//! Start reading at [`run_load`]: it starts the rig (server, fleet, HTTP client), runs the
-//! sampler and the request clients until the window ends, collects the server's totals, stops
-//! the rig and checks durability, then writes the report.
+//! Start reading at [`run_load`]: it starts the rig (server, fleet, client), runs the sampler
+//! and the request clients, collects the totals, stops the rig, checks durability, reports.
 
 use crate::fleet::{get_json, run_fleet, FleetError, FleetOptions, RobotOutcome, SimRobot};
 use baton::model::Scenario;
