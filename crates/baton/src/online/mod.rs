@@ -30,31 +30,19 @@
 //! A [`Replanner`] (set with [`Planner::set_replanner`]) answers requests instead of the auction,
 //! e.g. the exact MIP of `baton-mip` re-solving all unheld items at every request as the paper's
 //! earlier scheduler did. Deaths, delays, cancellations and map changes still use the auction.
-//!
-//! ## Layout
-//! - this file: the planner's types ([`PlannerConfig`], [`ItemState`], [`Decision`],
-//!   [`RobotState`], [`Event`], [`Replanner`], [`Planner`]), its construction, accessors and
-//!   [`Planner::request`]. Start reading here.
-//! - [`validate`]: the rules a request must meet and [`RequestError`], every refusal.
-//! - `reports`: [`Planner::advance`] (reports, delays, deaths) and [`Planner::resume`].
-//! - `changes`: [`Planner::cancel`], [`Planner::robot_delayed`], [`Planner::robot_dead`],
-//!   [`Planner::add_robot`], [`Planner::decommission`], [`Planner::map_changed`],
-//!   [`Planner::improve`], and taking items out of plans to re-auction them.
-//! - `lateness`: how far each robot is behind its plan, for delay detection.
 
 use crate::auction::{Auction, AuctionOptions, TransferScope};
-use crate::map::NodeId;
+use crate::insert::fixed_prefix;
+use crate::map::{Map, NodeId};
 use crate::model::{Item, ItemIdx, RobotIdx, Scenario};
-use crate::moves::Evaluator;
-use crate::schedule::{ActionId, ActionKind, Schedule};
-use crate::stn::refresh_all;
+use crate::moves::{apply, Evaluator, Move};
+use crate::schedule::{Action, ActionId, ActionKind, Schedule};
+use crate::stn::{component, refresh, refresh_all, StnError};
 use crate::units::Time;
 use lateness::Lateness;
 use std::sync::Arc;
 
-mod changes;
 mod lateness;
-mod reports;
 pub mod validate;
 
 pub use validate::{PastWindows, RequestError};
@@ -225,6 +213,19 @@ pub trait Replanner: Send + Sync + std::fmt::Debug {
         sched: &mut Schedule,
         m: ItemIdx,
     ) -> Result<Vec<crate::schedule::Rejection>, String>;
+}
+
+/// A robot's next action as delay detection sees it ([`Planner::next_leg`]).
+struct NextLeg {
+    id: ActionId,
+    /// Its planned time now.
+    planned: Time,
+    /// The earliest the robot can begin it on its own.
+    own: Time,
+    /// From the robot being free to beginning it: the last fixed action's duration and the drive.
+    drive: Time,
+    /// A hand-over the robot stands ready for: it waits for its partner, it is not late.
+    waits_for_partner: bool,
 }
 
 /// The online planner. `Clone`, so a state can be kept (for benchmarks, or to try a what-if).
@@ -454,5 +455,546 @@ impl Planner {
             .filter(|p| before.get(p.robot) != Some(&p.version))
             .map(|p| p.robot)
             .collect()
+    }
+
+    /// Takes robots' reports at time `now` (see the module docs); returns what happened,
+    /// including the revisions that delays and deaths caused.
+    pub fn advance(&mut self, now: Time, states: &[RobotState]) -> Vec<Event> {
+        let mut events = Vec::new();
+        if now > self.now {
+            self.now = now;
+        }
+        let now = self.now;
+        let before = self.versions();
+        let nr = self.sc.robots.len();
+        // Planned times of each reporting robot's actions before its report, for delay detection.
+        let prev_times: Vec<(RobotIdx, Vec<(ActionId, Time)>)> = states
+            .iter()
+            .filter(|st| st.robot < nr)
+            .map(|st| {
+                let p = &self.sched.plans[st.robot];
+                let ts = p.actions.iter().map(|a| a.id).zip(p.times.iter().copied());
+                (st.robot, ts.collect())
+            })
+            .collect();
+        let mut touched = Vec::new();
+        for st in states {
+            let r = st.robot;
+            if r >= nr {
+                continue;
+            }
+            self.last_heard[r] = now;
+            if !self.alive[r] {
+                self.alive[r] = true;
+                self.sched.plans[r].active = true;
+                events.push(Event::Back { robot: r });
+            }
+            for &id in &st.done {
+                self.complete(r, id, &mut events);
+            }
+            let plan = &mut self.sched.plans[r];
+            // Only the Start moves: refresh compares times and costs, so a robot on schedule
+            // keeps its tail version (and the bids that depend only on it).
+            let start_time = st.ready_at.max(now);
+            if plan.actions[0].loc != Some(st.at) || plan.start_time != start_time {
+                plan.actions[0].loc = Some(st.at);
+                plan.start_time = start_time;
+                plan.start_dirty = true;
+            }
+            touched.push(r);
+        }
+        self.rebuild_carried();
+        let _ = refresh_all(&self.sc, &mut self.sched, self.auction.stn());
+        // A held item whose release is not in its holder's plan gets one.
+        let orphans: Vec<ItemIdx> = (0..self.items.len())
+            .filter(|&m| match self.items[m] {
+                ItemState::Held(h) => !self.sched.plans[h]
+                    .actions
+                    .iter()
+                    .any(|a| a.item == Some(m) && !a.carried && a.kind.load_sign() < 0),
+                _ => false,
+            })
+            .collect();
+        if !orphans.is_empty() {
+            self.replan(orphans);
+        }
+        // Delays: how far each robot is behind what its plan promised (see [`lateness`]).
+        let mut delayed = Vec::new();
+        for r in 0..nr {
+            if !self.alive[r] || !self.sched.plans[r].active {
+                continue;
+            }
+            let reported = touched.contains(&r);
+            let Some(next) = self.next_leg(r, if reported { Time::ZERO } else { now }) else {
+                continue;
+            };
+            if next.waits_for_partner {
+                continue;
+            }
+            let planned = prev_times
+                .iter()
+                .find(|(q, _)| *q == r)
+                .and_then(|(_, ts)| ts.iter().find(|(id, _)| *id == next.id))
+                .map_or(next.planned, |&(_, t)| t);
+            let fair = self.lateness.fair(r, next.id, planned, next.drive);
+            let late = if reported {
+                self.lateness.report(r, next.own, fair)
+            } else {
+                self.lateness.estimate(r, next.own, fair)
+            };
+            if late > self.cfg.delay_threshold {
+                delayed.push(r);
+            }
+        }
+        for r in delayed {
+            events.push(Event::Delayed { robot: r });
+            self.lateness.excuse(r, now);
+            self.robot_delayed(r);
+        }
+        // Deaths: robots silent for too long.
+        for r in 0..nr {
+            if self.alive[r]
+                && self.sched.plans[r].active
+                && now - self.last_heard[r] > self.cfg.dead_timeout
+            {
+                events.extend(self.robot_dead(r));
+            }
+        }
+        self.note_new_ids();
+        let revised = self.changed_since(&before);
+        if !revised.is_empty() {
+            events.push(Event::Revised { robots: revised });
+        }
+        events
+    }
+
+    /// Robot `r`'s next action to begin (the first after its Start and carried Retrieves, not
+    /// its End), with the earliest it can begin it on its own when it can begin nothing before
+    /// `floor` (see [`lateness`]).
+    fn next_leg(&self, r: RobotIdx, floor: Time) -> Option<NextLeg> {
+        let plan = &self.sched.plans[r];
+        let first = fixed_prefix(&plan.actions) + 1;
+        if first + 1 >= plan.actions.len() {
+            return None; // nothing left but End
+        }
+        let (a, prev) = (&plan.actions[first], &plan.actions[first - 1]);
+        let drive = prev.dur.0
+            + crate::map::leg(&*self.sc.map, prev.loc, a.loc).0 / self.sc.robots[r].speed;
+        let free = plan.times[first - 1].max(floor);
+        let here_and_free = prev.loc == a.loc && free.0 + prev.dur.0 <= self.now.0;
+        Some(NextLeg {
+            id: a.id,
+            planned: plan.times[first],
+            own: Time(free.0 + drive),
+            drive: Time(drive),
+            waits_for_partner: a.kind.is_transfer() && here_and_free,
+        })
+    }
+
+    /// The planner resumes at `now` after an outage (the server was down, or could not hear
+    /// the robots): every robot's silence and lateness are judged only on time from `now` on,
+    /// with `slack` more for robots to notice and reconnect (a client retrying with back-off),
+    /// so the outage itself declares nobody dead or delayed. Plans are unchanged.
+    pub fn resume(&mut self, now: Time, slack: Time) {
+        if now > self.now {
+            self.now = now;
+        }
+        let from = self.now + slack.max(Time::ZERO);
+        for r in 0..self.sc.robots.len() {
+            self.last_heard[r] = self.last_heard[r].max(from);
+            self.lateness.excuse(r, from);
+        }
+    }
+
+    /// Notes when the action ids made since the last call were made (for delay detection:
+    /// a robot is not late on work it was given only now).
+    fn note_new_ids(&mut self) {
+        self.lateness.note_ids(self.sched.next_id, self.now);
+    }
+
+    /// Marks action `id` of robot `r` as begun: it leaves the plan and the item changes state.
+    fn complete(&mut self, r: RobotIdx, id: ActionId, events: &mut Vec<Event>) {
+        let Some(i) = self.sched.plans[r].position(id) else {
+            return; // already handled (e.g. the other half of a transfer)
+        };
+        let a = self.sched.plans[r].actions[i];
+        if matches!(a.kind, ActionKind::Start | ActionKind::End) || a.carried {
+            return;
+        }
+        self.sched.plans[r].actions.remove(i);
+        self.sched.plans[r].dirty = true;
+        let Some(m) = a.item else { return };
+        match a.kind {
+            ActionKind::Retrieve => {
+                self.items[m] = ItemState::Held(r);
+                events.push(Event::PickedUp { item: m, robot: r });
+            }
+            ActionKind::TransferSend | ActionKind::TransferReceive => {
+                let p = a.partner.unwrap_or(r);
+                // Both halves happen together: the partner's half is done too.
+                if let Some(j) = self.sched.plans[p].link_position(a.link) {
+                    self.sched.plans[p].actions.remove(j);
+                    self.sched.plans[p].dirty = true;
+                }
+                let (from, to) = if a.kind == ActionKind::TransferSend {
+                    (r, p)
+                } else {
+                    (p, r)
+                };
+                self.items[m] = ItemState::Held(to);
+                events.push(Event::Transferred { item: m, from, to });
+            }
+            ActionKind::Deliver => {
+                let late = (self.now - self.sc.items[m].latest).max(Time::ZERO);
+                self.items[m] = ItemState::Delivered(self.now);
+                events.push(Event::Delivered {
+                    item: m,
+                    robot: r,
+                    lateness: late,
+                });
+            }
+            ActionKind::Return => {
+                self.items[m] = ItemState::Cancelled;
+                events.push(Event::Returned { item: m, robot: r });
+            }
+            _ => {}
+        }
+    }
+
+    /// Puts a carried Retrieve right after each robot's Start for every item it holds (and only
+    /// those), keeping ids stable.
+    fn rebuild_carried(&mut self) {
+        let mut aboard: Vec<Vec<ItemIdx>> = vec![Vec::new(); self.sched.plans.len()];
+        for (m, st) in self.items.iter().enumerate() {
+            if let ItemState::Held(h) | ItemState::Returning(h) = *st {
+                aboard[h].push(m);
+            }
+        }
+        for (r, held) in aboard.into_iter().enumerate() {
+            let plan = &mut self.sched.plans[r];
+            let start_loc = plan.actions[0].loc;
+            let mut carried = plan.actions.iter().filter(|a| a.carried);
+            let same_items = held
+                .iter()
+                .all(|&m| carried.next().is_some_and(|a| a.item == Some(m)))
+                && carried.next().is_none();
+            if same_items {
+                // The same items aboard, carried along with the Start: only the Start changed.
+                for a in plan
+                    .actions
+                    .iter_mut()
+                    .filter(|a| a.carried && a.loc != start_loc)
+                {
+                    a.loc = start_loc;
+                    plan.start_dirty = true;
+                }
+                continue;
+            }
+            let old: Vec<Action> = plan.actions.iter().filter(|a| a.carried).copied().collect();
+            plan.actions.retain(|a| !a.carried);
+            let mut fresh = Vec::with_capacity(held.len());
+            for &m in &held {
+                let id = match old.iter().find(|a| a.item == Some(m)) {
+                    Some(a) => a.id,
+                    None => {
+                        self.sched.next_id += 1;
+                        self.sched.next_id - 1
+                    }
+                };
+                fresh.push(Action {
+                    id,
+                    kind: ActionKind::Retrieve,
+                    item: Some(m),
+                    partner: None,
+                    link: 0,
+                    loc: start_loc,
+                    dur: Time::ZERO,
+                    carried: true,
+                });
+            }
+            let plan = &mut self.sched.plans[r];
+            plan.actions.splice(1..1, fresh);
+            plan.dirty = true;
+        }
+    }
+
+    /// Removes every action of item `m` except the carried Retrieve of robot `keep`.
+    fn strip(&mut self, m: ItemIdx, keep: Option<RobotIdx>) -> Vec<RobotIdx> {
+        let mut set = Vec::new();
+        for r in 0..self.sched.plans.len() {
+            if self.sched.plans[r]
+                .actions
+                .iter()
+                .any(|a| a.item == Some(m))
+            {
+                component(&self.sched, r, &mut set);
+            }
+        }
+        for &r in &set {
+            let plan = &mut self.sched.plans[r];
+            let n = plan.actions.len();
+            plan.actions
+                .retain(|a| a.item != Some(m) || (keep == Some(plan.robot) && a.carried));
+            if plan.actions.len() != n {
+                plan.dirty = true;
+            }
+        }
+        let _ = refresh(&self.sc, &mut self.sched, &set, self.auction.stn());
+        set
+    }
+
+    /// Takes item `m` out of the schedule for re-planning from where it is now.
+    fn unplan(&mut self, m: ItemIdx, pending: &mut Vec<ItemIdx>) {
+        match self.items[m] {
+            ItemState::Planned => {
+                self.strip(m, None);
+                pending.push(m);
+            }
+            ItemState::Held(h) if self.alive[h] => {
+                self.strip(m, Some(h));
+                pending.push(m);
+            }
+            _ => {
+                self.strip(m, None);
+            }
+        }
+    }
+
+    fn replan(&mut self, mut pending: Vec<ItemIdx>) {
+        let rejected = self.auction.run(&self.sc, &mut self.sched, &mut pending);
+        for rej in rejected {
+            self.items[rej.item] =
+                ItemState::Rejected(format!("no longer feasible: {}", rej.reason));
+        }
+        self.note_new_ids();
+    }
+
+    /// Cancels an item: every action of it leaves the schedule; if it is aboard a robot, that
+    /// robot takes it back to its pickup. Returns the robots whose plans changed.
+    pub fn cancel(&mut self, m: ItemIdx) -> Result<Vec<RobotIdx>, RequestError> {
+        if m >= self.items.len() {
+            return Err(RequestError::NoSuchItem);
+        }
+        let before = self.versions();
+        match self.items[m].clone() {
+            ItemState::Planned => {
+                self.strip(m, None);
+            }
+            ItemState::Held(h) => {
+                self.strip(m, Some(h));
+                let mv = self.return_move(h, m);
+                let _ = apply(&self.sc, &mut self.sched, &mv, self.auction.stn());
+                self.items[m] = ItemState::Returning(h);
+                self.note_new_ids();
+                return Ok(self.changed_since(&before));
+            }
+            other => {
+                return Err(RequestError::NotCancellable {
+                    state: state_word(&other),
+                })
+            }
+        }
+        self.items[m] = ItemState::Cancelled;
+        self.note_new_ids();
+        Ok(self.changed_since(&before))
+    }
+
+    /// The cheapest place in robot `h`'s plan to take item `m` back to its pickup.
+    fn return_move(&mut self, h: RobotIdx, m: ItemIdx) -> Move {
+        let ret = Action {
+            id: 0,
+            kind: ActionKind::Return,
+            item: Some(m),
+            partner: None,
+            link: 0,
+            loc: Some(self.sc.items[m].pickup),
+            dur: self.sc.deliver_duration(m),
+            carried: false,
+        };
+        crate::insert::release_move(&self.sc, &self.sched, h, m, ret, &mut self.ev)
+    }
+
+    /// The items robot `r`'s plan acts on, each once.
+    fn items_of(&self, r: RobotIdx) -> Vec<ItemIdx> {
+        let mut items: Vec<ItemIdx> = self.sched.plans[r]
+            .actions
+            .iter()
+            .filter_map(|a| a.item)
+            .collect();
+        items.sort_unstable();
+        items.dedup();
+        items
+    }
+
+    /// Items robot `r` is scheduled to carry but does not hold are taken out, with every
+    /// transfer they involve, and re-auctioned. Returns the robots whose plans changed.
+    pub fn robot_delayed(&mut self, r: RobotIdx) -> Vec<RobotIdx> {
+        let before = self.versions();
+        let items = self.items_of(r);
+        let mut pending = Vec::new();
+        for m in items {
+            let aboard =
+                matches!(self.items[m], ItemState::Held(h) | ItemState::Returning(h) if h == r);
+            if !aboard
+                && !matches!(
+                    self.items[m],
+                    ItemState::Cancelled | ItemState::Returning(_)
+                )
+            {
+                self.unplan(m, &mut pending);
+            }
+        }
+        self.replan(pending);
+        self.changed_since(&before)
+    }
+
+    /// Adds a robot to the fleet at run time (it must carry nothing). Returns its index.
+    pub fn add_robot(&mut self, mut robot: crate::model::Robot) -> Result<RobotIdx, RequestError> {
+        let n = self.sc.map.len() as NodeId;
+        if robot.start >= n {
+            return Err(RequestError::NotANode { field: "start" });
+        }
+        if robot.end.is_some_and(|e| e >= n) {
+            return Err(RequestError::NotANode { field: "end" });
+        }
+        if robot.capacity == 0 {
+            return Err(RequestError::ZeroCapacity);
+        }
+        if !(robot.speed.is_finite() && robot.speed > 0.0) {
+            return Err(RequestError::BadSpeed);
+        }
+        if !robot.carrying.is_empty() {
+            return Err(RequestError::NotEmpty);
+        }
+        if self.sc.robot_index(&robot.id).is_some() {
+            return Err(RequestError::DuplicateRobot {
+                id: robot.id.clone(),
+            });
+        }
+        robot.available_from = robot.available_from.max(self.now);
+        let r = self.sc.robots.len();
+        self.sc.robots.push(robot);
+        self.sched.push_robot(&self.sc, r);
+        self.alive.push(true);
+        self.last_heard.push(self.now);
+        self.lateness.add_robot(self.now);
+        let _ = refresh(&self.sc, &mut self.sched, &[r], self.auction.stn());
+        self.note_new_ids();
+        Ok(r)
+    }
+
+    /// Takes robot `r` out of service: it finishes delivering what it holds but takes no new
+    /// work, and the items it was still to fetch are re-auctioned. Returns the robots whose plans
+    /// changed.
+    pub fn decommission(&mut self, r: RobotIdx) -> Vec<RobotIdx> {
+        let before = self.versions();
+        self.sched.plans[r].active = false;
+        let changed = self.robot_delayed(r);
+        let mut all = self.changed_since(&before);
+        for c in changed {
+            if !all.contains(&c) {
+                all.push(c);
+            }
+        }
+        all
+    }
+
+    /// Robot `r` is dead: the items it holds are lost, every other item it was to carry is
+    /// re-auctioned (undoing the transfers that depended on it), and it takes no more work.
+    pub fn robot_dead(&mut self, r: RobotIdx) -> Vec<Event> {
+        let mut events = vec![Event::Dead { robot: r }];
+        let before = self.versions();
+        self.alive[r] = false;
+        self.sched.plans[r].active = false;
+        let items = self.items_of(r);
+        let mut pending = Vec::new();
+        for m in items {
+            if matches!(self.items[m], ItemState::Held(h) | ItemState::Returning(h) if h == r) {
+                self.strip(m, None);
+                self.items[m] = ItemState::Lost(r);
+                events.push(Event::Lost { item: m, robot: r });
+            } else {
+                self.unplan(m, &mut pending);
+            }
+        }
+        self.replan(pending);
+        let revised = self.changed_since(&before);
+        if !revised.is_empty() {
+            events.push(Event::Revised { robots: revised });
+        }
+        events
+    }
+
+    /// The map changed (a door closed, a hallway reopened): plans are re-timed on the new
+    /// distances and items whose hard windows no longer hold are re-auctioned. The new map must
+    /// have the same nodes. Returns the robots whose plans changed.
+    pub fn map_changed(&mut self, map: Arc<dyn Map>) -> Result<Vec<RobotIdx>, RequestError> {
+        if map.len() != self.sc.map.len() {
+            return Err(RequestError::OtherNodes);
+        }
+        let before = self.versions();
+        self.sc.map = map;
+        self.auction.clear_cache();
+        for p in &mut self.sched.plans {
+            p.dirty = true;
+        }
+        let _ = refresh_all(&self.sc, &mut self.sched, self.auction.stn());
+        let mut broken: Vec<ItemIdx> = Vec::new();
+        for p in &self.sched.plans {
+            for (i, a) in p.actions.iter().enumerate() {
+                let (_, hi) = crate::schedule::bounds(&self.sc, p.robot, a, p.start_time);
+                let late =
+                    p.times[i].0 > hi.0 + 1e-9 * hi.0.abs().max(1.0) || !p.times[i].is_finite();
+                if late {
+                    broken.extend(a.item);
+                }
+            }
+        }
+        broken.sort_unstable();
+        broken.dedup();
+        let mut pending = Vec::new();
+        for m in broken {
+            self.unplan(m, &mut pending);
+        }
+        self.replan(pending);
+        Ok(self.changed_since(&before))
+    }
+
+    /// Improves the schedule in idle time (between requests, never while one waits for its
+    /// answer): ruin and recreate ([`crate::improve`]) over the items no robot has begun to
+    /// move, within `budget`. The schedule changes only if it gets cheaper. `seed` seeds the
+    /// improver's generator on first use; later calls continue its sequence, so a run is
+    /// reproducible. Returns the robots whose plans changed.
+    pub fn improve(&mut self, budget: crate::improve::Budget, seed: u64) -> Vec<RobotIdx> {
+        let transfers = self.cfg.auction.transfers;
+        let imp = self.improver.get_or_insert_with(|| {
+            Box::new(crate::improve::Improver::new(
+                crate::improve::ImproveOptions { transfers, seed },
+            ))
+        });
+        let items = &self.items;
+        let movable = |m: ItemIdx| matches!(items[m], ItemState::Planned);
+        let changed = imp.improve(&self.sc, &mut self.sched, budget, &movable, &[]);
+        if !changed.is_empty() {
+            self.note_new_ids();
+        }
+        changed
+    }
+
+    /// Checks the schedule's internal consistency (every link paired, no deadlock).
+    pub fn verify(&mut self) -> Result<(), StnError> {
+        refresh_all(&self.sc, &mut self.sched, self.auction.stn())
+    }
+}
+
+fn state_word(s: &ItemState) -> &'static str {
+    match s {
+        ItemState::Planned => "planned",
+        ItemState::Held(_) => "aboard a robot",
+        ItemState::Delivered(_) => "delivered",
+        ItemState::Rejected(_) => "rejected",
+        ItemState::Returning(_) => "being returned",
+        ItemState::Cancelled => "cancelled",
+        ItemState::Lost(_) => "lost",
     }
 }
