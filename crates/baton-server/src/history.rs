@@ -174,7 +174,7 @@ impl History {
             cancelled,
             summary: Summary::default(),
         };
-        plan.summary = baton_sim::sim::summarize(sc, &plan);
+        plan.summary = baton::format::summary::summarize(sc, &plan);
         plan
     }
 }

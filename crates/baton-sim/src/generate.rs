@@ -96,18 +96,14 @@ pub fn paper_grid(spec: &GridSpec, seed: u64) -> Scenario {
             let (pickup, dropoff) = pair(&mut rng, &g, spec.min_separation);
             let start = rng.gen_range(0.0..=horizon);
             Item {
-                id: format!("m{i}"),
-                pickup,
-                dropoff,
-                earliest: Time(start),
-                latest: Time(start + spec.window),
                 release: Time((start - spec.notice).max(0.0)),
-                size: 1,
-                pickup_latest: None,
-                dropoff_earliest: None,
-                pickup_duration: None,
-                dropoff_duration: None,
-                windows: None,
+                ..Item::new(
+                    format!("m{i}"),
+                    pickup,
+                    dropoff,
+                    Time(start),
+                    Time(start + spec.window),
+                )
             }
         })
         .collect();
@@ -115,16 +111,11 @@ pub fn paper_grid(spec: &GridSpec, seed: u64) -> Scenario {
         map: Arc::new(g),
         transfer_points: None,
         stations: Vec::new(),
+        // The paper's costs (the defaults) with the spec's window kind and chooser.
         params: Params {
             windows: spec.windows,
-            k_late: 50.0,
-            distance_cost: 1.0,
-            transfer_cost: 4.0,
-            robot_fixed_cost: 0.0,
-            retrieve_duration: Time::ZERO,
-            deliver_duration: Time::ZERO,
-            transfer_duration: Time::ZERO,
             chooser: spec.chooser,
+            ..Params::default()
         },
         robots,
         items,

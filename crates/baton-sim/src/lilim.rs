@@ -450,18 +450,18 @@ impl Instance {
             .pairs()
             .into_iter()
             .map(|(p, d)| Item {
-                id: format!("{}-{}", p.id, d.id),
-                pickup: node[&p.id],
-                dropoff: node[&d.id],
-                earliest: Time(p.ready),
-                latest: Time(d.due),
-                release: Time::ZERO,
                 size: p.demand as u32,
                 pickup_latest: Some(Time(p.due)),
                 dropoff_earliest: Some(Time(d.ready)),
                 pickup_duration: Some(Time(p.service)),
                 dropoff_duration: Some(Time(d.service)),
-                windows: None,
+                ..Item::new(
+                    format!("{}-{}", p.id, d.id),
+                    node[&p.id],
+                    node[&d.id],
+                    Time(p.ready),
+                    Time(d.due),
+                )
             })
             .collect();
         Scenario {
@@ -471,13 +471,10 @@ impl Instance {
             params: Params {
                 windows: WindowKind::Hard,
                 k_late: 0.0,
-                distance_cost: 1.0,
                 transfer_cost: TRANSFER_COST,
                 robot_fixed_cost: ROBOT_FIXED_COST,
-                retrieve_duration: Time::ZERO,
-                deliver_duration: Time::ZERO,
-                transfer_duration: Time::ZERO,
                 chooser: TransferChooser::Meeting,
+                ..Params::default()
             },
             robots,
             items,

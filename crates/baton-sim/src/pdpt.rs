@@ -553,18 +553,18 @@ impl Instance {
             .map(|i| {
                 let (p, d) = (self.get(Pickup, i), self.get(Delivery, i));
                 Item {
-                    id: format!("r{i}"),
-                    pickup: at[&(Pickup, i)],
-                    dropoff: at[&(Delivery, i)],
-                    earliest: Time(p.a),
-                    latest: Time(d.b),
-                    release: Time::ZERO,
                     size: p.load as u32,
                     pickup_latest: Some(Time(p.b)),
                     dropoff_earliest: Some(Time(d.a)),
                     pickup_duration: Some(Time(p.service)),
                     dropoff_duration: Some(Time(d.service)),
-                    windows: None,
+                    ..Item::new(
+                        format!("r{i}"),
+                        at[&(Pickup, i)],
+                        at[&(Delivery, i)],
+                        Time(p.a),
+                        Time(d.b),
+                    )
                 }
             })
             .collect();
@@ -591,13 +591,10 @@ impl Instance {
             params: Params {
                 windows: WindowKind::Hard,
                 k_late: 0.0,
-                distance_cost: 1.0,
                 transfer_cost: if self.stations == 0 { 1e6 } else { 0.0 },
-                robot_fixed_cost: 0.0,
-                retrieve_duration: Time::ZERO,
-                deliver_duration: Time::ZERO,
                 transfer_duration: Time(transfer_duration),
                 chooser: TransferChooser::Meeting,
+                ..Params::default()
             },
             robots,
             items,

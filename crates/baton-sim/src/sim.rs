@@ -17,6 +17,8 @@
 
 use crate::faults::FaultSpec;
 use baton::format::plan::{ActionEntry, ActionKindWire, PlanFile, RobotPlan, Summary, PLAN_FORMAT};
+/// Totals of an executed history (moved next to the plan format; kept here for its users).
+pub use baton::format::summary::summarize;
 use baton::map::{leg, without_edges, NodeId};
 use baton::model::{ItemIdx, RobotIdx, Scenario};
 use baton::online::{Event, ItemState, Planner, PlannerConfig, Replanner, RobotState};
@@ -735,54 +737,4 @@ impl Sim<'_> {
         plan.summary = summarize(sc, &plan);
         plan
     }
-}
-
-/// Totals of an executed history, computed from its entries.
-pub fn summarize(sc: &Scenario, plan: &PlanFile) -> Summary {
-    let map = &*sc.map;
-    let p = &sc.params;
-    let mut s = Summary {
-        rejected: plan.rejected.len(),
-        ..Summary::default()
-    };
-    for rp in &plan.robots {
-        let locs: Vec<Option<NodeId>> = rp
-            .actions
-            .iter()
-            .map(|e| e.location.as_deref().and_then(|n| map.node(n)))
-            .collect();
-        s.distance += locs.windows(2).map(|w| leg(map, w[0], w[1]).0).sum::<f64>();
-        let mut used = false;
-        for e in &rp.actions {
-            match e.kind {
-                ActionKindWire::TransferSend => s.transfers += 1,
-                ActionKindWire::Deliver => {
-                    s.delivered += 1;
-                    if let Some(m) = e.item.as_deref().and_then(|id| sc.item_index(id)) {
-                        let it = &sc.items[m];
-                        let late = (e.time - it.latest.0).max(0.0);
-                        if late > 1e-9 * it.latest.0.abs().max(1.0) {
-                            s.late_items += 1;
-                        }
-                        s.lateness += late;
-                    }
-                }
-                _ => {}
-            }
-            used |= matches!(
-                e.kind,
-                ActionKindWire::Retrieve
-                    | ActionKindWire::Deliver
-                    | ActionKindWire::TransferSend
-                    | ActionKindWire::TransferReceive
-                    | ActionKindWire::Return
-            );
-        }
-        s.robots_used += used as usize;
-    }
-    s.cost = p.distance_cost * s.distance
-        + p.k_late * s.lateness
-        + p.transfer_cost * s.transfers as f64
-        + p.robot_fixed_cost * s.robots_used as f64;
-    s
 }

@@ -1,11 +1,13 @@
 //! One online auction on a busy fleet: the cost of taking one more request.
 //!
-//! The snapshot is the paper's large simulated problem (Section VI-B), generated here because
-//! `baton_sim` depends on `baton`, not the other way round: a 30×30 grid, 80 robots with
-//! stations at least 5 blocks from their starts, r_C = 3, r_B = 5, one block per minute, soft
-//! windows, K_late 50, 1 per block, 4 per transfer, windows of 10 minutes starting uniformly in
-//! [0, 5/4·N]. The first N − 1 items are planned without transfers; each iteration then runs the
-//! auction for the last item on a fresh clone of that schedule (cloning is not timed).
+//! The snapshot is the paper's large simulated problem (Section VI-B), made by `baton_sim`'s
+//! generator (a dev-dependency: benches link the ordinary `baton` library, so the cycle
+//! baton → baton-sim → baton is only in the dev graph, which Cargo allows): a 30×30 grid,
+//! 80 robots with stations at least 5 blocks from their starts, r_C = 3, r_B = 5, one block per
+//! minute, soft windows, K_late 50, 1 per block, 4 per transfer, windows of 10 minutes starting
+//! uniformly in [0, 5/4·N]. The first N − 1 items are planned without transfers; each iteration
+//! then runs the auction for the last item on a fresh clone of that schedule (cloning is not
+//! timed).
 //!
 //! - `insert_only/{40,240}`: the auction without transfer or joint bids.
 //! - `with_transfers/cold/40`: every round, insertion and transfer bids, with a fresh auction
@@ -22,91 +24,22 @@
 //! single timed runs (mean, median, p99, slowest), for the worst case Criterion's means hide.
 
 use baton::auction::{Auction, AuctionOptions, AuctionStats};
-use baton::map::{GridMap, Map, NodeId};
-use baton::model::{Item, ItemIdx, Params, Robot, Scenario, TransferChooser, WindowKind};
+use baton::model::{ItemIdx, Scenario};
 use baton::schedule::Schedule;
 use baton::stn::{refresh_all, Stn};
-use baton::units::{Dist, Time};
+use baton_sim::generate::GridSpec;
 use criterion::{BatchSize, Criterion};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 const ROBOTS: usize = 80;
 const SEED: u64 = 7;
 
-/// Two nodes at least `min_sep` blocks apart.
-fn pair(rng: &mut ChaCha8Rng, g: &GridMap, min_sep: f64) -> (NodeId, NodeId) {
-    let n = g.len() as NodeId;
-    loop {
-        let (a, b) = (rng.gen_range(0..n), rng.gen_range(0..n));
-        if g.dist(a, b).0 >= min_sep {
-            return (a, b);
-        }
-    }
-}
-
-/// The paper's grid scenario with `items` items.
+/// The paper's grid scenario with `items` items and [`ROBOTS`] robots, from the simulator's own
+/// generator (its release times, which the planner does not read, are the only thing the
+/// benchmark does not use).
 fn paper_grid(items: usize, seed: u64) -> Scenario {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let g = GridMap::new(30, 30, 1.0);
-    let robots = (0..ROBOTS)
-        .map(|i| {
-            let (start, end) = pair(&mut rng, &g, 5.0);
-            Robot {
-                id: format!("r{i}"),
-                start,
-                end: Some(end),
-                capacity: 3,
-                speed: 1.0,
-                budget: Dist(5.0),
-                available_from: Time::ZERO,
-                end_latest: None,
-                carrying: Vec::new(),
-            }
-        })
-        .collect();
-    let horizon = 1.25 * items as f64;
-    let items = (0..items)
-        .map(|i| {
-            let (pickup, dropoff) = pair(&mut rng, &g, 5.0);
-            let start = rng.gen_range(0.0..=horizon);
-            Item {
-                id: format!("m{i}"),
-                pickup,
-                dropoff,
-                earliest: Time(start),
-                latest: Time(start + 10.0),
-                release: Time::ZERO,
-                size: 1,
-                pickup_latest: None,
-                dropoff_earliest: None,
-                pickup_duration: None,
-                dropoff_duration: None,
-                windows: None,
-            }
-        })
-        .collect();
-    Scenario {
-        map: Arc::new(g),
-        transfer_points: None,
-        stations: Vec::new(),
-        params: Params {
-            windows: WindowKind::Soft,
-            k_late: 50.0,
-            distance_cost: 1.0,
-            transfer_cost: 4.0,
-            robot_fixed_cost: 0.0,
-            retrieve_duration: Time::ZERO,
-            deliver_duration: Time::ZERO,
-            transfer_duration: Time::ZERO,
-            chooser: TransferChooser::Paper,
-        },
-        robots,
-        items,
-    }
+    baton_sim::generate::paper_grid(&GridSpec::paper(items, ROBOTS), seed)
 }
 
 fn no_transfers() -> AuctionOptions {

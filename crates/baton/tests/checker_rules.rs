@@ -39,20 +39,13 @@ fn robot(id: &str, start: &str, end: Option<&str>) -> Robot {
 }
 
 fn item(id: &str, pickup: &str, dropoff: &str, earliest: f64, latest: f64) -> Item {
-    Item {
-        id: id.into(),
-        pickup: node(pickup),
-        dropoff: node(dropoff),
-        earliest: Time(earliest),
-        latest: Time(latest),
-        release: Time::ZERO,
-        size: 1,
-        pickup_latest: None,
-        dropoff_earliest: None,
-        pickup_duration: None,
-        dropoff_duration: None,
-        windows: None,
-    }
+    Item::new(
+        id,
+        node(pickup),
+        node(dropoff),
+        Time(earliest),
+        Time(latest),
+    )
 }
 
 fn scenario(params: Params, robots: Vec<Robot>, items: Vec<Item>) -> Scenario {

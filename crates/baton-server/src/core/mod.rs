@@ -443,22 +443,20 @@ impl Core {
         let sc = self.planner.scenario();
         let m = sc.items.len();
         let item = Item {
-            id: item_id(m),
-            pickup: sc.map.node(&s.pickup).unwrap_or(0),
-            dropoff: sc.map.node(&s.dropoff).unwrap_or(0),
-            earliest: Time(s.earliest),
-            latest: Time(s.latest),
             release: Time(t),
             size: s.size,
-            pickup_latest: None,
-            dropoff_earliest: None,
-            pickup_duration: None,
-            dropoff_duration: None,
             windows: Some(if s.hard {
                 WindowKind::Hard
             } else {
                 WindowKind::Soft
             }),
+            ..Item::new(
+                item_id(m),
+                sc.map.node(&s.pickup).unwrap_or(0),
+                sc.map.node(&s.dropoff).unwrap_or(0),
+                Time(s.earliest),
+                Time(s.latest),
+            )
         };
         if self.planner.request(item).is_err() {
             return None;

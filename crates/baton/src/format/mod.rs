@@ -40,6 +40,7 @@ pub mod plan;
 mod plan_io;
 mod read;
 mod read_map;
+pub mod summary;
 mod wire;
 mod write;
 

@@ -122,6 +122,35 @@ pub struct Item {
     pub windows: Option<WindowKind>,
 }
 
+impl Item {
+    /// An item of size 1 to move from `pickup` to `dropoff` within `[earliest, latest]`, known
+    /// from time 0, with the scenario's window kind and durations and no further bounds. Set
+    /// the other fields with struct update syntax:
+    /// `Item { size: 2, ..Item::new("m1", 0, 5, Time(0.0), Time(10.0)) }`.
+    pub fn new(
+        id: impl Into<String>,
+        pickup: NodeId,
+        dropoff: NodeId,
+        earliest: Time,
+        latest: Time,
+    ) -> Item {
+        Item {
+            id: id.into(),
+            pickup,
+            dropoff,
+            earliest,
+            latest,
+            release: Time::ZERO,
+            size: 1,
+            pickup_latest: None,
+            dropoff_earliest: None,
+            pickup_duration: None,
+            dropoff_duration: None,
+            windows: None,
+        }
+    }
+}
+
 /// A complete problem: map, parameters, fleet and requests.
 #[derive(Clone, Debug)]
 pub struct Scenario {

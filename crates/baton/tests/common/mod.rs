@@ -231,20 +231,7 @@ impl RobotExt for Robot {
 
 /// An item of size 1 with window `[earliest, latest]` of the scenario's default kind.
 pub fn item(id: &str, pickup: NodeId, dropoff: NodeId, earliest: f64, latest: f64) -> Item {
-    Item {
-        id: id.into(),
-        pickup,
-        dropoff,
-        earliest: Time(earliest),
-        latest: Time(latest),
-        release: Time::ZERO,
-        size: 1,
-        pickup_latest: None,
-        dropoff_earliest: None,
-        pickup_duration: None,
-        dropoff_duration: None,
-        windows: None,
-    }
+    Item::new(id, pickup, dropoff, Time(earliest), Time(latest))
 }
 
 /// Chainable edits of an [`Item`].
@@ -782,18 +769,19 @@ fn build(
             let earliest = s.earliest;
             let latest = earliest + s.window;
             Item {
-                id: format!("m{i}"),
-                pickup,
-                dropoff,
-                earliest: Time(earliest),
-                latest: Time(latest),
-                release: Time::ZERO,
                 size: s.size.min(max_cap),
                 pickup_latest: s.pickup_slack.map(|x| Time(earliest + x)),
                 dropoff_earliest: s.dropoff_after.map(|x| Time(earliest + x)),
                 pickup_duration: s.durations.0.map(Time),
                 dropoff_duration: s.durations.1.map(Time),
                 windows: s.kind,
+                ..Item::new(
+                    format!("m{i}"),
+                    pickup,
+                    dropoff,
+                    Time(earliest),
+                    Time(latest),
+                )
             }
         })
         .collect();
