@@ -5,7 +5,9 @@ use super::{status_of, Core};
 use crate::error::{code, ApiError};
 use crate::ops::{ItemSpec, Op, RobotSpec};
 use baton::map::{MapKind, NodeId};
+use baton::online::validate::{self, PastWindows, RequestError};
 use baton::online::ItemState;
+use baton::units::Time;
 
 pub(super) fn finite(field: &str, v: f64) -> Result<f64, ApiError> {
     if v.is_finite() {
@@ -158,16 +160,38 @@ impl Core {
     }
 
     /// Validates a request against the map, the fleet and the clock now (used by `apply`, so
-    /// also on replay).
+    /// also on replay): node names here, every other rule in the library's
+    /// [`baton::online::validate::request`] (every window must end in the future, soft ones
+    /// too), whose errors [`Core::request_refused`] turns into the API's codes.
     pub fn check_request(&self, t: f64, s: &ItemSpec) -> Result<(), ApiError> {
         self.node("pickup", &s.pickup)?;
         self.node("dropoff", &s.dropoff)?;
-        finite("earliest", s.earliest)?;
-        finite("latest", s.latest)?;
-        if s.latest < s.earliest {
-            return Err(ApiError::invalid(
+        let item = self.item_of(t, s);
+        validate::request(self.sc(), Time(t), &item, PastWindows::Refused)
+            .map_err(|e| self.request_refused(t, s, &e))
+    }
+
+    /// The API error for a request the library's validator refused: its code, field and a
+    /// message in the server's words (times as the server clock shows them).
+    fn request_refused(&self, t: f64, s: &ItemSpec, e: &RequestError) -> ApiError {
+        let field = e.field();
+        match *e {
+            RequestError::NotANode { field } => {
+                let name = if field == "pickup" { &s.pickup } else { &s.dropoff };
+                ApiError::invalid(
+                    code::UNKNOWN_NODE,
+                    field,
+                    format!("{name:?} is not a node of the map (see GET /api/v1/map)"),
+                )
+            }
+            RequestError::NotFinite { field } => ApiError::invalid(
+                code::INVALID_VALUE,
+                field,
+                format!("`{field}` must be a finite number"),
+            ),
+            RequestError::InvertedWindow { .. } => ApiError::invalid(
                 code::INVERTED_WINDOW,
-                "latest",
+                field,
                 format!(
                     "`latest` ({}, {}) is {} before `earliest` ({}, {}): the window is inverted",
                     s.latest,
@@ -176,12 +200,10 @@ impl Core {
                     s.earliest,
                     self.time_text(s.earliest)
                 ),
-            ));
-        }
-        if s.latest < t {
-            return Err(ApiError::invalid(
+            ),
+            RequestError::PastWindow { .. } => ApiError::invalid(
                 code::PAST_WINDOW,
-                "latest",
+                field,
                 format!(
                     "`latest` ({}, {}) passed {} ago: it is {} now (server time {t:.1}, see GET /api/v1/clock)",
                     s.latest,
@@ -189,26 +211,19 @@ impl Core {
                     self.span_text(t - s.latest),
                     self.time_text(t)
                 ),
-            ));
-        }
-        let max_cap = self
-            .sc()
-            .robots
-            .iter()
-            .map(|r| r.capacity)
-            .max()
-            .unwrap_or(0);
-        if s.size == 0 || s.size > max_cap.max(1) {
-            return Err(ApiError::invalid(
+            ),
+            RequestError::Size { size, largest } => ApiError::invalid(
                 code::INVALID_VALUE,
-                "size",
+                field,
                 format!(
-                    "`size` is {}, but it must be from 1 to the largest robot capacity ({max_cap})",
-                    s.size
+                    "`size` is {size}, but it must be from 1 to the largest robot capacity ({largest})"
                 ),
-            ));
+            ),
+            RequestError::DuplicateItem { .. } | RequestError::DuplicateRobot { .. } => {
+                ApiError::conflict(code::DUPLICATE_ID, field, e.reason())
+            }
+            _ => ApiError::invalid(code::INVALID_VALUE, field, e.reason()),
         }
-        Ok(())
     }
 
     /// A robot joining. The id grammar ([`crate::ids`]) and the bounds on capacity, speed and

@@ -439,10 +439,12 @@ impl Core {
             .collect()
     }
 
-    fn request(&mut self, t: f64, person: &str, s: &ItemSpec, body_hash: &str) -> Option<ItemIdx> {
+    /// The planner's item for request `s` at time `t` (the next item index's id; an unknown
+    /// node name, which [`Core::check_request`] refuses first, becomes node 0).
+    fn item_of(&self, t: f64, s: &ItemSpec) -> Item {
         let sc = self.planner.scenario();
         let m = sc.items.len();
-        let item = Item {
+        Item {
             release: Time(t),
             size: s.size,
             windows: Some(if s.hard {
@@ -457,7 +459,12 @@ impl Core {
                 Time(s.earliest),
                 Time(s.latest),
             )
-        };
+        }
+    }
+
+    fn request(&mut self, t: f64, person: &str, s: &ItemSpec, body_hash: &str) -> Option<ItemIdx> {
+        let m = self.planner.scenario().items.len();
+        let item = self.item_of(t, s);
         if self.planner.request(item).is_err() {
             return None;
         }
@@ -491,7 +498,7 @@ impl Core {
         let r = self
             .planner
             .add_robot(robot)
-            .map_err(|e| ApiError::invalid(code::INVALID_VALUE, e.field, e.reason))?;
+            .map_err(|e| ApiError::invalid(code::INVALID_VALUE, e.field(), e.reason()))?;
         self.bots.push(BotRec::default());
         self.history.add_robot(self.planner.scenario(), r);
         Ok(r)

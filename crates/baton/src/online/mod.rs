@@ -34,7 +34,7 @@
 use crate::auction::{Auction, AuctionOptions, TransferScope};
 use crate::insert::fixed_prefix;
 use crate::map::{Map, NodeId};
-use crate::model::{Item, ItemIdx, RobotIdx, Scenario, WindowKind};
+use crate::model::{Item, ItemIdx, RobotIdx, Scenario};
 use crate::moves::{apply, Evaluator, Move};
 use crate::schedule::{Action, ActionId, ActionKind, Schedule};
 use crate::stn::{component, refresh, refresh_all, StnError};
@@ -43,6 +43,9 @@ use lateness::Lateness;
 use std::sync::Arc;
 
 mod lateness;
+pub mod validate;
+
+pub use validate::{PastWindows, RequestError};
 
 /// Thresholds of the online planner.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -116,23 +119,6 @@ pub struct Decision {
     pub delivery_time: Option<Time>,
     /// Robots whose plans changed.
     pub revised: Vec<RobotIdx>,
-}
-
-/// A request or call the planner refused; nothing was changed.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("{field}: {reason}")]
-pub struct RequestError {
-    /// The offending field.
-    pub field: &'static str,
-    /// Why.
-    pub reason: String,
-}
-
-fn bad(field: &'static str, reason: impl Into<String>) -> RequestError {
-    RequestError {
-        field,
-        reason: reason.into(),
-    }
 }
 
 /// What a robot reports.
@@ -355,62 +341,10 @@ impl Planner {
         }
     }
 
-    fn validate(&self, it: &Item) -> Result<(), RequestError> {
-        let n = self.sc.map.len() as NodeId;
-        if it.pickup >= n {
-            return Err(bad("pickup", "not a node of the map"));
-        }
-        if it.dropoff >= n {
-            return Err(bad("dropoff", "not a node of the map"));
-        }
-        for (f, v) in [("earliest", it.earliest), ("latest", it.latest)] {
-            if !v.is_finite() {
-                return Err(bad(f, "must be a finite time"));
-            }
-        }
-        if it.latest < it.earliest {
-            return Err(bad(
-                "latest",
-                "earlier than earliest: the window is inverted",
-            ));
-        }
-        let kind = it.windows.unwrap_or(self.sc.params.windows);
-        if kind == WindowKind::Hard && it.latest < self.now {
-            return Err(bad(
-                "latest",
-                "already past: a hard window must end in the future",
-            ));
-        }
-        if it.size == 0 {
-            return Err(bad("size", "must be at least 1"));
-        }
-        for (f, v) in [
-            ("pickup_duration", it.pickup_duration),
-            ("dropoff_duration", it.dropoff_duration),
-        ] {
-            if v.is_some_and(|d| !d.is_finite() || d < Time::ZERO) {
-                return Err(bad(f, "must be a finite duration ≥ 0"));
-            }
-        }
-        if it.pickup_latest.is_some_and(|p| p < it.earliest) {
-            return Err(bad("pickup_latest", "earlier than earliest"));
-        }
-        if it.dropoff_earliest.is_some_and(|d| d > it.latest) {
-            return Err(bad("dropoff_earliest", "later than latest"));
-        }
-        if self.sc.items.iter().any(|m| m.id == it.id) {
-            return Err(bad(
-                "id",
-                format!("an item with id {:?} exists already", it.id),
-            ));
-        }
-        Ok(())
-    }
-
     /// A new request: validated, then inserted by the auction (which may also re-split planned
     /// items with transfers). Invalid requests change nothing.
     pub fn request(&mut self, item: Item) -> Result<Decision, RequestError> {
-        self.validate(&item)?;
+        validate::request(&self.sc, self.now, &item, PastWindows::HardOnly)?;
         let m = self.sc.items.len();
         self.sc.items.push(item);
         self.items.push(ItemState::Planned);
@@ -839,7 +773,7 @@ impl Planner {
     /// robot takes it back to its pickup. Returns the robots whose plans changed.
     pub fn cancel(&mut self, m: ItemIdx) -> Result<Vec<RobotIdx>, RequestError> {
         if m >= self.items.len() {
-            return Err(bad("item", "no such item"));
+            return Err(RequestError::NoSuchItem);
         }
         let before = self.versions();
         match self.items[m].clone() {
@@ -855,10 +789,9 @@ impl Planner {
                 return Ok(self.changed_since(&before));
             }
             other => {
-                return Err(bad(
-                    "item",
-                    format!("cannot cancel an item that is {}", state_word(&other)),
-                ))
+                return Err(RequestError::NotCancellable {
+                    state: state_word(&other),
+                })
             }
         }
         self.items[m] = ItemState::Cancelled;
@@ -919,25 +852,24 @@ impl Planner {
     pub fn add_robot(&mut self, mut robot: crate::model::Robot) -> Result<RobotIdx, RequestError> {
         let n = self.sc.map.len() as NodeId;
         if robot.start >= n {
-            return Err(bad("start", "not a node of the map"));
+            return Err(RequestError::NotANode { field: "start" });
         }
         if robot.end.is_some_and(|e| e >= n) {
-            return Err(bad("end", "not a node of the map"));
+            return Err(RequestError::NotANode { field: "end" });
         }
         if robot.capacity == 0 {
-            return Err(bad("capacity", "must be at least 1"));
+            return Err(RequestError::ZeroCapacity);
         }
         if !(robot.speed.is_finite() && robot.speed > 0.0) {
-            return Err(bad("speed", "must be a finite number > 0"));
+            return Err(RequestError::BadSpeed);
         }
         if !robot.carrying.is_empty() {
-            return Err(bad("carrying", "a robot joins empty"));
+            return Err(RequestError::NotEmpty);
         }
         if self.sc.robot_index(&robot.id).is_some() {
-            return Err(bad(
-                "id",
-                format!("a robot with id {:?} exists already", robot.id),
-            ));
+            return Err(RequestError::DuplicateRobot {
+                id: robot.id.clone(),
+            });
         }
         robot.available_from = robot.available_from.max(self.now);
         let r = self.sc.robots.len();
@@ -998,7 +930,7 @@ impl Planner {
     /// have the same nodes. Returns the robots whose plans changed.
     pub fn map_changed(&mut self, map: Arc<dyn Map>) -> Result<Vec<RobotIdx>, RequestError> {
         if map.len() != self.sc.map.len() {
-            return Err(bad("map", "the new map must have the same nodes"));
+            return Err(RequestError::OtherNodes);
         }
         let before = self.versions();
         self.sc.map = map;
