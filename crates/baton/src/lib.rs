@@ -33,6 +33,7 @@ pub mod online;
 pub mod points;
 pub mod schedule;
 pub mod stn;
+pub(crate) mod timing;
 pub mod tol;
 pub mod transfer;
 pub mod units;

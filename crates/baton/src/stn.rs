@@ -15,10 +15,11 @@
 
 use crate::map::Metric;
 use crate::model::{RobotIdx, Scenario};
-use crate::schedule::{bounds, lateness, Action, ActionKind, Schedule};
+use crate::schedule::{bounds, lateness, Action, ActionKind, Plan, Schedule};
+use crate::timing::graph::{Departure, SlotGraph};
+use crate::timing::NONE;
+use crate::tol;
 use crate::units::{Cost, Dist, Time};
-
-const NONE: u32 = u32::MAX;
 
 /// One robot's action sequence as the network sees it.
 #[derive(Clone, Copy, Debug)]
@@ -66,24 +67,14 @@ pub struct SeqCost {
 /// than any before is seen.
 #[derive(Clone, Debug, Default)]
 pub struct Stn {
-    off: Vec<usize>,
-    seq_of: Vec<u32>,
-    mate: Vec<u32>,
-    arr: Vec<f64>,
-    lo: Vec<f64>,
-    hi: Vec<f64>,
-    /// Earliest time of each node, flattened (`off[k] + pos`).
-    t: Vec<f64>,
+    /// The network: a slot per sequence, earliest times after a solve.
+    graph: SlotGraph,
     /// Latest time of each node (when asked for).
     lat: Vec<f64>,
-    /// Travel time from each node to its successor on the same robot.
-    tt: Vec<f64>,
-    indeg: Vec<u32>,
+    /// The representatives in the order the forward pass timed them.
     order: Vec<u32>,
-    stack: Vec<u32>,
+    /// Every transfer half: its link and its node, sorted to pair them.
     links: Vec<(u64, u32)>,
-    /// For a TransferSend at a station: its receive (`NONE` otherwise).
-    after: Vec<u32>,
     /// Per-sequence results of the last solve.
     pub costs: Vec<SeqCost>,
 }
@@ -102,12 +93,12 @@ impl Stn {
     /// Earliest time of action `pos` of sequence `k` in the last solve.
     #[inline]
     pub fn time(&self, k: usize, pos: usize) -> Time {
-        Time(self.t[self.off[k] + pos])
+        Time(self.graph.t[self.graph.off[k] + pos])
     }
     /// Latest time of action `pos` of sequence `k` in the last solve (with `latest: true`).
     #[inline]
     pub fn latest(&self, k: usize, pos: usize) -> Time {
-        Time(self.lat[self.off[k] + pos])
+        Time(self.lat[self.graph.off[k] + pos])
     }
 
     /// Solves the network of `seqs` (see the module docs).
@@ -117,50 +108,56 @@ impl Stn {
         seqs: &[Seq<'_>],
         mode: SolveMode,
     ) -> Result<Cost, StnError> {
+        self.build(sc, seqs);
+        self.pair_links(sc, seqs)?;
+        self.order.clear();
+        let order = &mut self.order;
+        let acyclic = self.graph.forward(|g, r, _, t, hi| {
+            if mode.strict && tol::past(t, hi) {
+                let k = g.slot[r] as usize;
+                return Err(StnError::Late {
+                    seq: k,
+                    pos: r - g.off[k],
+                });
+            }
+            order.push(r as u32);
+            Ok(())
+        })?;
+        if !acyclic {
+            return Err(StnError::Cycle);
+        }
+        if mode.latest {
+            self.backward();
+        }
+        Ok(self.price(sc, seqs))
+    }
+
+    /// Fills the nodes of `seqs` (bounds, durations, travel) and their distances, sends and use.
+    fn build(&mut self, sc: &Scenario, seqs: &[Seq<'_>]) {
         let map = Metric::of(&*sc.map);
-        self.off.clear();
-        let mut n = 0usize;
-        for s in seqs {
-            self.off.push(n);
-            n += s.actions.len();
-        }
-        self.off.push(n);
-        for v in [
-            &mut self.arr,
-            &mut self.t,
-            &mut self.lat,
-            &mut self.tt,
-            &mut self.lo,
-            &mut self.hi,
-        ] {
-            v.clear();
-            v.resize(n, 0.0);
-        }
-        self.arr.iter_mut().for_each(|x| *x = f64::NEG_INFINITY);
-        self.seq_of.clear();
-        self.mate.clear();
-        self.mate.resize(n, NONE);
-        self.indeg.clear();
-        self.indeg.resize(n, 0);
-        self.after.clear();
-        self.after.resize(n, NONE);
+        let graph = &mut self.graph;
+        graph.reset(
+            seqs.iter().map(|s| s.actions.len()),
+            Departure::AfterDuration,
+        );
+        self.lat.clear();
+        self.lat.resize(graph.len(), 0.0);
         self.links.clear();
         self.costs.clear();
-
         for (k, s) in seqs.iter().enumerate() {
             let speed = sc.robots[s.robot].speed;
-            let base = self.off[k];
+            let base = graph.off[k];
             let mut c = SeqCost::default();
             for (i, a) in s.actions.iter().enumerate() {
                 let g = base + i;
-                self.seq_of.push(k as u32);
                 let (lo, hi) = bounds(sc, s.robot, a, s.start);
-                self.lo[g] = lo.0;
-                self.hi[g] = hi.0;
+                graph.lo[g] = lo.0;
+                graph.hi[g] = hi.0;
+                graph.dur[g] = a.dur.0;
                 if let Some(b) = s.actions.get(i + 1) {
                     let d = map.leg(a.loc, b.loc);
                     c.dist += d;
-                    self.tt[g] = d.over(speed).0;
+                    graph.travel[g] = d.over(speed).0;
                 }
                 if a.kind.is_transfer() {
                     self.links.push((a.link, g as u32));
@@ -172,16 +169,21 @@ impl Stn {
             }
             self.costs.push(c);
         }
-        // Pair the transfer halves by link id.
+    }
+
+    /// Pairs the transfer halves by link id: mates away from a station, a send → receive edge
+    /// at one.
+    fn pair_links(&mut self, sc: &Scenario, seqs: &[Seq<'_>]) -> Result<(), StnError> {
         self.links.sort_unstable();
+        let graph = &mut self.graph;
         let mut i = 0;
         while i < self.links.len() {
             let (link, g) = self.links[i];
             match self.links.get(i + 1) {
                 Some(&(l2, h)) if l2 == link => {
                     let act = |x: u32| {
-                        let k = self.seq_of[x as usize] as usize;
-                        &seqs[k].actions[x as usize - self.off[k]]
+                        let k = graph.slot[x as usize] as usize;
+                        &seqs[k].actions[x as usize - graph.off[k]]
                     };
                     if sc.is_station(act(g).loc) {
                         // The item waits at the station: send first, then receive.
@@ -190,119 +192,57 @@ impl Stn {
                         } else {
                             (h, g)
                         };
-                        self.after[s as usize] = r;
-                        self.indeg[r as usize] += 1;
+                        graph.after[s as usize] = r;
                     } else {
-                        self.mate[g as usize] = h;
-                        self.mate[h as usize] = g;
+                        graph.mate[g as usize] = h;
+                        graph.mate[h as usize] = g;
                     }
                     i += 2;
                 }
                 _ => return Err(StnError::Unmatched(link)),
             }
         }
-        // In-degrees of representatives (the smaller index of a tied pair).
-        for g in 0..n {
-            let k = self.seq_of[g] as usize;
-            if g > self.off[k] {
-                let r = self.rep(g);
-                self.indeg[r] += 1;
-            }
-        }
-        self.order.clear();
-        self.stack.clear();
-        for g in 0..n {
-            if self.rep(g) == g && self.indeg[g] == 0 {
-                self.stack.push(g as u32);
-            }
-        }
-        while let Some(r) = self.stack.pop() {
-            let r = r as usize;
-            let m = self.mate[r];
-            let mut t = self.lo[r].max(self.arr[r]);
-            let mut hi = self.hi[r];
-            if m != NONE {
-                let m = m as usize;
-                t = t.max(self.lo[m]).max(self.arr[m]);
-                hi = hi.min(self.hi[m]);
-            }
-            if mode.strict && t > hi + 1e-9 * hi.abs().max(1.0) {
-                let k = self.seq_of[r] as usize;
-                return Err(StnError::Late {
-                    seq: k,
-                    pos: r - self.off[k],
-                });
-            }
-            self.order.push(r as u32);
+        Ok(())
+    }
+
+    /// Latest times: one backward pass in the reverse of the forward pass's order.
+    fn backward(&mut self) {
+        let graph = &self.graph;
+        for idx in (0..self.order.len()).rev() {
+            let r = self.order[idx] as usize;
+            let m = graph.mate[r];
+            let mut l = f64::INFINITY;
             for g in [r, m as usize] {
                 if g == NONE as usize {
                     continue;
                 }
-                self.t[g] = t;
-                let k = self.seq_of[g] as usize;
-                let w = self.after[g];
+                l = l.min(graph.hi[g]);
+                let k = graph.slot[g] as usize;
+                let dur = graph.dur[g];
+                if g + 1 < graph.off[k + 1] {
+                    l = l.min(self.lat[g + 1] - dur - graph.travel[g]);
+                }
+                let w = graph.after[g];
                 if w != NONE {
-                    let w = w as usize;
-                    let ready = t + seqs[k].actions[g - self.off[k]].dur.0;
-                    if ready > self.arr[w] {
-                        self.arr[w] = ready;
-                    }
-                    self.indeg[w] -= 1;
-                    if self.indeg[w] == 0 {
-                        self.stack.push(w as u32);
-                    }
-                }
-                if g + 1 < self.off[k + 1] {
-                    let s = g + 1;
-                    let dep = t + seqs[k].actions[g - self.off[k]].dur.0 + self.tt[g];
-                    if dep > self.arr[s] {
-                        self.arr[s] = dep;
-                    }
-                    let rs = self.rep(s);
-                    self.indeg[rs] -= 1;
-                    if self.indeg[rs] == 0 {
-                        self.stack.push(rs as u32);
-                    }
+                    l = l.min(self.lat[w as usize] - dur);
                 }
             }
-        }
-        let reps = (0..n).filter(|&g| self.rep(g) == g).count();
-        if self.order.len() != reps {
-            return Err(StnError::Cycle);
-        }
-        if mode.latest {
-            for idx in (0..self.order.len()).rev() {
-                let r = self.order[idx] as usize;
-                let m = self.mate[r];
-                let mut l = f64::INFINITY;
-                for g in [r, m as usize] {
-                    if g == NONE as usize {
-                        continue;
-                    }
-                    l = l.min(self.hi[g]);
-                    let k = self.seq_of[g] as usize;
-                    let dur = seqs[k].actions[g - self.off[k]].dur.0;
-                    if g + 1 < self.off[k + 1] {
-                        l = l.min(self.lat[g + 1] - dur - self.tt[g]);
-                    }
-                    let w = self.after[g];
-                    if w != NONE {
-                        l = l.min(self.lat[w as usize] - dur);
-                    }
-                }
-                self.lat[r] = l;
-                if m != NONE {
-                    self.lat[m as usize] = l;
-                }
+            self.lat[r] = l;
+            if m != NONE {
+                self.lat[m as usize] = l;
             }
         }
+    }
+
+    /// Each sequence's lateness and priced cost at the times found; their total.
+    fn price(&mut self, sc: &Scenario, seqs: &[Seq<'_>]) -> Cost {
         let p = &sc.params;
         let mut total = Cost::ZERO;
         for (k, s) in seqs.iter().enumerate() {
-            let base = self.off[k];
+            let base = self.graph.off[k];
             let mut late = Time::ZERO;
             for (i, a) in s.actions.iter().enumerate() {
-                late += lateness(sc, a, Time(self.t[base + i]));
+                late += lateness(sc, a, Time(self.graph.t[base + i]));
             }
             let c = &mut self.costs[k];
             c.lateness = late;
@@ -312,17 +252,7 @@ impl Stn {
                 + Cost(if c.used { p.robot_fixed_cost } else { 0.0 });
             total += c.cost;
         }
-        Ok(total)
-    }
-
-    #[inline]
-    fn rep(&self, g: usize) -> usize {
-        let m = self.mate[g];
-        if m != NONE && (m as usize) < g {
-            m as usize
-        } else {
-            g
-        }
+        total
     }
 }
 
@@ -382,57 +312,19 @@ pub fn refresh(
     )?;
     drop(seqs);
     let mut bumped = Vec::new();
-    let (mut times, mut latest, mut loads) = (Vec::new(), Vec::new(), Vec::new());
+    let mut new = Computed::default();
     for (k, &r) in set.iter().enumerate() {
         let plan = &mut sched.plans[r];
-        let n = plan.actions.len();
-        times.clear();
-        latest.clear();
-        loads.clear();
-        let mut load: i64 = 0;
-        for i in 0..n {
-            times.push(stn.time(k, i));
-            latest.push(stn.latest(k, i));
-            let a = &plan.actions[i];
-            if let Some(m) = a.item {
-                load += a.kind.load_sign() as i64 * sc.items[m].size as i64;
-            }
-            loads.push(load.max(0) as u32);
-        }
+        new.fill(sc, stn, k, plan);
+        let Computed {
+            times,
+            latest,
+            loads,
+        } = &mut new;
         let c = stn.costs[k];
-        // What the first action after Start (and the items already aboard, whose Retrieves sit
-        // at Start) can learn of the Start: the arrival there, unless it waits for its own
-        // window anyway. Everything after it is the tail.
-        let fp = plan
-            .actions
-            .iter()
-            .take_while(|a| a.kind == ActionKind::Start || a.carried)
-            .count();
-        let first_arrival = match (plan.actions.get(fp - 1), plan.actions.get(fp)) {
-            (Some(a), Some(b)) => {
-                let arrival = times[fp - 1].0
-                    + a.dur.0
-                    + Metric::of(&*sc.map).leg(a.loc, b.loc).0 / sc.robots[r].speed;
-                let (lo, _) = bounds(sc, r, b, plan.start_time);
-                Time(arrival.max(lo.0))
-            }
-            _ => Time::ZERO,
-        };
+        let (fp, first_arrival) = first_arrival(sc, r, plan, times);
         // The tail decides most bids; a robot moving along its plan on schedule changes only its
         // Start (and the place of what it carries).
-        // Robots report positions a hop at a time, so the same schedule can come back a few
-        // ulps off; such noise is not a change of plan.
-        // (An infinite bound is close only to itself: a latest time that became finite is a
-        // change, though its difference is below any relative tolerance.)
-        let close = |a: &[Time], b: &[Time]| {
-            a.len() == b.len()
-                && a.iter().zip(b).all(|(x, y)| {
-                    x == y
-                        || (x.0.is_finite()
-                            && y.0.is_finite()
-                            && (x.0 - y.0).abs() <= 1e-12 * x.0.abs().max(1.0))
-                })
-        };
         let tail_same = !plan.dirty
             && close(&[plan.first_arrival], &[first_arrival])
             && close(
@@ -443,9 +335,9 @@ pub fn refresh(
                 plan.latest.get(fp..).unwrap_or(&[]),
                 latest.get(fp..).unwrap_or(&[]),
             )
-            && plan.load == loads
+            && plan.load == *loads
             && close(&[plan.lateness], &[c.lateness]);
-        let same = tail_same && !plan.start_dirty && plan.times == times && plan.cost == c.cost;
+        let same = tail_same && !plan.start_dirty && plan.times == *times && plan.cost == c.cost;
         if same {
             continue;
         }
@@ -453,10 +345,10 @@ pub fn refresh(
             plan.tail_version = sched.next_version;
         }
         plan.first_arrival = first_arrival;
-        plan.late_run = late_run(sc, r, &plan.actions, &times);
-        std::mem::swap(&mut plan.times, &mut times);
-        std::mem::swap(&mut plan.latest, &mut latest);
-        std::mem::swap(&mut plan.load, &mut loads);
+        plan.late_run = late_run(sc, r, &plan.actions, times);
+        std::mem::swap(&mut plan.times, times);
+        std::mem::swap(&mut plan.latest, latest);
+        std::mem::swap(&mut plan.load, loads);
         plan.dist = c.dist;
         plan.lateness = c.lateness;
         plan.cost = c.cost;
@@ -468,6 +360,70 @@ pub fn refresh(
         bumped.push(r);
     }
     Ok(bumped)
+}
+
+/// A plan's values as the last solve computed them, to compare with the stored ones.
+#[derive(Default)]
+struct Computed {
+    times: Vec<Time>,
+    latest: Vec<Time>,
+    /// Load aboard after each action.
+    loads: Vec<u32>,
+}
+
+impl Computed {
+    /// The values of `plan`, sequence `k` of the last solve of `stn`.
+    fn fill(&mut self, sc: &Scenario, stn: &Stn, k: usize, plan: &Plan) {
+        self.times.clear();
+        self.latest.clear();
+        self.loads.clear();
+        let mut load: i64 = 0;
+        for (i, a) in plan.actions.iter().enumerate() {
+            self.times.push(stn.time(k, i));
+            self.latest.push(stn.latest(k, i));
+            if let Some(m) = a.item {
+                load += a.kind.load_sign() as i64 * sc.items[m].size as i64;
+            }
+            self.loads.push(load.max(0) as u32);
+        }
+    }
+}
+
+/// Where robot `r`'s tail starts — the first action after its Start and the items already
+/// aboard, whose Retrieves sit at Start — and what that action can learn of the Start: its
+/// arrival there at `times`, unless it waits for its own window anyway. Everything from that
+/// position on is the tail.
+fn first_arrival(sc: &Scenario, r: RobotIdx, plan: &Plan, times: &[Time]) -> (usize, Time) {
+    let fp = plan
+        .actions
+        .iter()
+        .take_while(|a| a.kind == ActionKind::Start || a.carried)
+        .count();
+    let first_arrival = match (plan.actions.get(fp - 1), plan.actions.get(fp)) {
+        (Some(a), Some(b)) => {
+            let arrival = times[fp - 1].0
+                + a.dur.0
+                + Metric::of(&*sc.map).leg(a.loc, b.loc).0 / sc.robots[r].speed;
+            let (lo, _) = bounds(sc, r, b, plan.start_time);
+            Time(arrival.max(lo.0))
+        }
+        _ => Time::ZERO,
+    };
+    (fp, first_arrival)
+}
+
+/// Whether two runs of times are the same up to rounding noise: robots report positions a hop
+/// at a time, so the same schedule can come back a few ulps off, and such noise is not a change
+/// of plan. (An infinite bound is close only to itself: a latest time that became finite is a
+/// change, though its difference is below any relative tolerance.)
+fn close(a: &[Time], b: &[Time]) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(x, y)| {
+            x == y
+                || (x.0.is_finite()
+                    && y.0.is_finite()
+                    && (x.0 - y.0).abs() <= tol::TIGHT * x.0.abs().max(1.0))
+        })
 }
 
 /// Refreshes every plan of the schedule.
