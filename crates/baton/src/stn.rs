@@ -7,17 +7,21 @@
 //! At a station ([`crate::model::Scenario::stations`]) the pair is not merged: the item waits
 //! there, so an edge gives `t_receive ≥ t_send + send duration` instead.
 //!
-//! [`Stn::solve`] computes earliest times (the times robots execute at) with one forward pass in
-//! topological order (Kahn), detects cycles, checks hard bounds, and optionally computes latest
-//! times with one backward pass. It works on any set of action sequences — the real plans or
-//! candidate plans built in scratch space — so evaluating a candidate never touches the schedule.
-//! The set must be closed under transfer ties (every partner's sequence present).
+//! [`Stn::solve`] computes earliest times (the times robots execute at) with the timing kernel's
+//! forward pass in topological order (Kahn; `crate::timing::graph`, shared with the candidate
+//! pricing of [`crate::delta`]), detects cycles, checks hard bounds, and optionally computes
+//! latest times with one backward pass. It works on any set of action sequences — the real plans
+//! or candidate plans built in scratch space — so evaluating a candidate never touches the
+//! schedule. The set must be closed under transfer ties (every partner's sequence present).
+//! [`refresh`] writes the results into the plans and bumps their versions.
+//!
+//! Start reading at [`Stn::solve`], then [`refresh`].
 
 use crate::map::Metric;
 use crate::model::{RobotIdx, Scenario};
 use crate::schedule::{bounds, lateness, Action, ActionKind, Plan, Schedule};
 use crate::timing::graph::{Departure, SlotGraph};
-use crate::timing::NONE;
+use crate::timing::{arrival, NONE};
 use crate::tol;
 use crate::units::{Cost, Dist, Time};
 
@@ -401,11 +405,10 @@ fn first_arrival(sc: &Scenario, r: RobotIdx, plan: &Plan, times: &[Time]) -> (us
         .count();
     let first_arrival = match (plan.actions.get(fp - 1), plan.actions.get(fp)) {
         (Some(a), Some(b)) => {
-            let arrival = times[fp - 1].0
-                + a.dur.0
-                + Metric::of(&*sc.map).leg(a.loc, b.loc).0 / sc.robots[r].speed;
+            let map = Metric::of(&*sc.map);
+            let arrives = arrival(map, sc.robots[r].speed, times[fp - 1].0, a, b);
             let (lo, _) = bounds(sc, r, b, plan.start_time);
-            Time(arrival.max(lo.0))
+            Time(arrives.max(lo.0))
         }
         _ => Time::ZERO,
     };
@@ -441,9 +444,13 @@ fn late_run(sc: &Scenario, r: RobotIdx, actions: &[Action], times: &[Time]) -> V
     let mut next = 0u32;
     for i in (1..n).rev() {
         let (a, b) = (&actions[i - 1], &actions[i]);
-        let own = times[i - 1].0
-            + a.dur.0
-            + Metric::of(&*sc.map).leg(a.loc, b.loc).0 / sc.robots[r].speed;
+        let own = arrival(
+            Metric::of(&*sc.map),
+            sc.robots[r].speed,
+            times[i - 1].0,
+            a,
+            b,
+        );
         run[i] = if times[i].0 <= own {
             u32::from(lateness(sc, b, times[i]).0 > 0.0) + next
         } else {

@@ -10,7 +10,7 @@ use crate::map::Metric;
 use crate::model::{RobotIdx, Scenario};
 use crate::moves::{seq_dist, NEW_LINK};
 use crate::schedule::{bounds, lateness, Action, ActionKind, Schedule};
-use crate::timing::first_changed;
+use crate::timing::{arrival, first_changed};
 use crate::tol;
 use crate::units::{Cost, Time};
 
@@ -166,8 +166,8 @@ impl Chain {
     /// Arrival time at action `next` from the one before.
     #[inline]
     fn arrival(&self, map: Metric<'_>, sc: &Scenario, r: RobotIdx, seq: &[Action]) -> f64 {
-        let a = &seq[self.next - 1];
-        self.t_prev + a.dur.0 + map.leg(a.loc, seq[self.next].loc).0 / sc.robots[r].speed
+        let (prev, next) = (&seq[self.next - 1], &seq[self.next]);
+        arrival(map, sc.robots[r].speed, self.t_prev, prev, next)
     }
 
     /// Times actions `next..stop`; false when one misses its hard upper bound.

@@ -15,7 +15,7 @@ use crate::model::{RobotIdx, Scenario};
 use crate::moves::seq_dist;
 use crate::schedule::{lateness, Action, Schedule};
 use crate::timing::walk::{DelayWalk, StopRule, WalkEnd};
-use crate::timing::{seq_of, Slots, NONE};
+use crate::timing::{arrival, seq_of, Slots, NONE};
 use crate::tol;
 use crate::units::{Cost, Time};
 
@@ -186,10 +186,8 @@ impl Evaluator {
             for (k, i) in [(k, i), (pk, j)] {
                 let y = self.slots.robots[k];
                 let sq = seq_of(sched, changed, y);
-                let b = &sq[i - 1];
-                let arr = walk.t[walk.base[k] + i - 1]
-                    + b.dur.0
-                    + map.leg(b.loc, sq[i].loc).0 / sc.robots[y].speed;
+                let t_prev = walk.t[walk.base[k] + i - 1];
+                let arr = arrival(map, sc.robots[y].speed, t_prev, &sq[i - 1], &sq[i]);
                 let was = stored_wait(sc, sched, y, sq[i].id);
                 if too_long(t, arr, limit.max(was)) {
                     return None;

@@ -4,11 +4,11 @@
 //! Only what lies downstream of a change can move in time: the changed robots from their first
 //! changed action on, and — through transfer ties — every partner from the tied action on, and so
 //! on. [`Evaluator::delta`] finds that region (a suffix of each robot's plan), times it with the
-//! timing kernel's forward pass ([`crate::timing::graph`]) from the stored times just before it,
+//! timing kernel's forward pass (`crate::timing::graph`) from the stored times just before it,
 //! and prices only what changed. A deadlock created by the candidate is a cycle through its new
 //! tie, which lies in the region, so it is found here too. Two shortcuts price the common cases
 //! without the region: two untied chains meeting at one new tie, and a move that only inserts
-//! actions into one plan (the kernel's delay walk, [`crate::timing::walk`], from the inserted
+//! actions into one plan (the kernel's delay walk, `crate::timing::walk`, from the inserted
 //! actions). [`Evaluator::delta_below`] gives up early on a move sure to cost more than a
 //! cutoff. Scratch buffers are reused; nothing is allocated once warm.
 //!
@@ -31,7 +31,7 @@ use crate::map::Metric;
 use crate::model::{RobotIdx, Scenario};
 use crate::schedule::{lateness, Action, Schedule};
 use crate::timing::walk::DelayWalk;
-use crate::timing::Slots;
+use crate::timing::{arrival, Slots};
 use crate::tol;
 use crate::units::Cost;
 use region::Region;
@@ -69,9 +69,13 @@ pub struct Evaluator {
 pub(crate) fn wait_at(sc: &Scenario, sched: &Schedule, t: RobotIdx, j: usize) -> f64 {
     let plan = &sched.plans[t];
     let (a, b) = (&plan.actions[j - 1], &plan.actions[j]);
-    let own = plan.times[j - 1].0
-        + a.dur.0
-        + Metric::of(&*sc.map).leg(a.loc, b.loc).0 / sc.robots[t].speed;
+    let own = arrival(
+        Metric::of(&*sc.map),
+        sc.robots[t].speed,
+        plan.times[j - 1].0,
+        a,
+        b,
+    );
     (plan.times[j].0 - own).max(0.0)
 }
 

@@ -13,7 +13,7 @@ use crate::model::{RobotIdx, Scenario};
 use crate::moves::{seq_dist, NEW_LINK};
 use crate::schedule::{bounds, due, lateness, Action, ActionKind, Schedule};
 use crate::timing::graph::{Departure, SlotGraph};
-use crate::timing::{find_mate, first_changed, seq_of, Slots, NONE};
+use crate::timing::{arrival, find_mate, first_changed, seq_of, Slots, NONE};
 use crate::tol;
 use crate::units::{Cost, Time};
 
@@ -319,9 +319,8 @@ impl Evaluator {
             }
             if let Some(a) = seq.get(aff) {
                 // Arrival from the stored time of the action before the region.
-                let prev = &seq[aff - 1];
                 let tp = sched.plans[x].times[aff - 1].0;
-                graph.arr[base] = tp + prev.dur.0 + map.leg(prev.loc, a.loc).0 / speed;
+                graph.arr[base] = arrival(map, speed, tp, &seq[aff - 1], a);
             }
         }
         Some(())

@@ -82,7 +82,7 @@ impl SlotGraph {
         }
         self.arr.clear();
         self.arr.resize(n, f64::NEG_INFINITY);
-        for v in [&mut self.mate, &mut self.after, &mut self.indeg] {
+        for v in [&mut self.mate, &mut self.after] {
             v.clear();
             v.resize(n, NONE);
         }
@@ -123,7 +123,8 @@ impl SlotGraph {
         mut visit: impl FnMut(&Self, usize, u32, f64, f64) -> Result<(), E>,
     ) -> Result<bool, E> {
         let n = self.len();
-        self.indeg.iter_mut().for_each(|d| *d = 0);
+        self.indeg.clear();
+        self.indeg.resize(n, 0);
         for g in 0..n {
             if g > self.off[self.slot[g] as usize] {
                 let r = self.rep(g);

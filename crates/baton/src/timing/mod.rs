@@ -20,11 +20,19 @@
 pub(crate) mod graph;
 pub(crate) mod walk;
 
+use crate::map::Metric;
 use crate::model::RobotIdx;
 use crate::schedule::{Action, Schedule};
 
 /// "No node" / "no slot" in the kernel's `u32` index arrays.
 pub(crate) const NONE: u32 = u32::MAX;
+
+/// When a robot driving at `speed` that starts action `prev` at `t` arrives at `next`: `t`,
+/// plus `prev`'s duration, plus the drive (summed in that order everywhere).
+#[inline(always)]
+pub(crate) fn arrival(map: Metric<'_>, speed: f64, t: f64, prev: &Action, next: &Action) -> f64 {
+    t + prev.dur.0 + map.leg(prev.loc, next.loc).0 / speed
+}
 
 /// Robot `x`'s sequence in a candidate: its new one when `changed` has it, else its plan's.
 #[inline]

@@ -14,7 +14,7 @@
 //! stop. [`DelayWalk::run`] is the walk; [`crate::delta`] runs it for moves that only insert
 //! actions into one plan (stored times) and for transfer candidates priced from below (floors).
 
-use super::{find_mate, seq_of, Slots};
+use super::{arrival, find_mate, seq_of, Slots};
 use crate::map::Metric;
 use crate::model::{RobotIdx, Scenario};
 use crate::schedule::{bounds, lateness, Action, ActionKind, Schedule};
@@ -203,28 +203,18 @@ fn earliest_at(
     (x, sq, base, i): (RobotIdx, &[Action], usize, usize),
     half: Option<(RobotIdx, &[Action], usize, usize)>,
 ) -> (f64, Time, bool) {
-    // (Inlined by hand: the walk's hottest step.)
-    #[inline(always)]
-    fn arrival(
-        sc: &Scenario,
-        map: Metric,
-        t: &[f64],
-        y: RobotIdx,
-        sq: &[Action],
-        base: usize,
-        i: usize,
-    ) -> f64 {
-        let b = &sq[i - 1];
-        t[base + i - 1] + b.dur.0 + map.leg(b.loc, sq[i].loc).0 / sc.robots[y].speed
-    }
+    // The arrival at action `i` of robot `y`'s sequence `sq` from its predecessor's time.
+    let from = |y: RobotIdx, sq: &[Action], base: usize, i: usize| {
+        arrival(map, sc.robots[y].speed, t[base + i - 1], &sq[i - 1], &sq[i])
+    };
     let a = &sq[i];
     let (lo, mut hi) = bounds(sc, x, a, sched.plans[x].start_time);
-    let mut at = lo.0.max(arrival(sc, map, t, x, sq, base, i));
+    let mut at = lo.0.max(from(x, sq, base, i));
     let mut merged = false;
     if let Some((y, psq, pbase, j)) = half {
         if !sc.is_station(a.loc) {
             let (plo, phi) = bounds(sc, y, &psq[j], sched.plans[y].start_time);
-            at = at.max(plo.0).max(arrival(sc, map, t, y, psq, pbase, j));
+            at = at.max(plo.0).max(from(y, psq, pbase, j));
             hi = hi.min(phi);
             merged = true;
         } else if a.kind == ActionKind::TransferReceive {
