@@ -659,7 +659,12 @@ async fn mutated_api_inputs_are_answered_in_time_with_known_json_errors() {
                 .unwrap()
                 .iter()
                 .filter(lost_aboard)
-                .any(|r| r["reason"].as_str().unwrap_or("").contains(&format!("robot {b} ")))
+                .any(|r| {
+                    r["reason"]
+                        .as_str()
+                        .unwrap_or("")
+                        .contains(&format!("robot {b} "))
+                })
         })
         .cloned()
         .collect();

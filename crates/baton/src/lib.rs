@@ -5,18 +5,36 @@
 //! auction of Coltin & Veloso, "Online Pickup and Delivery Planning with Transfers for Mobile
 //! Robots".
 //!
-//! ## Layout
+//! ## Where to start
+//! - **Offline**: [`auction::solve`] plans a [`model::Scenario`]; [`check::check`] validates the
+//!   plan; [`mod@format`] reads and writes both.
+//! - **Online**: [`online::Planner`] (`request`, `advance`, `cancel`, …) keeps one schedule alive.
+//! - **One bid**: [`auction::Auction::run`] → the round loop (`auction/mod.rs`, Algorithm 1) →
+//!   insertion bids ([`insert::best_insertion`]) and transfer bids
+//!   ([`transfer::best_transfer_parts`] → `transfer/mod.rs` `search_transfer` → `holder.rs`,
+//!   `delivers.rs` / `retrieves.rs`, `bounds.rs`, `price.rs`) → pricing
+//!   ([`delta::Evaluator::delta_below`] on the timing kernel, `timing/`) → the winners applied
+//!   ([`moves::apply`]) → plans re-timed ([`stn::refresh`]). The lower bounds are listed, with
+//!   their proofs and guarding tests, in `docs/transfer-bounds.md`.
+//!
+//! ## Modules
 //! - [`units`]: `Time`, `Dist`, `Cost` newtypes.
+//! - [`tol`]: every numeric tolerance the planner uses.
 //! - [`map`]: the [`map::Map`] trait; grid, Euclidean and graph maps.
 //! - [`model`]: robots, items, parameters, scenarios.
-//! - [`schedule`]: actions, plans, schedules.
-//! - [`stn`]: the temporal network: earliest and latest times, deadlock detection.
-//! - [`insert`]: the insertion heuristic (evaluate, then apply).
-//! - [`auction`]: Algorithm 1.
+//! - [`schedule`]: actions, plans, schedules, time bounds, lateness.
+//! - `timing` (crate-private): the timing kernel — slot graph, forward pass, delay walk.
+//! - [`stn`]: the temporal network over whole plans: earliest and latest times, deadlocks.
+//! - [`delta`]: pricing a candidate move incrementally, without touching the schedule.
+//! - [`moves`]: a move (the new sequences a bid gives some robots) and applying it.
+//! - [`insert`]: the insertion heuristic.
+//! - [`points`]: transfer-point choosers.
+//! - [`transfer`]: `insert_transfer(m, r, s)`, joint bids and their lower bounds.
+//! - [`auction`]: Algorithm 1, the bid book, the fleet rule, resale, rejection reasons.
 //! - [`improve`]: the schedule improver (ruin and recreate within a budget).
+//! - [`online`]: the online planner (Section V), with request validation and lateness.
 //! - [`check`]: the independent schedule checker.
-//! - [`tol`]: every numeric tolerance the planner uses.
-//! - [`mod@format`]: the `baton-scenario/1` and `baton-plan/1` files.
+//! - [`mod@format`]: the `baton-scenario/1` and `baton-plan/1` files, plan summaries.
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 

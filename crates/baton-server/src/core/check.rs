@@ -5,7 +5,7 @@ use super::{status_of, Core};
 use crate::error::{code, ApiError};
 use crate::ops::{ItemSpec, Op, RobotSpec};
 use baton::map::{MapKind, NodeId};
-use baton::online::validate::{self, PastWindows, RequestError};
+use baton::online::validate::{self, Judge, RequestError};
 use baton::online::ItemState;
 use baton::units::Time;
 
@@ -167,7 +167,7 @@ impl Core {
         self.node("pickup", &s.pickup)?;
         self.node("dropoff", &s.dropoff)?;
         let item = self.item_of(t, s);
-        validate::request(self.sc(), Time(t), &item, PastWindows::Refused)
+        validate::request(self.sc(), Time(t), &item, Judge::Server)
             .map_err(|e| self.request_refused(t, s, &e))
     }
 

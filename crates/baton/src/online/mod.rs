@@ -57,7 +57,7 @@ mod lateness;
 mod reports;
 pub mod validate;
 
-pub use validate::{PastWindows, RequestError};
+pub use validate::{Judge, RequestError};
 
 /// Thresholds of the online planner.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -343,7 +343,7 @@ impl Planner {
     /// A new request: validated, then inserted by the auction (which may also re-split planned
     /// items with transfers). Invalid requests change nothing.
     pub fn request(&mut self, item: Item) -> Result<Decision, RequestError> {
-        validate::request(&self.sc, self.now, &item, PastWindows::HardOnly)?;
+        validate::request(&self.sc, self.now, &item, Judge::Planner)?;
         let m = self.sc.items.len();
         self.sc.items.push(item);
         self.items.push(ItemState::Planned);

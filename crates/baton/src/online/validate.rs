@@ -5,8 +5,10 @@
 //!
 //! The rules of a request, in the order they are judged: pickup and dropoff are nodes of the
 //! map; `earliest` and `latest` are finite; the window is not inverted; it has not passed
-//! already (a hard one always, a soft one when [`PastWindows::Refused`]); the size is from 1 to
-//! the largest capacity in the fleet (at least 1, so a fleet still empty may take requests);
+//! already (a hard one always, a soft one when [`Judge::Server`]); the size is at least 1 and,
+//! when [`Judge::Server`], at most the largest capacity in the fleet (at least 1, so a fleet
+//! still empty may take requests; the planner itself rejects an item no working robot can
+//! carry, with that reason);
 //! the durations are finite and ≥ 0; `pickup_latest` is not before `earliest` and
 //! `dropoff_earliest` not after `latest`; the id is new.
 
@@ -41,7 +43,7 @@ pub enum RequestError {
         latest: Time,
         /// The planner's time.
         now: Time,
-        /// The window is hard (a soft one is refused only under [`PastWindows::Refused`]).
+        /// The window is hard (a soft one is refused only under [`Judge::Server`]).
         hard: bool,
     },
     /// The size is 0, or larger than every robot's capacity.
@@ -150,15 +152,18 @@ impl std::fmt::Display for RequestError {
 
 impl std::error::Error for RequestError {}
 
-/// Whether a soft window that has already ended may be requested.
+/// Whose rules judge a request: the two differ on requests that can be answered but not served.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PastWindows {
-    /// Only hard windows must end in the future; a soft one past is planned, to be delivered
-    /// late at its cost (the planner's own rule: the simulator releases such requests).
-    HardOnly,
-    /// Every window must end in the future (the server's rule: a person asking for a delivery
-    /// that is already late has made a mistake).
-    Refused,
+pub enum Judge {
+    /// The planner's own rules: a soft window already past is planned, to be delivered late at
+    /// its cost (the simulator releases such requests), and an item larger than every robot is
+    /// not an error but a request the planner rejects, with that reason (as the paper's
+    /// planner answers every request).
+    Planner,
+    /// The server's rules: every window must end in the future and the size must fit some
+    /// robot (a person asking for a delivery already late, or larger than the fleet, has made a
+    /// mistake the API names).
+    Server,
 }
 
 /// Judges a new request `it` against the scenario's map, fleet and items at time `now` (see the
@@ -166,7 +171,7 @@ pub enum PastWindows {
 ///
 /// # Errors
 /// The first rule the request breaks.
-pub fn request(sc: &Scenario, now: Time, it: &Item, past: PastWindows) -> Result<(), RequestError> {
+pub fn request(sc: &Scenario, now: Time, it: &Item, judge: Judge) -> Result<(), RequestError> {
     let n = sc.map.len() as NodeId;
     if it.pickup >= n {
         return Err(RequestError::NotANode { field: "pickup" });
@@ -186,7 +191,7 @@ pub fn request(sc: &Scenario, now: Time, it: &Item, past: PastWindows) -> Result
         });
     }
     let hard = it.windows.unwrap_or(sc.params.windows) == WindowKind::Hard;
-    if (hard || past == PastWindows::Refused) && it.latest < now {
+    if (hard || judge == Judge::Server) && it.latest < now {
         return Err(RequestError::PastWindow {
             latest: it.latest,
             now,
@@ -194,7 +199,7 @@ pub fn request(sc: &Scenario, now: Time, it: &Item, past: PastWindows) -> Result
         });
     }
     let largest = sc.robots.iter().map(|r| r.capacity).max().unwrap_or(0);
-    if it.size == 0 || it.size > largest.max(1) {
+    if it.size == 0 || (judge == Judge::Server && it.size > largest.max(1)) {
         return Err(RequestError::Size {
             size: it.size,
             largest,
