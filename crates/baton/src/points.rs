@@ -7,7 +7,7 @@
 //! adds the nodes of least combined detour of both legs, so robots whose routes pass near each
 //! other without touching can still meet; each candidate is then priced by the full cost it gives.
 
-use crate::map::NodeId;
+use crate::map::{Legs, NodeId};
 use crate::model::{Scenario, TransferChooser};
 
 /// How many meeting-point candidates are priced per pair of legs (every allowed point when
@@ -33,7 +33,8 @@ pub fn candidates(
     let d = d.unwrap_or(c);
     let map = &*sc.map;
     let allowed = sc.transfer_points.as_deref();
-    let first = map.first_shared(a, b, c, d, allowed);
+    let legs = Legs { a, b, c, d };
+    let first = map.first_shared(legs, allowed);
     match sc.params.chooser {
         TransferChooser::Paper => out.extend(first),
         TransferChooser::Meeting => {
@@ -43,7 +44,7 @@ pub fn candidates(
                 Some(pts) if pts.len() <= 2 * MEETING_CANDIDATES => pts.len(),
                 _ => MEETING_CANDIDATES,
             };
-            map.meeting_candidates(a, b, c, d, allowed, k, out);
+            map.meeting_candidates(legs, allowed, k, out);
             if let Some(f) = first {
                 if !out.contains(&f) {
                     out.insert(0, f);

@@ -23,20 +23,7 @@ fn scenario() -> Scenario {
         end_latest: None,
         carrying: Vec::new(),
     };
-    let item = |id: &str, pickup, dropoff| Item {
-        id: id.into(),
-        pickup,
-        dropoff,
-        earliest: Time::ZERO,
-        latest: Time(60.0),
-        release: Time::ZERO,
-        size: 1,
-        pickup_latest: None,
-        dropoff_earliest: None,
-        pickup_duration: None,
-        dropoff_duration: None,
-        windows: None,
-    };
+    let item = |id: &str, pickup, dropoff| Item::new(id, pickup, dropoff, Time::ZERO, Time(60.0));
     Scenario {
         map: Arc::new(GridMap::new(w, w, 1.0)),
         transfer_points: None,

@@ -160,20 +160,8 @@ impl Evaluator {
     /// Priced lateness of everything downstream of action `from` of robot `r` (its later actions
     /// and, through transfer ties, its partners' later actions), each action's lateness capped at
     /// `cap` and action `skip` of `r` left out: the most a change that makes those actions
-    /// earlier by at most `cap` can remove. Records the robots read.
-    pub fn downstream_lateness(
-        &mut self,
-        sc: &Scenario,
-        sched: &Schedule,
-        r: RobotIdx,
-        from: usize,
-        cap: f64,
-        skip: Option<usize>,
-    ) -> f64 {
-        self.downstream_late(sc, sched, r, from, cap, skip).0
-    }
-
-    /// [`Evaluator::downstream_lateness`], and how many of those actions are late.
+    /// earlier by at most `cap` can remove, and how many of those actions are late. Records the
+    /// robots read.
     pub fn downstream_late(
         &mut self,
         sc: &Scenario,

@@ -1,6 +1,6 @@
 //! A grid of city blocks: nodes are intersections `"x,y"`, distance is Manhattan.
 
-use super::{Map, MapKind, NodeId};
+use super::{Legs, Map, MapKind, NodeId};
 use crate::units::Dist;
 
 /// `width × height` blocks, so `(width + 1) × (height + 1)` intersections; each block is `block`
@@ -155,14 +155,8 @@ impl Map for GridMap {
     fn dist_to_leg(&self, x: NodeId, a: NodeId, b: NodeId) -> Dist {
         to_box(self.xy(x), self.xy(a), self.xy(b), self.block)
     }
-    fn first_shared(
-        &self,
-        a: NodeId,
-        b: NodeId,
-        c: NodeId,
-        d: NodeId,
-        allowed: Option<&[NodeId]>,
-    ) -> Option<NodeId> {
+    fn first_shared(&self, legs: Legs, allowed: Option<&[NodeId]>) -> Option<NodeId> {
+        let Legs { a, b, c, d } = legs;
         let (ax0, ax1, ay0, ay1) = self.fbox(a, b);
         let (cx0, cx1, cy0, cy1) = self.fbox(c, d);
         let (ix0, ix1, iy0, iy1) = (ax0.max(cx0), ax1.min(cx1), ay0.max(cy0), ay1.min(cy1));
@@ -175,35 +169,28 @@ impl Map for GridMap {
                 let (px, py) = self.xy(a);
                 Some(self.at(px.clamp(ix0, ix1), py.clamp(iy0, iy1)))
             }
-            Some(list) => list
-                .iter()
-                .copied()
-                .filter(|&n| {
+            Some(list) => super::nearest_to(
+                self,
+                a,
+                list.iter().copied().filter(|&n| {
                     let (px, py) = self.xy(n);
                     (ix0..=ix1).contains(&px) && (iy0..=iy1).contains(&py)
-                })
-                .min_by(|&x, &y| {
-                    self.dist(a, x)
-                        .0
-                        .total_cmp(&self.dist(a, y).0)
-                        .then(x.cmp(&y))
                 }),
+            ),
         }
     }
     fn meeting_candidates(
         &self,
-        a: NodeId,
-        b: NodeId,
-        c: NodeId,
-        d: NodeId,
+        legs: Legs,
         allowed: Option<&[NodeId]>,
         k: usize,
         out: &mut Vec<NodeId>,
     ) {
         if allowed.is_some() {
             // Fall back to the generic scan over the allowed list.
-            return super::scan_meeting_candidates(self, a, b, c, d, allowed, k, out);
+            return super::scan_meeting_candidates(self, legs, allowed, k, out);
         }
+        let Legs { a, b, c, d } = legs;
         out.clear();
         // The combined detour 2·gap(x, box_r) + 2·gap(x, box_s) is least on the closest points
         // between the two boxes: each box's point nearest the other box, plus the paper's point.
@@ -249,9 +236,9 @@ mod tests {
         let g = GridMap::new(10, 10, 1.0);
         let (a, b) = (g.at(0, 0), g.at(6, 6));
         let (c, d) = (g.at(3, 8), g.at(3, 2));
-        assert_eq!(g.first_shared(a, b, c, d, None), Some(g.at(3, 2)));
+        assert_eq!(g.first_shared(Legs { a, b, c, d }, None), Some(g.at(3, 2)));
         let (e, f) = (g.at(8, 0), g.at(9, 2));
-        assert_eq!(g.first_shared(a, b, e, f, None), None);
+        assert_eq!(g.first_shared(Legs { a, b, c: e, d: f }, None), None);
         assert_eq!(g.dist_to_leg(g.at(8, 1), a, b), Dist(2.0));
     }
 }

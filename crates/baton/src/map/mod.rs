@@ -98,47 +98,34 @@ pub trait Map: Send + Sync + Debug {
     /// The paper's transfer point: the first node of the shortest path `a → b` that also lies on
     /// a shortest path `c → d`, restricted to `allowed` nodes when given. `None` when the paths do
     /// not meet. The default walks [`Map::path`]`(a, b)` in order.
-    fn first_shared(
-        &self,
-        a: NodeId,
-        b: NodeId,
-        c: NodeId,
-        d: NodeId,
-        allowed: Option<&[NodeId]>,
-    ) -> Option<NodeId> {
+    fn first_shared(&self, legs: Legs, allowed: Option<&[NodeId]>) -> Option<NodeId> {
+        let Legs { a, b, c, d } = legs;
         match allowed {
             None => self
                 .path(a, b)
                 .into_iter()
                 .find(|&x| self.on_shortest_path(c, d, x)),
-            Some(list) => list
-                .iter()
-                .copied()
-                .filter(|&x| self.on_shortest_path(a, b, x) && self.on_shortest_path(c, d, x))
-                .min_by(|&x, &y| {
-                    self.dist(a, x)
-                        .0
-                        .total_cmp(&self.dist(a, y).0)
-                        .then(x.cmp(&y))
-                }),
+            Some(list) => nearest_to(
+                self,
+                a,
+                list.iter()
+                    .copied()
+                    .filter(|&x| self.on_shortest_path(a, b, x) && self.on_shortest_path(c, d, x)),
+            ),
         }
     }
 
     /// Candidate meeting nodes for a hand-over between legs `a → b` and `c → d`, each the point
     /// of least combined detour for its region; at most `k` nodes, best first, all in `allowed`
     /// when given. The default scans `allowed` (or every node on small maps).
-    #[allow(clippy::too_many_arguments)]
     fn meeting_candidates(
         &self,
-        a: NodeId,
-        b: NodeId,
-        c: NodeId,
-        d: NodeId,
+        legs: Legs,
         allowed: Option<&[NodeId]>,
         k: usize,
         out: &mut Vec<NodeId>,
     ) {
-        scan_meeting_candidates(self, a, b, c, d, allowed, k, out)
+        scan_meeting_candidates(self, legs, allowed, k, out)
     }
 }
 
@@ -199,20 +186,46 @@ pub fn leg(map: &dyn Map, a: Option<NodeId>, b: Option<NodeId>) -> Dist {
     }
 }
 
+/// Two legs that might meet for a hand-over: the holder's `a → b` and the joining robot's
+/// `c → d` (the arguments of [`Map::first_shared`] and [`Map::meeting_candidates`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Legs {
+    /// The holder's leg starts here…
+    pub a: NodeId,
+    /// …and ends here.
+    pub b: NodeId,
+    /// The joining robot's leg starts here…
+    pub c: NodeId,
+    /// …and ends here.
+    pub d: NodeId,
+}
+
+/// Of `nodes`, the one nearest to `a`, ties by node id (the order every transfer-point rule
+/// breaks ties in, so a choice never depends on the order nodes are listed in).
+pub fn nearest_to<M: Map + ?Sized>(
+    map: &M,
+    a: NodeId,
+    nodes: impl Iterator<Item = NodeId>,
+) -> Option<NodeId> {
+    nodes.min_by(|&x, &y| {
+        map.dist(a, x)
+            .0
+            .total_cmp(&map.dist(a, y).0)
+            .then(x.cmp(&y))
+    })
+}
+
 /// The generic meeting-point scan behind [`Map::meeting_candidates`]: scores each allowed node
 /// (every node when `allowed` is `None`) by the combined detour of both legs and keeps the `k`
 /// best, ties by node id.
-#[allow(clippy::too_many_arguments)]
 pub fn scan_meeting_candidates<M: Map + ?Sized>(
     map: &M,
-    a: NodeId,
-    b: NodeId,
-    c: NodeId,
-    d: NodeId,
+    legs: Legs,
     allowed: Option<&[NodeId]>,
     k: usize,
     out: &mut Vec<NodeId>,
 ) {
+    let Legs { a, b, c, d } = legs;
     out.clear();
     let base_r = map.dist(a, b).0;
     let base_s = map.dist(c, d).0;

@@ -164,7 +164,7 @@ pub fn holder_side(
         {
             f64::INFINITY
         }
-        _ => ev.downstream_lateness(sc, sched, r, p, f64::INFINITY, None),
+        _ => ev.downstream_late(sc, sched, r, p, f64::INFINITY, None).0,
     };
     let reads = ev.reads[before..].to_vec();
     Some(Holder {
@@ -243,8 +243,8 @@ fn acquisition_side(
         ActionKind::TransferReceive => {
             let (t, j) = mate_of(sched, &rs[p])?;
             let wait_t = wait_at(sc, sched, t, j);
-            let own = ev.downstream_lateness(sc, sched, r, p + 1, save_p, skip_q);
-            let tied = ev.downstream_lateness(sc, sched, t, j, wait_t + save_p, None);
+            let own = ev.downstream_late(sc, sched, r, p + 1, save_p, skip_q).0;
+            let tied = ev.downstream_late(sc, sched, t, j, wait_t + save_p, None).0;
             (bounds::max_advance(save_p, Some(wait_t)), own + tied, None)
         }
         _ => (f64::INFINITY, f64::INFINITY, None),
