@@ -24,3 +24,16 @@ if [ ${#missing[@]} -gt 0 ]; then
         exit 1
     fi
 fi
+# Mosquitto (Debian's `mosquitto`, /usr/sbin/mosquitto), the MQTT broker of the VDA 5050 tests,
+# which start their own on a free loopback port: only installed here, never started. Not needed to
+# build, so when it cannot be installed this says so and goes on.
+if ! command -v mosquitto >/dev/null 2>&1 && [ ! -x /usr/sbin/mosquitto ]; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+        echo "== installing mosquitto (the MQTT broker of the VDA 5050 tests)"
+        export DEBIAN_FRONTEND=noninteractive
+        apt-get update -qq
+        apt-get install -y -qq mosquitto </dev/null >/dev/null
+    else
+        echo "scripts/deps.sh: mosquitto is missing; the VDA 5050 tests need it (sudo apt-get install mosquitto)" >&2
+    fi
+fi

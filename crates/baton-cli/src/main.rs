@@ -61,6 +61,7 @@ mod simulate;
 mod solve;
 #[cfg(feature = "mip")]
 mod timeline;
+mod vda;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

@@ -88,6 +88,14 @@ pub struct ServeArgs {
     /// missing or wrong keys).
     #[arg(long, value_name = "RATE[/BURST]|off", default_value = "50/200")]
     pub rate_anonymous: String,
+    /// Drive the fleet file's VDA 5050 robots (those with a `vda5050` object) as their master
+    /// control over MQTT: `mqtt://HOST[:PORT]`, or `mqtts://…` for TLS (docs/vda5050.md).
+    #[arg(long, value_name = "URL")]
+    pub vda5050: Option<String>,
+    /// The broker's user name and password, one per line (default: the environment variables
+    /// BATON_VDA5050_USERNAME and BATON_VDA5050_PASSWORD, if set).
+    #[arg(long, value_name = "FILE")]
+    pub vda5050_credentials: Option<PathBuf>,
 }
 
 /// Longest `--shutdown-grace`: with the demo's and the engine's own share, the process exits
@@ -149,6 +157,7 @@ pub fn run(a: ServeArgs) -> Outcome {
 }
 
 async fn serve(a: ServeArgs) -> Outcome {
+    let fleet_text = a.fleet.as_deref().map(read).transpose()?;
     let scenario = match (&a.map, &a.fleet) {
         (Some(m), f) => {
             let fleet = match f {
@@ -231,7 +240,10 @@ async fn serve(a: ServeArgs) -> Outcome {
             "  try: curl -s -X POST {base}/api/v1/requests -H 'Authorization: Bearer {key}' \\\n         -H 'Content-Type: application/json' -d '{{\"pickup\":\"mailroom\",\"dropoff\":\"R204\",\"window\":\"soft\"}}'"
         );
         eprintln!("       curl -sN {base}/api/v1/events -H 'Authorization: Bearer {key}'");
-        let robots = robot_tokens(&server, &a.data)?;
+        // The fleet file's VDA 5050 robots are the bridge's, not the simulated fleet's.
+        let vda = crate::vda::vehicle_ids(fleet_text.as_deref());
+        let mut robots = robot_tokens(&server, &a.data)?;
+        robots.retain(|r| !vda.contains(&r.id));
         let fleet = FleetOptions {
             server: base.clone(),
             robots,
@@ -255,8 +267,19 @@ async fn serve(a: ServeArgs) -> Outcome {
         }
         tasks.push(tokio::spawn(print_events(engine.clone(), stop_rx.clone())));
     }
+    let bridge = crate::vda::start(
+        a.vda5050.as_deref(),
+        a.vda5050_credentials.as_deref(),
+        fleet_text.as_deref(),
+        &engine,
+    )
+    .await?;
     let limiter = RateLimiter::new(rates, engine.creds.clone());
-    let app = baton_server::api::app_with(engine.clone(), Arc::clone(&limiter));
+    let mut app = baton_server::api::app_with(engine.clone(), Arc::clone(&limiter));
+    let bridge = bridge.map(|(handle, routes)| {
+        app = routes.merge(app.clone());
+        handle
+    });
     let (http_stop, http_stopped) = tokio::sync::oneshot::channel::<()>();
     let grace = net.shutdown_grace;
     let mut http = tokio::spawn(baton_server::net::serve(listener, app, net, async move {
@@ -278,6 +301,9 @@ async fn serve(a: ServeArgs) -> Outcome {
         grace.as_secs_f64()
     );
     signals.exit_on_second();
+    if let Some(b) = bridge {
+        b.stop().await;
+    }
     shut_down(Shutdown {
         engine: &engine,
         demo_stop: stop_tx,

@@ -414,14 +414,35 @@ async function cancelRequest(id) {
 
 // ---- operator actions ---------------------------------------------------------------------
 
+// What each robot action asks before it is sent, and what it says once done.
+const ROBOT_ACTS = {
+  dead: { ask: (id) => `Mark ${id} dead? Items aboard are lost; its other work is re-planned.`, done: 'marked dead' },
+  decommission: { ask: (id) => `Decommission ${id}? It delivers what it holds and takes no new work.`, done: 'decommissioned' },
+  pause: {
+    ask: (id) => `Pause ${id}? It stops once it reaches the next node or finishes what it is doing, and begins nothing new until resumed. ` +
+      'The planner is not told: if it stays paused past the delay threshold, its work not yet aboard is re-planned.',
+    done: 'paused',
+  },
+  resume: { ask: (id) => `Resume ${id}? It carries on with its plan.`, done: 'resumed' },
+};
+
 async function robotAction(act, id) {
-  const what = act === 'dead' ? `Mark ${id} dead? Items aboard are lost; its other work is re-planned.` : `Decommission ${id}? It delivers what it holds and takes no new work.`;
-  if (!window.confirm(what)) return;
+  const what = ROBOT_ACTS[act];
+  if (!what || !window.confirm(what.ask(id))) return;
   const r = await api.post(`/api/v1/robots/${encodeURIComponent(id)}/${act}`);
   const out = $('op-answer');
   if (r.ok) {
     out.className = 'ok';
-    out.textContent = `${id} ${act === 'dead' ? 'marked dead' : 'decommissioned'}; re-planned: ${r.data.revised.join(', ') || 'nobody'}.`;
+    if (act === 'pause' || act === 'resume') {
+      // The answer is the robot: its row shows it at once, before the event arrives.
+      if (r.data && r.data.id) model.setRobots([r.data]);
+      const p = model.plans.get(id);
+      if (p) p.paused = act === 'pause';
+      robotsTable.update(id, model);
+      out.textContent = `${id} ${what.done}.`;
+    } else {
+      out.textContent = `${id} ${what.done}; re-planned: ${r.data.revised.join(', ') || 'nobody'}.`;
+    }
   } else {
     out.className = 'error';
     out.textContent = `${id}: ${errorText(r)}`;

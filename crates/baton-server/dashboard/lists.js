@@ -253,7 +253,7 @@ export class RobotsTable {
   constructor(tbody, scroller, onAction) {
     this.model = null;
     this.operator = false;
-    const shape = { tag: 'tr', cells: ['th', 'td', 'td', 'td', 'td', 'td', 'td.op-only'], attrs: ['id', 'data-status', 'data-planned'], html: true };
+    const shape = { tag: 'tr', cells: ['th', 'td', 'td', 'td', 'td', 'td', 'td.op-only'], attrs: ['id', 'data-status', 'data-planned', 'data-paused', 'data-reachable'], html: true };
     this.virt = new VirtualRows(tbody, scroller, ROW_PX, shape, (id) => this.row(id, this.model));
     tbody.addEventListener('click', (e) => {
       const b = e.target.closest('button[data-act]');
@@ -275,18 +275,28 @@ export class RobotsTable {
     }
     const at = r.moving ? `${r.from ?? ''} → ${r.node ?? ''}` : String(r.node ?? '');
     const nextText = next ? `${next.kind.replace('_', ' ')} ${next.item ?? ''} at ${next.location ?? '—'}` : '—';
+    const paused = r.paused === true;
+    const reachable = r.reachable !== false;
+    const button = (what, label, aria) => `<button type="button" data-act="${what}" data-robot="${esc(id)}" aria-label="${esc(aria)}">${label}</button>`;
+    const resume = button('resume', 'Resume', `Resume ${id}`);
     let act = '';
     if (this.operator && r.status !== 'dead' && r.status !== 'decommissioned') {
-      act = `<button type="button" data-act="dead" data-robot="${esc(id)}" aria-label="Mark ${esc(id)} dead">Mark dead</button>` +
-        `<button type="button" data-act="decommission" data-robot="${esc(id)}" aria-label="Decommission ${esc(id)}">Decommission</button>`;
+      act = button('dead', 'Mark dead', `Mark ${id} dead`) +
+        (paused ? resume : button('pause', 'Pause', `Pause ${id}`)) +
+        button('decommission', 'Decommission', `Decommission ${id}`);
     } else if (this.operator && r.status === 'dead') {
-      act = '<span class="muted">back when it reports</span>';
+      act = '<span class="muted">back when it reports</span>' + (paused ? resume : '');
+    } else if (this.operator && paused) {
+      act = resume;
     }
     const status = String(r.status ?? '');
+    // The status as the server says it, with what else holds: paused by an operator, out of
+    // the server's reach (a bridge said it cannot hear the robot).
+    const shown = status + (paused ? ', paused' : '') + (reachable ? '' : ', unreachable');
     return {
-      attrs: [`robot-${id}`, status, String(work)],
-      cls: ['', `rstatus rs-${status}`, '', 'held', 'planned', ''],
-      text: [String(id), status, at, r.held && r.held.length ? r.held.join(', ') : '—', String(work), nextText],
+      attrs: [`robot-${id}`, status, String(work), String(paused), String(reachable)],
+      cls: ['', `rstatus rs-${status}${paused ? ' rs-paused' : ''}${reachable ? '' : ' rs-unreachable'}`, '', 'held', 'planned', ''],
+      text: [String(id), shown, at, r.held && r.held.length ? r.held.join(', ') : '—', String(work), nextText],
       html: act,
     };
   }
@@ -321,6 +331,19 @@ const WORDS = {
   robot_delayed: 'delayed',
   robot_dead: 'robot dead',
   robot_back: 'robot back',
+  robot_paused: 'paused',
+  robot_resumed: 'resumed',
+  robots_unreachable: 'cannot hear robots',
+  robots_reachable: 'robots heard again',
+  // What a bridge observed about a robot (the detail says what).
+  load_mismatch: 'load not as expected',
+  connection_online: 'robot connected',
+  connection_offline: 'robot disconnected',
+  connection_broken: 'robot connection broken',
+  robot_error: 'robot reports an error',
+  robot_error_cleared: 'robot error cleared',
+  order_rejected: 'robot refused its order',
+  factsheet_mismatch: 'robot differs from its registration',
   edge_blocked: 'edge blocked',
   edge_reopened: 'edge reopened',
   // The page's own lines, not the server's events.

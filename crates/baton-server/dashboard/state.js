@@ -225,6 +225,29 @@ export class Model {
         out.map = true;
         break;
       }
+      case 'robot_paused':
+      case 'robot_resumed': {
+        // Paused by an operator: the plan stays, the robot begins nothing new until resumed.
+        const on = ev.kind === 'robot_paused';
+        const r = this.robots.get(ev.robot);
+        if (r && fresh) r.paused = on;
+        const p = this.plans.get(ev.robot);
+        if (p && fresh) p.paused = on;
+        out.schedule = true;
+        break;
+      }
+      case 'robots_unreachable':
+      case 'robots_reachable': {
+        // The robots are named in the detail: "bot-1, bot-2".
+        const reachable = ev.kind === 'robots_reachable';
+        for (const id of String(ev.detail ?? '').split(',').map((s) => s.trim()).filter(Boolean)) {
+          const r = this.robots.get(id);
+          if (r && fresh) r.reachable = reachable;
+          out.robots.push(id);
+        }
+        out.schedule = true;
+        break;
+      }
       case 'edge_blocked':
       case 'edge_reopened':
         out.map = true;

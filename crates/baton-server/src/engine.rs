@@ -228,6 +228,11 @@ fn op_kind(op: &Op) -> &'static str {
         Op::Dead { .. } => "dead",
         Op::Block { .. } => "block",
         Op::Reopen { .. } => "reopen",
+        Op::Unreachable { .. } => "unreachable",
+        Op::Reachable { .. } => "reachable",
+        Op::Observe { .. } => "observe",
+        Op::Pause { .. } => "pause",
+        Op::Unpause { .. } => "unpause",
     }
 }
 

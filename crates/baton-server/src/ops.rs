@@ -69,7 +69,54 @@ pub enum Op {
         /// The other end.
         to: String,
     },
+    /// The server cannot hear these robots through no fault of theirs (a broker outage): their
+    /// silence and lateness are not judged until [`Op::Reachable`] (or a restart's
+    /// [`Op::Resume`]).
+    Unreachable {
+        /// Robot ids.
+        robots: Vec<String>,
+    },
+    /// These robots can be heard again: judged from now on (with the clock tolerance to
+    /// reconnect), as after [`Op::Resume`].
+    Reachable {
+        /// Robot ids.
+        robots: Vec<String>,
+    },
+    /// A fact a bridge observed about a robot, for the event log only: no plan changes.
+    Observe {
+        /// Robot id.
+        robot: String,
+        /// One of [`OBSERVATION_KINDS`]; also the event's kind.
+        kind: String,
+        /// What was observed, for people.
+        #[serde(default)]
+        detail: String,
+    },
+    /// An operator pauses a robot: its plan says `paused`, and it begins no new action and
+    /// starts no new drive until [`Op::Unpause`]. The planner is not told: a paused robot
+    /// falls behind its plan and is handled as delayed like any late robot.
+    Pause {
+        /// Robot id.
+        robot: String,
+    },
+    /// An operator lets a paused robot carry on.
+    Unpause {
+        /// Robot id.
+        robot: String,
+    },
 }
+
+/// The kinds of [`Op::Observe`], each also the kind of the event it makes.
+pub const OBSERVATION_KINDS: &[&str] = &[
+    "load_mismatch",
+    "connection_online",
+    "connection_offline",
+    "connection_broken",
+    "robot_error",
+    "robot_error_cleared",
+    "order_rejected",
+    "factsheet_mismatch",
+];
 
 /// A request as logged: every default filled in.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

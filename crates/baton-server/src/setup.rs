@@ -6,7 +6,9 @@
 //!   scenario, whose `map` and `params` are used.
 //! - Fleet file: `{"params": {…}, "robots": [{"id", "start", "end", "capacity", "speed",
 //!   "budget"}]}` with robots as in `baton-scenario/1` (`end` is the robot's station). Its
-//!   `params`, when given, win over the map file's.
+//!   `params`, when given, win over the map file's. A robot's `vda5050` object and the
+//!   top-level `vda5050` object configure the VDA 5050 bridge (docs/vda5050.md) and are not
+//!   part of the scenario.
 
 use crate::ids::id_problem;
 use baton::format::{read_scenario, FieldError, FormatError};
@@ -59,10 +61,18 @@ pub fn scenario(map_text: &str, fleet_text: &str) -> Result<Scenario, SetupError
     if let Some(p) = fleet.get("params") {
         params = Some(p.clone());
     }
+    // A robot's `vda5050` object is the VDA 5050 bridge's (crates/baton-vda5050), not the
+    // scenario's: the bridge reads it from the same file.
+    let mut robots = fleet.get("robots").cloned().unwrap_or(json!([]));
+    for r in robots.as_array_mut().into_iter().flatten() {
+        if let Some(o) = r.as_object_mut() {
+            o.remove("vda5050");
+        }
+    }
     let mut doc = json!({
         "format": baton::format::SCENARIO_FORMAT,
         "map": map_obj,
-        "robots": fleet.get("robots").cloned().unwrap_or(json!([])),
+        "robots": robots,
         "items": [],
     });
     if let Some(p) = params {
@@ -117,6 +127,16 @@ mod tests {
         };
         assert!(e.has("unknown_node", "robots[0].start"));
         assert!(e.has("invalid_value", "robots[0].capacity"));
+    }
+
+    #[test]
+    fn vda5050_objects_are_not_part_of_the_scenario() {
+        let fleet = r#"{"vda5050": {"mapId": "office"}, "robots": [
+            {"id": "agv-1", "start": "dock", "capacity": 1, "speed": 1,
+             "vda5050": {"manufacturer": "acme", "serialNumber": "0001"}}]}"#;
+        let sc = scenario(OFFICE_MAP, fleet).unwrap();
+        assert_eq!(sc.robots.len(), 1);
+        assert_eq!(sc.robots[0].id, "agv-1");
     }
 
     #[test]

@@ -220,6 +220,12 @@ pub struct PlanView {
     pub active: bool,
     /// False while declared dead.
     pub alive: bool,
+    /// True while an operator has paused the robot: it begins no new action and starts no
+    /// new drive (it finishes the edge it is on and keeps reporting) until this turns false.
+    /// The actions stay in the plan; the planner is not told, so a robot paused long enough
+    /// is handled as delayed and its unheld items may be re-planned.
+    #[serde(default)]
+    pub paused: bool,
     /// Items the server believes are aboard.
     pub held: Vec<String>,
     /// The actions still to do, Start first and End last.
@@ -286,6 +292,17 @@ pub struct RobotView {
     /// While driving: when it reaches `node`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub arrival: Option<f64>,
+    /// Paused by an operator (`POST /api/v1/robots/{id}/pause`) until resumed.
+    #[serde(default)]
+    pub paused: bool,
+    /// False while the server cannot hear the robot through no fault of its own (a bridge
+    /// said so, e.g. during a broker outage): its silence and lateness are not judged.
+    #[serde(default = "yes")]
+    pub reachable: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// Every robot.
@@ -403,9 +420,14 @@ pub struct EventView {
     /// `request_accepted`, `request_rejected`, `request_cancelled`, `plan_revised`,
     /// `item_picked_up`, `item_transferred`, `item_delivered`, `item_returned`, `item_lost`,
     /// `robot_registered`, `robot_decommissioned`, `robot_delayed`, `robot_dead`, `robot_back`,
-    /// `edge_blocked`, `edge_reopened`, `request_dropped` (an accepted request re-planning
-    /// could no longer place; `detail` says why), `request_late` (an accepted request now
-    /// expected to miss its window; `detail` says by how much) (also the SSE `event`).
+    /// `robot_paused`, `robot_resumed`, `robots_unreachable` and `robots_reachable` (`detail`
+    /// lists the robot ids, comma-separated), `edge_blocked`, `edge_reopened`,
+    /// `request_dropped` (an accepted request re-planning could no longer place; `detail` says
+    /// why), `request_late` (an accepted request now expected to miss its window; `detail` says
+    /// by how much), and what a bridge observed about a robot (`detail` says what):
+    /// `load_mismatch`, `connection_online`, `connection_offline`, `connection_broken`,
+    /// `robot_error`, `robot_error_cleared`, `order_rejected`, `factsheet_mismatch` (also the
+    /// SSE `event`).
     pub kind: String,
     /// The robot concerned.
     #[serde(default, skip_serializing_if = "Option::is_none")]

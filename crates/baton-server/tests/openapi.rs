@@ -19,6 +19,8 @@ const EXPECTED: &[(&str, &str)] = &[
     ("post", "/api/v1/robots"),
     ("post", "/api/v1/robots/{id}/decommission"),
     ("post", "/api/v1/robots/{id}/dead"),
+    ("post", "/api/v1/robots/{id}/pause"),
+    ("post", "/api/v1/robots/{id}/resume"),
     ("post", "/api/v1/map/edges/block"),
     ("post", "/api/v1/map/edges/reopen"),
     ("get", "/api/v1/history"),

@@ -46,6 +46,34 @@ enum Sent {
     Refused,
 }
 
+/// What a robot standing (or arriving) at `here` does next with `plan`.
+#[derive(Debug, PartialEq)]
+enum Step {
+    /// Nothing now: idle (heartbeating), with nothing left but End, at End, or paused.
+    Wait,
+    /// Drive one hop towards this node.
+    Drive(String),
+    /// Begin this action here (once its time and partner allow).
+    Act(PlanAction),
+}
+
+/// The decision of [`Bot::step`]: the next action after Start, driven to and then begun. While
+/// the plan says `paused` the robot begins no new action and starts no new drive: it waits
+/// (and keeps heartbeating) until the plan no longer says so.
+fn next_step(plan: &PlanView, here: &str) -> Step {
+    if plan.paused {
+        return Step::Wait;
+    }
+    let Some(a) = plan.actions.iter().skip(1).find(|a| a.kind != "start") else {
+        return Step::Wait;
+    };
+    match a.location.as_deref() {
+        Some(loc) if loc != here => Step::Drive(loc.to_string()),
+        _ if a.kind == "end" => Step::Wait,
+        _ => Step::Act(a.clone()),
+    }
+}
+
 impl Bot {
     fn stopped(&self) -> bool {
         *self.stop.borrow()
@@ -78,6 +106,7 @@ impl Bot {
                 map_revision: self.map_rev,
                 active: true,
                 alive: true,
+                paused: false,
                 held: Vec::new(),
                 actions: Vec::new(),
             }),
@@ -169,22 +198,12 @@ impl Bot {
             }
         }
         self.held.clone_from(&plan.held);
-        let next = plan
-            .actions
-            .iter()
-            .skip(1)
-            .find(|a| a.kind != "start")
-            .cloned();
         let now = self.clock.now();
         let wake_by = (now + self.heartbeat).min(self.next_fault_time());
-        let Some(a) = next else {
-            return self.idle(shared, wake_by).await;
-        };
-        let here = self.node.clone();
-        match a.location.as_deref() {
-            Some(loc) if loc != here => self.drive_hop(shared, loc, wake_by).await,
-            _ if a.kind == "end" => self.idle(shared, wake_by).await,
-            _ => self.act(shared, &a, &plan, wake_by).await,
+        match next_step(&plan, &self.node) {
+            Step::Wait => self.idle(shared, wake_by).await,
+            Step::Drive(loc) => self.drive_hop(shared, &loc, wake_by).await,
+            Step::Act(a) => self.act(shared, &a, &plan, wake_by).await,
         }
     }
 
@@ -460,5 +479,62 @@ async fn poll(
             }
             _ => tokio::time::sleep(Duration::from_millis(200)).await,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn action(id: u64, kind: &str, at: &str) -> PlanAction {
+        PlanAction {
+            id,
+            kind: kind.into(),
+            item: Some("m1".into()).filter(|_| kind == "retrieve"),
+            partner: None,
+            location: Some(at.into()),
+            time: 0.0,
+            not_before: 0.0,
+            duration: 0.0,
+            partner_ready: false,
+        }
+    }
+
+    fn plan(paused: bool, actions: Vec<PlanAction>) -> PlanView {
+        PlanView {
+            robot: "bot-1".into(),
+            revision: 3,
+            now: 0.0,
+            map_revision: 0,
+            active: true,
+            alive: true,
+            paused,
+            held: Vec::new(),
+            actions,
+        }
+    }
+
+    #[test]
+    fn a_paused_robot_neither_drives_nor_acts_and_carries_on_once_resumed() {
+        let acts = vec![
+            action(1, "start", "dock"),
+            action(7, "retrieve", "kitchen"),
+            action(2, "end", "dock"),
+        ];
+        // Away from the pickup: drives there, unless paused.
+        assert_eq!(
+            next_step(&plan(false, acts.clone()), "dock"),
+            Step::Drive("kitchen".into())
+        );
+        assert_eq!(next_step(&plan(true, acts.clone()), "dock"), Step::Wait);
+        // At the pickup: begins the retrieve, unless paused.
+        assert_eq!(
+            next_step(&plan(false, acts.clone()), "kitchen"),
+            Step::Act(acts[1].clone())
+        );
+        assert_eq!(next_step(&plan(true, acts.clone()), "kitchen"), Step::Wait);
+        // Nothing left but End, at the station: waits either way.
+        let idle = vec![action(1, "start", "dock"), action(2, "end", "dock")];
+        assert_eq!(next_step(&plan(false, idle), "dock"), Step::Wait);
     }
 }

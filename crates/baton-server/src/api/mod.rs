@@ -79,6 +79,8 @@ pub fn routes(creds: Credentials) -> (Router<AppState>, OpenApi) {
         .routes(routes!(robots::get_robot))
         .routes(routes!(operators::decommission))
         .routes(routes!(operators::mark_dead))
+        .routes(routes!(operators::pause_robot))
+        .routes(routes!(operators::resume_robot))
         .routes(routes!(operators::block_edge))
         .routes(routes!(operators::reopen_edge))
         .routes(routes!(operators::new_person))

@@ -1,12 +1,12 @@
-//! Operators: take robots out of service, declare them dead, close and reopen edges, add
-//! people, and export what happened.
+//! Operators: take robots out of service, declare them dead, pause and resume them, close and
+//! reopen edges, add people, and export what happened.
 
 use super::input::Path;
 use super::{read_json, AppState};
 use crate::auth::Caller;
 use crate::error::{ApiError, ErrorBody};
 use crate::ops::Op;
-use crate::wire::{EdgeRef, MapView, NewPerson, PersonCredentials, Revised};
+use crate::wire::{EdgeRef, MapView, NewPerson, PersonCredentials, Revised, RobotView};
 use axum::body::Body;
 use axum::extract::State;
 use axum::http::StatusCode;
@@ -69,6 +69,69 @@ pub async fn mark_dead(
             Ok(Json(revised_of(ctx, &a.revisions)))
         })
         .await
+}
+
+async fn pause_or_resume(
+    s: AppState,
+    caller: Caller,
+    id: String,
+    pause: bool,
+) -> Result<Json<RobotView>, ApiError> {
+    caller.operator()?;
+    s.engine
+        .run(move |ctx| {
+            let op = if pause {
+                Op::Pause { robot: id }
+            } else {
+                Op::Unpause { robot: id }
+            };
+            let a = ctx.apply(op)?;
+            let r = a.robot.unwrap_or_default();
+            Ok(Json(ctx.core.robot_view(r)))
+        })
+        .await
+}
+
+/// Pause a robot: its plan says `paused: true`, and it begins no new action and starts no new
+/// drive (it finishes the edge it is on, and keeps reporting) until resumed. Its plan stays as
+/// it is: the planner is not told, so a robot paused longer than the delay threshold is
+/// handled as delayed like any late robot (its items not yet aboard are re-planned). A dead or
+/// decommissioned robot cannot be paused (409), nor one already paused.
+#[utoipa::path(
+    post, path = "/api/v1/robots/{id}/pause", tag = "operators",
+    params(("id" = String, Path, description = "Robot id")),
+    responses(
+        (status = 200, description = "The robot, paused", body = RobotView),
+        (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 404, body = ErrorBody),
+        (status = 409, description = "The robot is dead, decommissioned or already paused", body = ErrorBody),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn pause_robot(
+    State(s): State<AppState>,
+    caller: Caller,
+    Path(id): Path<String>,
+) -> Result<Json<RobotView>, ApiError> {
+    pause_or_resume(s, caller, id, true).await
+}
+
+/// Let a paused robot carry on with its plan.
+#[utoipa::path(
+    post, path = "/api/v1/robots/{id}/resume", tag = "operators",
+    params(("id" = String, Path, description = "Robot id")),
+    responses(
+        (status = 200, description = "The robot, no longer paused", body = RobotView),
+        (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 404, body = ErrorBody),
+        (status = 409, description = "The robot is not paused", body = ErrorBody),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn resume_robot(
+    State(s): State<AppState>,
+    caller: Caller,
+    Path(id): Path<String>,
+) -> Result<Json<RobotView>, ApiError> {
+    pause_or_resume(s, caller, id, false).await
 }
 
 async fn edge(

@@ -3,7 +3,7 @@
 
 use super::{status_of, Core};
 use crate::error::{code, ApiError};
-use crate::ops::{ItemSpec, Op, RobotSpec};
+use crate::ops::{ItemSpec, Op, RobotSpec, OBSERVATION_KINDS};
 use baton::map::{MapKind, NodeId};
 use baton::online::validate::{self, Judge, RequestError};
 use baton::online::ItemState;
@@ -68,6 +68,62 @@ impl Core {
                         code::CONFLICT,
                         "id",
                         format!("robot {robot} is already dead"),
+                    ));
+                }
+                Ok(())
+            }
+            Op::Unreachable { robots } | Op::Reachable { robots } => {
+                for (i, id) in robots.iter().enumerate() {
+                    if self.robot_index(id).is_none() {
+                        return Err(ApiError::not_found(
+                            format!("robots[{i}]"),
+                            format!("no robot {id:?}"),
+                        ));
+                    }
+                }
+                Ok(())
+            }
+            Op::Observe { robot, kind, .. } => {
+                self.robot(robot)?;
+                if !OBSERVATION_KINDS.contains(&kind.as_str()) {
+                    return Err(ApiError::invalid(
+                        code::INVALID_VALUE,
+                        "kind",
+                        format!(
+                            "{kind:?} is not a kind of observation; one of {}",
+                            OBSERVATION_KINDS.join(", ")
+                        ),
+                    ));
+                }
+                Ok(())
+            }
+            Op::Pause { robot } => {
+                let r = self.robot(robot)?;
+                let why = if !self.planner.is_alive(r) {
+                    Some("is dead: only a working robot can be paused")
+                } else if self.bots[r].decommissioned {
+                    Some("is decommissioned: only a working robot can be paused")
+                } else if self.bots[r].paused {
+                    Some("is already paused")
+                } else {
+                    None
+                };
+                if let Some(why) = why {
+                    return Err(ApiError::conflict(
+                        code::CONFLICT,
+                        "id",
+                        format!("robot {robot} {why}"),
+                    ));
+                }
+                Ok(())
+            }
+            Op::Unpause { robot } => {
+                let r = self.robot(robot)?;
+                if !self.bots[r].paused {
+                    return Err(ApiError::conflict(
+                        code::CONFLICT,
+                        "id",
+                        format!("robot {robot} is not paused"),
                     ));
                 }
                 Ok(())

@@ -29,6 +29,17 @@ use std::sync::Arc;
 /// How many recent events are kept for `Last-Event-ID` resumption.
 const EVENT_MEMORY: usize = 4096;
 
+/// Longest detail of an observation's event, in characters (a longer one is cut short).
+const OBSERVATION_DETAIL: usize = 1000;
+
+/// `s` cut to at most `max` characters (the last one `…` when cut).
+fn clipped(s: &str, max: usize) -> String {
+    match s.char_indices().nth(max.saturating_sub(1)) {
+        Some((i, _)) if s[i..].chars().nth(1).is_some() => format!("{}…", &s[..i]),
+        _ => s.to_string(),
+    }
+}
+
 /// Default window length when a request gives no `latest`.
 pub const DEFAULT_WINDOW: f64 = 600.0;
 
@@ -59,6 +70,8 @@ struct BotRec {
     revision: u64,
     sig: Vec<(ActionId, bool)>,
     decommissioned: bool,
+    /// Paused by an operator ([`Op::Pause`]): its plan says so; the planner is not told.
+    paused: bool,
 }
 
 /// What an accepted op did.
@@ -251,6 +264,10 @@ impl Core {
     pub fn answer(&self, m: ItemIdx) -> &RequestView {
         &self.reqs[m].answer
     }
+    /// Whether an operator paused robot `r` ([`Op::Pause`]).
+    pub fn is_paused(&self, r: RobotIdx) -> bool {
+        self.bots[r].paused
+    }
     /// A robot's current plan revision.
     pub fn revision(&self, r: RobotIdx) -> u64 {
         self.bots[r].revision
@@ -389,6 +406,45 @@ impl Core {
                     raw.extend(self.planner.robot_dead(r));
                 }
                 out.robot = Some(r);
+            }
+            Op::Unreachable { robots } | Op::Reachable { robots } => {
+                // Advanced first, judging the time up to now as a tick would; then the marks.
+                raw.extend(self.planner.advance(now, &[]));
+                let on = matches!(op, Op::Unreachable { .. });
+                // Robots get the clock tolerance on top of their dead timeout to reconnect,
+                // as after a restart.
+                let slack = Time(self.rules.clock_tolerance);
+                for id in robots {
+                    if let Some(r) = self.robot_index(id) {
+                        self.planner.set_unreachable(r, on, slack);
+                    }
+                }
+                let kind = if on {
+                    "robots_unreachable"
+                } else {
+                    "robots_reachable"
+                };
+                self.push_event(&mut out, t, kind, None, None, Some(robots.join(", ")));
+            }
+            Op::Observe {
+                robot,
+                kind,
+                detail,
+            } => {
+                // The event log only: the planner is neither advanced nor told.
+                let r = self.robot(robot)?;
+                out.robot = Some(r);
+                let detail = (!detail.is_empty()).then(|| clipped(detail, OBSERVATION_DETAIL));
+                self.push_event(&mut out, t, kind, Some(r), None, detail);
+            }
+            Op::Pause { robot } | Op::Unpause { robot } => {
+                raw.extend(self.planner.advance(now, &[]));
+                let r = self.robot(robot)?;
+                let on = matches!(op, Op::Pause { .. });
+                self.bots[r].paused = on;
+                out.robot = Some(r);
+                let kind = if on { "robot_paused" } else { "robot_resumed" };
+                self.push_event(&mut out, t, kind, Some(r), None, None);
             }
             Op::Block { from, to } | Op::Reopen { from, to } => {
                 raw.extend(self.planner.advance(now, &[]));
@@ -699,6 +755,11 @@ impl Core {
             .map(|a| (a.id, a.kind.is_transfer() && self.partner_ready(r, a)))
             .collect();
         sig.push((u64::from(plan.active), self.planner.is_alive(r)));
+        // Only while paused, so the signatures of robots never paused are what they were
+        // before pausing existed (replayed revisions stay those stored).
+        if self.bots.get(r).is_some_and(|b| b.paused) {
+            sig.push((ActionId::MAX, true));
+        }
         sig
     }
 

@@ -118,6 +118,7 @@ impl Core {
             map_revision: self.map_rev,
             active: plan.active,
             alive: self.planner.is_alive(r),
+            paused: self.bots[r].paused,
             held,
             actions,
         }
@@ -195,6 +196,8 @@ impl Core {
             from: drive.map(|(f, _, _)| sc.map.name(f)),
             departed: drive.map(|(_, d, _)| d),
             arrival: drive.map(|(_, _, a)| a),
+            paused: bot.paused,
+            reachable: !self.planner.is_unreachable(r),
         }
     }
 

@@ -296,6 +296,10 @@ impl Evaluator {
     /// (or a hard bound is missed). `false` when it cannot tell (the move is not of that shape,
     /// or the walk runs long, as around a deadlock, which the exact pricing then finds).
     /// Records the robots read.
+    ///
+    /// This is the **Floors** bound of docs/transfer-bounds.md. Guard:
+    /// `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+    /// `Bound::Floors`).
     pub fn exceeds_from_floors(
         &mut self,
         sc: &Scenario,

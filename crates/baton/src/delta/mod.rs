@@ -211,6 +211,10 @@ impl Evaluator {
     /// also when the change is sure to cost at least that, which the general walk of a tied
     /// region may find before it has timed the whole region (the lateness timed so far, less
     /// all the lateness the region had, only grows). A result below `cutoff` is exact.
+    ///
+    /// The cutoff is the **Cutoff** bound of docs/transfer-bounds.md. Guard:
+    /// `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+    /// `Bound::Cutoff`).
     pub fn delta_below(
         &mut self,
         sc: &Scenario,

@@ -170,6 +170,7 @@ impl Planner {
         self.sched.push_robot(&self.sc, r);
         self.alive.push(true);
         self.last_heard.push(self.now);
+        self.unreachable.push(false);
         self.lateness.add_robot(self.now);
         let _ = refresh(&self.sc, &mut self.sched, &[r], self.auction.stn());
         self.note_new_ids();

@@ -22,9 +22,11 @@
 //! - Replanning never counts: plans made or changed by a request, a cancellation or a re-plan
 //!   set new planned times, and only what the robot's own progress adds is carried.
 //!
-//! Once a robot is declared delayed (its unheld items re-planned) or the planner resumes after
-//! an outage ([`super::Planner::resume`]), its carried lateness is cleared and its baseline set
-//! to that moment: it is judged again only on time that passes afterwards.
+//! Once a robot is declared delayed (its unheld items re-planned), the planner resumes after
+//! an outage ([`super::Planner::resume`]) or the robot is reachable again after being marked
+//! unreachable ([`super::Planner::set_unreachable`]; while marked it is not judged at all), its
+//! carried lateness is cleared and its baseline set to that moment: it is judged again only on
+//! time that passes afterwards.
 
 use crate::model::RobotIdx;
 use crate::schedule::ActionId;

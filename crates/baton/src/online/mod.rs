@@ -15,6 +15,10 @@
 //!   the new Start; times are recomputed. Robots late on their next action by more than
 //!   [`PlannerConfig::delay_threshold`] are handled as delayed, robots silent for more than
 //!   [`PlannerConfig::dead_timeout`] as dead.
+//! - [`Planner::set_unreachable`]: the planner cannot hear a robot through no fault of the
+//!   robot's (a broker outage): while marked so, its silence and lateness are not judged; once
+//!   heard again it is judged only on time from then on (with some slack), as after
+//!   [`Planner::resume`].
 //! - [`Planner::cancel`]: every action of the item leaves the schedule; an item already aboard is
 //!   taken back to its pickup (a `Return` action), since the requester no longer wants it
 //!   delivered and its pickup is where it belongs.
@@ -36,7 +40,8 @@
 //!   [`RobotState`], [`Event`], [`Replanner`], [`Planner`]), its construction, accessors and
 //!   [`Planner::request`]. Start reading here.
 //! - [`validate`]: the rules a request must meet and [`RequestError`], every refusal.
-//! - `reports`: [`Planner::advance`] (reports, delays, deaths) and [`Planner::resume`].
+//! - `reports`: [`Planner::advance`] (reports, delays, deaths), [`Planner::resume`] and
+//!   [`Planner::set_unreachable`].
 //! - `changes`: [`Planner::cancel`], [`Planner::robot_delayed`], [`Planner::robot_dead`],
 //!   [`Planner::add_robot`], [`Planner::decommission`], [`Planner::map_changed`],
 //!   [`Planner::improve`], and taking items out of plans to re-auction them.
@@ -239,6 +244,9 @@ pub struct Planner {
     items: Vec<ItemState>,
     alive: Vec<bool>,
     last_heard: Vec<Time>,
+    /// Robots the planner cannot hear through no fault of their own (a broker outage):
+    /// their silence and lateness are not judged ([`Planner::set_unreachable`]).
+    unreachable: Vec<bool>,
     /// How far each robot is behind its plan ([`lateness`]).
     lateness: Lateness,
     /// Plans requests instead of the auction when set.
@@ -287,6 +295,7 @@ impl Planner {
             items,
             alive: vec![true; nr],
             last_heard: vec![now; nr],
+            unreachable: vec![false; nr],
             lateness: Lateness::new(nr, now, 0),
             replanner: None,
             improver: None,
@@ -318,6 +327,10 @@ impl Planner {
     /// Whether a robot is alive (not declared dead).
     pub fn is_alive(&self, r: RobotIdx) -> bool {
         self.alive[r]
+    }
+    /// Whether a robot is marked unreachable ([`Planner::set_unreachable`]).
+    pub fn is_unreachable(&self, r: RobotIdx) -> bool {
+        self.unreachable[r]
     }
     /// Auction counters.
     pub fn auction_stats(&self) -> crate::auction::AuctionStats {

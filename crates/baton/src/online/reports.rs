@@ -1,6 +1,7 @@
 //! What robots tell the planner: [`Planner::advance`] takes their reports (begun actions leave
 //! the plans, Starts move to where and when each robot is free), then finds the robots that are
-//! late on their plans (delayed) or silent (dead); [`Planner::resume`] after a server outage.
+//! late on their plans (delayed) or silent (dead); [`Planner::resume`] after a server outage;
+//! [`Planner::set_unreachable`] for robots the planner cannot hear for a while.
 //! Start reading at `advance`.
 
 use super::{Event, ItemState, Planner, RobotState};
@@ -66,10 +67,11 @@ impl Planner {
             self.lateness.excuse(r, now);
             self.robot_delayed(r);
         }
-        // Deaths: robots silent for too long.
+        // Deaths: robots silent for too long (not those the planner cannot hear).
         for r in 0..nr {
             if self.alive[r]
                 && self.sched.plans[r].active
+                && !self.unreachable[r]
                 && now - self.last_heard[r] > self.cfg.dead_timeout
             {
                 events.extend(self.robot_dead(r));
@@ -149,7 +151,7 @@ impl Planner {
     ) -> Vec<RobotIdx> {
         let mut delayed = Vec::new();
         for r in 0..self.sc.robots.len() {
-            if !self.alive[r] || !self.sched.plans[r].active {
+            if !self.alive[r] || !self.sched.plans[r].active || self.unreachable[r] {
                 continue;
             }
             let reported = touched.contains(&r);
@@ -203,13 +205,36 @@ impl Planner {
     /// The planner resumes at `now` after an outage (the server was down, or could not hear
     /// the robots): every robot's silence and lateness are judged only on time from `now` on,
     /// with `slack` more for robots to notice and reconnect (a client retrying with back-off),
-    /// so the outage itself declares nobody dead or delayed. Plans are unchanged.
+    /// so the outage itself declares nobody dead or delayed. Plans are unchanged. Every robot
+    /// marked unreachable ([`Planner::set_unreachable`]) is reachable again.
     pub fn resume(&mut self, now: Time, slack: Time) {
         if now > self.now {
             self.now = now;
         }
         let from = self.now + slack.max(Time::ZERO);
         for r in 0..self.sc.robots.len() {
+            self.last_heard[r] = self.last_heard[r].max(from);
+            self.lateness.excuse(r, from);
+            self.unreachable[r] = false;
+        }
+    }
+
+    /// Marks robot `r` unreachable (`on`) or reachable again: the planner cannot hear it
+    /// through no fault of its own (a broker outage between the server and some robots).
+    /// While it is marked, [`Planner::advance`] judges neither its silence nor its lateness,
+    /// so it is never declared dead or delayed for them (reports it still sends are taken;
+    /// an operator may still declare it dead). Marking it reachable again excuses it as
+    /// [`Planner::resume`] does every robot: its silence and lateness are judged only on time
+    /// from the planner's time plus `slack` on. Marking a robot that is not marked
+    /// unreachable reachable changes nothing (so it cannot keep a silent robot alive). Plans
+    /// are unchanged; the time is the planner's ([`Planner::now`]): advance it first.
+    pub fn set_unreachable(&mut self, r: RobotIdx, on: bool, slack: Time) {
+        if r >= self.unreachable.len() {
+            return;
+        }
+        let was = std::mem::replace(&mut self.unreachable[r], on);
+        if was && !on {
+            let from = self.now + slack.max(Time::ZERO);
             self.last_heard[r] = self.last_heard[r].max(from);
             self.lateness.excuse(r, from);
         }

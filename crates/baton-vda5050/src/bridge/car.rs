@@ -1,0 +1,423 @@
+//! One vehicle as the bridge knows it, and what to send it when its plan or state changes.
+
+use crate::config::{FleetConfig, Vehicle};
+use crate::encode::{self, Kind};
+use crate::messages::{ActionStatus, Header, InstantActions, Order, State, Topic};
+use crate::orders::{Decision, OrderBook, Progress, SentNode};
+use crate::reports::{plan_id, Reported};
+use crate::route::{self, Stop};
+use baton::map::{Map, NodeId};
+use baton_server::wire::PlanView;
+use std::time::{Duration, Instant};
+
+/// How long a vehicle may take to show an order (or update) it was sent, or to finish a
+/// `cancelOrder`, before the bridge sends it again (or, for a cancel, goes on without it).
+pub const RESEND_AFTER: Duration = Duration::from_secs(3);
+
+/// A message to publish.
+#[derive(Clone, Debug)]
+pub enum Outgoing {
+    /// An order or order update.
+    Order(Order),
+    /// Instant actions.
+    Instant(InstantActions),
+}
+
+impl Outgoing {
+    /// Its topic.
+    pub fn topic(&self) -> Topic {
+        match self {
+            Outgoing::Order(_) => Topic::Order,
+            Outgoing::Instant(_) => Topic::InstantActions,
+        }
+    }
+}
+
+/// One vehicle.
+#[derive(Debug)]
+pub struct Car {
+    /// Its configuration.
+    pub cfg: Vehicle,
+    /// Its robot index in the server.
+    pub robot: usize,
+    /// What it has been sent.
+    pub book: OrderBook,
+    /// What has been reported of it.
+    pub reported: Reported,
+    /// Its last state (none yet: nothing is sent before the vehicle says where it is).
+    pub state: Option<State>,
+    /// The last state `headerId` (`None` after an `ONLINE`: a restarted vehicle counts anew).
+    pub last_header: Option<u32>,
+    /// A FATAL error is active: it is out of service.
+    pub fatal: bool,
+    /// A `cancelOrder` is out: its action id and when it was sent.
+    pub cancel: Option<(String, Instant)>,
+    /// The last order message sent, when, and whether the vehicle has shown it.
+    pub last_order: Option<(Order, Instant, bool)>,
+    /// `startPause` sent and not undone.
+    pub paused: bool,
+    /// The plan was active when last seen (a decommission cancels the current order).
+    pub active: bool,
+    /// The plan revision last turned into orders.
+    pub revision: u64,
+    /// Next `headerId` per topic Baton publishes (order, instantActions).
+    headers: [u32; 2],
+    /// Instant actions sent (their ids are numbered).
+    instants: u64,
+    /// A boot id, unique per bridge start, so order ids never repeat across restarts.
+    boot: String,
+}
+
+impl Car {
+    /// A vehicle not heard from yet.
+    pub fn new(cfg: Vehicle, robot: usize, boot: &str) -> Car {
+        Car {
+            cfg,
+            robot,
+            book: OrderBook::default(),
+            reported: Reported::default(),
+            state: None,
+            last_header: None,
+            fatal: false,
+            cancel: None,
+            last_order: None,
+            paused: false,
+            active: true,
+            revision: 0,
+            headers: [0, 0],
+            instants: 0,
+            boot: boot.to_string(),
+        }
+    }
+
+    fn header(&mut self, t: Topic) -> Header {
+        let k = usize::from(t != Topic::Order);
+        let id = self.headers[k];
+        self.headers[k] = id.wrapping_add(1);
+        Header::new(id, self.cfg.manufacturer.clone(), self.cfg.serial.clone())
+    }
+
+    /// An instant action of `kind`.
+    pub fn instant(&mut self, kind: &str) -> (String, Outgoing) {
+        self.instants += 1;
+        let id = format!("{kind}.{}.{}", self.boot, self.instants);
+        let h = self.header(Topic::InstantActions);
+        (id.clone(), Outgoing::Instant(encode::instant(h, kind, &id)))
+    }
+
+    /// Whether the pending `cancelOrder` is over (finished, failed, or out too long).
+    fn cancel_over(&self) -> bool {
+        let Some((id, sent)) = &self.cancel else {
+            return true;
+        };
+        let done = self.state.as_ref().is_some_and(|st| {
+            st.action_states.iter().any(|a| {
+                &a.action_id == id
+                    && matches!(
+                        a.action_status,
+                        ActionStatus::Finished | ActionStatus::Failed
+                    )
+            })
+        });
+        done || sent.elapsed() > RESEND_AFTER * 2
+    }
+
+    /// The vehicle's progress in the current order. Its `lastNodeSequenceId` counts only when
+    /// the order has a node of that sequence id and name: a vehicle that has just taken a new
+    /// order may still report the last node of the one before.
+    fn progress(&self, map: &dyn Map) -> Progress {
+        let Some(st) = &self.state else {
+            return Progress {
+                last_seq: None,
+                driving: false,
+                finished: false,
+            };
+        };
+        let ours = self
+            .last_order
+            .as_ref()
+            .map(|(o, _, _)| o.order_id.as_str());
+        let current = ours == Some(st.order_id.as_str()) && self.book.order_id.is_some();
+        let busy = st.action_states.iter().any(|a| {
+            plan_id(&a.action_id).is_some()
+                && matches!(
+                    a.action_status,
+                    ActionStatus::Waiting | ActionStatus::Initializing | ActionStatus::Running
+                )
+        });
+        let all_sent = self
+            .last_order
+            .as_ref()
+            .is_some_and(|(o, _, _)| o.order_update_id == st.order_update_id);
+        let known = self
+            .book
+            .nodes
+            .iter()
+            .any(|n| n.seq == st.last_node_sequence_id && map.name(n.node) == st.last_node_id);
+        Progress {
+            last_seq: (current && known).then_some(st.last_node_sequence_id),
+            driving: st.driving,
+            finished: current && all_sent && st.node_states.is_empty() && !st.driving && !busy,
+        }
+    }
+
+    /// Whether one of Baton's actions is under way on the vehicle.
+    fn working(&self) -> bool {
+        self.state.as_ref().is_some_and(|st| {
+            st.action_states.iter().any(|a| {
+                plan_id(&a.action_id).is_some()
+                    && matches!(
+                        a.action_status,
+                        ActionStatus::Initializing | ActionStatus::Running
+                    )
+            })
+        })
+    }
+
+    /// Whether the vehicle stands away from its last node (by more than the nodes' allowed
+    /// deviation).
+    fn off_node(&self, map: &dyn Map, fleet: &FleetConfig) -> bool {
+        let (Some(st), Some(v)) = (&self.state, self.vehicle_node(map)) else {
+            return false;
+        };
+        let Some(p) = &st.agv_position else {
+            return false;
+        };
+        let (x, y) = map.coords(v);
+        (p.x - x).hypot(p.y - y) > fleet.allowed_deviation.max(0.05)
+    }
+
+    /// The node the vehicle last reported, if it is one of the map's.
+    fn vehicle_node(&self, map: &dyn Map) -> Option<NodeId> {
+        map.node(&self.state.as_ref()?.last_node_id)
+    }
+
+    /// What to send after the plan (or the clock, or the vehicle's state) changed.
+    pub fn drive(
+        &mut self,
+        plan: &PlanView,
+        map: &dyn Map,
+        fleet: &FleetConfig,
+        now: f64,
+    ) -> Result<Vec<Outgoing>, route::RouteError> {
+        let mut out = Vec::new();
+        if self.state.is_none() {
+            return Ok(out);
+        }
+        if !self.cancel_over() {
+            return Ok(out);
+        }
+        self.cancel = None;
+        if plan.paused != self.paused {
+            let kind = if plan.paused {
+                "startPause"
+            } else {
+                "stopPause"
+            };
+            out.push(self.instant(kind).1);
+            self.paused = plan.paused;
+        }
+        let was_active = std::mem::replace(&mut self.active, plan.active && plan.alive);
+        if was_active && !self.active && self.book.order_id.is_some() {
+            // Decommissioned or dead: stop the current order; a new one carries what is left.
+            return Ok(self.cancel_order(out));
+        }
+        let mut stops = route::stops(plan, map, &self.reported.pending, now)?;
+        let progress = self.progress(map);
+        if self.book.order_id.is_none() || progress.finished {
+            self.lead_from_vehicle(&mut stops, map, fleet);
+        }
+        let begun = &self.reported.begun;
+        let d = self
+            .book
+            .decide(&stops, &|id| begun.contains_key(&id), progress);
+        if d != Decision::Nothing {
+            tracing::debug!(
+                "vda5050: {}: {d:?} (progress {progress:?}, state order {:?}/{:?}, stops {:?})",
+                self.cfg.robot,
+                self.state.as_ref().map(|s| s.order_id.clone()),
+                self.state.as_ref().map(|s| s.last_node_sequence_id),
+                stops
+                    .iter()
+                    .map(|s| (
+                        map.name(s.node),
+                        s.actions.iter().map(|a| a.plan_id).collect::<Vec<_>>()
+                    ))
+                    .collect::<Vec<_>>()
+            );
+            if d == Decision::Cancel {
+                tracing::debug!(
+                    "vda5050: {}: the base was {:?}",
+                    self.cfg.robot,
+                    self.book
+                        .nodes
+                        .iter()
+                        .filter(|n| n.released)
+                        .map(|n| (
+                            n.seq,
+                            map.name(n.node),
+                            n.arrival,
+                            n.actions.iter().map(|a| a.plan_id).collect::<Vec<_>>()
+                        ))
+                        .collect::<Vec<_>>()
+                );
+            }
+        }
+        match &d {
+            Decision::Nothing => self.resend_if_lost(&mut out),
+            // A pick or drop under way is not cut short: the cancel waits for it (the
+            // server counts a begun action as done).
+            Decision::Cancel if self.working() => {}
+            Decision::Cancel => return Ok(self.cancel_order(out)),
+            Decision::New(nodes) => {
+                let id = format!(
+                    "{}.{}.{}",
+                    self.cfg.robot,
+                    self.boot,
+                    self.book.orders_made + 1
+                );
+                let msg = self.order_msg(&id, 0, nodes, Kind::New, map, fleet);
+                self.book.sent(&d);
+                self.book.order_id = Some(id);
+                out.push(self.sent(msg));
+            }
+            Decision::Update(nodes) => {
+                let id = self.book.order_id.clone().unwrap_or_default();
+                let msg = self.order_msg(
+                    &id,
+                    self.book.update_id + 1,
+                    nodes,
+                    Kind::Update,
+                    map,
+                    fleet,
+                );
+                self.book.sent(&d);
+                out.push(self.sent(msg));
+            }
+        }
+        Ok(out)
+    }
+
+    /// A new order starts where the vehicle says it is: the path from there to the plan's
+    /// first stop goes first (they differ only when the server refused a report). A vehicle
+    /// that stopped between nodes (a `cancelOrder` while driving) is sent back onto its last
+    /// node first: the order's first node (no position, so trivially reached) is followed by
+    /// the same node with its position, where the actions are.
+    fn lead_from_vehicle(&self, stops: &mut Vec<Stop>, map: &dyn Map, fleet: &FleetConfig) {
+        let (Some(v), Some(first)) = (self.vehicle_node(map), stops.first().map(|s| s.node)) else {
+            return;
+        };
+        if self.off_node(map, fleet) {
+            stops.insert(
+                0,
+                Stop {
+                    node: v,
+                    actions: Vec::new(),
+                },
+            );
+            if v == first {
+                return;
+            }
+        }
+        if v == first {
+            return;
+        }
+        let path = map.path(v, first);
+        if path.len() < 2 {
+            return;
+        }
+        let lead: Vec<Stop> = path[..path.len() - 1]
+            .iter()
+            .map(|&node| Stop {
+                node,
+                actions: Vec::new(),
+            })
+            .collect();
+        stops.splice(0..0, lead);
+    }
+
+    fn order_msg(
+        &mut self,
+        id: &str,
+        update: u32,
+        nodes: &[SentNode],
+        kind: Kind,
+        map: &dyn Map,
+        fleet: &FleetConfig,
+    ) -> Order {
+        let h = self.header(Topic::Order);
+        let order_no = if kind == Kind::New {
+            self.book.orders_made + 1
+        } else {
+            self.book.orders_made
+        };
+        let spec = encode::OrderSpec {
+            order_id: id,
+            order_no,
+            update_id: update,
+            nodes,
+            kind,
+        };
+        encode::order(
+            h,
+            &spec,
+            &encode::Target {
+                map,
+                fleet,
+                vehicle: &self.cfg,
+            },
+        )
+    }
+
+    fn sent(&mut self, msg: Order) -> Outgoing {
+        self.last_order = Some((msg.clone(), Instant::now(), false));
+        Outgoing::Order(msg)
+    }
+
+    fn cancel_order(&mut self, mut out: Vec<Outgoing>) -> Vec<Outgoing> {
+        let (id, msg) = self.instant("cancelOrder");
+        self.cancel = Some((id, Instant::now()));
+        self.book.sent(&Decision::Cancel);
+        self.book.nodes.clear();
+        self.last_order = None;
+        out.push(msg);
+        out
+    }
+
+    /// The last order again, if the vehicle has not shown it for [`RESEND_AFTER`] (lost on
+    /// the way, or sent while the broker was away). The same ids: a vehicle that has it
+    /// ignores it (VDA 5050 section 6.6.4.3).
+    fn resend_if_lost(&mut self, out: &mut Vec<Outgoing>) {
+        let Some(st) = &self.state else { return };
+        let Some((msg, at, shown)) = &mut self.last_order else {
+            return;
+        };
+        if st.order_id == msg.order_id && st.order_update_id >= msg.order_update_id {
+            *shown = true;
+            return;
+        }
+        if at.elapsed() < RESEND_AFTER || rejected(st, &msg.order_id) {
+            return;
+        }
+        *at = Instant::now();
+        out.push(Outgoing::Order(msg.clone()));
+    }
+
+    /// Every order again (after the broker came back).
+    pub fn resend(&mut self) -> Option<Outgoing> {
+        let (msg, at, _) = self.last_order.as_mut()?;
+        *at = Instant::now();
+        Some(Outgoing::Order(msg.clone()))
+    }
+}
+
+/// Whether the vehicle reports an error about order `id` (rejected: sending it again would
+/// not help; the next re-plan sends a new one).
+pub fn rejected(st: &State, id: &str) -> bool {
+    st.errors.iter().any(|e| {
+        e.error_references.as_ref().is_some_and(|refs| {
+            refs.iter()
+                .any(|r| r.reference_key == "orderId" && r.reference_value == id)
+        })
+    })
+}
