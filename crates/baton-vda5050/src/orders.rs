@@ -280,6 +280,12 @@ fn push_stop(out: &mut Vec<SentNode>, s: &Stop, released: &mut bool, seq0: u32, 
         *released = false;
         out.push(node(s, seq + 2, false, false));
     } else {
+        // A bare node followed by the same node with work is that work's arrival node.
+        if let Some(prev) = out.last_mut() {
+            if prev.node == s.node && prev.actions.is_empty() && !s.actions.is_empty() {
+                prev.arrival = true;
+            }
+        }
         out.push(node(s, seq, *released, false));
         if !s.actions.is_empty() {
             *released = false;
@@ -489,6 +495,21 @@ mod tests {
             b.decide(&[stop(2, &[(8, None)])], &|id| id == 7, driving),
             Decision::Nothing
         );
+    }
+
+    #[test]
+    fn a_bare_node_before_work_on_it_is_its_arrival() {
+        let mut b = OrderBook::default();
+        let lead = [stop(3, &[]), stop(3, &[(7, None)]), stop(4, &[])];
+        let d = b.decide(&lead, &nothing_done, at(0));
+        let Decision::New(nodes) = &d else {
+            panic!("a new order")
+        };
+        assert!(nodes[0].arrival && !nodes[1].arrival);
+        b.sent(&d);
+        // The plan itself has no lead node: it still matches the base.
+        let plan = [stop(3, &[(7, None)]), stop(4, &[])];
+        assert_eq!(b.decide(&plan, &nothing_done, at(0)), Decision::Nothing);
     }
 
     #[test]

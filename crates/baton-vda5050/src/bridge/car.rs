@@ -60,6 +60,8 @@ pub struct Car {
     pub active: bool,
     /// The plan revision last turned into orders.
     pub revision: u64,
+    /// Baton's actions the vehicle reported failed (logged once each).
+    pub failed: std::collections::HashSet<String>,
     /// Next `headerId` per topic Baton publishes (order, instantActions).
     headers: [u32; 2],
     /// Instant actions sent (their ids are numbered).
@@ -84,6 +86,7 @@ impl Car {
             paused: false,
             active: true,
             revision: 0,
+            failed: Default::default(),
             headers: [0, 0],
             instants: 0,
             boot: boot.to_string(),
@@ -301,13 +304,18 @@ impl Car {
     /// A new order starts where the vehicle says it is: the path from there to the plan's
     /// first stop goes first (they differ only when the server refused a report). A vehicle
     /// that stopped between nodes (a `cancelOrder` while driving) is sent back onto its last
-    /// node first: the order's first node (no position, so trivially reached) is followed by
-    /// the same node with its position, where the actions are.
+    /// node first, and work on the first node is done after it: the order's first node (no
+    /// position, so trivially reached, and no actions) is followed by the same node with its
+    /// position and its actions.
     fn lead_from_vehicle(&self, stops: &mut Vec<Stop>, map: &dyn Map, fleet: &FleetConfig) {
         let (Some(v), Some(first)) = (self.vehicle_node(map), stops.first().map(|s| s.node)) else {
             return;
         };
-        if self.off_node(map, fleet) {
+        // Actions on a new order's first node are not started by every vehicle (the one of
+        // `vda-5050-lib` leaves them waiting, as on a stitching node it stands on): they go on
+        // the same node again, after it.
+        let work_here = stops.first().is_some_and(|s| !s.actions.is_empty());
+        if self.off_node(map, fleet) || (v == first && work_here) {
             stops.insert(
                 0,
                 Stop {
@@ -399,14 +407,17 @@ impl Car {
         if at.elapsed() < RESEND_AFTER || rejected(st, &msg.order_id) {
             return;
         }
-        *at = Instant::now();
-        out.push(Outgoing::Order(msg.clone()));
+        // Sent again under a new headerId (one per message sent), the same order ids.
+        let Some(o) = self.resend() else { return };
+        out.push(o);
     }
 
     /// Every order again (after the broker came back).
     pub fn resend(&mut self) -> Option<Outgoing> {
+        let h = self.header(Topic::Order);
         let (msg, at, _) = self.last_order.as_mut()?;
         *at = Instant::now();
+        msg.header = h;
         Some(Outgoing::Order(msg.clone()))
     }
 }

@@ -487,6 +487,31 @@ impl Bridge {
             }
         }
         car.last_header = Some(st.header.header_id);
+        for a in &st.action_states {
+            if a.action_status == crate::messages::ActionStatus::Failed
+                && crate::reports::plan_id(&a.action_id).is_some()
+                && car.failed.insert(a.action_id.clone())
+            {
+                let errors: Vec<String> = st
+                    .errors
+                    .iter()
+                    .map(|e| {
+                        format!(
+                            "{}: {}",
+                            e.error_type,
+                            e.error_description.as_deref().unwrap_or("")
+                        )
+                    })
+                    .collect();
+                tracing::warn!(
+                    "vda5050: {}: action {} failed: {} (errors: {errors:?}; loads: {:?})",
+                    car.cfg.robot,
+                    a.action_id,
+                    a.result_description.as_deref().unwrap_or("no reason given"),
+                    st.loads.as_ref().map(Vec::len)
+                );
+            }
+        }
         let age = crate::timestamp::parse(&st.header.timestamp)
             .and_then(|t| std::time::SystemTime::now().duration_since(t).ok())
             .map_or(0.0, |d| {
