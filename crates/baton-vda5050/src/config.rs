@@ -123,6 +123,65 @@ fn params_at(
     out
 }
 
+/// The vehicle of fleet file robot `i` (`r`), if it has a `vda5050` object; its problems go to
+/// `errors` (including a vehicle that is already one of `others`).
+fn vehicle(
+    i: usize,
+    r: &Value,
+    default_mf: Option<&str>,
+    others: &[Vehicle],
+    errors: &mut Vec<ConfigError>,
+) -> Option<Vehicle> {
+    let v = r.get("vda5050")?;
+    let field = format!("robots[{i}].vda5050");
+    if !v.is_object() {
+        errors.push(err(field, "must be an object"));
+        return None;
+    }
+    // A missing id is the scenario reader's to report.
+    let robot = r.get("id").and_then(Value::as_str)?.to_string();
+    let manufacturer = string_at(v, "manufacturer", &field, errors)
+        .or_else(|| default_mf.map(str::to_string))
+        .unwrap_or_default();
+    let serial = string_at(v, "serialNumber", &field, errors).unwrap_or_else(|| robot.clone());
+    let interface = string_at(v, "interfaceName", &field, errors)
+        .unwrap_or_else(|| DEFAULT_INTERFACE.to_string());
+    for (key, value, serial_rules) in [
+        ("manufacturer", &manufacturer, false),
+        ("serialNumber", &serial, true),
+        ("interfaceName", &interface, false),
+    ] {
+        if let Some(why) = topic_level_problem(value, serial_rules) {
+            let hint = if key == "manufacturer" && value.is_empty() {
+                " (give it here or in the top-level `vda5050` object)"
+            } else {
+                ""
+            };
+            errors.push(err(format!("{field}.{key}"), format!("{why}{hint}")));
+        }
+    }
+    let pick = params_at(v, "pick", &field, errors);
+    let drop = params_at(v, "drop", &field, errors);
+    let key = (&manufacturer, &serial, &interface);
+    if others
+        .iter()
+        .any(|o| (&o.manufacturer, &o.serial, &o.interface) == key)
+    {
+        errors.push(err(
+            format!("{field}.serialNumber"),
+            format!("{manufacturer}/{serial} is already another robot's"),
+        ));
+    }
+    Some(Vehicle {
+        robot,
+        interface,
+        manufacturer,
+        serial,
+        pick,
+        drop,
+    })
+}
+
 /// The `vda5050` parts of a fleet file's JSON text: every problem at once.
 ///
 /// # Errors
@@ -158,54 +217,9 @@ pub fn read(fleet_text: &str) -> Result<FleetConfig, Vec<ConfigError>> {
         .cloned()
         .unwrap_or_default();
     for (i, r) in robots.iter().enumerate() {
-        let Some(v) = r.get("vda5050") else { continue };
-        let field = format!("robots[{i}].vda5050");
-        if !v.is_object() {
-            errors.push(err(field, "must be an object"));
-            continue;
+        if let Some(v) = vehicle(i, r, default_mf.as_deref(), &vehicles, &mut errors) {
+            vehicles.push(v);
         }
-        let Some(robot) = r.get("id").and_then(Value::as_str).map(str::to_string) else {
-            continue; // the scenario reader reports the missing id
-        };
-        let manufacturer = string_at(v, "manufacturer", &field, &mut errors)
-            .or_else(|| default_mf.clone())
-            .unwrap_or_default();
-        let serial =
-            string_at(v, "serialNumber", &field, &mut errors).unwrap_or_else(|| robot.clone());
-        let interface = string_at(v, "interfaceName", &field, &mut errors)
-            .unwrap_or_else(|| DEFAULT_INTERFACE.to_string());
-        for (key, value, serial_rules) in [
-            ("manufacturer", &manufacturer, false),
-            ("serialNumber", &serial, true),
-            ("interfaceName", &interface, false),
-        ] {
-            if let Some(why) = topic_level_problem(value, serial_rules) {
-                let hint = if key == "manufacturer" && value.is_empty() {
-                    " (give it here or in the top-level `vda5050` object)"
-                } else {
-                    ""
-                };
-                errors.push(err(format!("{field}.{key}"), format!("{why}{hint}")));
-            }
-        }
-        let pick = params_at(v, "pick", &field, &mut errors);
-        let drop = params_at(v, "drop", &field, &mut errors);
-        if vehicles.iter().any(|o| {
-            (&o.manufacturer, &o.serial, &o.interface) == (&manufacturer, &serial, &interface)
-        }) {
-            errors.push(err(
-                format!("{field}.serialNumber"),
-                format!("{manufacturer}/{serial} is already another robot's"),
-            ));
-        }
-        vehicles.push(Vehicle {
-            robot,
-            interface,
-            manufacturer,
-            serial,
-            pick,
-            drop,
-        });
     }
     if let Some(why) = topic_level_problem(&map_id, false) {
         errors.push(err("vda5050.mapId", why));

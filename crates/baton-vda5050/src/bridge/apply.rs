@@ -122,51 +122,74 @@ pub fn state(ctx: &mut Ctx<'_>, job: Job) -> Result<Outcome, ApiError> {
             "no FATAL error any more".into(),
         );
     }
-    match reading.report {
-        Some(rep) => match ctx.apply(Op::Report {
-            reports: vec![rep.clone()],
-        }) {
-            Ok(a) => {
-                out.begun = rep.done.clone();
-                out.free = reading.free;
-                changed.extend(a.revisions.iter().map(|&(x, _)| x));
-            }
-            Err(e) => {
-                out.refused = Some(format!("{id}: report refused: {} ({})", e.message, e.field));
-                out.handovers.clear();
-                // The claims did not hold; the robot is still heard (its place alone).
-                let place = baton_server::ops::ReportSpec {
-                    done: Vec::new(),
-                    ..rep
-                };
-                if let Ok(a) = ctx.apply(Op::Report {
-                    reports: vec![place],
-                }) {
-                    changed.extend(a.revisions.iter().map(|&(x, _)| x));
-                }
-            }
-        },
-        None => {
-            out.refused = Some(format!(
-                "{id}: its state names no node of the map (lastNodeId {:?}) and it is near none",
-                job.state.last_node_id
-            ));
+    let free = reading.free;
+    let (revised, held) = report(ctx, &id, reading.report, &job, &mut out);
+    changed.extend(revised);
+    if held {
+        out.free = free;
+    }
+    note_loads(ctx, &id, &job, &mut out);
+    out.views = views(ctx, changed);
+    Ok(out)
+}
+
+/// Applies the report read from the state: the robots revised, and whether its claims held.
+/// When they did not, the refusal is noted in `out` and the robot is still heard at its place.
+fn report(
+    ctx: &mut Ctx<'_>,
+    id: &str,
+    rep: Option<baton_server::ops::ReportSpec>,
+    job: &Job,
+    out: &mut Outcome,
+) -> (Vec<usize>, bool) {
+    let Some(rep) = rep else {
+        out.refused = Some(format!(
+            "{id}: its state names no node of the map (lastNodeId {:?}) and it is near none",
+            job.state.last_node_id
+        ));
+        return (Vec::new(), false);
+    };
+    match ctx.apply(Op::Report {
+        reports: vec![rep.clone()],
+    }) {
+        Ok(a) => {
+            out.begun = rep.done.clone();
+            (a.revisions.iter().map(|&(x, _)| x).collect(), true)
+        }
+        Err(e) => {
+            out.refused = Some(format!("{id}: report refused: {} ({})", e.message, e.field));
+            out.handovers.clear();
+            let place = baton_server::ops::ReportSpec {
+                done: Vec::new(),
+                ..rep
+            };
+            let revised = ctx.apply(Op::Report {
+                reports: vec![place],
+            });
+            (
+                revised
+                    .map(|a| a.revisions.iter().map(|&(x, _)| x).collect())
+                    .unwrap_or_default(),
+                false,
+            )
         }
     }
-    let after = ctx.core.plan_view(r, ctx.now());
+}
+
+/// The vehicle's loads against the record after the report: a new mismatch is an event.
+fn note_loads(ctx: &mut Ctx<'_>, id: &str, job: &Job, out: &mut Outcome) {
+    let after = ctx.core.plan_view(job.robot, ctx.now());
     let mut pending = job.reported.pending.clone();
     pending.retain(|p| !out.picked.contains(&p.plan_id));
     out.mismatch = reports::loads_mismatch(&job.state, &after, &pending);
     if out.mismatch.is_some() && out.mismatch != job.reported.mismatch {
         observe(
             ctx,
-            &id,
+            id,
             "load_mismatch",
             out.mismatch.clone().unwrap_or_default(),
         );
     }
-    out.views = views(ctx, changed);
-    Ok(out)
 }
 
 /// For each hand-over drop finished, the receiver and its pick (looked up before the report

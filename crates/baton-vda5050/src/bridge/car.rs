@@ -1,5 +1,6 @@
 //! One vehicle as the bridge knows it, and what to send it when its plan or state changes.
 
+use super::apply;
 use crate::config::{FleetConfig, Vehicle};
 use crate::encode::{self, Kind};
 use crate::messages::{ActionStatus, Header, InstantActions, Order, State, Topic};
@@ -164,6 +165,53 @@ impl Car {
         }
     }
 
+    /// Logs, once each, Baton's actions the vehicle reports failed, with its errors and load.
+    pub fn log_failures(&mut self, st: &State) {
+        for a in &st.action_states {
+            if a.action_status != ActionStatus::Failed
+                || plan_id(&a.action_id).is_none()
+                || !self.failed.insert(a.action_id.clone())
+            {
+                continue;
+            }
+            let errors: Vec<String> = st
+                .errors
+                .iter()
+                .map(|e| {
+                    format!(
+                        "{}: {}",
+                        e.error_type,
+                        e.error_description.as_deref().unwrap_or("")
+                    )
+                })
+                .collect();
+            tracing::warn!(
+                "vda5050: {}: action {} failed: {} (errors: {errors:?}; loads: {:?})",
+                self.cfg.robot,
+                a.action_id,
+                a.result_description.as_deref().unwrap_or("no reason given"),
+                st.loads.as_ref().map(Vec::len)
+            );
+        }
+    }
+
+    /// Takes in what applying state `st` came to.
+    pub fn absorb(&mut self, st: State, out: &apply::Outcome) {
+        self.state = Some(st);
+        self.fatal = out.fatal;
+        for (id, t) in &out.begun {
+            self.reported.begun.insert(*id, *t);
+        }
+        self.reported
+            .pending
+            .retain(|p| !out.picked.contains(&p.plan_id));
+        self.reported.mismatch = out.mismatch.clone();
+        self.reported.last_applied = out.now;
+        if out.free.is_some() {
+            self.reported.free = out.free;
+        }
+    }
+
     /// Whether one of Baton's actions is under way on the vehicle.
     fn working(&self) -> bool {
         self.state.as_ref().is_some_and(|st| {
@@ -204,10 +252,7 @@ impl Car {
         now: f64,
     ) -> Result<Vec<Outgoing>, route::RouteError> {
         let mut out = Vec::new();
-        if self.state.is_none() {
-            return Ok(out);
-        }
-        if !self.cancel_over() {
+        if self.state.is_none() || !self.cancel_over() {
             return Ok(out);
         }
         self.cancel = None;
@@ -234,38 +279,7 @@ impl Car {
         let d = self
             .book
             .decide(&stops, &|id| begun.contains_key(&id), progress);
-        if d != Decision::Nothing {
-            tracing::debug!(
-                "vda5050: {}: {d:?} (progress {progress:?}, state order {:?}/{:?}, stops {:?})",
-                self.cfg.robot,
-                self.state.as_ref().map(|s| s.order_id.clone()),
-                self.state.as_ref().map(|s| s.last_node_sequence_id),
-                stops
-                    .iter()
-                    .map(|s| (
-                        map.name(s.node),
-                        s.actions.iter().map(|a| a.plan_id).collect::<Vec<_>>()
-                    ))
-                    .collect::<Vec<_>>()
-            );
-            if d == Decision::Cancel {
-                tracing::debug!(
-                    "vda5050: {}: the base was {:?}",
-                    self.cfg.robot,
-                    self.book
-                        .nodes
-                        .iter()
-                        .filter(|n| n.released)
-                        .map(|n| (
-                            n.seq,
-                            map.name(n.node),
-                            n.arrival,
-                            n.actions.iter().map(|a| a.plan_id).collect::<Vec<_>>()
-                        ))
-                        .collect::<Vec<_>>()
-                );
-            }
-        }
+        self.log_decision(&d, &stops, progress, map);
         match &d {
             Decision::Nothing => self.resend_if_lost(&mut out),
             // A pick or drop under way is not cut short: the cancel waits for it (the
@@ -286,19 +300,42 @@ impl Car {
             }
             Decision::Update(nodes) => {
                 let id = self.book.order_id.clone().unwrap_or_default();
-                let msg = self.order_msg(
-                    &id,
-                    self.book.update_id + 1,
-                    nodes,
-                    Kind::Update,
-                    map,
-                    fleet,
-                );
+                let update = self.book.update_id + 1;
+                let msg = self.order_msg(&id, update, nodes, Kind::Update, map, fleet);
                 self.book.sent(&d);
                 out.push(self.sent(msg));
             }
         }
         Ok(out)
+    }
+
+    /// What was decided and why, at debug level (`RUST_LOG=baton_vda5050=debug`).
+    fn log_decision(&self, d: &Decision, stops: &[Stop], progress: Progress, map: &dyn Map) {
+        if *d == Decision::Nothing || !tracing::enabled!(tracing::Level::DEBUG) {
+            return;
+        }
+        let ids = |a: &[crate::route::StopAction]| a.iter().map(|a| a.plan_id).collect::<Vec<_>>();
+        let plan: Vec<_> = stops
+            .iter()
+            .map(|s| (map.name(s.node), ids(&s.actions)))
+            .collect();
+        let st = self.state.as_ref();
+        tracing::debug!(
+            "vda5050: {}: {d:?} (progress {progress:?}, state order {:?}/{:?}, stops {plan:?})",
+            self.cfg.robot,
+            st.map(|s| s.order_id.clone()),
+            st.map(|s| s.last_node_sequence_id),
+        );
+        if *d == Decision::Cancel {
+            let base: Vec<_> = self
+                .book
+                .nodes
+                .iter()
+                .filter(|n| n.released)
+                .map(|n| (n.seq, map.name(n.node), n.arrival, ids(&n.actions)))
+                .collect();
+            tracing::debug!("vda5050: {}: the base was {base:?}", self.cfg.robot);
+        }
     }
 
     /// A new order starts where the vehicle says it is: the path from there to the plan's

@@ -14,10 +14,15 @@
 
 mod apply;
 mod car;
+mod lenient;
+mod net;
 pub mod stats;
 
 pub use car::{Car, Outgoing, RESEND_AFTER};
 pub use stats::{Count, Stats, StatusView};
+
+use lenient::without_known_defects;
+use net::{boot_id, poll, Net};
 
 use crate::config::{Broker, FleetConfig};
 use crate::messages::{parse_topic, topic, Connection, ConnectionState, Factsheet, State, Topic};
@@ -26,7 +31,7 @@ use baton::map::Map;
 use baton_server::ops::Op;
 use baton_server::wire::PlanView;
 use baton_server::Engine;
-use rumqttc::{AsyncClient, Event, EventLoop, MqttOptions, Packet, QoS};
+use rumqttc::{AsyncClient, MqttOptions, QoS};
 use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -86,13 +91,6 @@ const MAX_AGE: f64 = 2.0;
 
 /// Largest MQTT packet sent or taken (an order of a long route is tens of KiB).
 pub const MAX_PACKET: usize = 4 << 20;
-
-/// What the MQTT poller passes on.
-enum Net {
-    Up,
-    Down(String),
-    Msg(String, bytes::Bytes, Instant),
-}
 
 /// Starts the bridge for the VDA 5050 robots of `fleet` on `broker`.
 ///
@@ -173,72 +171,6 @@ pub async fn start(
     };
     let task = tokio::spawn(b.run(rx, stop_rx, opts.tick));
     Ok(Handle { stats, stop, task })
-}
-
-/// `v` with what the official 2.0.0 state schema wrongly refuses made acceptable to it, so
-/// that a vehicle is not ignored for following the specification's text
-/// (`schemas/README.md`): an action `PAUSED` (the schema's enum lacks it, section 6.11 has it)
-/// and a node position echoed without `theta` in `nodeStates` (optional in the text).
-fn without_known_defects(kind: Topic, v: &serde_json::Value) -> serde_json::Value {
-    let mut v = v.clone();
-    if kind != Topic::State {
-        return v;
-    }
-    if let Some(list) = v.get_mut("actionStates").and_then(|a| a.as_array_mut()) {
-        for a in list {
-            if a.get("actionStatus").and_then(|s| s.as_str()) == Some("PAUSED") {
-                a["actionStatus"] = serde_json::Value::from("RUNNING");
-            }
-        }
-    }
-    if let Some(list) = v.get_mut("nodeStates").and_then(|a| a.as_array_mut()) {
-        for n in list {
-            if let Some(p) = n.get_mut("nodePosition").and_then(|p| p.as_object_mut()) {
-                p.entry("theta").or_insert(serde_json::Value::from(0.0));
-            }
-        }
-    }
-    v
-}
-
-/// A short id unique to this start (milliseconds since 1970, base 36).
-fn boot_id() -> String {
-    let ms = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_millis() as u64);
-    let mut n = ms;
-    let mut s = Vec::new();
-    while n > 0 {
-        s.push(b"0123456789abcdefghijklmnopqrstuvwxyz"[(n % 36) as usize]);
-        n /= 36;
-    }
-    s.reverse();
-    String::from_utf8(s).unwrap_or_default()
-}
-
-/// Polls the MQTT event loop for ever (it reconnects by itself on the next poll after an
-/// error), passing on what matters, with back-off after errors.
-async fn poll(mut el: EventLoop, tx: mpsc::Sender<Net>) {
-    let mut backoff = Duration::from_millis(200);
-    loop {
-        let net = match el.poll().await {
-            Ok(Event::Incoming(Packet::ConnAck(_))) => {
-                backoff = Duration::from_millis(200);
-                Net::Up
-            }
-            Ok(Event::Incoming(Packet::Publish(p))) => Net::Msg(p.topic, p.payload, Instant::now()),
-            Ok(_) => continue,
-            Err(e) => {
-                let _ = tx.send(Net::Down(e.to_string())).await;
-                tokio::time::sleep(backoff).await;
-                backoff = (backoff * 2).min(Duration::from_secs(5));
-                continue;
-            }
-        };
-        if tx.send(net).await.is_err() {
-            return;
-        }
-    }
 }
 
 struct Bridge {
@@ -487,31 +419,7 @@ impl Bridge {
             }
         }
         car.last_header = Some(st.header.header_id);
-        for a in &st.action_states {
-            if a.action_status == crate::messages::ActionStatus::Failed
-                && crate::reports::plan_id(&a.action_id).is_some()
-                && car.failed.insert(a.action_id.clone())
-            {
-                let errors: Vec<String> = st
-                    .errors
-                    .iter()
-                    .map(|e| {
-                        format!(
-                            "{}: {}",
-                            e.error_type,
-                            e.error_description.as_deref().unwrap_or("")
-                        )
-                    })
-                    .collect();
-                tracing::warn!(
-                    "vda5050: {}: action {} failed: {} (errors: {errors:?}; loads: {:?})",
-                    car.cfg.robot,
-                    a.action_id,
-                    a.result_description.as_deref().unwrap_or("no reason given"),
-                    st.loads.as_ref().map(Vec::len)
-                );
-            }
-        }
+        car.log_failures(&st);
         let age = crate::timestamp::parse(&st.header.timestamp)
             .and_then(|t| std::time::SystemTime::now().duration_since(t).ok())
             .map_or(0.0, |d| {
@@ -531,19 +439,7 @@ impl Bridge {
         };
         self.stats.bump(Count::StatesApplied);
         let car = &mut self.cars[i];
-        car.state = Some(st);
-        car.fatal = out.fatal;
-        for (id, t) in &out.begun {
-            car.reported.begun.insert(*id, *t);
-        }
-        car.reported
-            .pending
-            .retain(|p| !out.picked.contains(&p.plan_id));
-        car.reported.mismatch = out.mismatch.clone();
-        car.reported.last_applied = out.now;
-        if out.free.is_some() {
-            car.reported.free = out.free;
-        }
+        car.absorb(st, &out);
         let robot = car.cfg.robot.clone();
         let fatal = car.fatal;
         self.stats.vehicle(&robot, |s| {
@@ -649,36 +545,5 @@ impl Bridge {
             Ok(()) => self.stats.bump(Count::Published),
             Err(e) => tracing::warn!("vda5050: publish failed: {e}"),
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A paused vehicle's state, as the text allows it and the official schema refuses it.
-    #[test]
-    fn a_paused_state_is_taken_and_other_violations_are_not() {
-        let schemas = Schemas::new();
-        let st = serde_json::json!({
-            "headerId": 3, "timestamp": "2026-12-23T22:00:00.000Z", "version": "2.0.0",
-            "manufacturer": "m", "serialNumber": "s", "orderId": "o", "orderUpdateId": 0,
-            "lastNodeId": "n1", "lastNodeSequenceId": 2, "driving": false, "paused": true,
-            "operatingMode": "AUTOMATIC",
-            "nodeStates": [{"nodeId": "n2", "sequenceId": 4, "released": true,
-                            "nodePosition": {"x": 1.0, "y": 2.0, "mapId": "m"}}],
-            "edgeStates": [],
-            "actionStates": [{"actionId": "a7", "actionType": "pick", "actionStatus": "PAUSED"}],
-            "batteryState": {"batteryCharge": 80.0, "charging": false},
-            "errors": [], "safetyState": {"eStop": "NONE", "fieldViolation": false}
-        });
-        assert!(
-            !schemas.is_valid(Topic::State, &st),
-            "the official schema refuses it"
-        );
-        assert!(schemas.is_valid(Topic::State, &without_known_defects(Topic::State, &st)));
-        let mut bad = st.clone();
-        bad["driving"] = serde_json::Value::from("yes");
-        assert!(!schemas.is_valid(Topic::State, &without_known_defects(Topic::State, &bad)));
     }
 }
