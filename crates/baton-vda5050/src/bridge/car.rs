@@ -63,6 +63,8 @@ pub struct Car {
     pub revision: u64,
     /// Baton's actions the vehicle reported failed (logged once each).
     pub failed: std::collections::HashSet<String>,
+    /// Its plan has a stop waiting for a time (an item's window), which only the clock clears.
+    timed: bool,
     /// Next `headerId` per topic Baton publishes (order, instantActions).
     headers: [u32; 2],
     /// Instant actions sent (their ids are numbered).
@@ -88,6 +90,7 @@ impl Car {
             active: true,
             revision: 0,
             failed: Default::default(),
+            timed: false,
             headers: [0, 0],
             instants: 0,
             boot: boot.to_string(),
@@ -163,6 +166,15 @@ impl Car {
             driving: st.driving,
             finished: current && all_sent && st.node_states.is_empty() && !st.driving && !busy,
         }
+    }
+
+    /// Whether the clock alone can change what to send: a cancel or an order not yet shown
+    /// by the vehicle (resent after [`RESEND_AFTER`]), or a stop waiting for a time. Plan
+    /// changes reach the bridge as revisions and states; the periodic check is for these.
+    pub fn needs_tick(&self) -> bool {
+        self.timed
+            || self.cancel.is_some()
+            || self.last_order.as_ref().is_some_and(|(_, _, shown)| !shown)
     }
 
     /// Logs, once each, Baton's actions the vehicle reports failed, with its errors and load.
@@ -271,6 +283,10 @@ impl Car {
             return Ok(self.cancel_order(out));
         }
         let mut stops = route::stops(plan, map, &self.reported.pending, now)?;
+        self.timed = stops
+            .iter()
+            .flat_map(|s| &s.actions)
+            .any(|a| matches!(a.hold, Some(route::Hold::Until(_))));
         let progress = self.progress(map);
         if self.book.order_id.is_none() || progress.finished {
             self.lead_from_vehicle(&mut stops, map, fleet);

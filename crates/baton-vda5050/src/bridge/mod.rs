@@ -497,10 +497,18 @@ impl Bridge {
         }
     }
 
-    /// Orders for every robot (holds whose time came, resends, finished cancels).
+    /// Orders for the robots the clock may have changed something for (holds whose time
+    /// came, resends, cancels: [`Car::needs_tick`]).
     async fn drive_all(&mut self) {
-        let robots: Vec<usize> = self.cars.iter().map(|c| c.robot).collect();
-        self.drive_robots(robots).await;
+        let robots: Vec<usize> = self
+            .cars
+            .iter()
+            .filter(|c| c.needs_tick())
+            .map(|c| c.robot)
+            .collect();
+        if !robots.is_empty() {
+            self.drive_robots(robots).await;
+        }
     }
 
     async fn drive_robots(&mut self, robots: Vec<usize>) {
