@@ -195,10 +195,7 @@ async fn a_broker_restart_declares_nobody_dead_and_orders_are_sent_again() {
     broker.stop();
     tokio::time::sleep(Duration::from_secs(8)).await;
     broker.restart();
-    let all = loop_until_delivered(&b, &ids, 120.0).await;
-    for v in &all {
-        assert_eq!(v["status"], "delivered", "{v}\n{}", status(&b).await);
-    }
+    tokio::time::sleep(Duration::from_secs(5)).await;
     let events = b.engine.call(|ctx| ctx.core.events_after(0)).await.unwrap();
     let kinds: Vec<&str> = events.iter().map(|e| e.kind.as_str()).collect();
     assert!(
@@ -215,6 +212,10 @@ async fn a_broker_restart_declares_nobody_dead_and_orders_are_sent_again() {
         count(&b, "published").await > published_before,
         "orders sent again: {st}"
     );
+    let all = loop_until_delivered(&b, &ids, 120.0).await;
+    for v in &all {
+        assert_eq!(v["status"], "delivered", "{v}\n{}", status(&b).await);
+    }
     let report = b.check_history().await;
     assert!(report.is_valid(), "{report:?}");
     assert!(seen.lock().unwrap().invalid.is_empty());
