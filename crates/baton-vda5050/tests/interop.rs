@@ -55,21 +55,9 @@ const REQUESTS: [(&str, &str); 12] = [
     ("5,2", "8,9"),
 ];
 
+/// The requests once each is delivered or lost.
 async fn delivered(b: &common::Baton, ids: &[String], secs: f64) -> Vec<Value> {
-    let end = std::time::Instant::now() + Duration::from_secs_f64(secs);
-    loop {
-        let mut all = Vec::new();
-        for id in ids {
-            all.push(b.get(&format!("/api/v1/requests/{id}")).await);
-        }
-        let done = all
-            .iter()
-            .all(|v| matches!(v["status"].as_str(), Some("delivered") | Some("lost")));
-        if done || std::time::Instant::now() > end {
-            return all;
-        }
-        tokio::time::sleep(Duration::from_millis(200)).await;
-    }
+    common::requests_settled(b, ids, secs, &["delivered", "lost"]).await
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -222,18 +222,9 @@ async fn a_broker_restart_declares_nobody_dead_and_orders_are_sent_again() {
     b.shutdown().await;
 }
 
+/// The requests once each is delivered.
 async fn loop_until_delivered(b: &common::Baton, ids: &[String], secs: f64) -> Vec<Value> {
-    let end = std::time::Instant::now() + Duration::from_secs_f64(secs);
-    loop {
-        let mut all = Vec::new();
-        for id in ids {
-            all.push(b.get(&format!("/api/v1/requests/{id}")).await);
-        }
-        if all.iter().all(|v| v["status"] == "delivered") || std::time::Instant::now() > end {
-            return all;
-        }
-        tokio::time::sleep(Duration::from_millis(200)).await;
-    }
+    common::requests_settled(b, ids, secs, &["delivered"]).await
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

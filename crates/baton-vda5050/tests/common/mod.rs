@@ -350,6 +350,30 @@ impl Baton {
     }
 }
 
+/// The requests `ids`, once each has one of the statuses `settled` (or `secs` wall seconds
+/// have passed: the caller asserts on what it gets).
+pub async fn requests_settled(
+    b: &Baton,
+    ids: &[String],
+    secs: f64,
+    settled: &[&str],
+) -> Vec<Value> {
+    let end = Instant::now() + Duration::from_secs_f64(secs);
+    loop {
+        let mut all = Vec::new();
+        for id in ids {
+            all.push(b.get(&format!("/api/v1/requests/{id}")).await);
+        }
+        let done = all
+            .iter()
+            .all(|v| v["status"].as_str().is_some_and(|s| settled.contains(&s)));
+        if done || Instant::now() > end {
+            return all;
+        }
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    }
+}
+
 /// The bridge's status.
 pub async fn status(b: &Baton) -> Value {
     b.get("/api/v1/vda5050").await
