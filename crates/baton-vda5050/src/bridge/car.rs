@@ -51,6 +51,8 @@ pub struct Car {
     pub last_header: Option<u32>,
     /// A FATAL error is active: it is out of service.
     pub fatal: bool,
+    /// The last `connection` state it published, if any.
+    pub connection: Option<crate::messages::ConnectionState>,
     /// A `cancelOrder` is out: its action id and when it was sent.
     pub cancel: Option<(String, Instant)>,
     /// The last order message sent, when, and whether the vehicle has shown it.
@@ -84,6 +86,7 @@ impl Car {
             state: None,
             last_header: None,
             fatal: false,
+            connection: None,
             cancel: None,
             last_order: None,
             paused: false,

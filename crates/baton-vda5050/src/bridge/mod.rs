@@ -348,13 +348,14 @@ impl Bridge {
             ConnectionState::Offline => "OFFLINE",
             ConnectionState::ConnectionBroken => "CONNECTIONBROKEN",
         };
-        let prev = self.stats_connection(&robot);
+        let prev = self.cars[i].connection.replace(c.connection_state);
         self.stats
             .vehicle(&robot, |s| s.connection = Some(word.to_string()));
         if c.connection_state == ConnectionState::Online {
             self.cars[i].last_header = None;
         }
-        if prev.as_deref() == Some(word) || (prev.is_none() && word == "ONLINE") {
+        let online = c.connection_state == ConnectionState::Online;
+        if prev == Some(c.connection_state) || (prev.is_none() && online) {
             return;
         }
         let kind = match c.connection_state {
@@ -369,14 +370,6 @@ impl Bridge {
             detail,
         };
         let _ = self.engine.run(move |ctx| ctx.apply(op)).await;
-    }
-
-    fn stats_connection(&self, robot: &str) -> Option<String> {
-        self.stats
-            .view()
-            .vehicles
-            .get(robot)
-            .and_then(|v| v.connection.clone())
     }
 
     async fn on_factsheet(&mut self, i: usize, f: &Factsheet) {
