@@ -133,6 +133,32 @@ pub fn snapshot_before(
     sim.snapshot
 }
 
+/// What an online planner knows of `sc` at time 0: the map, the robots and only the items aboard
+/// them at the start (every other item is requested at its release). Also the planner's index of
+/// each scenario item known so far (`None` for items still to be requested). The simulator and
+/// the Python package's online planner start from this.
+pub fn known_at_start(sc: &Scenario) -> (Scenario, Vec<Option<ItemIdx>>) {
+    let carried: Vec<ItemIdx> = sc
+        .robots
+        .iter()
+        .flat_map(|r| r.carrying.iter().copied())
+        .collect();
+    let mut known = sc.clone();
+    known.items = carried.iter().map(|&m| sc.items[m].clone()).collect();
+    for r in &mut known.robots {
+        r.carrying = r
+            .carrying
+            .iter()
+            .map(|m| carried.iter().position(|c| c == m).unwrap_or(0))
+            .collect();
+    }
+    let mut pmap = vec![None; sc.items.len()];
+    for (k, &m) in carried.iter().enumerate() {
+        pmap[m] = Some(k);
+    }
+    (known, pmap)
+}
+
 /// Runs a scenario online from time 0 to the last delivery (see the module docs).
 pub fn simulate(sc: &Scenario, cfg: &SimConfig) -> SimOutcome {
     simulate_with(sc, cfg, None)
@@ -182,25 +208,7 @@ fn entry(
 
 impl<'a> Sim<'a> {
     fn new(sc: &'a Scenario, cfg: &'a SimConfig) -> Sim<'a> {
-        // The planner starts knowing only the items aboard robots at the start.
-        let carried: Vec<ItemIdx> = sc
-            .robots
-            .iter()
-            .flat_map(|r| r.carrying.iter().copied())
-            .collect();
-        let mut known = sc.clone();
-        known.items = carried.iter().map(|&m| sc.items[m].clone()).collect();
-        for r in &mut known.robots {
-            r.carrying = r
-                .carrying
-                .iter()
-                .map(|m| carried.iter().position(|c| c == m).unwrap_or(0))
-                .collect();
-        }
-        let mut pmap = vec![None; sc.items.len()];
-        for (k, &m) in carried.iter().enumerate() {
-            pmap[m] = Some(k);
-        }
+        let (known, pmap) = known_at_start(sc);
         let planner = Planner::new(known, cfg.planner, Time::ZERO);
         let bots = sc
             .robots
