@@ -77,17 +77,17 @@ try {
 
   say('request another, ready in 5 minutes, and cancel it from the list');
   const second = await request(page, 'kitchen', 'lab', 5);
-  await page.click(`#req-${second} button[data-cancel]`);
+  await page.click(`#req-${second} button[data-act=cancel]`);
   await page.waitForSelector(`#req-${second}[data-status=cancelled]`);
-  expect((await page.textContent('#answer')).includes(`Cancelled ${second}`), 'the cancellation confirmed');
-  expect((await page.$(`#req-${second} button[data-cancel]`)) === null, 'no Cancel button on a cancelled request');
+  expect((await page.textContent(`#req-${second} .note`)) === 'cancelled', 'the cancellation confirmed in its row');
+  expect((await page.$(`#req-${second} button[data-act=cancel]`)) === null, 'no Cancel button on a cancelled request');
 
   say('a bad request names the field: unknown node');
   await page.fill('#pickup', 'nowhere');
   await page.fill('#dropoff', 'lab');
   await page.click('#submit');
-  await page.waitForFunction(() => document.querySelector('#answer').textContent.includes('pickup'));
-  expect((await page.textContent('#answer')).includes('not a node'), 'the server\'s reason for the unknown node');
+  await page.waitForFunction(() => document.querySelector('#pickup-error').textContent.startsWith('Pickup:'));
+  expect((await page.textContent('#pickup-error')).includes('no place called'), 'the page\'s reason for the unknown place, next to the field');
 
   say('sign out, sign in as the operator');
   await page.click('#signout');

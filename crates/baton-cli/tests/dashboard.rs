@@ -2,7 +2,8 @@
 //! port, driven by `tests/browser/dashboard.mjs` (playwright-core) in Debian's headless
 //! Chromium. The script signs in, requests a delivery through the form and sees it delivered by
 //! the demo fleet, cancels another, and as the operator marks a robot dead and sees its work
-//! re-planned (see the script for each step).
+//! re-planned (see the script for each step); and `usability.mjs`, the page for the people who
+//! use it (issue 24: following a request, form errors, alerts, undo, phone, accessibility).
 //!
 //! It needs Node.js, Chromium (`/usr/bin/chromium`, or `BATON_CHROMIUM`) and
 //! `tests/browser/node_modules`: `scripts/test` installs what is missing. Without them the test
@@ -40,11 +41,12 @@ fn prerequisites() -> Result<(), String> {
             "Chromium is missing at {chromium}: apt-get install chromium (scripts/test does this when run as root), or set BATON_CHROMIUM"
         ));
     }
-    if !browser_dir().join("node_modules/playwright-core").exists() {
-        return Err(
-            "playwright-core is missing: npm ci --prefix tests/browser (scripts/test does this)"
-                .into(),
-        );
+    for module in ["playwright-core", "axe-core"] {
+        if !browser_dir().join("node_modules").join(module).exists() {
+            return Err(format!(
+                "{module} is missing: npm ci --prefix tests/browser (scripts/test does this)"
+            ));
+        }
     }
     Ok(())
 }
@@ -88,6 +90,19 @@ fn start_demo(data: &Path) -> (Server, String) {
 
 #[test]
 fn dashboard_in_headless_chromium() {
+    run_script("dashboard.mjs", "dashboard-map.png");
+}
+
+/// Issue 24: the page for the people who use it (tests/browser/usability.mjs: follow my
+/// request, form errors, alerts, operator undo, phone layout, axe-core, live region).
+#[test]
+fn usability_in_headless_chromium() {
+    run_script("usability.mjs", "dashboard-phone.png");
+}
+
+/// Runs `tests/browser/SCRIPT` against a fresh demo server and checks that it passed and took
+/// the screenshot `shot`.
+fn run_script(script: &str, shot: &str) {
     if let Err(why) = prerequisites() {
         panic!("the dashboard browser test cannot run: {why}");
     }
@@ -104,7 +119,7 @@ fn dashboard_in_headless_chromium() {
         .map(PathBuf::from)
         .unwrap_or_else(|_| data.path().join("shots"));
     let out = Command::new("node")
-        .arg(browser_dir().join("dashboard.mjs"))
+        .arg(browser_dir().join(script))
         .arg(&url)
         .arg(data.path())
         .arg(&shots)
@@ -119,5 +134,5 @@ fn dashboard_in_headless_chromium() {
         "the browser test failed:\n{stdout}\n{stderr}"
     );
     assert!(stdout.contains("all steps passed"), "{stdout}");
-    assert!(shots.join("dashboard-map.png").exists());
+    assert!(shots.join(shot).exists(), "{shot} taken");
 }

@@ -2,10 +2,14 @@
 // the request form, cancelling, operator actions, and drawing at most once per frame.
 
 import { Api, Backoff, Connection, errorText } from './api.js';
-import { Model, clockText, duration } from './state.js';
+import { Model, clockText, serverText, duration, statusText } from './state.js';
 import { MapView } from './mapview.js';
 import { Timeline } from './timeline.js';
 import { RequestsTable, RobotsTable, EventLog, LIVE } from './lists.js';
+import { readForm, showErrors, serverFieldError, clearForm, AnswerLine } from './form.js';
+import { Alerts } from './alerts.js';
+import { Detail } from './detail.js';
+import { Operator } from './operator.js';
 
 const $ = (id) => document.getElementById(id);
 const KEY = 'baton.session';
@@ -13,7 +17,9 @@ const KEY = 'baton.session';
 let api = null;
 let role = 'person';
 let model = new Model();
-let mapView, timeline, requestsTable, robotsTable, eventLog;
+let mapView, timeline, requestsTable, robotsTable, eventLog, answer, alerts, detail, operator;
+let me = null; // {role, id} of the signed-in key
+const told = new Map(); // request id -> the status last announced (the person's own requests)
 let abort = null;
 let paused = false; // the benchmark pauses network refreshes to measure drawing alone
 const dirty = { map: false, timeline: false, requests: false, robots: false, log: false };
@@ -35,7 +41,10 @@ function frame() {
   const now = model.now();
   if (dirty.map) mapView.draw(model, now);
   if (dirty.timeline) timeline.draw(model, now);
-  if (dirty.requests) requestsTable.render(model.requests, now);
+  if (dirty.requests) {
+    requestsTable.render(model.requests, now);
+    followMine(now);
+  }
   if (dirty.robots) robotsTable.render(model);
   if (dirty.log) eventLog.render(model.log);
   for (const k of Object.keys(dirty)) dirty[k] = false;
@@ -64,9 +73,12 @@ function applyEvent(ev) {
   if (ev.seq <= model.snapshotSeq) invalidate({ log: true });
   else eventLog.add(ev);
   const now = model.now();
+  const live = ev.seq > model.snapshotSeq;
+  if (live && role === 'operator') alerts.applyEvent(ev);
   if (out.request) {
     const q = model.requests.get(out.request);
-    if (q) requestsTable.update(q, now);
+    if (q) showRequest(q, now);
+    if (detail.id === out.request) detail.reload();
   }
   for (const id of out.robots) if (id) robotsTable.update(id, model);
   invalidate({ map: true, timeline: out.timeline || out.map });
@@ -75,6 +87,38 @@ function applyEvent(ev) {
     if (out.requests || ev.item) refreshSoon('requests', ev.item);
     if (out.map) refreshSoon('map');
   }
+}
+
+// One request's row, the answer line, the detail and the announcement, from its view `q`.
+function showRequest(q, now) {
+  requestsTable.update(q, now);
+  answer.update(q, now);
+  if (detail.id === q.id) detail.render(q, now);
+  announce(q);
+}
+
+// Tells a screen reader (the polite live region) when one of the person's own requests
+// changes status.
+function announce(q) {
+  if (!requestsTable.mine.has(q.id)) return;
+  const text = statusText(q);
+  const before = told.get(q.id);
+  told.set(q.id, text);
+  if (before === undefined || before === text) return;
+  $('announce').textContent = `Request ${q.id} (${q.pickup} to ${q.dropoff}): ${text}.`;
+}
+
+// After the requests changed in bulk (a refresh): the person's own requests followed.
+function followMine(now) {
+  for (const id of requestsTable.mine) {
+    const q = model.requests.get(id);
+    if (!q) continue;
+    answer.update(q, now);
+    if (detail.id === id) detail.render(q, now);
+    announce(q);
+  }
+  const q = detail.id && !requestsTable.mine.has(detail.id) && model.requests.get(detail.id);
+  if (q) detail.render(q, now);
 }
 
 // A line of the page's own in the log (the connection lost, the state reloaded).
@@ -103,14 +147,18 @@ conn.onLost = (why) => {
   model.freeze(model.timeAt(conn.heardAt));
   if (streamCtl) streamCtl.abort();
   logLine('connection_lost', why);
+  if (role === 'operator') alerts.raise('connection', 'server', `the server does not answer (${why}); the page may be out of date`, model.now());
   $('conn').textContent = 'disconnected';
   showClock();
   showBanner();
 };
 
+// The wall-clock time the page is at (in the viewer's zone), server time only as a tooltip.
 function showClock() {
-  const speed = model.clock.speedup !== 1 ? ` (×${model.clock.speedup})` : '';
-  $('clock').textContent = `server time ${clockText(model.now())}${conn.up ? speed : ' — stopped'}`;
+  const speed = model.clock.speedup !== 1 ? ` · demo time ×${model.clock.speedup}` : '';
+  const now = model.now();
+  $('clock').textContent = `${clockText(now)}${conn.up ? speed : ' — stopped'}`;
+  $('clock').title = `server time ${serverText(now)}`;
   $('clock').classList.toggle('stopped', !conn.up);
 }
 
@@ -216,6 +264,9 @@ function resynced(got) {
   dirtyRequests.clear();
   fillNodes();
   redrawAll();
+  followMine(model.now());
+  if (role === 'operator') alerts.syncRobots(model.robots, model.now());
+  operator.blockedList();
   if (!conn.up) {
     // Back after an outage: the next one starts with short waits again. (A stream that keeps
     // ending at once while the server answers never gets here: its waits keep growing.)
@@ -224,6 +275,7 @@ function resynced(got) {
     logLine('resynced', `the server was unreachable for ${duration(down / 1000)}; everything reloaded from it`);
     showClock();
     showBanner();
+    alerts.resolve('connection', 'server');
   }
   return after;
 }
@@ -275,7 +327,10 @@ const refresh = {
     paced([s, r]);
     if (stale(a, gen)) return;
     if (s.ok) model.setSchedule(s.data);
-    if (r.ok) model.setRobots(r.data.robots);
+    if (r.ok) {
+      model.setRobots(r.data.robots);
+      if (role === 'operator') alerts.syncRobots(model.robots, model.now());
+    }
     invalidate({ map: true, timeline: true, robots: true });
   },
   async requests(a, gen) {
@@ -311,6 +366,7 @@ const refresh = {
     if (m.ok) {
       model.setMap(m.data);
       fillNodes();
+      operator.blockedList();
     }
     invalidate({ map: true });
   },
@@ -322,7 +378,7 @@ async function reloadRequest(id) {
   const r = await a.get(`/api/v1/requests/${encodeURIComponent(id)}`);
   if (api !== a || !r.ok) return;
   model.setRequests([r.data]);
-  requestsTable.update(r.data, model.now());
+  showRequest(r.data, model.now());
 }
 
 function fillNodes() {
@@ -336,149 +392,115 @@ function fillNodes() {
     frag.append(o);
   }
   $('nodes').replaceChildren(frag);
+  // The map box takes the map's shape, so the map fills it (up to a height; style.css).
+  const b = L.box;
+  const aspect = Math.max(0.5, Math.min(4, (b.maxX - b.minX) / (b.maxY - b.minY || 1)));
+  document.querySelector('.mapbox').style.setProperty('--map-aspect', aspect.toFixed(3));
 }
 
 // ---- the request form ---------------------------------------------------------------------
 
-function minutes(id, fallback) {
-  const v = parseFloat($(id).value);
-  return isFinite(v) ? v : fallback;
+// The largest robot's capacity (no request may be bigger).
+function capacity() {
+  let c = 0;
+  for (const r of model.robots.values()) c = Math.max(c, r.capacity || 0);
+  return c;
 }
 
 async function submitRequest(e) {
   e.preventDefault();
-  const out = $('answer');
-  const pickup = $('pickup').value.trim();
-  const dropoff = $('dropoff').value.trim();
-  if (!pickup || !dropoff) {
-    out.className = 'error';
-    out.textContent = `${!pickup ? 'pickup' : 'dropoff'}: choose a place (type its name or click the map)`;
-    ($(!pickup ? 'pickup' : 'dropoff')).focus();
+  const L = model.layout;
+  const names = L ? L.index : new Map();
+  const got = readForm(names, model.now(), model.clock.speedup || 1, capacity());
+  if (got.errors) {
+    showErrors(got.errors);
+    answer.say('error', `Not sent: ${Object.keys(got.errors).length === 1 ? 'one field needs' : 'some fields need'} changing (see above).`);
     return;
   }
-  const now = model.now();
-  const earliest = now + 60 * Math.max(0, minutes('ready', 0));
-  const latest = earliest + 60 * Math.max(0.5, minutes('within', 10));
-  const body = {
-    pickup,
-    dropoff,
-    window: document.querySelector('input[name=window]:checked').value,
-    earliest,
-    latest,
-    size: Math.max(1, Math.round(minutes('size', 1))),
-  };
+  showErrors({});
+  // The names as the map spells them ("Lab" is lab).
+  $('pickup').value = got.places.pickup;
+  $('dropoff').value = got.places.dropoff;
+  syncSelection();
   $('submit').disabled = true;
-  out.className = '';
-  out.textContent = 'asking the planner…';
+  answer.say('', 'asking the planner…');
   const key = crypto.randomUUID ? crypto.randomUUID() : `k${Date.now()}${Math.random()}`;
-  const r = await api.post('/api/v1/requests', body, { 'Idempotency-Key': key });
+  const a = api;
+  const r = await a.post('/api/v1/requests', got.body, { 'Idempotency-Key': key });
   $('submit').disabled = false;
+  if (api !== a) return; // signed out meanwhile
   if (r.ok && r.data && r.data.id) {
     const q = r.data;
+    addMine(q.id);
     model.setRequests([q]);
+    told.set(q.id, statusText(q));
     requestsTable.update(q, model.now());
-    if (q.accepted) {
-      const by = q.robots.join(' then ');
-      out.className = 'ok';
-      out.textContent = `Accepted ${q.id}: ${by} picks it up at ${clockText(q.pickup_time)} and delivers at ${clockText(q.delivery_time)}` +
-        ` (in ${duration(q.delivery_time - model.now())}${q.delivery_time > q.latest ? `, ${duration(q.delivery_time - q.latest)} late` : ''}).`;
-    } else {
-      out.className = 'error';
-      out.textContent = `Rejected ${q.id}: ${q.reason || 'no robot can do it'}.`;
-    }
-    out.setAttribute('data-request', q.id);
+    answer.show(q, model.now());
     refreshSoon('schedule');
   } else {
-    out.className = 'error';
-    out.textContent = `Not sent — ${errorText(r)}`;
-    const field = r.data && r.data.field;
-    if (field && $(field)) $(field).focus();
+    const field = serverFieldError(r.data);
+    if (field) {
+      showErrors(field);
+      answer.say('error', 'Not sent: the server refused a field (see above).');
+    } else {
+      answer.say('error', `Not sent — ${errorText(r)}`);
+    }
   }
 }
 
-async function cancelRequest(id) {
+// The requests made from this tab, per signed-in key: the person's own, first in the list.
+function mineKey() {
+  return me ? `baton.mine.${me.role}.${me.id}` : null;
+}
+function addMine(id) {
+  requestsTable.mine.add(id);
+  const k = mineKey();
+  if (k) sessionStorage.setItem(k, JSON.stringify([...requestsTable.mine]));
+}
+
+async function requestAction(act, id) {
+  if (act === 'details') return openDetail(id);
+  if (act !== 'cancel') return;
+  const q = model.requests.get(id);
+  const what = q ? `${q.pickup} → ${q.dropoff}, ${statusText(q)}` : id;
+  const aboard = q && q.status === 'picked_up';
+  if (!window.confirm(`Cancel request ${id} (${what})? ${aboard ? 'It is aboard: the robot takes it back to its pickup.' : 'No robot will fetch it.'}`)) return;
   const r = await api.del(`/api/v1/requests/${encodeURIComponent(id)}`);
-  const out = $('answer');
   if (r.ok) {
+    requestsTable.notes.set(id, { cls: 'ok', text: 'cancelled' });
     model.setRequests([r.data]);
-    requestsTable.update(r.data, model.now());
-    out.className = 'ok';
-    out.textContent = `Cancelled ${id}.`;
+    showRequest(r.data, model.now());
   } else {
-    out.className = 'error';
-    out.textContent = `Could not cancel ${id}: ${errorText(r)}`;
+    requestsTable.notes.set(id, { cls: 'error', text: `not cancelled: ${errorText(r)}` });
+    requestsTable.update(model.requests.get(id) || { id, status: '?' }, model.now());
     // Refused because it is settled (dropped, delivered…): the row shows what it is now.
     if (r.status !== 0) reloadRequest(id);
   }
 }
 
-// ---- operator actions ---------------------------------------------------------------------
-
-// What each robot action asks before it is sent, and what it says once done.
-const ROBOT_ACTS = {
-  dead: { ask: (id) => `Mark ${id} dead? Items aboard are lost; its other work is re-planned.`, done: 'marked dead' },
-  decommission: { ask: (id) => `Decommission ${id}? It delivers what it holds and takes no new work.`, done: 'decommissioned' },
-  pause: {
-    ask: (id) => `Pause ${id}? It stops once it reaches the next node or finishes what it is doing, and begins nothing new until resumed. ` +
-      'The planner is not told: if it stays paused past the delay threshold, its work not yet aboard is re-planned.',
-    done: 'paused',
-  },
-  resume: { ask: (id) => `Resume ${id}? It carries on with its plan.`, done: 'resumed' },
-};
-
-async function robotAction(act, id) {
-  const what = ROBOT_ACTS[act];
-  if (!what || !window.confirm(what.ask(id))) return;
-  const r = await api.post(`/api/v1/robots/${encodeURIComponent(id)}/${act}`);
-  const out = $('op-answer');
-  if (r.ok) {
-    out.className = 'ok';
-    if (act === 'pause' || act === 'resume') {
-      // The answer is the robot: its row shows it at once, before the event arrives.
-      if (r.data && r.data.id) model.setRobots([r.data]);
-      const p = model.plans.get(id);
-      if (p) p.paused = act === 'pause';
-      robotsTable.update(id, model);
-      out.textContent = `${id} ${what.done}.`;
-    } else {
-      out.textContent = `${id} ${what.done}; re-planned: ${r.data.revised.join(', ') || 'nobody'}.`;
-    }
-  } else {
-    out.className = 'error';
-    out.textContent = `${id}: ${errorText(r)}`;
-  }
-  refreshSoon('schedule');
-  refreshSoon('requests');
+function openDetail(id) {
+  const q = model.requests.get(id);
+  if (!q) return;
+  const was = requestsTable.selected;
+  requestsTable.selected = id;
+  if (was) requestsTable.virt.refresh(was);
+  requestsTable.virt.refresh(id);
+  detail.open(id, q, model.now());
 }
 
-async function edgeAction(block) {
-  const from = $('edge-from').value.trim();
-  const to = $('edge-to').value.trim();
-  const out = $('op-answer');
-  const r = await api.post(`/api/v1/map/edges/${block ? 'block' : 'reopen'}`, { from, to });
-  if (r.ok) {
-    model.setMap(r.data);
-    out.className = 'ok';
-    out.textContent = `${from} – ${to} ${block ? 'blocked' : 'reopened'}.`;
-    invalidate({ map: true });
-  } else {
-    out.className = 'error';
-    out.textContent = `${block ? 'Block' : 'Reopen'}: ${errorText(r)}`;
-  }
-}
-
-// ---- the map's clicks ---------------------------------------------------------------------
+// ---- the map's clicks, zoom and pan -------------------------------------------------------
 
 function mapClick(e) {
   const L = model.layout;
-  if (!L) return;
+  if (!L || drag.moved) return;
   const box = $('map').getBoundingClientRect();
   const x = e.clientX - box.left, y = e.clientY - box.top;
-  if ($('edge-mode').checked && role === 'operator') {
+  if (edgeMode()) {
     const edge = mapView.edgeAt(L, x, y);
     if (!edge) return;
     [$('edge-from').value, $('edge-to').value] = edge;
     mapView.selected.edge = edge;
+    showMapMode();
   } else {
     const n = mapView.nodeAt(L, x, y);
     if (!n) return;
@@ -489,10 +511,54 @@ function mapClick(e) {
   invalidate({ map: true });
 }
 
+const drag = { on: false, moved: false, x: 0, y: 0 };
+
+// Dragging pans (a move of more than 4 px is a drag, not a click); the wheel zooms about the
+// pointer.
+function mapPointer(e) {
+  if (e.type === 'pointerdown') Object.assign(drag, { on: true, moved: false, x: e.clientX, y: e.clientY });
+  else if (e.type === 'pointermove' && drag.on) {
+    const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
+    if (!drag.moved && Math.hypot(dx, dy) < 4) return;
+    drag.moved = true;
+    mapView.panBy(dx, dy);
+    drag.x = e.clientX;
+    drag.y = e.clientY;
+    invalidate({ map: true });
+  } else if (e.type === 'pointerup' || e.type === 'pointercancel') {
+    drag.on = false;
+    // The click that follows a drag is not a choice; the next one is.
+    setTimeout(() => { drag.moved = false; }, 0);
+  }
+}
+
+function zoom(f, e) {
+  const box = $('map').getBoundingClientRect();
+  const cx = e ? e.clientX - box.left : box.width / 2;
+  const cy = e ? e.clientY - box.top : box.height / 2;
+  if (f === 0) mapView.resetView();
+  else mapView.zoomAt(f, cx, cy);
+  invalidate({ map: true });
+}
+
+const edgeMode = () => $('edge-mode').checked && role === 'operator';
+
 function setClickTarget(t) {
   clickTarget = t;
-  $('mapmode').innerHTML = '';
-  $('mapmode').append('Click the map to choose the ', Object.assign(document.createElement('b'), { textContent: t }), '.');
+  showMapMode();
+}
+
+// The hint under the map says what a click does now.
+function showMapMode() {
+  const el = $('mapmode');
+  const b = (text) => Object.assign(document.createElement('b'), { textContent: text });
+  if (edgeMode()) {
+    const e = mapView.selected.edge;
+    el.replaceChildren('Click an edge to choose it for ', b('Block'), ' or ', b('Reopen'),
+      e ? `; chosen: ${e[0]} – ${e[1]} (orange).` : '.');
+  } else {
+    el.replaceChildren('Click the map to choose the ', b(clickTarget), '.');
+  }
 }
 
 function syncSelection() {
@@ -508,18 +574,36 @@ async function signIn(token) {
   const who = await probe.get('/api/v1/stats');
   if (who.status === 401) return 'the server does not know this key or token';
   if (!who.ok) return errorText(who);
-  const me = await probe.get('/api/v1/me');
-  if (!me.ok) return errorText(me);
-  sessionStorage.setItem(KEY, JSON.stringify({ token, role: me.data.role, id: me.data.id }));
-  return start();
+  const m = await probe.get('/api/v1/me');
+  if (!m.ok) return errorText(m);
+  sessionStorage.setItem(KEY, JSON.stringify({ token, role: m.data.role, id: m.data.id }));
+  start();
+  // Focus to the main content, so the keyboard and a screen reader start there.
+  $('app').focus();
+  return null;
 }
 
+// Signed out: the key forgotten, and everything the person typed or was told cleared, so the
+// next person to sign in on this tab sees none of it.
 function signOut(why) {
   sessionStorage.removeItem(KEY);
   if (abort) abort.abort();
   api = null;
+  me = null;
   conn.reset();
   model.freeze(null);
+  clearForm();
+  answer.clear();
+  detail.close();
+  alerts.clear();
+  told.clear();
+  requestsTable.mine.clear();
+  requestsTable.notes.clear();
+  robotsTable.notes.clear();
+  for (const id of ['edge-from', 'edge-to']) $(id).value = '';
+  $('edge-mode').checked = false;
+  Object.assign(mapView.selected, { pickup: null, dropoff: null, edge: null });
+  for (const id of ['op-answer', 'announce']) $(id).textContent = '';
   $('banner').dataset.state = '';
   $('banner').replaceChildren();
   $('app').hidden = true;
@@ -532,14 +616,17 @@ function signOut(why) {
   $('token').focus();
 }
 
-async function start() {
+function start() {
   const s = JSON.parse(sessionStorage.getItem(KEY) || 'null');
   if (!s) return signOut();
   api = new Api(s.token);
   api.onContact = (ok) => conn.contact(ok);
   role = s.role;
+  me = { role: s.role, id: s.id };
   model = new Model();
   window.baton.model = model;
+  const mine = JSON.parse(sessionStorage.getItem(mineKey()) || '[]');
+  requestsTable.mine = new Set(mine);
   document.body.classList.toggle('operator', role === 'operator');
   robotsTable.operator = role === 'operator';
   $('who').textContent = role === 'operator' ? 'signed in as the operator' : `signed in as ${s.role} ${s.id}`;
@@ -547,6 +634,7 @@ async function start() {
   $('app').hidden = false;
   $('signout').hidden = false;
   $('conn').textContent = 'connecting…';
+  showMapMode();
   abort = new AbortController();
   listen(api, abort.signal);
   return null;
@@ -554,15 +642,9 @@ async function start() {
 
 // ---- start-up -----------------------------------------------------------------------------
 
-function init() {
-  mapView = new MapView($('map'), $('map-base'));
-  mapView.onResize = () => invalidate({ map: true });
-  timeline = new Timeline($('timeline'), $('tl-scroll'), $('tl-space'));
-  timeline.onScroll = () => invalidate({ timeline: true });
-  requestsTable = new RequestsTable($('requests').tBodies[0], $('req-scroll'), cancelRequest);
-  robotsTable = new RobotsTable($('robots').tBodies[0], $('rob-scroll'), robotAction);
-  eventLog = new EventLog($('log'));
-  window.baton = {
+// What the tests read of the page (window.baton).
+function testHooks() {
+  return {
     model,
     applyEvent,
     redrawAll,
@@ -571,7 +653,12 @@ function init() {
     logText: () => eventLog.text(),
     // The connection as the page sees it (up, when it was lost and came back, tries).
     conn: () => conn.snapshot(),
-    get _views() { return { mapView, timeline, requestsTable, robotsTable, eventLog }; },
+    get _views() { return { mapView, timeline, requestsTable, robotsTable, eventLog, alerts, detail }; },
+    // The map's labels as drawn in the last frame, in page pixels.
+    labelBoxes: () => {
+      const box = $('map').getBoundingClientRect();
+      return mapView.labelBoxes.map((b) => ({ text: b.text, x0: box.left + b.x0, y0: box.top + b.y0, x1: box.left + b.x1, y1: box.top + b.y1 }));
+    },
     // Where node `id` is drawn on the map, in page pixels (for tests that click the map).
     nodePixel: (id) => {
       const L = model.layout;
@@ -582,6 +669,9 @@ function init() {
       return { x: box.left + x, y: box.top + y };
     },
   };
+}
+
+function wire() {
   $('signin-form').addEventListener('submit', async (e) => {
     e.preventDefault();
     $('signin-error').textContent = '';
@@ -592,21 +682,57 @@ function init() {
   $('signout').addEventListener('click', () => signOut());
   $('request-form').addEventListener('submit', submitRequest);
   $('map').addEventListener('click', mapClick);
+  for (const t of ['pointerdown', 'pointermove', 'pointerup', 'pointercancel']) $('map').addEventListener(t, mapPointer);
+  $('map').addEventListener('wheel', (e) => { e.preventDefault(); zoom(e.deltaY < 0 ? 1.25 : 0.8, e); }, { passive: false });
+  $('zoom-in').addEventListener('click', () => zoom(1.5));
+  $('zoom-out').addEventListener('click', () => zoom(1 / 1.5));
+  $('zoom-fit').addEventListener('click', () => zoom(0));
   for (const id of ['pickup', 'dropoff']) {
     $(id).addEventListener('focus', () => setClickTarget(id));
     $(id).addEventListener('input', syncSelection);
   }
   $('edge-mode').addEventListener('change', (e) => {
     if (!e.target.checked) mapView.selected.edge = null;
+    showMapMode();
     invalidate({ map: true });
   });
-  $('block').addEventListener('click', () => edgeAction(true));
-  $('reopen').addEventListener('click', () => edgeAction(false));
+  $('only-mine').addEventListener('change', (e) => {
+    requestsTable.onlyMine = e.target.checked;
+    invalidate({ requests: true });
+  });
   $('hide-revisions').addEventListener('change', (e) => {
     eventLog.hideRevisions = e.target.checked;
     eventLog.render(model.log);
   });
   window.addEventListener('resize', () => invalidate({ map: true, timeline: true }));
+  // Phone: requests are cards, taller than table rows (style.css).
+  const phone = window.matchMedia('(max-width: 760px)');
+  const cards = () => requestsTable.setRowHeight(phone.matches ? CARD_PX : ROW_PX);
+  phone.addEventListener('change', cards);
+  cards();
+}
+
+const ROW_PX = 27; // --row in style.css
+const CARD_PX = 50; // --card in style.css
+
+function init() {
+  mapView = new MapView($('map'), $('map-base'));
+  mapView.onResize = () => invalidate({ map: true });
+  timeline = new Timeline($('timeline'), $('tl-scroll'), $('tl-space'));
+  timeline.onScroll = () => invalidate({ timeline: true });
+  requestsTable = new RequestsTable($('requests').tBodies[0], $('req-scroll'), requestAction);
+  robotsTable = new RobotsTable($('robots').tBodies[0], $('rob-scroll'), (act, id) => operator.robot(act, id));
+  eventLog = new EventLog($('log'));
+  answer = new AnswerLine($('answer'));
+  alerts = new Alerts($('alerts'), $('alert-count'));
+  detail = new Detail($('detail-pane'), () => api);
+  detail.onClose = (id) => {
+    requestsTable.selected = null;
+    requestsTable.virt.refresh(id);
+  };
+  operator = new Operator({ api: () => api, model: () => model, robotsTable, refreshSoon, invalidate });
+  window.baton = testHooks();
+  wire();
   // Robots move between events: positions every second, planned times every few.
   // While the server is unreachable neither runs: the clock shows the time it stopped at.
   setInterval(() => { if (api && !paused && conn.up) refreshSoon('schedule'); }, 1000);
@@ -616,6 +742,8 @@ function init() {
     if (!conn.up) showBanner();
     if (!paused && conn.up) invalidate({ map: true, timeline: true });
   }, 250);
+  // Planned times say "in 3 min": the answer line and the detail say them again each second.
+  setInterval(() => { if (api && !paused) followMine(model.now()); }, 1000);
   if (sessionStorage.getItem(KEY)) start();
   else signOut();
 }

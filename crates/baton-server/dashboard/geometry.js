@@ -58,6 +58,7 @@ export function layout(view) {
   const grid = m.kind === 'grid' ? { w: m.width | 0, h: m.height | 0, block: m.block || 1 } : null;
   return {
     kind: m.kind || 'graph', grid, nodes, index, edges, adj, blocked, revision: view.revision || 0,
+    blockedNames: (view.blocked || []).map((e) => ({ from: String(e.from), to: String(e.to) })),
     box: { minX, minY, maxX: Math.max(maxX, minX + 1e-9), maxY: Math.max(maxY, minY + 1e-9) },
     paths: new Map(),
   };

@@ -6,7 +6,7 @@
 // classes and texts that changed, so an unchanged row costs nothing to lay out again, and a row
 // that leaves the view is reused for one that enters it.
 
-import { statusText, clockText, duration } from './state.js';
+import { statusText, clockText, serverText, span } from './state.js';
 
 const ESC = { '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;', "'": '&#39;' };
 export function esc(s) {
@@ -190,29 +190,42 @@ export class VirtualRows {
 }
 
 export class RequestsTable {
-  // onCancel(id) is called when a Cancel button is used.
-  constructor(tbody, scroller, onCancel) {
+  // onAction(act, id) is called when a row's button is used ('cancel', 'details') or the row
+  // itself is clicked ('details').
+  constructor(tbody, scroller, onAction) {
     this.requests = new Map();
     this.now = 0;
-    const shape = { tag: 'tr', cells: ['th', 'td', 'td', 'td', 'td', 'td', 'td', 'td'], attrs: ['id', 'data-status'], html: true };
+    this.mine = new Set(); // ids this person made from this tab: listed first, highlighted
+    this.onlyMine = false;
+    this.notes = new Map(); // id -> {text, cls}: the result of an action, shown in its row
+    this.selected = null; // the request whose detail is open
+    const shape = { tag: 'tr', cells: ['th', 'td', 'td', 'td', 'td', 'td', 'td', 'td'], attrs: ['id', 'data-status', 'data-mine', 'aria-selected', 'title'], html: true };
     this.virt = new VirtualRows(tbody, scroller, ROW_PX, shape, (id) => this.row(this.requests.get(id) || { id, status: '?' }, this.now));
     tbody.addEventListener('click', (e) => {
-      const b = e.target.closest('button[data-cancel]');
-      if (b) onCancel(b.getAttribute('data-cancel'));
+      const b = e.target.closest('button[data-act]');
+      if (b) return onAction(b.getAttribute('data-act'), b.getAttribute('data-id'));
+      const tr = e.target.closest('tr[id^="req-"]');
+      if (tr) onAction('details', tr.id.slice(4));
     });
   }
 
   row(q, now) {
-    const when = (t) => (t == null ? '—' : t > now ? `${clockText(t)} (in ${duration(t - now)})` : clockText(t));
-    const late = q.status === 'delivered' && (q.delivery_time ?? 0) > q.latest + 0.05;
+    const when = (t) => (t == null ? '—' : t > now ? `${clockText(t)} (in ${span(t - now)})` : clockText(t));
+    const late = (q.status === 'delivered' || q.status === 'planned' || q.status === 'picked_up') && (q.delivery_time ?? 0) > q.latest + 0.05;
     const robots = q.robots && q.robots.length ? q.robots.join(' → ') : '—';
-    const cancel = LIVE.has(q.status) && q.status !== 'returning'
-      ? `<button type="button" data-cancel="${esc(q.id)}" aria-label="Cancel request ${esc(q.id)}">Cancel</button>` : '';
+    const id = esc(q.id);
+    const button = (act, label, aria) => `<button type="button" data-act="${act}" data-id="${id}" aria-label="${esc(aria)}">${label}</button>`;
+    let html = button('details', 'Details', `Details of request ${q.id}`);
+    if (LIVE.has(q.status) && q.status !== 'returning') html += button('cancel', 'Cancel', `Cancel request ${q.id}`);
+    const note = this.notes.get(q.id);
+    if (note) html += `<span class="note ${esc(note.cls)}" role="status">${esc(note.text)}</span>`;
+    const mine = this.mine.has(q.id);
     return {
-      attrs: [`req-${q.id}`, String(q.status ?? '')],
-      cls: ['', '', 'window', `status st-${q.status}${late ? ' late' : ''}`, 'robots', 'time pickup', 'time delivery'],
+      attrs: [`req-${q.id}`, String(q.status ?? ''), String(mine), String(this.selected === q.id),
+        `server time: window ${serverText(q.earliest)}–${serverText(q.latest)}, pickup ${serverText(q.pickup_time)}, delivery ${serverText(q.delivery_time)}`],
+      cls: ['', 'route', 'window', `status st-${q.status}${late ? ' late' : ''}`, 'robots', 'time pickup', 'time delivery'],
       text: [
-        String(q.id ?? ''),
+        `${mine ? '★ ' : ''}${q.id ?? ''}`,
         `${q.pickup ?? ''} → ${q.dropoff ?? ''}`,
         `${clockText(q.earliest)}–${clockText(q.latest)} ${q.window ?? ''}`,
         statusText(q),
@@ -220,27 +233,47 @@ export class RequestsTable {
         when(q.pickup_time),
         when(q.delivery_time),
       ],
-      html: cancel,
+      html,
     };
   }
-  // Re-renders one request's row in place (a new request goes on top).
+
+  // Re-renders one request's row in place (a new request goes on top, after the person's own
+  // when it is not theirs).
   update(q, now) {
     this.requests.set(q.id, q);
     this.now = now;
     if (!this.virt.has(q.id)) {
-      this.virt.setKeys([q.id, ...this.virt.keys]);
+      if (this.onlyMine && !this.mine.has(q.id)) return;
+      const keys = this.virt.keys;
+      const at = this.mine.has(q.id) ? 0 : keys.filter((k) => this.mine.has(k)).length;
+      this.virt.setKeys([...keys.slice(0, at), q.id, ...keys.slice(at)]);
       this.virt.render();
     } else {
       this.virt.refresh(q.id);
     }
   }
 
-  // Renders every request, newest first.
+  // Renders every request: the person's own first, then newest first.
   render(requests, now) {
     this.requests = requests;
     this.now = now;
-    const list = [...requests.values()].sort((a, b) => b.created - a.created || idNum(b.id) - idNum(a.id));
+    let list = [...requests.values()];
+    if (this.onlyMine) list = list.filter((q) => this.mine.has(q.id));
+    const mine = (q) => (this.mine.has(q.id) ? 1 : 0);
+    list.sort((a, b) => mine(b) - mine(a) || b.created - a.created || idNum(b.id) - idNum(a.id));
     this.virt.setKeys(list.map((q) => q.id));
+    this.virt.render();
+  }
+
+  // Where request `id` is in the list (0 first), or -1.
+  position(id) {
+    return this.virt.keys.indexOf(id);
+  }
+
+  // Phone cards are taller than table rows (style.css: --row and --card).
+  setRowHeight(px) {
+    if (this.virt.h === px) return;
+    this.virt.h = px;
     this.virt.render();
   }
 }
@@ -253,6 +286,7 @@ export class RobotsTable {
   constructor(tbody, scroller, onAction) {
     this.model = null;
     this.operator = false;
+    this.notes = new Map(); // id -> {text, cls}: the result of an action, shown in its row
     const shape = { tag: 'tr', cells: ['th', 'td', 'td', 'td', 'td', 'td', 'td.op-only'], attrs: ['id', 'data-status', 'data-planned', 'data-paused', 'data-reachable'], html: true };
     this.virt = new VirtualRows(tbody, scroller, ROW_PX, shape, (id) => this.row(id, this.model));
     tbody.addEventListener('click', (e) => {
@@ -286,9 +320,13 @@ export class RobotsTable {
         button('decommission', 'Decommission', `Decommission ${id}`);
     } else if (this.operator && r.status === 'dead') {
       act = '<span class="muted">back when it reports</span>' + (paused ? resume : '');
+    } else if (this.operator && r.status === 'decommissioned') {
+      act = button('recommission', 'Recommission', `Recommission ${id}`);
     } else if (this.operator && paused) {
       act = resume;
     }
+    const note = this.notes.get(id);
+    if (note) act += `<span class="note ${esc(note.cls)}" role="status">${esc(note.text)}</span>`;
     const status = String(r.status ?? '');
     // The status as the server says it, with what else holds: paused by an operator, out of
     // the server's reach (a bridge said it cannot hear the robot).
@@ -328,6 +366,7 @@ const WORDS = {
   item_lost: 'lost',
   robot_registered: 'robot joined',
   robot_decommissioned: 'decommissioned',
+  robot_recommissioned: 'recommissioned',
   robot_delayed: 'delayed',
   robot_dead: 'robot dead',
   robot_back: 'robot back',

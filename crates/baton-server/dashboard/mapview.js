@@ -4,8 +4,13 @@
 
 import { robotPoint } from './geometry.js';
 import { robotColour } from './state.js';
+import { drawLabels } from './labels.js';
 
 const PAD = 28;
+const FONT = '11px system-ui, sans-serif';
+const SMALL = '10px system-ui, sans-serif';
+// Corridor junctions (cs3, cn0, cx): labelled after the rooms, smaller and lighter.
+const CORRIDOR = /^c[a-z]?\d*$/;
 
 export class MapView {
   constructor(canvas, base) {
@@ -15,6 +20,9 @@ export class MapView {
     this.baseKey = '';
     this.selected = { pickup: null, dropoff: null, edge: null };
     this.scale = 1;
+    this.view = { zoom: 1, panX: 0, panY: 0 }; // zoom and pan on top of the fit to the box
+    this.labelBoxes = []; // the labels drawn in the last frame (tests check they never overlap)
+    this.routeStarts = new Map(); // robot -> the first two points of its route as last drawn
     this.sprites = new Sprites();
     // The canvas's size is kept from a ResizeObserver: reading it while drawing would force a
     // layout of the page in the middle of a frame (the rows an event changed just before).
@@ -49,9 +57,37 @@ export class MapView {
     const b = L.box;
     const sx = (this.w - 2 * PAD) / (b.maxX - b.minX || 1);
     const sy = (this.h - 2 * PAD) / (b.maxY - b.minY || 1);
-    this.scale = Math.min(sx, sy);
-    this.ox = PAD + ((this.w - 2 * PAD) - this.scale * (b.maxX - b.minX)) / 2 - this.scale * b.minX;
-    this.oy = PAD + ((this.h - 2 * PAD) - this.scale * (b.maxY - b.minY)) / 2 + this.scale * b.maxY;
+    const scale = Math.min(sx, sy);
+    const ox = PAD + ((this.w - 2 * PAD) - scale * (b.maxX - b.minX)) / 2 - scale * b.minX;
+    const oy = PAD + ((this.h - 2 * PAD) - scale * (b.maxY - b.minY)) / 2 + scale * b.maxY;
+    const { zoom, panX, panY } = this.view;
+    this.scale = scale * zoom;
+    this.ox = ox * zoom + panX;
+    this.oy = oy * zoom + panY;
+  }
+
+  // Zooms by `f` about the canvas point (cx, cy), which stays where it is; from 1× (the whole
+  // map fits) to 8×.
+  zoomAt(f, cx, cy) {
+    const v = this.view;
+    const z = Math.min(8, Math.max(1, v.zoom * f));
+    if (z === 1) {
+      this.view = { zoom: 1, panX: 0, panY: 0 };
+      return;
+    }
+    v.panX = cx - (z / v.zoom) * (cx - v.panX);
+    v.panY = cy - (z / v.zoom) * (cy - v.panY);
+    v.zoom = z;
+  }
+
+  panBy(dx, dy) {
+    if (this.view.zoom === 1) return;
+    this.view.panX += dx;
+    this.view.panY += dy;
+  }
+
+  resetView() {
+    this.view = { zoom: 1, panX: 0, panY: 0 };
   }
 
   // Map coordinates to canvas pixels (y grows up on the map, down on the screen).
@@ -60,7 +96,8 @@ export class MapView {
   }
 
   drawBase(L, force) {
-    const key = `${L.revision}|${this.w}x${this.h}|${this.dpr}|${L.nodes.length}`;
+    const { zoom, panX, panY } = this.view;
+    const key = `${L.revision}|${this.w}x${this.h}|${this.dpr}|${L.nodes.length}|${zoom}|${panX}|${panY}`;
     if (!force && key === this.baseKey) return;
     this.baseKey = key;
     const c = this.base;
@@ -124,7 +161,6 @@ export class MapView {
     }
     g.stroke();
     g.setLineDash([]);
-    const labels = L.kind !== 'grid' && L.nodes.length <= 80;
     const r = L.kind === 'grid' ? Math.max(0.8, Math.min(2, this.scale * 0.08)) : 2.5;
     g.fillStyle = '#8a8a80';
     if (L.kind === 'grid') {
@@ -141,17 +177,6 @@ export class MapView {
         g.arc(x, y, r, 0, Math.PI * 2);
       }
       g.fill();
-    }
-    if (labels) {
-      g.font = '11px system-ui, sans-serif';
-      g.fillStyle = '#444';
-      g.textAlign = 'center';
-      for (const n of L.nodes) {
-        // Corridor junctions (cs3, cn0, cx) stay unlabelled: the rooms are what people name.
-        if (/^c[a-z]?\d*$/.test(n.id)) continue;
-        const [x, y] = this.px(n);
-        g.fillText(n.id, x, y - 6);
-      }
     }
   }
 
@@ -181,9 +206,11 @@ export class MapView {
       g.strokeStyle = robotColour(i);
       g.lineWidth = lw;
       g.beginPath();
+      // From where the robot is: along the edge it drives to its node (pts[0]), then on.
       const [x0, y0] = here ? this.px(here) : this.px(L.nodes[pts[0]]);
       g.moveTo(x0, y0);
-      for (let k = 1; k < pts.length; k++) {
+      this.routeStarts.set(id, [[x0, y0], this.px(L.nodes[pts[here ? 0 : 1]])]);
+      for (let k = here ? 0 : 1; k < pts.length; k++) {
         const [x, y] = this.px(L.nodes[pts[k]]);
         g.lineTo(x, y);
       }
@@ -232,18 +259,7 @@ export class MapView {
       g.arc(x, y, 9, 0, Math.PI * 2);
       g.stroke();
     }
-    if (this.selected.edge) {
-      const [a, b] = this.selected.edge;
-      const p = L.nodes[L.index.get(a)], q = L.nodes[L.index.get(b)];
-      if (p && q) {
-        g.strokeStyle = '#e67e22';
-        g.lineWidth = 5;
-        g.beginPath();
-        g.moveTo(...this.px(p));
-        g.lineTo(...this.px(q));
-        g.stroke();
-      }
-    }
+    this.drawSelectedEdge(g, L);
     // Robots, with the number of items aboard.
     const rr = Math.max(5, Math.min(10, this.scale * 0.45));
     g.textAlign = 'center';
@@ -259,32 +275,75 @@ export class MapView {
       const key = `${Math.round(x / rr)},${Math.round(y / rr)}`;
       const k = spots.get(key) || 0;
       spots.set(key, k + 1);
-      placed.push({ id, i, r, x, y, k, key, lx: x, ly: y + rr + 8 });
+      placed.push({ id, i, r, x, y, k, key });
     });
     for (const p of placed) {
       const n = spots.get(p.key);
       if (n > 1) {
         const a = (2 * Math.PI * p.k) / n - Math.PI / 2;
-        p.lx = p.x + Math.cos(a) * rr * 3.6;
-        p.ly = p.y + Math.sin(a) * rr * 3.0;
         p.x += Math.cos(a) * rr * 1.4;
         p.y += Math.sin(a) * rr * 1.4;
       }
     }
     // Each look (colour, dead or not, items aboard) is drawn once, then copied.
     this.sprites.size(`${rr}|${this.dpr}`, this.dpr, rr + 2); // the cross's ends included
-    placed.forEach(({ id, i, r, x, y, lx, ly }) => {
+    placed.forEach(({ i, r, x, y }) => {
       const dead = r.status === 'dead';
       const held = r.held ? r.held.length : 0;
       const colour = dead ? '#999' : robotColour(i);
       this.sprites.put(g, `${colour}|${dead}|${held}`, x, y, (s, cx, cy) => robotDisc(s, cx, cy, rr, colour, dead, held));
-      if (model.order.length <= 12) {
-        g.fillStyle = '#222';
-        g.font = '11px system-ui, sans-serif';
-        g.fillText(id, lx, ly);
-      }
     });
     g.textBaseline = 'alphabetic';
+    this.labelBoxes = this.drawAllLabels(g, model, L, placed, rr);
+  }
+
+  // The labels: robots' names first, then the places the tables name (where robots are and
+  // go, the requests' pickups and dropoffs), then the other rooms, then corridor junctions;
+  // none over another or over a robot (labels.js). Grids name their nodes by coordinates and
+  // have none.
+  drawAllLabels(g, model, L, placed, rr) {
+    if (L.kind === 'grid' || L.nodes.length > 80) return [];
+    const taken = placed.map((p) => ({ x0: p.x - rr, y0: p.y - rr, x1: p.x + rr, y1: p.y + rr }));
+    const labels = [];
+    if (model.order.length <= 12) {
+      for (const p of placed) labels.push({ text: p.id, x: p.x, y: p.y, gap: rr + 1, font: FONT, colour: '#1b1b1b' });
+    }
+    const named = mentioned(model);
+    const rank = (id) => (named.has(id) ? 0 : CORRIDOR.test(id) ? 2 : 1);
+    const nodes = L.nodes.slice().sort((a, b) => rank(a.id) - rank(b.id));
+    for (const n of nodes) {
+      const [x, y] = this.px(n);
+      const corridor = CORRIDOR.test(n.id);
+      labels.push({ text: n.id, x, y, gap: 3, font: corridor ? SMALL : FONT, colour: corridor ? '#595954' : '#333' });
+    }
+    return drawLabels(g, labels, taken, this.w, this.h);
+  }
+
+  // The edge chosen for blocking or reopening: a wide orange band under it, and, when it is
+  // blocked, its red dashes again on top (the band must not hide what the edge is now).
+  drawSelectedEdge(g, L) {
+    if (!this.selected.edge) return;
+    const [a, b] = this.selected.edge;
+    const i = L.index.get(a), j = L.index.get(b);
+    if (i === undefined || j === undefined) return;
+    const line = () => {
+      g.beginPath();
+      g.moveTo(...this.px(L.nodes[i]));
+      g.lineTo(...this.px(L.nodes[j]));
+      g.stroke();
+    };
+    g.strokeStyle = 'rgba(230,126,34,0.45)';
+    g.lineWidth = 9;
+    g.lineCap = 'round';
+    line();
+    g.lineCap = 'butt';
+    if (L.blocked.has(i < j ? `${i}-${j}` : `${j}-${i}`)) {
+      g.strokeStyle = '#c0392b';
+      g.setLineDash([4, 4]);
+      g.lineWidth = 2;
+      line();
+      g.setLineDash([]);
+    }
   }
 
   // The node nearest a click (CSS pixels in the canvas), within 14 px.
@@ -313,6 +372,22 @@ export class MapView {
     }
     return best;
   }
+}
+
+// The node names the page's tables show: where robots are and drive from, where their plans
+// go, and the pickups and dropoffs of requests.
+function mentioned(model) {
+  const out = new Set();
+  for (const r of model.robots.values()) {
+    out.add(r.node);
+    if (r.from) out.add(r.from);
+  }
+  for (const p of model.plans.values()) for (const a of p.actions) if (a.location) out.add(a.location);
+  for (const q of model.requests.values()) {
+    out.add(q.pickup);
+    out.add(q.dropoff);
+  }
+  return out;
 }
 
 // A robot's disc in `colour` centred on (x, y): white outline, a red cross if dead, the number

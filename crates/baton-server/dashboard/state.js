@@ -45,6 +45,7 @@ export class Model {
 
   setClock(c) {
     this.clock = c;
+    setTimeBase(c);
   }
 
   setMap(view) {
@@ -79,7 +80,7 @@ export class Model {
   // restart is not mistaken for one seen already. Returns the id to resume after.
   // The timelines' marks and the log are history and stay.
   resync({ clock, map, robots, schedule, requests }) {
-    this.clock = clock;
+    this.setClock(clock);
     this.frozen = null;
     if (map) this.setMap(map);
     this.robots = new Map();
@@ -265,18 +266,18 @@ export class Model {
   }
 }
 
-// What a person reads for a request's state.
+// What a person reads for a request's state (durations in wall-clock time).
 export function statusText(q) {
   switch (q.status) {
     case 'planned': {
       const late = (q.delivery_time ?? 0) - q.latest;
-      return late > 0.05 ? `planned, late by ${duration(late)}` : 'planned';
+      return late > 0.05 ? `planned, late by ${span(late)}` : 'planned';
     }
     case 'picked_up':
       return q.handovers > 0 ? `handed over${q.handovers > 1 ? ` ×${q.handovers}` : ''}` : 'picked up';
     case 'delivered': {
       const late = (q.delivery_time ?? 0) - q.latest;
-      return late > 0.05 ? `delivered late by ${duration(late)}` : 'delivered on time';
+      return late > 0.05 ? `delivered late by ${span(late)}` : 'delivered on time';
     }
     case 'returning':
       return 'cancelled, returning';
@@ -288,7 +289,16 @@ export function statusText(q) {
   }
 }
 
-// A duration in server seconds, short: "45 s", "3 min 20 s", "1 h 5 min".
+// How server time maps to the wall clock (GET /api/v1/clock): server time t is Unix time
+// epoch + t / speedup. Set from the clock snapshot; one page has one server.
+const TIME = { epoch: Date.now() / 1000, speedup: 1 };
+export function setTimeBase(clock) {
+  if (!clock) return;
+  if (isFinite(clock.epoch_unix)) TIME.epoch = clock.epoch_unix;
+  if (isFinite(clock.speedup) && clock.speedup > 0) TIME.speedup = clock.speedup;
+}
+
+// A duration in wall-clock seconds, short: "45 s", "3 min 20 s", "1 h 5 min".
 export function duration(s) {
   s = Math.max(0, Math.round(s));
   if (s < 60) return `${s} s`;
@@ -296,14 +306,33 @@ export function duration(s) {
   return `${Math.floor(s / 3600)} h ${Math.floor((s % 3600) / 60)} min`;
 }
 
-// A server time as h:mm:ss.
+// A span of server seconds as the wall-clock time it lasts (at ×5, 300 server s are 1 min).
+export function span(serverSecs) {
+  return duration(serverSecs / TIME.speedup);
+}
+
+const pad = (n) => String(n).padStart(2, '0');
+
+// Server time `t` as a wall-clock time in the viewer's time zone, "14:03:21" (24-hour), with
+// the day and month when it is not today.
 export function clockText(t) {
+  if (t == null || !isFinite(t)) return '—';
+  const d = new Date((TIME.epoch + t / TIME.speedup) * 1000);
+  const hms = `${pad(d.getHours())}:${pad(d.getMinutes())}:${pad(d.getSeconds())}`;
+  const today = new Date();
+  if (d.getDate() === today.getDate() && d.getMonth() === today.getMonth()) return hms;
+  return `${hms} on ${d.getDate()} ${MONTHS[d.getMonth()]}`;
+}
+const MONTHS = ['Jan', 'Feb', 'Mar', 'Apr', 'May', 'Jun', 'Jul', 'Aug', 'Sep', 'Oct', 'Nov', 'Dec'];
+
+// A server time as the server counts it, h:mm:ss since its clock began (for tooltips).
+export function serverText(t) {
   if (t == null || !isFinite(t)) return '—';
   t = Math.max(0, Math.round(t));
   const h = Math.floor(t / 3600);
   const m = Math.floor((t % 3600) / 60);
   const s = t % 60;
-  return `${h}:${String(m).padStart(2, '0')}:${String(s).padStart(2, '0')}`;
+  return `${h}:${pad(m)}:${pad(s)}`;
 }
 
 // A stable colour per robot (golden-angle hues, none red: red means blocked or dead).

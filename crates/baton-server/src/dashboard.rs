@@ -46,6 +46,11 @@ const ASSETS: &[Asset] = &[
     asset!("mapview.js", JS),
     asset!("timeline.js", JS),
     asset!("lists.js", JS),
+    asset!("form.js", JS),
+    asset!("alerts.js", JS),
+    asset!("detail.js", JS),
+    asset!("labels.js", JS),
+    asset!("operator.js", JS),
 ];
 
 /// Only this server's own files, scripts and API: no CDN, no inline script.

@@ -225,6 +225,7 @@ fn op_kind(op: &Op) -> &'static str {
         Op::Resume => "resume",
         Op::Register { .. } => "register",
         Op::Decommission { .. } => "decommission",
+        Op::Recommission { .. } => "recommission",
         Op::Dead { .. } => "dead",
         Op::Block { .. } => "block",
         Op::Reopen { .. } => "reopen",

@@ -50,6 +50,11 @@ pub enum Op {
         /// Robot id.
         robot: String,
     },
+    /// A decommissioned robot is put back in service (undoes [`Op::Decommission`]).
+    Recommission {
+        /// Robot id.
+        robot: String,
+    },
     /// An operator declares a robot dead.
     Dead {
         /// Robot id.

@@ -130,6 +130,38 @@ pub struct RequestView {
     pub handovers: u32,
 }
 
+/// `GET /api/v1/requests/{id}/story`: a request as it stands now and everything that happened
+/// to it, oldest first.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct RequestStory {
+    /// The request now.
+    pub request: RequestView,
+    /// What happened to it, oldest first (at most the first 64 steps).
+    pub steps: Vec<StoryStep>,
+}
+
+/// One step of a request's story: one event that named it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct StoryStep {
+    /// The event's sequence number.
+    pub seq: u64,
+    /// Server time.
+    pub time: f64,
+    /// The event's kind (see [`EventView::kind`]).
+    pub kind: String,
+    /// The robot concerned (the giver, for a hand-over).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<String>,
+    /// The receiver of a hand-over.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub to_robot: Option<String>,
+    /// Where the robot was when it happened (pickups, hand-overs, deliveries).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub place: Option<String>,
+    /// The step in words, without its time: "picked up by bot-2 at mailroom".
+    pub text: String,
+}
+
 /// A list of requests.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct RequestList {

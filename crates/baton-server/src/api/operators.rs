@@ -47,6 +47,31 @@ pub async fn decommission(
         .await
 }
 
+/// Put a decommissioned robot back in service (the undo of decommission): it takes new work
+/// from the next request on.
+#[utoipa::path(
+    post, path = "/api/v1/robots/{id}/recommission", tag = "operators",
+    params(("id" = String, Path, description = "Robot id")),
+    responses(
+        (status = 200, body = Revised), (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
+        (status = 404, body = ErrorBody), (status = 409, description = "Not decommissioned", body = ErrorBody),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn recommission(
+    State(s): State<AppState>,
+    caller: Caller,
+    Path(id): Path<String>,
+) -> Result<Json<Revised>, ApiError> {
+    caller.operator()?;
+    s.engine
+        .run(move |ctx| {
+            let a = ctx.apply(Op::Recommission { robot: id })?;
+            Ok(Json(revised_of(ctx, &a.revisions)))
+        })
+        .await
+}
+
 /// Declare a robot dead by hand: the items it holds are lost, its other work is re-planned.
 #[utoipa::path(
     post, path = "/api/v1/robots/{id}/dead", tag = "operators",

@@ -8,7 +8,7 @@ use crate::core::DEFAULT_WINDOW;
 use crate::error::{code, ApiError, ErrorBody};
 use crate::ops::{ItemSpec, Op};
 use crate::store::AnswerRow;
-use crate::wire::{NewRequest, RequestList, RequestStatus, RequestView, Window};
+use crate::wire::{NewRequest, RequestList, RequestStatus, RequestStory, RequestView, Window};
 use axum::body::Body;
 use axum::extract::State;
 use axum::http::{HeaderMap, HeaderValue, StatusCode};
@@ -210,6 +210,34 @@ pub async fn get_request(
                 .ok_or_else(|| ApiError::not_found("id", format!("no request {id:?}")))?;
             may_see(&caller, ctx.core.owner(m))?;
             Ok(Json(ctx.core.request_view(m)))
+        })
+        .await
+}
+
+/// One request and its story: every event that named it, oldest first, each with where its
+/// robot was and the step in words (times are server seconds; say them in the reader's zone).
+#[utoipa::path(
+    get, path = "/api/v1/requests/{id}/story", tag = "people",
+    params(("id" = String, Path, description = "Request id")),
+    responses(
+        (status = 200, body = RequestStory),
+        (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 404, body = ErrorBody),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn get_story(
+    State(s): State<AppState>,
+    caller: Caller,
+    Path(id): Path<String>,
+) -> Result<Json<RequestStory>, ApiError> {
+    s.engine
+        .run(move |ctx| {
+            let m = ctx
+                .core
+                .item_index(&id)
+                .ok_or_else(|| ApiError::not_found("id", format!("no request {id:?}")))?;
+            may_see(&caller, ctx.core.owner(m))?;
+            Ok(Json(ctx.core.story(m)))
         })
         .await
 }

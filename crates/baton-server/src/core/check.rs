@@ -61,6 +61,17 @@ impl Core {
                 }
                 Ok(())
             }
+            Op::Recommission { robot } => {
+                let r = self.robot(robot)?;
+                if !self.bots[r].decommissioned {
+                    return Err(ApiError::conflict(
+                        code::CONFLICT,
+                        "id",
+                        format!("robot {robot} is in service, not decommissioned"),
+                    ));
+                }
+                Ok(())
+            }
             Op::Dead { robot } => {
                 let r = self.robot(robot)?;
                 if !self.planner.is_alive(r) {

@@ -10,6 +10,7 @@ mod check;
 mod clock_text;
 mod fate;
 mod reports;
+mod story;
 mod views;
 
 pub use views::Scope;
@@ -55,6 +56,8 @@ struct ReqRec {
     handovers: u32,
     /// The answer given when it was made.
     answer: RequestView,
+    /// The events that named it, in words ([`story`]).
+    story: Vec<crate::wire::StoryStep>,
 }
 
 /// A robot's bookkeeping beside the planner's plan.
@@ -399,6 +402,14 @@ impl Core {
                 out.robot = Some(r);
                 self.push_event(&mut out, t, "robot_decommissioned", Some(r), None, None);
             }
+            Op::Recommission { robot } => {
+                raw.extend(self.planner.advance(now, &[]));
+                let r = self.robot(robot)?;
+                self.bots[r].decommissioned = false;
+                self.planner.recommission(r);
+                out.robot = Some(r);
+                self.push_event(&mut out, t, "robot_recommissioned", Some(r), None, None);
+            }
             Op::Dead { robot } => {
                 raw.extend(self.planner.advance(now, &[]));
                 let r = self.robot(robot)?;
@@ -477,6 +488,7 @@ impl Core {
         self.absorb(t, raw, &mut out);
         self.update_revisions(t, &mut out);
         self.note_fates(t, &mut out);
+        self.note_stories(&out);
         if matches!(op, Op::Tick) {
             out.changed = !out.events.is_empty() || self.versions() != before;
         }
@@ -532,6 +544,7 @@ impl Core {
             picked_at: None,
             handovers: 0,
             answer: placeholder_view(m, s, t),
+            story: Vec::new(),
         });
         let view = self.request_view(m);
         self.reqs[m].answer = view;
@@ -691,7 +704,8 @@ impl Core {
                     robot,
                     lateness,
                 } => {
-                    let detail = (lateness.0 > 0.0).then(|| format!("{:.1} s late", lateness.0));
+                    let detail =
+                        (lateness.0 > 0.0).then(|| format!("{} late", self.span_text(lateness.0)));
                     self.push_event(out, t, "item_delivered", Some(robot), Some(item), detail)
                 }
                 Event::Returned { item, robot } => {

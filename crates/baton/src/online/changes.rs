@@ -193,6 +193,14 @@ impl Planner {
         all
     }
 
+    /// Puts a decommissioned robot `r` back in service: it takes new work from the next
+    /// auction on (nothing is moved to it now). A dead robot stays out until it reports.
+    pub fn recommission(&mut self, r: RobotIdx) {
+        if r < self.sched.plans.len() && self.alive[r] {
+            self.sched.plans[r].active = true;
+        }
+    }
+
     /// Robot `r` is dead: the items it holds are lost, every other item it was to carry is
     /// re-auctioned (undoing the transfers that depended on it), and it takes no more work.
     pub fn robot_dead(&mut self, r: RobotIdx) -> Vec<Event> {
