@@ -180,6 +180,11 @@ try {
       }));
   }, mine);
   for (const s of story.shown) console.log(`  ${s.text}`);
+  if (shots) {
+    mkdirSync(shots, { recursive: true });
+    await page.locator('#requests-pane').screenshot({ path: join(shots, 'dashboard-requests.png') });
+    await page.locator('#detail-pane').screenshot({ path: join(shots, 'dashboard-detail.png') });
+  }
   const kinds = story.shown.map((s) => s.kind);
   expect(kinds[0] === 'request_accepted' && kinds.includes('item_picked_up') && kinds[kinds.length - 1] === 'item_delivered', `accepted, picked up … delivered in order (got ${kinds.join(', ')})`);
   expect(story.shown.length === story.steps.length && story.shown.every((s, i) => s.time === story.steps[i].expect), `every step at its wall-clock time (got ${JSON.stringify(story.shown.map((s) => s.time))}, expected ${JSON.stringify(story.steps.map((s) => s.expect))})`);
@@ -361,7 +366,7 @@ try {
   console.log(`  ${small.length} labels at 390×844, none overlapping`);
   measured.phone = phone;
   if (shots) {
-    await page.screenshot({ path: join(shots, 'dashboard-phone.png') });
+    await page.screenshot({ path: join(shots, 'dashboard-phone-cards.png') });
     await page.locator('#map-pane').screenshot({ path: join(shots, 'dashboard-phone-map.png') });
   }
   expect(errors.length === 0, `no script errors on the page (got ${errors.join('; ')})`);

@@ -97,7 +97,7 @@ fn dashboard_in_headless_chromium() {
 /// request, form errors, alerts, operator undo, phone layout, axe-core, live region).
 #[test]
 fn usability_in_headless_chromium() {
-    run_script("usability.mjs", "dashboard-phone.png");
+    run_script("usability.mjs", "dashboard-phone-cards.png");
 }
 
 /// Runs `tests/browser/SCRIPT` against a fresh demo server and checks that it passed and took

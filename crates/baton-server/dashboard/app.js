@@ -448,7 +448,8 @@ async function submitRequest(e) {
   }
 }
 
-// The requests made from this tab, per signed-in key: the person's own, first in the list.
+// The requests made from this tab while signed in (kept across a reload, forgotten at
+// sign-out): the person's own, first in the list.
 function mineKey() {
   return me ? `baton.mine.${me.role}.${me.id}` : null;
 }
@@ -587,6 +588,8 @@ async function signIn(token) {
 // next person to sign in on this tab sees none of it.
 function signOut(why) {
   sessionStorage.removeItem(KEY);
+  const mk = mineKey();
+  if (mk) sessionStorage.removeItem(mk);
   if (abort) abort.abort();
   api = null;
   me = null;
