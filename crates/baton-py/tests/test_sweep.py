@@ -1,6 +1,7 @@
 """`baton.sweep` on a local Ray runtime: Fig. 6 gives the command line's rows, and a sweep's
 table does not depend on the number of workers."""
 
+import os
 import subprocess
 import sys
 import textwrap
@@ -9,6 +10,8 @@ import pytest
 
 import baton
 
+# The local runtime lives on 127.0.0.1 (see baton.sweep.LOOPBACK_ENV), set before Ray loads.
+os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
 pd = pytest.importorskip("pandas")
 ray = pytest.importorskip("ray")
 
@@ -21,6 +24,7 @@ WALL = ["planning_seconds_total", "latency_mean_us", "latency_p99_us", "latency_
 @pytest.fixture(scope="module", autouse=True)
 def local_ray():
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    assert all(n["NodeManagerAddress"] == "127.0.0.1" for n in ray.nodes())
     yield
     ray.shutdown()
 
@@ -55,6 +59,22 @@ def test_a_sweep_gives_the_same_table_on_one_worker_and_on_two():
     assert list(one["seed"]) == [c["seed"] for c in configs]
     direct = [square(c)["cost"] for c in configs]
     assert list(one["cost"]) == direct
+
+
+def test_a_local_runtime_started_by_the_sweep_stays_on_loopback():
+    script = textwrap.dedent(
+        """
+        from baton import sweep
+        frame = sweep.run([1, 2, 3], lambda c: {"c": c, "sq": c * c}, num_cpus=1)
+        import ray
+        print(list(frame["sq"]), {n["NodeManagerAddress"] for n in ray.nodes()})
+        sweep.shutdown()
+        """
+    )
+    env = {k: v for k, v in os.environ.items() if k != "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"}
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         env=env, check=True, timeout=300).stdout
+    assert out.strip() == "[1, 4, 9] {'127.0.0.1'}"
 
 
 def test_without_ray_the_sweep_says_how_to_install_it():

@@ -9,7 +9,8 @@ Where it runs:
 
 - ``address=None`` (the default): a Ray runtime already started in this process (by
   ``ray.init``), or else a local one on this machine's cores, started on first use and kept
-  for the next sweep (``shutdown()`` stops it).
+  for the next sweep (``shutdown()`` stops it). When this module imports Ray for a local
+  runtime, the runtime listens on the loopback address only.
 - ``address="auto"`` or ``"ray://host:10001"``: an existing cluster; every node needs this
   package installed (``pip install './crates/baton-py[ray]'``), or pass a Ray
   ``runtime_env`` to ``ray.init`` yourself before the sweep.
@@ -37,7 +38,18 @@ INSTALL = "pip install './crates/baton-py[ray]'  (from the repository's root)"
 Row = Dict[str, Any]
 
 
-def _ray():
+#: Ray reads this when it is imported; "0" makes a runtime it starts live on the loopback
+#: address (127.0.0.1) instead of the machine's network address.
+LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+
+
+def _ray(local: bool = False):
+    import os
+    import sys
+
+    if local and "ray" not in sys.modules:
+        # A local runtime only talks to itself: keep its traffic on the loopback interface.
+        os.environ.setdefault(LOOPBACK_ENV, "0")
     try:
         import ray
     except ImportError as e:
@@ -130,7 +142,7 @@ def run(
     - ``columns``: the DataFrame's column order (default: the rows' keys, first seen first).
     - ``progress(done, total)``: called as tasks finish.
     """
-    ray = _ray()
+    ray = _ray(local=address is None)
     pd = _pandas()
     configs = list(configs)
     if workers is not None and workers < 1:
