@@ -306,6 +306,7 @@ try {
 
   say('routes start at the robot, along the edge it drives');
   const routes = await page.evaluate(() => {
+    window.baton.frame(); // drawn now, from the model read below
     const v = window.baton._views.mapView, m = window.baton.model;
     const out = [];
     for (const [id, [first, second]] of v.routeStarts) {

@@ -196,6 +196,7 @@ export class MapView {
     g.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
     const lw = Math.max(1.5, Math.min(4, this.scale * 0.18));
     // Planned routes.
+    this.routeStarts.clear();
     g.lineJoin = 'round';
     g.globalAlpha = 0.55;
     model.order.forEach((id, i) => {

@@ -104,3 +104,60 @@ async fn a_driving_robot_shows_the_edge_it_drives() {
     assert_eq!(r.body["field"], "position.node");
     s.shutdown().await;
 }
+
+#[tokio::test]
+async fn a_request_has_a_story_its_owner_may_read() {
+    let s = start(0.0).await;
+    let ann = s.person("ann").await;
+    let bob = s.person("bob").await;
+    let body = json!({"pickup": "mailroom", "dropoff": "R204", "window": "soft"});
+    let q = s.post("/api/v1/requests", &ann, body).await;
+    assert_eq!(q.status, 201, "{}", q.body);
+    let id = q.body["id"].as_str().unwrap().to_string();
+    let story = s.get(&format!("/api/v1/requests/{id}/story"), &ann).await;
+    assert_eq!(story.status, 200, "{}", story.body);
+    assert_eq!(story.body["request"]["id"], id.as_str());
+    let steps = story.body["steps"].as_array().unwrap();
+    assert_eq!(steps.len(), 1, "{steps:?}");
+    assert_eq!(steps[0]["kind"], "request_accepted");
+    let robot = q.body["robots"][0].as_str().unwrap();
+    assert_eq!(steps[0]["text"], format!("accepted: {robot} will carry it"));
+    // Someone else's story is not theirs to read; an unknown one names the field.
+    let other = s.get(&format!("/api/v1/requests/{id}/story"), &bob).await;
+    assert_eq!(other.status, 403);
+    let none = s.get("/api/v1/requests/m999/story", &ann).await;
+    assert_eq!(
+        (none.status, none.body["field"].as_str()),
+        (404, Some("id"))
+    );
+    s.shutdown().await;
+}
+
+#[tokio::test]
+async fn a_decommissioned_robot_can_be_recommissioned_once() {
+    let s = start(0.0).await;
+    let path = "/api/v1/robots/bot-2/recommission";
+    let early = s.post(path, &s.operator, json!({})).await;
+    assert_eq!(
+        (early.status, early.body["field"].as_str()),
+        (409, Some("id"))
+    );
+    let d = s
+        .post("/api/v1/robots/bot-2/decommission", &s.operator, json!({}))
+        .await;
+    assert_eq!(d.status, 200, "{}", d.body);
+    let ann = s.person("ann").await;
+    let refused = s.post(path, &ann, json!({})).await;
+    assert_eq!(refused.status, 403);
+    let r = s.post(path, &s.operator, json!({})).await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    let bot = s.get("/api/v1/robots/bot-2", &s.operator).await;
+    assert_eq!(bot.body["status"], "working");
+    let plan = s
+        .get("/api/v1/robots/bot-2/plan", &s.robot_token("bot-2"))
+        .await;
+    assert_eq!(plan.body["active"], true, "{}", plan.body);
+    let again = s.post(path, &s.operator, json!({})).await;
+    assert_eq!(again.status, 409);
+    s.shutdown().await;
+}
