@@ -201,7 +201,7 @@ impl Core {
             rules: ReportRules::default(),
         };
         for r in 0..n {
-            core.bots[r].sig = core.signature(r);
+            core.bots[r].sig = core.signature(r).collect();
         }
         core
     }
@@ -759,39 +759,41 @@ impl Core {
                 .is_some_and(|b| b.link == a.link && b.kind.is_transfer())
     }
 
-    fn signature(&self, r: RobotIdx) -> Vec<(ActionId, bool)> {
+    /// What a robot's revision stands for: its next actions (with, for hand-overs, whether the
+    /// partner is ready), whether it is active and alive, and (only while paused, so the
+    /// signatures of robots never paused are what they were before pausing existed and
+    /// replayed revisions stay those stored) that it is paused.
+    fn signature(&self, r: RobotIdx) -> impl Iterator<Item = (ActionId, bool)> + '_ {
         let plan = &self.planner.schedule().plans[r];
-        let mut sig: Vec<(ActionId, bool)> = plan
-            .actions
+        let paused = self.bots.get(r).is_some_and(|b| b.paused);
+        plan.actions
             .iter()
             .skip(1)
             .filter(|a| !a.carried)
-            .map(|a| (a.id, a.kind.is_transfer() && self.partner_ready(r, a)))
-            .collect();
-        sig.push((u64::from(plan.active), self.planner.is_alive(r)));
-        // Only while paused, so the signatures of robots never paused are what they were
-        // before pausing existed (replayed revisions stay those stored).
-        if self.bots.get(r).is_some_and(|b| b.paused) {
-            sig.push((ActionId::MAX, true));
-        }
-        sig
+            .map(move |a| (a.id, a.kind.is_transfer() && self.partner_ready(r, a)))
+            .chain(std::iter::once((
+                u64::from(plan.active),
+                self.planner.is_alive(r),
+            )))
+            .chain(paused.then_some((ActionId::MAX, true)))
     }
 
     fn update_revisions(&mut self, t: f64, out: &mut Applied) {
         for r in 0..self.bots.len() {
-            let sig = self.signature(r);
-            if sig != self.bots[r].sig {
-                self.bots[r].sig = sig;
-                self.bots[r].revision += 1;
-                let rev = self.bots[r].revision;
-                out.revisions.push((r, rev));
-                self.push_event(out, t, "plan_revised", Some(r), None, None);
-                if let Some(ev) = out.events.last_mut() {
-                    ev.revision = Some(rev);
-                }
-                if let Some(ev) = self.events.back_mut() {
-                    ev.revision = Some(rev);
-                }
+            // Compared without building it: after most ops most robots' plans are as they were.
+            if self.signature(r).eq(self.bots[r].sig.iter().copied()) {
+                continue;
+            }
+            self.bots[r].sig = self.signature(r).collect();
+            self.bots[r].revision += 1;
+            let rev = self.bots[r].revision;
+            out.revisions.push((r, rev));
+            self.push_event(out, t, "plan_revised", Some(r), None, None);
+            if let Some(ev) = out.events.last_mut() {
+                ev.revision = Some(rev);
+            }
+            if let Some(ev) = self.events.back_mut() {
+                ev.revision = Some(rev);
             }
         }
     }
