@@ -70,5 +70,19 @@ async fn main() {
         p["count"], p["p50_ms"].as_f64().unwrap_or(0.0), p["p99_ms"].as_f64().unwrap_or(0.0), p["max_ms"].as_f64().unwrap_or(0.0)
     );
     println!("counts: {}", st["counts"]);
+    let t = b.engine.times();
+    let show = |name: &str, o: &baton_server::engine::OpTime| {
+        println!(
+            "engine {name}: {} × mean {:.2} ms, max {:.2} ms",
+            o.count,
+            1e3 * o.seconds / o.count.max(1) as f64,
+            1e3 * o.max
+        )
+    };
+    for (k, o) in &t.ops {
+        show(k, o);
+    }
+    show("commits", &t.commits);
+    show("batches", &t.batches);
     b.shutdown().await;
 }

@@ -31,3 +31,4 @@ pub mod http;
 pub mod orders;
 pub mod reports;
 pub mod route;
+pub mod strays;

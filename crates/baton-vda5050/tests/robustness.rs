@@ -157,14 +157,10 @@ async fn bad_messages_are_counted_and_ignored() {
     b.shutdown().await;
 }
 
-/// Known to fail (issue 20 stays open): after the outage a re-plan cancels an order just as the
-/// vehicle of `vda-5050-lib` reaches a node with a pick, the library runs the cancelled pick
-/// anyway (a race its authors' code has within one tick of arrival), and from then on the
-/// vehicle carries a load Baton does not know of, so its next pick fails ("load already
-/// picked") and the robot is re-planned every delay threshold. Nobody is declared dead for the
-/// outage and the orders are sent again (both seen in this test's log); the deliveries are
-/// not all made.
-#[ignore = "known failure: a pick the vehicle runs after its order was cancelled (issue 20)"]
+/// The broker goes away for longer than the dead timeout and comes back: nobody is declared
+/// dead, the robots are unreachable and then reachable, the orders are sent again, and every
+/// item is delivered (the re-plans after the outage cancel orders, the case of
+/// `crate::strays`: a pick the vehicle runs after its order was cancelled is put back).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_broker_restart_declares_nobody_dead_and_orders_are_sent_again() {
     let mut broker = Mosquitto::start();

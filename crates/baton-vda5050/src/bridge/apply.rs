@@ -54,6 +54,27 @@ pub struct Outcome {
     pub now: f64,
 }
 
+/// Runs the jobs in order (on the engine thread, in one batch): each as [`state`], with the
+/// hand-overs an earlier job recorded passed on to later jobs of their receivers, as the
+/// bridge passes them on between calls.
+pub fn states(ctx: &mut Ctx<'_>, jobs: Vec<Job>) -> Vec<Result<Outcome, ApiError>> {
+    let mut outs = Vec::with_capacity(jobs.len());
+    let mut jobs = std::collections::VecDeque::from(jobs);
+    while let Some(job) = jobs.pop_front() {
+        let out = state(ctx, job);
+        if let Ok(o) = &out {
+            for (recv, pick, until) in &o.handovers {
+                for later in jobs.iter_mut().filter(|j| j.robot == *recv) {
+                    later.reported.free = Some((pick.node, *until));
+                    later.reported.pending.push(pick.clone());
+                }
+            }
+        }
+        outs.push(out);
+    }
+    outs
+}
+
 fn observe(ctx: &mut Ctx<'_>, robot: &str, kind: &str, detail: String) {
     let op = Op::Observe {
         robot: robot.to_string(),

@@ -7,6 +7,7 @@ use crate::messages::{ActionStatus, Header, InstantActions, Order, State, Topic}
 use crate::orders::{Decision, OrderBook, Progress, SentNode};
 use crate::reports::{plan_id, Reported};
 use crate::route::{self, Stop};
+use crate::strays::{self, Cancelled};
 use baton::map::{Map, NodeId};
 use baton_server::wire::PlanView;
 use std::time::{Duration, Instant};
@@ -14,6 +15,14 @@ use std::time::{Duration, Instant};
 /// How long a vehicle may take to show an order (or update) it was sent, or to finish a
 /// `cancelOrder`, before the bridge sends it again (or, for a cancel, goes on without it).
 pub const RESEND_AFTER: Duration = Duration::from_secs(3);
+
+/// How long after a `cancelOrder` is over the vehicle is watched before anything new is sent:
+/// a pick dispatched just before the cancel shows itself (as `INITIALIZING`) within a tick of
+/// the vehicle's, and must be seen to be undone (see [`crate::strays`]).
+pub const SETTLE: Duration = Duration::from_millis(500);
+
+/// How long an undo order may take before the bridge goes on without it.
+pub const UNDO_GIVE_UP: Duration = Duration::from_secs(60);
 
 /// A message to publish.
 #[derive(Clone, Debug)]
@@ -55,6 +64,14 @@ pub struct Car {
     pub connection: Option<crate::messages::ConnectionState>,
     /// A `cancelOrder` is out: its action id and when it was sent.
     pub cancel: Option<(String, Instant)>,
+    /// When the vehicle was first seen to have done the pending cancel.
+    cancel_done: Option<Instant>,
+    /// The released actions of the last cancelled order, checked for strays once it is over.
+    cancelled: Vec<Cancelled>,
+    /// An undo order is out (see [`crate::strays`]): its action ids and when it was sent.
+    undo: Option<(Vec<String>, Instant)>,
+    /// Since when a cancel waits for the actions of the node the vehicle just reached.
+    defer_since: Option<Instant>,
     /// The last order message sent, when, and whether the vehicle has shown it.
     pub last_order: Option<(Order, Instant, bool)>,
     /// `startPause` sent and not undone.
@@ -88,6 +105,10 @@ impl Car {
             fatal: false,
             connection: None,
             cancel: None,
+            cancel_done: None,
+            cancelled: Vec::new(),
+            undo: None,
+            defer_since: None,
             last_order: None,
             paused: false,
             active: true,
@@ -115,12 +136,14 @@ impl Car {
         (id.clone(), Outgoing::Instant(encode::instant(h, kind, &id)))
     }
 
-    /// Whether the pending `cancelOrder` is over (finished, failed, or out too long).
-    fn cancel_over(&self) -> bool {
+    /// Whether a `cancelOrder` is out and not over. It is over once the vehicle reports it
+    /// finished or failed, nothing of Baton's runs on it, and [`SETTLE`] has passed since; or
+    /// when the vehicle has not answered it for twice [`RESEND_AFTER`].
+    fn cancel_pending(&mut self) -> bool {
         let Some((id, sent)) = &self.cancel else {
-            return true;
+            return false;
         };
-        let done = self.state.as_ref().is_some_and(|st| {
+        let answered = self.state.as_ref().is_some_and(|st| {
             st.action_states.iter().any(|a| {
                 &a.action_id == id
                     && matches!(
@@ -129,7 +152,102 @@ impl Car {
                     )
             })
         });
-        done || sent.elapsed() > RESEND_AFTER * 2
+        if !answered {
+            return sent.elapsed() <= RESEND_AFTER * 2;
+        }
+        if self.working() {
+            return true;
+        }
+        self.cancel_done.get_or_insert_with(Instant::now).elapsed() < SETTLE
+    }
+
+    /// Whether an undo order is out and not over (each of its actions finished or failed, or
+    /// out for [`UNDO_GIVE_UP`]); a lost one is sent again.
+    fn undo_pending(&mut self, out: &mut Vec<Outgoing>) -> bool {
+        let Some((ids, sent)) = &self.undo else {
+            return false;
+        };
+        let ended = |id: &String| {
+            self.state.as_ref().is_some_and(|st| {
+                st.action_states.iter().any(|a| {
+                    &a.action_id == id
+                        && matches!(
+                            a.action_status,
+                            ActionStatus::Finished | ActionStatus::Failed
+                        )
+                })
+            })
+        };
+        if ids.iter().all(ended) || sent.elapsed() > UNDO_GIVE_UP {
+            self.undo = None;
+            return false;
+        }
+        self.resend_if_lost(out);
+        true
+    }
+
+    /// Sends the order that undoes the strays of the cancelled order, if there are any
+    /// (see [`crate::strays`]).
+    fn undo_strays(&mut self, map: &dyn Map, fleet: &FleetConfig) -> Option<Outgoing> {
+        let cancelled = std::mem::take(&mut self.cancelled);
+        let st = self.state.as_ref()?;
+        let at = self.vehicle_node(map);
+        let begun = &self.reported.begun;
+        let found = strays::strays(&cancelled, st, &|id| begun.contains_key(&id), at);
+        let at = at?;
+        if found.is_empty() {
+            return None;
+        }
+        tracing::warn!(
+            "vda5050: {}: undoing {:?} at {}: finished after their order was cancelled, not recorded",
+            self.cfg.robot,
+            found.iter().map(|c| c.vda_id.as_str()).collect::<Vec<_>>(),
+            map.name(at)
+        );
+        let nodes = strays::undo_nodes(&found, at);
+        let id = format!(
+            "{}.{}.{}",
+            self.cfg.robot,
+            self.boot,
+            self.book.orders_made + 1
+        );
+        let mut msg = self.order_msg(&id, 0, &nodes, Kind::New, map, fleet);
+        strays::rename_undo(&mut msg);
+        let ids = msg
+            .nodes
+            .iter()
+            .flat_map(|n| n.actions.iter().map(|a| a.action_id.clone()))
+            .collect();
+        self.book.orders_made += 1;
+        self.book.order_id = None;
+        self.book.nodes.clear();
+        self.undo = Some((ids, Instant::now()));
+        Some(self.sent(msg))
+    }
+
+    /// Whether the vehicle stands on the node it reached last with Baton's actions there
+    /// waiting to start: it is about to begin them, and a cancel now would cross them (see
+    /// [`crate::strays`]). For at most [`RESEND_AFTER`] from when this was first seen.
+    fn about_to_work(&mut self) -> bool {
+        let order_no = self.book.orders_made;
+        let waiting_here = self.state.as_ref().is_some_and(|st| {
+            !st.driving
+                && self.book.nodes.iter().any(|n| {
+                    n.released
+                        && n.seq == st.last_node_sequence_id
+                        && n.actions.iter().any(|a| {
+                            let id = crate::reports::action_id(a.plan_id, order_no);
+                            st.action_states.iter().any(|s| {
+                                s.action_id == id && s.action_status == ActionStatus::Waiting
+                            })
+                        })
+                })
+        });
+        if !waiting_here {
+            self.defer_since = None;
+            return false;
+        }
+        self.defer_since.get_or_insert_with(Instant::now).elapsed() < RESEND_AFTER
     }
 
     /// The vehicle's progress in the current order. Its `lastNodeSequenceId` counts only when
@@ -177,6 +295,7 @@ impl Car {
     pub fn needs_tick(&self) -> bool {
         self.timed
             || self.cancel.is_some()
+            || self.undo.is_some()
             || self.last_order.as_ref().is_some_and(|(_, _, shown)| !shown)
     }
 
@@ -267,10 +386,16 @@ impl Car {
         now: f64,
     ) -> Result<Vec<Outgoing>, route::RouteError> {
         let mut out = Vec::new();
-        if self.state.is_none() || !self.cancel_over() {
+        if self.state.is_none() || self.cancel_pending() || self.undo_pending(&mut out) {
             return Ok(out);
         }
-        self.cancel = None;
+        if self.cancel.take().is_some() {
+            self.cancel_done = None;
+            if let Some(undo) = self.undo_strays(map, fleet) {
+                out.push(undo);
+                return Ok(out);
+            }
+        }
         if plan.paused != self.paused {
             let kind = if plan.paused {
                 "startPause"
@@ -302,8 +427,8 @@ impl Car {
         match &d {
             Decision::Nothing => self.resend_if_lost(&mut out),
             // A pick or drop under way is not cut short: the cancel waits for it (the
-            // server counts a begun action as done).
-            Decision::Cancel if self.working() => {}
+            // server counts a begun action as done), and for those about to start.
+            Decision::Cancel if self.working() || self.about_to_work() => {}
             Decision::Cancel => return Ok(self.cancel_order(out)),
             Decision::New(nodes) => {
                 let id = format!(
@@ -441,6 +566,7 @@ impl Car {
     fn cancel_order(&mut self, mut out: Vec<Outgoing>) -> Vec<Outgoing> {
         let (id, msg) = self.instant("cancelOrder");
         self.cancel = Some((id, Instant::now()));
+        self.cancelled = strays::cancelled(&self.book.nodes, self.book.orders_made);
         self.book.sent(&Decision::Cancel);
         self.book.nodes.clear();
         self.last_order = None;
@@ -488,3 +614,7 @@ pub fn rejected(st: &State, id: &str) -> bool {
         })
     })
 }
+
+#[cfg(test)]
+#[path = "car_tests.rs"]
+mod tests;

@@ -14,6 +14,7 @@
 
 mod apply;
 mod car;
+mod intake;
 mod lenient;
 mod net;
 pub mod stats;
@@ -21,11 +22,10 @@ pub mod stats;
 pub use car::{Car, Outgoing, RESEND_AFTER};
 pub use stats::{Count, Stats, StatusView};
 
-use lenient::without_known_defects;
 use net::{boot_id, poll, Net};
 
 use crate::config::{Broker, FleetConfig};
-use crate::messages::{parse_topic, topic, Connection, ConnectionState, Factsheet, State, Topic};
+use crate::messages::{topic, Connection, ConnectionState, Factsheet, Topic};
 use crate::schema::Schemas;
 use baton::map::Map;
 use baton_server::ops::Op;
@@ -34,7 +34,7 @@ use baton_server::Engine;
 use rumqttc::{AsyncClient, MqttOptions, QoS};
 use std::collections::HashMap;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use tokio::sync::{mpsc, watch};
 
 /// How the bridge runs.
@@ -200,7 +200,7 @@ impl Bridge {
                 net = rx.recv() => match net {
                     Some(Net::Up) => self.on_up().await,
                     Some(Net::Down(why)) => self.on_down(why).await,
-                    Some(Net::Msg(t, payload, at)) => self.on_message(&t, &payload, at).await,
+                    Some(net @ Net::Msg(..)) => self.on_burst(net, &mut rx).await,
                     None => return,
                 },
                 changed = self.revisions.changed() => {
@@ -268,79 +268,6 @@ impl Bridge {
         self.stats.set_connected(false);
     }
 
-    /// Checks an incoming message (see the module docs) and hands it on.
-    async fn on_message(&mut self, t: &str, payload: &[u8], at: Instant) {
-        let Some((iface, mf, serial, kind)) = parse_topic(t) else {
-            return;
-        };
-        let Some(&i) = self
-            .by_topic
-            .get(&(iface.clone(), mf.clone(), serial.clone()))
-        else {
-            let known = self
-                .cars
-                .iter()
-                .any(|c| c.cfg.serial == serial && c.cfg.interface == iface);
-            let c = if known {
-                Count::WrongManufacturer
-            } else {
-                Count::UnknownVehicle
-            };
-            self.stats.refuse(
-                c,
-                format!("{t}: no robot of the fleet is {mf}/{serial} on {iface}"),
-            );
-            return;
-        };
-        let v: serde_json::Value = match serde_json::from_slice(payload) {
-            Ok(v) => v,
-            Err(e) => {
-                return self
-                    .stats
-                    .refuse(Count::NotJson, format!("{t}: not JSON: {e}"))
-            }
-        };
-        if let Err(why) = self.schemas.validate(kind, &v) {
-            if !self
-                .schemas
-                .is_valid(kind, &without_known_defects(kind, &v))
-            {
-                return self.stats.refuse(
-                    Count::Schema,
-                    format!("{t}: breaks the {} schema: {}", kind.name(), why.join("; ")),
-                );
-            }
-        }
-        let header = (
-            v.get("manufacturer").and_then(|x| x.as_str()),
-            v.get("serialNumber").and_then(|x| x.as_str()),
-        );
-        if header != (Some(mf.as_str()), Some(serial.as_str())) {
-            return self.stats.refuse(
-                Count::WrongManufacturer,
-                format!(
-                    "{t}: the header names {:?}/{:?}, not the topic's vehicle",
-                    header.0, header.1
-                ),
-            );
-        }
-        match kind {
-            Topic::State => match serde_json::from_value::<State>(v) {
-                Ok(st) => self.on_state(i, st, at).await,
-                Err(e) => self.stats.refuse(Count::Schema, format!("{t}: {e}")),
-            },
-            Topic::Connection => match serde_json::from_value::<Connection>(v) {
-                Ok(c) => self.on_connection(i, c).await,
-                Err(e) => self.stats.refuse(Count::Schema, format!("{t}: {e}")),
-            },
-            Topic::Factsheet => match serde_json::from_value::<Factsheet>(v) {
-                Ok(f) => self.on_factsheet(i, &f).await,
-                Err(e) => self.stats.refuse(Count::Schema, format!("{t}: {e}")),
-            },
-            _ => {}
-        }
-    }
-
     async fn on_connection(&mut self, i: usize, c: Connection) {
         let robot = self.cars[i].cfg.robot.clone();
         let word = match c.connection_state {
@@ -398,58 +325,6 @@ impl Bridge {
                 format!("{robot}: factsheet: {why}"),
             );
         }
-    }
-
-    async fn on_state(&mut self, i: usize, st: State, at: Instant) {
-        let car = &mut self.cars[i];
-        if let Some(last) = car.last_header {
-            if st.header.header_id <= last {
-                let why = format!(
-                    "{}: state headerId {} is not above {last}",
-                    car.cfg.robot, st.header.header_id
-                );
-                return self.stats.refuse(Count::StaleHeader, why);
-            }
-        }
-        car.last_header = Some(st.header.header_id);
-        car.log_failures(&st);
-        let age = crate::timestamp::parse(&st.header.timestamp)
-            .and_then(|t| std::time::SystemTime::now().duration_since(t).ok())
-            .map_or(0.0, |d| {
-                d.as_secs_f64().min(MAX_AGE) * self.engine.clock.speedup()
-            });
-        let job = apply::Job {
-            age,
-            robot: car.robot,
-            state: st.clone(),
-            book: car.book.clone(),
-            reported: car.reported.clone(),
-            fatal_before: car.fatal,
-        };
-        let out = match self.engine.run(move |ctx| apply::state(ctx, job)).await {
-            Ok(o) => o,
-            Err(e) => return tracing::warn!("vda5050: state not applied: {}", e.message),
-        };
-        self.stats.bump(Count::StatesApplied);
-        let car = &mut self.cars[i];
-        car.absorb(st, &out);
-        let robot = car.cfg.robot.clone();
-        let fatal = car.fatal;
-        self.stats.vehicle(&robot, |s| {
-            s.states += 1;
-            s.fatal = fatal;
-        });
-        if let Some(why) = out.refused {
-            self.stats.refuse(Count::ReportRefused, why);
-        }
-        for (recv, pick, until) in out.handovers {
-            if let Some(c) = self.cars.iter_mut().find(|c| c.robot == recv) {
-                c.reported.free = Some((pick.node, until));
-                c.reported.pending.push(pick);
-            }
-        }
-        self.drive_views(out.views, &*out.map, out.now).await;
-        self.stats.took(at.elapsed().as_secs_f64());
     }
 
     /// Orders for the plans in `views` that are VDA 5050 robots'.

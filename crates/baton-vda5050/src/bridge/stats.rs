@@ -48,7 +48,7 @@ struct Inner {
     counts: BTreeMap<Count, u64>,
     /// Seconds from a state message's arrival to the end of its processing (the report
     /// applied and committed, the answering orders published).
-    took: Vec<f64>,
+    took: std::collections::VecDeque<f64>,
     connected: bool,
     vehicles: BTreeMap<String, VehicleStatus>,
     last_refusals: Vec<String>,
@@ -131,9 +131,9 @@ impl Stats {
     pub fn took(&self, seconds: f64) {
         self.with(|i| {
             if i.took.len() >= KEEP {
-                i.took.remove(0);
+                i.took.pop_front();
             }
-            i.took.push(seconds);
+            i.took.push_back(seconds);
         });
     }
 
@@ -149,7 +149,7 @@ impl Stats {
 
     /// Processing-time percentiles so far.
     pub fn percentiles(&self) -> Percentiles {
-        let mut t = self.with(|i| i.took.clone());
+        let mut t: Vec<f64> = self.with(|i| i.took.iter().copied().collect());
         t.sort_by(f64::total_cmp);
         let at = |q: f64| -> f64 {
             if t.is_empty() {
