@@ -11,9 +11,10 @@
 //! - [`bounds`]: the largest numbers and counts a file may hold, each with why it is safe.
 //! - `decode`: walking parsed JSON field by field, collecting errors.
 //! - `wire`: the scenario's serde types.
-//! - `read`, `read_map`: [`read_scenario`]; `feasible`: the checks that need distances (an end
+//! - `read`, `read_map`, `read_building` (a graph's levels, lifts, doors, zones, places):
+//!   [`read_scenario`]; `feasible`: the checks that need distances (an end
 //!   or dropoff no path reaches, a deadline no plan can meet).
-//! - `write`: [`write_scenario`].
+//! - `write`, `write_building`: [`write_scenario`].
 //! - [`plan`]: the plan file's serde types; `plan_io`: [`read_plan`], [`write_plan`], [`plan_file`].
 //!
 //! ```
@@ -39,10 +40,12 @@ mod feasible;
 pub mod plan;
 mod plan_io;
 mod read;
+mod read_building;
 mod read_map;
 pub mod summary;
 mod wire;
 mod write;
+mod write_building;
 
 pub use error::{code, FieldError, FormatError};
 pub use plan::{ActionEntry, ActionKindWire, PlanFile, RobotPlan, Summary, PLAN_FORMAT};

@@ -4,6 +4,7 @@
 use super::bounds::{MAX_COORD, MAX_EDGES, MAX_LENGTH, MAX_NODES, MIN_LENGTH};
 use super::decode::{idx, show, Obj, Sink};
 use super::error::code;
+use super::read_building;
 use super::wire::MapKindWire;
 use crate::map::{EuclideanMap, GraphEdge, GraphMap, GridMap, Map, NodeId};
 use serde_json::Value;
@@ -75,15 +76,19 @@ pub(super) fn read_map(root: &Obj<'_>, sink: &mut Sink) -> MapRead {
     };
     let kind = o.word::<MapKindWire>("kind", true, "\"grid\", \"euclidean\", \"graph\"", sink);
     let map: Option<Arc<dyn Map>> = match kind {
-        Some(MapKindWire::Grid) => grid(&o, sink).map(|g| {
-            out.hint = format!(
-                "grid nodes are named \"x,y\" with whole x from 0 to {} and y from 0 to {}",
-                g.width(),
-                g.height()
-            );
-            Arc::new(g) as Arc<dyn Map>
-        }),
+        Some(MapKindWire::Grid) => {
+            read_building::refuse_on(&o, "grid", sink);
+            grid(&o, sink).map(|g| {
+                out.hint = format!(
+                    "grid nodes are named \"x,y\" with whole x from 0 to {} and y from 0 to {}",
+                    g.width(),
+                    g.height()
+                );
+                Arc::new(g) as Arc<dyn Map>
+            })
+        }
         Some(MapKindWire::Euclidean) => {
+            read_building::refuse_on(&o, "euclidean", sink);
             out.hint = "use the id of one of map.nodes".into();
             euclidean(&o, sink).map(|m| Arc::new(m) as Arc<dyn Map>)
         }
@@ -277,7 +282,26 @@ fn graph(o: &Obj<'_>, sink: &mut Sink) -> Option<GraphMap> {
         }
     }
     let nodes = nodes?;
-    (ok && nodes.ok).then(|| GraphMap::new(nodes.points, edges))
+    if !(ok && nodes.ok) {
+        return None;
+    }
+    let layout = read_building::read_layout(o, &nodes.index, &edges, sink)?;
+    let rides: usize = layout
+        .lifts
+        .iter()
+        .map(|l| l.stops.len() * (l.stops.len() - 1) / 2)
+        .sum();
+    if edges.len().saturating_add(rides) > MAX_EDGES {
+        let reason = format!(
+            "the lifts' {rides} rides (one per two stops of a lift) and the {} edges are more than the {MAX_EDGES} a map may have",
+            edges.len()
+        );
+        let hint = "use fewer stops per lift (docs/formats.md, Bounds)";
+        sink.push(code::OUT_OF_RANGE, &o.at("lifts"), reason, hint);
+        return None;
+    }
+    edges.extend(layout.lift_edges(&layout.level_of(nodes.points.len())));
+    Some(GraphMap::new(nodes.points, edges).with_layout(Arc::new(layout)))
 }
 
 #[cfg(test)]

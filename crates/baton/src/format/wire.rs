@@ -48,6 +48,62 @@ pub(super) struct MapWire {
     pub transfer_points: Option<Vec<String>>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub stations: Vec<String>,
+    #[serde(flatten)]
+    pub building: BuildingWire,
+}
+
+/// A graph map's building fields (docs/formats.md, Buildings); each left out when empty.
+#[derive(Debug, Default, Serialize)]
+pub(super) struct BuildingWire {
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub levels: Vec<LevelWire>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub lifts: Vec<LiftWire>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub doors: Vec<DoorWire>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub zones: Vec<ZoneWire>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub places: Vec<PlaceWire>,
+}
+
+/// One level and its nodes.
+#[derive(Debug, Serialize)]
+pub(super) struct LevelWire {
+    pub name: String,
+    pub nodes: Vec<String>,
+}
+
+/// One lift: its stops and times.
+#[derive(Debug, Serialize)]
+pub(super) struct LiftWire {
+    pub id: String,
+    pub stops: Vec<String>,
+    pub boarding_time: Num,
+    pub floor_time: Num,
+    pub reference_speed: Num,
+}
+
+/// One door and the node pairs of its edges.
+#[derive(Debug, Serialize)]
+pub(super) struct DoorWire {
+    pub name: String,
+    pub edges: Vec<[String; 2]>,
+}
+
+/// One zone and its nodes.
+#[derive(Debug, Serialize)]
+pub(super) struct ZoneWire {
+    pub name: String,
+    pub nodes: Vec<String>,
+}
+
+/// One named place.
+#[derive(Debug, Serialize)]
+pub(super) struct PlaceWire {
+    pub name: String,
+    pub node: String,
+    pub kind: &'static str,
 }
 
 /// The `kind` of a map and its own fields.

@@ -25,6 +25,7 @@ pub fn write_scenario(sc: &Scenario) -> String {
                 .as_ref()
                 .map(|ps| ps.iter().map(|&n| name(n)).collect()),
             stations: sc.stations.iter().map(|&n| name(n)).collect(),
+            building: super::write_building::building(map),
         },
         params: ParamsWire {
             windows: windows(sc.params.windows),
@@ -136,13 +137,17 @@ fn nodes(map: &dyn Map) -> Vec<NodeWire> {
 /// same graph — including edges that are never a shortest path (a long way round that matters
 /// once a door closes).
 ///
+/// A lift's rides are left out: the reader makes them again from `lifts`.
+///
 /// A graph map that does not expose its edges falls back to [`shortest_hop_edges`].
 fn graph_edges(map: &dyn Map) -> Vec<EdgeWire> {
     let Some(edges) = map.graph_edges() else {
         return shortest_hop_edges(map);
     };
+    let ride = |a, b| map.layout().is_some_and(|l| l.is_ride(a, b));
     edges
         .iter()
+        .filter(|e| !ride(e.from, e.to))
         .map(|e| EdgeWire {
             from: map.name(e.from),
             to: map.name(e.to),

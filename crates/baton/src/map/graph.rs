@@ -1,11 +1,12 @@
 //! Weighted graphs: a building's corridors and rooms, doors that can close.
 
+use super::building::Layout;
 use super::points::{named_points_methods, NamedPoints};
 use super::{Map, MapKind, NodeId};
 use crate::units::Dist;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 /// One edge of a [`GraphMap`].
 #[derive(Clone, Debug, PartialEq)]
@@ -32,6 +33,9 @@ pub struct GraphMap {
     /// Outgoing adjacency: (head, length).
     adj: Vec<Vec<(NodeId, f64)>>,
     rows: Vec<OnceLock<Row>>,
+    /// Levels, lifts, doors, zones and places, when the graph is a building. Its lifts' rides
+    /// are already among `edges`; it only names things.
+    layout: Option<Arc<Layout>>,
 }
 
 #[derive(Debug)]
@@ -73,7 +77,15 @@ impl GraphMap {
             edges,
             adj,
             rows,
+            layout: None,
         }
+    }
+
+    /// The same graph with a building's layout attached (the caller has added the lift rides to
+    /// the edges, see [`Layout::lift_edges`]). An empty layout is dropped.
+    pub fn with_layout(mut self, layout: Arc<Layout>) -> Self {
+        self.layout = (!layout.is_empty()).then_some(layout);
+        self
     }
 
     /// The edges as given.
@@ -91,7 +103,11 @@ impl GraphMap {
             .map(|(n, &(x, y))| (n.clone(), x, y))
             .collect();
         let edges = self.edges.iter().filter(|e| !blocked(e)).cloned().collect();
-        GraphMap::new(nodes, edges)
+        let out = GraphMap::new(nodes, edges);
+        match &self.layout {
+            Some(l) => out.with_layout(l.clone()),
+            None => out,
+        }
     }
 
     fn row(&self, src: NodeId) -> &Row {
@@ -135,6 +151,9 @@ impl Map for GraphMap {
     named_points_methods!();
     fn graph_edges(&self) -> Option<&[GraphEdge]> {
         Some(&self.edges)
+    }
+    fn layout(&self) -> Option<&Arc<Layout>> {
+        self.layout.as_ref()
     }
     #[inline]
     fn dist(&self, a: NodeId, b: NodeId) -> Dist {

@@ -5,20 +5,27 @@
 //! [`EuclideanMap`] (straight lines between points) and [`GraphMap`] (weighted, possibly directed
 //! graphs such as a building's corridors).
 //!
+//! A graph map may carry a building's [`Layout`] (levels, lifts, doors, zones, named places;
+//! `building.rs`): lifts become edges when the map is built, the rest are names for people and
+//! tools ([`Map::layout`]).
+//!
 //! A location may also be the *wildcard* (`None`): zero distance from everywhere, used for the End
 //! action of a robot without a station. [`leg`] handles it.
 
+mod building;
 mod euclid;
 mod graph;
 mod grid;
 mod points;
 
+pub use building::{Door, Layout, Level, Lift, Place, PlaceKind, Zone};
 pub use euclid::EuclideanMap;
 pub use graph::{GraphEdge, GraphMap};
 pub use grid::GridMap;
 
 use crate::units::Dist;
 use std::fmt::Debug;
+use std::sync::Arc;
 
 /// Dense node index into a map.
 pub type NodeId = u32;
@@ -70,6 +77,12 @@ pub trait Map: Send + Sync + Debug {
 
     /// The edge list of a graph map (`None` for grids and point sets), so writers can save it.
     fn graph_edges(&self) -> Option<&[GraphEdge]> {
+        None
+    }
+
+    /// A building's levels, lifts, doors, zones and places (`None` for maps that are no
+    /// building). Distances never read it: lifts are edges already.
+    fn layout(&self) -> Option<&Arc<Layout>> {
         None
     }
 
@@ -281,5 +294,23 @@ pub fn without_edges(map: &dyn Map, blocked: &[(NodeId, NodeId)]) -> Option<Grap
             .filter(|e| !is_blocked(e.from, e.to))
             .collect(),
     };
-    Some(GraphMap::new(nodes, edges))
+    let out = GraphMap::new(nodes, edges);
+    Some(match map.layout() {
+        Some(l) => out.with_layout(l.clone()),
+        None => out,
+    })
+}
+
+/// The node pairs of the doors named in `doors` (for [`without_edges`]), or the first name that
+/// is no door of the map's layout.
+pub fn door_edges(map: &dyn Map, doors: &[&str]) -> Result<Vec<(NodeId, NodeId)>, String> {
+    let mut out = Vec::new();
+    for &d in doors {
+        let pairs = map
+            .layout()
+            .and_then(|l| l.door(d))
+            .ok_or_else(|| d.to_string())?;
+        out.extend_from_slice(pairs);
+    }
+    Ok(out)
 }
