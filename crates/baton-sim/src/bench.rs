@@ -44,6 +44,10 @@ pub mod code {
     pub const BAD_HEADER: &str = "bad_header";
     /// Something the file says that a `baton-scenario/1` cannot represent.
     pub const UNSUPPORTED: &str = "unsupported";
+    /// The text is not YAML (the line and column say where it breaks).
+    pub const NOT_YAML: &str = "not_yaml";
+    /// A YAML node of the wrong kind (a sequence where a mapping belongs, text for a flag, …).
+    pub const WRONG_TYPE: &str = "wrong_type";
 }
 
 /// One problem of an instance file.

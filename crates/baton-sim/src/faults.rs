@@ -5,8 +5,10 @@
 //! { "delay": { "probability": 0.1, "min": 1, "max": 5 },
 //!   "deaths": [ { "robot": "r3", "at": 40 } ],
 //!   "cancellations": [ { "item": "m5", "at": 30 } ],
-//!   "blocks": [ { "from": "3,4", "to": "4,4", "at": 50, "reopen_at": 90 } ] }
+//!   "blocks": [ { "from": "3,4", "to": "4,4", "at": 50, "reopen_at": 90 } ],
+//!   "doors": [ { "door": "hardware_door", "at": 20 } ] }
 //! ```
+//! `doors` closes a door of the map's layout by name (every edge through it), as `blocks` would.
 //! `delay`: each edge a robot starts to drive takes, with that probability, an extra time drawn
 //! uniformly from `[min, max]`; an optional `"robots": ["r0"]` limits it to those robots.
 
@@ -90,6 +92,15 @@ struct BlockWire {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
+struct DoorWire {
+    door: String,
+    at: f64,
+    #[serde(default)]
+    reopen_at: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct SpecWire {
     #[serde(default)]
     delay: Option<DelayWire>,
@@ -99,6 +110,8 @@ struct SpecWire {
     cancellations: Vec<CancelWire>,
     #[serde(default)]
     blocks: Vec<BlockWire>,
+    #[serde(default)]
+    doors: Vec<DoorWire>,
 }
 
 /// A fault spec that does not fit its scenario.
@@ -113,6 +126,29 @@ fn time(field: String, v: f64) -> Result<Time, FaultError> {
         Err(FaultError(format!(
             "{field}: must be a finite time ≥ 0, got {v}"
         )))
+    }
+}
+
+/// `doors[i]`: a block for each edge of the door it names.
+fn doors(i: usize, d: &DoorWire, sc: &Scenario, spec: &mut FaultSpec, errors: &mut Vec<String>) {
+    let pairs = baton::map::door_edges(&*sc.map, &[d.door.as_str()]);
+    let at = time(format!("doors[{i}].at"), d.at);
+    let reopen = d
+        .reopen_at
+        .map(|t| time(format!("doors[{i}].reopen_at"), t))
+        .transpose();
+    match (pairs, at, reopen) {
+        (Ok(pairs), Ok(at), Ok(reopen_at)) => {
+            spec.blocks
+                .extend(pairs.into_iter().map(|(from, to)| Block {
+                    from,
+                    to,
+                    at,
+                    reopen_at,
+                }))
+        }
+        (Err(name), ..) => errors.push(format!("doors[{i}].door: the map has no door {name:?}")),
+        (_, Err(e), _) | (_, _, Err(e)) => errors.push(e.0),
     }
 }
 
@@ -189,6 +225,9 @@ pub fn parse_faults(json: &str, sc: &Scenario) -> Result<FaultSpec, FaultError> 
             (_, None, ..) => errors.push(format!("blocks[{i}].to: no node {:?}", b.to)),
             (_, _, Err(e), _) | (_, _, _, Err(e)) => errors.push(e.0),
         }
+    }
+    for (i, d) in w.doors.iter().enumerate() {
+        doors(i, d, sc, &mut spec, &mut errors);
     }
     if errors.is_empty() {
         Ok(spec)
