@@ -299,7 +299,6 @@ pub fn office_tower(spec: &TowerSpec, seed: u64) -> Tower {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use baton::map::Map;
 
     #[test]
     fn floors_are_joined_by_lifts_with_their_times() {

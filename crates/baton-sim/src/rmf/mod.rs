@@ -248,10 +248,13 @@ fn assemble(g: &Graph, chosen: &[usize], opts: &RmfOptions, ps: &mut Problems) -
     }
 }
 
+/// Two vertices (smaller id first), which of the two directions have a lane, and the door.
+type Pair<'a> = ((u32, u32), [bool; 2], Option<&'a str>);
+
 /// Lanes paired into edges (two opposite lanes: one undirected edge), and the doors they pass.
 fn edges(g: &Graph, nodes: &Nodes<'_>) -> (Vec<GraphEdge>, Vec<Door>) {
     // Each unordered pair once, in the order its first lane appears: (a→b seen, b→a seen, door).
-    let mut pairs: Vec<((u32, u32), [bool; 2], Option<&str>)> = Vec::new();
+    let mut pairs: Vec<Pair<'_>> = Vec::new();
     let mut at: HashMap<(u32, u32), usize> = HashMap::new();
     for l in &g.lanes {
         let (Some(&a), Some(&b)) = (nodes.id.get(&l.from), nodes.id.get(&l.to)) else {
