@@ -15,6 +15,10 @@ pub enum Generate {
     /// The paper's experiment (Section VI-B): a 30×30-block grid, robots with stations,
     /// capacity 3, budget 5 blocks, soft 10-minute windows, K_late = 50.
     Grid(GridArgs),
+    /// An office tower: floors of rooms along a corridor, lift lobbies at both ends, a mail room
+    /// per floor, lifts joining the floors (20 s to board, 5 s a floor); metres and seconds,
+    /// robots of 1 m/s, soft 10-minute windows (docs/formats.md, Buildings).
+    Building(crate::generate_building::BuildingArgs),
 }
 
 /// Arguments of `baton generate grid`.
@@ -53,6 +57,7 @@ enum Chooser {
 pub fn run(g: Generate) -> Outcome {
     match g {
         Generate::Grid(args) => grid(args),
+        Generate::Building(args) => crate::generate_building::run(args),
     }
 }
 

@@ -22,6 +22,12 @@ pub enum Import {
     /// A PDPT instance with transfer stations (Lyu & Yu 2023, or Ghilas et al. 2018
     /// reformatted): Euclidean, hand-overs only at the stations, cost = distance.
     Pdpt(ImportArgs),
+    /// An Open-RMF navigation graph (YAML): vertices as nodes (named, or `v{index}`), lanes as
+    /// edges of straight-line length (opposite lanes: one undirected edge), doors by name,
+    /// dispensers, ingestors, workcells, chargers and parking spots as named places, holding
+    /// points as transfer points, levels joined by lifts, a robot per `spawn_robot_name`
+    /// (docs/formats.md, Open-RMF).
+    RmfNavGraph(crate::import_rmf::RmfArgs),
 }
 
 /// Arguments of `baton import lilim` and `baton import pdpt`.
@@ -42,6 +48,7 @@ pub fn run(i: Import) -> Outcome {
     let (args, what, read): (_, _, Reader) = match i {
         Import::Lilim(a) => (a, "Li & Lim PDPTW", lilim::import),
         Import::Pdpt(a) => (a, "PDPT", pdpt::import),
+        Import::RmfNavGraph(a) => return crate::import_rmf::run(a),
     };
     let sc = load(&args.file, read)?;
     let name = format!(

@@ -49,7 +49,9 @@ mod experiment;
 mod files;
 mod fleet_sim;
 mod generate;
+mod generate_building;
 mod import;
+mod import_rmf;
 #[cfg(feature = "mip")]
 mod mip;
 #[cfg(feature = "mip")]

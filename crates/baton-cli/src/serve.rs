@@ -21,7 +21,8 @@ pub struct ServeArgs {
     /// The built-in office floor with four simulated robots and demo requests.
     #[arg(long)]
     pub demo: bool,
-    /// Map file: a `baton-scenario/1` map object, or a whole scenario (its map and params).
+    /// Map file: a `baton-scenario/1` map object, a whole scenario (its map and params), or an
+    /// Open-RMF navigation graph (`.yaml`; its chargers' robots are the fleet unless --fleet).
     #[arg(long, value_name = "FILE")]
     pub map: Option<PathBuf>,
     /// Fleet file: `{"params": …, "robots": [...]}` with robots as in `baton-scenario/1`.
@@ -143,6 +144,20 @@ fn read(path: &Path) -> anyhow::Result<String> {
     std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
 }
 
+/// The map file's text as `setup::scenario` reads it, and the fleet to use when no `--fleet`
+/// is given: an Open-RMF navigation graph (`.yaml`) is imported (docs/formats.md, Open-RMF),
+/// with a robot at each charger that names one; other files are read as they are, no robots.
+fn map_file(path: &Path) -> anyhow::Result<(String, String)> {
+    if !crate::import_rmf::is_yaml(path) {
+        return Ok((read(path)?, r#"{"robots": []}"#.to_string()));
+    }
+    let (sc, _) = crate::import_rmf::load_rmf(path, &Default::default())?;
+    let text = baton::format::write_scenario(&sc);
+    let doc: serde_json::Value = serde_json::from_str(&text)?;
+    let fleet = serde_json::json!({ "robots": doc["robots"] });
+    Ok((text, fleet.to_string()))
+}
+
 /// Runs `baton serve`.
 pub fn run(a: ServeArgs) -> Outcome {
     let rt = tokio::runtime::Builder::new_multi_thread()
@@ -160,11 +175,12 @@ async fn serve(a: ServeArgs) -> Outcome {
     let fleet_text = a.fleet.as_deref().map(read).transpose()?;
     let scenario = match (&a.map, &a.fleet) {
         (Some(m), f) => {
+            let (map_text, own_fleet) = map_file(m)?;
             let fleet = match f {
                 Some(f) => read(f)?,
-                None => r#"{"robots": []}"#.to_string(),
+                None => own_fleet,
             };
-            baton_server::setup::scenario(&read(m)?, &fleet)?
+            baton_server::setup::scenario(&map_text, &fleet)?
         }
         (None, Some(f)) if a.demo => {
             baton_server::setup::scenario(baton_server::setup::OFFICE_MAP, &read(f)?)?
