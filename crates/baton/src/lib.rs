@@ -30,7 +30,10 @@
 //! - [`insert`]: the insertion heuristic.
 //! - [`points`]: transfer-point choosers.
 //! - [`transfer`]: `insert_transfer(m, r, s)`, joint bids and their lower bounds.
-//! - [`auction`]: Algorithm 1, the bid book, the fleet rule, resale, rejection reasons.
+//! - [`auction`]: Algorithm 1, the bid book, the plan index of the transfer rounds, the fleet
+//!   rule, resale, rejection reasons.
+//! - [`relay`]: empty relays (a robot that hands an item on where it received it, at once) and
+//!   collapsing them into one hand-over.
 //! - [`improve`]: the schedule improver (ruin and recreate within a budget).
 //! - [`online`]: the online planner (Section V), with request validation and lateness.
 //! - [`check`]: the independent schedule checker.
@@ -49,6 +52,7 @@ pub mod model;
 pub mod moves;
 pub mod online;
 pub mod points;
+pub mod relay;
 pub mod schedule;
 pub mod stn;
 pub(crate) mod timing;

@@ -561,6 +561,72 @@ proptest! {
     }
 
     #[test]
+    fn the_plan_index_changes_no_bid(
+        sc in scenarios(GenOpts::busy()),
+        touched in any::<bool>(),
+        transfers in any::<bool>(),
+    ) {
+        // One request at a time (each item placed before the next comes, as online), with the
+        // transfer round asking the robots the plan index finds near each item, or every robot.
+        // Same plans, and the same bids looked at, computed and cached: every counter equal.
+        // Items aboard come first.
+        let aboard: Vec<ItemIdx> = sc.robots.iter().flat_map(|r| r.carrying.clone()).collect();
+        let mut order = aboard.clone();
+        order.extend((0..sc.items.len()).filter(|m| !aboard.contains(m)));
+        let mut runs = Vec::new();
+        for scan_all in [false, true] {
+            let mut sched = Schedule::empty(&sc);
+            let opts = if transfers { AuctionOptions::default() } else { no_transfers() };
+            let mut auction = Auction::new(opts);
+            auction.scan_all_pairs = scan_all;
+            if touched {
+                auction.scope = baton::auction::TransferScope::Touched;
+            }
+            refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans");
+            for &m in &order {
+                auction.run(&sc, &mut sched, &mut vec![m]);
+            }
+            valid(&sc, &sched, "one request at a time")?;
+            runs.push((sched, auction.stats));
+        }
+        let kinds = |s: &Schedule| -> Vec<Vec<_>> {
+            s.plans.iter().map(|p| p.actions.iter().map(|a| (a.kind, a.item, a.loc)).collect()).collect()
+        };
+        prop_assert!(
+            kinds(&runs[0].0) == kinds(&runs[1].0),
+            "index:{}\nevery robot:{}",
+            describe(&sc, &runs[0].0),
+            describe(&sc, &runs[1].0)
+        );
+        // With transfers every bid is asked either way; without, the nearest-first insertion
+        // bids ask fewer robots (their counters differ) for the same winners.
+        if transfers {
+            prop_assert_eq!(runs[0].1, runs[1].1);
+        }
+    }
+
+    #[test]
+    fn no_empty_relay_remains(sc in scenarios(GenOpts::busy())) {
+        // Offline and one request at a time: no robot hands an item on where it received it
+        // without moving it or waiting with it (the auction collapses such relays).
+        let (offline, _) = solve(&sc, AuctionOptions::default());
+        let mut sched = Schedule::empty(&sc);
+        let mut auction = Auction::new(AuctionOptions::default());
+        refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans");
+        let aboard: Vec<ItemIdx> = sc.robots.iter().flat_map(|r| r.carrying.clone()).collect();
+        let mut order = aboard.clone();
+        order.extend((0..sc.items.len()).filter(|m| !aboard.contains(m)));
+        for &m in &order {
+            auction.run(&sc, &mut sched, &mut vec![m]);
+        }
+        for (what, s) in [("offline", &offline), ("online", &sched)] {
+            valid(&sc, s, what)?;
+            let relays = baton::relay::empty_relays(s);
+            prop_assert!(relays.is_empty(), "{what}: {relays:?} in {}", describe(&sc, s));
+        }
+    }
+
+    #[test]
     fn bounds_on_ties_and_hand_over_waits_hold(
         sc in scenarios(GenOpts { windows: Windows::Soft, ..GenOpts::busy() })
     ) {

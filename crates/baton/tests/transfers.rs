@@ -833,3 +833,64 @@ fn a_bound_on_the_wait_at_a_hand_over_stops_a_longer_wait() {
     assert_eq!(transfer_count(&one), 0);
     assert_cost(&one, 26.0, &sc);
 }
+
+/// The paper's grid, one request at a time in release order, with the transfer rounds asking
+/// the robots the plan index finds near each item or every robot of the fleet: the same plans
+/// and the same bids looked at, computed and cached (every counter equal). The paper's budget
+/// of 5 blocks on a 30 × 30 grid leaves most robots out of most items' queries, so the index
+/// is exercised, unlike on the property tests' small maps.
+#[test]
+fn the_plan_index_changes_no_bid_on_the_paper_grid() {
+    use baton_sim::generate::{paper_grid, GridSpec};
+    for seed in 1..=2 {
+        let sc = paper_grid(&GridSpec::paper(90, 30), seed);
+        let mut order: Vec<usize> = (0..sc.items.len()).collect();
+        order.sort_by(|&a, &b| sc.items[a].release.0.total_cmp(&sc.items[b].release.0));
+        let run = |scan_all: bool, opts: AuctionOptions| {
+            let mut auction = Auction::new(opts);
+            auction.scan_all_pairs = scan_all;
+            let mut sched = Schedule::empty(&sc);
+            baton::stn::refresh_all(&sc, &mut sched, auction.stn()).unwrap();
+            for &m in &order {
+                auction.run(&sc, &mut sched, &mut vec![m]);
+            }
+            assert_valid(&sc, &sched);
+            (sched, auction.stats)
+        };
+        let all = AuctionOptions::default();
+        let ((indexed, with), (scanned, without)) = (run(false, all), run(true, all));
+        assert_eq!(with, without, "seed {seed}");
+        assert_eq!(
+            describe(&sc, &indexed),
+            describe(&sc, &scanned),
+            "seed {seed}"
+        );
+        assert!(
+            with.transfers > 0,
+            "seed {seed}: the grid should make hand-overs"
+        );
+        // Without transfers the insertion bids are asked nearest first: the same plans from
+        // fewer bids computed.
+        let ((near, asked), (every, all_asked)) =
+            (run(false, no_transfers()), run(true, no_transfers()));
+        assert_eq!(describe(&sc, &near), describe(&sc, &every), "seed {seed}");
+        assert!(
+            asked.cache_misses < all_asked.cache_misses,
+            "seed {seed}: {asked:?} vs {all_asked:?}"
+        );
+    }
+}
+
+/// The issue that asked for it: on the paper's grid (240 items, seed 3, offline) item m25 went
+/// r51 → r79 → r48 with both hand-overs at node 17,17 at the same moment. The auction now
+/// collapses such relays: none is left, and some were collapsed.
+#[test]
+fn the_paper_grids_empty_relays_are_collapsed() {
+    use baton_sim::generate::{paper_grid, GridSpec};
+    let sc = paper_grid(&GridSpec::paper(240, 80), 3);
+    let (sched, stats) = solve(&sc, AuctionOptions::default());
+    assert_valid(&sc, &sched);
+    let left = baton::relay::empty_relays(&sched);
+    assert!(left.is_empty(), "{left:?}");
+    assert!(stats.relays_collapsed > 0, "{stats:?}");
+}

@@ -67,6 +67,18 @@ pub(super) struct RobotInsertion {
     deps: Deps,
 }
 
+impl RobotInsertion {
+    /// Robot `robot`'s bid (if any) and the plans it read.
+    pub(super) fn new(robot: RobotIdx, bid: Option<Insertion>, deps: Deps) -> Self {
+        RobotInsertion { robot, bid, deps }
+    }
+
+    /// The robot.
+    pub(super) fn robot(&self) -> RobotIdx {
+        self.robot
+    }
+}
+
 thread_local! {
     /// The scratch space of a thread computing bids for [`Auction`], kept between calls:
     /// fresh buffers for every call cost more than the bids themselves on small rounds.
@@ -153,11 +165,14 @@ impl Auction {
         let spread = self.opts.parallel
             && rayon::current_num_threads() > 1
             && sched.plans.iter().filter(|p| p.active && p.linked).count() >= PARALLEL_INSERT_MIN;
+        let nearest = self.insertions_nearest_first(sc, pending, round);
         for &m in pending {
             let mut ib = ItemBids::default();
             let mut bids = std::mem::take(&mut self.ins_bids);
             if spread {
                 self.insertion_bids(sc, sched, m, &mut bids);
+            } else if nearest && self.nearest_insertions(sc, sched, m, &mut bids) {
+                // Asked nearest first: every bid that could win (see `nearest.rs`).
             } else {
                 bids.clear();
                 for r in (0..sched.plans.len()).filter(|&r| sched.plans[r].active) {
@@ -232,7 +247,7 @@ impl Auction {
 
     /// Robot `r`'s insertion bid for item `m`, with the plans it read: from the cache when
     /// those still hold, else computed and cached.
-    fn insertion_bid(
+    pub(super) fn insertion_bid(
         &mut self,
         sc: &Scenario,
         sched: &Schedule,

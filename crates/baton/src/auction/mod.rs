@@ -44,6 +44,8 @@ mod book;
 mod cache;
 mod filters;
 mod fleet;
+mod locality;
+mod nearest;
 mod rejection;
 mod resale;
 mod solve;
@@ -123,6 +125,8 @@ pub struct AuctionStats {
     pub transfers: u64,
     /// Joint bids applied.
     pub joints: u64,
+    /// Empty relays collapsed into one hand-over ([`crate::relay`]).
+    pub relays_collapsed: u64,
 }
 
 impl AuctionStats {
@@ -135,6 +139,7 @@ impl AuctionStats {
         self.inserts += o.inserts;
         self.transfers += o.transfers;
         self.joints += o.joints;
+        self.relays_collapsed += o.relays_collapsed;
     }
 }
 
@@ -173,8 +178,17 @@ pub struct Auction {
     /// meanwhile find it busy waiting. Joint bids are not bounded (they decide whether a
     /// request is accepted at all).
     pub max_handover_wait: Option<Time>,
+    /// Asks every robot of the fleet about every item in custody in a transfer round, instead
+    /// of the robots the plan index ([`locality`]) finds near the item, and every robot for its
+    /// insertion bid in a one-item run without transfers, instead of the nearest first until
+    /// no other can win ([`nearest`]): the same outcome, more work. Tests compare the two.
+    pub scan_all_pairs: bool,
     /// Counters.
     pub stats: AuctionStats,
+    /// Where each robot's plan goes, for the transfer rounds (see [`locality`]).
+    legs: locality::LegIndex,
+    /// The robots [`locality::LegIndex::near`] found for one item, kept between items.
+    near: Vec<RobotIdx>,
     ev: Evaluator,
     stn: Stn,
     ws: TransferScratch,
@@ -268,6 +282,10 @@ impl Auction {
                 rejected.push(rej);
             }
             break;
+        }
+        if self.opts.transfers {
+            self.stats.relays_collapsed +=
+                crate::relay::collapse_empty_relays(sc, sched, &mut self.stn) as u64;
         }
         self.stats.evaluations = self.ev.evaluations;
         rejected

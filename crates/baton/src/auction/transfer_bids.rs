@@ -46,10 +46,11 @@ impl Auction {
         let moved = self.book.begin_round(sched);
         round.note_changes(sched);
         {
+            let indexed = !self.scan_all_pairs && self.legs.update(sc, sched);
             let scoped = self.scope == TransferScope::Touched;
             let filter = PairFilter::new(sc, sched, scoped, &round.touched, self.max_tied);
             for i in 0..self.book.custody.len() {
-                self.block_for(sc, sched, i, &filter, &moved, round);
+                self.block_for(sc, sched, i, (&filter, indexed), &moved, round);
             }
         }
         self.book.end_blocks();
@@ -79,13 +80,15 @@ impl Auction {
     /// since last round's look (`moved`). A pair whose joining robot changed is looked at
     /// afresh, and so is every pair of a holder side that read a changed plan (whether the
     /// item had bids depended on it). The scope cannot have changed for a pair of robots
-    /// neither of which changed: a robot comes into it when its plan changes.
+    /// neither of which changed: a robot comes into it when its plan changes. With the plan
+    /// index (`indexed`), a pair looked at afresh is one of the robots the index finds near the
+    /// item (a superset of those the budget admits, see `locality.rs`), in robot order.
     fn block_for(
         &mut self,
         sc: &Scenario,
         sched: &Schedule,
         i: usize,
-        filter: &PairFilter,
+        (filter, indexed): (&PairFilter, bool),
         moved: &ByPart<u128>,
         round: &Round,
     ) {
@@ -119,8 +122,17 @@ impl Auction {
         };
         if round.first || fresh || !cache {
             jobs.clear();
-            for s in 0..sched.plans.len() {
-                look(s, &mut jobs, &mut hits);
+            if indexed {
+                let mut near = std::mem::take(&mut self.near);
+                self.legs.near(&pts, &mut near);
+                for &s in &near {
+                    look(s, &mut jobs, &mut hits);
+                }
+                self.near = near;
+            } else {
+                for s in 0..sched.plans.len() {
+                    look(s, &mut jobs, &mut hits);
+                }
             }
         } else {
             jobs.retain_mut(|job| {

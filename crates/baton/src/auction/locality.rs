@@ -1,0 +1,252 @@
+//! Where the plans go ([`LegIndex`]): robots bucketed by the cells of a uniform grid that their
+//! plans' legs pass through, so that a transfer round asks, for an item in custody, only the
+//! robots whose plans come near it, instead of every robot of the fleet.
+//!
+//! **Why it finds every robot the budget admits.** The budget test ([`within_budget`]) admits a
+//! joining robot s when, for one end x of the item's portion, some leg a → b of s's plan has
+//! `dist_to_leg(x, a, b) ≤ budget(s)` (or, for a plan with no leg, its one place is that close
+//! to x). On the maps the index serves, grids (L1) and point sets (L2), every shortest path
+//! from a to b stays in the axis-aligned box of a and b, and the distance from x to anything in
+//! that box is at least the Chebyshev (L∞) distance from x to the box: the same facts
+//! [`super::filters::PlanBoxes`] rests on. A robot is registered in every cell that its legs'
+//! boxes meet; a query for x with radius ρ, the largest budget of the fleet, returns every
+//! robot registered in a cell that meets the square of half-side ρ around x. A leg within ρ of
+//! x has its box within L∞ distance ρ of x, so the box meets the square, and some cell lies in
+//! both. The index thus returns a superset of the robots the budget admits, and the exact
+//! filters then decide as before: the bids, their order and the outcome are those of the full
+//! scan (`tests/transfers.rs` compares the two on random scenarios).
+//!
+//! **Kept up to date by plan version.** Each robot's registration remembers the plan version it
+//! was made from; a round re-registers only the robots whose plans changed. The bid cache rests
+//! on the same fact: a plan's version changes whenever its actions or times do.
+//!
+//! [`within_budget`]: crate::transfer::within_budget
+
+use crate::map::MapKind;
+use crate::model::{RobotIdx, Scenario};
+use crate::schedule::{Action, Schedule};
+use crate::tol;
+
+/// Most cells the index uses (the cell side grows on maps large for the budget).
+const MAX_CELLS: usize = 1 << 16;
+
+/// Robots by the cells their plans' legs pass through (see the module docs).
+#[derive(Clone, Debug, Default)]
+pub(super) struct LegIndex {
+    /// The geometry it was built for; `None` until built, or on maps it cannot serve.
+    grid: Option<Cells>,
+    /// Each cell's robots.
+    cells: Vec<Vec<RobotIdx>>,
+    /// Each robot's registration: the plan version it came from and its cells.
+    reg: Vec<Option<(u64, Vec<u32>)>>,
+    /// Per robot, the last query that returned it (to return each robot once).
+    seen: Vec<u32>,
+    query: u32,
+}
+
+/// A uniform grid over the map's coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Cells {
+    x0: f64,
+    y0: f64,
+    side: f64,
+    nx: usize,
+    ny: usize,
+    /// Query radius: the largest budget of the fleet.
+    radius: f64,
+    /// The scenario's map and fleet size it was built for.
+    nodes: usize,
+    robots: usize,
+}
+
+impl Cells {
+    /// The grid for `sc`, or `None` on a map whose shortest paths leave their legs' boxes
+    /// (graphs) or with an unbounded budget (every robot may join anywhere).
+    fn of(sc: &Scenario) -> Option<Cells> {
+        if sc.map.kind() == MapKind::Graph {
+            return None;
+        }
+        let radius = sc.robots.iter().map(|r| r.budget.0).fold(0.0_f64, f64::max);
+        let radius = radius * (1.0 + tol::TIGHT) + tol::TIGHT;
+        let n = sc.map.len();
+        if !radius.is_finite() || n == 0 {
+            return None;
+        }
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for v in 0..n {
+            let (x, y) = sc.map.coords(v as u32);
+            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+        }
+        let (w, h) = ((x1 - x0).max(0.0), (y1 - y0).max(0.0));
+        let fit = (w * h / MAX_CELLS as f64).sqrt();
+        let side = (2.0 * radius).max(fit).max(tol::TIGHT);
+        let count = |len: f64| ((len / side).floor() as usize + 1).min(MAX_CELLS);
+        let (nx, ny) = (count(w), count(h));
+        Some(Cells {
+            x0,
+            y0,
+            side,
+            nx,
+            ny: ny.min(MAX_CELLS / nx).max(1),
+            radius,
+            nodes: n,
+            robots: sc.robots.len(),
+        })
+    }
+
+    /// The cell column or row of coordinate `v` (clamped to the grid).
+    fn at(&self, v: f64, origin: f64, count: usize) -> usize {
+        (((v - origin) / self.side).floor().max(0.0) as usize).min(count - 1)
+    }
+
+    /// The cells meeting the box `[x0, x1] × [y0, y1]`, pushed onto `out`.
+    fn cover(&self, (x0, x1, y0, y1): (f64, f64, f64, f64), out: &mut Vec<u32>) {
+        let (i0, i1) = (self.at(x0, self.x0, self.nx), self.at(x1, self.x0, self.nx));
+        let (j0, j1) = (self.at(y0, self.y0, self.ny), self.at(y1, self.y0, self.ny));
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                out.push((j * self.nx + i) as u32);
+            }
+        }
+    }
+}
+
+/// The boxes of a plan's legs, as the budget test sees them: every pair of consecutive actions
+/// with places, or, when there is none, the first place alone.
+fn leg_boxes<'a>(
+    sc: &'a Scenario,
+    actions: &'a [Action],
+) -> impl Iterator<Item = (f64, f64, f64, f64)> + 'a {
+    let legs: Vec<_> = actions
+        .windows(2)
+        .filter_map(|w| Some((w[0].loc?, w[1].loc?)))
+        .collect();
+    let lone = if legs.is_empty() {
+        actions.iter().find_map(|a| a.loc).map(|a| (a, a))
+    } else {
+        None
+    };
+    legs.into_iter().chain(lone).map(|(a, b)| {
+        let ((ax, ay), (bx, by)) = (sc.map.coords(a), sc.map.coords(b));
+        (ax.min(bx), ax.max(bx), ay.min(by), ay.max(by))
+    })
+}
+
+impl LegIndex {
+    /// Brings the index up to date with `sched` (re-registering the robots whose plans
+    /// changed); returns whether it can answer queries on this scenario.
+    pub fn update(&mut self, sc: &Scenario, sched: &Schedule) -> bool {
+        let want = Cells::of(sc);
+        if want != self.grid || self.reg.len() != sched.plans.len() {
+            self.grid = want;
+            self.cells = vec![Vec::new(); want.map_or(0, |g| g.nx * g.ny)];
+            self.reg = vec![None; sched.plans.len()];
+            self.seen = vec![0; sched.plans.len()];
+        }
+        let Some(g) = self.grid else {
+            return false;
+        };
+        let mut cells = Vec::new();
+        for (r, plan) in sched.plans.iter().enumerate() {
+            if self.reg[r]
+                .as_ref()
+                .is_some_and(|(v, _)| *v == plan.version)
+            {
+                continue;
+            }
+            if let Some((_, old)) = self.reg[r].take() {
+                for c in old {
+                    self.cells[c as usize].retain(|&x| x != r);
+                }
+            }
+            cells.clear();
+            for b in leg_boxes(sc, &plan.actions) {
+                g.cover(b, &mut cells);
+            }
+            cells.sort_unstable();
+            cells.dedup();
+            for &c in &cells {
+                self.cells[c as usize].push(r);
+            }
+            self.reg[r] = Some((plan.version, cells.clone()));
+        }
+        true
+    }
+
+    /// The robots whose plans may come within the largest budget of one of `pts`, in robot
+    /// order, into `out` (see the module docs: a superset of those the budget admits). Only
+    /// after [`LegIndex::update`] said it can answer.
+    pub fn near(&mut self, pts: &[Option<(f64, f64)>; 2], out: &mut Vec<RobotIdx>) {
+        let rho = self.grid.map_or(0.0, |g| g.radius);
+        self.near_within(pts, rho, out);
+    }
+
+    /// The side of the index's cells (0 when it cannot answer).
+    pub fn cell_side(&self) -> f64 {
+        self.grid.map_or(0.0, |g| g.side)
+    }
+
+    /// Whether robot `r` has a place in its plan (and so is registered): a plan with none
+    /// (its Start's place unknown, no action yet) is near everything.
+    pub fn placed(&self, r: RobotIdx) -> bool {
+        self.reg
+            .get(r)
+            .is_some_and(|x| x.as_ref().is_some_and(|(_, c)| !c.is_empty()))
+    }
+
+    /// Every robot with a leg box within L∞ distance `rho` of one of `pts` (and perhaps a few
+    /// more: those in the same cells), in robot order, into `out`. A robot not returned has
+    /// every leg box, and so every place of its plan, further than `rho` from each point.
+    pub fn near_within(
+        &mut self,
+        pts: &[Option<(f64, f64)>; 2],
+        rho: f64,
+        out: &mut Vec<RobotIdx>,
+    ) {
+        out.clear();
+        let Some(g) = self.grid else { return };
+        self.query = self.query.wrapping_add(1);
+        if self.query == 0 {
+            self.seen.iter_mut().for_each(|s| *s = 0);
+            self.query = 1;
+        }
+        let mut cells = Vec::new();
+        for &(x, y) in pts.iter().flatten() {
+            g.cover((x - rho, x + rho, y - rho, y + rho), &mut cells);
+        }
+        for c in cells {
+            for &r in &self.cells[c as usize] {
+                if self.seen[r] != self.query {
+                    self.seen[r] = self.query;
+                    out.push(r);
+                }
+            }
+        }
+        out.sort_unstable();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cells_cover_a_box_and_clamp_to_the_grid() {
+        let g = Cells {
+            x0: 0.0,
+            y0: 0.0,
+            side: 10.0,
+            nx: 3,
+            ny: 3,
+            radius: 5.0,
+            nodes: 0,
+            robots: 0,
+        };
+        let mut out = Vec::new();
+        g.cover((5.0, 15.0, -4.0, 3.0), &mut out);
+        assert_eq!(out, [0, 1]);
+        out.clear();
+        g.cover((-100.0, 100.0, 25.0, 99.0), &mut out);
+        assert_eq!(out, [6, 7, 8]);
+    }
+}

@@ -1,0 +1,159 @@
+//! Empty relays, and collapsing them into one hand-over.
+//!
+//! A relay is a robot that receives an item from one robot and hands it to another. It is
+//! **empty** when the middle robot neither moves the item nor waits with it: its
+//! TransferReceive of the item is followed at once by its TransferSend of it, at the same
+//! place, the send starting as the receive ends. Such a robot pays two transfer costs for a
+//! job the two others could do in one hand-over. The auction's transfer bids create them
+//! (a robot that received an item at a meeting point is asked to hand it on there too, and
+//! the search prices that as a split of its own portion); nothing in a bid's pricing sees
+//! the third robot's half.
+//!
+//! [`collapse_empty_relays`] replaces each by a direct hand-over from the first robot to the
+//! last at the same place (the middle robot's two actions go; the last robot's receive is
+//! paired with the first robot's send), or, when the item comes back to the robot that handed
+//! it over, by no hand-over at all. A collapse is kept when the schedule still times, keeps
+//! every hard bound, and costs no more; else it is undone. It cannot cost more by distance or
+//! transfer cost (the same places are visited, one or two transfers fewer), only by the time
+//! the first robot may now wait for the last one to arrive (at most one transfer duration,
+//! since the last robot was there when the middle one's send began), hence the check.
+//! [`Auction::run`](crate::auction::Auction::run) collapses them after its rounds, so every
+//! schedule it leaves (offline, in the improver, online) has none that a collapse would not
+//! make dearer.
+
+use crate::model::{ItemIdx, RobotIdx, Scenario};
+use crate::moves::{apply, Move, MoveKind};
+use crate::schedule::{bounds, Action, ActionKind, Schedule};
+use crate::stn::Stn;
+use crate::tol;
+use crate::units::Cost;
+
+/// An empty relay (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EmptyRelay {
+    /// The middle robot.
+    pub mid: RobotIdx,
+    /// The index of its TransferReceive (its TransferSend is next).
+    pub at: usize,
+    /// The item.
+    pub item: ItemIdx,
+}
+
+/// Every empty relay of `sched`, plan by plan.
+pub fn empty_relays(sched: &Schedule) -> Vec<EmptyRelay> {
+    let mut out = Vec::new();
+    for (r, plan) in sched.plans.iter().enumerate() {
+        for i in 1..plan.actions.len().saturating_sub(1) {
+            let (recv, send) = (&plan.actions[i], &plan.actions[i + 1]);
+            let handed_on = recv.kind == ActionKind::TransferReceive
+                && send.kind == ActionKind::TransferSend
+                && recv.item.is_some()
+                && recv.item == send.item
+                && recv.loc == send.loc;
+            let (Some(t0), Some(t1)) = (plan.times.get(i), plan.times.get(i + 1)) else {
+                continue;
+            };
+            let no_wait = t1.0 <= t0.0 + recv.dur.0 + tol::slack(t0.0.abs());
+            if handed_on && no_wait {
+                out.push(EmptyRelay {
+                    mid: r,
+                    at: i,
+                    item: recv.item.unwrap_or_default(),
+                });
+            }
+        }
+    }
+    out
+}
+
+/// The plan changes that collapse `relay`: the middle robot's two actions go, and the last
+/// robot's receive is paired with the first robot's send (their link), or, when the first and
+/// last robot are one, its own send and receive go too. `None` when the partners' halves are
+/// not where the links say (an inconsistent schedule: nothing to collapse).
+fn collapse_move(sched: &Schedule, relay: EmptyRelay) -> Option<Move> {
+    let mid = &sched.plans[relay.mid].actions;
+    let (recv, send) = (mid[relay.at], mid[relay.at + 1]);
+    let (from, to) = (recv.partner?, send.partner?);
+    let mut mid_seq: Vec<Action> = mid.clone();
+    mid_seq.drain(relay.at..=relay.at + 1);
+    let mut changes = vec![(relay.mid, mid_seq)];
+    let half = |r: RobotIdx, link: u64, kind: ActionKind| {
+        sched.plans[r]
+            .actions
+            .iter()
+            .position(|a| a.link == link && a.kind == kind)
+    };
+    if from == to {
+        let mut seq = sched.plans[from].actions.clone();
+        let s = half(from, recv.link, ActionKind::TransferSend)?;
+        let r = half(from, send.link, ActionKind::TransferReceive)?;
+        seq.retain(|a| {
+            a.id != sched.plans[from].actions[s].id && a.id != sched.plans[from].actions[r].id
+        });
+        changes.push((from, seq));
+    } else {
+        half(from, recv.link, ActionKind::TransferSend)?;
+        let r = half(to, send.link, ActionKind::TransferReceive)?;
+        let mut seq = sched.plans[to].actions.clone();
+        seq[r].link = recv.link;
+        changes.push((to, seq));
+    }
+    Some(Move {
+        kind: MoveKind::Transfer,
+        item: relay.item,
+        delta: Cost(0.0),
+        changes,
+    })
+}
+
+/// Whether every action of `robots`' plans keeps its hard bounds.
+fn hard_bounds_hold(sc: &Scenario, sched: &Schedule, robots: &[RobotIdx]) -> bool {
+    robots.iter().all(|&r| {
+        let plan = &sched.plans[r];
+        plan.actions.iter().zip(&plan.times).all(|(a, t)| {
+            let (_, hi) = bounds(sc, r, a, plan.start_time);
+            t.0 <= hi.0 + tol::slack(hi.0.abs())
+        })
+    })
+}
+
+/// Collapses the empty relays of `sched` whose collapse keeps it timed and within its hard
+/// bounds and costs no more (see the module docs); returns how many it collapsed.
+pub fn collapse_empty_relays(sc: &Scenario, sched: &mut Schedule, stn: &mut Stn) -> usize {
+    let mut done = 0;
+    // A collapse can make the next relay of a chain empty; each round removes at least one
+    // relay or stops, and a schedule has finitely many.
+    let mut tried: Vec<(RobotIdx, u64)> = Vec::new();
+    loop {
+        let next = empty_relays(sched).into_iter().find(|r| {
+            let id = sched.plans[r.mid].actions[r.at].id;
+            !tried.contains(&(r.mid, id))
+        });
+        let Some(relay) = next else {
+            return done;
+        };
+        tried.push((relay.mid, sched.plans[relay.mid].actions[relay.at].id));
+        let Some(mv) = collapse_move(sched, relay) else {
+            continue;
+        };
+        let before = sched.cost().0;
+        let undo = Move {
+            changes: mv
+                .changes
+                .iter()
+                .map(|(r, _)| (*r, sched.plans[*r].actions.clone()))
+                .collect(),
+            ..mv.clone()
+        };
+        let Ok(changed) = apply(sc, sched, &mv, stn) else {
+            continue;
+        };
+        let worse = sched.cost().0 > before + tol::slack(before.abs());
+        if worse || !hard_bounds_hold(sc, sched, &changed) {
+            // Back as it was: the old sequences time as they did before.
+            let _ = apply(sc, sched, &undo, stn);
+        } else {
+            done += 1;
+        }
+    }
+}
