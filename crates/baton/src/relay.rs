@@ -13,13 +13,15 @@
 //! last at the same place (the middle robot's two actions go; the last robot's receive is
 //! paired with the first robot's send), or, when the item comes back to the robot that handed
 //! it over, by no hand-over at all. A collapse is kept when the schedule still times, keeps
-//! every hard bound, and costs no more; else it is undone. It cannot cost more by distance or
+//! every hard bound, and costs no more; else it is undone ([`Collapse`]). What is left is a
+//! relay that does a job: most often a swap, where the first and last robot exchange two items
+//! at one meeting and both planned to send first, which deadlocks without the middle robot. It cannot cost more by distance or
 //! transfer cost (the same places are visited, one or two transfers fewer), only by the time
 //! the first robot may now wait for the last one to arrive (at most one transfer duration,
 //! since the last robot was there when the middle one's send began), hence the check.
 //! [`Auction::run`](crate::auction::Auction::run) collapses them after its rounds, so every
-//! schedule it leaves (offline, in the improver, online) has none that a collapse would not
-//! make dearer.
+//! schedule it leaves (offline, in the improver, online) has none that a collapse would
+//! improve.
 
 use crate::model::{ItemIdx, RobotIdx, Scenario};
 use crate::moves::{apply, Move, MoveKind};
@@ -97,6 +99,9 @@ fn collapse_move(sched: &Schedule, relay: EmptyRelay) -> Option<Move> {
         let mut seq = sched.plans[to].actions.clone();
         seq[r].link = recv.link;
         changes.push((to, seq));
+        // The first robot's send changes only its partner, which `apply` sets; listed so that
+        // a collapse that does not time (or its undo) restores it with the others.
+        changes.push((from, sched.plans[from].actions.clone()));
     }
     Some(Move {
         kind: MoveKind::Transfer,
@@ -117,43 +122,84 @@ fn hard_bounds_hold(sc: &Scenario, sched: &Schedule, robots: &[RobotIdx]) -> boo
     })
 }
 
+/// What came of trying to collapse one relay ([`collapse`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Collapse {
+    /// Collapsed: the schedule times, keeps its hard bounds and costs no more.
+    Done,
+    /// The direct hand-over does not time (a swap of two items between the first and last
+    /// robot at one meeting, both sending first, deadlocks without the middle robot) or
+    /// misses a hard bound: left as it was.
+    Infeasible,
+    /// It would cost more (the first robot waits for the last): left as it was.
+    Dearer,
+    /// The partners' halves are not where the links say: left as it was.
+    Inconsistent,
+}
+
+/// Tries to collapse `relay` (see the module docs); unless [`Collapse::Done`], `sched` is
+/// left as it was.
+pub fn collapse(sc: &Scenario, sched: &mut Schedule, relay: EmptyRelay, stn: &mut Stn) -> Collapse {
+    let Some(mv) = collapse_move(sched, relay) else {
+        return Collapse::Inconsistent;
+    };
+    let before = sched.cost().0;
+    let undo = Move {
+        changes: mv
+            .changes
+            .iter()
+            .map(|(r, _)| (*r, sched.plans[*r].actions.clone()))
+            .collect(),
+        ..mv.clone()
+    };
+    let Ok(changed) = apply(sc, sched, &mv, stn) else {
+        return Collapse::Infeasible;
+    };
+    let verdict = if !hard_bounds_hold(sc, sched, &changed) {
+        Collapse::Infeasible
+    } else if sched.cost().0 > before + tol::slack(before.abs()) {
+        Collapse::Dearer
+    } else {
+        return Collapse::Done;
+    };
+    // Back as it was: the old sequences time as they did before.
+    let _ = apply(sc, sched, &undo, stn);
+    verdict
+}
+
 /// Collapses the empty relays of `sched` whose collapse keeps it timed and within its hard
-/// bounds and costs no more (see the module docs); returns how many it collapsed.
-pub fn collapse_empty_relays(sc: &Scenario, sched: &mut Schedule, stn: &mut Stn) -> usize {
+/// bounds and costs no more (see the module docs); returns how many it collapsed. `tried`
+/// names relays (middle robot, receive id, the middle robot's plan version) found not worth
+/// collapsing before: they are not tried again until that plan changes (an online planner
+/// keeps it between requests, so a relay that stays is not re-timed twice per request for
+/// ever); it is trimmed to those still here.
+pub fn collapse_empty_relays(
+    sc: &Scenario,
+    sched: &mut Schedule,
+    stn: &mut Stn,
+    tried: &mut Vec<(RobotIdx, u64, u64)>,
+) -> usize {
     let mut done = 0;
-    // A collapse can make the next relay of a chain empty; each round removes at least one
-    // relay or stops, and a schedule has finitely many.
-    let mut tried: Vec<(RobotIdx, u64)> = Vec::new();
+    let key = |sched: &Schedule, r: &EmptyRelay| {
+        let plan = &sched.plans[r.mid];
+        (r.mid, plan.actions[r.at].id, plan.version)
+    };
+    let here: Vec<_> = empty_relays(sched).iter().map(|r| key(sched, r)).collect();
+    tried.retain(|t| here.contains(t));
+    // A collapse can make the next relay of a chain empty; each try removes a relay or marks
+    // it tried, and a schedule has finitely many.
     loop {
-        let next = empty_relays(sched).into_iter().find(|r| {
-            let id = sched.plans[r.mid].actions[r.at].id;
-            !tried.contains(&(r.mid, id))
-        });
+        let next = empty_relays(sched)
+            .into_iter()
+            .find(|r| !tried.contains(&key(sched, r)));
         let Some(relay) = next else {
             return done;
         };
-        tried.push((relay.mid, sched.plans[relay.mid].actions[relay.at].id));
-        let Some(mv) = collapse_move(sched, relay) else {
-            continue;
-        };
-        let before = sched.cost().0;
-        let undo = Move {
-            changes: mv
-                .changes
-                .iter()
-                .map(|(r, _)| (*r, sched.plans[*r].actions.clone()))
-                .collect(),
-            ..mv.clone()
-        };
-        let Ok(changed) = apply(sc, sched, &mv, stn) else {
-            continue;
-        };
-        let worse = sched.cost().0 > before + tol::slack(before.abs());
-        if worse || !hard_bounds_hold(sc, sched, &changed) {
-            // Back as it was: the old sequences time as they did before.
-            let _ = apply(sc, sched, &undo, stn);
-        } else {
+        if collapse(sc, sched, relay, stn) == Collapse::Done {
             done += 1;
+        } else {
+            // Marked with the version the undo left, so any later change tries it again.
+            tried.push(key(sched, &relay));
         }
     }
 }

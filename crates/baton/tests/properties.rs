@@ -608,7 +608,8 @@ proptest! {
     #[test]
     fn no_empty_relay_remains(sc in scenarios(GenOpts::busy())) {
         // Offline and one request at a time: no robot hands an item on where it received it
-        // without moving it or waiting with it (the auction collapses such relays).
+        // without moving it or waiting with it, unless handing it over directly does not time
+        // or costs more (the auction collapses every other such relay).
         let (offline, _) = solve(&sc, AuctionOptions::default());
         let mut sched = Schedule::empty(&sc);
         let mut auction = Auction::new(AuctionOptions::default());
@@ -621,8 +622,18 @@ proptest! {
         }
         for (what, s) in [("offline", &offline), ("online", &sched)] {
             valid(&sc, s, what)?;
-            let relays = baton::relay::empty_relays(s);
-            prop_assert!(relays.is_empty(), "{what}: {relays:?} in {}", describe(&sc, s));
+            // Every relay left is one whose collapse does not time, misses a hard bound or
+            // costs more (tried on a copy): none a collapse would improve.
+            for relay in baton::relay::empty_relays(s) {
+                let mut copy = s.clone();
+                let got = baton::relay::collapse(&sc, &mut copy, relay, &mut Stn::default());
+                prop_assert!(
+                    got != baton::relay::Collapse::Done && got != baton::relay::Collapse::Inconsistent,
+                    "{what}: {relay:?} collapses ({got:?}) in {}",
+                    describe(&sc, s)
+                );
+                prop_assert_eq!(describe(&sc, &copy), describe(&sc, s), "a refused collapse changed the plan");
+            }
         }
     }
 

@@ -16,9 +16,12 @@
 //! filters then decide as before: the bids, their order and the outcome are those of the full
 //! scan (`tests/transfers.rs` compares the two on random scenarios).
 //!
-//! **Kept up to date by plan version.** Each robot's registration remembers the plan version it
-//! was made from; a round re-registers only the robots whose plans changed. The bid cache rests
-//! on the same fact: a plan's version changes whenever its actions or times do.
+//! **Kept up to date by plan version.** Each robot's registration remembers the plan's tail
+//! version (it changes whenever anything but the Start does, as the bid cache relies on) and
+//! the cell its Start was in; a round re-registers only the robots where either changed. A
+//! robot driving on schedule moves its Start along its first leg, and the cells a box meets
+//! depend only on the cells of its corners, so while the Start stays in its cell the
+//! registration is exactly the one a fresh one would make.
 //!
 //! [`within_budget`]: crate::transfer::within_budget
 
@@ -37,11 +40,23 @@ pub(super) struct LegIndex {
     grid: Option<Cells>,
     /// Each cell's robots.
     cells: Vec<Vec<RobotIdx>>,
-    /// Each robot's registration: the plan version it came from and its cells.
-    reg: Vec<Option<(u64, Vec<u32>)>>,
+    /// Each robot's registration: what it came from ([`Key`]) and its cells.
+    reg: Vec<Option<(Key, Vec<u32>)>>,
+    /// Each robot's plan version when last looked at (the key is not looked at again until
+    /// it changes).
+    looked: Vec<u64>,
     /// Per robot, the last query that returned it (to return each robot once).
     seen: Vec<u32>,
     query: u32,
+}
+
+/// What a registration depends on: the plan's tail version (everything but its Start) and
+/// the cell of its Start's place. The cells a box meets depend only on the cells of its
+/// corners, so a robot moving on schedule within one cell keeps its registration exactly.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Key {
+    tail_version: u64,
+    start_cell: Option<u32>,
 }
 
 /// A uniform grid over the map's coordinates.
@@ -94,6 +109,12 @@ impl Cells {
         })
     }
 
+    /// The cell of node `n`.
+    fn cell_of(&self, sc: &Scenario, n: crate::map::NodeId) -> u32 {
+        let (x, y) = sc.map.coords(n);
+        (self.at(y, self.y0, self.ny) * self.nx + self.at(x, self.x0, self.nx)) as u32
+    }
+
     /// The cell column or row of coordinate `v` (clamped to the grid).
     fn at(&self, v: f64, origin: f64, count: usize) -> usize {
         (((v - origin) / self.side).floor().max(0.0) as usize).min(count - 1)
@@ -142,16 +163,25 @@ impl LegIndex {
             self.cells = vec![Vec::new(); want.map_or(0, |g| g.nx * g.ny)];
             self.reg = vec![None; sched.plans.len()];
             self.seen = vec![0; sched.plans.len()];
+            self.looked = vec![u64::MAX; sched.plans.len()];
         }
         let Some(g) = self.grid else {
             return false;
         };
         let mut cells = Vec::new();
         for (r, plan) in sched.plans.iter().enumerate() {
-            if self.reg[r]
-                .as_ref()
-                .is_some_and(|(v, _)| *v == plan.version)
-            {
+            if std::mem::replace(&mut self.looked[r], plan.version) == plan.version {
+                continue;
+            }
+            let key = Key {
+                tail_version: plan.tail_version,
+                start_cell: plan
+                    .actions
+                    .first()
+                    .and_then(|a| a.loc)
+                    .map(|n| g.cell_of(sc, n)),
+            };
+            if self.reg[r].as_ref().is_some_and(|(k, _)| *k == key) {
                 continue;
             }
             if let Some((_, old)) = self.reg[r].take() {
@@ -168,7 +198,7 @@ impl LegIndex {
             for &c in &cells {
                 self.cells[c as usize].push(r);
             }
-            self.reg[r] = Some((plan.version, cells.clone()));
+            self.reg[r] = Some((key, cells.clone()));
         }
         true
     }

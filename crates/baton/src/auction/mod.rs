@@ -189,6 +189,9 @@ pub struct Auction {
     legs: locality::LegIndex,
     /// The robots [`locality::LegIndex::near`] found for one item, kept between items.
     near: Vec<RobotIdx>,
+    /// Empty relays not worth collapsing, as [`crate::relay::collapse_empty_relays`] keeps
+    /// them between runs.
+    relays_tried: Vec<(RobotIdx, u64, u64)>,
     ev: Evaluator,
     stn: Stn,
     ws: TransferScratch,
@@ -284,8 +287,9 @@ impl Auction {
             break;
         }
         if self.opts.transfers {
+            let tried = &mut self.relays_tried;
             self.stats.relays_collapsed +=
-                crate::relay::collapse_empty_relays(sc, sched, &mut self.stn) as u64;
+                crate::relay::collapse_empty_relays(sc, sched, &mut self.stn, tried) as u64;
         }
         self.stats.evaluations = self.ev.evaluations;
         rejected
