@@ -42,6 +42,10 @@ pub struct GridArgs {
     /// Transfer-point chooser: the paper's first shared node, or the least-detour meeting node.
     #[arg(long, value_enum, default_value_t = Chooser::Paper)]
     chooser: Chooser,
+    /// What the ten-minute window bounds: the paper says "a small time window of ten minutes
+    /// for delivery", "informed of each request half an hour before the time window begins".
+    #[arg(long, value_enum, default_value_t)]
+    window: crate::window::Window,
 }
 
 /// `--chooser` values.
@@ -70,6 +74,7 @@ fn grid(args: GridArgs) -> Outcome {
         Chooser::Paper => TransferChooser::Paper,
         Chooser::Meeting => TransferChooser::Meeting,
     };
+    spec.reading = args.window.into();
     let sc = paper_grid(&spec, args.seed);
     write_output(args.out.as_deref(), &write_scenario(&sc), "scenario")?;
     Ok(ExitCode::SUCCESS)

@@ -38,6 +38,7 @@
 //!   `timeline` draws their robot timelines as SVG.
 //! - `files`: reading inputs (every format error at once) and writing outputs.
 //! - `show`: numbers and summaries as people read them.
+//! - `window`: `--window`, the two readings of the paper's window (`generate`, `experiment`).
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -64,6 +65,7 @@ mod solve;
 #[cfg(feature = "mip")]
 mod timeline;
 mod vda;
+mod window;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

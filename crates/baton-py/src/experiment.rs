@@ -6,7 +6,7 @@
 //! whatever the number of workers: a run's result depends only on its spec.
 
 use crate::detach;
-use baton_sim::experiment::{csv_row, run_one, Fig6, RunResult, RunSpec, CSV_HEADER};
+use baton_sim::experiment::{csv_row, run_one, Fig6, Mode, RunResult, RunSpec, CSV_HEADER};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -85,24 +85,33 @@ pub fn fig6_run<'py>(
         trial,
         seed,
         transfers,
+        mode: Mode::Online,
+        reading: Default::default(),
     };
-    let mut sim = Fig6::paper().sim;
-    sim.improve_per_minute = improve_per_minute;
-    sim.planner.auction.parallel = parallel;
-    let r = detach::run(py, move || run_one(spec, robots, &sim))?;
+    let mut exp = Fig6 {
+        robots,
+        ..Fig6::paper()
+    };
+    exp.sim.improve_per_minute = improve_per_minute;
+    exp.sim.planner.auction.parallel = parallel;
+    let r = detach::run(py, move || run_one(spec, &exp))?;
     row(py, &r)
 }
 
-/// Columns of whole numbers in `results.csv`; `transfers` is text, `valid` and `timed_out`
-/// booleans, the rest floats.
-const WHOLE: [&str; 6] = [
+/// Columns of whole numbers in `results.csv`; [`TEXT`] columns are text, `valid` and
+/// `timed_out` booleans, the rest floats.
+const WHOLE: [&str; 7] = [
     "items",
     "trial",
     "seed",
     "late_items",
     "transfers_made",
     "delivered",
+    "improve_iterations",
 ];
+
+/// Columns of text in `results.csv`.
+const TEXT: [&str; 3] = ["transfers", "mode", "window"];
 
 /// The run's `results.csv` row, from the library's own CSV writer ([`csv_row`]), so the columns
 /// and their values are exactly the file's.
@@ -112,7 +121,7 @@ fn row<'py>(py: Python<'py>, r: &RunResult) -> PyResult<Bound<'py, PyDict>> {
     for (name, text) in CSV_HEADER.split(',').zip(line.split(',')) {
         let bad = || PyValueError::new_err(format!("results.csv column {name}: {text:?}"));
         match name {
-            "transfers" => d.set_item(name, text)?,
+            _ if TEXT.contains(&name) => d.set_item(name, text)?,
             "valid" | "timed_out" => d.set_item(name, text == "true")?,
             _ if WHOLE.contains(&name) => {
                 d.set_item(name, text.parse::<u64>().map_err(|_| bad())?)?

@@ -5,7 +5,13 @@
 //! K_late = 50, 1 per block, 4 per transfer (zero duration), windows of 10 minutes starting
 //! uniformly in [0, 5/4·|M|], each request known 30 minutes before its window (or at 0), and
 //! start/end and pickup/dropoff pairs at least 5 blocks apart.
+//!
+//! The paper's window can be read two ways ([`WindowReading`]); the same seed draws the same
+//! robots, places and window starts under both, so the readings compare paired. [`lower_bound`]
+//! fits both: it starts each item's trip no earlier than the item can be picked up.
 
+/// The bound moved to its own module; kept here for its users.
+pub use crate::bound::lower_bound;
 use baton::map::{GridMap, Map, NodeId};
 use baton::model::{Item, Params, Robot, Scenario, TransferChooser, WindowKind};
 use baton::units::{Dist, Time};
@@ -38,6 +44,52 @@ pub struct GridSpec {
     pub windows: WindowKind,
     /// Transfer-point chooser.
     pub chooser: TransferChooser,
+    /// What the window bounds: the whole trip (the default) or the delivery alone.
+    pub reading: WindowReading,
+}
+
+/// How the paper's window is read. Section VI-B: "Each item is given a small time window of ten
+/// minutes for delivery. This is a very tight window: for some items it is not even physically
+/// possible to deliver the item in time. [...] The scheduler is informed of each request half an
+/// hour before the time window begins (or immediately if the start of the window falls within
+/// the first half hour)."
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum WindowReading {
+    /// The window [m_S, m_S + 10] holds the whole trip: pickup no earlier than m_S, delivery
+    /// by m_S + 10 (Baton's reading since the first experiment).
+    #[default]
+    PickupAndDelivery,
+    /// The window holds the delivery alone: the item may be picked up once it is requested
+    /// (`earliest` = `release` = max(0, m_S − notice)) and is delivered within [m_S, m_S + 10]
+    /// (`dropoff_earliest` = m_S, `latest` = m_S + 10).
+    Delivery,
+}
+
+impl WindowReading {
+    /// The name on the command line and in `results.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            WindowReading::PickupAndDelivery => "pickup-and-delivery",
+            WindowReading::Delivery => "delivery",
+        }
+    }
+
+    /// The item with window start `start` under this reading, known `notice` before it.
+    fn item(self, id: String, trip: (NodeId, NodeId), start: f64, spec: &GridSpec) -> Item {
+        let release = Time((start - spec.notice).max(0.0));
+        let latest = Time(start + spec.window);
+        match self {
+            WindowReading::PickupAndDelivery => Item {
+                release,
+                ..Item::new(id, trip.0, trip.1, Time(start), latest)
+            },
+            WindowReading::Delivery => Item {
+                release,
+                dropoff_earliest: Some(Time(start)),
+                ..Item::new(id, trip.0, trip.1, release, latest)
+            },
+        }
+    }
 }
 
 impl GridSpec {
@@ -55,6 +107,7 @@ impl GridSpec {
             min_separation: 5,
             windows: WindowKind::Soft,
             chooser: TransferChooser::Paper,
+            reading: WindowReading::PickupAndDelivery,
         }
     }
 }
@@ -93,18 +146,9 @@ pub fn paper_grid(spec: &GridSpec, seed: u64) -> Scenario {
     let horizon = 1.25 * spec.items as f64;
     let items = (0..spec.items)
         .map(|i| {
-            let (pickup, dropoff) = pair(&mut rng, &g, spec.min_separation);
+            let trip = pair(&mut rng, &g, spec.min_separation);
             let start = rng.gen_range(0.0..=horizon);
-            Item {
-                release: Time((start - spec.notice).max(0.0)),
-                ..Item::new(
-                    format!("m{i}"),
-                    pickup,
-                    dropoff,
-                    Time(start),
-                    Time(start + spec.window),
-                )
-            }
+            spec.reading.item(format!("m{i}"), trip, start, spec)
         })
         .collect();
     Scenario {
@@ -120,28 +164,4 @@ pub fn paper_grid(spec: &GridSpec, seed: u64) -> Scenario {
         robots,
         items,
     }
-}
-
-/// A cost no schedule can beat: every robot drives from its start to its station, and every
-/// item is at least as late as its direct trip at the fastest speed makes it:
-/// Σ_r d(start, end)·distance_cost + K_late · Σ_m max(0, d(pickup, dropoff)/speed − (m_E − m_S)).
-pub fn lower_bound(sc: &Scenario) -> f64 {
-    let map = &*sc.map;
-    let p = &sc.params;
-    let vmax = sc.robots.iter().map(|r| r.speed).fold(0.0, f64::max);
-    let drive: f64 = sc
-        .robots
-        .iter()
-        .map(|r| r.end.map_or(0.0, |e| map.dist(r.start, e).0))
-        .sum();
-    let late: f64 = sc
-        .items
-        .iter()
-        .enumerate()
-        .filter(|(m, _)| sc.window_kind(*m) == WindowKind::Soft)
-        .map(|(_, it)| {
-            (map.dist(it.pickup, it.dropoff).0 / vmax - (it.latest - it.earliest).0).max(0.0)
-        })
-        .sum();
-    drive * p.distance_cost + p.k_late * late
 }

@@ -1,12 +1,13 @@
 //! # baton-sim: generators, simulator and experiments for Baton
 //!
 //! ## Layout
-//! - [`generate`]: the paper's grid scenario and its lower bound; [`building`]: an office
-//!   tower of floors joined by lifts.
+//! - [`generate`]: the paper's grid scenario, under either reading of its window;
+//!   [`building`]: an office tower of floors joined by lifts.
+//! - [`bound`]: the lower bound of the experiments' "cost / bound" columns.
 //! - [`sim`]: the execution simulator (robots drive the online planner's schedule, with faults).
 //! - [`faults`]: fault specifications (delays, deaths, cancellations, blocked edges).
-//! - [`experiment`]: the paper's Fig. 6 experiment, online, with and without transfers: runs,
-//!   statistics, CSV and table.
+//! - [`experiment`]: the paper's Fig. 6 experiment, online (and offline, optionally improved),
+//!   with and without transfers: runs, statistics, CSV and tables.
 //! - [`plot`]: its figures (PNG and SVG).
 //! - [`lilim`], [`pdpt`], [`rmf`]: readers of outside formats (Li & Lim and PDPT instances,
 //!   Open-RMF navigation graphs), sharing [`bench::ImportError`].
@@ -14,6 +15,7 @@
 #![forbid(unsafe_code)]
 
 pub mod bench;
+pub mod bound;
 pub mod building;
 pub mod experiment;
 pub mod faults;

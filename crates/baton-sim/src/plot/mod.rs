@@ -1,6 +1,8 @@
 //! Figures of the Fig. 6 experiment, drawn with `plotters`: `fig6` (mean cost against items,
 //! ±1 standard deviation shaded, with and without transfers, the lower bound dashed — the paper's
-//! Fig. 6) and `transfers` (mean hand-overs per run against items, ±1 standard deviation).
+//! Fig. 6) and `transfers` (mean hand-overs per run against items, ±1 standard deviation); when
+//! the offline arms ran, also `offline` (every arm's mean cost and the lower bound) and `ratios`
+//! (the paired cost ratios between arms, ±the 95% interval).
 //!
 //! Fonts are loaded at run time, not through fontconfig (CI has no development headers): the
 //! first DejaVu Sans found in [`FONT_PATHS`] (or the file named by `BATON_FONT`) is registered
@@ -102,7 +104,8 @@ fn candidates() -> Vec<PathBuf> {
     v
 }
 
-/// Writes `fig6.svg` and `transfers.svg` into `dir`; returns their paths.
+/// Writes `fig6.svg` and `transfers.svg` (and, with offline arms, `offline.svg` and
+/// `ratios.svg`) into `dir`; returns their paths.
 pub fn draw_svgs(summaries: &[SizeSummary], dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
     if summaries.is_empty() {
         return Err(PlotError::Empty);
@@ -110,7 +113,7 @@ pub fn draw_svgs(summaries: &[SizeSummary], dir: &Path) -> Result<Vec<PathBuf>, 
     // Real metrics when a font is there; estimates otherwise (the text is the viewer's to draw).
     let _ = font_ready();
     let mut written = Vec::new();
-    for name in FIGURES {
+    for name in figures(summaries) {
         let path = dir.join(format!("{name}.svg"));
         let mut text = String::new();
         {
@@ -131,14 +134,14 @@ pub fn draw_svgs(summaries: &[SizeSummary], dir: &Path) -> Result<Vec<PathBuf>, 
     Ok(written)
 }
 
-/// Writes `fig6.png` and `transfers.png` into `dir`; returns their paths.
+/// Writes the PNG figures of [`draw_svgs`] into `dir`; returns their paths.
 pub fn draw_pngs(summaries: &[SizeSummary], dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
     if summaries.is_empty() {
         return Err(PlotError::Empty);
     }
     font_ready()?;
     let mut written = Vec::new();
-    for name in FIGURES {
+    for name in figures(summaries) {
         let path = dir.join(format!("{name}.png"));
         // The file is written when the backend presents: a missing directory fails there.
         {
@@ -157,16 +160,23 @@ pub fn draw_pngs(summaries: &[SizeSummary], dir: &Path) -> Result<Vec<PathBuf>, 
     Ok(written)
 }
 
-/// The figures, by file stem.
-const FIGURES: [&str; 2] = ["fig6", "transfers"];
+/// The figures, by file stem: the offline ones only when some size has offline arms.
+fn figures(summaries: &[SizeSummary]) -> Vec<&'static str> {
+    let mut names = vec!["fig6", "transfers"];
+    if summaries.iter().any(|s| s.offline.is_some()) {
+        names.extend(["offline", "ratios"]);
+    }
+    names
+}
 
 type Chart<DB> = fn(&DrawingArea<DB, Shift>, &[SizeSummary]) -> Result<(), String>;
 
 fn chart<DB: DrawingBackend>(name: &str) -> Chart<DB> {
-    if name == "fig6" {
-        cost_chart::<DB>
-    } else {
-        transfers_chart::<DB>
+    match name {
+        "fig6" => cost_chart::<DB>,
+        "offline" => offline::cost_chart::<DB>,
+        "ratios" => offline::ratio_chart::<DB>,
+        _ => transfers_chart::<DB>,
     }
 }
 
@@ -179,6 +189,10 @@ struct Curve {
 
 const WITH: RGBColor = RGBColor(31, 119, 180);
 const WITHOUT: RGBColor = RGBColor(214, 39, 40);
+const OFFLINE_WITH: RGBColor = RGBColor(44, 160, 44);
+const OFFLINE_WITHOUT: RGBColor = RGBColor(255, 127, 14);
+const IMPROVED_WITHOUT: RGBColor = RGBColor(148, 103, 189);
+const ONLINE_VS_IMPROVED: RGBColor = RGBColor(23, 190, 207);
 
 fn cost_chart<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -261,6 +275,8 @@ fn band_chart<DB: DrawingBackend>(
         .chain(dashed.into_iter().flatten().map(|p| p.1))
         .fold(0.0, f64::max);
     let top = if top > 0.0 { top * 1.08 } else { 1.0 };
+    // Ratios near 1 need decimals on the axis; costs do not.
+    let decimals = if top < 10.0 { 2 } else { 0 };
     let mut chart = ChartBuilder::on(root)
         .caption(caption, (FAMILY, 22))
         .margin(16)
@@ -276,7 +292,7 @@ fn band_chart<DB: DrawingBackend>(
         .axis_desc_style((FAMILY, 16))
         .x_labels(curves.first().map_or(10, |c| c.points.len().clamp(2, 13)))
         .x_label_formatter(&|x| format!("{x:.0}"))
-        .y_label_formatter(&|y| format!("{y:.0}"))
+        .y_label_formatter(&|y| format!("{y:.decimals$}"))
         .light_line_style(RGBColor(246, 246, 246))
         .draw()
         .map_err(e)?;
@@ -449,10 +465,12 @@ mod estimated {
 }
 use estimated::Estimated;
 
+mod offline;
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::{Estimate, Latency};
+    use crate::experiment::{ArmSummary, Estimate, Latency, OfflineSummary};
 
     fn size(items: usize, with: f64, without: f64) -> SizeSummary {
         let est = |mean: f64| Estimate {
@@ -472,8 +490,29 @@ mod tests {
             bound_without: est(2.0 * without / with),
             latency_with: Latency::default(),
             latency_without: Latency::default(),
+            offline: None,
             invalid: 0,
             timed_out: 0,
+        }
+    }
+
+    fn offline(s: &SizeSummary, improved: bool) -> OfflineSummary {
+        let arm = |k: f64| ArmSummary {
+            cost: Estimate {
+                mean: k * s.cost_without.mean,
+                ..s.cost_without
+            },
+            ..ArmSummary::default()
+        };
+        let r = |mean: f64| Estimate { mean, ..s.ratio };
+        OfflineSummary {
+            with: arm(0.9),
+            without: arm(1.2),
+            improved_without: improved.then(|| arm(0.9)),
+            with_vs_without: r(0.75),
+            without_vs_online: r(1.2),
+            with_vs_improved_without: improved.then(|| r(1.0)),
+            online_with_vs_improved_without: improved.then(|| r(1.05)),
         }
     }
 
@@ -499,6 +538,17 @@ mod tests {
             Err(e) => panic!("{e}"),
         }
         assert!(matches!(draw_svgs(&[], &dir), Err(PlotError::Empty)));
+        assert!(!dir.join("offline.svg").exists());
+        // With offline arms (only some improved), two more figures.
+        let mut s = s.to_vec();
+        s[0].offline = Some(offline(&s[0], true));
+        s[1].offline = Some(offline(&s[1], false));
+        let svgs = draw_svgs(&s, &dir).unwrap();
+        assert_eq!(svgs.len(), 4);
+        let svg = std::fs::read_to_string(dir.join("offline.svg")).unwrap();
+        assert!(svg.contains("improved without transfers") && svg.contains("lower bound"));
+        let svg = std::fs::read_to_string(dir.join("ratios.svg")).unwrap();
+        assert!(svg.contains("offline with / improved without"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
