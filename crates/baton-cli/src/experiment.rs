@@ -106,7 +106,7 @@ fn fig6(args: Fig6Args) -> Outcome {
         "fig6: {} sizes × {} trials × {} arms = {total} runs, {} robots, {jobs} threads",
         exp.sizes.len(),
         exp.trials,
-        2 * exp.modes().len(),
+        total / (exp.sizes.len() * exp.trials).max(1),
         exp.robots
     );
     let bar = progress_bar(total);
