@@ -326,15 +326,25 @@ fn band_chart<DB: DrawingBackend>(
             ))
             .map_err(e)?;
     }
-    // Legend, top left inside the plot.
+    // Legend, top left inside the plot; bottom left when every curve keeps to the upper half
+    // (ratios near 1), so it covers none.
     let area = chart.plotting_area();
     let (px, py) = area.get_base_pixel();
     let mut entries: Vec<(&str, RGBColor, bool)> =
         curves.iter().map(|c| (c.label, c.color, false)).collect();
     entries.extend_from_slice(extra_legend);
+    let low = curves
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.1 - p.2))
+        .fold(f64::INFINITY, f64::min);
+    let first_y = if low > top / 2.0 {
+        py + area.dim_in_pixel().1 as i32 - 18 - 24 * (entries.len() as i32 - 1)
+    } else {
+        py + 18
+    };
     let style = TextStyle::from((FAMILY, 15).into_font()).color(&BLACK);
     for (i, (label, color, dash)) in entries.iter().enumerate() {
-        let y = py + 18 + 24 * i as i32;
+        let y = first_y + 24 * i as i32;
         let x = px + 18;
         if *dash {
             for k in 0..3 {
