@@ -55,23 +55,26 @@ pub fn run(args: SolveArgs) -> Outcome {
             transfers: !args.no_transfers,
             seed: args.seed,
         };
-        improve(&sc, &mut sched, b, io)
+        let at = Instant::now();
+        (improve(&sc, &mut sched, b, io), at.elapsed())
     });
     let took = started.elapsed();
     let plan = plan_file(&sc, &sched);
     write_output(args.out.as_deref(), &write_plan(&plan), "plan")?;
     eprint!("{}", report(&sc, &sched, &plan, &stats, opts, took));
-    if let Some(st) = improved {
+    if let Some((st, spent)) = improved {
         eprintln!(
             "{}",
             row(
                 "improver",
                 &format!(
-                    "{} iterations, {} improvements, cost {} -> {}",
+                    "{} iterations ({} cut short), {} improvements, cost {} -> {}, {:.3} s",
                     st.iterations,
+                    st.cut_short,
                     st.improvements,
                     num(auction_cost.0),
-                    num(sched.cost().0)
+                    num(sched.cost().0),
+                    spent.as_secs_f64()
                 )
             )
         );

@@ -37,12 +37,14 @@
 //! - [`improve`]: the schedule improver (ruin and recreate within a budget).
 //! - [`online`]: the online planner (Section V), with request validation and lateness.
 //! - [`check`]: the independent schedule checker.
+//! - [`deadline`]: when budgeted work stops, checked inside the long loops.
 //! - [`mod@format`]: the `baton-scenario/1` and `baton-plan/1` files, plan summaries.
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
 pub mod auction;
 pub mod check;
+pub mod deadline;
 pub mod delta;
 pub mod format;
 pub mod improve;

@@ -167,6 +167,9 @@ impl Auction {
             && sched.plans.iter().filter(|p| p.active && p.linked).count() >= PARALLEL_INSERT_MIN;
         let nearest = self.insertions_nearest_first(sc, pending, round);
         for &m in pending {
+            if self.stop() {
+                return;
+            }
             let mut ib = ItemBids::default();
             let mut bids = std::mem::take(&mut self.ins_bids);
             if spread {
@@ -335,6 +338,10 @@ impl Auction {
         let limit = self.ev.max_handover_wait.take();
         for &m in pending {
             for r in (0..nr).filter(|&r| sched.plans[r].active) {
+                if self.stop() {
+                    self.ev.max_handover_wait = limit;
+                    return None;
+                }
                 for s in (0..nr).filter(|&s| sched.plans[s].active) {
                     if let Some(mv) = best_joint(sc, sched, m, r, s, &mut self.ev, &mut self.ws) {
                         if best.as_ref().is_none_or(|b| mv.delta < b.delta) {

@@ -57,6 +57,7 @@ pub use fleet::REGRET_K;
 pub use rejection::{rejection_reason, TooLate};
 pub use solve::{solve, FEWER_ROUTES_TRIED};
 
+use crate::deadline::Deadline;
 use crate::insert::carried_delivery_move;
 use crate::model::{ItemIdx, RobotIdx, Scenario};
 use crate::moves::{apply, Evaluator};
@@ -207,6 +208,10 @@ pub struct Auction {
     /// route in use), so the regret rounds fill that many routes in parallel. 0: robots join one
     /// at a time, only when no robot in use can take anything.
     pub open_routes: usize,
+    /// When [`Auction::run_until`] must stop (never for [`Auction::run`]).
+    deadline: Deadline,
+    /// The deadline passed during this run: it stopped with work left.
+    interrupted: bool,
 }
 
 impl Auction {
@@ -226,6 +231,34 @@ impl Auction {
     /// Forgets every cached bid (after the map or the scenario changed under the schedule).
     pub fn clear_cache(&mut self) {
         self.book.clear();
+    }
+
+    /// [`Auction::run`] that stops soon after `deadline` passes: it is checked before each
+    /// item's insertion bids, each transfer bid and each robot's joint bids. `None` when it
+    /// stopped: `sched` may then hold some of `pending` placed and the rest still in `pending`
+    /// (nothing rejected); throw both away. The bid cache is forgotten then (the round it was
+    /// making is incomplete), so a later run gives what it would have given anyway.
+    pub fn run_until(
+        &mut self,
+        sc: &Scenario,
+        sched: &mut Schedule,
+        pending: &mut Vec<ItemIdx>,
+        deadline: &Deadline,
+    ) -> Option<Vec<Rejection>> {
+        self.deadline = deadline.clone();
+        let out = self.run(sc, sched, pending);
+        self.deadline = Deadline::never();
+        if self.interrupted {
+            self.book.clear();
+            return None;
+        }
+        Some(out)
+    }
+
+    /// Whether the run must stop (the deadline passed now or earlier in the run).
+    fn stop(&mut self) -> bool {
+        self.interrupted = self.interrupted || self.deadline.passed();
+        self.interrupted
     }
 
     /// Runs Algorithm 1 on `sched` until no robot has a valid bid. `pending` holds the items to
@@ -264,17 +297,21 @@ impl Auction {
         // Robots this run changed (for `TransferScope::Touched`).
         let mut touched: Vec<RobotIdx> = Vec::new();
         self.run_jobs = 0;
+        self.interrupted = false;
         self.book.prune_insertions(pending, sched.plans.len());
         self.deliver_carried_first(sc, sched, pending, &mut touched);
         let mut rejected = Vec::new();
         loop {
             self.rounds(sc, sched, pending, &mut touched);
-            if pending.is_empty() {
+            if pending.is_empty() || self.interrupted {
                 break;
             }
             // No robot can serve what is left on its own: try hand-overs, then reject.
             if self.opts.joint && self.place_joint(sc, sched, pending, &mut touched) {
                 continue;
+            }
+            if self.interrupted {
+                break;
             }
             for m in pending.drain(..) {
                 let rej = Rejection {
@@ -374,6 +411,9 @@ impl Auction {
             // Lines 6–8: transfer bids for the planned items, owned by the joining robot.
             looked = self.transfer_round(sc, sched, &mut round);
             round.first = false;
+            if self.stop() {
+                break;
+            }
             // Lines 11–18: winners cheapest first, conflicting bids dropped.
             let applied = self.award(sc, sched, pending, &mut round, touched);
             // Lines 19–21: repeat while a bid won.

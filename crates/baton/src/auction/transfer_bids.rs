@@ -36,7 +36,7 @@ impl Auction {
     ) -> bool {
         // Past the budget: no more transfer bids in this run.
         let within = self.transfer_budget.is_none_or(|b| self.run_jobs < b);
-        if !self.opts.transfers || !within {
+        if !self.opts.transfers || !within || self.stop() {
             return false;
         }
         self.book.list_custody(sched);
@@ -50,6 +50,10 @@ impl Auction {
             let scoped = self.scope == TransferScope::Touched;
             let filter = PairFilter::new(sc, sched, scoped, &round.touched, self.max_tied);
             for i in 0..self.book.custody.len() {
+                if self.stop() {
+                    self.book.end_blocks();
+                    return false;
+                }
                 self.block_for(sc, sched, i, (&filter, indexed), &moved, round);
             }
         }
@@ -64,7 +68,9 @@ impl Auction {
             .iter()
             .map(|b| b.jobs.len() as u64)
             .sum::<u64>();
-        self.compute_transfer_bids(sc, sched);
+        if !self.compute_transfer_bids(sc, sched) {
+            return false;
+        }
         for job in self.book.jobs() {
             if let Some((mv, deps)) = job.result(sched) {
                 offer(&mut round.best[job.s], Bid::Transfer(mv, deps));
@@ -158,8 +164,9 @@ impl Auction {
     /// Computes the parts of this round's transfer bids that the cache did not answer, on the
     /// rayon pool when there are enough of them, and caches them. What a bid shares with every
     /// other bid for the same item and holder ([`Holder`], computed once per round) is computed
-    /// once; both parts of a bid are searched in one pass.
-    fn compute_transfer_bids(&mut self, sc: &Scenario, sched: &Schedule) {
+    /// once; both parts of a bid are searched in one pass. False (nothing stored, the run
+    /// interrupted) when the deadline passed before every part was computed.
+    fn compute_transfer_bids(&mut self, sc: &Scenario, sched: &Schedule) -> bool {
         let mut todo: Vec<JobRef> = Vec::new();
         for (b, block) in self.book.blocks.iter().enumerate() {
             for (i, j) in block.jobs.iter().enumerate() {
@@ -179,23 +186,28 @@ impl Auction {
         let parallel =
             self.opts.parallel && todo.len() >= PARALLEL_MIN && rayon::current_num_threads() > 1;
         let book = &self.book;
+        let deadline = &self.deadline;
         let job = |at: &JobRef| {
             (
                 &book.blocks[at.block].jobs[at.job],
                 &*book.round_holders[at.holder],
             )
         };
-        let results: Vec<ByPart<Option<PartBid>>> = if parallel {
+        // `None`: not computed, the deadline had passed.
+        let results: Vec<Option<ByPart<Option<PartBid>>>> = if parallel {
             let limit = self.max_handover_wait.map(|t| t.0);
             let (results, evals): (Vec<_>, Vec<u64>) = todo
                 .par_iter()
                 .map_init(
                     || Worker::take(limit),
                     |w, at| {
+                        if deadline.passed() {
+                            return (None, 0);
+                        }
                         let before = w.ev.evaluations;
                         let (j, h) = job(at);
                         let out = search_parts(sc, sched, &mut w.ev, &mut w.ws, j, h);
-                        (out, w.ev.evaluations - before)
+                        (Some(out), w.ev.evaluations - before)
                     },
                 )
                 .unzip();
@@ -206,13 +218,18 @@ impl Auction {
             todo.iter()
                 .map(|at| {
                     let (j, h) = job(at);
-                    search_parts(sc, sched, ev, ws, j, h)
+                    (!deadline.passed()).then(|| search_parts(sc, sched, ev, ws, j, h))
                 })
                 .collect()
+        };
+        let Some(results) = results.into_iter().collect::<Option<Vec<_>>>() else {
+            self.interrupted = true;
+            return false;
         };
         let robots = sched.plans.len();
         self.book
             .store_parts(&todo, results, self.opts.cache, robots);
+        true
     }
 }
 

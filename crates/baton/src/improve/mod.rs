@@ -28,7 +28,10 @@
 mod recreate;
 mod ruin;
 
+pub use recreate::joint_floor;
+
 use crate::auction::{Auction, AuctionOptions};
+use crate::deadline::Deadline;
 use crate::model::{ItemIdx, RobotIdx, Scenario};
 use crate::moves::{remove_items, Evaluator};
 use crate::schedule::{Action, Schedule};
@@ -41,12 +44,29 @@ use ruin::{layout, Layout, Ruin};
 use std::time::{Duration, Instant};
 
 /// How long the improver may work.
+///
+/// **The guarantee.** A time budget `d` holds to within max(10 % of `d`, 0.2 s) plus the time
+/// of one step between two checks of the deadline: the improver checks it between iterations
+/// and hands it down ([`crate::deadline`]) to every loop of an iteration (each item's
+/// insertions, each transfer bid, each robot's joint bids), and an iteration cut short is
+/// thrown away whole. The best schedule found until then is returned. An iteration budget
+/// never interrupts an iteration, so it gives the same result from the same seed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Budget {
     /// A number of ruin-and-recreate iterations (reproducible).
     Iterations(u64),
     /// Wall-clock time.
     Time(Duration),
+}
+
+impl Budget {
+    /// The deadline of a time budget starting now; never for an iteration budget.
+    pub fn deadline(self) -> Deadline {
+        match self {
+            Budget::Iterations(_) => Deadline::never(),
+            Budget::Time(d) => Deadline::within(d),
+        }
+    }
 }
 
 /// Switches of the improver.
@@ -80,6 +100,8 @@ pub struct ImproveStats {
     pub improvements: u64,
     /// Robots emptied by route elimination.
     pub routes_emptied: u64,
+    /// Iterations the deadline cut short (thrown away).
+    pub cut_short: u64,
 }
 
 /// Ordering key of a schedule: fewer items unserved first, then cost.
@@ -110,6 +132,8 @@ pub struct Improver {
     stn: Stn,
     ws: TransferScratch,
     scratch: Vec<Action>,
+    /// When the current call must stop ([`Improver::improve_until`]).
+    deadline: Deadline,
 }
 
 /// The lowest starting temperature, so a schedule of cost zero still anneals.
@@ -152,15 +176,12 @@ impl Improver {
             stn: Stn::default(),
             ws: TransferScratch::default(),
             scratch: Vec::new(),
+            deadline: Deadline::never(),
         }
     }
 
-    /// Improves `sched` within `budget`. `movable` says which planned items may be taken out and
-    /// put back (online: those no robot has begun to move); `extra` lists unplanned items to try
-    /// to serve as well (offline: the rejected ones; a schedule serving more of them is better
-    /// whatever its cost). `sched` is replaced only by a better schedule (fewer unserved, or
-    /// equal and cheaper); its version and id counters always move on. Returns the robots whose
-    /// plans changed (none when nothing better was found).
+    /// Improves `sched` within `budget`: [`Improver::improve_until`] with the budget's own
+    /// deadline ([`Budget::deadline`]).
     pub fn improve(
         &mut self,
         sc: &Scenario,
@@ -169,7 +190,29 @@ impl Improver {
         movable: &dyn Fn(ItemIdx) -> bool,
         extra: &[ItemIdx],
     ) -> Vec<RobotIdx> {
+        self.improve_until(sc, sched, budget, movable, extra, &budget.deadline())
+    }
+
+    /// Improves `sched` within `budget`. `movable` says which planned items may be taken out and
+    /// put back (online: those no robot has begun to move); `extra` lists unplanned items to try
+    /// to serve as well (offline: the rejected ones; a schedule serving more of them is better
+    /// whatever its cost). `sched` is replaced only by a better schedule (fewer unserved, or
+    /// equal and cheaper); its version and id counters always move on. Returns the robots whose
+    /// plans changed (none when nothing better was found).
+    ///
+    /// Stops at the end of the budget or soon after `deadline` passes, whichever comes first
+    /// (an iteration the deadline interrupts is thrown away; see [`Budget`]).
+    pub fn improve_until(
+        &mut self,
+        sc: &Scenario,
+        sched: &mut Schedule,
+        budget: Budget,
+        movable: &dyn Fn(ItemIdx) -> bool,
+        extra: &[ItemIdx],
+        deadline: &Deadline,
+    ) -> Vec<RobotIdx> {
         let started = Instant::now();
+        self.deadline = deadline.clone();
         let key = |s: &Schedule| Key {
             unserved: extra.iter().filter(|&&m| !s.is_planned(m)).count(),
             cost: s.cost().0,
@@ -187,6 +230,9 @@ impl Improver {
         let t0 = (0.02 * plain(sched) / std::f64::consts::LN_2).max(MIN_TEMPERATURE);
         let mut i: u64 = 0;
         while let Some(frac) = budget_fraction(budget, i, started) {
+            if self.deadline.passed() {
+                break;
+            }
             i += 1;
             self.stats.iterations += 1;
             let lay = layout(&cur, movable);
@@ -199,8 +245,12 @@ impl Improver {
             let ok = self.iteration(sc, &mut cand, &lay, extra);
             next_id = next_id.max(cand.next_id);
             next_version = next_version.max(cand.next_version);
-            if !ok {
+            if ok == Some(false) {
                 continue;
+            }
+            if ok.is_none() {
+                self.stats.cut_short += 1;
+                break;
             }
             self.stats.feasible += 1;
             let k = key(&cand);
@@ -229,6 +279,7 @@ impl Improver {
             }
             None => Vec::new(),
         };
+        self.deadline = Deadline::never();
         sched.next_id = sched.next_id.max(next_id);
         sched.next_version = sched.next_version.max(next_version);
         changed
@@ -246,17 +297,18 @@ impl Improver {
         }
     }
 
-    /// One ruin and recreate on `cand`; false when a removed item could not be put back.
+    /// One ruin and recreate on `cand`; false when a removed item could not be put back,
+    /// `None` when the deadline cut it short.
     fn iteration(
         &mut self,
         sc: &Scenario,
         cand: &mut Schedule,
         lay: &Layout,
         extra: &[ItemIdx],
-    ) -> bool {
+    ) -> Option<bool> {
         let Ruin { gone, closed } = self.ruin(sc, cand, lay);
         if !remove_items(sc, cand, &gone, &mut self.stn) {
-            return false;
+            return Some(false);
         }
         let was_active = closed.map(|r| cand.plans[r].active);
         if let Some(r) = closed {
@@ -270,7 +322,7 @@ impl Improver {
                 .filter(|&m| !gone.contains(&m) && !cand.is_planned(m)),
         );
         let before_rejected = cand.rejected.len();
-        self.put_back(sc, cand, &mut pending);
+        self.put_back(sc, cand, &mut pending)?;
         if let (Some(r), Some(a)) = (closed, was_active) {
             cand.plans[r].active = a;
         }
@@ -282,7 +334,7 @@ impl Improver {
         if ok && closed.is_some() && !cand.plans[closed.unwrap()].is_used() {
             self.stats.routes_emptied += 1;
         }
-        ok
+        Some(ok)
     }
 }
 

@@ -19,41 +19,70 @@ impl Improver {
     /// others fill the robots); a quarter, the auction alone, so transfer bids compete with
     /// insertions. The auction's transfer rounds look at every planned item, the dearest step
     /// by far: after the other ways they run on a quarter of the iterations (and whenever an
-    /// item is left over, for its joint bid or its rejection).
+    /// item is left over, for its joint bid or its rejection). `None` when the deadline cut
+    /// it short (`cand` half made).
     pub(super) fn put_back(
         &mut self,
         sc: &Scenario,
         cand: &mut Schedule,
         pending: &mut Vec<ItemIdx>,
-    ) {
+    ) -> Option<()> {
         let way = self.rng.gen::<f64>();
         let by_auction = self.opts.transfers && way >= 0.75;
         if !self.opts.transfers || way < 0.5 {
-            self.recreate(sc, cand, pending);
+            self.recreate(sc, cand, pending)?;
         } else if !by_auction {
-            self.recreate_joint(sc, cand, pending);
+            self.recreate_joint(sc, cand, pending)?;
         }
         if by_auction || !pending.is_empty() || (self.opts.transfers && self.rng.gen_bool(0.25)) {
-            self.auction.run(sc, cand, pending);
+            self.auction.run_until(sc, cand, pending, &self.deadline)?;
         }
+        Some(())
     }
 
     /// Puts `pending` back in a random order, each item by the cheapest of its insertions and
     /// joint bids over every pair of robots. Items neither can place stay in `pending`.
-    fn recreate_joint(&mut self, sc: &Scenario, sched: &mut Schedule, pending: &mut Vec<ItemIdx>) {
+    /// `None` when the deadline passed (checked before each robot's bids).
+    fn recreate_joint(
+        &mut self,
+        sc: &Scenario,
+        sched: &mut Schedule,
+        pending: &mut Vec<ItemIdx>,
+    ) -> Option<()> {
         pending.shuffle(&mut self.rng);
         let nr = sched.plans.len();
         let mut left = Vec::new();
         for &m in pending.iter() {
             let mut best: Option<crate::moves::Move> = None;
+            // The cheapest insertion first: it prunes the joint bids (see `joint_floor`). The
+            // result is the one the loop over robots would find trying both in robot order,
+            // since a joint bid never ties with an insertion below its floor.
+            let inserts: Vec<Option<Insertion>> = (0..nr)
+                .map(|r| {
+                    let active = sched.plans[r].active;
+                    active
+                        .then(|| best_insertion(sc, sched, r, m, &mut self.ev, &mut self.scratch))
+                        .flatten()
+                })
+                .collect();
+            let cheapest = inserts
+                .iter()
+                .flatten()
+                .map(|i| i.delta.0)
+                .fold(f64::INFINITY, f64::min);
             for r in (0..nr).filter(|&r| sched.plans[r].active) {
-                if let Some(ins) = best_insertion(sc, sched, r, m, &mut self.ev, &mut self.scratch)
-                {
+                if self.deadline.passed() {
+                    return None;
+                }
+                if let Some(ins) = inserts[r] {
                     if best.as_ref().is_none_or(|b| ins.delta < b.delta) {
                         best = Some(insertion_move(sc, sched, r, m, &ins));
                     }
                 }
                 for s in (0..nr).filter(|&s| s != r && sched.plans[s].active) {
+                    if cheapest <= joint_floor(sc, sched, r, s) {
+                        continue;
+                    }
                     if let Some(mv) = best_joint(sc, sched, m, r, s, &mut self.ev, &mut self.ws) {
                         if best.as_ref().is_none_or(|b| mv.delta < b.delta) {
                             best = Some(mv);
@@ -67,12 +96,19 @@ impl Improver {
             }
         }
         *pending = left;
+        Some(())
     }
 
     /// Puts `pending` back one item at a time: cheapest insertion in a random order, or regret
     /// (the item whose best and second-best robots differ most first), with a little noise on
-    /// some iterations. Items no robot can take alone stay in `pending`.
-    fn recreate(&mut self, sc: &Scenario, sched: &mut Schedule, pending: &mut Vec<ItemIdx>) {
+    /// some iterations. Items no robot can take alone stay in `pending`. `None` when the
+    /// deadline passed (checked before each item's insertions are priced).
+    fn recreate(
+        &mut self,
+        sc: &Scenario,
+        sched: &mut Schedule,
+        pending: &mut Vec<ItemIdx>,
+    ) -> Option<()> {
         let nr = sched.plans.len();
         pending.shuffle(&mut self.rng);
         if self.rng.gen_bool(0.3) {
@@ -88,7 +124,7 @@ impl Improver {
         };
         let mut left: Vec<usize> = (0..pending.len()).collect();
         while !left.is_empty() {
-            self.refresh_table(sc, sched, pending, &left, &mut table, noise);
+            self.refresh_table(sc, sched, pending, &left, &mut table, noise)?;
             let choice = if regret {
                 most_regret(&table.cells, &left)
             } else {
@@ -119,11 +155,13 @@ impl Improver {
         }
         let rest: Vec<ItemIdx> = left.iter().map(|&j| pending[j]).collect();
         *pending = rest;
+        Some(())
     }
 
     /// Fills the table's cells of the `left` items that are unknown or on a stale robot, then
     /// marks every robot fresh. With `noise`, each delta is scaled by a random factor in
-    /// `1 ± noise` (one draw per cell filled, in item then robot order).
+    /// `1 ± noise` (one draw per cell filled, in item then robot order). `None` when the
+    /// deadline passed (checked before each item).
     fn refresh_table(
         &mut self,
         sc: &Scenario,
@@ -132,9 +170,12 @@ impl Improver {
         left: &[usize],
         table: &mut InsertionTable,
         noise: f64,
-    ) {
+    ) -> Option<()> {
         let nr = sched.plans.len();
         for &j in left {
+            if self.deadline.passed() {
+                return None;
+            }
             let m = pending[j];
             for r in 0..nr {
                 if table.known[j][r] && !table.stale[r] {
@@ -156,7 +197,29 @@ impl Improver {
             }
         }
         table.stale.iter_mut().for_each(|s| *s = false);
+        Some(())
     }
+}
+
+/// The least a joint bid of robots `r` (retrieves) and `s` (delivers) can add to the cost of
+/// `sched`: its hand-over's price, plus the fixed cost of each of the two robots not yet in
+/// use, shaded down ([`crate::tol::shade_down`]).
+///
+/// Sound because a joint bid only adds actions (a Retrieve and a send to r, a receive and a
+/// Deliver to s) and removes none: by the triangle inequality neither robot drives less; times
+/// are earliest starts, which more actions and one more synchronisation can only delay, so no
+/// delivery gets less late; no robot leaves the fleet; and it makes one hand-over. Every term
+/// of the cost has a non-negative price. Guarded by the test
+/// `joint_bids_never_cost_less_than_their_floor` (tests/deadline.rs).
+pub fn joint_floor(sc: &Scenario, sched: &Schedule, r: RobotIdx, s: RobotIdx) -> f64 {
+    let unused = |x: RobotIdx| {
+        if sched.plans[x].is_used() {
+            0.0
+        } else {
+            sc.params.robot_fixed_cost
+        }
+    };
+    crate::tol::shade_down(sc.params.transfer_cost + unused(r) + unused(s))
 }
 
 /// The regret insertion's table: per pending item (by index in `pending`) and robot, the

@@ -1,0 +1,140 @@
+//! Deadlines inside long steps ([`baton::deadline`]), measured in checks, not seconds:
+//! - a deadline stops the improver in the middle of its budget, with a valid schedule no worse
+//!   than the one it was given, and cuts at most one iteration short;
+//! - a deadline that never passes gives exactly the iteration budget's result;
+//! - an auction the deadline interrupts says so, and leaves no bid behind that would change
+//!   its next run;
+//! - the improver's floor on joint bids (`joint_floor`) is never above a joint bid.
+
+mod common;
+
+use baton::auction::{solve, Auction, AuctionOptions};
+use baton::deadline::Deadline;
+use baton::improve::{joint_floor, Budget, ImproveOptions, Improver};
+use baton::model::{ItemIdx, Scenario};
+use baton::moves::{remove_items, Evaluator};
+use baton::schedule::Schedule;
+use baton::stn::Stn;
+use baton::transfer::{best_joint, TransferScratch};
+use common::{describe, report, scenarios, GenOpts};
+use proptest::prelude::*;
+
+fn offline_improver(
+    sc: &Scenario,
+    seed: u64,
+    budget: Budget,
+    deadline: &Deadline,
+) -> (Schedule, Schedule, Improver) {
+    let (before, _) = solve(sc, AuctionOptions::default());
+    let mut after = before.clone();
+    let mut imp = Improver::new(ImproveOptions {
+        transfers: true,
+        seed,
+    });
+    let extra: Vec<ItemIdx> = after.rejected.iter().map(|r| r.item).collect();
+    imp.improve_until(sc, &mut after, budget, &|_| true, &extra, deadline);
+    (before, after, imp)
+}
+
+fn same_plans(a: &Schedule, b: &Schedule) -> bool {
+    a.cost() == b.cost()
+        && a.plans
+            .iter()
+            .zip(&b.plans)
+            .all(|(p, q)| p.actions == q.actions)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn a_deadline_stops_the_improver_early_with_a_valid_schedule(
+        sc in scenarios(GenOpts::busy()),
+        seed in 0u64..1000,
+        checks in 0u64..400,
+    ) {
+        let budget = Budget::Iterations(100_000);
+        let (before, after, imp) =
+            offline_improver(&sc, seed, budget, &Deadline::after_checks(checks));
+        // Every iteration checks the deadline at least once: the budget is never reached.
+        prop_assert!(imp.stats.iterations <= checks + 1, "{:?}", imp.stats);
+        prop_assert!(imp.stats.cut_short <= 1);
+        let rep = report(&sc, &after);
+        prop_assert!(rep.is_valid(), "{rep}plan:{}", describe(&sc, &after));
+        prop_assert!(after.rejected.len() <= before.rejected.len());
+        if after.rejected.len() == before.rejected.len() {
+            prop_assert!(after.cost().0 <= before.cost().0 + 1e-9 * before.cost().0.abs().max(1.0));
+        }
+    }
+
+    #[test]
+    fn a_deadline_that_never_passes_changes_nothing(
+        sc in scenarios(GenOpts::busy()),
+        seed in 0u64..1000,
+    ) {
+        let budget = Budget::Iterations(15);
+        let (_, a, ia) = offline_improver(&sc, seed, budget, &Deadline::never());
+        let (_, b, ib) = offline_improver(&sc, seed, budget, &Deadline::after_checks(u64::MAX));
+        prop_assert!(same_plans(&a, &b));
+        prop_assert_eq!(ia.stats, ib.stats);
+        prop_assert_eq!(ia.stats.cut_short, 0);
+    }
+
+    #[test]
+    fn an_interrupted_auction_forgets_its_half_made_round(
+        sc in scenarios(GenOpts::busy()),
+        checks in 0u64..60,
+    ) {
+        let opts = AuctionOptions { parallel: false, ..AuctionOptions::default() };
+        let fresh = || {
+            let mut s = Schedule::empty(&sc);
+            let mut a = Auction::new(opts);
+            baton::stn::refresh_all(&sc, &mut s, a.stn()).expect("empty plans");
+            (s, a)
+        };
+        let (mut cut, mut auction) = fresh();
+        let mut pending: Vec<ItemIdx> = (0..sc.items.len()).collect();
+        let out = auction.run_until(&sc, &mut cut, &mut pending, &Deadline::after_checks(checks));
+        if out.is_some() {
+            // Not cut short: its kept bids are for `cut`'s plan versions, nothing to compare.
+            return Ok(());
+        }
+        prop_assert!(cut.rejected.is_empty(), "nothing is rejected when cut short");
+        // The same auction on a fresh schedule gives what a fresh auction gives.
+        let (mut again, _) = fresh();
+        let (mut reference, mut other) = fresh();
+        let mut p1: Vec<ItemIdx> = (0..sc.items.len()).collect();
+        let mut p2 = p1.clone();
+        auction.run(&sc, &mut again, &mut p1);
+        other.run(&sc, &mut reference, &mut p2);
+        prop_assert!(same_plans(&again, &reference), "{}\nvs\n{}", describe(&sc, &again), describe(&sc, &reference));
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Guards `baton::improve::joint_floor`: no joint bid for an item taken out of a solved
+    /// schedule costs less than the floor of its two robots.
+    #[test]
+    fn joint_bids_never_cost_less_than_their_floor(sc in scenarios(GenOpts::busy())) {
+        let (sched, _) = solve(&sc, AuctionOptions::default());
+        let mut ev = Evaluator::default();
+        let mut ws = TransferScratch::default();
+        let mut stn = Stn::default();
+        for m in (0..sc.items.len()).filter(|&m| sched.is_planned(m)).take(3) {
+            let mut without = sched.clone();
+            if !remove_items(&sc, &mut without, &[m], &mut stn) {
+                continue;
+            }
+            for r in 0..sc.robots.len() {
+                for s in (0..sc.robots.len()).filter(|&s| s != r) {
+                    if let Some(mv) = best_joint(&sc, &without, m, r, s, &mut ev, &mut ws) {
+                        let floor = joint_floor(&sc, &without, r, s);
+                        prop_assert!(mv.delta.0 >= floor, "joint bid {} below its floor {floor}", mv.delta.0);
+                    }
+                }
+            }
+        }
+    }
+}
