@@ -5,6 +5,7 @@ use crate::Outcome;
 use baton::format::write_scenario;
 use baton::model::{TransferChooser, WindowKind};
 use baton_sim::generate::{paper_grid, GridSpec};
+use baton_sim::lilim_gen::{generate, Class};
 use clap::{Args, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -19,6 +20,39 @@ pub enum Generate {
     /// per floor, lifts joining the floors (20 s to board, 5 s a floor); metres and seconds,
     /// robots of 1 m/s, soft 10-minute windows (docs/formats.md, Buildings).
     Building(crate::generate_building::BuildingArgs),
+    /// A Li & Lim-style PDPTW instance of any size (their text format, for `baton import
+    /// lilim` and `baton bench lilim`): customers, a route-first VRPTW solution, windows
+    /// around its arrival times, and Li & Lim's pairing within routes. Prints the generating
+    /// solution's vehicles and distance (a feasible reference) on stderr.
+    Lilim(LilimArgs),
+}
+
+/// Arguments of `baton generate lilim`.
+#[derive(Debug, Args)]
+pub struct LilimArgs {
+    /// Number of tasks (pickups plus deliveries; rounded up to even).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(2..=100_000))]
+    tasks: u32,
+    /// Li & Lim class: layout (r random, c clustered, rc mixed) and series (1 short, 2 long).
+    #[arg(long, value_enum, default_value_t = LilimClass::Lr1)]
+    class: LilimClass,
+    /// Random seed: the same seed gives the same instance.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Where to write the instance (default: standard output).
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+}
+
+/// `--class` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum LilimClass {
+    Lc1,
+    Lc2,
+    Lr1,
+    Lr2,
+    Lrc1,
+    Lrc2,
 }
 
 /// Arguments of `baton generate grid`.
@@ -30,6 +64,10 @@ pub struct GridArgs {
     /// Number of robots.
     #[arg(long, default_value_t = 80, value_parser = clap::value_parser!(u32).range(1..))]
     robots: u32,
+    /// Blocks across and up (the paper's 30; grow it with the square root of the fleet to
+    /// keep the density).
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(6..=2000))]
+    size: u32,
     /// Random seed: the same seed gives the same scenario.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -62,11 +100,31 @@ pub fn run(g: Generate) -> Outcome {
     match g {
         Generate::Grid(args) => grid(args),
         Generate::Building(args) => crate::generate_building::run(args),
+        Generate::Lilim(args) => lilim(args),
     }
+}
+
+fn lilim(args: LilimArgs) -> Outcome {
+    let class = match args.class {
+        LilimClass::Lc1 => Class::C1,
+        LilimClass::Lc2 => Class::C2,
+        LilimClass::Lr1 => Class::R1,
+        LilimClass::Lr2 => Class::R2,
+        LilimClass::Lrc1 => Class::RC1,
+        LilimClass::Lrc2 => Class::RC2,
+    };
+    let g = generate(class, args.tasks as usize, args.seed);
+    write_output(args.out.as_deref(), &g.text, "instance")?;
+    eprintln!(
+        "generating solution: {} vehicles, distance {:.2}",
+        g.reference.vehicles, g.reference.distance
+    );
+    Ok(ExitCode::SUCCESS)
 }
 
 fn grid(args: GridArgs) -> Outcome {
     let mut spec = GridSpec::paper(args.items, args.robots as usize);
+    spec.size = args.size;
     if args.hard {
         spec.windows = WindowKind::Hard;
     }

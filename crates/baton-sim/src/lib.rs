@@ -4,6 +4,7 @@
 //! - [`generate`]: the paper's grid scenario, under either reading of its window;
 //!   [`building`]: an office tower of floors joined by lifts.
 //! - [`bound`]: the lower bound of the experiments' "cost / bound" columns.
+//! - [`lilim_gen`]: Li & Lim-style PDPTW instances of any size, in their text format.
 //! - [`sim`]: the execution simulator (robots drive the online planner's schedule, with faults).
 //! - [`faults`]: fault specifications (delays, deaths, cancellations, blocked edges).
 //! - [`experiment`]: the paper's Fig. 6 experiment, online (and offline, optionally improved),
@@ -21,6 +22,7 @@ pub mod experiment;
 pub mod faults;
 pub mod generate;
 pub mod lilim;
+pub mod lilim_gen;
 pub mod pdpt;
 pub mod plot;
 pub mod rmf;
