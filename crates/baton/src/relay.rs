@@ -173,6 +173,12 @@ pub fn collapse(sc: &Scenario, sched: &mut Schedule, relay: EmptyRelay, stn: &mu
 /// collapsing before: they are not tried again until that plan changes (an online planner
 /// keeps it between requests, so a relay that stays is not re-timed twice per request for
 /// ever); it is trimmed to those still here.
+///
+/// Within one call a relay whose collapse failed is not tried again until a collapse
+/// succeeds: a failed try is undone, so the schedule is as it was, yet the undo bumps the
+/// versions of the plans it touched, and keying on those versions alone let two relays that
+/// share a robot re-arm each other for ever. Each success removes two actions, so the loop
+/// ends after at most (successes + 1) × relays tries.
 pub fn collapse_empty_relays(
     sc: &Scenario,
     sched: &mut Schedule,
@@ -186,20 +192,30 @@ pub fn collapse_empty_relays(
     };
     let here: Vec<_> = empty_relays(sched).iter().map(|r| key(sched, r)).collect();
     tried.retain(|t| here.contains(t));
-    // A collapse can make the next relay of a chain empty; each try removes a relay or marks
-    // it tried, and a schedule has finitely many.
+    // Relays (middle robot, receive id) that failed since the last success.
+    let mut failed: Vec<(RobotIdx, u64)> = Vec::new();
     loop {
-        let next = empty_relays(sched)
-            .into_iter()
-            .find(|r| !tried.contains(&key(sched, r)));
+        let next = empty_relays(sched).into_iter().find(|r| {
+            let id = sched.plans[r.mid].actions[r.at].id;
+            !failed.contains(&(r.mid, id)) && !tried.contains(&key(sched, r))
+        });
         let Some(relay) = next else {
-            return done;
+            break;
         };
+        let id = sched.plans[relay.mid].actions[relay.at].id;
         if collapse(sc, sched, relay, stn) == Collapse::Done {
             done += 1;
+            failed.clear();
         } else {
-            // Marked with the version the undo left, so any later change tries it again.
-            tried.push(key(sched, &relay));
+            failed.push((relay.mid, id));
         }
     }
+    // Remembered with the versions the last undo left, so any later change tries them again.
+    for r in empty_relays(sched) {
+        let k = key(sched, &r);
+        if failed.contains(&(r.mid, k.1)) && !tried.contains(&k) {
+            tried.push(k);
+        }
+    }
+    done
 }

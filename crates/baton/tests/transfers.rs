@@ -894,3 +894,32 @@ fn the_paper_grids_empty_relays_are_collapsed() {
     assert!(left.is_empty(), "{left:?}");
     assert!(stats.relays_collapsed > 0, "{stats:?}");
 }
+
+/// Found by `transfer_bounds_skip_nothing_better_when_busy` (it hung CI): two empty relays
+/// that share a robot, neither worth collapsing. Each failed try is undone, and the undo bumps
+/// the plan versions the "tried" memo keyed on, so each relay re-armed the other and the
+/// collapse loop never ended. The solve must end (a liveness guard: 60 s for what takes
+/// milliseconds), with a valid plan, and every empty relay left must be one whose collapse
+/// does not pay.
+#[test]
+fn relays_that_share_a_robot_are_not_retried_for_ever() {
+    let sc = baton::format::read_scenario(include_str!("data/relay-ping-pong.json")).unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    let solver = sc.clone();
+    std::thread::spawn(move || {
+        let _ = tx.send(solve(&solver, AuctionOptions::default()).0);
+    });
+    let sched = rx
+        .recv_timeout(std::time::Duration::from_secs(60))
+        .expect("the solve did not end: the relay collapse loops");
+    assert_valid(&sc, &sched);
+    for relay in baton::relay::empty_relays(&sched) {
+        let mut copy = sched.clone();
+        let verdict = baton::relay::collapse(&sc, &mut copy, relay, &mut Stn::default());
+        assert_ne!(
+            verdict,
+            baton::relay::Collapse::Done,
+            "{relay:?} should have gone"
+        );
+    }
+}
