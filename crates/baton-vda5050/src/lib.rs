@@ -32,3 +32,5 @@ pub mod orders;
 pub mod reports;
 pub mod route;
 pub mod strays;
+#[cfg(test)]
+mod test_support;

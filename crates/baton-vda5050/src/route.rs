@@ -215,7 +215,27 @@ pub fn stops(
             },
         );
     }
-    Ok(out)
+    Ok(merge_idle_repeats(out))
+}
+
+/// `stops` without a stop that repeats the node before it while one of the two has nothing
+/// to do there (an action that turned out not to be the vehicle's, or a hold split whose held
+/// part went): such a stop is a hop of length zero, which a vehicle drives as an edge to
+/// itself and the bridge would have to track as a node of its own. Two stops at one node that
+/// both have work stay apart (the hold split of [`stops`]).
+fn merge_idle_repeats(stops: Vec<Stop>) -> Vec<Stop> {
+    let mut out: Vec<Stop> = Vec::with_capacity(stops.len());
+    for s in stops {
+        match out.last_mut() {
+            Some(prev)
+                if prev.node == s.node && (prev.actions.is_empty() || s.actions.is_empty()) =>
+            {
+                prev.actions.extend(s.actions);
+            }
+            _ => out.push(s),
+        }
+    }
+    out
 }
 
 /// Appends the hops from the last stop to `to` (none when already there).
@@ -384,5 +404,40 @@ mod tests {
             stops(&p, &map, &[], 0.0),
             Err(RouteError::UnknownNode { action: 2, .. })
         ));
+    }
+
+    #[test]
+    fn a_stop_that_repeats_its_node_with_nothing_to_do_is_merged() {
+        let stop = |node, ids: &[u64]| Stop {
+            node,
+            actions: ids
+                .iter()
+                .map(|&id| StopAction {
+                    plan_id: id,
+                    handling: Handling::Pick,
+                    item: format!("m{id}"),
+                    kind: "retrieve".into(),
+                    hold: None,
+                })
+                .collect(),
+        };
+        let nodes = |s: &[Stop]| -> Vec<(NodeId, Vec<u64>)> {
+            s.iter()
+                .map(|s| (s.node, s.actions.iter().map(|a| a.plan_id).collect()))
+                .collect()
+        };
+        let merged = merge_idle_repeats(vec![
+            stop(0, &[]),
+            stop(0, &[]),
+            stop(1, &[]),
+            stop(1, &[3]),
+            stop(1, &[4]),
+            stop(1, &[]),
+            stop(2, &[]),
+        ]);
+        assert_eq!(
+            nodes(&merged),
+            [(0, vec![]), (1, vec![3]), (1, vec![4]), (2, vec![])]
+        );
     }
 }

@@ -127,7 +127,6 @@ pub fn undo_nodes(strays: &[&Cancelled], node: NodeId) -> Vec<SentNode> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::messages::ActionState;
 
     fn act(id: u64, handling: Handling, kind: &str) -> StopAction {
         StopAction {
@@ -150,26 +149,7 @@ mod tests {
     }
 
     fn state(done: &[(&str, ActionStatus)]) -> State {
-        let mut st: State = serde_json::from_value(serde_json::json!({
-            "headerId": 1, "timestamp": "2026-01-01T00:00:00.00Z", "version": "2.0.0",
-            "manufacturer": "m", "serialNumber": "s", "orderId": "o", "orderUpdateId": 0,
-            "lastNodeId": "n", "lastNodeSequenceId": 0, "nodeStates": [], "edgeStates": [],
-            "driving": false, "actionStates": [], "batteryState": {"batteryCharge": 90.0,
-            "charging": false}, "operatingMode": "AUTOMATIC", "errors": [],
-            "safetyState": {"eStop": "NONE", "fieldViolation": false}
-        }))
-        .unwrap();
-        st.action_states = done
-            .iter()
-            .map(|&(id, s)| ActionState {
-                action_id: id.into(),
-                action_type: None,
-                action_description: None,
-                action_status: s,
-                result_description: None,
-            })
-            .collect();
-        st
+        crate::test_support::state(1, "o", "n", 0, 0.0, done)
     }
 
     #[test]

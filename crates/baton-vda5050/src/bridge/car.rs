@@ -277,14 +277,17 @@ impl Car {
             .last_order
             .as_ref()
             .is_some_and(|(o, _, _)| o.order_update_id == st.order_update_id);
-        let known = self
-            .book
-            .nodes
-            .iter()
-            .any(|n| n.seq == st.last_node_sequence_id && map.name(n.node) == st.last_node_id);
+        // Where it is, read as the report reads it (its position may be a node ahead).
+        let spot = crate::reports::spot(st, map, &self.book);
+        let known = spot.is_some_and(|sp| {
+            self.book
+                .nodes
+                .iter()
+                .any(|n| n.seq == sp.seq && n.node == sp.node)
+        });
         Progress {
-            last_seq: (current && known).then_some(st.last_node_sequence_id),
-            driving: st.driving,
+            last_seq: spot.filter(|_| current && known).map(|sp| sp.seq),
+            driving: spot.map_or(st.driving, |sp| sp.on_edge),
             finished: current && all_sent && st.node_states.is_empty() && !st.driving && !busy,
         }
     }

@@ -2,7 +2,6 @@
 
 use super::*;
 use crate::config::{FleetConfig, Vehicle};
-use crate::messages::{ActionState, State};
 use baton::map::{GraphEdge, GraphMap};
 use baton_server::wire::{PlanAction, PlanView};
 
@@ -77,37 +76,7 @@ fn action(id: u64, kind: &str, at: &str, item: &str) -> PlanAction {
     }
 }
 
-/// A state at `node` (`x` its coordinate) in order `order`, with these action states.
-fn state(
-    header: u32,
-    order: &str,
-    node: &str,
-    seq: u32,
-    x: f64,
-    acts: &[(&str, ActionStatus)],
-) -> State {
-    let mut st: State = serde_json::from_value(serde_json::json!({
-        "headerId": header, "timestamp": "2026-01-01T00:00:00.00Z", "version": "2.0.0",
-        "manufacturer": "x", "serialNumber": "s", "orderId": order, "orderUpdateId": 0,
-        "lastNodeId": node, "lastNodeSequenceId": seq, "nodeStates": [], "edgeStates": [],
-        "driving": false, "actionStates": [],
-        "agvPosition": {"x": x, "y": 0.0, "theta": 0.0, "mapId": "m", "positionInitialized": true},
-        "batteryState": {"batteryCharge": 90.0, "charging": false}, "operatingMode": "AUTOMATIC",
-        "errors": [], "safetyState": {"eStop": "NONE", "fieldViolation": false}
-    }))
-    .unwrap();
-    st.action_states = acts
-        .iter()
-        .map(|&(id, s)| ActionState {
-            action_id: id.into(),
-            action_type: None,
-            action_description: None,
-            action_status: s,
-            result_description: None,
-        })
-        .collect();
-    st
-}
+use crate::test_support::state;
 
 fn orders(out: &[Outgoing]) -> Vec<&crate::messages::Order> {
     out.iter()
@@ -300,6 +269,56 @@ fn a_cancel_waits_for_actions_about_to_start_and_is_not_needed_once_they_are_don
     // Done there, the old base is used up: the re-plan needs no cancel at all.
     let out = c
         .drive(&plan_from("b", 2, Vec::new()), &map, &fleet, 3.0)
+        .unwrap();
+    assert!(instants(&out).is_empty(), "{out:?}");
+    assert!(c.cancel.is_none());
+}
+
+/// The virtual AGV of vda-5050-lib stops at b and reports `driving: false` once with its last
+/// node still a. The server places it at b (its position), so its plan starts at b; the car
+/// must read the vehicle the same way and keep the order (it cancelled it before, every time).
+#[test]
+fn a_vehicle_that_stopped_at_the_next_node_before_naming_it_keeps_its_order() {
+    let (map, fleet) = (corridor(), fleet());
+    let mut c = car();
+    let work = || {
+        vec![
+            action(7, "retrieve", "c", "m7"),
+            action(8, "deliver", "d", "m7"),
+        ]
+    };
+    c.state = Some(state(1, "", "a", 0, 0.0, &[]));
+    let out = c
+        .drive(&plan_from("a", 1, work()), &map, &fleet, 0.0)
+        .unwrap();
+    let o = orders(&out)[0].clone();
+    let mut st = state(
+        2,
+        &o.order_id,
+        "a",
+        0,
+        4.0,
+        &[("a7.1", ActionStatus::Waiting)],
+    );
+    st.driving = true;
+    c.state = Some(st);
+    // Driving to b: the server's plan starts at b.
+    assert!(c
+        .drive(&plan_from("b", 2, work()), &map, &fleet, 1.0)
+        .unwrap()
+        .is_empty());
+
+    // At b (x = 10), still naming a; the server's plan starts at b now.
+    c.state = Some(state(
+        3,
+        &o.order_id,
+        "a",
+        0,
+        10.0,
+        &[("a7.1", ActionStatus::Waiting)],
+    ));
+    let out = c
+        .drive(&plan_from("b", 3, work()), &map, &fleet, 2.0)
         .unwrap();
     assert!(instants(&out).is_empty(), "{out:?}");
     assert!(c.cancel.is_none());
