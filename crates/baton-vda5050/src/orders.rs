@@ -177,8 +177,14 @@ fn match_base(
     let mut j = 0;
     let mut i = 0;
     while i < rest.len() {
-        let s = stops.get(j)?;
         let n = &rest[i];
+        if !n.arrival && n.actions.is_empty() && rest.get(i + 1).is_some_and(|m| m.node == n.node) {
+            // A lead node (see the bridge's `lead_from_vehicle`): the order's first node, then
+            // the same node again with its position or its work. The plan has it once.
+            i += 1;
+            continue;
+        }
+        let s = stops.get(j)?;
         if n.node != s.node {
             return None;
         }
@@ -387,6 +393,30 @@ mod tests {
         };
         assert_eq!(released(nodes), [(2, true), (3, true), (4, true)]);
         assert_eq!(nodes[0].seq, 4, "stitched at node 2");
+    }
+
+    /// A new order from where a vehicle stopped between nodes leads with its last node
+    /// twice (the first without a position). Before the vehicle takes the order, the plan has
+    /// that node once: the same order, nothing to cancel.
+    #[test]
+    fn a_lead_node_matches_the_plan_that_has_it_once() {
+        let mut b = OrderBook::default();
+        let led = [
+            stop(0, &[]),
+            stop(0, &[]),
+            stop(1, &[]),
+            stop(2, &[(7, None)]),
+        ];
+        let d = b.decide(&led, &nothing_done, at(0));
+        b.sent(&d);
+        let plan = [stop(0, &[]), stop(1, &[]), stop(2, &[(7, None)])];
+        let not_taken = Progress {
+            last_seq: None,
+            driving: false,
+            finished: false,
+        };
+        assert_eq!(b.decide(&plan, &nothing_done, not_taken), Decision::Nothing);
+        assert_eq!(b.decide(&plan, &nothing_done, at(2)), Decision::Nothing);
     }
 
     #[test]
