@@ -247,7 +247,7 @@ async fn serve(a: ServeArgs) -> Outcome {
     let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
     let mut tasks = Vec::new();
     if a.demo {
-        let key = demo_person(&server, &a.data).await?;
+        let key = demo_person(&server, &a.data, DEMO_PERSON).await?;
         eprintln!(
             "  demo person key: {key} (also in {})",
             a.data.join(DEMO_KEY_FILE).display()
@@ -274,9 +274,13 @@ async fn serve(a: ServeArgs) -> Outcome {
             }
         }));
         if a.demo_every > 0.0 {
+            // The demo's own traffic is another person's, so a person signed in with the demo
+            // key sees only what they asked for, never buried under the demo's requests
+            // (the operator sees both).
+            let traffic = demo_person(&server, &a.data, DEMO_TRAFFIC).await?;
             tasks.push(tokio::spawn(demo_requests(
                 base.clone(),
-                key,
+                traffic,
                 a.demo_every / engine.clock.speedup(),
                 stop_rx.clone(),
             )));
@@ -453,11 +457,32 @@ impl Signals {
 
 const DEMO_KEY_FILE: &str = "demo-person-key";
 
-/// The demo person's key: made once, kept in the data folder. The file is written (atomically)
+/// A person the demo makes: id, name, and the file in the data folder that keeps their key.
+struct DemoPerson {
+    id: &'static str,
+    name: &'static str,
+    file: &'static str,
+}
+
+/// The person whose key the demo prints, for the dashboard and curl.
+const DEMO_PERSON: DemoPerson = DemoPerson {
+    id: "demo",
+    name: "demo person",
+    file: DEMO_KEY_FILE,
+};
+
+/// The person the demo's random requests (`--demo-every`) are made as.
+const DEMO_TRAFFIC: DemoPerson = DemoPerson {
+    id: "demo-traffic",
+    name: "the demo's other people",
+    file: "demo-traffic-key",
+};
+
+/// A demo person's key: made once, kept in the data folder. The file is written (atomically)
 /// before the key is stored, and a key in the file that the store does not know (a kill came
 /// between the two) is stored now, so a kill at any moment leaves a key that works.
-async fn demo_person(server: &Server, data: &Path) -> anyhow::Result<String> {
-    let file = data.join(DEMO_KEY_FILE);
+async fn demo_person(server: &Server, data: &Path, who: DemoPerson) -> anyhow::Result<String> {
+    let file = data.join(who.file);
     let key = match std::fs::read_to_string(&file) {
         Ok(k) if !k.trim().is_empty() => k.trim().to_string(),
         _ => {
@@ -471,8 +496,8 @@ async fn demo_person(server: &Server, data: &Path) -> anyhow::Result<String> {
         server
             .engine
             .run(move |ctx| {
-                ctx.person_if_absent("demo", "demo person")?;
-                ctx.add_credential(&k, baton_server::auth::Caller::Person("demo".into()))
+                ctx.person_if_absent(who.id, who.name)?;
+                ctx.add_credential(&k, baton_server::auth::Caller::Person(who.id.into()))
             })
             .await
             .map_err(|e| anyhow::anyhow!("{e}"))?;

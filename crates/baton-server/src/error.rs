@@ -33,6 +33,9 @@ pub mod code {
     pub const INVALID_VALUE: &str = "invalid_value";
     /// A location that is not a node of the map (422).
     pub const UNKNOWN_NODE: &str = "unknown_node";
+    /// A place name that matches two or more nodes without regard to case, and none exactly
+    /// (422); the message names them.
+    pub const AMBIGUOUS_NODE: &str = "ambiguous_node";
     /// A time window that closes before it opens (422).
     pub const INVERTED_WINDOW: &str = "inverted_window";
     /// A hard time window that has already closed (422).

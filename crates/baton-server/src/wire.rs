@@ -128,6 +128,10 @@ pub struct RequestView {
     /// Hand-overs between robots done so far (0 for an item never transferred).
     #[serde(default)]
     pub handovers: u32,
+    /// Who made it: the person's id, or `operator` (recorded with the request, so a page
+    /// signed in as them can mark it theirs after a reload or in another tab).
+    #[serde(default)]
+    pub by: String,
 }
 
 /// `GET /api/v1/requests/{id}/story`: a request as it stands now and everything that happened

@@ -169,16 +169,13 @@ async fn edge(
     let (e, _): (EdgeRef, _) = read_json(body).await?;
     s.engine
         .run(move |ctx| {
+            // Place names as typed ("Lab" is lab); the op keeps the map's spelling.
+            let from = ctx.core.place("from", &e.from)?;
+            let to = ctx.core.place("to", &e.to)?;
             let op = if block {
-                Op::Block {
-                    from: e.from,
-                    to: e.to,
-                }
+                Op::Block { from, to }
             } else {
-                Op::Reopen {
-                    from: e.from,
-                    to: e.to,
-                }
+                Op::Reopen { from, to }
             };
             ctx.apply(op)?;
             Ok(Json(ctx.core.map_view()))

@@ -122,11 +122,18 @@ pub async fn post_request(
     let person = person_of(&caller)?;
     let key = idempotency_key(&headers)?;
     let (req, raw): (NewRequest, Vec<u8>) = read_json(body).await?;
-    let hashes = RequestHashes::of(&req, &raw);
-    let body_hash = hashes.parsed.clone();
     let (status, json, replayed) = s
         .engine
         .run(move |ctx| {
+            // Place names as typed: exact, else the one name equal without regard to case
+            // ("Lab" is lab). The request (and its idempotency hash) keeps the map's spelling.
+            let req = NewRequest {
+                pickup: ctx.core.place("pickup", &req.pickup)?,
+                dropoff: ctx.core.place("dropoff", &req.dropoff)?,
+                ..req
+            };
+            let hashes = RequestHashes::of(&req, &raw);
+            let body_hash = hashes.parsed.clone();
             if let Some(k) = &key {
                 if let Some(a) = ctx.answer(&person, k) {
                     if !hashes.matches(&a.body_hash) {

@@ -245,11 +245,7 @@ impl Core {
         match *e {
             RequestError::NotANode { field } => {
                 let name = if field == "pickup" { &s.pickup } else { &s.dropoff };
-                ApiError::invalid(
-                    code::UNKNOWN_NODE,
-                    field,
-                    format!("{name:?} is not a node of the map (see GET /api/v1/map)"),
-                )
+                self.no_place(field, name)
             }
             RequestError::NotFinite { field } => ApiError::invalid(
                 code::INVALID_VALUE,

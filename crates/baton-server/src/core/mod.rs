@@ -9,6 +9,7 @@
 mod check;
 mod clock_text;
 mod fate;
+pub mod places;
 mod reports;
 mod story;
 mod views;
@@ -307,13 +308,9 @@ impl Core {
     }
 
     fn node(&self, field: &str, name: &str) -> Result<NodeId, ApiError> {
-        self.base.node(name).ok_or_else(|| {
-            ApiError::invalid(
-                code::UNKNOWN_NODE,
-                field,
-                format!("{name:?} is not a node of the map (see GET /api/v1/map)"),
-            )
-        })
+        self.base
+            .node(name)
+            .ok_or_else(|| self.no_place(field, name))
     }
 
     fn robot(&self, id: &str) -> Result<RobotIdx, ApiError> {
@@ -543,7 +540,7 @@ impl Core {
             created: t,
             picked_at: None,
             handovers: 0,
-            answer: placeholder_view(m, s, t),
+            answer: placeholder_view(m, s, t, person),
             story: Vec::new(),
         });
         let view = self.request_view(m);
@@ -799,7 +796,7 @@ impl Core {
     }
 }
 
-fn placeholder_view(m: ItemIdx, s: &ItemSpec, t: f64) -> RequestView {
+fn placeholder_view(m: ItemIdx, s: &ItemSpec, t: f64, person: &str) -> RequestView {
     RequestView {
         id: item_id(m),
         accepted: false,
@@ -816,6 +813,7 @@ fn placeholder_view(m: ItemIdx, s: &ItemSpec, t: f64) -> RequestView {
         size: s.size,
         created: t,
         handovers: 0,
+        by: person.to_string(),
     }
 }
 

@@ -70,6 +70,7 @@ impl Core {
             size: rec.spec.size,
             created: rec.created,
             handovers: rec.handovers,
+            by: rec.person.clone(),
         }
     }
 
