@@ -117,22 +117,37 @@ try {
     expect(got.gap >= 0 && got.gap < 12, `the message right under its field (gap ${got.gap} px)`);
     console.log(`  ${b.field} ${JSON.stringify(b.fill)}: "${got.text}" (${got.gap.toFixed(0)} px under the field)`);
   }
+  // Three at once: each under its own field.
+  for (const [k, v] of Object.entries({ pickup: 'mailrom', dropoff: 'lab', ready: '-3', within: '', size: '1' })) await page.fill(`#${k}`, v);
+  await page.click('#submit');
+  const three = await page.evaluate(() => ['pickup', 'ready', 'within', 'dropoff'].map((f) => document.getElementById(`${f}-error`).textContent));
+  expect(/did you mean “mailroom”/.test(three[0]) && /cannot be in the past/.test(three[1]) && /enter a number/.test(three[2]) && three[3] === '', `three messages, each under its field (got ${JSON.stringify(three)})`);
+  if (shots) {
+    mkdirSync(shots, { recursive: true });
+    await page.locator('#form-pane').screenshot({ path: join(shots, 'dashboard-form-errors.png') });
+  }
   expect(posts.length === before, `nothing posted for bad input (got ${posts.slice(before).join(', ')})`);
 
-  say('50 other requests from the same person, then one through the form, names typed in other cases');
-  // Paced, and waiting out a 429: a person's key has a rate limit, which the page shares.
+  say('50 requests by someone else and 20 by the same person elsewhere, then one through the form, names typed in other cases');
+  // Paced, and waiting out a 429: a key has a rate limit.
   const clock = (await api('GET', '/api/v1/clock', personKey)).data;
+  const bobKey = (await api('POST', '/api/v1/people', operatorToken, { name: 'bob' })).data.key;
   const places = ['R101', 'R102', 'R103', 'R104', 'R201', 'R202', 'R203', 'R204', 'kitchen', 'printer'];
-  for (let i = 0; i < 50; i++) {
+  const others = [];
+  const post = async (key, i) => {
     let r;
     for (let tries = 0; tries < 20; tries++) {
-      r = await api('POST', '/api/v1/requests', personKey, { pickup: places[i % 10], dropoff: places[(i + 3) % 10], window: 'soft', earliest: clock.now + 6000 });
+      r = await api('POST', '/api/v1/requests', key, { pickup: places[i % 10], dropoff: places[(i + 3) % 10], window: 'soft', earliest: clock.now + 6000 });
       if (r.status !== 429) break;
       await new Promise((ok) => setTimeout(ok, 1000));
     }
     expect(r.status === 201 || r.status === 200, `other request ${i} answered (got ${r.status})`);
-    await new Promise((ok) => setTimeout(ok, 150));
-  }
+    await new Promise((ok) => setTimeout(ok, 100));
+    return r.data.id;
+  };
+  for (let i = 0; i < 50; i++) others.push(await post(bobKey, i));
+  const elsewhere = [];
+  for (let i = 0; i < 20; i++) elsewhere.push(await post(personKey, i));
   await page.fill('#pickup', 'MailRoom');
   await page.fill('#dropoff', 'R204'.toLowerCase());
   await page.fill('#ready', '0');
@@ -149,18 +164,20 @@ try {
   const mine = await page.getAttribute('#answer', 'data-request');
   const typed = [await page.inputValue('#pickup'), await page.inputValue('#dropoff')];
   expect(typed.join(' ') === 'mailroom R204', `the places as the map spells them (got ${typed.join(', ')})`);
-  await waitFor(page, 'all 51 requests listed', () => window.baton.model.requests.size >= 51);
-  await waitFor(page, `${mine} first in the list, marked mine`, (id) => window.baton._views.requestsTable.position(id) === 0, mine);
-  const row = await page.evaluate((id) => {
-    const tr = document.getElementById(`req-${id}`);
-    const s = document.getElementById('req-scroll').getBoundingClientRect(), b = tr.getBoundingClientRect();
-    return { mine: tr.dataset.mine, inView: b.top >= s.top && b.bottom <= s.bottom, bg: getComputedStyle(tr).backgroundColor, listed: window.baton.model.requests.size };
-  }, mine);
-  expect(row.mine === 'true' && row.inView, `${mine} in view without scrolling and highlighted (got ${JSON.stringify(row)})`);
-  console.log(`  ${mine} is row 1 of ${row.listed}, background ${row.bg}`);
-  await page.check('#only-mine');
-  await waitFor(page, 'only mine listed', () => document.querySelectorAll('#requests tbody tr[id^="req-"]').length === 1);
-  await page.uncheck('#only-mine');
+  await waitFor(page, 'the 20 made elsewhere listed too', () => window.baton.model.requests.size >= 21);
+  const firstRow = async (what) => {
+    await waitFor(page, `${mine} first in the list ${what}`, (id) => window.baton._views.requestsTable.position(id) === 0, mine);
+    return page.evaluate((id) => {
+      const tr = document.getElementById(`req-${id}`);
+      const s = document.getElementById('req-scroll').getBoundingClientRect(), b = tr.getBoundingClientRect();
+      const by = [...window.baton.model.requests.values()].map((q) => q.by);
+      return { inView: b.top >= s.top && b.bottom <= s.bottom, listed: by.length, theirs: !!by[0] && by.every((x) => x === by[0]), ids: [...window.baton.model.requests.keys()] };
+    }, mine);
+  };
+  let row = await firstRow('');
+  expect(row.inView && row.theirs && row.listed === 21, `${mine} in view without scrolling, among the person's own 21 (got ${JSON.stringify({ ...row, ids: undefined })})`);
+  expect(!others.some((id) => row.ids.includes(id)), "none of bob's 50 listed for this person");
+  console.log(`  ${mine} is row 1 of the person's ${row.listed}; bob's 50 are not theirs and not listed`);
 
   say(`follow ${mine} to delivered in the detail panel`);
   await page.click(`#req-${mine} td.route`);
@@ -197,6 +214,18 @@ try {
   console.log(`  answer line: "${seen.answers[seen.answers.length - 1]}"`);
   console.log(`  announced: ${JSON.stringify(seen.announced)}`);
 
+  say('the person\'s own requests are theirs on the server: the same after a reload and in another tab');
+  await page.reload();
+  await page.waitForSelector('#app:not([hidden])');
+  row = await firstRow('after a reload');
+  expect(row.listed === 21 && elsewhere.every((id) => row.ids.includes(id)), `the same 21 after a reload (got ${row.listed})`);
+  const tab = await context.newPage();
+  await tab.goto(url);
+  await signIn(tab, personKey);
+  await waitFor(tab, `${mine} first in another tab`, (id) => window.baton._views.requestsTable.position(id) === 0, mine);
+  await tab.close();
+  console.log('  the same after a reload and in another tab');
+
   say('accessibility: axe-core finds no contrast or labelling violations; late text ≥ 4.5:1; legends complete');
   const axe = await page.evaluate(async (src) => {
     // eslint-disable-next-line no-eval
@@ -227,37 +256,149 @@ try {
   say('sign out clears what the person typed and was told; sign in as the operator');
   await page.fill('#pickup', 'kitchen');
   await page.fill('#within', '25');
+  await page.fill('#map-find', 'lab');
   await page.click('#signout');
   await page.waitForSelector('#signin:not([hidden])');
   await signIn(page, operatorToken);
-  const left = await page.evaluate(() => ({ pickup: document.getElementById('pickup').value, within: document.getElementById('within').value, answer: document.getElementById('answer').textContent, detail: document.getElementById('detail-pane').hidden }));
-  expect(left.pickup === '' && left.within === '10' && left.answer === '' && left.detail, `a clean form for the next person (got ${JSON.stringify(left)})`);
+  const left = await page.evaluate(() => {
+    const v = (id) => document.getElementById(id).value;
+    return {
+      pickup: v('pickup'), within: v('within'), find: v('map-find'), edge: v('edge-from') + v('edge-to'),
+      answer: document.getElementById('answer').textContent, announce: document.getElementById('announce').textContent,
+      detail: document.getElementById('detail-pane').hidden, errors: [...document.querySelectorAll('.field-error')].map((e) => e.textContent).join(''),
+      found: window.baton._views.mapView.found, chosen: window.baton._views.mapView.selected.pickup,
+    };
+  });
+  expect(left.pickup === '' && left.within === '10' && left.find === '' && left.edge === '' && left.answer === '' && left.announce === '' && left.detail && left.errors === '' && !left.found && !left.chosen,
+    `a clean form for the next person (got ${JSON.stringify(left)})`);
+
+  say("the operator's own request, made through the form, is marked theirs and first among everyone's; so after a reload and in another tab");
+  await page.fill('#pickup', 'Kitchen');
+  await page.fill('#dropoff', 'LAB');
+  await page.click('#submit');
+  await waitFor(page, 'the operator\'s request accepted', () => /^Accepted m\d+/.test(document.getElementById('answer').textContent));
+  const ours = await page.getAttribute('#answer', 'data-request');
+  const marks = async (what) => {
+    await waitFor(page, `${ours} first, marked the operator's ${what}`, (id) => window.baton._views.requestsTable.position(id) === 0 && document.getElementById(`req-${id}`)?.dataset.mine === 'true', ours);
+    return page.evaluate(() => [...document.querySelectorAll('#requests tbody tr[id^="req-"]')].map((tr) => [tr.id.slice(4), tr.dataset.mine, tr.querySelector('th').textContent]));
+  };
+  for (const what of ['', 'after a reload']) {
+    if (what) {
+      await page.reload();
+      await page.waitForSelector('#app:not([hidden])');
+    }
+    const rows = await marks(what);
+    expect(rows[0][2].startsWith('★') && rows.slice(1).every(([, m, th]) => m === 'false' && !th.startsWith('★')), `only the operator's own marked ★ ${what} (got ${JSON.stringify(rows.slice(0, 4))})`);
+  }
+  const opTab = await context.newPage();
+  await opTab.goto(url);
+  await signIn(opTab, operatorToken);
+  await waitFor(opTab, `${ours} first and marked in another tab`, (id) => window.baton._views.requestsTable.position(id) === 0 && document.getElementById(`req-${id}`)?.dataset.mine === 'true', ours);
+  await opTab.close();
+  await page.check('#only-mine');
+  await waitFor(page, 'only the operator\'s listed', () => document.querySelectorAll('#requests tbody tr[id^="req-"]').length === 1);
+  await page.uncheck('#only-mine');
+  console.log(`  ${ours} marked ★ and first, the same after a reload and in another tab; "only mine" lists it alone`);
+
+  say('late deliveries coalesce: one line however many, acknowledged once, cleared when resolved');
+  // Twelve late requests made up and given to the page's alerts as the stream would (real
+  // late deliveries of the requests above may join them: the same line).
+  await page.evaluate(() => {
+    window.__lateLines = 0;
+    new MutationObserver(() => {
+      window.__lateLines = Math.max(window.__lateLines, document.querySelectorAll('#alerts li.al-late').length);
+    }).observe(document.getElementById('alerts'), { childList: true, subtree: true });
+  });
+  const fake = Array.from({ length: 12 }, (_, i) => `m${900 + i}`);
+  const lateState = (ids) => page.evaluate((ids) => {
+    const a = window.baton._views.alerts;
+    return {
+      lines: [...document.querySelectorAll('#alerts li.al-late')].map((li) => ({ key: li.dataset.key, text: li.textContent, button: !!li.querySelector('button[data-ack]') })),
+      acked: ids.map((id) => a.items.get(`late:${id}`)?.acked ?? null),
+      count: document.getElementById('alert-count').textContent,
+    };
+  }, ids);
+  await page.evaluate((ids) => {
+    const a = window.baton._views.alerts;
+    for (const [k, id] of ids.entries()) a.applyEvent({ kind: 'request_late', item: id, time: 100 + k, detail: `it is now expected at 10:0${k % 10}, 2 min after the window closes` });
+    // A second slip of the same item is the same alert.
+    a.applyEvent({ kind: 'request_late', item: ids[0], time: 200, detail: 'it is now expected at 10:09, 5 min after the window closes' });
+  }, fake);
+  let late = await lateState(fake);
+  console.log(`  ${late.lines.length} line for ${fake.length} late requests: "${late.lines[0]?.text}"; count "${late.count}"`);
+  expect(late.lines.length === 1 && late.lines[0].key === 'group:late' && late.lines[0].button, `one late line with one button (got ${JSON.stringify(late.lines)})`);
+  expect(fake.every((id) => late.lines[0].text.includes(id)) || /and \d+ more/.test(late.lines[0].text), 'the line names the late requests');
+  expect(late.acked.every((a) => a === false), 'each late request one alert, not yet acknowledged');
+  await page.click('#alerts li[data-key="group:late"] button[data-ack]');
+  late = await lateState(fake);
+  expect(late.acked.every((a) => a === true), `acknowledged once for all (got ${JSON.stringify(late)})`);
+  await page.evaluate((ids) => {
+    const a = window.baton._views.alerts;
+    a.applyEvent({ kind: 'request_late', item: ids[1], time: 300, detail: 'it is now expected at 10:20, 12 min after the window closes' });
+    a.applyEvent({ kind: 'item_delivered', item: ids[2], robot: 'bot-1', time: 310, detail: 'late by 2 min' });
+    a.applyEvent({ kind: 'request_cancelled', item: ids[3], time: 320 });
+    // The server's list: ids[4] on time again; ids[5] delivered late; the rest still late.
+    const q = (id, status, delivery) => [id, { id, status, latest: 100, delivery_time: delivery }];
+    a.syncRequests(new Map([q(ids[4], 'planned', 90), q(ids[5], 'delivered', 130), ...ids.slice(6).map((id) => q(id, 'planned', 150))]));
+  }, fake);
+  late = await lateState(fake);
+  expect(late.acked[1] === true, 'a later slip of an acknowledged request stays acknowledged');
+  expect(late.acked[2] === null && late.acked[3] === null && late.acked[4] === null && late.acked[5] === null, `resolved ones gone: delivered (acknowledged), cancelled, on time again, delivered late (acknowledged) (got ${JSON.stringify(late.acked)})`);
+  expect(late.acked.slice(6).every((a) => a === true), 'the ones still late still listed, acknowledged');
+  // A new late request after the acknowledgement is new.
+  await page.evaluate(() => window.baton._views.alerts.applyEvent({ kind: 'request_late', item: 'm950', time: 400, detail: 'late' }));
+  late = await lateState(['m950']);
+  expect(late.acked[0] === false && late.lines.length === 1 && late.lines[0].button, `a new late request is new, still one line (got ${JSON.stringify(late)})`);
+  await page.evaluate((ids) => { for (const id of [...ids, 'm950']) window.baton._views.alerts.resolve('late', id); }, fake);
+  const most = await page.evaluate(() => window.__lateLines);
+  // More than three late alerts are one line (up to three are shown one by one).
+  expect(most <= 3, `never more than three late lines (got ${most})`);
 
   say('the operator: a robot holding an item dies; alerts within a second; acknowledged; cleared when it is back');
   const req = await api('POST', '/api/v1/requests', operatorToken, { pickup: 'R101', dropoff: 'meeting', window: 'soft' });
   const held = req.data.id;
   await waitFor(page, `${held} picked up`, (id) => window.baton.model.requests.get(id)?.status === 'picked_up', held, 60000);
   const carrier = await page.evaluate((id) => window.baton.model.requests.get(id).robots[0], held);
-  await page.evaluate(() => {
-    window.__alertsSeen = {};
-    new MutationObserver(() => {
-      for (const li of document.querySelectorAll('#alerts li')) window.__alertsSeen[li.dataset.key] ??= Date.now();
-    }).observe(document.getElementById('alerts'), { childList: true, subtree: true });
-  });
+  const raisedFrom = await page.evaluate(() => window.baton._views.alerts.raised.length);
   let confirmedAt = 0;
   answerDialog = (d) => { confirmedAt = Date.now(); d.accept(); };
   await page.click(`#robot-${carrier} button[data-act=dead]`);
-  await waitFor(page, 'the lost item alert', (id) => window.__alertsSeen[`lost:${id}`], held);
-  const at = await page.evaluate(() => window.__alertsSeen);
   const deadKey = `dead:${carrier}`;
-  measured.alertMs = (at[deadKey] ?? at[`lost:${held}`]) - confirmedAt;
-  console.log(`  alerts seen ${Object.entries(at).map(([k, t]) => `${k} +${t - confirmedAt} ms`).join(', ')} after the confirmation`);
-  expect(at[deadKey], `an alert for ${carrier}'s death`);
+  // The demo's robot is still running and reports again soon, which clears its dead alert
+  // (maybe before a frame shows it): what was raised is read from the alerts themselves.
+  await waitFor(page, 'the lost item and dead robot alerts raised', ([from, keys]) => {
+    const got = window.baton._views.alerts.raised.slice(from).map((r) => r.key);
+    return keys.every((k) => got.includes(k));
+  }, [raisedFrom, [`lost:${held}`, deadKey]]);
+  const at = Object.fromEntries(await page.evaluate((from) => window.baton._views.alerts.raised.slice(from).map((r) => [r.key, r.at]), raisedFrom));
+  measured.alertMs = at[deadKey] - confirmedAt;
+  console.log(`  alerts raised ${Object.entries(at).map(([k, t]) => `${k} +${t - confirmedAt} ms`).join(', ')} after the confirmation`);
   const count = await page.textContent('#alert-count');
   console.log(`  count: ${count}`);
+  if (shots) {
+    mkdirSync(shots, { recursive: true });
+    await page.locator('#alerts-pane').screenshot({ path: join(shots, 'dashboard-alerts.png') });
+  }
   await page.click(`#alerts li[data-key="lost:${held}"] button`);
   await waitFor(page, 'the acknowledged lost item to leave the list', (id) => !document.querySelector(`#alerts li[data-key="lost:${id}"]`), held);
   await waitFor(page, `${carrier} back and its alert cleared`, (id) => window.baton.model.robots.get(id)?.status === 'working' && !document.querySelector(`#alerts li[data-key="dead:${id}"]`), carrier, 30000);
+  // A death the robot does not come back from at once (given to the alerts as the stream
+  // would): acknowledged once it stays listed, greyed, until the robot is back.
+  const ghost = await page.evaluate(async () => {
+    const a = window.baton._views.alerts;
+    a.applyEvent({ kind: 'robot_dead', robot: 'bot-9', time: 500 });
+    const li = () => document.querySelector('#alerts li[data-key="dead:bot-9"]');
+    const before = { shown: !!li(), button: !!li()?.querySelector('button[data-ack]') };
+    li().querySelector('button[data-ack]').click();
+    const acked = { shown: !!li(), cls: li()?.className, says: li()?.textContent };
+    a.applyEvent({ kind: 'robot_dead', robot: 'bot-9', time: 510 });
+    const again = li()?.className;
+    a.applyEvent({ kind: 'robot_back', robot: 'bot-9', time: 520 });
+    return { before, acked, again, after: !!li() };
+  });
+  expect(ghost.before.shown && ghost.before.button, `a dead alert with its button (got ${JSON.stringify(ghost)})`);
+  expect(ghost.acked.shown && /acked/.test(ghost.acked.cls) && /acknowledged/.test(ghost.acked.says) && /acked/.test(ghost.again), `acknowledged once, still listed until resolved (got ${JSON.stringify(ghost)})`);
+  expect(!ghost.after, 'cleared when the robot is back');
 
   say('cancel asks first: refused, nothing is sent; confirmed, the result shows in the row');
   const later = (await api('POST', '/api/v1/requests', operatorToken, { pickup: 'kitchen', dropoff: 'lab', window: 'soft', earliest: req.data.created + 6000 })).data.id;
@@ -275,6 +416,7 @@ try {
   const spare = carrier === 'bot-4' ? 'bot-3' : 'bot-4';
   await page.click(`#robot-${spare} button[data-act=decommission]`);
   await page.waitForSelector(`#robot-${spare}[data-status=decommissioned]`);
+  if (shots) await page.locator('#robots-pane').screenshot({ path: join(shots, 'dashboard-undo.png') });
   await page.click('#op-answer button[data-undo]');
   await page.waitForSelector(`#robot-${spare}[data-status=working]`);
   await waitFor(page, 'the log to say recommissioned', (id) => window.baton.logText().includes(`recommissioned  ${id}`), spare);
@@ -330,12 +472,108 @@ try {
     }
     return boxes;
   };
+  // Every place a table names has a label on the map, or is named in the map's list of
+  // places it had no room to label (read by a screen reader; shown on hover and by Find).
+  const namedCheck = async (size) => {
+    const got = await page.evaluate(() => {
+      window.baton.frame();
+      const drawn = new Set(window.baton.labelBoxes().map((b) => b.text));
+      const listed = new Set([...document.querySelectorAll('#map-places li')].map((li) => li.textContent));
+      const names = new Set(window.baton.model.layout.nodes.map((n) => n.id));
+      const said = new Set();
+      const add = (t) => { for (const w of String(t).split(/[\s→,]+/)) if (names.has(w)) said.add(w); };
+      for (const td of document.querySelectorAll('#requests td.route, #robots tbody tr[id] td')) add(td.textContent);
+      for (const dd of document.querySelectorAll('#detail-facts dd')) add(dd.textContent);
+      const list = document.getElementById('map-places');
+      return { said: [...said], listed: [...listed], missing: [...said].filter((n) => !drawn.has(n) && !listed.has(n)), name: list.getAttribute('aria-label') };
+    });
+    expect(got.said.length > 0, `the tables to name places at ${size}`);
+    expect(got.missing.length === 0, `every place the tables name labelled or listed at ${size} (missing ${got.missing.join(', ')})`);
+    expect(/no room to label/.test(got.name), 'the list of unlabelled places to have an accessible name');
+    console.log(`  ${got.said.length} places named in the tables at ${size}: ${got.said.length - got.listed.filter((n) => got.said.includes(n)).length} labelled on the map, the others listed (${got.listed.join(', ') || 'none'})`);
+    return got;
+  };
+  const calloutAt = async (id) => {
+    const p = await page.evaluate((n) => { window.baton.frame(); return window.baton.nodePixel(n); }, id);
+    await page.mouse.move(p.x, p.y);
+    await page.waitForTimeout(50);
+    return page.evaluate(() => { window.baton.frame(); return window.baton.calloutBox(); });
+  };
   const wide = await labelCheck('1366×768');
   console.log(`  ${wide.length} labels at 1366×768, none overlapping`);
-  if (shots) {
-    mkdirSync(shots, { recursive: true });
-    await page.locator('#alerts-pane').screenshot({ path: join(shots, 'dashboard-alerts.png') }).catch(() => {});
-  }
+  const named = await namedCheck('1366×768');
+
+  say('the map zooms about the pointer (wheel, trackpad pinch, two-finger pinch), pans by dragging, fits again; labels stay apart');
+  await page.locator('#map').scrollIntoViewIfNeeded();
+  const view = () => page.evaluate(() => { window.baton.frame(); return { ...window.baton._views.mapView.view, lab: window.baton.nodePixel('lab'), kitchen: window.baton.nodePixel('kitchen'), pickup: document.getElementById('pickup').value }; });
+  const v0 = await view();
+  expect(v0.zoom === 1, 'the map fitted to start with');
+  await page.mouse.move(v0.lab.x, v0.lab.y);
+  await page.mouse.wheel(0, -120);
+  await page.waitForTimeout(100);
+  const v1 = await view();
+  const d0 = Math.hypot(v0.kitchen.x - v0.lab.x, v0.kitchen.y - v0.lab.y), d1 = Math.hypot(v1.kitchen.x - v1.lab.x, v1.kitchen.y - v1.lab.y);
+  expect(v1.zoom > 1.2 && Math.hypot(v1.lab.x - v0.lab.x, v1.lab.y - v0.lab.y) < 1, `the wheel to zoom in about the pointer (zoom ${v1.zoom}, lab moved from ${JSON.stringify(v0.lab)} to ${JSON.stringify(v1.lab)})`);
+  expect(Math.abs(d1 / d0 - v1.zoom) < 0.01, `distances scaled by the zoom (${(d1 / d0).toFixed(3)} against ${v1.zoom})`);
+  await page.keyboard.down('Control');
+  await page.mouse.wheel(0, -40);
+  await page.keyboard.up('Control');
+  await page.waitForTimeout(100);
+  const v2 = await view();
+  expect(v2.zoom > v1.zoom * 1.3 && v2.zoom < v1.zoom * 1.7, `a trackpad pinch (ctrl + wheel) to zoom in proportion (${v1.zoom} to ${v2.zoom})`);
+  await labelCheck('zoomed by the wheel');
+  // Two fingers 40 px apart, then 80: twice the zoom, about their midpoint.
+  await page.evaluate(({ x, y }) => {
+    const map = document.getElementById('map');
+    const ev = (type, id, px) => map.dispatchEvent(new PointerEvent(type, { pointerId: id, pointerType: 'touch', clientX: px, clientY: y, bubbles: true, isPrimary: id === 1 }));
+    window.baton._views.mapView.resetView();
+    ev('pointerdown', 1, x - 20);
+    ev('pointerdown', 2, x + 20);
+    ev('pointermove', 1, x - 40);
+    ev('pointermove', 2, x + 40);
+    ev('pointerup', 1, x - 40);
+    ev('pointerup', 2, x + 40);
+  }, v0.lab);
+  const v3 = await view();
+  // Each finger moves in its own event, so the middle moves a little between the two steps.
+  expect(Math.abs(v3.zoom - 2) < 0.05 && Math.hypot(v3.lab.x - v0.lab.x, v3.lab.y - v0.lab.y) < 10, `a two-finger pinch to zoom 2× about its middle (zoom ${v3.zoom}, lab at ${JSON.stringify(v3.lab)})`);
+  await page.waitForTimeout(50);
+  await page.mouse.move(v3.lab.x, v3.lab.y);
+  await page.mouse.down();
+  for (let k = 1; k <= 6; k++) await page.mouse.move(v3.lab.x + 10 * k, v3.lab.y + 5 * k);
+  await page.mouse.up();
+  await page.waitForTimeout(50);
+  const v4 = await view();
+  expect(Math.abs(v4.lab.x - v3.lab.x - 60) < 1 && Math.abs(v4.lab.y - v3.lab.y - 30) < 1 && v4.zoom === v3.zoom, `a drag to pan by as much (lab from ${JSON.stringify(v3.lab)} to ${JSON.stringify(v4.lab)})`);
+  expect(v4.pickup === v3.pickup, 'the click that ends a drag chooses nothing');
+  await labelCheck('zoomed and panned');
+  await namedCheck('zoomed and panned');
+  await page.click('#zoom-fit');
+  const v5 = await view();
+  expect(v5.zoom === 1 && Math.hypot(v5.lab.x - v0.lab.x, v5.lab.y - v0.lab.y) < 0.5, `Fit to show the whole map again (zoom ${v5.zoom})`);
+  console.log(`  zoom ${v1.zoom.toFixed(2)} by the wheel, ${v2.zoom.toFixed(2)} by a trackpad pinch, ${v3.zoom.toFixed(2)} by two fingers; a drag panned 60×30 px; Fit back to 1`);
+
+  say('a place is named on the map on hover, and by Find');
+  const target = named.listed[0] || named.said[0];
+  const hovered = await calloutAt(target);
+  expect(hovered && hovered.text === target, `the pointer over ${target} to name it (got ${JSON.stringify(hovered)})`);
+  await page.mouse.move(5, 5);
+  await page.fill('#map-find', 'r204');
+  const found = await page.evaluate(() => { window.baton.frame(); return { box: window.baton.calloutBox(), note: document.getElementById('map-find-note').textContent }; });
+  expect(found.box && found.box.text === 'R204' && /R204 is ringed/.test(found.note), `Find "r204" to name R204 on the map (got ${JSON.stringify(found)})`);
+  await page.fill('#map-find', '');
+
+  say("accessibility as the operator: axe-core finds no violations with the alerts, the operator's controls and the map's Find");
+  const axeOp = await page.evaluate(async () => {
+    const r = await window.axe.run(document, { runOnly: { type: 'tag', values: ['wcag2a', 'wcag2aa', 'wcag21a', 'wcag21aa'] } });
+    return { violations: r.violations.map((v) => `${v.id}: ${v.nodes.length} (${v.nodes.slice(0, 2).map((n) => n.target.join(' ')).join('; ')})`), passes: r.passes.length };
+  }).catch(async () => page.evaluate(async (src) => {
+    (0, eval)(src);
+    const r = await window.axe.run(document, { runOnly: { type: 'tag', values: ['wcag2a', 'wcag2aa', 'wcag21a', 'wcag21aa'] } });
+    return { violations: r.violations.map((v) => `${v.id}: ${v.nodes.length}`), passes: r.passes.length };
+  }, axeSource));
+  console.log(`  axe: ${axeOp.passes} rules pass, violations: ${axeOp.violations.length ? axeOp.violations.join(' | ') : 'none'}`);
+  expect(axeOp.violations.length === 0, `no axe violations as the operator (got ${axeOp.violations.join(' | ')})`);
 
   say('phone, 390×844: id, status and ETA without sideways scrolling; labels apart; the map fills its box');
   await page.click('#signout');
@@ -365,6 +603,7 @@ try {
   expect(phone.mapUse.w > 0.75 || phone.mapUse.h > 0.75, 'the map to fill its box');
   const small = await labelCheck('390×844');
   console.log(`  ${small.length} labels at 390×844, none overlapping`);
+  await namedCheck('390×844');
   measured.phone = phone;
   if (shots) {
     await page.screenshot({ path: join(shots, 'dashboard-phone-cards.png') });

@@ -3,8 +3,11 @@
 // answer line under the button up to date with the request it answered.
 
 import { clockText, span, statusText } from './state.js';
-
-const $ = (id) => document.getElementById(id);
+import { $, page, views } from './page.js';
+import { errorText } from './api.js';
+import { refreshSoon } from './refresh.js';
+import { syncSelection } from './map-input.js';
+import { knowStatus } from './requests-view.js';
 
 // The form's fields: input id -> the label a person reads (and the API field it becomes).
 export const FIELDS = { pickup: 'Pickup', dropoff: 'Dropoff', ready: 'Ready in', within: 'Deliver within', size: 'Size' };
@@ -120,7 +123,8 @@ export function showErrors(errors) {
 export function serverFieldError(data) {
   const id = data && API_FIELD[data.field];
   if (!id) return null;
-  const msg = String(data.message || '').replace(/\s*\(see GET [^)]*\)/g, '').replace(/;? ?see GET \S+/g, '');
+  // "`pickup`: there is no place called …" reads "Pickup: there is no place called …".
+  const msg = String(data.message || '').replace(/\s*\(see GET [^)]*\)/g, '').replace(/;? ?see GET \S+/g, '').replace(/^`[^`]+`:?\s*/, '');
   return { [id]: msg };
 }
 
@@ -129,6 +133,63 @@ export function clearForm() {
   $('request-form').reset();
   showErrors({});
   document.activeElement?.blur?.();
+}
+
+// The largest robot's capacity (no request may be bigger).
+function capacity() {
+  let c = 0;
+  for (const r of page.model.robots.values()) c = Math.max(c, r.capacity || 0);
+  return c;
+}
+
+// The form sent: checked in the page first (nothing is sent while a field is wrong), then
+// posted with an idempotency key; the answer line says what the server answered.
+export async function submitRequest(e) {
+  e.preventDefault();
+  const { model } = page;
+  const names = model.layout ? model.layout.index : new Map();
+  const got = readForm(names, model.now(), model.clock.speedup || 1, capacity());
+  const { answer } = views;
+  if (got.errors) {
+    showErrors(got.errors);
+    answer.say('error', `Not sent: ${Object.keys(got.errors).length === 1 ? 'one field needs' : 'some fields need'} changing (see above).`);
+    return;
+  }
+  showErrors({});
+  // The names as the map spells them ("Lab" is lab).
+  $('pickup').value = got.places.pickup;
+  $('dropoff').value = got.places.dropoff;
+  syncSelection();
+  $('submit').disabled = true;
+  answer.say('', 'asking the planner…');
+  const key = crypto.randomUUID ? crypto.randomUUID() : `k${Date.now()}${Math.random()}`;
+  const a = page.api;
+  const r = await a.post('/api/v1/requests', got.body, { 'Idempotency-Key': key });
+  $('submit').disabled = false;
+  if (page.api !== a) return; // signed out meanwhile
+  if (r.ok && r.data && r.data.id) accepted(r.data);
+  else refused(r);
+}
+
+// The server answered with the request `q` (accepted or rejected): listed, and followed.
+function accepted(q) {
+  const { model } = page;
+  model.setRequests([q]);
+  knowStatus(q);
+  views.requestsTable.update(q, model.now());
+  views.answer.show(q, model.now());
+  refreshSoon('schedule');
+}
+
+// The server refused the call: under the field it names, else on the answer line.
+function refused(r) {
+  const field = serverFieldError(r.data);
+  if (field) {
+    showErrors(field);
+    views.answer.say('error', 'Not sent: the server refused a field (see above).');
+  } else {
+    views.answer.say('error', `Not sent — ${errorText(r)}`);
+  }
 }
 
 // The line under the button: what happened to the request just made, kept up to date from the

@@ -191,11 +191,13 @@ export class VirtualRows {
 
 export class RequestsTable {
   // onAction(act, id) is called when a row's button is used ('cancel', 'details') or the row
-  // itself is clicked ('details').
-  constructor(tbody, scroller, onAction) {
+  // itself is clicked ('details'); isMine(q) says whether the signed-in user made request q
+  // (the server records who made each).
+  constructor(tbody, scroller, onAction, isMine) {
     this.requests = new Map();
     this.now = 0;
-    this.mine = new Set(); // ids this person made from this tab: listed first, highlighted
+    this.isMine = isMine;
+    this.markMine = false; // the user's own marked ★, highlighted and listed first (operator)
     this.onlyMine = false;
     this.notes = new Map(); // id -> {text, cls}: the result of an action, shown in its row
     this.selected = null; // the request whose detail is open
@@ -219,7 +221,7 @@ export class RequestsTable {
     if (LIVE.has(q.status) && q.status !== 'returning') html += button('cancel', 'Cancel', `Cancel request ${q.id}`);
     const note = this.notes.get(q.id);
     if (note) html += `<span class="note ${esc(note.cls)}" role="status">${esc(note.text)}</span>`;
-    const mine = this.mine.has(q.id);
+    const mine = this.markMine && this.isMine(q);
     return {
       attrs: [`req-${q.id}`, String(q.status ?? ''), String(mine), String(this.selected === q.id),
         `server time: window ${serverText(q.earliest)}–${serverText(q.latest)}, pickup ${serverText(q.pickup_time)}, delivery ${serverText(q.delivery_time)}`],
@@ -237,15 +239,20 @@ export class RequestsTable {
     };
   }
 
-  // Re-renders one request's row in place (a new request goes on top, after the person's own
+  // Whether request `id` is the user's own and listed first.
+  first(id) {
+    return this.markMine && this.isMine(this.requests.get(id));
+  }
+
+  // Re-renders one request's row in place (a new request goes on top, after the user's own
   // when it is not theirs).
   update(q, now) {
     this.requests.set(q.id, q);
     this.now = now;
     if (!this.virt.has(q.id)) {
-      if (this.onlyMine && !this.mine.has(q.id)) return;
+      if (this.onlyMine && !this.isMine(q)) return;
       const keys = this.virt.keys;
-      const at = this.mine.has(q.id) ? 0 : keys.filter((k) => this.mine.has(k)).length;
+      const at = this.first(q.id) ? 0 : keys.filter((k) => this.first(k)).length;
       this.virt.setKeys([...keys.slice(0, at), q.id, ...keys.slice(at)]);
       this.virt.render();
     } else {
@@ -253,13 +260,13 @@ export class RequestsTable {
     }
   }
 
-  // Renders every request: the person's own first, then newest first.
+  // Renders every request: the user's own first (operator), then newest first.
   render(requests, now) {
     this.requests = requests;
     this.now = now;
     let list = [...requests.values()];
-    if (this.onlyMine) list = list.filter((q) => this.mine.has(q.id));
-    const mine = (q) => (this.mine.has(q.id) ? 1 : 0);
+    if (this.onlyMine) list = list.filter((q) => this.isMine(q));
+    const mine = (q) => (this.markMine && this.isMine(q) ? 1 : 0);
     list.sort((a, b) => mine(b) - mine(a) || b.created - a.created || idNum(b.id) - idNum(a.id));
     this.virt.setKeys(list.map((q) => q.id));
     this.virt.render();
@@ -315,7 +322,7 @@ export class RobotsTable {
     const resume = button('resume', 'Resume', `Resume ${id}`);
     let act = '';
     if (this.operator && r.status !== 'dead' && r.status !== 'decommissioned') {
-      act = button('dead', 'Mark dead', `Mark ${id} dead`) +
+      act = button('dead', 'Mark dead', `Mark dead: ${id}`) +
         (paused ? resume : button('pause', 'Pause', `Pause ${id}`)) +
         button('decommission', 'Decommission', `Decommission ${id}`);
     } else if (this.operator && r.status === 'dead') {

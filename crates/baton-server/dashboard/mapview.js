@@ -4,7 +4,7 @@
 
 import { robotPoint } from './geometry.js';
 import { robotColour } from './state.js';
-import { drawLabels } from './labels.js';
+import { drawLabels, drawCallout } from './labels.js';
 
 const PAD = 28;
 const FONT = '11px system-ui, sans-serif';
@@ -13,8 +13,18 @@ const SMALL = '10px system-ui, sans-serif';
 const CORRIDOR = /^c[a-z]?\d*$/;
 
 export class MapView {
-  constructor(canvas, base) {
+  // `places` is the list (visually hidden) that names the places the tables mention but the
+  // map could not label.
+  constructor(canvas, base, places) {
     this.canvas = canvas;
+    this.places = places;
+    this.placeItems = new Map(); // node id -> its <li> in `places`
+    this.placesKey = '';
+    this.unlabelled = []; // the places the tables mention that the last frame did not label
+    this.hover = null; // the node under the pointer (its name is drawn on top)
+    this.found = null; // the node typed in the map's Find field
+    this.calloutBox = null; // the box of the name drawn on top in the last frame
+    this.onChange = null;
     this.ctx = canvas.getContext('2d');
     this.base = base;
     this.baseKey = '';
@@ -95,6 +105,8 @@ export class MapView {
     return [this.ox + this.scale * p.x, this.oy - this.scale * p.y];
   }
 
+  // The lower canvas: streets or edges, blocked edges (dashed red), nodes. Drawn again only
+  // when the map, the size or the view changed.
   drawBase(L, force) {
     const { zoom, panX, panY } = this.view;
     const key = `${L.revision}|${this.w}x${this.h}|${this.dpr}|${L.nodes.length}|${zoom}|${panX}|${panY}`;
@@ -113,54 +125,50 @@ export class MapView {
     g.strokeStyle = '#c9c9c0';
     const sw = Math.max(1, Math.min(6, this.scale * 0.25));
     g.lineWidth = sw;
-    if (L.grid) {
-      // A grid's streets are whole rows and columns: 62 lines instead of 1860 edges on 30×30,
-      // each a rectangle (what a butt-capped straight stroke is, and much cheaper to fill).
-      const { w, h, block } = L.grid;
-      const [x0, y0] = this.px({ x: 0, y: h * block });
-      const [x1, y1] = this.px({ x: w * block, y: 0 });
-      g.fillStyle = '#c9c9c0';
-      for (let y = 0; y <= h; y++) {
-        const [, py] = this.px({ x: 0, y: y * block });
-        g.fillRect(x0, py - sw / 2, x1 - x0, sw);
-      }
-      for (let x = 0; x <= w; x++) {
-        const [px] = this.px({ x: x * block, y: 0 });
-        g.fillRect(px - sw / 2, y0, sw, y1 - y0);
-      }
-      // Blocked streets: cover the line, then mark it.
-      g.strokeStyle = '#fbfbf8';
-      g.beginPath();
-      for (const e of L.edges) {
-        if (!e.blocked) continue;
-        g.moveTo(...this.px(L.nodes[e.a]));
-        g.lineTo(...this.px(L.nodes[e.b]));
-      }
-      g.stroke();
-    } else {
-      g.beginPath();
-      for (const e of L.edges) {
-        if (e.blocked) continue;
-        const [x1, y1] = this.px(L.nodes[e.a]);
-        const [x2, y2] = this.px(L.nodes[e.b]);
-        g.moveTo(x1, y1);
-        g.lineTo(x2, y2);
-      }
-      g.stroke();
-    }
+    if (L.grid) this.drawStreets(g, L, sw);
+    else this.strokeEdges(g, L, false);
     g.strokeStyle = '#c0392b';
     g.setLineDash([4, 4]);
     g.lineWidth = 2;
+    this.strokeEdges(g, L, true);
+    g.setLineDash([]);
+    this.drawNodes(g, L);
+  }
+
+  // A grid's streets are whole rows and columns: 62 lines instead of 1860 edges on 30×30,
+  // each a rectangle (what a butt-capped straight stroke is, and much cheaper to fill);
+  // blocked streets are covered, to be marked after.
+  drawStreets(g, L, sw) {
+    const { w, h, block } = L.grid;
+    const [x0, y0] = this.px({ x: 0, y: h * block });
+    const [x1, y1] = this.px({ x: w * block, y: 0 });
+    g.fillStyle = '#c9c9c0';
+    for (let y = 0; y <= h; y++) {
+      const [, py] = this.px({ x: 0, y: y * block });
+      g.fillRect(x0, py - sw / 2, x1 - x0, sw);
+    }
+    for (let x = 0; x <= w; x++) {
+      const [px] = this.px({ x: x * block, y: 0 });
+      g.fillRect(px - sw / 2, y0, sw, y1 - y0);
+    }
+    g.strokeStyle = '#fbfbf8';
+    this.strokeEdges(g, L, true);
+  }
+
+  // One path of the edges that are blocked (or not), stroked as `g` is set.
+  strokeEdges(g, L, blocked) {
     g.beginPath();
     for (const e of L.edges) {
-      if (!e.blocked) continue;
+      if (Boolean(e.blocked) !== blocked) continue;
       const [x1, y1] = this.px(L.nodes[e.a]);
       const [x2, y2] = this.px(L.nodes[e.b]);
       g.moveTo(x1, y1);
       g.lineTo(x2, y2);
     }
     g.stroke();
-    g.setLineDash([]);
+  }
+
+  drawNodes(g, L) {
     const r = L.kind === 'grid' ? Math.max(0.8, Math.min(2, this.scale * 0.08)) : 2.5;
     g.fillStyle = '#8a8a80';
     if (L.kind === 'grid') {
@@ -194,8 +202,21 @@ export class MapView {
     this.drawBase(L, force);
     g.clearRect(0, 0, this.canvas.width, this.canvas.height);
     g.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+    this.drawRoutes(g, model, L, now);
+    this.drawWaiting(g, model, L);
+    this.drawChoices(g, L);
+    this.drawSelectedEdge(g, L);
+    const rr = Math.max(5, Math.min(10, this.scale * 0.45));
+    const placed = this.placeRobots(model, L, now, rr);
+    this.drawRobots(g, placed, rr);
+    this.labelBoxes = this.drawAllLabels(g, model, L, placed, rr);
+    this.calloutBox = this.drawFocus(g, L);
+  }
+
+  // Each robot's planned route in its colour, from where the robot is: along the edge it
+  // drives to its node, then on.
+  drawRoutes(g, model, L, now) {
     const lw = Math.max(1.5, Math.min(4, this.scale * 0.18));
-    // Planned routes.
     this.routeStarts.clear();
     g.lineJoin = 'round';
     g.globalAlpha = 0.55;
@@ -207,7 +228,6 @@ export class MapView {
       g.strokeStyle = robotColour(i);
       g.lineWidth = lw;
       g.beginPath();
-      // From where the robot is: along the edge it drives to its node (pts[0]), then on.
       const [x0, y0] = here ? this.px(here) : this.px(L.nodes[pts[0]]);
       g.moveTo(x0, y0);
       this.routeStarts.set(id, [[x0, y0], this.px(L.nodes[pts[here ? 0 : 1]])]);
@@ -218,7 +238,11 @@ export class MapView {
       g.stroke();
     });
     g.globalAlpha = 1;
-    // Items waiting for pickup (small squares in their robot's colour) and transfer points.
+  }
+
+  // Items waiting for pickup (small squares in their robot's colour) and planned hand-over
+  // points (yellow diamonds).
+  drawWaiting(g, model, L) {
     const colourOf = new Map(model.order.map((id, i) => [id, robotColour(i)]));
     const s = Math.max(3, Math.min(6, this.scale * 0.3));
     for (const [id, p] of model.plans) {
@@ -235,21 +259,14 @@ export class MapView {
           g.fillRect(x - s / 2, y - s / 2, s, s);
         } else {
           fill = null;
-          g.fillStyle = '#f1c40f';
-          g.strokeStyle = '#7d6608';
-          g.lineWidth = 1.2;
-          g.beginPath();
-          g.moveTo(x, y - s - 2);
-          g.lineTo(x + s + 2, y);
-          g.lineTo(x, y + s + 2);
-          g.lineTo(x - s - 2, y);
-          g.closePath();
-          g.fill();
-          g.stroke();
+          diamond(g, x, y, s + 2);
         }
       }
     }
-    // Selected pickup and dropoff.
+  }
+
+  // The chosen pickup (green ring) and dropoff (purple ring).
+  drawChoices(g, L) {
     for (const [which, colour] of [['pickup', '#1e8449'], ['dropoff', '#884ea0']]) {
       const n = L.nodes[L.index.get(this.selected[which])];
       if (!n) continue;
@@ -260,12 +277,11 @@ export class MapView {
       g.arc(x, y, 9, 0, Math.PI * 2);
       g.stroke();
     }
-    this.drawSelectedEdge(g, L);
-    // Robots, with the number of items aboard.
-    const rr = Math.max(5, Math.min(10, this.scale * 0.45));
-    g.textAlign = 'center';
-    g.textBaseline = 'middle';
-    // Robots at the same spot are fanned out around it, so each stays visible.
+  }
+
+  // Where each robot is drawn: at its live position, robots at the same spot fanned out
+  // around it so each stays visible.
+  placeRobots(model, L, now, rr) {
     const spots = new Map();
     const placed = [];
     model.order.forEach((id, i) => {
@@ -286,7 +302,14 @@ export class MapView {
         p.y += Math.sin(a) * rr * 1.4;
       }
     }
-    // Each look (colour, dead or not, items aboard) is drawn once, then copied.
+    return placed;
+  }
+
+  // The robots, with the number of items aboard; each look (colour, dead or not, items
+  // aboard) is drawn once, then copied.
+  drawRobots(g, placed, rr) {
+    g.textAlign = 'center';
+    g.textBaseline = 'middle';
     this.sprites.size(`${rr}|${this.dpr}`, this.dpr, rr + 2); // the cross's ends included
     placed.forEach(({ i, r, x, y }) => {
       const dead = r.status === 'dead';
@@ -295,7 +318,26 @@ export class MapView {
       this.sprites.put(g, `${colour}|${dead}|${held}`, x, y, (s, cx, cy) => robotDisc(s, cx, cy, rr, colour, dead, held));
     });
     g.textBaseline = 'alphabetic';
-    this.labelBoxes = this.drawAllLabels(g, model, L, placed, rr);
+  }
+
+  // The name of the place the pointer is over, or the one found, on top of everything.
+  drawFocus(g, L) {
+    const id = this.hover || this.found;
+    const n = id && L.nodes[L.index.get(id)];
+    if (!n) return null;
+    const [x, y] = this.px(n);
+    if (x < 0 || y < 0 || x > this.w || y > this.h) return null;
+    return drawCallout(g, n.id, x, y, this.w, this.h);
+  }
+
+  // Centres the view on node `id` (zoomed in at least 2×), for the map's Find field.
+  centreOn(L, id) {
+    const n = L.nodes[L.index.get(id)];
+    if (!n) return;
+    if (this.view.zoom < 2) this.zoomAt(2 / this.view.zoom, this.w / 2, this.h / 2);
+    this.fit(L);
+    const [x, y] = this.px(n);
+    this.panBy(this.w / 2 - x, this.h / 2 - y);
   }
 
   // The labels: robots' names first, then the places the tables name (where robots are and
@@ -303,21 +345,52 @@ export class MapView {
   // none over another or over a robot (labels.js). Grids name their nodes by coordinates and
   // have none.
   drawAllLabels(g, model, L, placed, rr) {
-    if (L.kind === 'grid' || L.nodes.length > 80) return [];
+    const named = mentioned(model);
+    if (L.kind === 'grid' || L.nodes.length > 80) {
+      this.listUnlabelled([...named].filter((id) => L.index.has(id)));
+      return [];
+    }
     const taken = placed.map((p) => ({ x0: p.x - rr, y0: p.y - rr, x1: p.x + rr, y1: p.y + rr }));
     const labels = [];
     if (model.order.length <= 12) {
       for (const p of placed) labels.push({ text: p.id, x: p.x, y: p.y, gap: rr + 1, font: FONT, colour: '#1b1b1b' });
     }
-    const named = mentioned(model);
     const rank = (id) => (named.has(id) ? 0 : CORRIDOR.test(id) ? 2 : 1);
     const nodes = L.nodes.slice().sort((a, b) => rank(a.id) - rank(b.id));
     for (const n of nodes) {
       const [x, y] = this.px(n);
       const corridor = CORRIDOR.test(n.id);
-      labels.push({ text: n.id, x, y, gap: 3, font: corridor ? SMALL : FONT, colour: corridor ? '#595954' : '#333' });
+      labels.push({ text: n.id, x, y, gap: 3, font: corridor ? SMALL : FONT, colour: corridor ? '#595954' : '#333', node: true });
     }
-    return drawLabels(g, labels, taken, this.w, this.h);
+    const { drawn, missed } = drawLabels(g, labels, taken, this.w, this.h);
+    this.listUnlabelled(missed.filter((l) => l.node && named.has(l.text)).map((l) => l.text));
+    return drawn;
+  }
+
+  // Names the places in `ids` (mentioned by a table, not labelled in this frame) in the
+  // places list, so none vanishes without a word: a screen reader reads them there, the Find
+  // field and the pointer show them on the map. Written only where it changed.
+  listUnlabelled(ids) {
+    this.unlabelled = ids;
+    if (!this.places) return;
+    const key = ids.join('\n');
+    if (key === this.placesKey) return;
+    this.placesKey = key;
+    const want = new Set(ids);
+    for (const [id, li] of this.placeItems) {
+      if (!want.has(id)) {
+        li.remove();
+        this.placeItems.delete(id);
+      }
+    }
+    for (const id of ids) {
+      if (this.placeItems.has(id)) continue;
+      const li = document.createElement('li');
+      li.textContent = id;
+      this.places.append(li);
+      this.placeItems.set(id, li);
+    }
+    if (this.onPlaces) this.onPlaces(ids.length);
   }
 
   // The edge chosen for blocking or reopening: a wide orange band under it, and, when it is
@@ -389,6 +462,21 @@ function mentioned(model) {
     out.add(q.dropoff);
   }
   return out;
+}
+
+// A planned hand-over point: a yellow diamond reaching `s` px from (x, y).
+function diamond(g, x, y, s) {
+  g.fillStyle = '#f1c40f';
+  g.strokeStyle = '#7d6608';
+  g.lineWidth = 1.2;
+  g.beginPath();
+  g.moveTo(x, y - s);
+  g.lineTo(x + s, y);
+  g.lineTo(x, y + s);
+  g.lineTo(x - s, y);
+  g.closePath();
+  g.fill();
+  g.stroke();
 }
 
 // A robot's disc in `colour` centred on (x, y): white outline, a red cross if dead, the number

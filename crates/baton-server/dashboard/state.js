@@ -24,6 +24,8 @@ export class Model {
     this.lastSeq = 0;
     this.snapshotTime = -Infinity;
     this.snapshotSeq = 0; // events up to this one are in the last schedule snapshot
+    this.backlogSeq = 0; // events up to this one were history when the page last reloaded
+    this.statusSeq = new Map(); // robot -> the event that last set its status
     this.frozen = null; // server time the clock stopped at while the server is unreachable
   }
 
@@ -53,8 +55,13 @@ export class Model {
     this.routes.clear();
   }
 
-  setRobots(list) {
+  // Robots as a snapshot lists them. `seq`: the snapshot reflects at least the events up to
+  // it; a robot whose status an event after that set (dead, back) keeps that status, so a
+  // snapshot read just before the event cannot undo it.
+  setRobots(list, seq = Infinity) {
     for (const r of list) {
+      const old = this.robots.get(r.id);
+      if (old && (this.statusSeq.get(r.id) ?? 0) > seq) r.status = old.status;
       this.robots.set(r.id, r);
       if (!this.order.includes(r.id)) this.order.push(r.id);
     }
@@ -84,6 +91,7 @@ export class Model {
     this.frozen = null;
     if (map) this.setMap(map);
     this.robots = new Map();
+    this.statusSeq = new Map();
     this.order = [];
     this.plans = new Map();
     this.setRobots(robots);
@@ -93,6 +101,7 @@ export class Model {
     this.requests = new Map();
     this.setRequests(requests);
     this.lastSeq = Math.min(this.lastSeq, this.snapshotSeq);
+    this.backlogSeq = this.snapshotSeq;
     return this.lastSeq;
   }
 
@@ -146,6 +155,16 @@ export class Model {
     const fresh = ev.seq > this.snapshotSeq;
     const out = { request: null, robots: [], map: false, timeline: false, schedule: false, requests: false };
     const q = ev.item ? this.requests.get(ev.item) : null;
+    if (!this.itemEvent(ev, q, fresh, out)) this.fleetEvent(ev, fresh, out);
+    if (ev.robot) out.robots.push(ev.robot);
+    if (q) out.request = q.id;
+    return out;
+  }
+
+  // An event about a request or its item (`q` the request's view, if the page has it): its
+  // status moved on (never back), its times, the marks it leaves on the timelines. Returns
+  // whether it was one.
+  itemEvent(ev, q, fresh, out) {
     const advance = (status) => {
       if (q && RANK[status] >= RANK[q.status]) q.status = status;
     };
@@ -154,18 +173,18 @@ export class Model {
       case 'request_rejected':
         out.requests = true;
         out.schedule = true;
-        break;
+        return true;
       case 'request_cancelled':
         if (q && q.status !== 'picked_up') advance('cancelled');
         else if (q) advance('returning');
         out.schedule = true;
-        break;
+        return true;
       case 'item_picked_up':
         advance('picked_up');
         if (q && fresh) q.pickup_time = ev.time;
         this.mark(ev.robot, { t: ev.time, kind: 'retrieve', item: ev.item });
         out.timeline = true;
-        break;
+        return true;
       case 'item_transferred':
         if (q && fresh && q.status === 'picked_up') q.handovers = (q.handovers || 0) + 1;
         this.mark(ev.robot, { t: ev.time, kind: 'send', item: ev.item, partner: ev.to_robot });
@@ -174,31 +193,39 @@ export class Model {
         if (this.transfers.length > 2000) this.transfers.splice(0, 1000);
         out.timeline = true;
         out.robots.push(ev.to_robot);
-        break;
+        return true;
       case 'item_delivered':
         advance('delivered');
         if (q && fresh) q.delivery_time = ev.time;
         this.mark(ev.robot, { t: ev.time, kind: 'deliver', item: ev.item });
         out.timeline = true;
-        break;
+        return true;
       case 'item_returned':
         advance('cancelled');
         this.mark(ev.robot, { t: ev.time, kind: 'return', item: ev.item });
         out.timeline = true;
-        break;
+        return true;
       case 'item_lost':
         advance('lost');
-        break;
+        return true;
       case 'request_dropped':
         // An accepted request re-planning could no longer place: the server says rejected.
         advance('rejected');
         if (q && fresh && ev.detail) q.reason = ev.detail;
         out.schedule = true;
-        break;
+        return true;
       case 'request_late':
         // Still going, expected to miss its window: the request's reload brings the times.
         out.timeline = true;
-        break;
+        return true;
+      default:
+        return false;
+    }
+  }
+
+  // An event about the fleet or the map: robots' states and marks, plans, edges.
+  fleetEvent(ev, fresh, out) {
+    switch (ev.kind) {
       case 'plan_revised':
         this.mark(ev.robot, { t: ev.time, kind: 'replan', revision: ev.revision });
         out.timeline = true;
@@ -210,6 +237,7 @@ export class Model {
       case 'robot_decommissioned': {
         this.mark(ev.robot, { t: ev.time, kind: ev.kind.slice(6) });
         const r = this.robots.get(ev.robot);
+        if (r && fresh && ev.kind !== 'robot_delayed') this.statusSeq.set(ev.robot, ev.seq);
         if (r && fresh) {
           if (ev.kind === 'robot_dead') r.status = 'dead';
           if (ev.kind === 'robot_back') r.status = 'working';
@@ -260,9 +288,6 @@ export class Model {
       default:
         break;
     }
-    if (ev.robot) out.robots.push(ev.robot);
-    if (q) out.request = q.id;
-    return out;
   }
 }
 

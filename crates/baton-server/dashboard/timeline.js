@@ -40,6 +40,21 @@ export class Timeline {
   }
 
   draw(model, now) {
+    const f = this.frame(model, now);
+    const { g, w, h } = f;
+    g.fillStyle = '#fff';
+    g.fillRect(0, 0, w, h);
+    this.drawRows(f, model);
+    this.drawTransfers(f, model);
+    this.drawPlanned(f, model);
+    this.drawHappened(f, model);
+    this.drawAxis(f);
+  }
+
+  // Sizes the canvas to the pane's view and works out what a drawing needs: the time range
+  // (some of the past, and the plans to their ends, at most two hours ahead), where a time
+  // and a row go, and which rows are in view.
+  frame(model, now) {
     const ids = model.order;
     const dpr = window.devicePixelRatio || 1;
     const w = Math.max(300, this.width || 600);
@@ -58,9 +73,6 @@ export class Timeline {
     const g = this.ctx;
     g.setTransform(dpr, 0, 0, dpr, 0, 0);
     this.sprites.size(String(dpr), dpr, 10); // a triangle's tip and its mitred outline: 7.6 px
-    g.fillStyle = '#fff';
-    g.fillRect(0, 0, w, h);
-    // Time range: some of the past, and the plans to their ends (at most two hours ahead).
     let t1 = now + 60;
     for (const p of model.plans.values()) {
       const last = p.actions[p.actions.length - 1];
@@ -71,14 +83,20 @@ export class Timeline {
     const span = Math.max(1, t1 - t0);
     const X = (t) => LABEL + ((t - t0) / span) * (w - LABEL - 10);
     this.X = X;
-    const rowOf = new Map(ids.map((id, i) => [id, i]));
-    const Y = (i) => AXIS + ROW * i + ROW / 2 - scroll;
     const firstRow = Math.max(0, Math.floor(scroll / ROW) - 1);
     const lastRow = Math.min(ids.length, firstRow + Math.ceil(h / ROW) + 2);
-    const inView = (i) => i >= firstRow && i < lastRow;
-    // Rows: label, the plan's path through its actions.
+    return {
+      g, w, h, now, t0, t1, span, X,
+      Y: (i) => AXIS + ROW * i + ROW / 2 - scroll,
+      rowOf: new Map(ids.map((id, i) => [id, i])),
+      inView: (i) => i >= firstRow && i < lastRow,
+    };
+  }
+
+  // Each row in view: its robot's name and the span of its plan.
+  drawRows({ g, w, now, t0, t1, X, Y, inView }, model) {
     g.textAlign = 'left';
-    ids.forEach((id, i) => {
+    model.order.forEach((id, i) => {
       if (!inView(i)) return;
       const y = Y(i);
       if (i % 2) {
@@ -100,7 +118,10 @@ export class Timeline {
       g.stroke();
       g.globalAlpha = 1;
     });
-    // Planned transfers: dashed lines between the two rows.
+  }
+
+  // Hand-overs: planned ones dashed between the two rows, those done solid.
+  drawTransfers({ g, t0, t1, X, Y, rowOf }, model) {
     g.setLineDash([3, 3]);
     g.strokeStyle = '#b7950b';
     g.lineWidth = 1.2;
@@ -118,7 +139,6 @@ export class Timeline {
     }
     g.stroke();
     g.setLineDash([]);
-    // Transfers done: solid lines.
     g.strokeStyle = '#7d6608';
     g.lineWidth = 1.6;
     g.beginPath();
@@ -129,7 +149,10 @@ export class Timeline {
       g.lineTo(X(x.t), Y(j));
     }
     g.stroke();
-    // Planned actions: hollow marks.
+  }
+
+  // Planned actions: hollow marks.
+  drawPlanned({ g, t0, t1, X, Y, rowOf, inView }, model) {
     g.lineWidth = 1.5;
     for (const [id, p] of model.plans) {
       const i = rowOf.get(id);
@@ -140,58 +163,71 @@ export class Timeline {
         this.mark(g, a.kind, X(a.time), Y(i), colour, false);
       }
     }
-    // What happened: filled marks, replans, deaths.
+  }
+
+  // What happened: filled marks, replans, deaths (shaded until the robot came back), returns,
+  // delays.
+  drawHappened(f, model) {
+    const { g, t0, X, Y, rowOf, inView } = f;
     for (const [id, list] of model.marks) {
       const i = rowOf.get(id);
       if (i === undefined || !inView(i)) continue;
       const y = Y(i);
-      g.fillStyle = robotColour(i);
-      g.strokeStyle = robotColour(i);
+      const colour = robotColour(i);
+      g.fillStyle = colour;
+      g.strokeStyle = colour;
       for (const m of list) {
         if (m.t < t0) continue;
-        const x = X(m.t);
-        switch (m.kind) {
-          case 'retrieve':
-          case 'deliver':
-          case 'send':
-          case 'receive':
-          case 'return':
-            this.mark(g, m.kind, x, y, robotColour(i), true);
-            break;
-          case 'replan':
-            g.fillStyle = '#555';
-            g.fillRect(x - 0.5, y - ROW / 2 + 1, 1, 5);
-            g.fillStyle = robotColour(i);
-            break;
-          case 'dead':
-            g.strokeStyle = '#c0392b';
-            g.lineWidth = 2.5;
-            g.beginPath();
-            g.moveTo(x - 6, y - 6); g.lineTo(x + 6, y + 6);
-            g.moveTo(x + 6, y - 6); g.lineTo(x - 6, y + 6);
-            g.stroke();
-            g.fillStyle = 'rgba(192,57,43,0.10)';
-            g.fillRect(x, y - ROW / 2, X(Math.min(t1, backAfter(list, m.t, now))) - x, ROW);
-            g.fillStyle = robotColour(i);
-            g.strokeStyle = robotColour(i);
-            g.lineWidth = 1.5;
-            break;
-          case 'back':
-            g.fillStyle = '#1e8449';
-            g.fillRect(x - 1, y - ROW / 2 + 2, 2, ROW - 4);
-            g.fillStyle = robotColour(i);
-            break;
-          case 'delayed':
-            g.fillStyle = '#e67e22';
-            g.fillRect(x - 3, y + ROW / 2 - 5, 6, 3);
-            g.fillStyle = robotColour(i);
-            break;
-          default:
-            break;
-        }
+        this.happened(f, m, list, X(m.t), y, colour);
       }
     }
-    // Axis with a tick every "nice" step.
+  }
+
+  // One thing that happened, at (x, y) on a row in `colour`.
+  happened({ g, t1, now, X }, m, list, x, y, colour) {
+    switch (m.kind) {
+      case 'retrieve':
+      case 'deliver':
+      case 'send':
+      case 'receive':
+      case 'return':
+        this.mark(g, m.kind, x, y, colour, true);
+        break;
+      case 'replan':
+        g.fillStyle = '#555';
+        g.fillRect(x - 0.5, y - ROW / 2 + 1, 1, 5);
+        g.fillStyle = colour;
+        break;
+      case 'dead':
+        g.strokeStyle = '#c0392b';
+        g.lineWidth = 2.5;
+        g.beginPath();
+        g.moveTo(x - 6, y - 6); g.lineTo(x + 6, y + 6);
+        g.moveTo(x + 6, y - 6); g.lineTo(x - 6, y + 6);
+        g.stroke();
+        g.fillStyle = 'rgba(192,57,43,0.10)';
+        g.fillRect(x, y - ROW / 2, X(Math.min(t1, backAfter(list, m.t, now))) - x, ROW);
+        g.fillStyle = colour;
+        g.strokeStyle = colour;
+        g.lineWidth = 1.5;
+        break;
+      case 'back':
+        g.fillStyle = '#1e8449';
+        g.fillRect(x - 1, y - ROW / 2 + 2, 2, ROW - 4);
+        g.fillStyle = colour;
+        break;
+      case 'delayed':
+        g.fillStyle = '#e67e22';
+        g.fillRect(x - 3, y + ROW / 2 - 5, 6, 3);
+        g.fillStyle = colour;
+        break;
+      default:
+        break;
+    }
+  }
+
+  // The time axis, a tick every "nice" step, and the blue line at now.
+  drawAxis({ g, w, h, now, t0, t1, span, X }) {
     const step = nice(span / Math.max(2, (w - LABEL) / 90));
     g.fillStyle = '#fff';
     g.fillRect(0, 0, w, AXIS - 4);
@@ -208,7 +244,6 @@ export class Timeline {
       g.fillText(clockText(t), x, 12);
     }
     g.stroke();
-    // Now.
     g.strokeStyle = '#2471a3';
     g.lineWidth = 1.5;
     g.beginPath();

@@ -51,6 +51,14 @@ const ASSETS: &[Asset] = &[
     asset!("detail.js", JS),
     asset!("labels.js", JS),
     asset!("operator.js", JS),
+    asset!("page.js", JS),
+    asset!("frame.js", JS),
+    asset!("events.js", JS),
+    asset!("connection.js", JS),
+    asset!("refresh.js", JS),
+    asset!("requests-view.js", JS),
+    asset!("map-input.js", JS),
+    asset!("session.js", JS),
 ];
 
 /// Only this server's own files, scripts and API: no CDN, no inline script.

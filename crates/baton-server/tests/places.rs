@@ -125,13 +125,16 @@ async fn a_near_miss_is_refused_in_plain_words_with_a_suggestion() {
             "{}",
             r.body
         );
-        for r in [&r] {
-            assert!(
-                !r.body["message"].as_str().unwrap().contains("GET"),
-                "{}",
-                r.body
-            );
-        }
+        // The pickup unknown and the dropoff too: the first field at fault is named.
+        let r = s
+            .post("/api/v1/requests", &key, req("atic", "nowhere"))
+            .await;
+        assert_eq!(err(&r), (422, "unknown_node", "pickup"));
+        assert!(
+            !r.body["message"].as_str().unwrap().contains("GET"),
+            "{}",
+            r.body
+        );
     })
     .await;
     s.shutdown().await;
