@@ -553,6 +553,19 @@ try {
   expect(v5.zoom === 1 && Math.hypot(v5.lab.x - v0.lab.x, v5.lab.y - v0.lab.y) < 0.5, `Fit to show the whole map again (zoom ${v5.zoom})`);
   console.log(`  zoom ${v1.zoom.toFixed(2)} by the wheel, ${v2.zoom.toFixed(2)} by a trackpad pinch, ${v3.zoom.toFixed(2)} by two fingers; a drag panned 60×30 px; Fit back to 1`);
 
+  say('crowded labels: the outer rings get leader lines, the rest are reported, none overlap');
+  const crowd = await page.evaluate(async () => {
+    const { drawLabels } = await import('/dashboard/labels.js');
+    const g = document.createElement('canvas').getContext('2d');
+    // Forty names on one point of a 300×200 canvas, a robot's disc over the point itself.
+    const labels = Array.from({ length: 40 }, (_, i) => ({ text: `room-${i}`, x: 150, y: 100, gap: 3, font: '11px sans-serif', colour: '#333' }));
+    const { drawn, missed } = drawLabels(g, labels, [{ x0: 142, y0: 92, x1: 158, y1: 108 }], 300, 200);
+    const overlap = drawn.some((a, i) => drawn.some((b, j) => i < j && a.x0 < b.x1 && b.x0 < a.x1 && a.y0 < b.y1 && b.y0 < a.y1));
+    return { drawn: drawn.length, leaders: drawn.filter((b) => b.leader).length, missed: missed.map((l) => l.text), overlap };
+  });
+  console.log(`  40 names on one point: ${crowd.drawn} drawn (${crowd.leaders} with a leader line), ${crowd.missed.length} reported`);
+  expect(!crowd.overlap && crowd.leaders > 0 && crowd.missed.length > 0 && crowd.drawn + crowd.missed.length === 40, `every label drawn apart or reported (got ${JSON.stringify(crowd)})`);
+
   say('a place is named on the map on hover, and by Find');
   const target = named.listed[0] || named.said[0];
   const hovered = await calloutAt(target);
