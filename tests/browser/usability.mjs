@@ -447,6 +447,12 @@ try {
   await page.uncheck('#edge-mode');
 
   say('routes start at the robot, along the edge it drives');
+  // Wait for a robot that is driving and has a route: a check of none would assert nothing.
+  await waitFor(page, 'a driving robot with a route on the map', () => {
+    window.baton.frame();
+    const v = window.baton._views.mapView, m = window.baton.model;
+    return [...v.routeStarts.keys()].some((id) => m.robots.get(id)?.moving);
+  }, undefined, 60000);
   const routes = await page.evaluate(() => {
     window.baton.frame(); // drawn now, from the model read below
     const v = window.baton._views.mapView, m = window.baton.model;
@@ -459,6 +465,7 @@ try {
     }
     return out;
   });
+  expect(routes.length > 0, 'a driving robot with a route to check');
   for (const r of routes) expect(Math.hypot(r.second[0] - r.node[0], r.second[1] - r.node[1]) < 1, `${r.id}'s route to go first to the node it drives to`);
   console.log(`  moving robots checked: ${routes.length}`);
 
