@@ -273,3 +273,70 @@ async fn pause_resume_and_decommission_become_instant_actions() {
     assert!(report.is_valid(), "{report:?}");
     b.shutdown().await;
 }
+
+/// A FATAL error in a vehicle's state puts the robot out of service: declared dead, its work
+/// re-planned onto another robot; once its states carry no FATAL error it works again.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_fatal_error_takes_the_robot_out_of_service_until_it_clears() {
+    let broker = Mosquitto::start();
+    let b = baton(MAP, &fleet(&[("A", "0,0"), ("B", "9,9")]), 1.0, &broker).await;
+    let c = publisher(&broker).await;
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let (ta, tb) = ("uagv/v2/baton-test/A/state", "uagv/v2/baton-test/B/state");
+    publish(
+        &c,
+        ta,
+        state("baton-test", "A", 1, "0,0", 0.0, 0.0).to_string(),
+    )
+    .await;
+    publish(
+        &c,
+        tb,
+        state("baton-test", "B", 1, "9,9", 9.0, 9.0).to_string(),
+    )
+    .await;
+    b.wait_for("/api/v1/vda5050", 5.0, |s| {
+        s["counts"]["states_applied"] == 2
+    })
+    .await;
+    let (code, r) = b
+        .post(
+            "/api/v1/requests",
+            json!({"pickup": "1,0", "dropoff": "2,0", "window": "soft"}),
+        )
+        .await;
+    assert_eq!(code, 201, "{r}");
+    let id = r["id"].as_str().unwrap().to_string();
+    let path = format!("/api/v1/requests/{id}");
+    let before = b.get(&path).await;
+    assert_eq!(
+        before["robots"],
+        json!(["A"]),
+        "the nearby robot takes it: {before}"
+    );
+
+    let mut fatal = state("baton-test", "A", 2, "0,0", 0.0, 0.0);
+    fatal["errors"] = json!([{"errorType": "driveFault", "errorLevel": "FATAL",
+                              "errorDescription": "motor controller", "errorReferences": []}]);
+    publish(&c, ta, fatal.to_string()).await;
+    let dead = b
+        .wait_for("/api/v1/robots/A", 5.0, |r| r["status"] == "dead")
+        .await;
+    assert_eq!(dead["status"], "dead", "{dead}");
+    let moved = b
+        .wait_for(&path, 5.0, |r| r["robots"] == json!(["B"]))
+        .await;
+    assert_eq!(moved["robots"], json!(["B"]), "re-planned onto B: {moved}");
+
+    publish(
+        &c,
+        ta,
+        state("baton-test", "A", 3, "0,0", 0.0, 0.0).to_string(),
+    )
+    .await;
+    let back = b
+        .wait_for("/api/v1/robots/A", 5.0, |r| r["status"] == "working")
+        .await;
+    assert_eq!(back["status"], "working", "the error cleared: {back}");
+    b.shutdown().await;
+}
