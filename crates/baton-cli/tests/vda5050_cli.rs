@@ -50,11 +50,17 @@ fn mosquitto(dir: &Path, port: u16) -> Proc {
     )
 }
 
-/// Two virtual AGVs at the office's dock (34, 6), their clock at `lapse`× like the server's.
-fn agvs(dir: &Path, broker: u16, lapse: f64) -> Proc {
+/// Two virtual AGVs at the office's dock (34, 6), their clock at `lapse`× like the server's,
+/// each with the settings of `extra` too (see tests/vda5050/agvs.mjs).
+fn agvs(dir: &Path, broker: u16, lapse: f64, extra: &Value) -> Proc {
     let cfg = dir.join("agvs.json");
-    let agv =
-        |s: &str| json!({"serialNumber": s, "x": 34, "y": 6, "speed": 0.7, "lastNodeId": "dock"});
+    let agv = |s: &str| {
+        let mut a = json!({"serialNumber": s, "x": 34, "y": 6, "speed": 0.7, "lastNodeId": "dock"});
+        for (k, v) in extra.as_object().into_iter().flatten() {
+            a[k] = v.clone();
+        }
+        a
+    };
     let v = json!({"broker": format!("mqtt://127.0.0.1:{broker}"), "interfaceName": "uagv",
                    "manufacturer": "baton-demo", "mapId": "office", "timeLapse": lapse,
                    "stateInterval": 1000, "agvs": [agv("agv-1"), agv("agv-2")]});
@@ -158,7 +164,7 @@ async fn serve_drives_virtual_agvs_and_a_kill_9_loses_nothing() {
     let (broker, port, lapse) = (free_port(), free_port(), 5.0);
     let _mosq = mosquitto(&dir, broker);
     std::thread::sleep(Duration::from_millis(500));
-    let _agvs = agvs(&dir, broker, lapse);
+    let _agvs = agvs(&dir, broker, lapse, &json!({}));
     let mut srv = serve(&dir, port, broker, lapse);
     let (c, base) = (reqwest::Client::new(), format!("http://127.0.0.1:{port}"));
     wait_up(&c, &base).await;
@@ -235,5 +241,43 @@ async fn serve_drives_virtual_agvs_and_a_kill_9_loses_nothing() {
         .filter(|r| r["status"] == "dead")
         .collect();
     assert!(dead.is_empty(), "nobody dead after the restart: {robots}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A vehicle whose retained factsheet says it is slower than the fleet file plans it stops
+/// the server at start, with the reason.
+#[test]
+fn a_factsheet_that_does_not_fit_the_fleet_file_stops_the_server() {
+    let dir = std::env::temp_dir().join(format!("baton-vda5050-sheet-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (broker, port) = (free_port(), free_port());
+    let _mosq = mosquitto(&dir, broker);
+    std::thread::sleep(Duration::from_millis(500));
+    let _agvs = agvs(
+        &dir,
+        broker,
+        1.0,
+        &json!({"speed": 0.3, "publishFactsheet": true}),
+    );
+    std::thread::sleep(Duration::from_secs(3)); // connected, factsheets retained
+    let mut srv = serve(&dir, port, broker, 1.0);
+    let end = Instant::now() + Duration::from_secs(30);
+    let status = loop {
+        if let Some(s) = srv.0.try_wait().unwrap() {
+            break Some(s);
+        }
+        if Instant::now() > end {
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let log = std::fs::read_to_string(dir.join("serve.log")).unwrap_or_default();
+    let status = status.unwrap_or_else(|| panic!("the server kept running:\n{log}"));
+    assert!(!status.success(), "{log}");
+    assert!(
+        log.contains("factsheet does not fit") && log.contains("speedMax 0.3"),
+        "the reason, naming the speed: {log}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
