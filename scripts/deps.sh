@@ -37,3 +37,15 @@ if ! command -v mosquitto >/dev/null 2>&1 && [ ! -x /usr/sbin/mosquitto ]; then
         echo "scripts/deps.sh: mosquitto is missing; the VDA 5050 tests need it (sudo apt-get install mosquitto)" >&2
     fi
 fi
+# OpenSSL's command line, with which the VDA 5050 TLS test makes its own CA and broker
+# certificate. Not needed to build.
+if ! command -v openssl >/dev/null 2>&1; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+        echo "== installing openssl (the VDA 5050 TLS test's certificates)"
+        export DEBIAN_FRONTEND=noninteractive
+        apt-get update -qq
+        apt-get install -y -qq openssl </dev/null >/dev/null
+    else
+        echo "scripts/deps.sh: openssl is missing; the VDA 5050 TLS test needs it (sudo apt-get install openssl)" >&2
+    fi
+fi

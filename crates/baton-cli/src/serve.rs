@@ -97,6 +97,10 @@ pub struct ServeArgs {
     /// BATON_VDA5050_USERNAME and BATON_VDA5050_PASSWORD, if set).
     #[arg(long, value_name = "FILE")]
     pub vda5050_credentials: Option<PathBuf>,
+    /// With an `mqtts://` broker: a PEM file of the certificate authorities to trust for the
+    /// broker's certificate, instead of the system's (a plant's own CA).
+    #[arg(long, value_name = "FILE")]
+    pub vda5050_ca: Option<PathBuf>,
 }
 
 /// Longest `--shutdown-grace`: with the demo's and the engine's own share, the process exits
@@ -290,6 +294,7 @@ async fn serve(a: ServeArgs) -> Outcome {
     let bridge = crate::vda::start(
         a.vda5050.as_deref(),
         a.vda5050_credentials.as_deref(),
+        a.vda5050_ca.as_deref(),
         fleet_text.as_deref(),
         &engine,
     )

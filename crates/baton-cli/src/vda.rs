@@ -16,6 +16,7 @@ const FACTSHEET_WAIT: Duration = Duration::from_millis(1500);
 pub async fn start(
     url: Option<&str>,
     credentials: Option<&Path>,
+    ca: Option<&Path>,
     fleet_text: Option<&str>,
     engine: &baton_server::Engine,
 ) -> anyhow::Result<Option<(Handle, axum::Router)>> {
@@ -38,6 +39,20 @@ pub async fn start(
     let mut broker = config::broker(url).map_err(|e| anyhow::anyhow!("{e}"))?;
     broker.credentials = config::credentials(credentials, &|k| std::env::var(k).ok())
         .map_err(|e| anyhow::anyhow!("{e}"))?;
+    if let Some(ca) = ca {
+        if !broker.tls {
+            bail!("--vda5050-ca is for an mqtts:// broker; {url} is plain MQTT");
+        }
+        let pem = std::fs::read(ca)
+            .with_context(|| format!("--vda5050-ca: cannot read {}", ca.display()))?;
+        if !String::from_utf8_lossy(&pem).contains("-----BEGIN CERTIFICATE-----") {
+            bail!(
+                "--vda5050-ca: {} holds no PEM certificate (-----BEGIN CERTIFICATE-----)",
+                ca.display()
+            );
+        }
+        broker.ca = Some(pem);
+    }
     let n = fleet.vehicles.len();
     let handle = bridge::start(
         engine.clone(),

@@ -29,10 +29,15 @@ impl Drop for Proc {
 }
 
 fn mosquitto(dir: &Path, port: u16) -> Proc {
+    mosquitto_with(dir, port, "")
+}
+
+/// Mosquitto on `port` with `more` lines of configuration for its listener.
+fn mosquitto_with(dir: &Path, port: u16, more: &str) -> Proc {
     let conf = dir.join("mosquitto.conf");
     std::fs::write(
         &conf,
-        format!("listener {port} 127.0.0.1\nallow_anonymous true\npersistence false\n"),
+        format!("listener {port} 127.0.0.1\n{more}allow_anonymous true\npersistence false\n"),
     )
     .unwrap();
     let bin = ["/usr/sbin/mosquitto", "mosquitto"]
@@ -88,6 +93,12 @@ fn fleet(dir: &Path) -> PathBuf {
 }
 
 fn serve(dir: &Path, port: u16, broker: u16, lapse: f64) -> Proc {
+    let url = format!("mqtt://127.0.0.1:{broker}");
+    serve_on(dir, port, &url, lapse, &[])
+}
+
+/// `baton serve` with the office map and two-vehicle fleet, bridged to the broker at `url`.
+fn serve_on(dir: &Path, port: u16, url: &str, lapse: f64, more: &[&str]) -> Proc {
     let log = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
@@ -104,7 +115,8 @@ fn serve(dir: &Path, port: u16, broker: u16, lapse: f64) -> Proc {
             .arg(dir.join("data"))
             .args(["--addr", &format!("127.0.0.1:{port}")])
             .args(["--speedup", &lapse.to_string(), "--dead-timeout", "60"])
-            .args(["--vda5050", &format!("mqtt://127.0.0.1:{broker}")])
+            .args(["--vda5050", url])
+            .args(more)
             .stdout(Stdio::null())
             .stderr(Stdio::from(log))
             .spawn()
@@ -278,6 +290,173 @@ fn a_factsheet_that_does_not_fit_the_fleet_file_stops_the_server() {
     assert!(
         log.contains("factsheet does not fit") && log.contains("speedMax 0.3"),
         "the reason, naming the speed: {log}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Runs `openssl` with `args` in `dir`.
+fn openssl(dir: &Path, args: &[&str]) {
+    let out = Command::new("openssl")
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("openssl is installed (scripts/deps.sh)");
+    assert!(
+        out.status.success(),
+        "openssl {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// A CA of our own and a broker certificate it signed, for localhost: ca.pem, server.pem and
+/// server.key in `dir`.
+fn certificates(dir: &Path) {
+    let days = ["-days", "2"];
+    openssl(
+        dir,
+        &[
+            &[
+                "req",
+                "-x509",
+                "-newkey",
+                "rsa:2048",
+                "-nodes",
+                "-keyout",
+                "ca.key",
+                "-out",
+                "ca.pem",
+                "-subj",
+                "/CN=Baton test CA",
+            ][..],
+            &days,
+        ]
+        .concat(),
+    );
+    openssl(
+        dir,
+        &[
+            "req",
+            "-newkey",
+            "rsa:2048",
+            "-nodes",
+            "-keyout",
+            "server.key",
+            "-out",
+            "server.csr",
+            "-subj",
+            "/CN=localhost",
+        ],
+    );
+    std::fs::write(
+        dir.join("ext.cnf"),
+        "subjectAltName=DNS:localhost,IP:127.0.0.1\nbasicConstraints=CA:FALSE\n\
+         keyUsage=digitalSignature,keyEncipherment\nextendedKeyUsage=serverAuth\n",
+    )
+    .unwrap();
+    openssl(
+        dir,
+        &[
+            &[
+                "x509",
+                "-req",
+                "-in",
+                "server.csr",
+                "-CA",
+                "ca.pem",
+                "-CAkey",
+                "ca.key",
+                "-CAcreateserial",
+                "-out",
+                "server.pem",
+                "-extfile",
+                "ext.cnf",
+            ][..],
+            &days,
+        ]
+        .concat(),
+    );
+    // Mosquitto started as root reads its files as the user `mosquitto`: a throwaway key.
+    use std::os::unix::fs::PermissionsExt;
+    let readable = std::fs::Permissions::from_mode(0o644);
+    std::fs::set_permissions(dir.join("server.key"), readable).unwrap();
+}
+
+/// `mqtts://`: with `--vda5050-ca` naming the plant's own CA the bridge connects over TLS and
+/// takes the vehicles' states; without it the broker's certificate is not trusted and the
+/// bridge stays unconnected; a CA file with no certificate is refused at start.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn mqtts_with_the_plants_own_ca() {
+    let dir = std::env::temp_dir().join(format!("baton-vda5050-tls-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    certificates(&dir);
+    let (tls, plain, port) = (free_port(), free_port(), free_port());
+    let d = dir.display();
+    // A TLS listener for Baton, and a plain one for the virtual AGVs.
+    let _mosq = mosquitto_with(
+        &dir,
+        tls,
+        &format!(
+            "cafile {d}/ca.pem\ncertfile {d}/server.pem\nkeyfile {d}/server.key\n\
+             listener {plain} 127.0.0.1\n"
+        ),
+    );
+    std::thread::sleep(Duration::from_millis(500));
+    let _agvs = agvs(&dir, plain, 1.0, &json!({}));
+    let (c, base) = (reqwest::Client::new(), format!("http://127.0.0.1:{port}"));
+    let url = format!("mqtts://localhost:{tls}");
+    let ca = dir.join("ca.pem");
+
+    let bad = dir.join("not-a-ca.pem");
+    std::fs::write(&bad, "hello").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_baton"))
+        .args(["serve", "--map"])
+        .arg(repo().join("examples/office-map.json"))
+        .arg("--fleet")
+        .arg(fleet(&dir))
+        .arg("--data")
+        .arg(dir.join("bad-data"))
+        .args([
+            "--addr",
+            &format!("127.0.0.1:{port}"),
+            "--vda5050",
+            &url,
+            "--vda5050-ca",
+        ])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("holds no PEM certificate"),
+        "{err}"
+    );
+
+    {
+        let _srv = serve_on(&dir, port, &url, 1.0, &[]);
+        wait_up(&c, &base).await;
+        let op = std::fs::read_to_string(dir.join("data/operator-token")).unwrap();
+        tokio::time::sleep(Duration::from_secs(3)).await;
+        let st = get(&c, &base, "/api/v1/vda5050", op.trim()).await;
+        assert_eq!(st["connected"], false, "an unknown CA is not trusted: {st}");
+    }
+    let _srv = serve_on(
+        &dir,
+        port,
+        &url,
+        1.0,
+        &["--vda5050-ca", ca.to_str().unwrap()],
+    );
+    wait_up(&c, &base).await;
+    let op = std::fs::read_to_string(dir.join("data/operator-token")).unwrap();
+    let st = until(&c, &base, "/api/v1/vda5050", op.trim(), 30, |s| {
+        s["connected"] == true && s["counts"]["states_applied"].as_u64().unwrap_or(0) >= 2
+    })
+    .await;
+    assert_eq!(st["connected"], true, "{st}");
+    assert!(
+        st["counts"]["states_applied"].as_u64().unwrap_or(0) >= 2,
+        "{st}"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

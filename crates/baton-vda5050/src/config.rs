@@ -246,6 +246,9 @@ pub struct Broker {
     pub tls: bool,
     /// User name and password, if the broker wants them.
     pub credentials: Option<(String, String)>,
+    /// For `mqtts://`: the PEM certificates of the authorities to trust for the broker's
+    /// certificate instead of the system's (`--vda5050-ca FILE`: a plant's own CA).
+    pub ca: Option<Vec<u8>>,
 }
 
 /// Parses `mqtt://HOST[:PORT]` or `mqtts://HOST[:PORT]`.
@@ -289,6 +292,7 @@ pub fn broker(url: &str) -> Result<Broker, ConfigError> {
         port,
         tls,
         credentials: None,
+        ca: None,
     })
 }
 
@@ -389,7 +393,8 @@ mod tests {
                 host: "127.0.0.1".into(),
                 port: 1884,
                 tls: false,
-                credentials: None
+                credentials: None,
+                ca: None
             }
         );
         let b = broker("mqtts://broker.example").unwrap();

@@ -137,7 +137,10 @@ pub async fn start(
         mo.set_credentials(u.clone(), p.clone());
     }
     if broker.tls {
-        mo.set_transport(rumqttc::Transport::tls_with_default_config());
+        mo.set_transport(match &broker.ca {
+            Some(ca) => rumqttc::Transport::tls(ca.clone(), None, None),
+            None => rumqttc::Transport::tls_with_default_config(),
+        });
     }
     let (client, eventloop) = AsyncClient::new(mo, 1024);
     let (tx, rx) = mpsc::channel(4096);
