@@ -128,6 +128,7 @@ mod tests {
             available_from: Time::ZERO,
             end_latest: None,
             carrying: Vec::new(),
+            zone: None,
         }
     }
 

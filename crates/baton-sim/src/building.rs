@@ -239,6 +239,7 @@ pub fn office_tower(spec: &TowerSpec, seed: u64) -> Tower {
             available_from: Time::ZERO,
             end_latest: None,
             carrying: Vec::new(),
+            zone: None,
         });
         zones.push((!rides).then(|| format!("F{}", k + 1)));
     }

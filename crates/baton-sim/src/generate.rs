@@ -140,6 +140,7 @@ pub fn paper_grid(spec: &GridSpec, seed: u64) -> Scenario {
                 available_from: Time::ZERO,
                 end_latest: None,
                 carrying: Vec::new(),
+                zone: None,
             }
         })
         .collect();

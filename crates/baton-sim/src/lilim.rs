@@ -444,6 +444,7 @@ impl Instance {
                 available_from: Time(depot.ready),
                 end_latest: Some(Time(depot.due)),
                 carrying: Vec::new(),
+                zone: None,
             })
             .collect();
         let items = self

@@ -546,6 +546,7 @@ impl Instance {
                     available_from: Time(o.a),
                     end_latest: Some(Time(e.b)),
                     carrying: Vec::new(),
+                    zone: None,
                 }
             })
             .collect();

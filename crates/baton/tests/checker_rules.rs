@@ -35,6 +35,7 @@ fn robot(id: &str, start: &str, end: Option<&str>) -> Robot {
         available_from: Time::ZERO,
         end_latest: None,
         carrying: vec![],
+        zone: None,
     }
 }
 

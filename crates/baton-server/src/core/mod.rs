@@ -560,6 +560,7 @@ impl Core {
             available_from: Time(self.last_t),
             end_latest: None,
             carrying: Vec::new(),
+            zone: None,
         };
         let r = self
             .planner

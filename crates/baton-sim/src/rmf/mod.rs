@@ -408,6 +408,7 @@ fn robots(nodes: &Nodes<'_>, opts: &RmfOptions) -> Vec<Robot> {
                 available_from: Time::ZERO,
                 end_latest: None,
                 carrying: Vec::new(),
+                zone: None,
             })
         })
         .collect()

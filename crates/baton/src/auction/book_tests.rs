@@ -22,6 +22,7 @@ fn scenario() -> Scenario {
         available_from: Time::ZERO,
         end_latest: None,
         carrying: Vec::new(),
+        zone: None,
     };
     let item = |id: &str, pickup, dropoff| Item::new(id, pickup, dropoff, Time::ZERO, Time(60.0));
     Scenario {

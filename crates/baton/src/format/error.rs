@@ -40,6 +40,10 @@ pub mod code {
     /// A deadline no plan can meet even driving straight there: a robot's `end_latest`, the
     /// `latest` of a hard-window item aboard at the start.
     pub const IMPOSSIBLE_WINDOW: &str = "impossible_window";
+    /// A robot's `zone` names no zone of the map's `zones`.
+    pub const UNKNOWN_ZONE: &str = "unknown_zone";
+    /// A zone-bound robot's start or station outside its zone.
+    pub const OUTSIDE_ZONE: &str = "outside_zone";
 }
 
 /// One problem in a file.

@@ -18,7 +18,7 @@
 use super::decode::Sink;
 use super::error::code;
 use crate::map::{Map, MapKind, NodeId};
-use crate::model::{Robot, Scenario, WindowKind};
+use crate::model::{can_bridge, zone_groups, Robot, Scenario, WindowKind};
 use crate::tol;
 
 /// Slack on time comparisons, as the checker's: `REL · max(1, |x|, |y|)`.
@@ -34,7 +34,12 @@ pub(super) fn check_feasible(sc: &Scenario, sink: &mut Sink) {
         top_speed: sc.robots.iter().map(|r| r.speed).fold(0.0, f64::max),
     };
     for (j, r) in sc.robots.iter().enumerate() {
-        check_robot_end(&map, j, r, sink);
+        let own = Reach {
+            map: sc.robot_map(j),
+            graph: sc.map.kind() == MapKind::Graph || r.zone.is_some(),
+            top_speed: map.top_speed,
+        };
+        check_robot_end(&own, j, r, sink);
         check_aboard(sc, &map, j, r, sink);
     }
     let aboard: Vec<bool> = {
@@ -49,6 +54,59 @@ pub(super) fn check_feasible(sc: &Scenario, sink: &mut Sink) {
         let soft = it.windows.unwrap_or(sc.params.windows) == WindowKind::Soft;
         if soft && !aboard[i] {
             check_soft_item(sc, &map, i, sink);
+        }
+    }
+    if sc.has_zones() {
+        check_zone_bridges(sc, sink);
+    }
+}
+
+/// With zones: a soft-window item (or one aboard) whose pickup (or carrier) and dropoff no
+/// chain of robots with shared zone nodes joins can never be delivered
+/// ([`crate::model::can_bridge`]).
+fn check_zone_bridges(sc: &Scenario, sink: &mut Sink) {
+    let groups = zone_groups(sc);
+    let hint = "let the zones share a node where robots can hand the item over, or unbind a robot";
+    for (j, r) in sc.robots.iter().enumerate() {
+        for (k, &m) in r.carrying.iter().enumerate() {
+            let it = &sc.items[m];
+            let linked = (0..sc.robots.len())
+                .any(|s| groups[s] == groups[j] && sc.may_visit(s, Some(it.dropoff)));
+            if !linked {
+                let reason = format!(
+                    "item \"{}\" is aboard a robot bound to its {}, and no chain of robots whose zones share nodes leads from it to the dropoff \"{}\"",
+                    it.id,
+                    r.zone.as_ref().map_or(String::new(), |z| z.label()),
+                    sc.map.name(it.dropoff)
+                );
+                sink.push(
+                    code::UNREACHABLE,
+                    &format!("robots[{j}].carrying[{k}]"),
+                    reason,
+                    hint,
+                );
+            }
+        }
+    }
+    for (i, it) in sc.items.iter().enumerate() {
+        let soft = it.windows.unwrap_or(sc.params.windows) == WindowKind::Soft;
+        let aboard = sc.robots.iter().any(|r| r.carrying.contains(&i));
+        if soft
+            && !aboard
+            && !sc.robots.is_empty()
+            && !can_bridge(sc, &groups, it.pickup, it.dropoff)
+        {
+            let reason = format!(
+                "no chain of robots whose zones share nodes leads from the pickup \"{}\" to the dropoff \"{}\" (a soft-window item cannot be rejected)",
+                sc.map.name(it.pickup),
+                sc.map.name(it.dropoff)
+            );
+            sink.push(
+                code::UNREACHABLE,
+                &format!("items[{i}].dropoff"),
+                reason,
+                hint,
+            );
         }
     }
 }

@@ -42,6 +42,7 @@ mod plan_io;
 mod read;
 mod read_building;
 mod read_map;
+mod read_zone;
 pub mod summary;
 mod wire;
 mod write;

@@ -11,6 +11,7 @@ use super::decode::{check_format, parse, Obj, Sink};
 use super::error::{code, FormatError};
 use super::feasible::check_feasible;
 use super::read_map::{read_map, MapRead};
+use super::read_zone::{check_inside, Zones};
 use super::wire::{ChooserWire, WindowsWire, SCENARIO_FORMAT};
 use crate::model::{Item, ItemIdx, Params, Robot, Scenario, TransferChooser, WindowKind};
 use crate::units::{Dist, Time};
@@ -252,6 +253,7 @@ fn read_robots(root: &Obj<'_>, map: &MapRead, items: &Items, sink: &mut Sink) ->
     let mut ids: HashMap<&str, usize> = HashMap::new();
     // Which robot (by path) has each item aboard at the start.
     let mut aboard: HashMap<ItemIdx, String> = HashMap::new();
+    let mut zones = Zones::default();
     for (i, o) in list.iter().enumerate() {
         let Some(o) = o else {
             out.list.push(None);
@@ -297,6 +299,10 @@ fn read_robots(root: &Obj<'_>, map: &MapRead, items: &Items, sink: &mut Sink) ->
             }
         }
         let carrying = carrying(o, capacity, items, &mut aboard, sink);
+        let zone = zones.read(o, map, sink);
+        if let Ok(Some(z)) = &zone {
+            check_inside(o, z, start, end, sink);
+        }
         let robot = (|| {
             Some(Robot {
                 id: id?.to_string(),
@@ -308,6 +314,7 @@ fn read_robots(root: &Obj<'_>, map: &MapRead, items: &Items, sink: &mut Sink) ->
                 available_from: Time(available_from.unwrap_or(0.0)),
                 end_latest: end_latest.map(Time),
                 carrying: carrying?,
+                zone: zone.ok()?,
             })
         })();
         out.list.push(robot);

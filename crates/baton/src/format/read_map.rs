@@ -42,7 +42,7 @@ impl MapRead {
     }
 
     /// The node named by array element `v` at `path`.
-    fn element(&self, v: &Value, path: &str, sink: &mut Sink) -> Option<NodeId> {
+    pub fn element(&self, v: &Value, path: &str, sink: &mut Sink) -> Option<NodeId> {
         match v {
             Value::String(s) => self.resolve(s, path, sink),
             other => {

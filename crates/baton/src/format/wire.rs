@@ -198,6 +198,16 @@ pub(super) struct RobotWire {
     pub end_latest: Option<Num>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub carrying: Vec<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zone: Option<ZoneRefWire>,
+}
+
+/// A robot's zone: a named zone of the map, or its nodes.
+#[derive(Debug, Serialize)]
+#[serde(untagged)]
+pub(super) enum ZoneRefWire {
+    Name(String),
+    Nodes(Vec<String>),
 }
 
 /// One item.

@@ -3,7 +3,7 @@
 
 use super::wire::{
     ChooserWire, EdgeWire, ItemWire, MapShape, MapWire, NodeWire, Num, ParamsWire, RobotWire,
-    ScenarioWire, WindowsWire, SCENARIO_FORMAT,
+    ScenarioWire, WindowsWire, ZoneRefWire, SCENARIO_FORMAT,
 };
 use crate::map::{Map, MapKind, NodeId};
 use crate::model::{Scenario, TransferChooser, WindowKind};
@@ -59,6 +59,10 @@ pub fn write_scenario(sc: &Scenario) -> String {
                     .filter_map(|&m| sc.items.get(m))
                     .map(|m| m.id.clone())
                     .collect(),
+                zone: r.zone.as_deref().map(|z| match z.zone_name() {
+                    Some(n) => ZoneRefWire::Name(n.to_string()),
+                    None => ZoneRefWire::Nodes(z.nodes().iter().map(|&n| name(n)).collect()),
+                }),
             })
             .collect(),
         items: sc

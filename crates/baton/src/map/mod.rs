@@ -9,6 +9,9 @@
 //! `building.rs`): lifts become edges when the map is built, the rest are names for people and
 //! tools ([`Map::layout`]).
 //!
+//! A robot bound to a zone drives on a [`ZoneMap`] (`zone.rs`): the same node ids, distances
+//! in the zone's induced subgraph, never shorter than the map's ([`crate::model::Scenario::metric`]).
+//!
 //! A location may also be the *wildcard* (`None`): zero distance from everywhere, used for the End
 //! action of a robot without a station. [`leg`] handles it.
 
@@ -17,11 +20,13 @@ mod euclid;
 mod graph;
 mod grid;
 mod points;
+mod zone;
 
 pub use building::{Door, Layout, Level, Lift, Place, PlaceKind, Zone};
 pub use euclid::EuclideanMap;
 pub use graph::{GraphEdge, GraphMap};
 pub use grid::GridMap;
+pub use zone::ZoneMap;
 
 use crate::units::Dist;
 use std::fmt::Debug;

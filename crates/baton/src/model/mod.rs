@@ -4,7 +4,11 @@
 //! Domain types carry no serde: files are read by [`crate::format`] into these. Ids are dense
 //! indices (`RobotIdx`, `ItemIdx`); the user-facing string ids stay on the structs.
 
-use crate::map::{Map, NodeId};
+mod bridge;
+
+pub use bridge::{can_bridge, share_a_node, zone_groups};
+
+use crate::map::{Map, Metric, NodeId, ZoneMap};
 use crate::units::{Dist, Time};
 use std::sync::Arc;
 
@@ -91,6 +95,11 @@ pub struct Robot {
     pub end_latest: Option<Time>,
     /// Items aboard at the start; each becomes a `carried` zero-duration Retrieve.
     pub carrying: Vec<ItemIdx>,
+    /// The zone it is bound to (`None`: the whole map). A zoned robot acts only at nodes of its
+    /// zone and drives only inside it ([`Scenario::metric`]); its start and station lie in it.
+    /// Robots bound to the same zone share one [`ZoneMap`], built against [`Scenario::map`]
+    /// (rebuild it with [`ZoneMap::on`] when the map changes).
+    pub zone: Option<Arc<ZoneMap>>,
 }
 
 /// One pickup-and-delivery request.
@@ -195,6 +204,33 @@ impl Scenario {
     #[inline]
     pub fn is_station(&self, loc: Option<NodeId>) -> bool {
         !self.stations.is_empty() && loc.is_some_and(|n| self.stations.binary_search(&n).is_ok())
+    }
+    /// Robot `r`'s distances: the map's, or its zone's for a zoned robot (see [`ZoneMap`]:
+    /// never shorter than the map's, so `Map::dist` stays a lower bound for every robot).
+    /// Everything that times or prices a robot's own legs reads this.
+    #[inline]
+    pub fn metric(&self, r: RobotIdx) -> Metric<'_> {
+        Metric::of(self.robot_map(r))
+    }
+    /// Robot `r`'s map: the scenario's, or its zone's.
+    #[inline]
+    pub fn robot_map(&self, r: RobotIdx) -> &dyn Map {
+        match &self.robots[r].zone {
+            None => &*self.map,
+            Some(z) => &**z,
+        }
+    }
+    /// Whether robot `r` may act at `loc` (the wildcard is everywhere).
+    #[inline]
+    pub fn may_visit(&self, r: RobotIdx, loc: Option<NodeId>) -> bool {
+        match (&self.robots[r].zone, loc) {
+            (Some(z), Some(n)) => z.contains(n),
+            _ => true,
+        }
+    }
+    /// True when some robot is bound to a zone.
+    pub fn has_zones(&self) -> bool {
+        self.robots.iter().any(|r| r.zone.is_some())
     }
     /// Looks a robot up by id.
     pub fn robot_index(&self, id: &str) -> Option<RobotIdx> {

@@ -168,6 +168,7 @@ pub fn robot(id: &str, start: NodeId) -> Robot {
         available_from: Time::ZERO,
         end_latest: None,
         carrying: Vec::new(),
+        zone: None,
     }
 }
 
@@ -802,6 +803,7 @@ fn build(
                 available_from: Time(s.from),
                 end_latest: None,
                 carrying: Vec::new(),
+                zone: None,
             };
             if let Some(c) = s.carrying {
                 let m = c as usize % out_items.len();
