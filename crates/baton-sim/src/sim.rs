@@ -19,7 +19,7 @@ use crate::faults::FaultSpec;
 use baton::format::plan::{ActionEntry, ActionKindWire, PlanFile, RobotPlan, Summary, PLAN_FORMAT};
 /// Totals of an executed history (moved next to the plan format; kept here for its users).
 pub use baton::format::summary::summarize;
-use baton::map::{leg, without_edges, NodeId};
+use baton::map::{leg, without_edges, Map, NodeId};
 use baton::model::{ItemIdx, RobotIdx, Scenario};
 use baton::online::{Event, ItemState, Planner, PlannerConfig, Replanner, RobotState};
 use baton::schedule::{ActionId, ActionKind};
@@ -557,7 +557,13 @@ impl Sim<'_> {
     }
 
     fn step(&mut self, r: RobotIdx, now: Time) {
-        let map = Arc::clone(&self.planner.scenario().map);
+        // The planner's current map (doors closed), or the robot's zone of it: a zone-bound
+        // robot drives only inside its zone.
+        let psc = self.planner.scenario();
+        let map: Arc<dyn Map> = match &psc.robots[r].zone {
+            Some(z) => z.clone(),
+            None => Arc::clone(&psc.map),
+        };
         let speed = self.sc.robots[r].speed;
         let b = &mut self.bots[r];
         b.wake = Time::INFINITY;

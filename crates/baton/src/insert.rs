@@ -83,6 +83,11 @@ pub fn best_insertion(
     if sc.items[m].size > sc.robots[r].capacity {
         return None;
     }
+    // A zoned robot serves only items whose both ends lie in its zone.
+    let it = &sc.items[m];
+    if !sc.may_visit(r, Some(it.pickup)) || !sc.may_visit(r, Some(it.dropoff)) {
+        return None;
+    }
     let item = NewItem::of(sc, plan, m);
     if plan.linked {
         linked_insertion(sc, sched, r, &item, ev, scratch)
@@ -136,7 +141,7 @@ fn pushed_lateness(sc: &Scenario, plan: &Plan, speed: f64, mut k: usize, mut new
     let acts = &plan.actions;
     let t = &plan.times;
     let mut late = Time::ZERO;
-    let map = Metric::of(&*sc.map);
+    let map = sc.metric(plan.robot);
     while k < acts.len() {
         if new_t <= t[k].0 + tol::slack(t[k].0) {
             break;
@@ -205,7 +210,7 @@ impl<'a> ChainInsertion<'a> {
             sc,
             plan,
             item,
-            map: Metric::of(&*sc.map),
+            map: sc.metric(plan.robot),
             speed: robot.speed,
             capacity: robot.capacity,
             distance_cost: sc.params.distance_cost,
@@ -344,7 +349,7 @@ fn linked_insertion(
     let acts = &plan.actions;
     let n = acts.len();
     let (pa, da) = (&item.pickup, &item.deliver);
-    let map = Metric::of(&*sc.map);
+    let map = sc.metric(r);
     let p = &sc.params;
     let fixed = fixed_cost_added(sc, plan);
     let d = |a: &Action, b: &Action| map.leg(a.loc, b.loc).0;

@@ -56,9 +56,19 @@ pub fn capacity_ok(sc: &Scenario, robot: RobotIdx, seq: &[Action]) -> bool {
     true
 }
 
-/// Distance of a sequence.
+/// Distance of a sequence on the map (every robot's distance when no robot is zoned; a lower
+/// bound on a zoned robot's, see [`seq_dist_of`]).
 pub fn seq_dist(sc: &Scenario, seq: &[Action]) -> Dist {
-    let map = Metric::of(&*sc.map);
+    seq_dist_on(Metric::of(&*sc.map), seq)
+}
+
+/// Distance of robot `r`'s sequence, in its own distances (its zone's when it has one).
+pub fn seq_dist_of(sc: &Scenario, r: RobotIdx, seq: &[Action]) -> Dist {
+    seq_dist_on(sc.metric(r), seq)
+}
+
+/// Distance of a sequence on `map`.
+pub fn seq_dist_on(map: Metric<'_>, seq: &[Action]) -> Dist {
     seq.windows(2).map(|w| map.leg(w[0].loc, w[1].loc)).sum()
 }
 

@@ -150,6 +150,7 @@ impl Stn {
         self.costs.clear();
         for (k, s) in seqs.iter().enumerate() {
             let speed = sc.robots[s.robot].speed;
+            let map = sc.metric_with(s.robot, map);
             let base = graph.off[k];
             let mut c = SeqCost::default();
             for (i, a) in s.actions.iter().enumerate() {
@@ -405,8 +406,7 @@ fn first_arrival(sc: &Scenario, r: RobotIdx, plan: &Plan, times: &[Time]) -> (us
         .count();
     let first_arrival = match (plan.actions.get(fp - 1), plan.actions.get(fp)) {
         (Some(a), Some(b)) => {
-            let map = Metric::of(&*sc.map);
-            let arrives = arrival(map, sc.robots[r].speed, times[fp - 1].0, a, b);
+            let arrives = arrival(sc.metric(r), sc.robots[r].speed, times[fp - 1].0, a, b);
             let (lo, _) = bounds(sc, r, b, plan.start_time);
             Time(arrives.max(lo.0))
         }
@@ -444,13 +444,7 @@ fn late_run(sc: &Scenario, r: RobotIdx, actions: &[Action], times: &[Time]) -> V
     let mut next = 0u32;
     for i in (1..n).rev() {
         let (a, b) = (&actions[i - 1], &actions[i]);
-        let own = arrival(
-            Metric::of(&*sc.map),
-            sc.robots[r].speed,
-            times[i - 1].0,
-            a,
-            b,
-        );
+        let own = arrival(sc.metric(r), sc.robots[r].speed, times[i - 1].0, a, b);
         run[i] = if times[i].0 <= own {
             u32::from(lateness(sc, b, times[i]).0 > 0.0) + next
         } else {

@@ -124,3 +124,193 @@ fn a_zone_the_robot_cannot_cross_and_an_unbridgeable_soft_item_are_refused() {
         "{e}"
     );
 }
+
+mod common;
+
+use baton::auction::{solve, AuctionOptions};
+use baton::model::Scenario;
+use baton::schedule::{ActionKind, Schedule};
+use common::{assert_valid, no_transfers};
+
+fn scenario(v: &Value) -> Scenario {
+    read_scenario(&v.to_string()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Every action of every zoned robot's plan lies in its zone.
+fn assert_in_zones(sc: &Scenario, sched: &Schedule) {
+    for (r, p) in sched.plans.iter().enumerate() {
+        for a in &p.actions {
+            assert!(
+                sc.may_visit(r, a.loc),
+                "robot {} acts at {:?} outside its zone",
+                sc.robots[r].id,
+                a.loc.map(|n| sc.map.name(n))
+            );
+        }
+    }
+}
+
+fn two_zone_fleet(windows: &str, latest: f64) -> Value {
+    let robots = json!([
+        { "id": "w", "start": "a", "capacity": 1, "speed": 1, "zone": "west" },
+        { "id": "e", "start": "f", "capacity": 1, "speed": 1, "zone": "east" }
+    ]);
+    let items = json!([
+        { "id": "m", "pickup": "b", "dropoff": "e", "earliest": 0, "latest": latest, "windows": windows }
+    ]);
+    corridor(robots, items)
+}
+
+#[test]
+fn a_cross_zone_item_is_handed_over_at_a_shared_node() {
+    for windows in ["hard", "soft"] {
+        let sc = scenario(&two_zone_fleet(windows, 50.0));
+        let (sched, _) = solve(&sc, AuctionOptions::default());
+        assert!(sched.rejected.is_empty(), "{windows}: {:?}", sched.rejected);
+        assert_valid(&sc, &sched);
+        assert_in_zones(&sc, &sched);
+        let handovers: Vec<_> = sched
+            .plans
+            .iter()
+            .flat_map(|p| &p.actions)
+            .filter(|a| a.kind == ActionKind::TransferSend)
+            .collect();
+        assert_eq!(handovers.len(), 1, "{windows}");
+        let at = sc.map.name(handovers[0].loc.unwrap());
+        assert!(at == "c" || at == "d", "{windows}: handed over at {at}");
+        // Without transfers nobody may carry it: rejected (hard) — a soft one is refused by the
+        // reader only when no chain of zones joins its ends, which is not the case here.
+        if windows == "hard" {
+            let (plain, _) = solve(&sc, no_transfers());
+            assert_eq!(plain.rejected.len(), 1);
+        }
+    }
+}
+
+#[test]
+fn a_hard_window_no_hand_over_can_make_names_the_zones() {
+    // w reaches b at 1 and d at 3, e reaches d at 2: handed over at d at 3, delivered at e at
+    // 4 (at c: met at 3, delivered at 5).
+    let sc = scenario(&two_zone_fleet("hard", 3.5));
+    let (sched, _) = solve(&sc, AuctionOptions::default());
+    assert_eq!(sched.rejected.len(), 1);
+    let why = &sched.rejected[0].reason;
+    assert!(
+        why.contains("zone \"west\"") && why.contains("zone \"east\""),
+        "{why}"
+    );
+    assert!(why.contains("could not be bridged in time"), "{why}");
+    assert!(why.contains("4.000"), "{why}");
+    // Zones that share no node at all cannot be bridged.
+    let robots = json!([
+        { "id": "w", "start": "a", "capacity": 1, "speed": 1, "zone": ["a", "b"] },
+        { "id": "e", "start": "f", "capacity": 1, "speed": 1, "zone": ["e", "f"] }
+    ]);
+    let items = json!([
+        { "id": "m", "pickup": "b", "dropoff": "e", "earliest": 0, "latest": 100, "windows": "hard" }
+    ]);
+    let sc = scenario(&corridor(robots, items));
+    let (sched, _) = solve(&sc, AuctionOptions::default());
+    let why = &sched.rejected[0].reason;
+    assert!(why.contains("no hand-over can bridge them"), "{why}");
+}
+
+#[test]
+fn a_zoned_robot_drives_round_inside_its_zone() {
+    // A ring a-b-c-d-a where the short way a→c (via b) leaves r's zone {a, d, c}: r must go
+    // round by d, so its distance is 2 + 3 = 5 rather than 2.
+    let v = json!({
+        "format": "baton-scenario/1",
+        "map": {
+            "kind": "graph",
+            "nodes": [
+                { "id": "a", "x": 0, "y": 0 }, { "id": "b", "x": 1, "y": 0 },
+                { "id": "c", "x": 1, "y": 1 }, { "id": "d", "x": 0, "y": 1 }
+            ],
+            "edges": [
+                { "from": "a", "to": "b", "length": 1 }, { "from": "b", "to": "c", "length": 1 },
+                { "from": "c", "to": "d", "length": 3 }, { "from": "d", "to": "a", "length": 2 }
+            ]
+        },
+        "robots": [{ "id": "r", "start": "a", "end": "a", "capacity": 1, "speed": 1, "zone": ["a", "c", "d"] }],
+        "items": [{ "id": "m", "pickup": "a", "dropoff": "c", "earliest": 0, "latest": 100 }]
+    });
+    let sc = scenario(&v);
+    let (sched, _) = solve(&sc, AuctionOptions::default());
+    let rep = assert_valid(&sc, &sched);
+    assert_in_zones(&sc, &sched);
+    // There and back inside the zone: 5 + 5.
+    assert_eq!(sched.plans[0].dist.0, 10.0);
+    assert!(rep.is_valid());
+}
+
+#[test]
+fn the_checker_rejects_a_plan_that_leaves_a_zone() {
+    use baton::check::{check, Rule};
+    use baton::format::{plan_file, ActionKindWire};
+    let sc = scenario(&two_zone_fleet("soft", 50.0));
+    let (sched, _) = solve(&sc, AuctionOptions::default());
+    let good = plan_file(&sc, &sched);
+    assert!(check(&sc, &good).is_valid());
+    // Move the hand-over to "e", outside w's zone, both halves (so only the zone is wrong…
+    // and the travel times, which now read w's zone distances: "e" is unreachable for w).
+    let mut bad = good.clone();
+    for rp in &mut bad.robots {
+        for a in &mut rp.actions {
+            if matches!(
+                a.kind,
+                ActionKindWire::TransferSend | ActionKindWire::TransferReceive
+            ) {
+                a.location = Some("e".into());
+            }
+        }
+    }
+    let rep = check(&sc, &bad);
+    let zone: Vec<_> = rep.of_rule(Rule::Zone).collect();
+    assert_eq!(zone.len(), 1, "{rep}");
+    assert_eq!(zone[0].robot.as_deref(), Some("w"));
+    assert!(
+        zone[0]
+            .message
+            .contains("outside the robot's zone \"west\""),
+        "{rep}"
+    );
+    // The same plan is fine for the scenario without zones but for its (now wrong) summary.
+    let mut free = sc.clone();
+    for r in &mut free.robots {
+        r.zone = None;
+    }
+    assert_eq!(check(&free, &bad).of_rule(Rule::Zone).count(), 0);
+}
+
+#[test]
+fn the_checker_rejects_a_leg_the_zone_cannot_drive() {
+    use baton::check::{check, Rule};
+    use baton::format::plan_file;
+    // w's zone is {a, b, d}: d is in it but no zone edge reaches it from b (c is missing).
+    let robots = json!([
+        { "id": "w", "start": "a", "capacity": 1, "speed": 1, "zone": ["a", "b", "d"] },
+        { "id": "x", "start": "a", "capacity": 1, "speed": 1 }
+    ]);
+    let items = json!([
+        { "id": "m", "pickup": "b", "dropoff": "d", "earliest": 0, "latest": 50 }
+    ]);
+    let sc = scenario(&corridor(robots, items));
+    let (sched, _) = solve(&sc, AuctionOptions::default());
+    assert_in_zones(&sc, &sched);
+    let good = plan_file(&sc, &sched);
+    assert!(check(&sc, &good).is_valid());
+    // The unzoned robot x carries it; give its plan to w instead.
+    let mut bad = good.clone();
+    let (wi, xi) = (
+        bad.robots.iter().position(|p| p.id == "w").unwrap(),
+        bad.robots.iter().position(|p| p.id == "x").unwrap(),
+    );
+    assert!(bad.robots[xi].actions.len() > 2, "x serves the item");
+    bad.robots[wi].actions = bad.robots[xi].actions.clone();
+    bad.robots[xi].actions = good.robots[wi].actions.clone();
+    let rep = check(&sc, &bad);
+    let zone: Vec<_> = rep.of_rule(Rule::Zone).collect();
+    assert_eq!(zone.len(), 1, "{rep}");
+    assert!(zone[0].message.contains("no path inside"), "{rep}");
+}

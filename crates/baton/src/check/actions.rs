@@ -158,7 +158,7 @@ fn travel(ctx: &mut Ctx<'_>, run: &Run<'_>) {
         if !a.timed || !b.timed {
             continue;
         }
-        let Some(d) = Loc::leg(ctx, a.loc, b.loc) else {
+        let Some(d) = Loc::leg(ctx, run.robot, a.loc, b.loc) else {
             continue;
         };
         let drive = d.over(speed).0;

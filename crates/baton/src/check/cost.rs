@@ -16,7 +16,7 @@ pub(super) fn recompute(ctx: &Ctx<'_>, runs: &[Run<'_>], matching: &Matching) ->
         s.distance += run
             .acts
             .windows(2)
-            .filter_map(|w| Loc::leg(ctx, w[0].loc, w[1].loc))
+            .filter_map(|w| Loc::leg(ctx, run.robot, w[0].loc, w[1].loc))
             .map(|d| d.0)
             .sum::<f64>();
         let mut used = false;

@@ -18,7 +18,8 @@
 //!   than `end_latest`; no start/end in the middle; unknown or missing robots.
 //! - [`Rule::Carried`]: items aboard at the start are `carried: true` retrieves right after
 //!   `start`, at the start node and time; the flag nowhere else.
-//! - [`Rule::Travel`]: `b.time ≥ a.time + a.duration + dist(a, b) / speed` for consecutive actions.
+//! - [`Rule::Travel`]: `b.time ≥ a.time + a.duration + dist(a, b) / speed` for consecutive actions
+//!   (`dist` in the robot's zone when it has one).
 //! - [`Rule::Location`]: unknown node names; retrieve at pickup, deliver at dropoff, return at
 //!   pickup, transfers at a transfer point (when the scenario restricts them); only `end` may be
 //!   the wildcard.
@@ -33,6 +34,9 @@
 //! - [`Rule::Window`]: item time windows (see below for histories).
 //! - [`Rule::Accounting`]: every item is in exactly one outcome (delivered, rejected, …).
 //! - [`Rule::Cost`]: the file's summary equals the recomputed one.
+//! - [`Rule::Zone`]: a zone-bound robot acts only at nodes of its zone, and every leg it drives
+//!   joins two of them inside the zone (the zone's induced subgraph, recomputed here). For a
+//!   zoned robot, [`Rule::Travel`] and the recomputed distance use that zone distance.
 //!
 //! # Tolerances
 //! Times and costs compare with `eps = 1e-9 · max(1, |x|, |y|)` for the two values `x`, `y`
@@ -65,6 +69,7 @@ mod custody;
 mod framing;
 mod resolve;
 mod transfers;
+mod zone;
 
 use crate::format::plan::{ActionKindWire, PlanFile, Summary};
 use crate::model::{ItemIdx, RobotIdx, Scenario};
@@ -163,6 +168,8 @@ pub enum Rule {
     Accounting,
     /// The file's summary against the recomputed one.
     Cost,
+    /// Zone-bound robots: actions inside the zone, legs drivable inside it.
+    Zone,
 }
 
 impl Rule {
@@ -181,6 +188,7 @@ impl Rule {
             Rule::Location => "location",
             Rule::Accounting => "accounting",
             Rule::Cost => "cost",
+            Rule::Zone => "zone",
         }
     }
 }
@@ -206,6 +214,8 @@ struct Ctx<'a> {
     /// Id → index, so resolving a large file stays linear.
     robot_ids: HashMap<&'a str, RobotIdx>,
     item_ids: HashMap<&'a str, ItemIdx>,
+    /// Zoned robots' distances, recomputed here ([`zone::ZoneDists`]).
+    zones: zone::ZoneDists,
     out: Vec<Violation>,
 }
 
@@ -226,6 +236,7 @@ impl<'a> Ctx<'a> {
             mode,
             robot_ids,
             item_ids,
+            zones: zone::ZoneDists::new(sc),
             out: Vec::new(),
         }
     }
@@ -329,6 +340,7 @@ fn run(sc: &Scenario, plan: &PlanFile, mode: Mode) -> Report {
     for r in &runs {
         framing::check_run(&mut ctx, r);
         actions::check_run(&mut ctx, r);
+        zone::check_run(&mut ctx, r);
     }
     let matching = transfers::match_transfers(&mut ctx, &runs);
     let custody = custody::trace(&mut ctx, &runs, &matching);

@@ -19,11 +19,12 @@ pub(super) enum Loc {
 }
 
 impl Loc {
-    /// Distance of the leg `a → b`; `None` when either end is unknown.
-    pub(super) fn leg(ctx: &Ctx<'_>, a: Loc, b: Loc) -> Option<Dist> {
+    /// Distance robot `r` drives on the leg `a → b` (in its zone when it has one); `None`
+    /// when either end is unknown.
+    pub(super) fn leg(ctx: &Ctx<'_>, r: RobotIdx, a: Loc, b: Loc) -> Option<Dist> {
         match (a, b) {
             (Loc::Unknown, _) | (_, Loc::Unknown) => None,
-            (Loc::Node(x), Loc::Node(y)) => Some(ctx.sc.map.dist(x, y)),
+            (Loc::Node(x), Loc::Node(y)) => Some(ctx.zones.leg(ctx.sc, r, x, y)),
             _ => Some(Dist::ZERO),
         }
     }

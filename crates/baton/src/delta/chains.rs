@@ -8,7 +8,7 @@
 use super::too_long;
 use crate::map::Metric;
 use crate::model::{RobotIdx, Scenario};
-use crate::moves::{seq_dist, NEW_LINK};
+use crate::moves::{seq_dist_of, NEW_LINK};
 use crate::schedule::{bounds, lateness, Action, ActionKind, Schedule};
 use crate::timing::{arrival, first_changed};
 use crate::tol;
@@ -63,7 +63,7 @@ pub(super) fn chains_delta(
             .filter(|a| a.kind == ActionKind::TransferSend)
             .count() as f64;
         let used = seq.iter().any(|a| a.item.is_some());
-        let cost = seq_dist(sc, seq).priced(p.distance_cost)
+        let cost = seq_dist_of(sc, r, seq).priced(p.distance_cost)
             + chains[k].late.priced(p.k_late)
             + Cost(p.transfer_cost * sends)
             + Cost(if used { p.robot_fixed_cost } else { 0.0 });
@@ -167,7 +167,13 @@ impl Chain {
     #[inline]
     fn arrival(&self, map: Metric<'_>, sc: &Scenario, r: RobotIdx, seq: &[Action]) -> f64 {
         let (prev, next) = (&seq[self.next - 1], &seq[self.next]);
-        arrival(map, sc.robots[r].speed, self.t_prev, prev, next)
+        arrival(
+            sc.metric_with(r, map),
+            sc.robots[r].speed,
+            self.t_prev,
+            prev,
+            next,
+        )
     }
 
     /// Times actions `next..stop`; false when one misses its hard upper bound.

@@ -12,7 +12,7 @@
 use super::{stored_wait, too_long, Evaluator};
 use crate::map::Metric;
 use crate::model::{RobotIdx, Scenario};
-use crate::moves::seq_dist;
+use crate::moves::seq_dist_of;
 use crate::schedule::{lateness, Action, Schedule};
 use crate::timing::walk::{DelayWalk, StopRule, WalkEnd};
 use crate::timing::{arrival, seq_of, Slots, NONE};
@@ -106,7 +106,7 @@ impl Evaluator {
         let p = &sc.params;
         // r's distance and fixed cost, known before any timing: the lateness the walk adds
         // (which only grows) gets what is left of `cutoff`.
-        let dist = (seq_dist(sc, seq) - plan_r.dist).priced(p.distance_cost);
+        let dist = (seq_dist_of(sc, r, seq) - plan_r.dist).priced(p.distance_cost);
         let fixed = (!plan_r.is_used() && seq.iter().any(|a| a.item.is_some()))
             .then_some(Cost(p.robot_fixed_cost));
         let rule = Insertion {
@@ -187,7 +187,13 @@ impl Evaluator {
                 let y = self.slots.robots[k];
                 let sq = seq_of(sched, changed, y);
                 let t_prev = walk.t[walk.base[k] + i - 1];
-                let arr = arrival(map, sc.robots[y].speed, t_prev, &sq[i - 1], &sq[i]);
+                let arr = arrival(
+                    sc.metric_with(y, map),
+                    sc.robots[y].speed,
+                    t_prev,
+                    &sq[i - 1],
+                    &sq[i],
+                );
                 let was = stored_wait(sc, sched, y, sq[i].id);
                 if too_long(t, arr, limit.max(was)) {
                     return None;

@@ -27,7 +27,6 @@ mod region;
 
 pub use floors::Floors;
 
-use crate::map::Metric;
 use crate::model::{RobotIdx, Scenario};
 use crate::schedule::{lateness, Action, Schedule};
 use crate::timing::walk::DelayWalk;
@@ -69,13 +68,7 @@ pub struct Evaluator {
 pub(crate) fn wait_at(sc: &Scenario, sched: &Schedule, t: RobotIdx, j: usize) -> f64 {
     let plan = &sched.plans[t];
     let (a, b) = (&plan.actions[j - 1], &plan.actions[j]);
-    let own = arrival(
-        Metric::of(&*sc.map),
-        sc.robots[t].speed,
-        plan.times[j - 1].0,
-        a,
-        b,
-    );
+    let own = arrival(sc.metric(t), sc.robots[t].speed, plan.times[j - 1].0, a, b);
     (plan.times[j].0 - own).max(0.0)
 }
 

@@ -10,7 +10,7 @@
 use super::{stored_wait, too_long, Evaluator};
 use crate::map::Metric;
 use crate::model::{RobotIdx, Scenario};
-use crate::moves::{seq_dist, NEW_LINK};
+use crate::moves::{seq_dist_of, NEW_LINK};
 use crate::schedule::{bounds, due, lateness, Action, ActionKind, Schedule};
 use crate::timing::graph::{Departure, SlotGraph};
 use crate::timing::{arrival, find_mate, first_changed, seq_of, Slots, NONE};
@@ -171,7 +171,7 @@ impl KnownTerms {
             _ => 0.0,
         };
         KnownTerms {
-            dist: (seq_dist(sc, seq) - plan.dist).priced(p.distance_cost),
+            dist: (seq_dist_of(sc, r, seq) - plan.dist).priced(p.distance_cost),
             sends: Cost(p.transfer_cost * (sends as f64 - old_sends as f64)),
             fixed: Cost(fixed_cost),
         }
@@ -280,6 +280,7 @@ impl Evaluator {
             let seq = seq_of(sched, changed, x);
             let (aff, base) = (affs[k], graph.off[k]);
             let speed = sc.robots[x].speed;
+            let map = sc.metric_with(x, map);
             let start = sched.plans[x].start_time;
             for i in aff..seq.len() {
                 let g = base + i - aff;

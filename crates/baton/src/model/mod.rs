@@ -212,6 +212,15 @@ impl Scenario {
     pub fn metric(&self, r: RobotIdx) -> Metric<'_> {
         Metric::of(self.robot_map(r))
     }
+    /// [`Scenario::metric`] for hot loops: `base` (the map's metric, made once by the caller)
+    /// for an unzoned robot, so unzoned scenarios pay one field test and nothing else.
+    #[inline(always)]
+    pub fn metric_with<'a>(&'a self, r: RobotIdx, base: Metric<'a>) -> Metric<'a> {
+        match &self.robots[r].zone {
+            None => base,
+            Some(z) => Metric::of(&**z),
+        }
+    }
     /// Robot `r`'s map: the scenario's, or its zone's.
     #[inline]
     pub fn robot_map(&self, r: RobotIdx) -> &dyn Map {

@@ -159,6 +159,15 @@ impl Planner {
         if !robot.carrying.is_empty() {
             return Err(RequestError::NotEmpty);
         }
+        if let Some(z) = &robot.zone {
+            for (field, n) in [("start", Some(robot.start)), ("end", robot.end)] {
+                if n.is_some_and(|n| !z.contains(n)) {
+                    return Err(RequestError::OutsideZone { field });
+                }
+            }
+            // Distances on this planner's map, whatever map the zone was made on.
+            robot.zone = Some(Arc::new(z.on(self.sc.map.clone())));
+        }
         if self.sc.robot_index(&robot.id).is_some() {
             return Err(RequestError::DuplicateRobot {
                 id: robot.id.clone(),
@@ -236,6 +245,7 @@ impl Planner {
         }
         let before = self.versions();
         self.sc.map = map;
+        rebind_zones(&mut self.sc);
         self.auction.clear_cache();
         for p in &mut self.sched.plans {
             p.dirty = true;
@@ -297,5 +307,25 @@ fn state_word(s: &ItemState) -> &'static str {
         ItemState::Returning(_) => "being returned",
         ItemState::Cancelled => "cancelled",
         ItemState::Lost(_) => "lost",
+    }
+}
+
+/// Rebuilds every robot's zone on the scenario's (new) map, once per distinct zone, so zoned
+/// robots drive the new map's edges inside their zones.
+fn rebind_zones(sc: &mut crate::model::Scenario) {
+    let mut done: Vec<(Arc<crate::map::ZoneMap>, Arc<crate::map::ZoneMap>)> = Vec::new();
+    for r in 0..sc.robots.len() {
+        let Some(old) = sc.robots[r].zone.clone() else {
+            continue;
+        };
+        let new = match done.iter().find(|(o, _)| Arc::ptr_eq(o, &old)) {
+            Some((_, n)) => n.clone(),
+            None => {
+                let n = Arc::new(old.on(sc.map.clone()));
+                done.push((old, n.clone()));
+                n
+            }
+        };
+        sc.robots[r].zone = Some(new);
     }
 }

@@ -189,8 +189,7 @@ impl Planner {
             return None; // nothing left but End
         }
         let (a, prev) = (&plan.actions[first], &plan.actions[first - 1]);
-        let drive = prev.dur.0
-            + crate::map::leg(&*self.sc.map, prev.loc, a.loc).0 / self.sc.robots[r].speed;
+        let drive = prev.dur.0 + self.sc.metric(r).leg(prev.loc, a.loc).0 / self.sc.robots[r].speed;
         let free = plan.times[first - 1].max(floor);
         let here_and_free = prev.loc == a.loc && free.0 + prev.dur.0 <= self.now.0;
         Some(NextLeg {

@@ -87,6 +87,11 @@ pub enum RequestError {
     },
     /// A new map with other nodes than the old one.
     OtherNodes,
+    /// A joining zone-bound robot's start or end outside its zone.
+    OutsideZone {
+        /// `start` or `end`.
+        field: &'static str,
+    },
 }
 
 impl RequestError {
@@ -95,7 +100,8 @@ impl RequestError {
         match self {
             RequestError::NotANode { field }
             | RequestError::NotFinite { field }
-            | RequestError::BadDuration { field } => field,
+            | RequestError::BadDuration { field }
+            | RequestError::OutsideZone { field } => field,
             RequestError::InvertedWindow { .. } | RequestError::PastWindow { .. } => "latest",
             RequestError::Size { .. } => "size",
             RequestError::PickupBeforeWindow => "pickup_latest",
@@ -140,6 +146,7 @@ impl RequestError {
             RequestError::NotEmpty => "a robot joins empty".into(),
             RequestError::DuplicateRobot { id } => format!("a robot with id {id:?} exists already"),
             RequestError::OtherNodes => "the new map must have the same nodes".into(),
+            RequestError::OutsideZone { .. } => "outside the robot's zone".into(),
         }
     }
 }

@@ -188,7 +188,8 @@ impl DelayWalk {
     }
 }
 
-/// One step of the walk (`map` is the scenario's, made once per walk): the earliest time
+/// One step of the walk (`map` is the scenario's, made once per walk; a zoned robot drives its
+/// zone's): the earliest time
 /// action `i` of robot `x`'s sequence `sq` (its times in `t` from `base` on) can take, from its
 /// predecessor's time there and its window, and the latest its hard bound allows. `half` is a
 /// hand-over's other half (robot, sequence, base, position). Away from a station the two are
@@ -205,7 +206,13 @@ fn earliest_at(
 ) -> (f64, Time, bool) {
     // The arrival at action `i` of robot `y`'s sequence `sq` from its predecessor's time.
     let from = |y: RobotIdx, sq: &[Action], base: usize, i: usize| {
-        arrival(map, sc.robots[y].speed, t[base + i - 1], &sq[i - 1], &sq[i])
+        arrival(
+            sc.metric_with(y, map),
+            sc.robots[y].speed,
+            t[base + i - 1],
+            &sq[i - 1],
+            &sq[i],
+        )
     };
     let a = &sq[i];
     let (lo, mut hi) = bounds(sc, x, a, sched.plans[x].start_time);

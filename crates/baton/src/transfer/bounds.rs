@@ -99,6 +99,16 @@ impl BoundSet {
     /// Every bound off: every candidate is priced in full (the exhaustive oracle).
     pub const NONE: BoundSet = BoundSet(0);
 
+    /// This set with every bound off but **Cutoff**: what a search with a zone-bound robot
+    /// uses. The bounds read the map's distances, and a zone's are longer; a bound built on
+    /// one distance (`d(pickup, dropoff) / speed`) stays below, but one built on a difference
+    /// of distances (a detour, what a robot saves) need not, so every candidate is priced in
+    /// full by the evaluator, which times each robot in its own zone. The cutoff compares
+    /// exact prices, so it stays.
+    pub fn exact_only(self) -> BoundSet {
+        BoundSet(self.0 & Bound::Cutoff.bit())
+    }
+
     /// This set with `b` off.
     pub fn without(self, b: Bound) -> BoundSet {
         BoundSet(self.0 & !b.bit())

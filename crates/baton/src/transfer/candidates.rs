@@ -70,15 +70,21 @@ indexed_by!(PerVariant, Variant);
 indexed_by!(PerClass, Class);
 
 /// The candidate points for a hand-over between r's leg `r_leg` and s's leg `s_leg`, written
-/// to `out` best first ([`points::candidates`]).
+/// to `out` best first ([`points::candidates`]; [`points::zoned_candidates`] when either
+/// robot is bound to a zone: only nodes both zones contain).
 #[inline]
 pub(super) fn meeting_points(
     sc: &Scenario,
+    (r, s): (RobotIdx, RobotIdx),
     r_leg: [Option<NodeId>; 2],
     s_leg: [Option<NodeId>; 2],
     out: &mut Vec<NodeId>,
 ) {
-    points::candidates(sc, r_leg[0], r_leg[1], s_leg[0], s_leg[1], out);
+    if sc.robots[r].zone.is_none() && sc.robots[s].zone.is_none() {
+        points::candidates(sc, r_leg[0], r_leg[1], s_leg[0], s_leg[1], out);
+    } else {
+        points::zoned_candidates(sc, (r, s), r_leg, s_leg, out);
+    }
 }
 
 /// The two halves of a hand-over of m from robot `from` to robot `to` at `x`.

@@ -16,7 +16,7 @@ use super::TransferScratch;
 use crate::delta::wait_at;
 use crate::insert::fixed_prefix;
 use crate::map::NodeId;
-use crate::moves::{seq_dist, Evaluator};
+use crate::moves::{seq_dist_on, Evaluator};
 use crate::schedule::{Action, ActionKind};
 use crate::tol;
 
@@ -121,6 +121,7 @@ impl Search<'_> {
                 }
                 meeting_points(
                     self.sc,
+                    (self.r, self.s),
                     [rs[k].loc, next.loc],
                     [ss[l].loc, ss[l + 1].loc],
                     &mut ws.pts,
@@ -150,7 +151,8 @@ impl Search<'_> {
             q,
             rel,
             dist_r: if self.joint {
-                seq_dist(self.sc, rs).0
+                // Bounds only (a zoned pair has them off): the map's distances.
+                seq_dist_on(self.map, rs).0
             } else {
                 sched.plans[self.r].dist.0
             },

@@ -180,7 +180,8 @@ pub fn holder_side(
     })
 }
 
-/// r's detour to its action `i`: what its plan saves in distance without it.
+/// r's detour to its action `i`: what its plan saves in distance without it (on the map's
+/// distances: it feeds bounds only, which a zoned robot's search switches off).
 fn detour(sc: &Scenario, rs: &[Action], i: usize) -> f64 {
     let map = Metric::of(&*sc.map);
     (map.leg(rs[i - 1].loc, rs[i].loc) + map.leg(rs[i].loc, rs[i + 1].loc)

@@ -285,6 +285,13 @@ pub fn best_joint(
     if r == s || it.size > sc.robots[s].capacity || it.size > sc.robots[r].capacity {
         return None;
     }
+    // Zones: r must reach the pickup, s the dropoff, and the two must share a node to meet.
+    if !sc.may_visit(r, Some(it.pickup))
+        || !sc.may_visit(s, Some(it.dropoff))
+        || !crate::model::share_a_node(sc, r, s)
+    {
+        return None;
+    }
     let fixed = sc.params.transfer_cost + unused_cost(sc, sched, r) + unused_cost(sc, sched, s);
     let mut search = Search::new(sc, sched, m, (r, s), ws.bounds, fixed, f64::INFINITY);
     search.joint = true;

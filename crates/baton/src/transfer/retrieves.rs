@@ -84,6 +84,7 @@ impl Search<'_> {
                 }
                 meeting_points(
                     self.sc,
+                    (self.r, self.s),
                     [prev.loc, rs[k + 1].loc],
                     [ss[l].loc, ss[l + 1].loc],
                     &mut ws.pts,

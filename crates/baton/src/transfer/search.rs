@@ -102,6 +102,8 @@ impl<'a> Search<'a> {
     ) -> Search<'a> {
         let kv = tol::shade_down(sc.params.k_late / sc.robots[s].speed);
         let it = &sc.items[m];
+        let zoned = sc.robots[r].zone.is_some() || sc.robots[s].zone.is_some();
+        let on = if zoned { on.exact_only() } else { on };
         Search {
             sc,
             map: Metric::of(&*sc.map),

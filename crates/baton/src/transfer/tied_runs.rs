@@ -113,7 +113,7 @@ impl TiedRuns {
             p.actions.get(j + 1).is_some_and(|b| {
                 let at = p.times[j].0
                     + p.actions[j].dur.0
-                    + map.leg(p.actions[j].loc, b.loc).0 / sc.robots[y].speed;
+                    + sc.metric_with(y, map).leg(p.actions[j].loc, b.loc).0 / sc.robots[y].speed;
                 p.times[j + 1].0 <= at + tol::slack(at)
             })
         };

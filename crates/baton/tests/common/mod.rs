@@ -7,7 +7,7 @@
 use baton::auction::AuctionOptions;
 use baton::check::{check, Report};
 use baton::format::plan_file;
-use baton::map::{EuclideanMap, GraphEdge, GraphMap, GridMap, Map, NodeId};
+use baton::map::{EuclideanMap, GraphEdge, GraphMap, GridMap, Map, NodeId, ZoneMap};
 use baton::model::{Item, ItemIdx, Params, Robot, RobotIdx, Scenario, TransferChooser, WindowKind};
 use baton::schedule::{ActionKind, Schedule};
 use baton::stn::{refresh_all, Stn, StnError};
@@ -829,4 +829,90 @@ fn build(
         robots: out_robots,
         items: out_items,
     }
+}
+
+/// Random zoned scenarios: [`scenarios`] on grids at least two blocks wide, split into two
+/// overlapping column bands, `west` (x ≤ c + overlap) and `east` (x ≥ c), c drawn inside the
+/// grid; robot 0 is bound to `west`, robot 1 to `east`, the others to either or to none (a
+/// lone robot stays unzoned). To
+/// keep every soft item deliverable (a pair west/east can always take it with one hand-over in
+/// the shared columns): every robot gets the fleet's largest capacity; zoned robots start
+/// inside their zone (moved across at their row), get no `end_latest`, and a station outside
+/// their zone dropped; a
+/// zoned robot carrying an item whose dropoff lies outside its zone is left unzoned.
+pub fn zoned_scenarios(opts: GenOpts) -> impl Strategy<Value = Scenario> {
+    (
+        scenarios(opts).prop_filter("a grid at least 2 wide", |sc| {
+            sc.map.kind() == baton::map::MapKind::Grid
+                && sc
+                    .map
+                    .grid_table()
+                    .is_some_and(|(xy, _)| xy.iter().any(|p| p.0 >= 1))
+        }),
+        0..16u32,
+        0..2u32,
+        prop::collection::vec(0..3u8, 8),
+    )
+        .prop_map(|(sc, cut, overlap, picks)| zone_split(sc, cut, overlap, &picks))
+}
+
+/// The zones of [`zoned_scenarios`] on any grid scenario at least two blocks wide: the cut
+/// column is `cut` modulo the width, `west` reaches `overlap` columns past it.
+pub fn zone_split(mut sc: Scenario, cut: u32, overlap: u32, picks: &[u8]) -> Scenario {
+    let (xy, _) = sc.map.grid_table().expect("a grid");
+    let xy: Vec<(u32, u32)> = xy.to_vec();
+    let width = xy.iter().map(|p| p.0).max().unwrap_or(0) + 1;
+    let c = cut % (width - 1);
+    let hi = (c + overlap).min(width - 1);
+    let at = |x: u32, y: u32| -> NodeId {
+        xy.iter().position(|&p| p == (x, y)).expect("a grid node") as NodeId
+    };
+    let band = |lo: u32, up: u32| -> Vec<NodeId> {
+        (0..xy.len() as NodeId)
+            .filter(|&n| (lo..=up).contains(&xy[n as usize].0))
+            .collect()
+    };
+    let west = Arc::new(ZoneMap::new(
+        sc.map.clone(),
+        Some("west".into()),
+        band(0, hi),
+    ));
+    let east = Arc::new(ZoneMap::new(
+        sc.map.clone(),
+        Some("east".into()),
+        band(c, width - 1),
+    ));
+    let max_cap = sc.robots.iter().map(|r| r.capacity).max().unwrap_or(1);
+    let n = sc.robots.len();
+    for (i, r) in sc.robots.iter_mut().enumerate() {
+        r.capacity = max_cap;
+        let pick = match i {
+            _ if n == 1 => 0,
+            0 => 1,
+            1 => 2,
+            _ => picks[i % picks.len()],
+        };
+        let zone = match pick {
+            1 => west.clone(),
+            2 => east.clone(),
+            _ => continue,
+        };
+        let aboard_outside = r
+            .carrying
+            .iter()
+            .any(|&m| !zone.contains(sc.items[m].dropoff));
+        if aboard_outside {
+            continue;
+        }
+        if !zone.contains(r.start) {
+            let (_, y) = xy[r.start as usize];
+            r.start = at(if pick == 1 { hi } else { c }, y);
+        }
+        if r.end.is_some_and(|e| !zone.contains(e)) {
+            r.end = None;
+        }
+        r.end_latest = None;
+        r.zone = Some(zone);
+    }
+    sc
 }
