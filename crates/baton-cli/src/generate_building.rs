@@ -25,9 +25,8 @@ pub struct BuildingArgs {
     /// Items (requests).
     #[arg(long)]
     items: usize,
-    /// How many robots ride lifts (default: all). The others get `"zone": "Fk"`, their floor;
-    /// the planner does not read `zone` yet (issue 22, zones), so until then they are bound in
-    /// the file only.
+    /// How many robots ride lifts (default: all). The others get `"zone": "Fk"`, their floor,
+    /// and the planner keeps them on it (cross-floor items go through hand-overs).
     #[arg(long)]
     lift_robots: Option<u32>,
     /// Rooms on each side of a floor's corridor.

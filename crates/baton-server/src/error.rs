@@ -83,6 +83,8 @@ pub mod code {
     /// A robot reported beginning again, at another time, an action it already reported
     /// begun (409); a retry of the same report is answered as before.
     pub const ALREADY_DONE: &str = "already_done";
+    /// A zone-bound robot reported a position outside its zone (409).
+    pub const OUTSIDE_ZONE: &str = "outside_zone";
     /// A robot reported driving between two nodes with no edge between them (422).
     pub const NO_SUCH_EDGE: &str = "no_such_edge";
     /// A reported time outside the window the server accepts (422): before the robot's

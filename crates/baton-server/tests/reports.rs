@@ -628,3 +628,59 @@ async fn an_accepted_request_dropped_by_replanning_is_an_event_with_a_reason() {
     );
     s.shutdown().await;
 }
+
+/// Two robots bound to the two halves of the bottom row of a grid, sharing its middle node.
+const ZONED: &str = r#"{
+  "format": "baton-scenario/1",
+  "map": {"kind": "grid", "width": 4, "height": 1, "block": 1},
+  "params": {"windows": "soft", "k_late": 50, "distance_cost": 1, "transfer_cost": 4,
+             "robot_fixed_cost": 0, "retrieve_duration": 0, "deliver_duration": 0,
+             "transfer_duration": 0},
+  "robots": [
+    {"id": "W", "start": "0,0", "capacity": 1, "speed": 1, "zone": ["0,0", "1,0", "2,0"]},
+    {"id": "E", "start": "4,0", "capacity": 1, "speed": 1, "zone": ["2,0", "3,0", "4,0"]}
+  ],
+  "items": []
+}"#;
+
+#[tokio::test]
+async fn a_zoned_robot_reporting_outside_its_zone_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = baton::format::read_scenario(ZONED).unwrap();
+    let mut o = baton_server::Options::new(dir.path(), sc);
+    o.durability = baton_server::Durability::Normal;
+    o.manual_clock = true;
+    o.tick = Duration::from_secs(3600);
+    let s = serve(dir, o).await;
+    let key = s.person("ann").await;
+    // Across both zones: handed over at the shared node.
+    let r = s
+        .post(
+            "/api/v1/requests",
+            &key,
+            json!({"pickup": "1,0", "dropoff": "3,0", "window": "soft"}),
+        )
+        .await;
+    let mut who: Vec<&str> = r.body["robots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(Value::as_str)
+        .collect();
+    who.sort_unstable();
+    assert_eq!(who, ["E", "W"], "{r:?}");
+    at(&s, 3.0).await;
+    // W standing at 3,0 (E's side), or driving there, is refused; at 1,0 it is fine.
+    refused(&s, "W", json!({"node": "3,0"}), 409, "outside_zone", "node").await;
+    refused(
+        &s,
+        "W",
+        json!({"position": {"node": "2,0", "next": "3,0", "arrival": 4.0}}),
+        409,
+        "outside_zone",
+        "position.next",
+    )
+    .await;
+    ok_state(&s, "W", json!({"node": "1,0"})).await;
+    s.shutdown().await;
+}

@@ -73,8 +73,8 @@ impl TowerSpec {
 }
 
 /// A generated tower: the scenario, and for each robot the zone it is bound to (`None`: it
-/// rides lifts). Until the planner reads `robots[].zone` (issue 22, zones) the scenario itself
-/// does not bind anyone; `baton generate building` writes the zones into the file.
+/// rides lifts). The scenario's robots carry no `zone` themselves; `baton generate building`
+/// writes the zones into the file, and reading that file binds them (`Robot::zone`).
 #[derive(Clone, Debug)]
 pub struct Tower {
     /// The scenario.

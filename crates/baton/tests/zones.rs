@@ -116,7 +116,7 @@ fn a_zone_the_robot_cannot_cross_and_an_unbridgeable_soft_item_are_refused() {
         { "id": "m0", "pickup": "a", "dropoff": "f", "earliest": 0, "latest": 100, "windows": "soft" },
         { "id": "m1", "pickup": "e", "dropoff": "f", "earliest": 0, "latest": 100, "windows": "soft" }
     ]);
-    let e = errors(&corridor(robots, items));
+    let e = errors(&corridor(robots.clone(), items));
     assert_has(&e, code::UNREACHABLE, "robots[0].end");
     assert_has(&e, code::UNREACHABLE, "items[0].dropoff");
     assert!(

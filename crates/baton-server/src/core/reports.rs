@@ -16,6 +16,8 @@
 //!   and its reported position by now, at its speed with `speed_tolerance` and
 //!   `clock_tolerance` to spare (`unreachable`); a drive is along an edge of the map
 //!   (`no_such_edge`) and arrives no sooner than the edge's length allows.
+//! - **Zone**: a zone-bound robot's reported node (and the node a drive leaves) lies in its zone
+//!   (`outside_zone`).
 //! - **Clock**: a begun action's time lies between the robot's previous report and now, in
 //!   order; `busy_until` and an arrival lie no earlier than the previous report and no later
 //!   than `horizon` after now, with `clock_tolerance` either side (`time_out_of_range`).
@@ -61,9 +63,34 @@ impl Core {
         let begun = self.begun_in_order(r, rep)?;
         self.custody(r, &begun)?;
         if !self.replaying {
+            self.inside_zone(r, field_at, at)?;
+            if let Some(f) = from {
+                self.inside_zone(r, "position.node", f)?;
+            }
             self.physics(t, r, rep, at, from, &begun)?;
         }
         Ok(())
+    }
+
+    /// Refuses a zone-bound robot's claim to stand at, leave or drive to a node outside its
+    /// zone: its plans never go there, so such a report is as impossible as a teleport.
+    fn inside_zone(&self, r: RobotIdx, field: &str, n: NodeId) -> Result<(), ApiError> {
+        let Some(zone) = &self.sc().robots[r].zone else {
+            return Ok(());
+        };
+        if zone.contains(n) {
+            return Ok(());
+        }
+        Err(ApiError::conflict(
+            code::OUTSIDE_ZONE,
+            field,
+            format!(
+                "robot {} reported being at {}, outside its {}: a zone-bound robot never leaves its zone",
+                self.robot_id(r),
+                self.base.name(n),
+                zone.label()
+            ),
+        ))
     }
 
     /// The report's new actions (retries and auto-recorded hand-over halves skipped), each

@@ -61,29 +61,31 @@ pub(super) fn check_feasible(sc: &Scenario, sink: &mut Sink) {
     }
 }
 
-/// With zones: a soft-window item (or one aboard) whose pickup (or carrier) and dropoff no
-/// chain of robots with shared zone nodes joins can never be delivered
-/// ([`crate::model::can_bridge`]).
+/// With zones: an item aboard a zoned robot must have its dropoff in the zone (`outside_zone`),
+/// and a soft-window item whose pickup and dropoff no chain of robots with shared zone nodes
+/// joins can never be delivered (`unreachable`, [`crate::model::can_bridge`]).
 fn check_zone_bridges(sc: &Scenario, sink: &mut Sink) {
     let groups = zone_groups(sc);
     let hint = "let the zones share a node where robots can hand the item over, or unbind a robot";
     for (j, r) in sc.robots.iter().enumerate() {
+        let Some(zone) = &r.zone else { continue };
         for (k, &m) in r.carrying.iter().enumerate() {
             let it = &sc.items[m];
-            let linked = (0..sc.robots.len())
-                .any(|s| groups[s] == groups[j] && sc.may_visit(s, Some(it.dropoff)));
-            if !linked {
+            if !zone.contains(it.dropoff) {
+                // The planner delivers an item aboard with the robot it is aboard first (it
+                // cannot be refused); hand-overs may move it later, but only from a plan that
+                // already delivers it.
                 let reason = format!(
-                    "item \"{}\" is aboard a robot bound to its {}, and no chain of robots whose zones share nodes leads from it to the dropoff \"{}\"",
+                    "item \"{}\" is aboard a robot bound to its {}, which does not contain the item's dropoff \"{}\"",
                     it.id,
-                    r.zone.as_ref().map_or(String::new(), |z| z.label()),
+                    zone.label(),
                     sc.map.name(it.dropoff)
                 );
                 sink.push(
-                    code::UNREACHABLE,
+                    code::OUTSIDE_ZONE,
                     &format!("robots[{j}].carrying[{k}]"),
                     reason,
-                    hint,
+                    "start the item aboard a robot whose zone holds its dropoff",
                 );
             }
         }
