@@ -6,7 +6,9 @@
 //! triples, pruned of those no plan can use: into a Start or out of an End, another robot's
 //! Start, End or aboard item, an item the robot cannot fit, a Dropoff before its own Pickup,
 //! unreachable pairs, and (hard windows) pairs that miss the later node's window even when left
-//! at the earliest.
+//! at the earliest. A zone-bound robot's arcs are measured in its zone (`Scenario::robot_map`),
+//! so arcs to or from a node outside its zone are unreachable and removed: an item no single
+//! robot may serve has no route at all (the model has no transfers).
 
 use crate::MipError;
 use baton::map::{leg, NodeId};
@@ -327,12 +329,22 @@ fn horizon(sc: &Scenario, robots: &[RobotView], nodes: &[Node]) -> f64 {
         .iter()
         .map(|rv| sc.robots[rv.robot].speed)
         .fold(f64::INFINITY, f64::min);
+    // The longest finite drive of any robot (a zone's drives can be longer than the map's).
     let mut far = 0.0_f64;
-    for a in nodes {
-        for b in nodes {
-            let d = leg(&*sc.map, a.loc, b.loc).0;
-            if d.is_finite() {
-                far = far.max(d);
+    let mut maps: Vec<&dyn baton::map::Map> = vec![&*sc.map];
+    maps.extend(
+        robots
+            .iter()
+            .filter(|rv| sc.robots[rv.robot].zone.is_some())
+            .map(|rv| sc.robot_map(rv.robot)),
+    );
+    for map in maps {
+        for a in nodes {
+            for b in nodes {
+                let d = leg(map, a.loc, b.loc).0;
+                if d.is_finite() {
+                    far = far.max(d);
+                }
             }
         }
     }
@@ -372,7 +384,7 @@ fn arcs(sc: &Scenario, robots: &[RobotView], nodes: &[Node]) -> Vec<Arc> {
                 if !ok {
                     continue;
                 }
-                let dist = leg(&*sc.map, a.loc, b.loc).0;
+                let dist = leg(sc.robot_map(rv.robot), a.loc, b.loc).0;
                 if !dist.is_finite() {
                     continue;
                 }

@@ -259,6 +259,7 @@ pub fn build(sc: &Scenario, inst: &Instance, stage: Stage) -> Built {
     for (j, uj) in u.iter().enumerate() {
         let (pi, di) = (pick_of(j), pick_of(j) + 1);
         let (np, nd) = (&inst.nodes[pi], &inst.nodes[di]);
+        // The map's distance: a lower bound on every robot's, zoned or not.
         let drive = baton::map::leg(&*sc.map, np.loc, nd.loc).0 / vmax;
         let need = np.dur + if drive.is_finite() { drive } else { 0.0 };
         let mt = (np.hi + need - nd.lo).max(0.0);
