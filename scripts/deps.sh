@@ -24,28 +24,25 @@ if [ ${#missing[@]} -gt 0 ]; then
         exit 1
     fi
 fi
+# Installs Debian package $1 when command $2 is missing (or, for mosquitto, its /usr/sbin binary):
+# tools the tests need ($3 says which) and the build does not, so when it cannot be installed this
+# says so and goes on.
+test_tool() {
+    local pkg=$1 cmd=$2 why=$3
+    if command -v "$cmd" >/dev/null 2>&1 || [ -x "/usr/sbin/$cmd" ]; then
+        return 0
+    fi
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+        echo "== installing $pkg ($why)"
+        export DEBIAN_FRONTEND=noninteractive
+        apt-get update -qq
+        apt-get install -y -qq "$pkg" </dev/null >/dev/null
+    else
+        echo "scripts/deps.sh: $pkg is missing; $why needs it (sudo apt-get install $pkg)" >&2
+    fi
+}
 # Mosquitto (Debian's `mosquitto`, /usr/sbin/mosquitto), the MQTT broker of the VDA 5050 tests,
-# which start their own on a free loopback port: only installed here, never started. Not needed to
-# build, so when it cannot be installed this says so and goes on.
-if ! command -v mosquitto >/dev/null 2>&1 && [ ! -x /usr/sbin/mosquitto ]; then
-    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
-        echo "== installing mosquitto (the MQTT broker of the VDA 5050 tests)"
-        export DEBIAN_FRONTEND=noninteractive
-        apt-get update -qq
-        apt-get install -y -qq mosquitto </dev/null >/dev/null
-    else
-        echo "scripts/deps.sh: mosquitto is missing; the VDA 5050 tests need it (sudo apt-get install mosquitto)" >&2
-    fi
-fi
-# OpenSSL's command line, with which the VDA 5050 TLS test makes its own CA and broker
-# certificate. Not needed to build.
-if ! command -v openssl >/dev/null 2>&1; then
-    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
-        echo "== installing openssl (the VDA 5050 TLS test's certificates)"
-        export DEBIAN_FRONTEND=noninteractive
-        apt-get update -qq
-        apt-get install -y -qq openssl </dev/null >/dev/null
-    else
-        echo "scripts/deps.sh: openssl is missing; the VDA 5050 TLS test needs it (sudo apt-get install openssl)" >&2
-    fi
-fi
+# which start their own on a free loopback port: only installed here, never started.
+test_tool mosquitto mosquitto "the MQTT broker of the VDA 5050 tests"
+# OpenSSL's command line, with which the VDA 5050 TLS test makes its own CA and broker certificate.
+test_tool openssl openssl "the VDA 5050 TLS test's certificates"

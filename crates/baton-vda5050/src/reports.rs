@@ -353,24 +353,11 @@ mod tests {
     use super::*;
     use crate::orders::SentNode;
     use crate::test_support::state;
-    use baton::map::{GraphEdge, GraphMap};
+    use baton::map::GraphMap;
 
     /// a — b — c, 10 m apart.
     fn corridor() -> GraphMap {
-        let nodes = ["a", "b", "c"]
-            .iter()
-            .enumerate()
-            .map(|(i, n)| (n.to_string(), i as f64 * 10.0, 0.0))
-            .collect();
-        let edges = (0..2)
-            .map(|i| GraphEdge {
-                from: i,
-                to: i + 1,
-                length: 10.0,
-                directed: false,
-            })
-            .collect();
-        GraphMap::new(nodes, edges)
+        crate::test_support::corridor(&["a", "b", "c"])
     }
 
     /// An order a → b → c, all released.

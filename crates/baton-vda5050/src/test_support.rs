@@ -1,6 +1,25 @@
-//! Builders shared by the crate's unit tests: a vehicle's `state` message.
+//! Builders shared by the crate's unit tests: a corridor map and a vehicle's `state` message.
 
 use crate::messages::{ActionState, ActionStatus, State};
+use baton::map::{GraphEdge, GraphMap};
+
+/// The nodes `names` in a row along x, 10 m apart, each joined to the next.
+pub fn corridor(names: &[&str]) -> GraphMap {
+    let nodes = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (n.to_string(), i as f64 * 10.0, 0.0))
+        .collect();
+    let edges = (1..names.len() as u32)
+        .map(|i| GraphEdge {
+            from: i - 1,
+            to: i,
+            length: 10.0,
+            directed: false,
+        })
+        .collect();
+    GraphMap::new(nodes, edges)
+}
 
 /// A state of vehicle `s` in order `order`, its last node `node` (sequence `seq`), standing at
 /// (`x`, 0) on map `m`, with these action states. Tests change the other fields directly.

@@ -185,18 +185,12 @@ fn price(sc: &Scenario, plans: &[Vec<Act>], rejected: &[ItemIdx]) -> Option<f64>
 }
 
 fn config(cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(cases);
+    let c = common::proptest_config(cases);
     ProptestConfig {
-        cases,
-        max_shrink_iters: 2_000,
-        failure_persistence: None,
         // The insertion cases skip scenarios whose last item starts aboard (about one in six),
         // so a long hunt needs room for as many skips as its cases bring.
-        max_global_rejects: (cases / 2).max(1024),
-        ..ProptestConfig::default()
+        max_global_rejects: (c.cases / 2).max(1024),
+        ..c
     }
 }
 

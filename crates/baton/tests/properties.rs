@@ -40,20 +40,6 @@ const CASES: u32 = 2048;
 /// Cases of the larger-fleet property.
 const MEDIUM_CASES: u32 = 64;
 
-/// `cases` cases, or `PROPTEST_CASES` when set (for longer hunts).
-fn config(cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(cases);
-    ProptestConfig {
-        cases,
-        max_shrink_iters: 2_000,
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
-}
-
 /// Fails the case, printing every violation and the plan, when the checker rejects it.
 fn valid(sc: &Scenario, sched: &Schedule, what: &str) -> Result<(), TestCaseError> {
     let rep = report(sc, sched);
@@ -359,7 +345,7 @@ fn with_cache(cache: bool) -> AuctionOptions {
 }
 
 proptest! {
-    #![proptest_config(config(CASES))]
+    #![proptest_config(common::proptest_config(CASES))]
 
     #[test]
     fn solved_plans_pass_the_checker(sc in scenarios(GenOpts::default())) {
@@ -679,7 +665,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(config(MEDIUM_CASES))]
+    #![proptest_config(common::proptest_config(MEDIUM_CASES))]
 
     /// Larger fleets on the same small maps (up to 8 robots, 8–20 items, cheap transfers), so
     /// hand-over chains link three or more robots.

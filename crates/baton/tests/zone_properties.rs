@@ -20,19 +20,6 @@ use common::{close, describe, report, zone_split, zoned_scenarios, GenOpts};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 
-fn config(cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(cases);
-    ProptestConfig {
-        cases,
-        max_shrink_iters: 2_000,
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
-}
-
 /// No zoned robot acts outside its zone; every hand-over is at a node both robots may visit;
 /// an item its retriever cannot deliver itself was handed over.
 fn zones_kept(sc: &Scenario, sched: &Schedule) -> Result<(), TestCaseError> {
@@ -73,7 +60,7 @@ fn zones_kept(sc: &Scenario, sched: &Schedule) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(config(512))]
+    #![proptest_config(common::proptest_config(512))]
 
     #[test]
     fn plans_stay_in_their_zones_and_pass_the_checker(
@@ -102,7 +89,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(config(128))]
+    #![proptest_config(common::proptest_config(128))]
 
     #[test]
     fn executed_histories_stay_in_their_zones(

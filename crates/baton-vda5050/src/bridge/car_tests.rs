@@ -2,25 +2,12 @@
 
 use super::*;
 use crate::config::{FleetConfig, Vehicle};
-use baton::map::{GraphEdge, GraphMap};
+use baton::map::GraphMap;
 use baton_server::wire::{PlanAction, PlanView};
 
 /// a — b — c — d, 10 m apart.
 fn corridor() -> GraphMap {
-    let nodes = ["a", "b", "c", "d"]
-        .iter()
-        .enumerate()
-        .map(|(i, n)| (n.to_string(), i as f64 * 10.0, 0.0))
-        .collect();
-    let edges = (0..3)
-        .map(|i| GraphEdge {
-            from: i,
-            to: i + 1,
-            length: 10.0,
-            directed: false,
-        })
-        .collect();
-    GraphMap::new(nodes, edges)
+    crate::test_support::corridor(&["a", "b", "c", "d"])
 }
 
 fn fleet() -> FleetConfig {

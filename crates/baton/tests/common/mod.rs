@@ -338,6 +338,21 @@ pub fn no_transfers() -> AuctionOptions {
     }
 }
 
+/// The property tests' configuration: `cases` cases, or `PROPTEST_CASES` when set (for
+/// longer hunts); shrinking bounded; no regression files.
+pub fn proptest_config(cases: u32) -> ProptestConfig {
+    let cases = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(cases);
+    ProptestConfig {
+        cases,
+        max_shrink_iters: 2_000,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    }
+}
+
 /// The checker's report on a planner schedule.
 pub fn report(sc: &Scenario, sched: &Schedule) -> Report {
     check(sc, &plan_file(sc, sched))
