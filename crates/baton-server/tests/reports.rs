@@ -327,15 +327,20 @@ const CROSSING: &str = r#"{
   "items": []
 }"#;
 
-#[tokio::test]
-async fn a_hand_over_half_without_its_partner_is_refused() {
+/// A server on the scenario `text` whose clock moves only when the test says (no ticks).
+async fn manual_server(text: &str) -> TestServer {
     let dir = tempfile::tempdir().unwrap();
-    let sc = baton::format::read_scenario(CROSSING).unwrap();
+    let sc = baton::format::read_scenario(text).unwrap();
     let mut o = baton_server::Options::new(dir.path(), sc);
     o.durability = baton_server::Durability::Normal;
     o.manual_clock = true;
     o.tick = Duration::from_secs(3600);
-    let s = serve(dir, o).await;
+    serve(dir, o).await
+}
+
+#[tokio::test]
+async fn a_hand_over_half_without_its_partner_is_refused() {
+    let s = manual_server(CROSSING).await;
     let key = s.person("ann").await;
     let r = s
         .post(
@@ -645,13 +650,7 @@ const ZONED: &str = r#"{
 
 #[tokio::test]
 async fn a_zoned_robot_reporting_outside_its_zone_is_refused() {
-    let dir = tempfile::tempdir().unwrap();
-    let sc = baton::format::read_scenario(ZONED).unwrap();
-    let mut o = baton_server::Options::new(dir.path(), sc);
-    o.durability = baton_server::Durability::Normal;
-    o.manual_clock = true;
-    o.tick = Duration::from_secs(3600);
-    let s = serve(dir, o).await;
+    let s = manual_server(ZONED).await;
     let key = s.person("ann").await;
     // Across both zones: handed over at the shared node.
     let r = s
