@@ -32,9 +32,12 @@ export function layout(view) {
       if (a !== undefined && b !== undefined) edges.push({ a, b, len: +e.length || 1, directed: !!e.directed, blocked: false });
     }
   }
-  // Blocked edges are left out of the map robots drive; draw them, marked.
+  // Blocked edges and the edges of closed doors are left out of the map robots drive; draw
+  // them, marked.
   const blocked = new Set();
-  for (const e of view.blocked || []) {
+  const doors = (view.doors || []).map((d) => ({ name: String(d.name), closed: !!d.closed, edges: d.edges || [] }));
+  const shut = doors.filter((d) => d.closed).flatMap((d) => d.edges);
+  for (const e of [...(view.blocked || []), ...shut]) {
     const a = index.get(e.from);
     const b = index.get(e.to);
     if (a === undefined || b === undefined) continue;
@@ -59,6 +62,7 @@ export function layout(view) {
   return {
     kind: m.kind || 'graph', grid, nodes, index, edges, adj, blocked, revision: view.revision || 0,
     blockedNames: (view.blocked || []).map((e) => ({ from: String(e.from), to: String(e.to) })),
+    doors,
     box: { minX, minY, maxX: Math.max(maxX, minX + 1e-9), maxY: Math.max(maxY, minY + 1e-9) },
     paths: new Map(),
   };

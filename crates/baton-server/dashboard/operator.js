@@ -1,6 +1,7 @@
 // The operator's actions: on robots (mark dead, pause, resume, decommission and its undo,
 // recommission), each confirmed first when it destroys work, its result shown in the robot's
-// row; and on edges (block, reopen), with the list of blocked edges and a reopen button each.
+// row; on edges (block, reopen), with the list of blocked edges and a reopen button each; and
+// on a building's doors, each listed with a Close or Open button.
 
 import { errorText } from './api.js';
 import { esc } from './lists.js';
@@ -32,6 +33,10 @@ export class Operator {
     $('blocked-list').addEventListener('click', (e) => {
       const b = e.target.closest('button[data-reopen]');
       if (b) this.edge(false, b.getAttribute('data-from'), b.getAttribute('data-to'));
+    });
+    $('door-list').addEventListener('click', (e) => {
+      const b = e.target.closest('button[data-door]');
+      if (b) this.door(b.getAttribute('data-door'), b.getAttribute('data-act'));
     });
     $('block').addEventListener('click', () => this.edge(true));
     $('reopen').addEventListener('click', () => this.edge(false));
@@ -98,11 +103,40 @@ export class Operator {
     }
   }
 
-  // The blocked edges, each with a Reopen button.
+  // Closes or opens the door `name` (act: 'close' or 'open').
+  async door(name, act) {
+    const out = $('op-answer');
+    const r = await this.ctx.api().post(`/api/v1/map/doors/${encodeURIComponent(name)}/${act}`);
+    if (r.ok) {
+      this.ctx.model().setMap(r.data);
+      out.className = 'ok';
+      out.textContent = `Door ${name} ${act === 'close' ? 'closed' : 'opened'}.`;
+      this.ctx.invalidate({ map: true });
+      this.blockedList();
+    } else {
+      out.className = 'error';
+      out.textContent = `Door ${name}: ${errorText(r)}`;
+    }
+  }
+
+  // The blocked edges, each with a Reopen button; the doors, each with Close or Open.
   blockedList() {
+    this.doorList();
     const L = this.ctx.model().layout;
     const list = L ? L.blockedNames : [];
     $('blocked-list').innerHTML = list.length === 0 ? '<li class="muted">none</li>' : list.map(({ from, to }) =>
       `<li data-edge="${esc(from)} ${esc(to)}">${esc(from)} – ${esc(to)} <button type="button" data-reopen data-from="${esc(from)}" data-to="${esc(to)}" aria-label="Reopen ${esc(from)} – ${esc(to)}">Reopen</button></li>`).join('');
+  }
+
+  doorList() {
+    const L = this.ctx.model().layout;
+    const doors = L ? L.doors : [];
+    $('doors').hidden = doors.length === 0;
+    $('door-list').innerHTML = doors.map(({ name, closed }) => {
+      const act = closed ? 'open' : 'close';
+      const label = closed ? 'Open' : 'Close';
+      return `<li data-door-row="${esc(name)}">${esc(name)} <span class="muted">${closed ? 'closed' : 'open'}</span> ` +
+        `<button type="button" data-door="${esc(name)}" data-act="${act}" aria-label="${label} door ${esc(name)}">${label}</button></li>`;
+    }).join('');
   }
 }

@@ -229,6 +229,8 @@ fn op_kind(op: &Op) -> &'static str {
         Op::Dead { .. } => "dead",
         Op::Block { .. } => "block",
         Op::Reopen { .. } => "reopen",
+        Op::CloseDoor { .. } => "close_door",
+        Op::OpenDoor { .. } => "open_door",
         Op::Unreachable { .. } => "unreachable",
         Op::Reachable { .. } => "reachable",
         Op::Observe { .. } => "observe",

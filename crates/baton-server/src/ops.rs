@@ -74,6 +74,16 @@ pub enum Op {
         /// The other end.
         to: String,
     },
+    /// An operator closes a door of the building by name: all its edges at once.
+    CloseDoor {
+        /// The door's name, as the map spells it.
+        door: String,
+    },
+    /// A closed door is open again.
+    OpenDoor {
+        /// The door's name, as the map spells it.
+        door: String,
+    },
     /// The server cannot hear these robots through no fault of theirs (a broker outage): their
     /// silence and lateness are not judged until [`Op::Reachable`] (or a restart's
     /// [`Op::Resume`]).

@@ -367,8 +367,24 @@ pub struct MapView {
     /// left out.
     #[schema(value_type = Object)]
     pub map: serde_json::Value,
-    /// Edges closed by operators.
+    /// Edges closed by operators one by one.
     pub blocked: Vec<EdgeRef>,
+    /// The map's doors (`map.layout.doors`), each with whether it is closed now; a closed
+    /// door's edges are left out of `map` too. Close or open one with
+    /// `POST /api/v1/map/doors/{name}/close` or `…/open`.
+    #[serde(default)]
+    pub doors: Vec<DoorView>,
+}
+
+/// A door of the building and its state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct DoorView {
+    /// The door's name.
+    pub name: String,
+    /// Closed by an operator.
+    pub closed: bool,
+    /// The edges the door closes.
+    pub edges: Vec<EdgeRef>,
 }
 
 /// `GET /api/v1/me`: who the credentials belong to.
@@ -458,9 +474,9 @@ pub struct EventView {
     /// `robot_registered`, `robot_decommissioned`, `robot_delayed`, `robot_dead`, `robot_back`,
     /// `robot_paused`, `robot_resumed`, `robots_unreachable` and `robots_reachable` (`detail`
     /// lists the robot ids, comma-separated), `edge_blocked`, `edge_reopened`,
-    /// `request_dropped` (an accepted request re-planning could no longer place; `detail` says
-    /// why), `request_late` (an accepted request now expected to miss its window; `detail` says
-    /// by how much), and what a bridge observed about a robot (`detail` says what):
+    /// `door_closed`, `door_opened` (`detail` names the door), `request_dropped` (an accepted
+    /// request re-planning could no longer place; `detail` says why), `request_late` (an
+    /// accepted request now expected to miss its window; `detail` says by how much), and what a bridge observed about a robot (`detail` says what):
     /// `load_mismatch`, `connection_online`, `connection_offline`, `connection_broken`,
     /// `robot_error`, `robot_error_cleared`, `order_rejected`, `factsheet_mismatch` (also the
     /// SSE `event`).

@@ -23,6 +23,8 @@ const EXPECTED: &[(&str, &str)] = &[
     ("post", "/api/v1/robots/{id}/resume"),
     ("post", "/api/v1/map/edges/block"),
     ("post", "/api/v1/map/edges/reopen"),
+    ("post", "/api/v1/map/doors/{name}/close"),
+    ("post", "/api/v1/map/doors/{name}/open"),
     ("get", "/api/v1/history"),
     ("get", "/api/v1/openapi.json"),
 ];

@@ -85,6 +85,8 @@ pub fn routes(creds: Credentials) -> (Router<AppState>, OpenApi) {
         .routes(routes!(operators::resume_robot))
         .routes(routes!(operators::block_edge))
         .routes(routes!(operators::reopen_edge))
+        .routes(routes!(operators::close_door))
+        .routes(routes!(operators::open_door))
         .routes(routes!(operators::new_person))
         .routes(routes!(operators::get_history))
         .routes(routes!(operators::get_scenario))

@@ -221,6 +221,69 @@ pub async fn reopen_edge(
     edge(s, caller, body, false).await
 }
 
+async fn door(
+    s: AppState,
+    caller: Caller,
+    name: String,
+    close: bool,
+) -> Result<Json<MapView>, ApiError> {
+    caller.operator()?;
+    s.engine
+        .run(move |ctx| {
+            // Door names as typed ("Mail_Door" is mail_door); the op keeps the map's spelling.
+            let door = ctx.core.door("name", &name)?;
+            let op = if close {
+                Op::CloseDoor { door }
+            } else {
+                Op::OpenDoor { door }
+            };
+            ctx.apply(op)?;
+            Ok(Json(ctx.core.map_view()))
+        })
+        .await
+}
+
+/// Close a door of the building by name (`map.doors`, an Open-RMF lane's `door_name`): all its
+/// edges leave the map at once and plans are re-routed.
+#[utoipa::path(
+    post, path = "/api/v1/map/doors/{name}/close", tag = "operators",
+    params(("name" = String, Path, description = "The door's name (case does not matter)")),
+    responses(
+        (status = 200, body = MapView), (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
+        (status = 404, description = "No door of that name", body = ErrorBody),
+        (status = 409, description = "The door is closed already", body = ErrorBody),
+        (status = 422, description = "The name matches two doors but for case", body = ErrorBody),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn close_door(
+    State(s): State<AppState>,
+    caller: Caller,
+    Path(name): Path<String>,
+) -> Result<Json<MapView>, ApiError> {
+    door(s, caller, name, true).await
+}
+
+/// Open a closed door.
+#[utoipa::path(
+    post, path = "/api/v1/map/doors/{name}/open", tag = "operators",
+    params(("name" = String, Path, description = "The door's name (case does not matter)")),
+    responses(
+        (status = 200, body = MapView), (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
+        (status = 404, description = "No door of that name", body = ErrorBody),
+        (status = 409, description = "The door is not closed", body = ErrorBody),
+        (status = 422, description = "The name matches two doors but for case", body = ErrorBody),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn open_door(
+    State(s): State<AppState>,
+    caller: Caller,
+    Path(name): Path<String>,
+) -> Result<Json<MapView>, ApiError> {
+    door(s, caller, name, false).await
+}
+
 /// Add a person who may make requests. Answers with their API key, shown only once.
 #[utoipa::path(
     post, path = "/api/v1/people", tag = "operators",

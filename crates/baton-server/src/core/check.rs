@@ -162,6 +162,15 @@ impl Core {
                     ));
                 }
                 if !block && !blocked {
+                    if let Some(d) = self.closed_door_of(a, b) {
+                        return Err(ApiError::conflict(
+                            code::CONFLICT,
+                            "to",
+                            format!(
+                                "the edge {from} – {to} is closed with the door {d}: open the door"
+                            ),
+                        ));
+                    }
                     return Err(ApiError::conflict(
                         code::CONFLICT,
                         "to",
@@ -170,6 +179,8 @@ impl Core {
                 }
                 Ok(())
             }
+            Op::CloseDoor { door } => self.check_door(door, true),
+            Op::OpenDoor { door } => self.check_door(door, false),
         }
     }
 

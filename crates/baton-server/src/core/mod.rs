@@ -8,6 +8,7 @@
 
 mod check;
 mod clock_text;
+mod doors;
 mod fate;
 pub mod places;
 mod reports;
@@ -20,7 +21,7 @@ use crate::error::{code, ApiError};
 use crate::history::History;
 use crate::ops::{ItemSpec, Op, ReportSpec, RobotSpec};
 use crate::wire::{EventView, RequestStatus, RequestView, Window};
-use baton::map::{without_edges, Map, NodeId};
+use baton::map::{Map, NodeId};
 use baton::model::{Item, ItemIdx, Robot, RobotIdx, Scenario, WindowKind};
 use baton::online::{Event, ItemState, Planner, PlannerConfig, RobotState};
 use baton::schedule::{Action, ActionId, ActionKind};
@@ -98,7 +99,10 @@ pub struct Applied {
 pub struct Core {
     planner: Planner,
     base: Arc<dyn Map>,
+    /// Edges closed one by one by operators.
     blocked: Vec<(NodeId, NodeId)>,
+    /// Doors closed by name (their edges are closed too; see `doors`).
+    closed_doors: Vec<String>,
     map_rev: u64,
     reqs: Vec<ReqRec>,
     bots: Vec<BotRec>,
@@ -186,6 +190,7 @@ impl Core {
             planner,
             base,
             blocked: Vec::new(),
+            closed_doors: Vec::new(),
             map_rev: 0,
             reqs: Vec::new(),
             bots: vec![BotRec::default(); n],
@@ -463,10 +468,7 @@ impl Core {
                 } else {
                     self.blocked.retain(|&(a, b)| (a, b) != e && (b, a) != e);
                 }
-                if let Some(g) = without_edges(&*self.base, &self.blocked) {
-                    let _ = self.planner.map_changed(Arc::new(g));
-                }
-                self.map_rev += 1;
+                self.map_changed();
                 let kind = if block {
                     "edge_blocked"
                 } else {
@@ -480,6 +482,14 @@ impl Core {
                     None,
                     Some(format!("{from} – {to}")),
                 );
+            }
+            Op::CloseDoor { door } | Op::OpenDoor { door } => {
+                raw.extend(self.planner.advance(now, &[]));
+                let close = matches!(op, Op::CloseDoor { .. });
+                self.set_door(door, close);
+                self.map_changed();
+                let kind = if close { "door_closed" } else { "door_opened" };
+                self.push_event(&mut out, t, kind, None, None, Some(door.clone()));
             }
         }
         self.absorb(t, raw, &mut out);

@@ -3,8 +3,8 @@
 
 use super::{item_id, kind_word, status_of, Core};
 use crate::wire::{
-    EdgeRef, MapView, PlanAction, PlanView, RequestStatus, RequestView, RobotView, ScheduleView,
-    Stats, Window,
+    DoorView, EdgeRef, MapView, PlanAction, PlanView, RequestStatus, RequestView, RobotView,
+    ScheduleView, Stats, Window,
 };
 use baton::format::PlanFile;
 use baton::map::NodeId;
@@ -229,7 +229,29 @@ impl Core {
                     to: self.base.name(b),
                 })
                 .collect(),
+            doors: self.door_views(),
         }
+    }
+
+    fn door_views(&self) -> Vec<DoorView> {
+        let Some(l) = self.base.layout() else {
+            return Vec::new();
+        };
+        l.doors
+            .iter()
+            .map(|d| DoorView {
+                name: d.name.clone(),
+                closed: self.closed_doors().contains(&d.name),
+                edges: d
+                    .edges
+                    .iter()
+                    .map(|&(a, b)| EdgeRef {
+                        from: self.base.name(a),
+                        to: self.base.name(b),
+                    })
+                    .collect(),
+            })
+            .collect()
     }
 
     /// Counters.
