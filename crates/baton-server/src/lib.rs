@@ -96,8 +96,10 @@ pub struct Options {
 pub const DEFAULT_TRANSFER_BUDGET: u64 = 300;
 
 /// Most robots a group of plans tied together by planned hand-overs may hold
-/// (`PlannerConfig::max_tied`): 2, so a robot is tied to at most one partner at a time and a
-/// chain of hand-overs is not planned. Each bid walks the tied group downstream of its change;
+/// (`PlannerConfig::max_tied`): 2, so a transfer bid ties a robot to at most one partner at a
+/// time and does not plan a chain of hand-overs (joint and chain bids for an item no single
+/// robot, or no pair, may carry are not bounded: they decide whether a request is accepted at
+/// all). Each bid walks the tied group downstream of its change;
 /// in the load benchmark (docs/server.md) unbounded groups grew to 20–40 of the 80 robots and
 /// a request took 24 ms to plan on average, against 2.2 ms at this bound.
 pub const DEFAULT_MAX_TIED: usize = 2;

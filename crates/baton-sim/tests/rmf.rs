@@ -296,6 +296,66 @@ fn a_lift_robot_delivers_across_floors() {
 }
 
 #[test]
+fn floor_bound_robots_hand_over_at_the_lift_lobbies_through_a_lift_shuttle() {
+    // The lift robot bound to the lift and its lobbies (a shuttle: it never enters a floor), so
+    // a parcel from the L1 mail room to the L2 office needs both floor-bound robots: floor1_bot
+    // hands it to lift_bot at lobby_1, lift_bot rides up and hands it to floor2_bot at lobby_2.
+    let base = two_levels();
+    let mut doc: Value = serde_json::from_str(&write_scenario(&base)).unwrap();
+    doc["items"] = json!([item("parcel", "mailroom_1", "office_2", 900.0)]);
+    for r in doc["robots"].as_array_mut().unwrap() {
+        // The importer binds no robot (Open-RMF robots may ride lifts): bind them here.
+        if r["id"] == "floor1_bot" {
+            r["zone"] = json!("L1");
+        }
+        if r["id"] == "floor2_bot" {
+            r["zone"] = json!("L2");
+        }
+        if r["id"] == "lift_bot" {
+            r["zone"] = json!(["lobby_1", "lift_a_1", "lift_a_2", "lobby_2"]);
+            r["start"] = json!("lobby_1");
+            r.as_object_mut().unwrap().remove("end");
+        }
+    }
+    let sc = read_scenario(&doc.to_string()).expect("the shuttle scenario reads");
+    let (sched, _) = solve(&sc, AuctionOptions::default());
+    let plan = plan_file(&sc, &sched);
+    let report = check(&sc, &plan);
+    assert!(report.violations.is_empty(), "{:#?}", report.violations);
+    assert_eq!(plan.summary.delivered, 1, "{:?}", sched.rejected);
+    let sends: Vec<(String, String, String)> = plan
+        .robots
+        .iter()
+        .flat_map(|r| r.actions.iter().map(move |a| (r, a)))
+        .filter(|(_, a)| a.kind == ActionKindWire::TransferSend)
+        .map(|(r, a)| {
+            let to = a.partner.clone().unwrap_or_default();
+            (r.id.clone(), to, a.location.clone().unwrap_or_default())
+        })
+        .collect();
+    assert_eq!(
+        sends,
+        [
+            (
+                "floor1_bot".to_string(),
+                "lift_bot".to_string(),
+                "lobby_1".to_string()
+            ),
+            ("lift_bot".into(), "floor2_bot".into(), "lobby_2".into())
+        ]
+    );
+    // Executed by the simulator too, and delivered by floor2_bot.
+    let out = run(&sc, "{}");
+    assert_eq!(out.history.summary.delivered, 1);
+    let by = out.history.robots.iter().find(|r| {
+        r.actions
+            .iter()
+            .any(|a| a.kind == ActionKindWire::Deliver && a.item.as_deref() == Some("parcel"))
+    });
+    assert_eq!(by.map(|r| r.id.as_str()), Some("floor2_bot"));
+}
+
+#[test]
 fn closing_the_mail_door_re_plans_the_long_way_round() {
     let base = two_levels();
     let sc = with_items(

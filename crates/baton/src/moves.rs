@@ -17,6 +17,22 @@ pub use crate::delta::Evaluator;
 /// Link id of a transfer pair created by a move, replaced by a fresh id when applied.
 pub const NEW_LINK: u64 = u64::MAX;
 
+/// How many distinct placeholder links one move may create ([`new_link`]).
+pub const NEW_LINKS: u64 = 16;
+
+/// The placeholder link of a move's `k`-th new transfer pair (`new_link(0)` is [`NEW_LINK`]),
+/// for moves that create several (a chain of hand-overs); each is replaced by its own fresh id
+/// when applied.
+pub const fn new_link(k: usize) -> u64 {
+    NEW_LINK - k as u64
+}
+
+/// Whether `link` is a placeholder ([`new_link`]) rather than a link id of the schedule.
+/// Sound because ids come from one counter starting at 1 and never get near `u64::MAX`.
+pub const fn is_new_link(link: u64) -> bool {
+    link > NEW_LINK - NEW_LINKS
+}
+
 /// What kind of bid a move is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MoveKind {
@@ -92,8 +108,18 @@ pub fn apply(
         .iter()
         .map(|(r, _)| (*r, sched.plans[*r].actions.clone()))
         .collect();
+    // One id for the move's new link (kept even when it makes none, so ids stay as they
+    // were), or one per placeholder of a chain.
+    let links = mv
+        .changes
+        .iter()
+        .flat_map(|(_, seq)| seq.iter())
+        .filter(|a| is_new_link(a.link))
+        .map(|a| NEW_LINK - a.link + 1)
+        .max()
+        .unwrap_or(1);
     let link = sched.next_id;
-    sched.next_id += 1;
+    sched.next_id += links;
     for (r, seq) in &mv.changes {
         let mut seq = seq.clone();
         for a in &mut seq {
@@ -101,8 +127,8 @@ pub fn apply(
                 a.id = sched.next_id;
                 sched.next_id += 1;
             }
-            if a.link == NEW_LINK {
-                a.link = link;
+            if is_new_link(a.link) {
+                a.link = link + (NEW_LINK - a.link);
             }
         }
         sched.plans[*r].actions = seq;

@@ -4,7 +4,9 @@
 //!   simulator;
 //! - every item whose retrieving robot may not visit its dropoff reaches it through hand-overs,
 //!   each at a node both robots of the hand-over may visit;
-//! - every plan passes the checker (zone rule included), and its cost is the checker's.
+//! - every plan passes the checker (zone rule included), and its cost is the checker's;
+//! - on three bands in a row (`common::band_split`), items that cross two bands go through
+//!   chains of hand-overs and the plans and executed histories still pass the checker.
 
 mod common;
 
@@ -16,7 +18,7 @@ use baton::model::WindowKind;
 use baton::schedule::{ActionKind, Schedule};
 use baton_sim::generate::{paper_grid, GridSpec};
 use baton_sim::sim::{simulate, SimConfig};
-use common::{close, describe, report, zone_split, zoned_scenarios, GenOpts};
+use common::{band_split, close, describe, report, zone_split, zoned_scenarios, GenOpts};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 
@@ -85,6 +87,42 @@ proptest! {
         prop_assert!(rep.is_valid(), "{rep}\n{}", describe(&sc, &sched));
         zones_kept(&sc, &sched)?;
         prop_assert!(close(sched.cost().0, rep.summary.cost, 1e-9));
+    }
+}
+
+proptest! {
+    #![proptest_config(common::proptest_config(256))]
+
+    /// Three bands in a row (`common::band_split`): items from the west band to the east one
+    /// go through a chain of hand-overs when no unbound robot can carry them; every plan is
+    /// valid, keeps its zones, and costs what the checker says.
+    #[test]
+    fn chains_across_three_zones_keep_their_zones_and_pass_the_checker(
+        seed in 0u64..10_000,
+        items in 1usize..10,
+        robots in 3usize..7,
+        hard in any::<bool>(),
+        cuts in (0..16u32, 0..16u32),
+        picks in prop::collection::vec(0..4u8, 8),
+    ) {
+        let spec = GridSpec {
+            size: 8,
+            min_separation: 2,
+            windows: if hard { WindowKind::Hard } else { WindowKind::Soft },
+            window: if hard { 25.0 } else { 10.0 },
+            ..GridSpec::paper(items, robots)
+        };
+        let sc = band_split(paper_grid(&spec, seed), cuts, &picks);
+        let (sched, _) = solve(&sc, AuctionOptions::default());
+        let rep = report(&sc, &sched);
+        prop_assert!(rep.is_valid(), "{rep}\n{}\n{:?}", describe(&sc, &sched), sched.rejected);
+        zones_kept(&sc, &sched)?;
+        prop_assert!(close(sched.cost().0, rep.summary.cost, 1e-9));
+        // Executed too: the simulator's history stays valid.
+        let out = simulate(&sc, &SimConfig::default());
+        prop_assert!(!out.timed_out, "the simulation timed out");
+        let rep = check_history(&sc, &out.history);
+        prop_assert!(rep.is_valid(), "{rep}");
     }
 }
 

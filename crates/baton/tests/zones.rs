@@ -314,3 +314,85 @@ fn the_checker_rejects_a_leg_the_zone_cannot_drive() {
     assert_eq!(zone.len(), 1, "{rep}");
     assert!(zone[0].message.contains("no path inside"), "{rep}");
 }
+
+/// The corridor with three robots in a row of zones: `w` on a..c, `m` on c..d, `e` on d..f.
+/// No two of w and e share a node, so an item from a to f needs w → m → e.
+fn three_zone_fleet(windows: &str, latest: f64) -> Value {
+    let robots = json!([
+        { "id": "w", "start": "a", "capacity": 1, "speed": 1, "zone": ["a", "b", "c"] },
+        { "id": "m", "start": "d", "capacity": 1, "speed": 1, "zone": ["c", "d"] },
+        { "id": "e", "start": "f", "capacity": 1, "speed": 1, "zone": ["d", "e", "f"] }
+    ]);
+    let items = json!([
+        { "id": "x", "pickup": "a", "dropoff": "f", "earliest": 0, "latest": latest, "windows": windows }
+    ]);
+    corridor(robots, items)
+}
+
+#[test]
+fn an_item_across_three_zones_goes_through_a_chain_of_two_hand_overs() {
+    for windows in ["hard", "soft"] {
+        let sc = scenario(&three_zone_fleet(windows, 50.0));
+        let (sched, _) = solve(&sc, AuctionOptions::default());
+        assert!(sched.rejected.is_empty(), "{windows}: {:?}", sched.rejected);
+        assert_valid(&sc, &sched);
+        assert_in_zones(&sc, &sched);
+        // w hands to m at c, m to e at d; e delivers.
+        let sends: Vec<(String, String)> = sched
+            .plans
+            .iter()
+            .flat_map(|p| p.actions.iter().map(move |a| (p.robot, a)))
+            .filter(|(_, a)| a.kind == ActionKind::TransferSend)
+            .map(|(r, a)| (sc.robots[r].id.clone(), sc.map.name(a.loc.unwrap())))
+            .collect();
+        assert_eq!(
+            sends,
+            [("w".to_string(), "c".to_string()), ("m".into(), "d".into())],
+            "{windows}"
+        );
+        let deliverer = sched
+            .plans
+            .iter()
+            .find(|p| p.actions.iter().any(|a| a.kind == ActionKind::Deliver))
+            .map(|p| sc.robots[p.robot].id.as_str());
+        assert_eq!(deliverer, Some("e"), "{windows}");
+        // a → c (2), c → d (m is there: 1), d → f (2) plus the waits: delivered at 5.
+        let e = &sched.plans[2];
+        let k = e
+            .actions
+            .iter()
+            .position(|a| a.kind == ActionKind::Deliver)
+            .unwrap();
+        assert_eq!(e.times[k].0, 5.0, "{windows}");
+    }
+}
+
+#[test]
+fn a_chain_that_cannot_make_a_hard_deadline_is_rejected_with_the_zones_named() {
+    // Delivered at 5 at the earliest, due by 4.
+    let sc = scenario(&three_zone_fleet("hard", 4.0));
+    let (sched, _) = solve(&sc, AuctionOptions::default());
+    assert_eq!(sched.rejected.len(), 1, "{:?}", sched.rejected);
+    assert_valid(&sc, &sched);
+    let why = &sched.rejected[0].reason;
+    assert!(why.contains("no chain of hand-overs"), "{why}");
+    assert!(why.contains("\"a\"") && why.contains("\"f\""), "{why}");
+}
+
+#[test]
+fn an_online_request_across_three_zones_is_accepted_through_a_chain() {
+    let mut v = three_zone_fleet("soft", 50.0);
+    let item = scenario(&v).items.remove(0);
+    v["items"] = json!([]);
+    let mut planner = baton::online::Planner::new(
+        scenario(&v),
+        baton::online::PlannerConfig::default(),
+        baton::units::Time::ZERO,
+    );
+    let d = planner.request(item).expect("a valid request");
+    assert!(d.accepted, "{d:?}");
+    assert_eq!(d.robots, [0, 1, 2], "w, then m, then e");
+    let sched = planner.schedule();
+    assert_valid(planner.scenario(), sched);
+    assert_in_zones(planner.scenario(), sched);
+}

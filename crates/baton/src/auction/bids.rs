@@ -11,7 +11,7 @@ use crate::insert::{best_insertion, Insertion};
 use crate::model::{ItemIdx, RobotIdx, Scenario, WindowKind};
 use crate::moves::{Evaluator, Move};
 use crate::schedule::{Action, Schedule};
-use crate::transfer::{best_joint, TransferScratch};
+use crate::transfer::{best_chain, best_joint, TransferScratch};
 use crate::units::Cost;
 use rayon::prelude::*;
 use std::cell::RefCell;
@@ -352,6 +352,31 @@ impl Auction {
             }
         }
         self.ev.max_handover_wait = limit;
+        best
+    }
+
+    /// The cheapest chain bid ([`best_chain`]) for any pending item when robots are bound to
+    /// zones (without zones any two robots can meet, so a joint bid's pair always exists).
+    pub(super) fn best_chain_any(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        pending: &[ItemIdx],
+    ) -> Option<Move> {
+        if !sc.has_zones() || self.stop() {
+            return None;
+        }
+        let mut best: Option<Move> = None;
+        for &m in pending {
+            if self.stop() {
+                return None;
+            }
+            if let Some(mv) = best_chain(sc, sched, m, &mut self.stn) {
+                if best.as_ref().is_none_or(|b| mv.delta < b.delta) {
+                    best = Some(mv);
+                }
+            }
+        }
         best
     }
 }

@@ -371,7 +371,9 @@ impl Auction {
         pending: &mut Vec<ItemIdx>,
         touched: &mut Vec<RobotIdx>,
     ) -> bool {
-        let Some(mv) = self.best_joint_any(sc, sched, pending) else {
+        let joint = self.best_joint_any(sc, sched, pending);
+        // Zones no pair bridges: a chain of hand-overs through robots in between.
+        let Some(mv) = joint.or_else(|| self.best_chain_any(sc, sched, pending)) else {
             return false;
         };
         let Ok(refreshed) = apply(sc, sched, &mv, &mut self.stn) else {

@@ -98,7 +98,8 @@ mod zones {
 
     /// Why item `m`, which no robot may serve alone, was rejected: the zones of its pickup
     /// and of its dropoff, and whether no chain of shared nodes joins them, or one hand-over
-    /// cannot make the deadline (with the earliest it could), or only a longer chain could.
+    /// cannot make the deadline (with the earliest it could), or no chain of several
+    /// ([`crate::transfer::best_chain`]) fit.
     pub(super) fn cross_zone_reason(sc: &Scenario, m: ItemIdx) -> String {
         let it = &sc.items[m];
         let (from, to) = (zones_at(sc, it.pickup), zones_at(sc, it.dropoff));
@@ -112,7 +113,10 @@ mod zones {
         }
         let earliest = one_handover(sc, m);
         if !earliest.is_finite() {
-            return format!("{ends}; they share no node, and a chain of two or more hand-overs across zones is not searched");
+            return format!(
+                "{ends}; no two robots' zones join them, and no chain of hand-overs through up to {} robots could fit it into their schedules without missing a hard time window or exceeding a capacity",
+                crate::transfer::chain::MAX_ROBOTS
+            );
         }
         if earliest.0 > it.latest.0 + tol::REL {
             return format!(

@@ -7,7 +7,7 @@ use crate::insert::{best_insertion, insertion_move, Insertion};
 use crate::model::{ItemIdx, RobotIdx, Scenario};
 use crate::moves::apply;
 use crate::schedule::Schedule;
-use crate::transfer::best_joint;
+use crate::transfer::{best_chain, best_joint};
 use crate::units::Cost;
 use rand::seq::SliceRandom;
 use rand::Rng;
@@ -89,6 +89,10 @@ impl Improver {
                         }
                     }
                 }
+            }
+            if best.is_none() && sc.has_zones() {
+                // Zones no pair bridges: a chain of hand-overs, as the auction places it.
+                best = best_chain(sc, sched, m, &mut self.stn);
             }
             let placed = best.is_some_and(|mv| apply(sc, sched, &mv, &mut self.stn).is_ok());
             if !placed {

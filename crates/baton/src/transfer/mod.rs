@@ -28,6 +28,7 @@
 
 mod bounds;
 mod candidates;
+pub mod chain;
 mod delivers;
 mod holder;
 mod price;
@@ -36,6 +37,7 @@ mod search;
 mod tied_runs;
 
 pub use bounds::{Bound, BoundSet};
+pub use chain::best_chain;
 pub use holder::{holder_side, Holder};
 
 use candidates::{Class, PerClass};

@@ -931,3 +931,58 @@ pub fn zone_split(mut sc: Scenario, cut: u32, overlap: u32, picks: &[u8]) -> Sce
     }
     sc
 }
+
+/// Three column bands of a grid scenario at least three blocks wide, each sharing one column
+/// with the next: `west` = 0..=a, `mid` = a..=b, `east` = b..=width−1 (a < b, from `cuts`).
+/// Robots 0, 1 and 2 are bound to west, mid and east; the others by `picks` (0: unbound).
+/// An item from west to east can only cross by a chain of two hand-overs when mid has no
+/// unbound robot. A robot carrying an item whose dropoff is outside its band stays unbound.
+pub fn band_split(mut sc: Scenario, cuts: (u32, u32), picks: &[u8]) -> Scenario {
+    let (xy, _) = sc.map.grid_table().expect("a grid");
+    let xy: Vec<(u32, u32)> = xy.to_vec();
+    let width = xy.iter().map(|p| p.0).max().unwrap_or(0) + 1;
+    assert!(width >= 3, "band_split needs a grid three blocks wide");
+    let a = cuts.0 % (width - 2);
+    let b = a + 1 + cuts.1 % (width - 2 - a);
+    let band = |lo: u32, up: u32| -> Vec<NodeId> {
+        (0..xy.len() as NodeId)
+            .filter(|&n| (lo..=up).contains(&xy[n as usize].0))
+            .collect()
+    };
+    let zones: Vec<(Arc<ZoneMap>, u32)> = [("west", 0, a), ("mid", a, b), ("east", b, width - 1)]
+        .into_iter()
+        .map(|(name, lo, up)| {
+            let z = ZoneMap::new(sc.map.clone(), Some(name.into()), band(lo, up));
+            (Arc::new(z), lo)
+        })
+        .collect();
+    let max_cap = sc.robots.iter().map(|r| r.capacity).max().unwrap_or(1);
+    for (i, r) in sc.robots.iter_mut().enumerate() {
+        r.capacity = max_cap;
+        let pick = if i < 3 {
+            i + 1
+        } else {
+            picks[i % picks.len()] as usize % 4
+        };
+        let Some((zone, lo)) = pick.checked_sub(1).map(|k| zones[k].clone()) else {
+            continue;
+        };
+        if r.carrying
+            .iter()
+            .any(|&m| !zone.contains(sc.items[m].dropoff))
+        {
+            continue;
+        }
+        if !zone.contains(r.start) {
+            let (_, y) = xy[r.start as usize];
+            let at = xy.iter().position(|&p| p == (lo, y)).expect("a grid node");
+            r.start = at as NodeId;
+        }
+        if r.end.is_some_and(|e| !zone.contains(e)) {
+            r.end = None;
+        }
+        r.end_latest = None;
+        r.zone = Some(zone);
+    }
+    sc
+}
