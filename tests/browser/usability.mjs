@@ -446,6 +446,22 @@ try {
   console.log(`  blocked list: "${listed.trim()}"`);
   await page.uncheck('#edge-mode');
 
+  say('close a door by name, see it closed and drawn blocked, open it again');
+  const doorButton = '#door-list button[data-door="south_fire_door"]';
+  await page.waitForSelector(`#doors:not([hidden]) ${doorButton}`);
+  expect(await page.getAttribute(doorButton, 'aria-label') === 'Close door south_fire_door', 'the door button to say Close');
+  await page.click(doorButton);
+  await waitFor(page, 'the door shown closed and its edge drawn blocked', () =>
+    document.querySelector('[data-door-row="south_fire_door"] .muted')?.textContent === 'closed'
+      && window.baton.model.layout.blocked.size === 1);
+  await waitFor(page, 'the event log to tell it', () => window.baton.logText().includes('door closed'));
+  expect(await page.getAttribute(doorButton, 'aria-label') === 'Open door south_fire_door', 'the door button to say Open');
+  await page.click(doorButton);
+  await waitFor(page, 'the door shown open and nothing blocked', () =>
+    document.querySelector('[data-door-row="south_fire_door"] .muted')?.textContent === 'open'
+      && window.baton.model.layout.blocked.size === 0);
+  console.log(`  door: ${await page.textContent('#op-answer')}`);
+
   say('routes start at the robot, along the edge it drives');
   // Wait for a robot that is driving and has a route: a check of none would assert nothing.
   await waitFor(page, 'a driving robot with a route on the map', () => {

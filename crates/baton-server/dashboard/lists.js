@@ -392,6 +392,8 @@ const WORDS = {
   factsheet_mismatch: 'robot differs from its registration',
   edge_blocked: 'edge blocked',
   edge_reopened: 'edge reopened',
+  door_closed: 'door closed',
+  door_opened: 'door opened',
   // The page's own lines, not the server's events.
   connection_lost: 'connection lost',
   resynced: 'reconnected',

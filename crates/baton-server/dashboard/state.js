@@ -279,6 +279,8 @@ export class Model {
       }
       case 'edge_blocked':
       case 'edge_reopened':
+      case 'door_closed':
+      case 'door_opened':
         out.map = true;
         out.schedule = true;
         break;
