@@ -26,8 +26,10 @@ use crate::tol;
 use crate::units::Cost;
 use std::collections::VecDeque;
 
-/// The most robots one chain may have (so at most this many minus one hand-overs).
-pub const MAX_ROBOTS: usize = 5;
+/// The most robots one chain may have (so at most this many minus one hand-overs): far more
+/// than any building needs (a floor robot, lift shuttles, a robot on another floor), and it
+/// bounds the depth of the path search.
+pub const MAX_ROBOTS: usize = 64;
 /// The most robot paths tried for one item.
 pub const MAX_PATHS: usize = 32;
 
