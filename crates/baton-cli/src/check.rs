@@ -6,7 +6,7 @@ use crate::files::{load_plan, load_scenario};
 use crate::show::summary;
 use crate::Outcome;
 use anyhow::{bail, Context};
-use baton::check::{check, check_history, Report};
+use baton::check::{check_history, check_with, CheckOptions, Report};
 use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
@@ -23,6 +23,11 @@ pub struct CheckArgs {
     /// upper time bounds become lateness instead of violations).
     #[arg(long)]
     history: bool,
+    /// The plan was made without transfers (`baton solve --no-transfers`): it must have no
+    /// hand-over, and it may reject a soft-window item that no single robot can carry inside
+    /// its zone (no plan without transfers can deliver it).
+    #[arg(long, conflicts_with = "history")]
+    no_transfers: bool,
 }
 
 /// Runs `baton check`.
@@ -35,7 +40,10 @@ pub fn run(args: CheckArgs) -> Outcome {
     let report = if args.history {
         check_history(&sc, &plan)
     } else {
-        check(&sc, &plan)
+        let opts = CheckOptions {
+            transfers: !args.no_transfers,
+        };
+        check_with(&sc, &plan, opts)
     };
     let what = if args.history { "history" } else { "plan" };
     std::io::stdout()

@@ -61,19 +61,68 @@ pub fn run(a: BuildingArgs) -> Outcome {
         spec.windows = WindowKind::Hard;
     }
     let tower = office_tower(&spec, a.seed);
-    let text = with_zones(&tower).context("writing the robots' zones")?;
+    let text = file_text(&tower).context("writing the scenario")?;
     write_output(a.out.as_deref(), &text, "scenario")?;
     Ok(ExitCode::SUCCESS)
 }
 
-/// The scenario's JSON with `"zone"` on every floor-bound robot.
-fn with_zones(t: &Tower) -> anyhow::Result<String> {
-    let mut doc: Value = serde_json::from_str(&write_scenario(&t.scenario))?;
-    let robots = doc["robots"].as_array_mut().context("no robots array")?;
-    for (r, zone) in robots.iter_mut().zip(&t.zones) {
-        if let (Some(o), Some(z)) = (r.as_object_mut(), zone) {
-            o.insert("zone".into(), Value::String(z.clone()));
-        }
-    }
+/// The scenario's JSON, the floor-bound robots' `"zone"` included (the scenario carries it),
+/// with every object's keys in alphabetical order: the form this command has always written
+/// (it used to add the zones through a `serde_json::Value`, which sorts keys), kept so files
+/// generated before and after compare byte for byte.
+fn file_text(t: &Tower) -> anyhow::Result<String> {
+    let doc: Value = serde_json::from_str(&write_scenario(&t.scenario))?;
     Ok(serde_json::to_string_pretty(&doc)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use baton::format::read_scenario;
+
+    /// The text the command wrote before the scenario carried its zones: the zones added to
+    /// the unzoned scenario's JSON.
+    fn old_text(t: &Tower) -> String {
+        let mut bare = t.scenario.clone();
+        bare.robots.iter_mut().for_each(|r| r.zone = None);
+        let mut doc: Value = serde_json::from_str(&write_scenario(&bare)).unwrap();
+        let robots = doc["robots"].as_array_mut().unwrap();
+        for (r, zone) in robots.iter_mut().zip(&t.zones) {
+            if let (Some(o), Some(z)) = (r.as_object_mut(), zone) {
+                o.insert("zone".into(), Value::String(z.clone()));
+            }
+        }
+        serde_json::to_string_pretty(&doc).unwrap()
+    }
+
+    #[test]
+    fn the_file_is_unchanged_and_reads_back_the_scenarios_zones() {
+        let mut spec = TowerSpec::new(3, 6, 12);
+        spec.lift_robots = 2;
+        let t = office_tower(&spec, 5);
+        let text = file_text(&t).unwrap();
+        assert_eq!(text, old_text(&t));
+        let read = read_scenario(&text).unwrap();
+        for (r, (got, zone)) in t
+            .scenario
+            .robots
+            .iter()
+            .zip(read.robots.iter().zip(&t.zones))
+        {
+            assert_eq!(r.zone, got.zone, "robot {}", r.id);
+            let name = r
+                .zone
+                .as_ref()
+                .and_then(|z| z.zone_name().map(str::to_string));
+            assert_eq!(&name, zone);
+        }
+        assert_eq!(
+            t.scenario
+                .robots
+                .iter()
+                .filter(|r| r.zone.is_some())
+                .count(),
+            4
+        );
+    }
 }

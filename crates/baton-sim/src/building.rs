@@ -14,7 +14,7 @@
 //! a floor-bound robot may drive), and the mail rooms as places. Hand-overs happen at the lobbies
 //! and mail rooms (the transfer points); an item may wait in a mail room (the stations).
 
-use baton::map::{GraphEdge, GraphMap, Layout, Level, Lift, Place, PlaceKind, Zone};
+use baton::map::{GraphEdge, GraphMap, Layout, Level, Lift, Map, Place, PlaceKind, Zone, ZoneMap};
 use baton::model::{Item, Params, Robot, Scenario, WindowKind};
 use baton::units::{Dist, Time};
 use rand::{Rng, SeedableRng};
@@ -73,8 +73,9 @@ impl TowerSpec {
 }
 
 /// A generated tower: the scenario, and for each robot the zone it is bound to (`None`: it
-/// rides lifts). The scenario's robots carry no `zone` themselves; `baton generate building`
-/// writes the zones into the file, and reading that file binds them (`Robot::zone`).
+/// rides lifts). The scenario's floor-bound robots carry their floor's zone (`Robot::zone`,
+/// one [`ZoneMap`] per floor shared by its robots), bound exactly as reading the written file
+/// binds it, so an in-process user plans with zoned robots; `zones` names them.
 #[derive(Clone, Debug)]
 pub struct Tower {
     /// The scenario.
@@ -223,6 +224,8 @@ fn tower_map(spec: &TowerSpec) -> (GraphMap, Vec<Floor>) {
 pub fn office_tower(spec: &TowerSpec, seed: u64) -> Tower {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (map, floors) = tower_map(spec);
+    let map: Arc<dyn Map> = Arc::new(map);
+    let floor_zones = floor_zones(&map);
     let mut robots = Vec::with_capacity(spec.robots);
     let mut zones = Vec::with_capacity(spec.robots);
     for i in 0..spec.robots {
@@ -239,7 +242,7 @@ pub fn office_tower(spec: &TowerSpec, seed: u64) -> Tower {
             available_from: Time::ZERO,
             end_latest: None,
             carrying: Vec::new(),
-            zone: None,
+            zone: (!rides).then(|| floor_zones[k].clone()),
         });
         zones.push((!rides).then(|| format!("F{}", k + 1)));
     }
@@ -280,7 +283,7 @@ pub fn office_tower(spec: &TowerSpec, seed: u64) -> Tower {
     let mut stations: Vec<u32> = floors.iter().map(|f| f.mail).collect();
     stations.sort_unstable();
     let scenario = Scenario {
-        map: Arc::new(map),
+        map,
         transfer_points: Some(transfer),
         stations,
         params: Params {
@@ -295,6 +298,16 @@ pub fn office_tower(spec: &TowerSpec, seed: u64) -> Tower {
         items,
     };
     Tower { scenario, zones }
+}
+
+/// One shared [`ZoneMap`] per floor, named as the layout names it (`F1`, `F2`, …), in floor
+/// order: what reading `"zone": "Fk"` from the file builds.
+fn floor_zones(map: &Arc<dyn Map>) -> Vec<Arc<ZoneMap>> {
+    let zones = map.layout().map(|l| l.zones.clone()).unwrap_or_default();
+    zones
+        .into_iter()
+        .map(|z| Arc::new(ZoneMap::new(map.clone(), Some(z.name), z.nodes)))
+        .collect()
 }
 
 #[cfg(test)]

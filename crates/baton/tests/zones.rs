@@ -395,4 +395,78 @@ fn an_online_request_across_three_zones_is_accepted_through_a_chain() {
     let sched = planner.schedule();
     assert_valid(planner.scenario(), sched);
     assert_in_zones(planner.scenario(), sched);
+
+#[test]
+fn without_transfers_a_soft_cross_zone_item_may_be_rejected_and_nothing_else() {
+    use baton::check::{check, check_with, CheckOptions, Rule};
+    use baton::format::plan_file;
+    let off = CheckOptions { transfers: false };
+    // b → e: no single robot's zone holds both ends; w and e share c and d.
+    let sc = scenario(&two_zone_fleet("soft", 50.0));
+    let (plain, _) = solve(&sc, no_transfers());
+    assert_eq!(
+        plain.rejected.len(),
+        1,
+        "the planner refuses it without transfers"
+    );
+    let plan = plan_file(&sc, &plain);
+    assert!(
+        check_with(&sc, &plan, off).is_valid(),
+        "{}",
+        check_with(&sc, &plan, off)
+    );
+    // Checked as a plan that could have used transfers, the rejection is the planner's fault.
+    let rep = check(&sc, &plan);
+    assert_eq!(rep.of_rule(Rule::Accounting).count(), 1, "{rep}");
+    // A plan with a hand-over is not a plan without transfers.
+    let (with, _) = solve(&sc, AuctionOptions::default());
+    let rep = check_with(&sc, &plan_file(&sc, &with), off);
+    assert_eq!(rep.of_rule(Rule::TransferMatch).count(), 2, "{rep}");
+    // An item the west robot serves alone (b → c) may not be rejected, even without transfers:
+    // drop its actions and list it as rejected.
+    let robots = json!([
+        { "id": "w", "start": "a", "capacity": 1, "speed": 1, "zone": "west" },
+        { "id": "e", "start": "f", "capacity": 1, "speed": 1, "zone": "east" }
+    ]);
+    let items = json!([
+        { "id": "m", "pickup": "b", "dropoff": "c", "earliest": 0, "latest": 50, "windows": "soft" }
+    ]);
+    let sc = scenario(&corridor(robots, items));
+    let (sched, _) = solve(&sc, no_transfers());
+    let mut bad = plan_file(&sc, &sched);
+    for rp in &mut bad.robots {
+        rp.actions.retain(|a| a.item.is_none());
+    }
+    bad.rejected.push("m".into());
+    let rep = check_with(&sc, &bad, off);
+    let acc: Vec<_> = rep.of_rule(Rule::Accounting).collect();
+    assert_eq!(acc.len(), 1, "{rep}");
+    assert!(acc[0].message.contains("without transfers"), "{rep}");
+}
+
+#[test]
+fn an_item_no_chain_of_zones_can_carry_may_be_rejected_by_any_plan() {
+    use baton::check::check;
+    use baton::format::plan_file;
+    // Built in memory (the reader refuses it): w's zone {a, b}, e's {e, f}, a soft item b → e.
+    let robots = json!([
+        { "id": "w", "start": "a", "capacity": 1, "speed": 1, "zone": "west" },
+        { "id": "e", "start": "f", "capacity": 1, "speed": 1, "zone": "east" }
+    ]);
+    let mut sc = scenario(&corridor(robots, json!([])));
+    let west = baton::map::ZoneMap::new(sc.map.clone(), None, vec![0, 1]);
+    let east = baton::map::ZoneMap::new(sc.map.clone(), None, vec![4, 5]);
+    sc.robots[0].zone = Some(std::sync::Arc::new(west));
+    sc.robots[1].zone = Some(std::sync::Arc::new(east));
+    sc.items.push(baton::model::Item::new(
+        "m",
+        1,
+        4,
+        baton::units::Time(0.0),
+        baton::units::Time(50.0),
+    ));
+    let (sched, _) = solve(&sc, AuctionOptions::default());
+    assert_eq!(sched.rejected.len(), 1);
+    let rep = check(&sc, &plan_file(&sc, &sched));
+    assert!(rep.is_valid(), "{rep}");
 }

@@ -2,9 +2,9 @@
 
 use super::custody::Custody;
 use super::resolve::Run;
-use super::{Ctx, Rule};
+use super::{unservable, Ctx, Rule};
 use crate::format::plan::ActionKindWire;
-use crate::model::{ItemIdx, WindowKind};
+use crate::model::{ItemIdx, RobotIdx, WindowKind};
 
 /// Checks the outcome lists (`rejected`, `cancelled`, `lost`) against what the actions did.
 pub(super) fn check(ctx: &mut Ctx<'_>, runs: &[Run<'_>], custody: &Custody) {
@@ -21,8 +21,15 @@ pub(super) fn check(ctx: &mut Ctx<'_>, runs: &[Run<'_>], custody: &Custody) {
             vec![false; n]
         },
     };
+    let soft_rejected =
+        (0..n).any(|m| outcomes.rejected[m] && ctx.sc.window_kind(m) != WindowKind::Hard);
+    let groups = if soft_rejected && !ctx.history() {
+        unservable::groups(ctx)
+    } else {
+        Vec::new()
+    };
     for m in 0..n {
-        check_item(ctx, m, &outcomes, custody);
+        check_item(ctx, m, &outcomes, custody, &groups);
     }
     if !ctx.history() {
         return;
@@ -39,7 +46,13 @@ struct Outcomes {
 }
 
 /// Item `m` ends in exactly one outcome, and only in one it may have.
-fn check_item(ctx: &mut Ctx<'_>, m: ItemIdx, outcomes: &Outcomes, custody: &Custody) {
+fn check_item(
+    ctx: &mut Ctx<'_>,
+    m: ItemIdx,
+    outcomes: &Outcomes,
+    custody: &Custody,
+    groups: &[RobotIdx],
+) {
     let sc = ctx.sc;
     let id = &sc.items[m].id;
     let Outcomes {
@@ -48,14 +61,27 @@ fn check_item(ctx: &mut Ctx<'_>, m: ItemIdx, outcomes: &Outcomes, custody: &Cust
         lost,
     } = outcomes;
     // Online, an item can also be refused because no working robot is left to carry it,
-    // whatever its windows; a plan may only reject hard-window items.
-    if rejected[m] && sc.window_kind(m) != WindowKind::Hard && !ctx.history() {
+    // whatever its windows; a plan may only reject hard-window items, and items no plan of
+    // its kind could deliver (`unservable`).
+    if rejected[m]
+        && sc.window_kind(m) != WindowKind::Hard
+        && !ctx.history()
+        && !unservable::provably_unservable(ctx, groups, m)
+    {
         ctx.push(
             Rule::Accounting,
             None,
             Some(id),
             None,
-            format!("item {id} is rejected but only hard-window items may be rejected"),
+            format!(
+                "item {id} is rejected but only hard-window items, or items no plan{} can \
+                 deliver, may be rejected",
+                if ctx.transfers {
+                    ""
+                } else {
+                    " without transfers"
+                }
+            ),
         );
     }
     if cancelled[m] && !ctx.history() && custody.touched[m] {

@@ -27,6 +27,7 @@
 //! - [`Rule::TransferMatch`]: each send has exactly one receive (same item, swapped partners,
 //!   equal time, location and duration — at a station the receive may come any time once the
 //!   send is done), paired in order when a pair repeats.
+//!   In a plan checked without transfers, any transfer action breaks this rule.
 //! - [`Rule::Route`]: one retrieve and one deliver per delivered item, joined by an unbroken
 //!   custody chain of hand-overs; nobody hands over or delivers what they do not hold, or ends
 //!   holding an item; item ids must exist.
@@ -44,8 +45,12 @@
 //! exactly.
 //!
 //! # Plans and histories
-//! A plan ([`check`]) must account for every item as delivered, rejected (hard windows only) or
-//! cancelled; a cancelled item in a plan has no actions (plans have no `return`).
+//! A plan ([`check`]) must account for every item as delivered, rejected (hard windows only, or
+//! an item no plan can deliver: too large for every robot, or no chain of zones joins its ends)
+//! or cancelled; a cancelled item in a plan has no actions (plans have no `return`). A plan
+//! made without transfers ([`check_with`], [`CheckOptions::transfers`] off) must have no
+//! hand-over, and may also reject a soft-window item no single robot can carry inside its
+//! zone.
 //!
 //! An executed history ([`check_history`]) follows the same rules, with these differences:
 //! - `visit` actions (a node passed or turned at; no item, any duration ≥ 0) count toward distance
@@ -69,6 +74,7 @@ mod custody;
 mod framing;
 mod resolve;
 mod transfers;
+mod unservable;
 mod zone;
 
 use crate::format::plan::{ActionKindWire, PlanFile, Summary};
@@ -76,15 +82,36 @@ use crate::model::{ItemIdx, RobotIdx, Scenario};
 use std::collections::HashMap;
 use std::fmt;
 
-/// Checks a planned schedule against its scenario.
+/// Checks a planned schedule against its scenario (a plan that may use transfers).
 pub fn check(sc: &Scenario, plan: &PlanFile) -> Report {
-    run(sc, plan, Mode::Plan)
+    run(sc, plan, Mode::Plan, CheckOptions::default())
+}
+
+/// Checks a planned schedule made under `opts` (see [`CheckOptions`]).
+pub fn check_with(sc: &Scenario, plan: &PlanFile, opts: CheckOptions) -> Report {
+    run(sc, plan, Mode::Plan, opts)
 }
 
 /// Checks an executed history (with `visit`, `return`, dead robots, lost and cancelled items)
 /// against its scenario. See the module documentation for how it differs from [`check`].
 pub fn check_history(sc: &Scenario, plan: &PlanFile) -> Report {
-    run(sc, plan, Mode::History)
+    run(sc, plan, Mode::History, CheckOptions::default())
+}
+
+/// What a plan was allowed to do, which changes what it may reject.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CheckOptions {
+    /// Hand-overs were allowed (the default). Off (`baton solve --no-transfers`, checked with
+    /// `baton check --no-transfers`): the plan must have no transfer action, and it may
+    /// reject a soft-window item that no single robot can carry from pickup to dropoff inside
+    /// its zone (a cross-zone item), which no plan without transfers can deliver.
+    pub transfers: bool,
+}
+
+impl Default for CheckOptions {
+    fn default() -> Self {
+        CheckOptions { transfers: true }
+    }
 }
 
 /// The outcome of a check.
@@ -211,6 +238,8 @@ struct Ctx<'a> {
     sc: &'a Scenario,
     plan: &'a PlanFile,
     mode: Mode,
+    /// [`CheckOptions::transfers`].
+    transfers: bool,
     /// Id → index, so resolving a large file stays linear.
     robot_ids: HashMap<&'a str, RobotIdx>,
     item_ids: HashMap<&'a str, ItemIdx>,
@@ -220,7 +249,7 @@ struct Ctx<'a> {
 }
 
 impl<'a> Ctx<'a> {
-    fn new(sc: &'a Scenario, plan: &'a PlanFile, mode: Mode) -> Self {
+    fn new(sc: &'a Scenario, plan: &'a PlanFile, mode: Mode, opts: CheckOptions) -> Self {
         // First occurrence wins, as in `Scenario::robot_index` / `item_index`.
         let mut robot_ids = HashMap::new();
         for (i, r) in sc.robots.iter().enumerate() {
@@ -234,6 +263,7 @@ impl<'a> Ctx<'a> {
             sc,
             plan,
             mode,
+            transfers: opts.transfers,
             robot_ids,
             item_ids,
             zones: zone::ZoneDists::new(sc),
@@ -334,14 +364,15 @@ fn close(x: f64, y: f64) -> bool {
     x == y || (x - y).abs() <= tol(x, y)
 }
 
-fn run(sc: &Scenario, plan: &PlanFile, mode: Mode) -> Report {
-    let mut ctx = Ctx::new(sc, plan, mode);
+fn run(sc: &Scenario, plan: &PlanFile, mode: Mode, opts: CheckOptions) -> Report {
+    let mut ctx = Ctx::new(sc, plan, mode, opts);
     let runs = resolve::resolve(&mut ctx);
     for r in &runs {
         framing::check_run(&mut ctx, r);
         actions::check_run(&mut ctx, r);
         zone::check_run(&mut ctx, r);
     }
+    unservable::check_no_transfers(&mut ctx, &runs);
     let matching = transfers::match_transfers(&mut ctx, &runs);
     let custody = custody::trace(&mut ctx, &runs, &matching);
     accounting::check(&mut ctx, &runs, &custody);
