@@ -1,4 +1,5 @@
-//! `baton experiment`: the paper's experiments. `fig6` runs Section VI-B online (and, with
+//! `baton experiment`: the paper's experiments (and issue 22's building study, in
+//! `experiment_building.rs`). `fig6` runs Section VI-B online (and, with
 //! `--offline`, offline and improved), with and without transfers, on paired scenarios, under
 //! either reading of the window; the work (runs, statistics, CSV, tables) is
 //! `baton_sim::experiment`'s and the figures `baton_sim::plot`'s, so this file only parses
@@ -27,6 +28,12 @@ pub enum Experiment {
     /// plan improved. Writes results.csv, summary.md, fig6.png/.svg and transfers.png/.svg
     /// (with --offline also offline.png/.svg and ratios.png/.svg) into --out.
     Fig6(Fig6Args),
+    /// The building study (issue 22): paired online runs with and without transfers on the
+    /// generated office tower and the imported Open-RMF office graph, across fleet mixes (all
+    /// robots free, one in four, one, none; the others bound to their floor or wing) and hard
+    /// and soft windows, every history re-checked. Writes results.csv, summary.md and
+    /// building-delivered/building-cost .png/.svg into --out (docs/building.md).
+    Building(crate::experiment_building::BuildingArgs),
 }
 
 /// Arguments of `baton experiment fig6`.
@@ -86,6 +93,7 @@ pub struct Fig6Args {
 pub fn run(e: Experiment) -> Outcome {
     match e {
         Experiment::Fig6(args) => fig6(args),
+        Experiment::Building(args) => crate::experiment_building::run(args),
     }
 }
 
@@ -174,7 +182,8 @@ fn experiment_of(args: &Fig6Args) -> anyhow::Result<Fig6> {
     Ok(exp)
 }
 
-fn progress_bar(total: usize) -> ProgressBar {
+/// The progress bar of an experiment of `total` runs, on stderr.
+pub(crate) fn progress_bar(total: usize) -> ProgressBar {
     let bar = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
     bar.set_style(
         ProgressStyle::with_template(

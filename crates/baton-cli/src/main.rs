@@ -28,7 +28,7 @@
 //! - `solve`: `baton solve`.
 //! - `check`: `baton check`.
 //! - `simulate`: `baton simulate`.
-//! - `experiment`: `baton experiment fig6`.
+//! - `experiment`: `baton experiment fig6`; `experiment_building`: `baton experiment building`.
 //! - `serve`: `baton serve` (the HTTP API, `baton_server`).
 //! - `fleet_sim`: `baton fleet-sim`, and its `--load` benchmark.
 //! - `server_io`: what `serve` and `fleet_sim` share (logging, the robot token file).
@@ -47,6 +47,7 @@ mod check;
 #[cfg(feature = "mip")]
 mod example;
 mod experiment;
+mod experiment_building;
 mod files;
 mod fleet_sim;
 mod generate;

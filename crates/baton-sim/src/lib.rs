@@ -9,7 +9,9 @@
 //! - [`faults`]: fault specifications (delays, deaths, cancellations, blocked edges).
 //! - [`experiment`]: the paper's Fig. 6 experiment, online (and offline, optionally improved),
 //!   with and without transfers: runs, statistics, CSV and tables.
-//! - [`plot`]: its figures (PNG and SVG).
+//! - [`building_study`]: the building study (issue 22): paired runs with and without transfers
+//!   on the tower and an imported office graph, across fleet mixes and window kinds.
+//! - [`plot`]: the experiments' figures (PNG and SVG).
 //! - [`lilim`], [`pdpt`], [`rmf`]: readers of outside formats (Li & Lim and PDPT instances,
 //!   Open-RMF navigation graphs), sharing [`bench::ImportError`].
 #![warn(missing_docs)]
@@ -18,6 +20,7 @@
 pub mod bench;
 pub mod bound;
 pub mod building;
+pub mod building_study;
 pub mod experiment;
 pub mod faults;
 pub mod generate;

@@ -409,6 +409,16 @@ fn station_receive_before_the_send_is_done() {
 }
 
 #[test]
+fn station_hand_to_hand_is_fine_in_an_executed_history() {
+    // Both robots there at once: what the simulator executes at a station, valid as a history
+    // (the plan above is not).
+    let mut sc = fixture_scenario();
+    sc.stations = vec![node("3,0")];
+    let report = baton::check::check_history(&sc, &fixture_plan());
+    assert_eq!(report.of_rule(Rule::TransferMatch).count(), 0, "{report}");
+}
+
+#[test]
 fn station_elsewhere_keeps_halves_simultaneous() {
     // A station at another node changes nothing here.
     let mut sc = fixture_scenario();

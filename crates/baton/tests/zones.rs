@@ -239,8 +239,12 @@ fn a_zoned_robot_drives_round_inside_its_zone() {
     let (sched, _) = solve(&sc, AuctionOptions::default());
     let rep = assert_valid(&sc, &sched);
     assert_in_zones(&sc, &sched);
-    // There and back inside the zone: 5 + 5.
+    // There and back inside the zone: 5 + 5, and the file's totals measure it so too (not
+    // 2 + 2 on the map).
     assert_eq!(sched.plans[0].dist.0, 10.0);
+    let file = baton::format::plan_file(&sc, &sched);
+    let totals = baton::format::summary::summarize(&sc, &file);
+    assert_eq!(totals.distance, 10.0);
     assert!(rep.is_valid());
 }
 

@@ -475,7 +475,10 @@ mod estimated {
 }
 use estimated::Estimated;
 
+mod building;
 mod offline;
+
+pub use building::{draw_building_pngs, draw_building_svgs};
 
 #[cfg(test)]
 mod tests {

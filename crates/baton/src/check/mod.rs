@@ -25,8 +25,8 @@
 //!   the wildcard.
 //! - [`Rule::Duration`]: each action's duration is the one the scenario prescribes.
 //! - [`Rule::TransferMatch`]: each send has exactly one receive (same item, swapped partners,
-//!   equal time, location and duration — at a station the receive may come any time once the
-//!   send is done), paired in order when a pair repeats.
+//!   equal time, location and duration — at a station the receive comes any time once the send
+//!   is done, or in a history also together with it), paired in order when a pair repeats.
 //!   In a plan checked without transfers, any transfer action breaks this rule.
 //! - [`Rule::Route`]: one retrieve and one deliver per delivered item, joined by an unbroken
 //!   custody chain of hand-overs; nobody hands over or delivers what they do not hold, or ends

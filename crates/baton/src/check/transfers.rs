@@ -4,7 +4,8 @@
 //! within a group the k-th send (in r's order) pairs with the k-th receive (in s's order), so the
 //! same pair of robots may pass the same item back and forth. A pair agrees in item, location and
 //! duration, and in time: simultaneous, except at a station (`map.stations`), where the receive
-//! may come any time once the send is done (`t_receive ≥ t_send + duration`).
+//! comes any time once the send is done (`t_receive ≥ t_send + duration`; in an executed
+//! history, also hand to hand, both halves together).
 
 use super::resolve::{Act, Run};
 use super::{close, Ctx, Rule};
@@ -118,8 +119,12 @@ fn compare(ctx: &mut Ctx<'_>, runs: &[Run<'_>], s: At, r: At) {
     };
     if send.timed && recv.timed {
         if at_station {
+            // A plan keeps the station's rule (the planner times it so); in an executed
+            // history a hand-to-hand exchange there (both halves together, as anywhere else)
+            // is what happened, and the simulator executes station hand-overs that way.
             let ready = send.time + send.dur;
-            if !super::geq(recv.time, ready) {
+            let hand_to_hand = ctx.history() && close(send.time, recv.time);
+            if !super::geq(recv.time, ready) && !hand_to_hand {
                 problems.push(format!(
                     "at station the receive ({}, time {}) comes before the send is done (time {} + duration {})",
                     partner(recv),

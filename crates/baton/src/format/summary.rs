@@ -8,7 +8,7 @@ use crate::model::Scenario;
 use crate::tol;
 
 /// Totals of an executed history (or a plan), computed from its entries: distance driven
-/// between consecutive locations, deliveries, transfers, late items and their lateness, robots
+/// between consecutive locations (inside the robot's zone when it has one), deliveries, transfers, late items and their lateness, robots
 /// that did any work, and the cost of all that under the scenario's parameters.
 pub fn summarize(sc: &Scenario, plan: &PlanFile) -> Summary {
     let map = &*sc.map;
@@ -23,7 +23,13 @@ pub fn summarize(sc: &Scenario, plan: &PlanFile) -> Summary {
             .iter()
             .map(|e| e.location.as_deref().and_then(|n| map.node(n)))
             .collect();
-        s.distance += locs.windows(2).map(|w| leg(map, w[0], w[1]).0).sum::<f64>();
+        // A zoned robot drives inside its zone (`Scenario::robot_map`), as the checker and
+        // the planner measure it; an unknown robot id is measured on the map.
+        let drives = sc.robot_index(&rp.id).map_or(map, |r| sc.robot_map(r));
+        s.distance += locs
+            .windows(2)
+            .map(|w| leg(drives, w[0], w[1]).0)
+            .sum::<f64>();
         let mut used = false;
         for e in &rp.actions {
             match e.kind {

@@ -1,0 +1,201 @@
+//! `baton experiment building`: the building study of issue 22 (`baton_sim::building_study`):
+//! paired online runs with and without transfers on the generated tower and the imported
+//! Open-RMF office graph, across fleet mixes and both window kinds, every history re-checked.
+//! This file parses arguments, shows progress and writes the files; the work is the library's.
+
+use crate::Outcome;
+use anyhow::{anyhow, bail, Context};
+use baton_sim::building_study::{
+    csv, run_all, summarize, table, windows_name, Mix, RunResult, Study,
+};
+use baton_sim::plot::{draw_building_pngs, draw_building_svgs};
+use baton_sim::rmf;
+use clap::Args;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Arguments of `baton experiment building`.
+#[derive(Debug, Args)]
+pub struct BuildingArgs {
+    /// Trials per cell (each a new scenario, planned with and without transfers).
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
+    trials: u32,
+    /// Base seed: each trial's scenario seed is derived from it, the site and the trial.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Tower floors.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=50))]
+    floors: u32,
+    /// Tower robots; robot i lives on floor i mod F.
+    #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u32).range(1..=500))]
+    robots: u32,
+    /// Items (requests) per scenario, on both sites.
+    #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u32).range(1..=5000))]
+    items: u32,
+    /// Robots on the office graph.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=100))]
+    office_robots: u32,
+    /// The Open-RMF navigation graph of the office site.
+    #[arg(
+        long,
+        value_name = "FILE",
+        default_value = "bench/data/rmf/office_nav.yaml"
+    )]
+    rmf: PathBuf,
+    /// Run the tower only.
+    #[arg(long)]
+    no_office: bool,
+    /// Worker threads (default: one per available core).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    jobs: Option<u32>,
+    /// Directory for the results (created if missing).
+    #[arg(long, short, default_value = "out/building")]
+    out: PathBuf,
+}
+
+/// Runs `baton experiment building`.
+pub fn run(args: BuildingArgs) -> Outcome {
+    let study = study_of(&args)?;
+    let jobs = match args.jobs {
+        Some(j) => j as usize,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    std::fs::create_dir_all(&args.out).with_context(|| {
+        format!(
+            "cannot create the output directory `{}`",
+            args.out.display()
+        )
+    })?;
+    let total = study.runs().len();
+    eprintln!(
+        "building: {} cells × {} trials × 2 arms = {total} runs, {jobs} threads",
+        study.cells().len(),
+        study.trials
+    );
+    let bar = crate::experiment::progress_bar(total);
+    let invalid = AtomicUsize::new(0);
+    let (results, wall) = run_all(&study, jobs, &|r| {
+        if !r.valid || r.timed_out {
+            let n = invalid.fetch_add(1, Ordering::Relaxed) + 1;
+            bar.set_message(format!("({n} invalid or timed out)"));
+        }
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    let bad: Vec<String> = results
+        .iter()
+        .filter(|r| !r.valid || r.timed_out)
+        .map(failure)
+        .collect();
+    let summaries = summarize(&results);
+    let header = header(&study, total, wall, jobs, bad.len());
+    let tables = table(&summaries);
+    write(&args.out.join("results.csv"), &csv(&results))?;
+    let mut md = format!("# Building study\n\n{header}\n{tables}");
+    if !bad.is_empty() {
+        md.push_str("\nRuns that failed:\n\n");
+        for b in &bad {
+            md.push_str(&format!("- {b}\n"));
+        }
+    }
+    write(&args.out.join("summary.md"), &md)?;
+    print!("{header}\n{tables}");
+    for b in &bad {
+        eprintln!("  {b}");
+    }
+    let mut written = draw_building_svgs(&summaries, &args.out)?;
+    let png = draw_building_pngs(&summaries, &args.out);
+    if let Ok(p) = &png {
+        written.extend(p.iter().cloned());
+    }
+    let names: Vec<String> = written
+        .iter()
+        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
+    eprintln!(
+        "wrote results.csv, summary.md, {} into {}",
+        names.join(", "),
+        args.out.display()
+    );
+    png?;
+    Ok(if bad.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// The study the arguments ask for.
+fn study_of(a: &BuildingArgs) -> anyhow::Result<Study> {
+    let mut s = Study::new();
+    s.trials = a.trials as usize;
+    s.base_seed = a.seed;
+    s.floors = a.floors as usize;
+    s.robots = a.robots as usize;
+    s.items = a.items as usize;
+    if s.floors < 2 {
+        bail!("--floors is 1: the study needs at least two floors to have cross-floor items");
+    }
+    if !a.no_office {
+        let text = std::fs::read_to_string(&a.rmf).with_context(|| {
+            format!(
+                "cannot read the office graph `{}` (run from the repository root, pass --rmf \
+                 FILE, or --no-office)",
+                a.rmf.display()
+            )
+        })?;
+        let base =
+            rmf::import_default(&text).map_err(|e| anyhow!("`{}` is {e}", a.rmf.display()))?;
+        s.office = Some((base, a.office_robots as usize));
+        // With fewer than eight robots one in four is one: do not run it twice.
+        if a.office_robots >= 8 {
+            s.office_mixes = Mix::ALL.to_vec();
+        }
+    }
+    Ok(s)
+}
+
+/// One failed run, for the list under the table.
+fn failure(r: &RunResult) -> String {
+    let s = &r.spec;
+    format!(
+        "{} {} {} trial {} (seed {}) transfers {}: {} violations{} {}",
+        s.cell.site.name(),
+        s.cell.mix.name(),
+        windows_name(s.cell.windows),
+        s.trial,
+        s.seed,
+        if s.transfers { "on" } else { "off" },
+        r.violations,
+        if r.timed_out { ", timed out" } else { "" },
+        r.first_violations.join("; "),
+    )
+}
+
+/// The line above the table: what ran, how long it took, whether every history is valid.
+fn header(s: &Study, total: usize, wall: f64, jobs: usize, bad: usize) -> String {
+    let verdict = if bad == 0 {
+        "every history valid".to_string()
+    } else {
+        format!("{bad} runs invalid or timed out")
+    };
+    let office = match &s.office {
+        Some((_, robots)) => format!("; office graph: {robots} robots, {} items", s.items),
+        None => String::new(),
+    };
+    format!(
+        "{total} runs ({} cells × {} trials × with/without transfers; tower: {} floors, {} \
+         robots, {} items{office}; base seed {}) in {wall:.1} s on {jobs} threads; {verdict}.\n",
+        s.cells().len(),
+        s.trials,
+        s.floors,
+        s.robots,
+        s.items,
+        s.base_seed
+    )
+}
+
+fn write(path: &Path, text: &str) -> anyhow::Result<()> {
+    std::fs::write(path, text).with_context(|| format!("cannot write `{}`", path.display()))
+}
