@@ -5,6 +5,7 @@
 
 use crate::Outcome;
 use anyhow::{anyhow, bail, Context};
+use baton::format::write_scenario;
 use baton_sim::building_study::{
     csv, run_all, summarize, table, windows_name, Mix, RunResult, Study,
 };
@@ -52,6 +53,12 @@ pub struct BuildingArgs {
     /// Directory for the results (created if missing).
     #[arg(long, short, default_value = "out/building")]
     out: PathBuf,
+    /// Also write every trial's scenario into this directory, one `baton-scenario/1` file per
+    /// cell and trial (`office-none-hard-0.json`, …), for other solvers
+    /// (bench/ortools_building.py). A soft-window tower file with no lift robot does not read
+    /// back: its cross-floor items can be carried by no one, which the reader refuses.
+    #[arg(long, value_name = "DIR")]
+    scenarios: Option<PathBuf>,
 }
 
 /// Runs `baton experiment building`.
@@ -67,6 +74,9 @@ pub fn run(args: BuildingArgs) -> Outcome {
             args.out.display()
         )
     })?;
+    if let Some(dir) = &args.scenarios {
+        write_scenarios(&study, dir)?;
+    }
     let total = study.runs().len();
     eprintln!(
         "building: {} cells × {} trials × 2 arms = {total} runs, {jobs} threads",
@@ -194,6 +204,24 @@ fn header(s: &Study, total: usize, wall: f64, jobs: usize, bad: usize) -> String
         s.items,
         s.base_seed
     )
+}
+
+/// Every trial's scenario (the with-transfers run's; both arms plan the same) into `dir`.
+fn write_scenarios(study: &Study, dir: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create the directory `{}`", dir.display()))?;
+    for spec in study.runs().iter().filter(|s| s.transfers) {
+        let c = spec.cell;
+        let name = format!(
+            "{}-{}-{}-{}.json",
+            c.site.name(),
+            c.mix.name(),
+            windows_name(c.windows),
+            spec.trial
+        );
+        write(&dir.join(name), &write_scenario(&study.scenario(spec)))?;
+    }
+    Ok(())
 }
 
 fn write(path: &Path, text: &str) -> anyhow::Result<()> {

@@ -1,11 +1,12 @@
 //! Figures of the building study (`baton experiment building`): `building-delivered`
-//! (delivered %, with and without transfers, per cell) and `building-cost` (mean cost per
-//! cell), bars with the 95% interval of the mean as whiskers. Cells are labelled
+//! (delivered %, with and without transfers, per cell) and `building-cost` (the paired cost
+//! ratio with / without per cell), bars with the 95% interval of the mean as whiskers. Cells are labelled
 //! `site mix W` (W: H hard, S soft windows).
 
 use super::estimated::Estimated;
 use super::{font_ready, PlotError, FAMILY, WITH, WITHOUT};
 use crate::building_study::CellSummary;
+use crate::building_study::Mix;
 use crate::experiment::Estimate;
 use baton::model::WindowKind;
 use plotters::coord::types::RangedCoordf64;
@@ -21,42 +22,39 @@ const FIGURES: [&str; 2] = ["building-delivered", "building-cost"];
 
 type Chart<DB> = fn(&DrawingArea<DB, Shift>, &[CellSummary]) -> Result<(), String>;
 
+/// One series of bars: a legend entry and a value per cell.
+struct Arm {
+    label: &'static str,
+    color: RGBColor,
+    bars: Vec<Estimate>,
+}
+
 fn chart<DB: DrawingBackend>(name: &str) -> Chart<DB> {
     if name == "building-cost" {
         |root, s| {
-            let bars = |a: bool| -> Vec<Estimate> {
-                s.iter()
-                    .map(|c| if a { c.with.cost } else { c.without.cost })
-                    .collect()
+            let arm = Arm {
+                label: "cost with / without transfers, paired (1: no change)",
+                color: WITH,
+                bars: s.iter().map(|c| c.cost_ratio).collect(),
             };
-            bar_chart(
-                root,
-                s,
-                "Mean cost of the executed schedules",
-                "cost",
-                &[bars(true), bars(false)],
-            )
+            let caption = "Cost with transfers / cost without, per trial";
+            bar_chart(root, s, caption, "cost ratio", &[arm])
         }
     } else {
         |root, s| {
-            let bars = |a: bool| -> Vec<Estimate> {
-                s.iter()
-                    .map(|c| {
-                        if a {
-                            c.with.delivered_pct
-                        } else {
-                            c.without.delivered_pct
-                        }
-                    })
-                    .collect()
-            };
-            bar_chart(
-                root,
-                s,
-                "Items delivered",
-                "delivered %",
-                &[bars(true), bars(false)],
-            )
+            let arms = [
+                Arm {
+                    label: "with transfers",
+                    color: WITH,
+                    bars: s.iter().map(|c| c.with.delivered_pct).collect(),
+                },
+                Arm {
+                    label: "without transfers",
+                    color: WITHOUT,
+                    bars: s.iter().map(|c| c.without.delivered_pct).collect(),
+                },
+            ];
+            bar_chart(root, s, "Items delivered", "delivered %", &arms)
         }
     }
 }
@@ -120,25 +118,30 @@ fn label(c: &CellSummary) -> String {
         WindowKind::Hard => "H",
         WindowKind::Soft => "S",
     };
-    format!("{} {} {w}", c.cell.site.name(), c.cell.mix.name())
+    let mix = match c.cell.mix {
+        Mix::Quarter => "1/4",
+        m => m.name(),
+    };
+    format!("{} {mix} {w}", c.cell.site.name())
 }
 
-/// Pairs of bars (with, without) per cell, whiskers ± the 95% half-width, a hand-drawn legend.
+/// Bars of each arm side by side per cell, whiskers ± the 95% half-width, a hand-drawn legend.
 fn bar_chart<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     s: &[CellSummary],
     caption: &str,
     y_desc: &str,
-    arms: &[Vec<Estimate>; 2],
+    arms: &[Arm],
 ) -> Result<(), String> {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
     let top = arms
         .iter()
-        .flatten()
+        .flat_map(|a| &a.bars)
         .map(|x| x.mean + x.ci95)
         .fold(0.0, f64::max);
     let top = if top > 0.0 { top * 1.15 } else { 1.0 };
+    let decimals = if top < 10.0 { 1 } else { 0 };
     let n = s.len();
     let labels: Vec<String> = s.iter().map(label).collect();
     let trials = s.first().map_or(0, |c| c.with.cost.n);
@@ -168,42 +171,43 @@ fn bar_chart<DB: DrawingBackend>(
         .y_desc(y_desc)
         .label_style((FAMILY, 12))
         .axis_desc_style((FAMILY, 16))
-        .y_label_formatter(&|y| format!("{y:.0}"))
+        .y_label_formatter(&|y| format!("{y:.decimals$}"))
         .light_line_style(RGBColor(246, 246, 246))
         .draw()
         .map_err(e)?;
-    let colors = [WITH, WITHOUT];
-    for (k, bars) in arms.iter().enumerate() {
-        let dx = if k == 0 { -0.2 } else { 0.2 };
-        let color = colors[k];
+    let width = 0.8 / arms.len().max(1) as f64;
+    for (k, arm) in arms.iter().enumerate() {
+        let dx = -0.4 + width * (k as f64 + 0.5);
+        let half = width * 0.45;
         chart
-            .draw_series(bars.iter().enumerate().map(|(i, b)| {
+            .draw_series(arm.bars.iter().enumerate().map(|(i, b)| {
                 let x = i as f64 + dx;
                 Rectangle::new(
-                    [(x - 0.18, 0.0), (x + 0.18, b.mean)],
-                    color.mix(0.8).filled(),
+                    [(x - half, 0.0), (x + half, b.mean)],
+                    arm.color.mix(0.8).filled(),
                 )
             }))
             .map_err(e)?;
         chart
-            .draw_series(bars.iter().enumerate().map(|(i, b)| {
+            .draw_series(arm.bars.iter().enumerate().map(|(i, b)| {
                 let x = i as f64 + dx;
                 let (lo, hi) = ((b.mean - b.ci95).max(0.0), b.mean + b.ci95);
                 PathElement::new(vec![(x, lo), (x, hi)], BLACK.stroke_width(1))
             }))
             .map_err(e)?;
     }
-    legend(&mut chart, top)
+    legend(&mut chart, top, arms)
 }
 
-/// The two arms' colours, top left inside the plot.
+/// The arms' colours, top left inside the plot.
 fn legend<DB: DrawingBackend>(
     chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     top: f64,
+    arms: &[Arm],
 ) -> Result<(), String> {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    let legend = [("with transfers", WITH), ("without transfers", WITHOUT)];
-    for (k, (text, color)) in legend.iter().enumerate() {
+    for (k, arm) in arms.iter().enumerate() {
+        let (text, color) = (arm.label, arm.color);
         let y = top * (0.97 - 0.05 * k as f64);
         let x = -0.4;
         chart
