@@ -59,6 +59,9 @@ pub struct BuildingArgs {
     /// back: its cross-floor items can be carried by no one, which the reader refuses.
     #[arg(long, value_name = "DIR")]
     scenarios: Option<PathBuf>,
+    /// Write the scenarios (--scenarios) and stop: run nothing.
+    #[arg(long, requires = "scenarios")]
+    scenarios_only: bool,
 }
 
 /// Runs `baton experiment building`.
@@ -76,6 +79,10 @@ pub fn run(args: BuildingArgs) -> Outcome {
     })?;
     if let Some(dir) = &args.scenarios {
         write_scenarios(&study, dir)?;
+        if args.scenarios_only {
+            eprintln!("wrote the scenarios into {}", dir.display());
+            return Ok(ExitCode::SUCCESS);
+        }
     }
     let total = study.runs().len();
     eprintln!(
