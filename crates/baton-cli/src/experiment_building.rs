@@ -7,7 +7,7 @@ use crate::Outcome;
 use anyhow::{anyhow, bail, Context};
 use baton::format::write_scenario;
 use baton_sim::building_study::{
-    csv, run_all, summarize, table, windows_name, Mix, RunResult, Study,
+    csv, read_csv, run_all, summarize, table, windows_name, Mix, RunResult, Study,
 };
 use baton_sim::plot::{draw_building_pngs, draw_building_svgs};
 use baton_sim::rmf;
@@ -62,21 +62,36 @@ pub struct BuildingArgs {
     /// Write the scenarios (--scenarios) and stop: run nothing.
     #[arg(long, requires = "scenarios")]
     scenarios_only: bool,
+    /// Run nothing: read the runs from a results.csv this command wrote, and print the table
+    /// and draw the figures again (into --out).
+    #[arg(long, value_name = "FILE", conflicts_with = "scenarios")]
+    from_csv: Option<PathBuf>,
 }
 
 /// Runs `baton experiment building`.
 pub fn run(args: BuildingArgs) -> Outcome {
-    let study = study_of(&args)?;
-    let jobs = match args.jobs {
-        Some(j) => j as usize,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
     std::fs::create_dir_all(&args.out).with_context(|| {
         format!(
             "cannot create the output directory `{}`",
             args.out.display()
         )
     })?;
+    if let Some(file) = &args.from_csv {
+        let text = std::fs::read_to_string(file)
+            .with_context(|| format!("cannot read `{}`", file.display()))?;
+        let results = read_csv(&text).map_err(|e| anyhow!("`{}`: {e}", file.display()))?;
+        let header = format!(
+            "{} runs read from `{}` (not run again).\n",
+            results.len(),
+            file.display()
+        );
+        return report(&results, header, &args.out, false);
+    }
+    let study = study_of(&args)?;
+    let jobs = match args.jobs {
+        Some(j) => j as usize,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
     if let Some(dir) = &args.scenarios {
         write_scenarios(&study, dir)?;
         if args.scenarios_only {
@@ -100,15 +115,26 @@ pub fn run(args: BuildingArgs) -> Outcome {
         bar.inc(1);
     })?;
     bar.finish_and_clear();
+    let bad = results.iter().filter(|r| !r.valid || r.timed_out).count();
+    let header = header(&study, total, wall, jobs, bad);
+    report(&results, header, &args.out, true)
+}
+
+/// Prints the table and writes summary.md (and results.csv when `csv_too`) and the figures
+/// into `out`; exit code 1 when any run was invalid or timed out.
+fn report(results: &[RunResult], header: String, out: &Path, csv_too: bool) -> Outcome {
     let bad: Vec<String> = results
         .iter()
         .filter(|r| !r.valid || r.timed_out)
         .map(failure)
         .collect();
-    let summaries = summarize(&results);
-    let header = header(&study, total, wall, jobs, bad.len());
+    let summaries = summarize(results);
     let tables = table(&summaries);
-    write(&args.out.join("results.csv"), &csv(&results))?;
+    let mut names = vec!["summary.md".to_string()];
+    if csv_too {
+        write(&out.join("results.csv"), &csv(results))?;
+        names.insert(0, "results.csv".into());
+    }
     let mut md = format!("# Building study\n\n{header}\n{tables}");
     if !bad.is_empty() {
         md.push_str("\nRuns that failed:\n\n");
@@ -116,25 +142,22 @@ pub fn run(args: BuildingArgs) -> Outcome {
             md.push_str(&format!("- {b}\n"));
         }
     }
-    write(&args.out.join("summary.md"), &md)?;
+    write(&out.join("summary.md"), &md)?;
     print!("{header}\n{tables}");
     for b in &bad {
         eprintln!("  {b}");
     }
-    let mut written = draw_building_svgs(&summaries, &args.out)?;
-    let png = draw_building_pngs(&summaries, &args.out);
+    let mut written = draw_building_svgs(&summaries, out)?;
+    let png = draw_building_pngs(&summaries, out);
     if let Ok(p) = &png {
         written.extend(p.iter().cloned());
     }
-    let names: Vec<String> = written
-        .iter()
-        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
-        .collect();
-    eprintln!(
-        "wrote results.csv, summary.md, {} into {}",
-        names.join(", "),
-        args.out.display()
+    names.extend(
+        written
+            .iter()
+            .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned())),
     );
+    eprintln!("wrote {} into {}", names.join(", "), out.display());
     png?;
     Ok(if bad.is_empty() {
         ExitCode::SUCCESS

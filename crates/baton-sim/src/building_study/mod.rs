@@ -26,7 +26,7 @@ pub mod office;
 mod summary;
 mod table;
 
-pub use csv::{csv, CSV_HEADER};
+pub use csv::{csv, read_csv, CSV_HEADER};
 pub use summary::{summarize, CellSummary};
 pub use table::{table, TABLE_COLUMNS};
 

@@ -50,5 +50,10 @@ fn a_tiny_study_is_paired_and_every_history_valid() {
     assert_eq!(s[0].delivered_gain.n, 2);
     let t = table(&s);
     assert_eq!(t.lines().filter(|l| l.starts_with("| tower")).count(), 2);
-    assert_eq!(csv(&runs).lines().count(), 1 + runs.len());
+    let text = csv(&runs);
+    assert_eq!(text.lines().count(), 1 + runs.len());
+    // The file reads back to the same summaries (violation messages are not written).
+    let back = read_csv(&text).unwrap();
+    assert_eq!(summarize(&back), s);
+    assert!(read_csv("site\n").unwrap_err().contains("line 1"));
 }
