@@ -264,7 +264,10 @@ def solve(doc, time_limit):
         else:
             tdim.SetCumulVarSoftUpperBound(di, latest, k_late)
     params = pywrapcp.DefaultRoutingSearchParameters()
-    params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PARALLEL_CHEAPEST_INSERTION
+    # Insertion by full cost (soft-window penalties included): PARALLEL_CHEAPEST_INSERTION,
+    # which prices arcs only, starts soft-window towers ten times later and GLS does not
+    # recover in 15 s.
+    params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.LOCAL_CHEAPEST_COST_INSERTION
     params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
     params.time_limit.FromSeconds(int(time_limit))
     started = time.time()

@@ -6,11 +6,13 @@
 #   bench/ortools_building_compare.sh BATON PYTHON OUT.csv SCENARIO.json...
 #
 # BATON: the baton binary; PYTHON: a python with ortools installed; ORTOOLS_SECONDS (default
-# 20) is the solver's time limit per scenario. One CSV row per scenario and solver.
+# 20) is the solver's time limit per scenario; SOLVERS (default "baton ortools") picks which
+# run. One CSV row per scenario and solver.
 set -euo pipefail
 baton=$1; python=$2; out=$3; shift 3
 here=$(cd "$(dirname "$0")" && pwd)
 limit=${ORTOOLS_SECONDS:-20}
+solvers=${SOLVERS:-baton ortools}
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 echo "scenario,solver,items,cross_zone,delivered,cost,lateness,transfers,seconds,valid" > "$out"
 field() { awk -v k="$1" '$1 == k { print $2 }' "$2"; }
@@ -18,6 +20,7 @@ for sc in "$@"; do
   name=$(basename "$sc" .json)
   items=$(python3 -c "import json,sys; print(len(json.load(open(sys.argv[1]))['items']))" "$sc")
   for arm in with without; do
+    [[ " $solvers " == *" baton "* ]] || continue
     flag=(); [ "$arm" = without ] && flag=(--no-transfers)
     start=$(date +%s.%N)
     "$baton" solve "$sc" "${flag[@]}" -o "$tmp/plan.json" 2> "$tmp/solve.txt"
@@ -26,6 +29,7 @@ for sc in "$@"; do
     "$baton" check "$sc" "$tmp/plan.json" "${flag[@]}" > /dev/null || valid=false
     echo "$name,baton-$arm,$items,,$(field delivered "$tmp/solve.txt"),$(field cost "$tmp/solve.txt"),$(field lateness "$tmp/solve.txt"),$(field transfers "$tmp/solve.txt"),$secs,$valid" >> "$out"
   done
+  [[ " $solvers " == *" ortools "* ]] || continue
   "$python" "$here/ortools_building.py" "$sc" --time-limit "$limit" > "$tmp/or.json"
   python3 - "$name" "$tmp/or.json" >> "$out" <<'PY'
 import json, sys
