@@ -23,12 +23,15 @@ Run it (not part of CI):
     /tmp/ortools-venv/bin/python bench/ortools_building.py t.json --time-limit 20
 
 Prints one line of JSON: items, cross_zone (items no single robot can carry), delivered,
-dropped, cost, distance, lateness, seconds, status.
+dropped, cost, distance, lateness, seconds, status. With `--plan FILE` it also writes the
+solution as a `baton-plan/1` file (cross-zone and dropped items listed as rejected), so
+Baton's independent checker can verify it: `baton check SCENARIO FILE --no-transfers`.
 """
 
 import argparse
 import heapq
 import json
+import math
 import sys
 import time
 
@@ -211,12 +214,17 @@ def solve(doc, time_limit):
     def scaled(x):
         return big if x == INF else int(round(x * SCALE))
 
+    def scaled_up(x):
+        # Times round up, so a schedule read back from the cumuls never drives too fast.
+        return big if x == INF else int(math.ceil(x * SCALE - 1e-9))
+
     dist_cb, time_cb = [], []
     for v, r in enumerate(mdl.robots):
         speed = float(r["speed"])
         dmat = [[scaled(mdl.dist(v, i, j)) for j in range(n)] for i in range(n)]
         tmat = [
-            [scaled(mdl.service[i] + mdl.dist(v, i, j) / speed) for j in range(n)] for i in range(n)
+            [scaled_up(mdl.service[i] + mdl.dist(v, i, j) / speed) for j in range(n)]
+            for i in range(n)
         ]
         dist_cb.append(routing.RegisterTransitMatrix(dmat))
         time_cb.append(routing.RegisterTransitMatrix(tmat))
@@ -237,9 +245,10 @@ def solve(doc, time_limit):
     routing.AddDimensionWithVehicleCapacity(demand_cb, 0, caps, True, "load")
     for v, r in enumerate(mdl.robots):
         start = routing.Start(v)
-        tdim.CumulVar(start).SetRange(scaled(r.get("available_from", 0.0)), scaled(r.get("available_from", 0.0)))
+        t0 = scaled_up(r.get("available_from", 0.0))
+        tdim.CumulVar(start).SetRange(t0, t0)
         if r.get("end_latest") is not None:
-            tdim.CumulVar(routing.End(v)).SetMax(scaled(r["end_latest"]))
+            tdim.CumulVar(routing.End(v)).SetMax(int(math.floor(r["end_latest"] * SCALE)))
     penalty = 10**8
     k_late = int(round(mdl.p["k_late"]))
     for m, p, d, allowed in mdl.pairs:
@@ -253,13 +262,18 @@ def solve(doc, time_limit):
             routing.VehicleVar(i).SetValues([-1] + allowed)
         routing.AddDisjunction([pi], penalty)
         routing.AddDisjunction([di], penalty)
-        earliest = scaled(it["earliest"])
+        # Lower bounds round up and upper bounds down, so the schedule read back keeps them.
+        earliest = scaled_up(it["earliest"])
         tdim.CumulVar(pi).SetMin(earliest)
-        tdim.CumulVar(di).SetMin(max(earliest, scaled(it.get("dropoff_earliest", it["earliest"]))))
-        latest = scaled(it["latest"])
+        tdim.CumulVar(di).SetMin(max(earliest, scaled_up(it.get("dropoff_earliest", it["earliest"]))))
+        latest = int(math.floor(it["latest"] * SCALE + 1e-9))
         if mdl.item_window(it) == "hard":
             pickup_latest = it.get("pickup_latest")
-            tdim.CumulVar(pi).SetMax(min(latest, scaled(pickup_latest)) if pickup_latest is not None else latest)
+            if pickup_latest is not None:
+                latest_pickup = min(latest, int(math.floor(pickup_latest * SCALE + 1e-9)))
+            else:
+                latest_pickup = latest
+            tdim.CumulVar(pi).SetMax(latest_pickup)
             tdim.CumulVar(di).SetMax(latest)
         else:
             tdim.SetCumulVarSoftUpperBound(di, latest, k_late)
@@ -285,24 +299,36 @@ def report(doc, mdl, manager, routing, tdim, sol, seconds):
     }
     if sol is None:
         out.update(status="no solution", delivered=0)
-        return out
+        return out, None
     distance = lateness = 0.0
-    delivered = 0
-    used = 0
+    delivered = late_items = used = 0
     late_of = {d: mdl.items[m] for m, _, d, _ in mdl.pairs}
-    for v in range(len(mdl.robots)):
+    item_of = {p: mdl.items[m] for m, p, _, _ in mdl.pairs}
+    plan_robots, served = [], set()
+    for v, r in enumerate(mdl.robots):
         i = routing.Start(v)
         moved = False
+        acts = [action("start", None, r["start"], r.get("available_from", 0.0), 0.0)]
         while not routing.IsEnd(i):
             j = sol.Value(routing.NextVar(i))
             a, b = manager.IndexToNode(i), manager.IndexToNode(j)
             distance += mdl.dist(v, a, b)
+            t = sol.Min(tdim.CumulVar(j)) / SCALE
+            if b in item_of:
+                it = item_of[b]
+                acts.append(action("retrieve", it["id"], it["pickup"], t, mdl.service[b]))
             if b in late_of:
+                it = late_of[b]
                 delivered += 1
                 moved = True
-                t = sol.Min(tdim.CumulVar(j)) / SCALE
-                lateness += max(0.0, t - late_of[b]["latest"])
+                served.add(it["id"])
+                late = max(0.0, t - it["latest"])
+                lateness += late
+                late_items += late > 1e-9 * max(1.0, abs(it["latest"]))
+                acts.append(action("deliver", it["id"], it["dropoff"], t, mdl.service[b]))
             i = j
+        acts.append(action("end", None, r.get("end"), sol.Min(tdim.CumulVar(i)) / SCALE, 0.0))
+        plan_robots.append({"id": r["id"], "actions": acts})
         used += moved
     p = mdl.p
     cost = p["distance_cost"] * distance + p["k_late"] * lateness + p["robot_fixed_cost"] * used
@@ -314,20 +340,42 @@ def report(doc, mdl, manager, routing, tdim, sol, seconds):
         distance=round(distance, 3),
         lateness=round(lateness, 3),
     )
-    return out
+    rejected = [it["id"] for it in mdl.items if it["id"] not in served]
+    plan = {
+        "format": "baton-plan/1",
+        "robots": plan_robots,
+        "rejected": rejected,
+        "summary": {
+            "cost": cost, "distance": distance, "lateness": lateness,
+            "late_items": late_items, "transfers": 0, "delivered": delivered,
+            "rejected": len(rejected), "robots_used": used,
+        },
+    }
+    return out, plan
+
+
+def action(kind, item, location, t, duration):
+    return {"kind": kind, "item": item, "partner": None, "location": location,
+            "time": t, "duration": duration}
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenario", help="a baton-scenario/1 file on a graph map")
     ap.add_argument("--time-limit", type=float, default=20.0, help="solver seconds (default 20)")
+    ap.add_argument("--plan", help="also write the solution as a baton-plan/1 file, for "
+                    "`baton check SCENARIO PLAN --no-transfers`")
     a = ap.parse_args()
     try:
         with open(a.scenario) as f:
             doc = json.load(f)
     except (OSError, ValueError) as e:
         fail(f"cannot read {a.scenario}: {e}")
-    print(json.dumps(solve(doc, a.time_limit)))
+    out, plan = solve(doc, a.time_limit)
+    if a.plan and plan is not None:
+        with open(a.plan, "w") as f:
+            json.dump(plan, f)
+    print(json.dumps(out))
 
 
 if __name__ == "__main__":

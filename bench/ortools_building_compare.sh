@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Offline comparison on building scenarios: `baton solve` with and without transfers against
-# OR-Tools without transfers (bench/ortools_building.py), every Baton plan checked. Not part of
+# OR-Tools without transfers (bench/ortools_building.py), every plan -- OR-Tools' too --
+# checked by `baton check`. Not part of
 # CI; docs/building.md has the numbers and how they were made.
 #
 #   bench/ortools_building_compare.sh BATON PYTHON OUT.csv SCENARIO.json...
@@ -30,11 +31,14 @@ for sc in "$@"; do
     echo "$name,baton-$arm,$items,,$(field delivered "$tmp/solve.txt"),$(field cost "$tmp/solve.txt"),$(field lateness "$tmp/solve.txt"),$(field transfers "$tmp/solve.txt"),$secs,$valid" >> "$out"
   done
   [[ " $solvers " == *" ortools "* ]] || continue
-  "$python" "$here/ortools_building.py" "$sc" --time-limit "$limit" > "$tmp/or.json"
-  python3 - "$name" "$tmp/or.json" >> "$out" <<'PY'
+  rm -f "$tmp/or-plan.json"
+  "$python" "$here/ortools_building.py" "$sc" --time-limit "$limit" --plan "$tmp/or-plan.json" > "$tmp/or.json"
+  valid=false
+  [ -f "$tmp/or-plan.json" ] && "$baton" check "$sc" "$tmp/or-plan.json" --no-transfers > /dev/null && valid=true
+  python3 - "$name" "$tmp/or.json" "$valid" >> "$out" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[2]))
 print(f"{sys.argv[1]},ortools,{r['items']},{r['cross_zone']},{r.get('delivered', 0)},"
-      f"{r.get('cost', '')},{r.get('lateness', '')},0,{r['seconds']},")
+      f"{r.get('cost', '')},{r.get('lateness', '')},0,{r['seconds']},{sys.argv[3]}")
 PY
 done
