@@ -60,29 +60,8 @@ fn check_item(
         cancelled,
         lost,
     } = outcomes;
-    // Online, an item can also be refused because no working robot is left to carry it,
-    // whatever its windows; a plan may only reject hard-window items, and items no plan of
-    // its kind could deliver (`unservable`).
-    if rejected[m]
-        && sc.window_kind(m) != WindowKind::Hard
-        && !ctx.history()
-        && !unservable::provably_unservable(ctx, groups, m)
-    {
-        ctx.push(
-            Rule::Accounting,
-            None,
-            Some(id),
-            None,
-            format!(
-                "item {id} is rejected but only hard-window items, or items no plan{} can \
-                 deliver, may be rejected",
-                if ctx.transfers {
-                    ""
-                } else {
-                    " without transfers"
-                }
-            ),
-        );
+    if rejected[m] {
+        check_rejection(ctx, m, groups);
     }
     if cancelled[m] && !ctx.history() && custody.touched[m] {
         ctx.push(
@@ -129,6 +108,35 @@ fn check_item(
             ),
         ),
     }
+}
+
+/// A rejected item `m` may be rejected. Online, an item can also be refused because no working
+/// robot is left to carry it, whatever its windows; a plan may only reject hard-window items,
+/// and items no plan of its kind could deliver (`unservable`).
+fn check_rejection(ctx: &mut Ctx<'_>, m: ItemIdx, groups: &[RobotIdx]) {
+    let sc = ctx.sc;
+    if sc.window_kind(m) == WindowKind::Hard
+        || ctx.history()
+        || unservable::provably_unservable(ctx, groups, m)
+    {
+        return;
+    }
+    let id = &sc.items[m].id;
+    let without = if ctx.transfers {
+        ""
+    } else {
+        " without transfers"
+    };
+    ctx.push(
+        Rule::Accounting,
+        None,
+        Some(id),
+        None,
+        format!(
+            "item {id} is rejected but only hard-window items, or items no plan{without} can \
+             deliver, may be rejected"
+        ),
+    );
 }
 
 /// Histories: `lost` lists exactly the items aboard a robot when it died.
