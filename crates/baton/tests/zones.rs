@@ -399,6 +399,7 @@ fn an_online_request_across_three_zones_is_accepted_through_a_chain() {
     let sched = planner.schedule();
     assert_valid(planner.scenario(), sched);
     assert_in_zones(planner.scenario(), sched);
+}
 
 #[test]
 fn without_transfers_a_soft_cross_zone_item_may_be_rejected_and_nothing_else() {
