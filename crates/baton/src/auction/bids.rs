@@ -174,8 +174,9 @@ impl Auction {
             let mut bids = std::mem::take(&mut self.ins_bids);
             if spread {
                 self.insertion_bids(sc, sched, m, &mut bids);
-            } else if nearest && self.nearest_insertions(sc, sched, m, &mut bids) {
-                // Asked nearest first: every bid that could win (see `nearest.rs`).
+            } else if nearest {
+                // Asked cheapest floor first: every bid that could win (see `nearest.rs`).
+                self.nearest_insertions(sc, sched, m, &mut bids);
             } else {
                 bids.clear();
                 for r in (0..sched.plans.len()).filter(|&r| sched.plans[r].active) {

@@ -211,28 +211,10 @@ impl LegIndex {
         self.near_within(pts, rho, out);
     }
 
-    /// The side of the index's cells (0 when it cannot answer).
-    pub fn cell_side(&self) -> f64 {
-        self.grid.map_or(0.0, |g| g.side)
-    }
-
-    /// Whether robot `r` has a place in its plan (and so is registered): a plan with none
-    /// (its Start's place unknown, no action yet) is near everything.
-    pub fn placed(&self, r: RobotIdx) -> bool {
-        self.reg
-            .get(r)
-            .is_some_and(|x| x.as_ref().is_some_and(|(_, c)| !c.is_empty()))
-    }
-
     /// Every robot with a leg box within L∞ distance `rho` of one of `pts` (and perhaps a few
     /// more: those in the same cells), in robot order, into `out`. A robot not returned has
     /// every leg box, and so every place of its plan, further than `rho` from each point.
-    pub fn near_within(
-        &mut self,
-        pts: &[Option<(f64, f64)>; 2],
-        rho: f64,
-        out: &mut Vec<RobotIdx>,
-    ) {
+    fn near_within(&mut self, pts: &[Option<(f64, f64)>; 2], rho: f64, out: &mut Vec<RobotIdx>) {
         out.clear();
         let Some(g) = self.grid else { return };
         self.query = self.query.wrapping_add(1);

@@ -54,6 +54,7 @@ mod winners;
 
 pub use filters::tie_groups;
 pub use fleet::REGRET_K;
+pub use nearest::{insertion_floor, PlanSummary};
 pub use rejection::{rejection_reason, TooLate};
 pub use solve::{solve, FEWER_ROUTES_TRIED};
 
@@ -181,8 +182,8 @@ pub struct Auction {
     pub max_handover_wait: Option<Time>,
     /// Asks every robot of the fleet about every item in custody in a transfer round, instead
     /// of the robots the plan index ([`locality`]) finds near the item, and every robot for its
-    /// insertion bid in a one-item run without transfers, instead of the nearest first until
-    /// no other can win ([`nearest`]): the same outcome, more work. Tests compare the two.
+    /// insertion bid in a one-item run without transfers, instead of the cheapest floor first
+    /// until no other can win ([`nearest`]): the same outcome, more work. Tests compare the two.
     pub scan_all_pairs: bool,
     /// Counters.
     pub stats: AuctionStats,
@@ -190,6 +191,10 @@ pub struct Auction {
     legs: locality::LegIndex,
     /// The robots [`locality::LegIndex::near`] found for one item, kept between items.
     near: Vec<RobotIdx>,
+    /// Every robot's plan summary for the insertion floors (see [`nearest`]).
+    summaries: nearest::Summaries,
+    /// The insertion floors of one item's robots, kept between items.
+    floors: Vec<(f64, RobotIdx)>,
     /// Empty relays not worth collapsing, as [`crate::relay::collapse_empty_relays`] keeps
     /// them between runs.
     relays_tried: Vec<(RobotIdx, u64, u64)>,

@@ -1,44 +1,234 @@
-//! Insertion bids nearest first, for the one request of an online run without transfers.
+//! Insertion bids cheapest floor first, for the one request of an online run without transfers.
 //!
 //! Without transfer bids and with one item pending, a round's only bids are the robots'
 //! insertions of that item, and the cheapest one wins (the award takes bids cheapest first,
 //! ties in robot order, and every later bid for the item conflicts with it). So only the
 //! cheapest matters, and a robot that provably cannot beat the cheapest found so far need not
-//! be asked. The proof is [`insertion_floor`]: on a grid, a robot every place of whose plan
-//! lies further than ρ from the item's pickup cannot insert it for less than
-//! `distance_cost · ρ`. The plan index ([`super::locality`]) lists the robots within ρ of the
-//! pickup; [`Auction::nearest_insertions`] asks those, and widens ρ (doubling) until the
-//! cheapest bid is below the floor of everyone not asked, or everyone was asked. The winner,
-//! the round and the schedule are those of asking every robot; the bids not asked are simply
-//! not cached (later runs compute them when they need them). `tests/properties.rs` compares
-//! the two.
+//! be asked. The proof is [`insertion_floor`], a lower bound on what robot r's insertion of the
+//! item can cost, read in O(1) from a summary of r's plan ([`PlanSummary`]; the part past
+//! the Start kept by tail version in [`Summaries`]): the distance it must add to reach the pickup and the dropoff from
+//! its plan's bounding box, and the item's own lateness when r drives straight from its Start
+//! to the pickup and on to the dropoff. [`Auction::nearest_insertions`] asks the robots in
+//! increasing order of floor and stops at the first whose floor exceeds the cheapest bid found:
+//! every robot not asked has a floor, and so a bid, above it. The winner, the round and the
+//! schedule are those of asking every robot; the bids not asked are simply not cached (later
+//! runs compute them when they need them). `tests/properties.rs` compares the two
+//! (`the_plan_index_changes_no_bid`) and checks the floor against every robot's bid
+//! (`insertion_floor_bounds_every_bid`).
 
 use super::bids::RobotInsertion;
 use super::{Auction, Round};
+use crate::insert::fixed_prefix;
 use crate::map::MapKind;
-use crate::model::{ItemIdx, Scenario};
-use crate::schedule::Schedule;
+use crate::model::{ItemIdx, RobotIdx, Scenario, WindowKind};
+use crate::schedule::{Plan, Schedule};
 use crate::tol;
 
-/// The least a robot can add to the cost by inserting an item whose pickup lies further than
-/// `rho` (L∞, so also L1) from every place of the robot's plan, on a grid map (distances are L1
-/// in the nodes' coordinates).
+/// Robots asked before the floors are compared with the cheapest bid: enough that the cheapest
+/// is usually among them, few enough to cost nothing next to the floors of the fleet.
+const FIRST_ASKED: usize = 4;
+
+/// What [`insertion_floor`] reads of one plan: its Start read afresh, the rest kept by tail
+/// version (a robot moving on schedule moves only its Start).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanSummary {
+    /// The bounding box `(x0, x1, y0, y1)` of the plan's places; `None` when it has none.
+    bbox: Option<(f64, f64, f64, f64)>,
+    /// Whether every action has a place: each inserted action then lies between two known
+    /// places (a detour of twice its distance to their box), and the robot reaches the pickup
+    /// from its Start by driving.
+    closed: bool,
+    /// The Start's place (`None` when unknown).
+    start: Option<(f64, f64)>,
+    /// When the Start happens.
+    start_time: f64,
+}
+
+/// The part of a [`PlanSummary`] past the Start, with the tail version it was made from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct TailSummary {
+    tail_version: u64,
+    bbox: Option<(f64, f64, f64, f64)>,
+    closed: bool,
+}
+
+impl TailSummary {
+    /// The box and closedness of the actions of `plan` after its Start and the Retrieves of
+    /// what is aboard (which sit at the Start and move with it).
+    fn of(sc: &Scenario, plan: &Plan) -> Self {
+        let mut bbox = None;
+        let mut closed = true;
+        for a in plan.actions.iter().skip(fixed_prefix(&plan.actions) + 1) {
+            match a.loc {
+                Some(n) => bbox = grow(bbox, sc.map.coords(n)),
+                None => closed = false,
+            }
+        }
+        TailSummary {
+            tail_version: plan.tail_version,
+            bbox,
+            closed,
+        }
+    }
+
+    /// The whole plan's summary: this tail with `plan`'s Start as it is now.
+    fn with_start(&self, sc: &Scenario, plan: &Plan) -> PlanSummary {
+        let start = plan
+            .actions
+            .first()
+            .and_then(|a| a.loc)
+            .map(|n| sc.map.coords(n));
+        let start_time = plan
+            .times
+            .first()
+            .map_or(plan.start_time.0, |t| t.0.min(plan.start_time.0));
+        PlanSummary {
+            bbox: start.map_or(self.bbox, |p| grow(self.bbox, p)),
+            closed: self.closed && start.is_some(),
+            start,
+            start_time,
+        }
+    }
+}
+
+impl PlanSummary {
+    /// The summary of `plan`, coordinates from the scenario's map.
+    pub fn of(sc: &Scenario, plan: &Plan) -> Self {
+        TailSummary::of(sc, plan).with_start(sc, plan)
+    }
+}
+
+/// `b` grown to hold `(x, y)`.
+fn grow(b: Option<(f64, f64, f64, f64)>, (x, y): (f64, f64)) -> Option<(f64, f64, f64, f64)> {
+    Some(match b {
+        None => (x, x, y, y),
+        Some((x0, x1, y0, y1)) => (x0.min(x), x1.max(x), y0.min(y), y1.max(y)),
+    })
+}
+
+/// Every robot's tail summary, refreshed where the plan's tail version moved.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Summaries {
+    tails: Vec<Option<TailSummary>>,
+}
+
+impl Summaries {
+    /// Robot `r`'s summary for `sched` as it is now (its tail recomputed when it changed).
+    fn get(&mut self, sc: &Scenario, sched: &Schedule, r: RobotIdx) -> PlanSummary {
+        if self.tails.len() < sched.plans.len() {
+            self.tails.resize(sched.plans.len(), None);
+        }
+        let plan = &sched.plans[r];
+        let slot = &mut self.tails[r];
+        let tail = match slot {
+            Some(t) if t.tail_version == plan.tail_version => *t,
+            _ => *slot.insert(TailSummary::of(sc, plan)),
+        };
+        tail.with_start(sc, plan)
+    }
+}
+
+/// The L1 distance from `(x, y)` to the box `(x0, x1, y0, y1)`.
+fn l1_to_box((x, y): (f64, f64), (x0, x1, y0, y1): (f64, f64, f64, f64)) -> f64 {
+    (x0 - x).max(x - x1).max(0.0) + (y0 - y).max(y - y1).max(0.0)
+}
+
+/// **InsertionFloor**: the least robot r (plan summary `s`) can add to the cost by inserting
+/// item `m`, on a grid map (distances are L1 in the nodes' coordinates).
 ///
-/// **Why it is sound.** Inserting the pickup p between consecutive actions x and y adds
-/// `d(x, p) + d(p, y) − d(x, y)` to the distance. With both places known this is twice the L1
-/// distance from p to the box of x and y on a grid, at least that distance, and so more than
-/// ρ; with y unknown (an End without a station) it is `d(x, p)`, and with x unknown (a Start
-/// whose place is not known) `d(p, y)`, each more than ρ since x or y is a place of the plan.
-/// The dropoff only adds distance; lateness never falls when actions are added (every later
-/// action starts no sooner), and the robot's fixed cost is never negative. So the insertion's
-/// cost change is at least `distance_cost · ρ`, and strictly more.
-pub fn insertion_floor(distance_cost: f64, rho: f64) -> f64 {
-    distance_cost * rho
+/// **Why it is sound.** The cost an insertion adds is `distance_cost · Δdistance` plus the
+/// lateness it adds, plus the robot's fixed cost when the robot was unused; each part is
+/// bounded below on its own:
+///
+/// - *Distance* (robots without a zone). Inserting the pickup p between consecutive actions x
+///   and y adds `d(x, p) + d(p, y) − d(x, y)`: on a grid, with both places known, twice the L1
+///   distance from p to the box of x and y, so at least twice p's distance to the plan's box B
+///   (which holds every leg's box). With the dropoff q right after p in the same leg the added
+///   distance `d(x, p) + d(p, q) + d(q, y) − d(x, y)` is at least that of p alone (triangle
+///   inequality `d(p, q) + d(q, y) ≥ d(p, y)`), and, the same way, of q alone; in two legs the
+///   two detours add up. So Δdistance ≥ `2·max(D_p, D_q)`, D the L1 distance to B. When some
+///   action has no place (a leg to or from it has length 0) each inserted action still adds at
+///   least its distance to a known place of the plan: Δdistance ≥ `max(D_p, D_q)`. A zone-bound
+///   robot measures its legs in its zone, where differences of distances bound nothing (see
+///   ARCHITECTURE, Zones): its distance part is 0.
+/// - *Lateness*. Adding actions never makes an action of the schedule earlier (times are
+///   max-plus in their predecessors; a robot's actions only wait longer), so no item's lateness
+///   falls, and the item's own lateness is added. The robot leaves its Start no sooner than
+///   the Start's time t₀ and, every action having a place, drives at least `d(start, p)` to
+///   reach p (triangle inequality along its route; a zone's distances are never shorter than
+///   the map's); it retrieves no sooner than `m_S`, spends the retrieve duration, and drives at
+///   least `d(p, q)` to the dropoff at its speed v, delivering no sooner than `dropoff_earliest`
+///   either. Past `m_E` a soft window pays `k_late` per unit of time. Hard windows add nothing
+///   here (a late delivery is infeasible, not dearer).
+/// - The fixed cost is never negative.
+///
+/// The result is shaded down ([`tol::shade_down`]) so rounding never lifts it over the bid.
+/// Guarded by `properties::insertion_floor_bounds_every_bid` (the floor of every robot against
+/// its bid) and `properties::the_plan_index_changes_no_bid` (the same plans as asking every
+/// robot).
+pub fn insertion_floor(sc: &Scenario, r: RobotIdx, s: &PlanSummary, m: ItemIdx) -> f64 {
+    insertion_floor_at(sc, r, s, m, ItemEnds::of(sc, m))
+}
+
+/// An item's pickup and dropoff coordinates, read once for every robot's floor.
+#[derive(Clone, Copy, Debug)]
+struct ItemEnds {
+    p: (f64, f64),
+    q: (f64, f64),
+}
+
+impl ItemEnds {
+    fn of(sc: &Scenario, m: ItemIdx) -> Self {
+        let item = &sc.items[m];
+        ItemEnds {
+            p: sc.map.coords(item.pickup),
+            q: sc.map.coords(item.dropoff),
+        }
+    }
+}
+
+/// [`insertion_floor`] with the item's ends already read.
+fn insertion_floor_at(
+    sc: &Scenario,
+    r: RobotIdx,
+    s: &PlanSummary,
+    m: ItemIdx,
+    ItemEnds { p, q }: ItemEnds,
+) -> f64 {
+    let item = &sc.items[m];
+    let robot = &sc.robots[r];
+    let detour = match s.bbox {
+        Some(b) if robot.zone.is_none() => {
+            let far = l1_to_box(p, b).max(l1_to_box(q, b));
+            if s.closed {
+                2.0 * far
+            } else {
+                far
+            }
+        }
+        _ => 0.0,
+    };
+    let mut late = 0.0;
+    if sc.window_kind(m) == WindowKind::Soft && robot.speed > 0.0 {
+        let approach = match (s.start, s.closed) {
+            (Some(st), true) => (st.0 - p.0).abs() + (st.1 - p.1).abs(),
+            _ => 0.0,
+        };
+        let trip = (p.0 - q.0).abs() + (p.1 - q.1).abs();
+        let retrieved = (s.start_time + approach / robot.speed).max(item.earliest.0);
+        let mut delivered = retrieved + sc.retrieve_duration(m).0 + trip / robot.speed;
+        if let Some(lo) = item.dropoff_earliest {
+            delivered = delivered.max(lo.0);
+        }
+        late = (delivered - item.latest.0).max(0.0);
+    }
+    let floor = sc.params.distance_cost * detour + sc.params.k_late * late;
+    tol::shade_down(floor.max(0.0)) - tol::TIGHT
 }
 
 impl Auction {
-    /// Whether this round's insertion bids are asked nearest first (see the module docs):
-    /// one item pending, no transfer bids, no fleet rule, a grid map, distance priced.
+    /// Whether this round's insertion bids are asked cheapest floor first (see the module
+    /// docs): one item pending, no transfer bids, no fleet rule, a grid map.
     pub(super) fn insertions_nearest_first(
         &self,
         sc: &Scenario,
@@ -50,54 +240,70 @@ impl Auction {
             && !round.fleet
             && !self.scan_all_pairs
             && sc.map.kind() == MapKind::Grid
-            && sc.params.distance_cost > 0.0
     }
 
-    /// The insertion bids for `m` of the robots nearest its pickup, widening until no other
-    /// robot can beat the cheapest (see the module docs), into `out` in robot order. False
-    /// (and `out` untouched) when the plan index cannot answer: the caller asks every robot.
+    /// The insertion bids for `m` of the robots whose [`insertion_floor`] does not exceed the
+    /// cheapest bid (see the module docs), into `out` in robot order: the first
+    /// [`FIRST_ASKED`] floors in any case, then the rest in increasing floor until one
+    /// exceeds the cheapest bid found.
     pub(super) fn nearest_insertions(
         &mut self,
         sc: &Scenario,
         sched: &Schedule,
         m: ItemIdx,
         out: &mut Vec<RobotInsertion>,
-    ) -> bool {
-        if !self.legs.update(sc, sched) {
-            return false;
-        }
+    ) {
         out.clear();
-        let n = sched.plans.len();
-        let active = sched.plans.iter().filter(|p| p.active).count();
-        let mut asked = vec![false; n];
-        let mut count = 0;
-        let p = Some(sc.map.coords(sc.items[m].pickup));
-        let mut rho = self.legs.cell_side().max(tol::TIGHT);
+        let mut floors = std::mem::take(&mut self.floors);
+        floors.clear();
+        let ends = ItemEnds::of(sc, m);
+        for r in (0..sched.plans.len()).filter(|&r| sched.plans[r].active) {
+            let s = self.summaries.get(sc, sched, r);
+            floors.push((insertion_floor_at(sc, r, &s, m, ends), r));
+        }
+        let order =
+            |a: &(f64, RobotIdx), b: &(f64, RobotIdx)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        let first = FIRST_ASKED.min(floors.len());
+        if first < floors.len() {
+            floors.select_nth_unstable_by(first, order);
+        }
         let mut best = f64::INFINITY;
-        let mut near = std::mem::take(&mut self.near);
-        loop {
-            self.legs.near_within(&[p, None], rho, &mut near);
-            near.extend((0..n).filter(|&r| !self.legs.placed(r)));
-            for &r in &near {
-                if asked[r] || !sched.plans[r].active {
-                    continue;
-                }
-                asked[r] = true;
-                count += 1;
-                let (bid, deps) = self.insertion_bid(sc, sched, r, m);
-                if let Some(b) = &bid {
-                    best = best.min(b.delta.0);
-                }
-                out.push(RobotInsertion::new(r, bid, deps));
+        for &(_, r) in &floors[..first] {
+            best = best.min(self.ask_insertion(sc, sched, r, m, out));
+        }
+        let rest = &mut floors[first..];
+        let mut kept = 0;
+        for i in 0..rest.len() {
+            // A robot whose floor is above the cheapest bid so far cannot win: dropped now.
+            if rest[i].0 <= best {
+                rest.swap(kept, i);
+                kept += 1;
             }
-            let floor = insertion_floor(sc.params.distance_cost, rho);
-            if count >= active || best < floor * (1.0 - tol::TIGHT) - tol::TIGHT {
+        }
+        let rest = &mut rest[..kept];
+        rest.sort_unstable_by(order);
+        for &(floor, r) in rest.iter() {
+            if floor > best {
                 break;
             }
-            rho *= 2.0;
+            best = best.min(self.ask_insertion(sc, sched, r, m, out));
         }
-        self.near = near;
+        self.floors = floors;
         out.sort_by_key(|b| b.robot());
-        true
+    }
+
+    /// Robot `r`'s insertion bid for `m` pushed onto `out`; its cost (∞ when it has none).
+    fn ask_insertion(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        r: RobotIdx,
+        m: ItemIdx,
+        out: &mut Vec<RobotInsertion>,
+    ) -> f64 {
+        let (bid, deps) = self.insertion_bid(sc, sched, r, m);
+        let cost = bid.as_ref().map_or(f64::INFINITY, |b| b.delta.0);
+        out.push(RobotInsertion::new(r, bid, deps));
+        cost
     }
 }
