@@ -74,3 +74,32 @@ fn a_size_of_zero_is_refused_by_both() {
         assert_eq!(err.field(), "size");
     }
 }
+
+#[test]
+fn the_planner_refuses_an_id_it_knows_from_the_scenario_or_an_earlier_request() {
+    // The planner keeps the ids in a set instead of scanning every item: the same answers.
+    let sc = line();
+    let (a, d) = (sc.items[0].pickup, sc.items[0].dropoff);
+    let mut planner = Planner::new(sc, PlannerConfig::default(), Time::ZERO);
+    let again = item("seed", a, d, 0.0, 100.0);
+    assert_eq!(
+        planner.request(again).map(|d| d.accepted),
+        Err(RequestError::DuplicateItem { id: "seed".into() })
+    );
+    let fresh = planner
+        .request(item("m2", a, d, 0.0, 100.0))
+        .expect("a new id");
+    assert!(fresh.accepted);
+    // The route an accepted request reports is the one in the plans.
+    assert_eq!(fresh.robots, planner.route_of(fresh.item).0);
+    assert_eq!(
+        planner
+            .request(item("m2", a, d, 0.0, 100.0))
+            .map(|d| d.accepted),
+        Err(RequestError::DuplicateItem { id: "m2".into() })
+    );
+    // A refused request is not remembered: a bad one, then the same id well-formed.
+    let bad = item("m3", a, d, 50.0, 10.0);
+    assert!(planner.request(bad).is_err());
+    assert!(planner.request(item("m3", a, d, 0.0, 100.0)).is_ok());
+}

@@ -56,6 +56,49 @@ pub(super) fn offer(slot: &mut Option<Bid>, bid: Bid) {
     }
 }
 
+/// Each robot's cheapest bid of a round, with the list of robots that have one, so that
+/// clearing and collecting cost as many steps as there are bids, not robots.
+#[derive(Clone, Debug, Default)]
+pub(super) struct RobotBids {
+    /// By robot; `None` for a robot without a bid.
+    slots: Vec<Option<Bid>>,
+    /// The robots whose slot holds a bid, in the order they first got one.
+    filled: Vec<RobotIdx>,
+}
+
+impl RobotBids {
+    /// No robot of `robots` has a bid (the allocation kept).
+    pub fn reset(&mut self, robots: usize) {
+        self.clear();
+        self.slots.resize(robots, None);
+    }
+
+    /// Every robot's bid dropped.
+    pub fn clear(&mut self) {
+        for r in self.filled.drain(..) {
+            self.slots[r] = None;
+        }
+    }
+
+    /// Robot `r` keeps `bid` when it is cheaper than its bid so far ([`offer`]).
+    pub fn offer(&mut self, r: RobotIdx, bid: Bid) {
+        if self.slots[r].is_none() {
+            self.filled.push(r);
+        }
+        offer(&mut self.slots[r], bid);
+    }
+
+    /// Every bid, taken out, in robot order.
+    pub fn take_all(&mut self) -> Vec<Bid> {
+        self.filled.sort_unstable();
+        let slots = &mut self.slots;
+        self.filled
+            .drain(..)
+            .filter_map(|r| slots[r].take())
+            .collect()
+    }
+}
+
 /// One robot's insertion bid for an item, with the plans it read.
 #[derive(Clone, Debug)]
 pub(super) struct RobotInsertion {
@@ -202,8 +245,8 @@ impl Auction {
                         },
                     );
                 }
-                offer(
-                    &mut round.best[robot],
+                round.best.offer(
+                    robot,
                     Bid::Insert {
                         robot,
                         item: m,

@@ -187,8 +187,14 @@ impl BidBook {
         }
     }
 
-    /// Forgets item `m`'s insertion bids (it is placed).
+    /// Forgets item `m`'s insertion bids (it is placed): by key, or, when the book holds fewer
+    /// bids than there are robots (one item online, its bids from a few robots), by a pass
+    /// over them.
     pub fn forget_insertions(&mut self, m: ItemIdx, robots: usize) {
+        if self.insertions.len() < robots {
+            self.insertions.retain(|&k, _| key_item(k) != m);
+            return;
+        }
         for x in 0..robots {
             self.insertions.remove(&key(m, x));
         }

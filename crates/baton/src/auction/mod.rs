@@ -66,7 +66,7 @@ use crate::schedule::{Action, ActionKind, Rejection, Schedule};
 use crate::stn::Stn;
 use crate::transfer::TransferScratch;
 use crate::units::Time;
-use bids::{Bid, RobotInsertion};
+use bids::{RobotBids, RobotInsertion};
 use book::BidBook;
 use fleet::ItemBids;
 
@@ -206,6 +206,8 @@ pub struct Auction {
     book: BidBook,
     /// `Auction::insertion_round`'s buffer, kept between rounds.
     ins_bids: Vec<RobotInsertion>,
+    /// `Round::best`'s buffer, kept between runs.
+    round_best: RobotBids,
     /// Transfer bids looked at in the current run (against `transfer_budget`).
     run_jobs: u64,
     /// With a fixed cost per robot: how many robots to bring into use before any item is
@@ -347,8 +349,13 @@ impl Auction {
         touched: &mut Vec<RobotIdx>,
     ) {
         pending.retain(|&m| {
+            // Carried Retrieves sit right after the Start (a schedule invariant).
             let holder = sched.plans.iter().position(|p| {
-                p.actions.iter().any(|a| a.item == Some(m) && a.carried)
+                p.actions
+                    .iter()
+                    .skip(1)
+                    .take_while(|a| a.carried)
+                    .any(|a| a.item == Some(m))
                     && !p.actions.iter().any(|a| {
                         a.item == Some(m)
                             && matches!(
@@ -403,7 +410,8 @@ impl Auction {
         pending: &mut Vec<ItemIdx>,
         touched: &mut Vec<RobotIdx>,
     ) {
-        let mut round = Round::new(sc, sched, touched);
+        let best = std::mem::take(&mut self.round_best);
+        let mut round = Round::new(sc, sched, touched, best);
         let carry =
             self.opts.cache && self.scope == TransferScope::All && self.transfer_budget.is_none();
         round.first = !self.book.resume(sched, carry, &mut round.changed);
@@ -430,6 +438,7 @@ impl Auction {
         }
         // The final round changed nothing: its bids stand for the schedule as left.
         self.book.finish(looked);
+        self.round_best = round.best;
     }
 }
 
@@ -444,7 +453,7 @@ struct Round {
     /// Robots whose pairs kept from last round are looked at afresh: changed or inactive.
     stale: Vec<bool>,
     /// Each robot's cheapest bid this round.
-    best: Vec<Option<Bid>>,
+    best: RobotBids,
     /// Under the fleet rule, each pending item's insertion bids this round.
     item_bids: Vec<ItemBids>,
     /// Whether no round of this run (nor a carried one) made the book's blocks yet.
@@ -454,9 +463,11 @@ struct Round {
 }
 
 impl Round {
-    /// The first round's state, `touched` the robots already in the scope.
-    fn new(sc: &Scenario, sched: &Schedule, touched: &[RobotIdx]) -> Self {
+    /// The first round's state, `touched` the robots already in the scope; `best` is a
+    /// buffer kept from an earlier run (its allocation reused: a fleet's worth of bid slots).
+    fn new(sc: &Scenario, sched: &Schedule, touched: &[RobotIdx], mut best: RobotBids) -> Self {
         let nr = sched.plans.len();
+        best.reset(nr);
         let mut in_scope = vec![false; nr];
         for &r in touched {
             in_scope[r] = true;
@@ -466,7 +477,7 @@ impl Round {
             changed: vec![false; nr],
             changed_list: Vec::new(),
             stale: Vec::new(),
-            best: vec![None; nr],
+            best,
             item_bids: Vec::new(),
             first: true,
             fleet: sc.params.robot_fixed_cost > 0.0,
@@ -475,7 +486,7 @@ impl Round {
 
     /// Line 1 of Algorithm 1: no robot has a bid.
     fn start(&mut self) {
-        self.best.iter_mut().for_each(|b| *b = None);
+        self.best.clear();
         self.item_bids.clear();
     }
 

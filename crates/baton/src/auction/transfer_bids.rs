@@ -6,7 +6,7 @@
 //! ([`Auction::compute_transfer_bids`], on the rayon pool when there are enough), and offer each
 //! job's better part to its joining robot. Results never depend on the cache or on threads.
 
-use super::bids::{offer, Bid, Worker};
+use super::bids::{Bid, Worker};
 use super::book::JobRef;
 use super::cache::{holding_parts, robot_mask, ByPart, PartBid, PartKind, PlanRead, TransferJob};
 use super::filters::{HeldPortion, PairFilter};
@@ -73,7 +73,7 @@ impl Auction {
         }
         for job in self.book.jobs() {
             if let Some((mv, deps)) = job.result(sched) {
-                offer(&mut round.best[job.s], Bid::Transfer(mv, deps));
+                round.best.offer(job.s, Bid::Transfer(mv, deps));
             }
         }
         true

@@ -49,7 +49,7 @@ impl Auction {
         round: &mut Round,
         touched: &mut Vec<RobotIdx>,
     ) -> usize {
-        let mut bids: Vec<Bid> = round.best.iter_mut().filter_map(Option::take).collect();
+        let mut bids: Vec<Bid> = round.best.take_all();
         if bids.is_empty() {
             return 0;
         }

@@ -253,6 +253,9 @@ pub struct Planner {
     replanner: Option<Arc<dyn Replanner>>,
     /// The schedule improver for idle time ([`Planner::improve`]), made on first use.
     improver: Option<Box<crate::improve::Improver>>,
+    /// Every item's id (items are only ever added): a request's id is checked against it
+    /// instead of against every item.
+    ids: std::collections::HashSet<String>,
 }
 
 impl Planner {
@@ -285,7 +288,9 @@ impl Planner {
             items[rej.item] = ItemState::Rejected(rej.reason);
         }
         let nr = sc.robots.len();
+        let ids = sc.items.iter().map(|it| it.id.clone()).collect();
         Planner {
+            ids,
             sc,
             sched,
             auction,
@@ -356,7 +361,10 @@ impl Planner {
     /// A new request: validated, then inserted by the auction (which may also re-split planned
     /// items with transfers). Invalid requests change nothing.
     pub fn request(&mut self, item: Item) -> Result<Decision, RequestError> {
-        validate::request(&self.sc, self.now, &item, Judge::Planner)?;
+        validate::request_fields(&self.sc, self.now, &item, Judge::Planner)?;
+        if !self.ids.insert(item.id.clone()) {
+            return Err(RequestError::DuplicateItem { id: item.id });
+        }
         let m = self.sc.items.len();
         self.sc.items.push(item);
         self.items.push(ItemState::Planned);
@@ -404,7 +412,8 @@ impl Planner {
                 revised,
             });
         }
-        let (robots, pickup, delivery) = self.route_of(m);
+        // A new item's actions are only in the plans this request revised.
+        let (robots, pickup, delivery) = self.route_among(m, &revised);
         Ok(Decision {
             item: m,
             accepted: true,
@@ -418,11 +427,35 @@ impl Planner {
 
     /// Robots that move item `m` (in custody order) with its planned pickup and delivery times.
     pub fn route_of(&self, m: ItemIdx) -> (Vec<RobotIdx>, Option<Time>, Option<Time>) {
+        self.route_in(m, self.sched.plans.iter())
+    }
+
+    /// [`Planner::route_of`] for an item whose actions are all in the plans of `robots` (in
+    /// robot order), as a new item's are in the plans its request revised; every plan is read
+    /// when none of those retrieves it.
+    fn route_among(
+        &self,
+        m: ItemIdx,
+        robots: &[RobotIdx],
+    ) -> (Vec<RobotIdx>, Option<Time>, Option<Time>) {
+        let found = self.route_in(m, robots.iter().map(|&r| &self.sched.plans[r]));
+        if found.0.is_empty() {
+            return self.route_of(m);
+        }
+        found
+    }
+
+    /// [`Planner::route_of`] over the plans `plans` (in robot order).
+    fn route_in<'a>(
+        &'a self,
+        m: ItemIdx,
+        plans: impl Iterator<Item = &'a crate::schedule::Plan>,
+    ) -> (Vec<RobotIdx>, Option<Time>, Option<Time>) {
         let mut pickup = None;
         let mut delivery = None;
         let mut first = None;
         let mut next_of: Vec<(RobotIdx, RobotIdx)> = Vec::new();
-        for p in &self.sched.plans {
+        for p in plans {
             for (i, a) in p.actions.iter().enumerate() {
                 if a.item != Some(m) {
                     continue;

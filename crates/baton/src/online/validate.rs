@@ -179,6 +179,21 @@ pub enum Judge {
 /// # Errors
 /// The first rule the request breaks.
 pub fn request(sc: &Scenario, now: Time, it: &Item, judge: Judge) -> Result<(), RequestError> {
+    request_fields(sc, now, it, judge)?;
+    if sc.items.iter().any(|m| m.id == it.id) {
+        return Err(RequestError::DuplicateItem { id: it.id.clone() });
+    }
+    Ok(())
+}
+
+/// [`request`] but for the check that the id is new, for a caller that keeps the ids in a set
+/// (the online planner: the scan over every item grows with the item count).
+pub fn request_fields(
+    sc: &Scenario,
+    now: Time,
+    it: &Item,
+    judge: Judge,
+) -> Result<(), RequestError> {
     let n = sc.map.len() as NodeId;
     if it.pickup >= n {
         return Err(RequestError::NotANode { field: "pickup" });
@@ -225,9 +240,6 @@ pub fn request(sc: &Scenario, now: Time, it: &Item, judge: Judge) -> Result<(), 
     }
     if it.dropoff_earliest.is_some_and(|d| d > it.latest) {
         return Err(RequestError::DropoffAfterWindow);
-    }
-    if sc.items.iter().any(|m| m.id == it.id) {
-        return Err(RequestError::DuplicateItem { id: it.id.clone() });
     }
     Ok(())
 }
