@@ -1,5 +1,6 @@
-//! `baton experiment`: the paper's experiments (and issue 22's building study, in
-//! `experiment_building.rs`). `fig6` runs Section VI-B online (and, with
+//! `baton experiment`: the paper's experiments, issue 22's building study (in
+//! `experiment_building.rs`) and issue 21's latency against the fleet size (`scale`, in
+//! `scale.rs`). `fig6` runs Section VI-B online (and, with
 //! `--offline`, offline and improved), with and without transfers, on paired scenarios, under
 //! either reading of the window; the work (runs, statistics, CSV, tables) is
 //! `baton_sim::experiment`'s and the figures `baton_sim::plot`'s, so this file only parses
@@ -34,6 +35,11 @@ pub enum Experiment {
     /// and soft windows, every history re-checked. Writes results.csv, summary.md and
     /// building-delivered/building-cost .png/.svg into --out (docs/building.md).
     Building(crate::experiment_building::BuildingArgs),
+    /// Issue 21's scale experiment: latency per request against the fleet size (80 … 1000
+    /// robots, 3 items each) at constant density (the grid's side grown with the square root of
+    /// the fleet) and on the fixed 30×30 grid, with and without transfers, every history
+    /// re-checked. Writes scale.csv, scale.md and scale.png/.svg into --out.
+    Scale(crate::scale::ScaleArgs),
 }
 
 /// Arguments of `baton experiment fig6`.
@@ -94,6 +100,7 @@ pub fn run(e: Experiment) -> Outcome {
     match e {
         Experiment::Fig6(args) => fig6(args),
         Experiment::Building(args) => crate::experiment_building::run(args),
+        Experiment::Scale(args) => crate::scale::run(args),
     }
 }
 

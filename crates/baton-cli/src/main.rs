@@ -58,6 +58,7 @@ mod import_rmf;
 mod mip;
 #[cfg(feature = "mip")]
 mod mip_bench;
+mod scale;
 mod serve;
 mod server_io;
 mod show;

@@ -166,3 +166,58 @@ fn bad_offline_arguments_exit_2_naming_the_flag() {
         );
     }
 }
+
+#[test]
+fn a_tiny_scale_experiment_writes_its_table_csv_and_figures_with_every_history_valid() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("scale");
+    let run = exec(&[
+        "experiment",
+        "scale",
+        "--robots",
+        "3,6",
+        "--items-per-robot",
+        "2",
+        "--seeds",
+        "1,2",
+        "--out",
+        s(&out),
+    ])
+    .expect(0);
+    assert!(run.stdout.contains("every history valid"), "{}", run.stdout);
+    // The table: a header, a rule and one row per map and fleet size.
+    let rows: Vec<&str> = run.stdout.lines().filter(|l| l.starts_with('|')).collect();
+    assert_eq!(rows.len(), 2 + 2 * 2, "{}", run.stdout);
+    assert!(rows[0].contains("with transfers") && rows[0].contains("without"));
+    for (row, grid) in rows[2..].iter().zip(["6×6", "8×8", "30×30", "30×30"]) {
+        assert!(row.contains(grid) && row.ends_with("| valid |"), "{row}");
+    }
+    // The CSV: one row per map, size, seed and arm, every history checker-valid.
+    let csv = std::fs::read_to_string(out.join("scale.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let body: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(body.len(), 2 * 2 * 2 * 2);
+    for r in &body {
+        assert_eq!(r.len(), header.len());
+        assert_eq!(r[col("valid")], "true", "{r:?}");
+        assert_eq!(r[col("timed_out")], "false", "{r:?}");
+        let robots: usize = r[col("robots")].parse().unwrap();
+        assert_eq!(r[col("items")].parse::<usize>().unwrap(), 2 * robots);
+        assert_eq!(r[col("requests")], r[col("items")]);
+        let (mean, p99): (f64, f64) = (
+            r[col("latency_mean_us")].parse().unwrap(),
+            r[col("latency_p99_us")].parse().unwrap(),
+        );
+        assert!(mean > 0.0 && p99 > 0.0, "{r:?}");
+    }
+    assert!(out.join("scale.svg").exists() && out.join("scale.md").exists());
+    // Bad values exit 2 naming the flag; a size listed twice is refused.
+    let bad = exec(&["experiment", "scale", "--robots", "0"]).expect(2);
+    assert!(bad.stderr.contains("--robots"), "{}", bad.stderr);
+    let bad = exec(&["experiment", "scale", "--maps", "round"]).expect(2);
+    assert!(bad.stderr.contains("--maps"), "{}", bad.stderr);
+    let twice = exec(&["experiment", "scale", "--robots", "3,3", "--out", s(&out)]).expect(2);
+    assert!(twice.stderr.contains("twice"), "{}", twice.stderr);
+}

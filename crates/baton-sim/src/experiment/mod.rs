@@ -16,6 +16,8 @@
 //! - [`csv`] writes one row per run; [`summarize`] folds the runs into one [`SizeSummary`] per
 //!   size; [`table`] and [`offline_table`] print those as Markdown.
 //!
+//! [`scale`] is issue 21's experiment: per-request latency against the fleet size.
+//!
 //! Nothing here draws: [`crate::plot`] does.
 //!
 //! ```
@@ -30,6 +32,7 @@
 
 mod csv;
 mod offline;
+pub mod scale;
 mod stats;
 mod summary;
 mod table;

@@ -2,7 +2,8 @@
 //! ±1 standard deviation shaded, with and without transfers, the lower bound dashed — the paper's
 //! Fig. 6) and `transfers` (mean hand-overs per run against items, ±1 standard deviation); when
 //! the offline arms ran, also `offline` (every arm's mean cost and the lower bound) and `ratios`
-//! (the paired cost ratios between arms, ±the 95% interval).
+//! (the paired cost ratios between arms, ±the 95% interval). The scale experiment's `scale`
+//! figure (latency against fleet size) is drawn by [`draw_scale_svg`] and [`draw_scale_png`].
 //!
 //! Fonts are loaded at run time, not through fontconfig (CI has no development headers): the
 //! first DejaVu Sans found in [`FONT_PATHS`] (or the file named by `BATON_FONT`) is registered
@@ -477,6 +478,8 @@ use estimated::Estimated;
 
 mod building;
 mod offline;
+mod scale;
+pub use scale::{draw_scale_png, draw_scale_svg};
 
 pub use building::{draw_building_pngs, draw_building_svgs};
 
