@@ -48,6 +48,41 @@ pub(super) struct LegIndex {
     /// Per robot, the last query that returned it (to return each robot once).
     seen: Vec<u32>,
     query: u32,
+    /// The map's bounding box, with the map it was read from ([`MapExtent`]).
+    extent: Option<MapExtent>,
+}
+
+/// The bounding box `(x0, x1, y0, y1)` of a map's nodes, remembered with the map's address and
+/// node count so that it is not read again node by node for every round. The box only places
+/// the index's cells: any placement answers correctly (a leg's box and a query's square that
+/// meet have a point in common, and that point's cell, clamped to the grid, is in both
+/// covers), so a map replaced by another at the same address costs at most efficiency.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct MapExtent {
+    map: usize,
+    nodes: usize,
+    bbox: (f64, f64, f64, f64),
+}
+
+impl MapExtent {
+    /// `known` when it was read from `sc`'s map, else the map's box read afresh.
+    fn of(sc: &Scenario, known: Option<MapExtent>) -> MapExtent {
+        let map = std::sync::Arc::as_ptr(&sc.map) as *const () as usize;
+        let nodes = sc.map.len();
+        if let Some(k) = known.filter(|k| k.map == map && k.nodes == nodes) {
+            return k;
+        }
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for v in 0..nodes {
+            let (x, y) = sc.map.coords(v as u32);
+            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+        }
+        MapExtent {
+            map,
+            nodes,
+            bbox: (x0, x1, y0, y1),
+        }
+    }
 }
 
 /// What a registration depends on: the plan's tail version (everything but its Start) and
@@ -77,7 +112,7 @@ struct Cells {
 impl Cells {
     /// The grid for `sc`, or `None` on a map whose shortest paths leave their legs' boxes
     /// (graphs) or with an unbounded budget (every robot may join anywhere).
-    fn of(sc: &Scenario) -> Option<Cells> {
+    fn of(sc: &Scenario, extent: &mut Option<MapExtent>) -> Option<Cells> {
         if sc.map.kind() == MapKind::Graph {
             return None;
         }
@@ -87,11 +122,9 @@ impl Cells {
         if !radius.is_finite() || n == 0 {
             return None;
         }
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for v in 0..n {
-            let (x, y) = sc.map.coords(v as u32);
-            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
-        }
+        let known = MapExtent::of(sc, *extent);
+        *extent = Some(known);
+        let (x0, x1, y0, y1) = known.bbox;
         let (w, h) = ((x1 - x0).max(0.0), (y1 - y0).max(0.0));
         let fit = (w * h / MAX_CELLS as f64).sqrt();
         let side = (2.0 * radius).max(fit).max(tol::TIGHT);
@@ -157,7 +190,7 @@ impl LegIndex {
     /// Brings the index up to date with `sched` (re-registering the robots whose plans
     /// changed); returns whether it can answer queries on this scenario.
     pub fn update(&mut self, sc: &Scenario, sched: &Schedule) -> bool {
-        let want = Cells::of(sc);
+        let want = Cells::of(sc, &mut self.extent);
         if want != self.grid || self.reg.len() != sched.plans.len() {
             self.grid = want;
             self.cells = vec![Vec::new(); want.map_or(0, |g| g.nx * g.ny)];
@@ -260,5 +293,48 @@ mod tests {
         out.clear();
         g.cover((-100.0, 100.0, 25.0, 99.0), &mut out);
         assert_eq!(out, [6, 7, 8]);
+    }
+    #[test]
+    fn any_placement_of_the_cells_finds_every_box_that_meets_the_square() {
+        // The soundness of a stale `MapExtent`: with the grid placed anywhere (here off the
+        // points entirely, clamping everything to its edge cells, and in the middle of them),
+        // a leg box that meets a query square shares a cell with it.
+        let mut seed = 7u64;
+        let mut rnd = |hi: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * hi
+        };
+        for (x0, y0) in [(500.0, -300.0), (20.0, 30.0)] {
+            let g = Cells {
+                x0,
+                y0,
+                side: 7.0,
+                nx: 9,
+                ny: 6,
+                radius: 5.0,
+                nodes: 0,
+                robots: 0,
+            };
+            for _ in 0..2000 {
+                let (ax, ay, bx, by) = (rnd(100.0), rnd(100.0), rnd(100.0), rnd(100.0));
+                let leg = (ax.min(bx), ax.max(bx), ay.min(by), ay.max(by));
+                let (qx, qy, rho) = (rnd(100.0), rnd(100.0), rnd(20.0));
+                let square = (qx - rho, qx + rho, qy - rho, qy + rho);
+                let meets = leg.0 <= square.1
+                    && square.0 <= leg.1
+                    && leg.2 <= square.3
+                    && square.2 <= leg.3;
+                let (mut a, mut b) = (Vec::new(), Vec::new());
+                g.cover(leg, &mut a);
+                g.cover(square, &mut b);
+                let shared = a.iter().any(|c| b.contains(c));
+                assert!(
+                    !meets || shared,
+                    "{leg:?} meets {square:?} in no common cell"
+                );
+            }
+        }
     }
 }
