@@ -238,6 +238,7 @@ impl Auction {
     /// Forgets every cached bid (after the map or the scenario changed under the schedule).
     pub fn clear_cache(&mut self) {
         self.book.clear();
+        self.summaries = nearest::Summaries::default();
     }
 
     /// [`Auction::run`] that stops soon after `deadline` passes: it is checked before each

@@ -223,6 +223,10 @@ fn insertion_floor_at(
         late = (delivered - item.latest.0).max(0.0);
     }
     let floor = sc.params.distance_cost * detour + sc.params.k_late * late;
+    // An infinite price times a zero term bounds nothing (NaN): no floor then.
+    if floor.is_nan() {
+        return 0.0;
+    }
     tol::shade_down(floor.max(0.0)) - tol::TIGHT
 }
 
