@@ -206,8 +206,8 @@ pub struct Auction {
     book: BidBook,
     /// `Auction::insertion_round`'s buffer, kept between rounds.
     ins_bids: Vec<RobotInsertion>,
-    /// `Round::best`'s buffer, kept between runs.
-    round_best: RobotBids,
+    /// The buffers of [`Round`], kept between runs.
+    round_bufs: RoundBuffers,
     /// Transfer bids looked at in the current run (against `transfer_budget`).
     run_jobs: u64,
     /// With a fixed cost per robot: how many robots to bring into use before any item is
@@ -411,8 +411,8 @@ impl Auction {
         pending: &mut Vec<ItemIdx>,
         touched: &mut Vec<RobotIdx>,
     ) {
-        let best = std::mem::take(&mut self.round_best);
-        let mut round = Round::new(sc, sched, touched, best);
+        let bufs = std::mem::take(&mut self.round_bufs);
+        let mut round = Round::new(sc, sched, touched, bufs);
         let carry =
             self.opts.cache && self.scope == TransferScope::All && self.transfer_budget.is_none();
         round.first = !self.book.resume(sched, carry, &mut round.changed);
@@ -439,8 +439,18 @@ impl Auction {
         }
         // The final round changed nothing: its bids stand for the schedule as left.
         self.book.finish(looked);
-        self.round_best = round.best;
+        self.round_bufs = round.into_buffers();
     }
+}
+
+/// The allocations of a [`Round`], kept between runs.
+#[derive(Clone, Debug, Default)]
+struct RoundBuffers {
+    best: RobotBids,
+    touched: Vec<bool>,
+    changed: Vec<bool>,
+    changed_list: Vec<RobotIdx>,
+    stale: Vec<bool>,
 }
 
 /// What one call of [`Auction::rounds`] tracks from round to round, beside the bid book.
@@ -464,24 +474,48 @@ struct Round {
 }
 
 impl Round {
-    /// The first round's state, `touched` the robots already in the scope; `best` is a
-    /// buffer kept from an earlier run (its allocation reused: a fleet's worth of bid slots).
-    fn new(sc: &Scenario, sched: &Schedule, touched: &[RobotIdx], mut best: RobotBids) -> Self {
+    /// The first round's state, `touched` the robots already in the scope, in buffers kept
+    /// from an earlier run (allocations of a fleet's size each, which the allocator pays for
+    /// dearly when a program holds many small ones).
+    fn new(sc: &Scenario, sched: &Schedule, touched: &[RobotIdx], bufs: RoundBuffers) -> Self {
         let nr = sched.plans.len();
+        let RoundBuffers {
+            mut best,
+            touched: mut in_scope,
+            mut changed,
+            mut changed_list,
+            mut stale,
+        } = bufs;
         best.reset(nr);
-        let mut in_scope = vec![false; nr];
+        for v in [&mut in_scope, &mut changed] {
+            v.clear();
+            v.resize(nr, false);
+        }
         for &r in touched {
             in_scope[r] = true;
         }
+        changed_list.clear();
+        stale.clear();
         Round {
             touched: in_scope,
-            changed: vec![false; nr],
-            changed_list: Vec::new(),
-            stale: Vec::new(),
+            changed,
+            changed_list,
+            stale,
             best,
             item_bids: Vec::new(),
             first: true,
             fleet: sc.params.robot_fixed_cost > 0.0,
+        }
+    }
+
+    /// The round's buffers, for the next run.
+    fn into_buffers(self) -> RoundBuffers {
+        RoundBuffers {
+            best: self.best,
+            touched: self.touched,
+            changed: self.changed,
+            changed_list: self.changed_list,
+            stale: self.stale,
         }
     }
 

@@ -167,36 +167,52 @@ fn l1_to_box((x, y): (f64, f64), (x0, x1, y0, y1): (f64, f64, f64, f64)) -> f64 
 /// its bid) and `properties::the_plan_index_changes_no_bid` (the same plans as asking every
 /// robot).
 pub fn insertion_floor(sc: &Scenario, r: RobotIdx, s: &PlanSummary, m: ItemIdx) -> f64 {
-    insertion_floor_at(sc, r, s, m, ItemEnds::of(sc, m))
+    insertion_floor_at(sc, r, s, &ItemEnds::of(sc, m))
 }
 
-/// An item's pickup and dropoff coordinates, read once for every robot's floor.
+/// What every robot's floor reads of the item and the prices, read once per item.
 #[derive(Clone, Copy, Debug)]
 struct ItemEnds {
+    /// Pickup and dropoff coordinates.
     p: (f64, f64),
     q: (f64, f64),
+    /// L1 distance from pickup to dropoff.
+    trip: f64,
+    /// Whether a late delivery is priced (soft window).
+    soft: bool,
+    /// `m_S`, `m_E`, the retrieve duration and the earliest delivery.
+    earliest: f64,
+    latest: f64,
+    retrieve: f64,
+    dropoff_earliest: f64,
+    /// The prices.
+    distance_cost: f64,
+    k_late: f64,
 }
 
 impl ItemEnds {
     fn of(sc: &Scenario, m: ItemIdx) -> Self {
         let item = &sc.items[m];
+        let (p, q) = (sc.map.coords(item.pickup), sc.map.coords(item.dropoff));
         ItemEnds {
-            p: sc.map.coords(item.pickup),
-            q: sc.map.coords(item.dropoff),
+            p,
+            q,
+            trip: (p.0 - q.0).abs() + (p.1 - q.1).abs(),
+            soft: sc.window_kind(m) == WindowKind::Soft,
+            earliest: item.earliest.0,
+            latest: item.latest.0,
+            retrieve: sc.retrieve_duration(m).0,
+            dropoff_earliest: item.dropoff_earliest.map_or(f64::NEG_INFINITY, |t| t.0),
+            distance_cost: sc.params.distance_cost,
+            k_late: sc.params.k_late,
         }
     }
 }
 
-/// [`insertion_floor`] with the item's ends already read.
-fn insertion_floor_at(
-    sc: &Scenario,
-    r: RobotIdx,
-    s: &PlanSummary,
-    m: ItemIdx,
-    ItemEnds { p, q }: ItemEnds,
-) -> f64 {
-    let item = &sc.items[m];
+/// [`insertion_floor`] with the item's part already read.
+fn insertion_floor_at(sc: &Scenario, r: RobotIdx, s: &PlanSummary, it: &ItemEnds) -> f64 {
     let robot = &sc.robots[r];
+    let (p, q) = (it.p, it.q);
     let detour = match s.bbox {
         Some(b) if robot.zone.is_none() => {
             let far = l1_to_box(p, b).max(l1_to_box(q, b));
@@ -209,20 +225,16 @@ fn insertion_floor_at(
         _ => 0.0,
     };
     let mut late = 0.0;
-    if sc.window_kind(m) == WindowKind::Soft && robot.speed > 0.0 {
+    if it.soft && robot.speed > 0.0 {
         let approach = match (s.start, s.closed) {
             (Some(st), true) => (st.0 - p.0).abs() + (st.1 - p.1).abs(),
             _ => 0.0,
         };
-        let trip = (p.0 - q.0).abs() + (p.1 - q.1).abs();
-        let retrieved = (s.start_time + approach / robot.speed).max(item.earliest.0);
-        let mut delivered = retrieved + sc.retrieve_duration(m).0 + trip / robot.speed;
-        if let Some(lo) = item.dropoff_earliest {
-            delivered = delivered.max(lo.0);
-        }
-        late = (delivered - item.latest.0).max(0.0);
+        let retrieved = (s.start_time + approach / robot.speed).max(it.earliest);
+        let delivered = (retrieved + it.retrieve + it.trip / robot.speed).max(it.dropoff_earliest);
+        late = (delivered - it.latest).max(0.0);
     }
-    let floor = sc.params.distance_cost * detour + sc.params.k_late * late;
+    let floor = it.distance_cost * detour + it.k_late * late;
     // An infinite price times a zero term bounds nothing (NaN): no floor then.
     if floor.is_nan() {
         return 0.0;
@@ -263,7 +275,7 @@ impl Auction {
         let ends = ItemEnds::of(sc, m);
         for r in (0..sched.plans.len()).filter(|&r| sched.plans[r].active) {
             let s = self.summaries.get(sc, sched, r);
-            floors.push((insertion_floor_at(sc, r, &s, m, ends), r));
+            floors.push((insertion_floor_at(sc, r, &s, &ends), r));
         }
         let order =
             |a: &(f64, RobotIdx), b: &(f64, RobotIdx)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));

@@ -256,6 +256,8 @@ pub struct Planner {
     /// Every item's id (items are only ever added): a request's id is checked against it
     /// instead of against every item.
     ids: std::collections::HashSet<String>,
+    /// The plan versions a request starts from, kept for its allocation.
+    versions_buf: Vec<u64>,
 }
 
 impl Planner {
@@ -291,6 +293,7 @@ impl Planner {
         let ids = sc.items.iter().map(|it| it.id.clone()).collect();
         Planner {
             ids,
+            versions_buf: Vec::new(),
             sc,
             sched,
             auction,
@@ -368,7 +371,10 @@ impl Planner {
         let m = self.sc.items.len();
         self.sc.items.push(item);
         self.items.push(ItemState::Planned);
-        let before = self.versions();
+        // Kept between requests: a fleet-sized allocation per request costs more than filling it.
+        let mut before = std::mem::take(&mut self.versions_buf);
+        before.clear();
+        before.extend(self.sched.plans.iter().map(|p| p.version));
         let max_cap = self
             .active_robots()
             .map(|r| self.sc.robots[r].capacity)
@@ -399,6 +405,7 @@ impl Planner {
             rej.into_iter().find(|r| r.item == m).map(|r| r.reason)
         };
         let revised = self.changed_since(&before);
+        self.versions_buf = before;
         self.note_new_ids();
         if let Some(reason) = rejected {
             self.items[m] = ItemState::Rejected(reason.clone());
