@@ -108,16 +108,7 @@ pub fn apply(
         .iter()
         .map(|(r, _)| (*r, sched.plans[*r].actions.clone()))
         .collect();
-    // One id for the move's new link (kept even when it makes none, so ids stay as they
-    // were), or one per placeholder of a chain.
-    let links = mv
-        .changes
-        .iter()
-        .flat_map(|(_, seq)| seq.iter())
-        .filter(|a| is_new_link(a.link))
-        .map(|a| NEW_LINK - a.link + 1)
-        .max()
-        .unwrap_or(1);
+    let links = placeholder_links(mv);
     let link = sched.next_id;
     sched.next_id += links;
     for (r, seq) in &mv.changes {
@@ -173,6 +164,18 @@ pub fn apply(
             Err(e)
         }
     }
+}
+
+/// How many link ids applying `mv` takes: one per placeholder of a chain ([`new_link`]), and
+/// one when it makes none (as always, so the ids of every other move stay what they were).
+fn placeholder_links(mv: &Move) -> u64 {
+    mv.changes
+        .iter()
+        .flat_map(|(_, seq)| seq.iter())
+        .filter(|a| is_new_link(a.link))
+        .map(|a| NEW_LINK - a.link + 1)
+        .max()
+        .unwrap_or(1)
 }
 
 /// Removes every action on the items of `gone` (with their transfers) from the schedule and

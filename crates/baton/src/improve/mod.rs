@@ -267,22 +267,8 @@ impl Improver {
             cur = cand;
             cur_key = k;
         }
-        let changed = match best {
-            Some((mut b, _)) => {
-                let changed = (0..b.plans.len())
-                    .filter(|&r| b.plans[r].version != sched.plans[r].version)
-                    .collect();
-                b.next_id = next_id;
-                b.next_version = next_version;
-                *sched = b;
-                changed
-            }
-            None => Vec::new(),
-        };
         self.deadline = Deadline::never();
-        sched.next_id = sched.next_id.max(next_id);
-        sched.next_version = sched.next_version.max(next_version);
-        changed
+        install_best(sched, best.map(|b| b.0), next_id, next_version)
     }
 
     /// Simulated annealing: a candidate with fewer items unserved is taken, one with more is
@@ -350,4 +336,30 @@ pub fn improve(
     let mut imp = Improver::new(opts);
     imp.improve(sc, sched, budget, &|_| true, &extra);
     imp.stats
+}
+
+/// Puts the improver's best schedule (if any) in place of `sched`, with the id and version
+/// counters moved on past everything the run handed out either way; the robots whose plans
+/// changed.
+fn install_best(
+    sched: &mut Schedule,
+    best: Option<Schedule>,
+    next_id: u64,
+    next_version: u64,
+) -> Vec<RobotIdx> {
+    let changed = match best {
+        Some(mut b) => {
+            let changed = (0..b.plans.len())
+                .filter(|&r| b.plans[r].version != sched.plans[r].version)
+                .collect();
+            b.next_id = next_id;
+            b.next_version = next_version;
+            *sched = b;
+            changed
+        }
+        None => Vec::new(),
+    };
+    sched.next_id = sched.next_id.max(next_id);
+    sched.next_version = sched.next_version.max(next_version);
+    changed
 }
