@@ -85,7 +85,8 @@ fn robot_paths(sc: &Scenario, sched: &Schedule, m: ItemIdx) -> Vec<Vec<RobotIdx>
     let ok: Vec<RobotIdx> = (0..sched.plans.len())
         .filter(|&r| sched.plans[r].active && sc.robots[r].capacity >= it.size)
         .collect();
-    let linked = |a: RobotIdx, b: RobotIdx| a != b && share_a_node(sc, a, b);
+    let links = ZoneLinks::new(sc);
+    let linked = |a: RobotIdx, b: RobotIdx| a != b && links.linked(sc, a, b);
     // Hops from each robot to one that may visit the dropoff (breadth first, backwards).
     let mut hops = vec![usize::MAX; sc.robots.len()];
     let mut queue = VecDeque::new();
@@ -119,6 +120,58 @@ fn robot_paths(sc: &Scenario, sched: &Schedule, m: ItemIdx) -> Vec<Vec<RobotIdx>
         extend(&ok, &hops, &linked, &mut vec![r], &mut out);
     }
     out
+}
+
+/// Whether two robots' zones share a node ([`share_a_node`]), decided once per pair of
+/// distinct zones: robots bound to one zone share one `ZoneMap`, so a fleet of many robots on
+/// a few floors asks a few questions, not one per pair of robots.
+struct ZoneLinks {
+    /// Per robot: the index of its zone among the distinct ones (`None`: unbound).
+    zone: Vec<Option<usize>>,
+    /// Per pair of distinct zones (`i * n + j`): not asked yet, or the answer.
+    known: std::cell::RefCell<Vec<Option<bool>>>,
+    /// A robot bound to each distinct zone, to ask [`share_a_node`] with.
+    holder: Vec<RobotIdx>,
+}
+
+impl ZoneLinks {
+    fn new(sc: &Scenario) -> Self {
+        let mut holder: Vec<RobotIdx> = Vec::new();
+        let zone = (0..sc.robots.len())
+            .map(|r| {
+                let z = sc.robots[r].zone.as_ref()?;
+                let same = |&h: &RobotIdx| {
+                    sc.robots[h]
+                        .zone
+                        .as_ref()
+                        .is_some_and(|y| std::sync::Arc::ptr_eq(y, z))
+                };
+                Some(holder.iter().position(same).unwrap_or_else(|| {
+                    holder.push(r);
+                    holder.len() - 1
+                }))
+            })
+            .collect();
+        let n = holder.len();
+        ZoneLinks {
+            zone,
+            known: std::cell::RefCell::new(vec![None; n * n]),
+            holder,
+        }
+    }
+
+    fn linked(&self, sc: &Scenario, a: RobotIdx, b: RobotIdx) -> bool {
+        let (Some(i), Some(j)) = (self.zone[a], self.zone[b]) else {
+            return true;
+        };
+        let k = i * self.holder.len() + j;
+        if let Some(v) = self.known.borrow()[k] {
+            return v;
+        }
+        let v = share_a_node(sc, self.holder[i], self.holder[j]);
+        self.known.borrow_mut()[k] = Some(v);
+        v
+    }
 }
 
 /// Depth first from the end of `path` down the hop counts, into `out` (at most [`MAX_PATHS`]).
@@ -319,6 +372,26 @@ mod tests {
         let sched = Schedule::empty(&sc);
         assert_eq!(robot_paths(&sc, &sched, 0), vec![vec![0, 1, 2]]);
         assert_eq!(handover_nodes(&sc, 0, &[0, 1, 2]), Some(vec![1, 3]));
+    }
+
+    #[test]
+    fn zone_links_answer_as_share_a_node_does() {
+        let mut sc = three_zones();
+        // A fourth robot on the west zone's own map (the same Arc) and one unbound.
+        let mut twin = sc.robots[0].clone();
+        twin.id = "A2".into();
+        sc.robots.push(twin);
+        let mut free = sc.robots[1].clone();
+        free.id = "F".into();
+        free.zone = None;
+        sc.robots.push(free);
+        let links = ZoneLinks::new(&sc);
+        assert_eq!(links.holder.len(), 3, "A and A2 share one zone");
+        for a in 0..sc.robots.len() {
+            for b in 0..sc.robots.len() {
+                assert_eq!(links.linked(&sc, a, b), share_a_node(&sc, a, b), "{a} {b}");
+            }
+        }
     }
 
     #[test]
