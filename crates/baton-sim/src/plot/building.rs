@@ -3,8 +3,7 @@
 //! ratio with / without per cell), bars with the 95% interval of the mean as whiskers. Cells are labelled
 //! `site mix W` (W: H hard, S soft windows).
 
-use super::estimated::Estimated;
-use super::{font_ready, PlotError, FAMILY, WITH, WITHOUT};
+use super::{font_ready, png_figure, svg_figure, PlotError, FAMILY, WITH, WITHOUT};
 use crate::building_study::CellSummary;
 use crate::building_study::Mix;
 use crate::experiment::Estimate;
@@ -68,20 +67,7 @@ pub fn draw_building_svgs(s: &[CellSummary], dir: &Path) -> Result<Vec<PathBuf>,
     let mut written = Vec::new();
     for name in FIGURES {
         let path = dir.join(format!("{name}.svg"));
-        let mut text = String::new();
-        {
-            let root = Estimated(SVGBackend::with_string(&mut text, SIZE)).into_drawing_area();
-            chart(name)(&root, s)
-                .and_then(|()| root.present().map_err(|e| e.to_string()))
-                .map_err(|reason| PlotError::Draw {
-                    path: path.clone(),
-                    reason,
-                })?;
-        }
-        std::fs::write(&path, text).map_err(|source| PlotError::Write {
-            path: path.clone(),
-            source,
-        })?;
+        svg_figure(&path, SIZE, |root| chart(name)(root, s))?;
         written.push(path);
     }
     Ok(written)
@@ -96,17 +82,7 @@ pub fn draw_building_pngs(s: &[CellSummary], dir: &Path) -> Result<Vec<PathBuf>,
     let mut written = Vec::new();
     for name in FIGURES {
         let path = dir.join(format!("{name}.png"));
-        {
-            let root = BitMapBackend::new(&path, SIZE).into_drawing_area();
-            chart(name)(&root, s).map_err(|reason| PlotError::Draw {
-                path: path.clone(),
-                reason,
-            })?;
-            root.present().map_err(|e| PlotError::Write {
-                path: path.clone(),
-                source: std::io::Error::other(e.to_string()),
-            })?;
-        }
+        png_figure(&path, SIZE, |root| chart(name)(root, s))?;
         written.push(path);
     }
     Ok(written)

@@ -116,20 +116,7 @@ pub fn draw_svgs(summaries: &[SizeSummary], dir: &Path) -> Result<Vec<PathBuf>, 
     let mut written = Vec::new();
     for name in figures(summaries) {
         let path = dir.join(format!("{name}.svg"));
-        let mut text = String::new();
-        {
-            let root = Estimated(SVGBackend::with_string(&mut text, SIZE)).into_drawing_area();
-            chart(name)(&root, summaries)
-                .and_then(|()| root.present().map_err(|e| e.to_string()))
-                .map_err(|reason| PlotError::Draw {
-                    path: path.clone(),
-                    reason,
-                })?;
-        }
-        std::fs::write(&path, text).map_err(|source| PlotError::Write {
-            path: path.clone(),
-            source,
-        })?;
+        svg_figure(&path, SIZE, |root| chart(name)(root, summaries))?;
         written.push(path);
     }
     Ok(written)
@@ -144,21 +131,51 @@ pub fn draw_pngs(summaries: &[SizeSummary], dir: &Path) -> Result<Vec<PathBuf>, 
     let mut written = Vec::new();
     for name in figures(summaries) {
         let path = dir.join(format!("{name}.png"));
-        // The file is written when the backend presents: a missing directory fails there.
-        {
-            let root = BitMapBackend::new(&path, SIZE).into_drawing_area();
-            chart(name)(&root, summaries).map_err(|reason| PlotError::Draw {
-                path: path.clone(),
-                reason,
-            })?;
-            root.present().map_err(|e| PlotError::Write {
-                path: path.clone(),
-                source: std::io::Error::other(e.to_string()),
-            })?;
-        }
+        png_figure(&path, SIZE, |root| chart(name)(root, summaries))?;
         written.push(path);
     }
     Ok(written)
+}
+
+/// Draws one SVG figure of `size` with `draw` (text measured by [`Estimated`] when no font is
+/// there) and writes it to `path`.
+fn svg_figure(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl for<'b> FnOnce(&DrawingArea<Estimated<SVGBackend<'b>>, Shift>) -> Result<(), String>,
+) -> Result<(), PlotError> {
+    let mut text = String::new();
+    {
+        let root = Estimated(SVGBackend::with_string(&mut text, size)).into_drawing_area();
+        draw(&root)
+            .and_then(|()| root.present().map_err(|e| e.to_string()))
+            .map_err(|reason| PlotError::Draw {
+                path: path.to_path_buf(),
+                reason,
+            })?;
+    }
+    std::fs::write(path, text).map_err(|source| PlotError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Draws one PNG figure of `size` with `draw` into `path`. The file is written when the
+/// backend presents: a missing directory fails there.
+fn png_figure(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl for<'b> FnOnce(&DrawingArea<BitMapBackend<'b>, Shift>) -> Result<(), String>,
+) -> Result<(), PlotError> {
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    draw(&root).map_err(|reason| PlotError::Draw {
+        path: path.to_path_buf(),
+        reason,
+    })?;
+    root.present().map_err(|e| PlotError::Write {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e.to_string()),
+    })
 }
 
 /// The figures, by file stem: the offline ones only when some size has offline arms.

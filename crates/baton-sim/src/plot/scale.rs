@@ -69,20 +69,7 @@ pub fn draw_scale_svg(points: &[ScalePoint], dir: &Path) -> Result<PathBuf, Plot
     }
     let _ = font_ready();
     let path = dir.join(format!("{STEM}.svg"));
-    let mut text = String::new();
-    {
-        let root = Estimated(SVGBackend::with_string(&mut text, SIZE)).into_drawing_area();
-        latency_chart(&root, points)
-            .and_then(|()| root.present().map_err(|e| e.to_string()))
-            .map_err(|reason| PlotError::Draw {
-                path: path.clone(),
-                reason,
-            })?;
-    }
-    std::fs::write(&path, text).map_err(|source| PlotError::Write {
-        path: path.clone(),
-        source,
-    })?;
+    svg_figure(&path, SIZE, |root| latency_chart(root, points))?;
     Ok(path)
 }
 
@@ -93,17 +80,7 @@ pub fn draw_scale_png(points: &[ScalePoint], dir: &Path) -> Result<PathBuf, Plot
     }
     font_ready()?;
     let path = dir.join(format!("{STEM}.png"));
-    {
-        let root = BitMapBackend::new(&path, SIZE).into_drawing_area();
-        latency_chart(&root, points).map_err(|reason| PlotError::Draw {
-            path: path.clone(),
-            reason,
-        })?;
-        root.present().map_err(|e| PlotError::Write {
-            path: path.clone(),
-            source: std::io::Error::other(e.to_string()),
-        })?;
-    }
+    png_figure(&path, SIZE, |root| latency_chart(root, points))?;
     Ok(path)
 }
 
