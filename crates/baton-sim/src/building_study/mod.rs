@@ -358,10 +358,7 @@ pub fn run_all(
     threads: usize,
     done: &(dyn Fn(&RunResult) + Sync),
 ) -> Result<(Vec<RunResult>, f64), PoolError> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|source| PoolError { threads, source })?;
+    let pool = PoolError::pool(threads)?;
     let mut jobs = study.runs();
     // Runs with transfers and few free robots are the long ones: start them first.
     jobs.sort_by_key(|s| (!s.transfers, std::cmp::Reverse(s.cell.mix)));

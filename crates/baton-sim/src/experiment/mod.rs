@@ -311,6 +311,16 @@ pub struct PoolError {
     pub source: rayon::ThreadPoolBuildError,
 }
 
+impl PoolError {
+    /// A pool of `threads` worker threads (0: one per core).
+    pub fn pool(threads: usize) -> Result<rayon::ThreadPool, PoolError> {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|source| PoolError { threads, source })
+    }
+}
+
 /// Runs every run of `exp` on `threads` threads (0: one per core), calling `done` as each one
 /// finishes (from the worker threads, in any order). An offline run without transfers and its
 /// improved run are one job (the improver starts from that auction's plan). Results come back in [`Fig6::runs`]
@@ -320,10 +330,7 @@ pub fn run_all(
     threads: usize,
     done: &(dyn Fn(&RunResult) + Sync),
 ) -> Result<(Vec<RunResult>, f64), PoolError> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|source| PoolError { threads, source })?;
+    let pool = PoolError::pool(threads)?;
     let mut jobs: Vec<RunSpec> = exp
         .runs()
         .into_iter()
