@@ -217,6 +217,19 @@ fn tower_map(spec: &TowerSpec) -> (GraphMap, Vec<Floor>) {
     )
 }
 
+/// The prices and service times of generated buildings (the tower, the building study's
+/// office): 1 per metre and per second late, 10 s to pick up or deliver, 15 s a hand-over.
+pub fn building_params(windows: WindowKind) -> Params {
+    Params {
+        windows,
+        k_late: 1.0,
+        retrieve_duration: Time(10.0),
+        deliver_duration: Time(10.0),
+        transfer_duration: Time(15.0),
+        ..Params::default()
+    }
+}
+
 /// A random tower scenario, the same for the same spec and seed. Robot `i` lives on floor
 /// `i mod floors` (starting in a random room there, ending in its mail room); the first
 /// `lift_robots` ride lifts, the others are bound to their floor. Half the items come from a
@@ -286,14 +299,7 @@ pub fn office_tower(spec: &TowerSpec, seed: u64) -> Tower {
         map,
         transfer_points: Some(transfer),
         stations,
-        params: Params {
-            windows: spec.windows,
-            k_late: 1.0,
-            retrieve_duration: Time(10.0),
-            deliver_duration: Time(10.0),
-            transfer_duration: Time(15.0),
-            ..Params::default()
-        },
+        params: building_params(spec.windows),
         robots,
         items,
     };

@@ -61,6 +61,22 @@ fn zones_kept(sc: &Scenario, sched: &Schedule) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// The simulator's own scenarios (the paper's grid on 8×8, as its property tests use), to be
+/// zoned.
+fn small_grid(items: usize, robots: usize, hard: bool) -> GridSpec {
+    GridSpec {
+        size: 8,
+        min_separation: 2,
+        windows: if hard {
+            WindowKind::Hard
+        } else {
+            WindowKind::Soft
+        },
+        window: if hard { 25.0 } else { 10.0 },
+        ..GridSpec::paper(items, robots)
+    }
+}
+
 proptest! {
     #![proptest_config(common::proptest_config(512))]
 
@@ -105,14 +121,7 @@ proptest! {
         cuts in (0..16u32, 0..16u32),
         picks in prop::collection::vec(0..4u8, 8),
     ) {
-        let spec = GridSpec {
-            size: 8,
-            min_separation: 2,
-            windows: if hard { WindowKind::Hard } else { WindowKind::Soft },
-            window: if hard { 25.0 } else { 10.0 },
-            ..GridSpec::paper(items, robots)
-        };
-        let sc = band_split(paper_grid(&spec, seed), cuts, &picks);
+        let sc = band_split(paper_grid(&small_grid(items, robots, hard), seed), cuts, &picks);
         let (sched, _) = solve(&sc, AuctionOptions::default());
         let rep = report(&sc, &sched);
         prop_assert!(rep.is_valid(), "{rep}\n{}\n{:?}", describe(&sc, &sched), sched.rejected);
@@ -139,15 +148,7 @@ proptest! {
         overlap in 0..2u32,
         picks in prop::collection::vec(0..3u8, 8),
     ) {
-        // The simulator's own scenarios (the paper's grid, as its property tests use), zoned.
-        let spec = GridSpec {
-            size: 8,
-            min_separation: 2,
-            windows: if hard { WindowKind::Hard } else { WindowKind::Soft },
-            window: if hard { 25.0 } else { 10.0 },
-            ..GridSpec::paper(items, robots)
-        };
-        let sc = zone_split(paper_grid(&spec, seed), cut, overlap, &picks);
+        let sc = zone_split(paper_grid(&small_grid(items, robots, hard), seed), cut, overlap, &picks);
         let out = simulate(&sc, &SimConfig::default());
         prop_assert!(!out.timed_out, "the simulation timed out");
         let rep = check_history(&sc, &out.history);

@@ -10,7 +10,7 @@
 //! uniformly over 20 s per item).
 
 use baton::map::{Map, NodeId, ZoneMap};
-use baton::model::{Item, Params, Robot, Scenario, WindowKind};
+use baton::model::{Item, Robot, Scenario, WindowKind};
 use baton::units::{Dist, Time};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -141,14 +141,7 @@ pub fn office(base: &Scenario, spec: &OfficeSpec, seed: u64) -> Scenario {
         map,
         transfer_points: base.transfer_points.clone(),
         stations: Vec::new(),
-        params: Params {
-            windows: spec.windows,
-            k_late: 1.0,
-            retrieve_duration: Time(10.0),
-            deliver_duration: Time(10.0),
-            transfer_duration: Time(15.0),
-            ..Params::default()
-        },
+        params: crate::building::building_params(spec.windows),
         robots,
         items,
     }
