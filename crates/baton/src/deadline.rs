@@ -74,6 +74,15 @@ impl Deadline {
         }
     }
 
+    /// How many more checks a [`Deadline::after_checks`] deadline answers "not yet" (`None`
+    /// for the others): what a test reads to count the checks some work made.
+    pub fn checks_left(&self) -> Option<u64> {
+        match &self.kind {
+            Kind::Checks(left) => Some(left.load(Ordering::Relaxed)),
+            _ => None,
+        }
+    }
+
     /// Whether this deadline can ever pass (false for [`Deadline::never`]).
     pub fn is_set(&self) -> bool {
         !matches!(self.kind, Kind::Never)
@@ -98,8 +107,11 @@ mod tests {
         assert!(!d.passed());
         assert!(!e.passed());
         assert!(!d.passed());
+        assert_eq!(d.checks_left(), Some(0));
         assert!(e.passed());
         assert!(d.passed(), "stays passed");
+        assert_eq!(e.checks_left(), Some(0));
+        assert_eq!(Deadline::never().checks_left(), None);
     }
 
     #[test]

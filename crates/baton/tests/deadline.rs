@@ -4,7 +4,9 @@
 //! - a deadline that never passes gives exactly the iteration budget's result;
 //! - an auction the deadline interrupts says so, and leaves no bid behind that would change
 //!   its next run;
-//! - the improver's floor on joint bids (`joint_floor`) is never above a joint bid.
+//! - the improver's floor on joint bids (`joint_floor`) is never above a joint bid;
+//! - joint bids, over a large fleet seconds per robot, are priced with a check before each
+//!   pair of robots, in the improver and in the auction.
 
 mod common;
 
@@ -16,7 +18,7 @@ use baton::moves::{remove_items, Evaluator};
 use baton::schedule::Schedule;
 use baton::stn::Stn;
 use baton::transfer::{best_joint, TransferScratch};
-use common::{describe, report, scenarios, GenOpts};
+use common::{describe, item, report, robot, scenarios, GenOpts, RobotExt, ScenarioBuilder};
 use proptest::prelude::*;
 
 fn offline_improver(
@@ -137,4 +139,68 @@ proptest! {
             }
         }
     }
+}
+
+/// Six robots on a crossing, hard windows; item m (1,5) → (5,9) due at 7 is served only by a
+/// hand-over between the fast robot B and one of the slow ones (A alone delivers at 9, B alone
+/// at 8.5; see `joint_bid_serves_what_no_single_robot_can` in tests/transfers.rs).
+fn crossing_only_a_joint_bid_serves() -> Scenario {
+    let b = ScenarioBuilder::grid(10, 10).hard();
+    let (a0, a1, b0, b1) = (b.at(0, 5), b.at(10, 5), b.at(5, 0), b.at(5, 10));
+    let (p, d) = (b.at(1, 5), b.at(5, 9));
+    let mut b = b.robot(robot("B", b0).ends(b1).moving_at(2.0));
+    for k in 0..5 {
+        b = b.robot(robot(&format!("A{k}"), a0).ends(a1));
+    }
+    b.item(item("m", p, d, 0.0, 7.0)).build()
+}
+
+/// How many checks `deadline` (made by `Deadline::after_checks(u64::MAX)`) has answered.
+fn checks_made(deadline: &Deadline) -> u64 {
+    u64::MAX - deadline.checks_left().expect("a counting deadline")
+}
+
+#[test]
+fn the_auction_checks_the_deadline_before_each_pair_of_robots_joint_bid() {
+    let sc = crossing_only_a_joint_bid_serves();
+    let n = sc.robots.len() as u64;
+    let mut sched = Schedule::empty(&sc);
+    let opts = AuctionOptions {
+        parallel: false,
+        ..AuctionOptions::default()
+    };
+    let mut auction = Auction::new(opts);
+    baton::stn::refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans");
+    let deadline = Deadline::after_checks(u64::MAX);
+    let mut pending = vec![0];
+    let out = auction.run_until(&sc, &mut sched, &mut pending, &deadline);
+    assert_eq!(out.map(|r| r.len()), Some(0), "{}", describe(&sc, &sched));
+    assert_eq!(auction.stats.joints, 1);
+    // The joint search over every ordered pair of the n robots asks before each.
+    assert!(
+        checks_made(&deadline) >= n * (n - 1),
+        "{} checks",
+        checks_made(&deadline)
+    );
+}
+
+#[test]
+fn the_improver_checks_the_deadline_before_each_pair_of_robots_joint_bid() {
+    let sc = crossing_only_a_joint_bid_serves();
+    let n = sc.robots.len() as u64;
+    let iterations = 24;
+    let deadline = Deadline::after_checks(u64::MAX);
+    let (before, after, imp) = offline_improver(&sc, 7, Budget::Iterations(iterations), &deadline);
+    assert!(before.rejected.is_empty() && after.rejected.is_empty());
+    assert_eq!(imp.stats.iterations, iterations);
+    assert_eq!(imp.stats.cut_short, 0);
+    // Every iteration takes m out, and only a joint bid puts it back: whichever way the
+    // iteration recreates (regret then the auction, one by one with joint bids, or the auction
+    // alone), the joint bids of every pair of robots that may carry it are priced, each after
+    // a check (the improver's joint floor skips none: no insertion serves m).
+    assert!(
+        checks_made(&deadline) >= iterations * n * (n - 1),
+        "{} checks in {iterations} iterations",
+        checks_made(&deadline)
+    );
 }

@@ -382,11 +382,12 @@ impl Auction {
         let limit = self.ev.max_handover_wait.take();
         for &m in pending {
             for r in (0..nr).filter(|&r| sched.plans[r].active) {
-                if self.stop() {
-                    self.ev.max_handover_wait = limit;
-                    return None;
-                }
                 for s in (0..nr).filter(|&s| sched.plans[s].active) {
+                    // One robot's bids over a large fleet take seconds: checked per pair.
+                    if self.stop() {
+                        self.ev.max_handover_wait = limit;
+                        return None;
+                    }
                     if let Some(mv) = best_joint(sc, sched, m, r, s, &mut self.ev, &mut self.ws) {
                         if best.as_ref().is_none_or(|b| mv.delta < b.delta) {
                             best = Some(mv);

@@ -42,7 +42,8 @@ impl Improver {
 
     /// Puts `pending` back in a random order, each item by the cheapest of its insertions and
     /// joint bids over every pair of robots. Items neither can place stay in `pending`.
-    /// `None` when the deadline passed (checked before each robot's bids).
+    /// `None` when the deadline passed (checked before each robot's insertion and each pair's
+    /// joint bid).
     fn recreate_joint(
         &mut self,
         sc: &Scenario,
@@ -57,23 +58,24 @@ impl Improver {
             // The cheapest insertion first: it prunes the joint bids (see `joint_floor`). The
             // result is the one the loop over robots would find trying both in robot order,
             // since a joint bid never ties with an insertion below its floor.
-            let inserts: Vec<Option<Insertion>> = (0..nr)
-                .map(|r| {
-                    let active = sched.plans[r].active;
+            let mut inserts: Vec<Option<Insertion>> = Vec::with_capacity(nr);
+            for r in 0..nr {
+                if self.deadline.passed() {
+                    return None;
+                }
+                let active = sched.plans[r].active;
+                inserts.push(
                     active
                         .then(|| best_insertion(sc, sched, r, m, &mut self.ev, &mut self.scratch))
-                        .flatten()
-                })
-                .collect();
+                        .flatten(),
+                );
+            }
             let cheapest = inserts
                 .iter()
                 .flatten()
                 .map(|i| i.delta.0)
                 .fold(f64::INFINITY, f64::min);
             for r in (0..nr).filter(|&r| sched.plans[r].active) {
-                if self.deadline.passed() {
-                    return None;
-                }
                 if let Some(ins) = inserts[r] {
                     if best.as_ref().is_none_or(|b| ins.delta < b.delta) {
                         best = Some(insertion_move(sc, sched, r, m, &ins));
@@ -82,6 +84,10 @@ impl Improver {
                 for s in (0..nr).filter(|&s| s != r && sched.plans[s].active) {
                     if cheapest <= joint_floor(sc, sched, r, s) {
                         continue;
+                    }
+                    // One robot's bids over a large fleet take seconds: checked per pair.
+                    if self.deadline.passed() {
+                        return None;
                     }
                     if let Some(mv) = best_joint(sc, sched, m, r, s, &mut self.ev, &mut self.ws) {
                         if best.as_ref().is_none_or(|b| mv.delta < b.delta) {
