@@ -331,7 +331,8 @@ impl Auction {
             }
             break;
         }
-        if self.opts.transfers {
+        // A run the deadline stopped is thrown away whole: no relay is worth collapsing in it.
+        if self.opts.transfers && !self.interrupted {
             let tried = &mut self.relays_tried;
             self.stats.relays_collapsed +=
                 crate::relay::collapse_empty_relays(sc, sched, &mut self.stn, tried) as u64;
