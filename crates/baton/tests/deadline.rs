@@ -6,7 +6,8 @@
 //!   its next run;
 //! - the improver's floor on joint bids (`joint_floor`) is never above a joint bid;
 //! - joint bids, over a large fleet seconds per robot, are priced with a check before each
-//!   pair of robots, in the improver and in the auction.
+//!   pair of robots, in the improver and in the auction;
+//! - the online planner's idle-time improver stops at a deadline like the offline one.
 
 mod common;
 
@@ -15,9 +16,11 @@ use baton::deadline::Deadline;
 use baton::improve::{joint_floor, Budget, ImproveOptions, Improver};
 use baton::model::{ItemIdx, Scenario};
 use baton::moves::{remove_items, Evaluator};
+use baton::online::{Planner, PlannerConfig};
 use baton::schedule::Schedule;
 use baton::stn::Stn;
 use baton::transfer::{best_joint, TransferScratch};
+use baton::units::Time;
 use common::{describe, item, report, robot, scenarios, GenOpts, RobotExt, ScenarioBuilder};
 use proptest::prelude::*;
 
@@ -203,4 +206,40 @@ fn the_improver_checks_the_deadline_before_each_pair_of_robots_joint_bid() {
         "{} checks in {iterations} iterations",
         checks_made(&deadline)
     );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Issue 21: `Planner::improve` in idle time holds a deadline as the offline improver
+    /// does: it stops soon after the deadline passes (no more iterations than checks), cuts at
+    /// most one iteration short, and leaves a consistent, valid schedule no dearer than before,
+    /// on which the planner takes the next request.
+    #[test]
+    fn the_online_improver_stops_at_a_deadline(
+        sc in scenarios(GenOpts::busy()),
+        seed in 0u64..1000,
+        checks in 0u64..300,
+    ) {
+        prop_assume!(sc.robots.iter().all(|r| r.carrying.is_empty()) && sc.items.len() >= 2);
+        let mut empty = sc.clone();
+        empty.items.clear();
+        let mut planner = Planner::new(empty, PlannerConfig::default(), Time::ZERO);
+        let (first, last) = sc.items.split_at(sc.items.len() - 1);
+        for it in first {
+            let _ = planner.request(it.clone());
+        }
+        let before = planner.schedule().cost();
+        let deadline = Deadline::after_checks(checks);
+        planner.improve_until(Budget::Iterations(100_000), seed, &deadline);
+        let stats = planner.improve_stats().expect("the improver ran");
+        prop_assert!(stats.iterations <= checks + 1, "{stats:?}");
+        prop_assert!(stats.cut_short <= 1, "{stats:?}");
+        prop_assert!(planner.schedule().cost().0 <= before.0 + 1e-9 * before.0.abs().max(1.0));
+        planner.verify().expect("consistent schedule");
+        let _ = planner.request(last[0].clone());
+        planner.verify().expect("consistent schedule after the next request");
+        let rep = report(planner.scenario(), planner.schedule());
+        prop_assert!(rep.is_valid(), "{rep}");
+    }
 }

@@ -276,7 +276,21 @@ impl Planner {
     /// move, within `budget`. The schedule changes only if it gets cheaper. `seed` seeds the
     /// improver's generator on first use; later calls continue its sequence, so a run is
     /// reproducible. Returns the robots whose plans changed.
+    ///
+    /// A time budget holds as the offline improver's does ([`crate::improve::Budget`]): the
+    /// budget's deadline is checked inside the iterations, and one cut short is thrown away.
     pub fn improve(&mut self, budget: crate::improve::Budget, seed: u64) -> Vec<RobotIdx> {
+        self.improve_until(budget, seed, &budget.deadline())
+    }
+
+    /// [`Planner::improve`] that also stops soon after `deadline` passes (an iteration it cuts
+    /// short is thrown away, the schedule left as the last better one found).
+    pub fn improve_until(
+        &mut self,
+        budget: crate::improve::Budget,
+        seed: u64,
+        deadline: &crate::deadline::Deadline,
+    ) -> Vec<RobotIdx> {
         let transfers = self.cfg.auction.transfers;
         let imp = self.improver.get_or_insert_with(|| {
             Box::new(crate::improve::Improver::new(
@@ -285,11 +299,16 @@ impl Planner {
         });
         let items = &self.items;
         let movable = |m: ItemIdx| matches!(items[m], ItemState::Planned);
-        let changed = imp.improve(&self.sc, &mut self.sched, budget, &movable, &[]);
+        let changed = imp.improve_until(&self.sc, &mut self.sched, budget, &movable, &[], deadline);
         if !changed.is_empty() {
             self.note_new_ids();
         }
         changed
+    }
+
+    /// The idle-time improver's counters, once [`Planner::improve`] has run.
+    pub fn improve_stats(&self) -> Option<crate::improve::ImproveStats> {
+        self.improver.as_ref().map(|imp| imp.stats)
     }
 
     /// Checks the schedule's internal consistency (every link paired, no deadlock).
