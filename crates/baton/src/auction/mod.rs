@@ -242,8 +242,8 @@ impl Auction {
     }
 
     /// [`Auction::run`] that stops soon after `deadline` passes: it is checked before each
-    /// item's insertion bids, each transfer bid and each robot's joint bids. `None` when it
-    /// stopped: `sched` may then hold some of `pending` placed and the rest still in `pending`
+    /// item's insertion bids, each transfer bid and each pair of robots' joint bid. `None` when
+    /// it stopped: `sched` may then hold some of `pending` placed and the rest still in `pending`
     /// (nothing rejected); throw both away. The bid cache is forgotten then (the round it was
     /// making is incomplete), so a later run gives what it would have given anyway.
     pub fn run_until(

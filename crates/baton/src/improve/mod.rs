@@ -48,8 +48,8 @@ use std::time::{Duration, Instant};
 /// **The guarantee.** A time budget `d` holds to within max(10 % of `d`, 0.2 s) plus the time
 /// of one step between two checks of the deadline: the improver checks it between iterations
 /// and hands it down ([`crate::deadline`]) to every loop of an iteration (each item's
-/// insertions, each transfer bid, each robot's joint bids), and an iteration cut short is
-/// thrown away whole. The best schedule found until then is returned. An iteration budget
+/// insertions, each transfer bid, each pair of robots' joint bid), and an iteration cut short
+/// is thrown away whole. The best schedule found until then is returned. An iteration budget
 /// never interrupts an iteration, so it gives the same result from the same seed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Budget {
