@@ -195,6 +195,16 @@ fn summary(out: &SimOutcome, wall: f64, transfers: bool, items: usize) -> String
             ),
         ),
         ("wall time", format!("{wall:.3} s")),
+        (
+            "auction",
+            format!(
+                "{} rounds, {} bid parts computed, {} from the cache, {} evaluations",
+                out.auction.rounds,
+                out.auction.cache_misses,
+                out.auction.cache_hits,
+                out.auction.evaluations
+            ),
+        ),
     ];
     for (name, value) in rows {
         text.push_str(&row(name, &value));

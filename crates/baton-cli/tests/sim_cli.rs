@@ -71,6 +71,11 @@ fn simulated(sc: &Path, history: &Path, flags: &[&str]) -> (Value, String) {
         assert!(run.stdout.contains(name), "no {name}:\n{}", run.stdout);
     }
     assert!(run.stdout.contains("p99"), "{}", run.stdout);
+    assert!(
+        run.stdout.contains("rounds,") && run.stdout.contains("bid parts computed"),
+        "no auction counters:\n{}",
+        run.stdout
+    );
     let file = read_json(history);
     assert_eq!(file["format"], "baton-plan/1");
     let cost = file["summary"]["cost"].as_f64().unwrap();
