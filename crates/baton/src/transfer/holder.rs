@@ -99,6 +99,12 @@ pub struct Holder {
     /// Per variant, r's detour to its release (acquisition) of m: what r saves in distance
     /// when it no longer makes that action.
     pub(super) saved_dist: PerVariant<f64>,
+    /// When m came to r from another robot: the earliest m can reach its dropoff at the top
+    /// speed of the fleet as it was when this was made (the robot that handed m over may be
+    /// faster than r and s); −∞ otherwise. Read by the whole-bid bound of every joining robot
+    /// (with s's own speed, which may have joined since), so the fleet is scanned once per
+    /// holder side, not once per bid.
+    pub(super) relayed_earliest_delivery: f64,
     reads: Vec<RobotIdx>,
     /// Per variant, the times with only r's release (acquisition) of m dropped, and with a
     /// relay the other half of that hand-over tied to nothing: a candidate of that variant
@@ -175,9 +181,22 @@ pub fn holder_side(
         bounds,
         max_removable,
         saved_dist: PerVariant([detour(sc, rs, q), detour(sc, rs, p)]),
+        relayed_earliest_delivery: relayed_earliest_delivery(sc, m, rs[p].kind),
         reads,
         floors,
     })
+}
+
+/// For an item r acquired by a hand-over (`acquisition` a TransferReceive): the earliest it
+/// can reach its dropoff, at the fleet's top speed from its release; −∞ for any other
+/// acquisition (see [`Holder::relayed_earliest_delivery`]).
+fn relayed_earliest_delivery(sc: &Scenario, m: ItemIdx, acquisition: ActionKind) -> f64 {
+    if acquisition != ActionKind::TransferReceive {
+        return f64::NEG_INFINITY;
+    }
+    let it = &sc.items[m];
+    let fastest = sc.robots.iter().map(|x| x.speed).fold(0.0, f64::max);
+    it.earliest.0 + Metric::of(&*sc.map).dist(it.pickup, it.dropoff).0 / fastest
 }
 
 /// r's detour to its action `i`: what its plan saves in distance without it (on the map's

@@ -297,7 +297,7 @@ impl<'a> Search<'a> {
             let gain_m = self
                 .m_gain(
                     &hb,
-                    self.earliest_delivery(tail, rs, p) + self.rates.handover,
+                    self.earliest_delivery(tail, holder, rs, p) + self.rates.handover,
                 )
                 .unwrap_or(0.0);
             let visit = |v: Variant| {
@@ -371,7 +371,7 @@ impl<'a> Search<'a> {
 
     /// The earliest m can reach its dropoff in any candidate of the class (`tail`: one that
     /// reads no Start), before the hand-over's own duration.
-    fn earliest_delivery(&self, tail: bool, rs: &[Action], p: usize) -> f64 {
+    fn earliest_delivery(&self, tail: bool, holder: &Holder, rs: &[Action], p: usize) -> f64 {
         let sc = self.sc;
         let it = &sc.items[self.m];
         let map = Metric::of(&*sc.map);
@@ -384,9 +384,10 @@ impl<'a> Search<'a> {
         } else if rs[p].kind == ActionKind::Retrieve {
             it.earliest.0 + rs[p].dur.0 + map.dist(it.pickup, it.dropoff).0 / vmax
         } else {
-            // m came to r from another robot, which may be faster than both.
-            let fastest = sc.robots.iter().map(|x| x.speed).fold(vmax, f64::max);
-            it.earliest.0 + map.dist(it.pickup, it.dropoff).0 / fastest
+            // m came to r from another robot, which may be faster than both (and s may have
+            // joined the fleet after the holder side was made).
+            let direct = it.earliest.0 + map.dist(it.pickup, it.dropoff).0 / vmax;
+            holder.relayed_earliest_delivery.min(direct)
         }
     }
 }
