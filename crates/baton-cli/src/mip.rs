@@ -13,12 +13,13 @@ use baton::check::{check, check_history};
 use baton::format::{plan_file, write_plan, Summary};
 use baton::model::Scenario;
 use baton_mip::model::Stage;
-use baton_mip::{solve, MipOptions, MipReplanner, SolveRecord, Solved, Status};
+use baton_mip::{solve, MipOptions, MipPlan, MipReplanner, SolveRecord, Solved, Status};
 use baton_sim::sim::{simulate, simulate_with, SimConfig};
 use clap::Args;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::Arc;
+use std::sync::{mpsc, Arc};
+use std::time::{Duration, Instant};
 
 /// Arguments of `baton mip`.
 #[derive(Debug, Args)]
@@ -90,8 +91,41 @@ fn percent(g: f64) -> String {
     }
 }
 
+/// When a solve with a time limit of `s` seconds must have answered: within the budget
+/// guarantee of docs/benchmarks.md (max(1.1·S, S + 0.2 s)), less a margin for checking and
+/// writing the plan.
+fn answer_by(s: f64) -> Duration {
+    Duration::from_secs_f64((1.05 * s).max(s + 0.1))
+}
+
+/// [`solve`] on a worker thread, waited for until [`answer_by`] the time limit; `None` when it
+/// had not returned by then. HiGHS checks its limit only between steps and its presolve can
+/// run for seconds past it (docs/mip.md), so the command answers without it; the worker is
+/// left to the process's exit, which follows the answer.
+fn solve_within_limit(sc: &Scenario, opts: &MipOptions) -> anyhow::Result<Option<MipPlan>> {
+    let Some(limit) = opts.time_limit else {
+        return Ok(Some(solve(sc, opts).map_err(|e| anyhow!("{e}"))?));
+    };
+    let (tx, rx) = mpsc::channel();
+    let (sc2, opts2) = (sc.clone(), *opts);
+    std::thread::spawn(move || {
+        // The receiver may be gone (the command answered without this solve).
+        let _ = tx.send(solve(&sc2, &opts2));
+    });
+    match rx.recv_timeout(answer_by(limit)) {
+        Ok(out) => Ok(Some(out.map_err(|e| anyhow!("{e}"))?)),
+        Err(mpsc::RecvTimeoutError::Timeout) => Ok(None),
+        Err(mpsc::RecvTimeoutError::Disconnected) => {
+            bail!("the MIP solve stopped without an answer")
+        }
+    }
+}
+
 fn offline(sc: &Scenario, args: &MipArgs, opts: MipOptions) -> Outcome {
-    let out = solve(sc, &opts).map_err(|e| anyhow!("{e}"))?;
+    let started = Instant::now();
+    let Some(out) = solve_within_limit(sc, &opts)? else {
+        return past_the_limit(sc, args, started);
+    };
     let s = &out.solved;
     let mut text = format!(
         "MIP without transfers: {} items, {} robots ({} columns, {} rows)\n",
@@ -132,6 +166,47 @@ fn offline(sc: &Scenario, args: &MipArgs, opts: MipOptions) -> Outcome {
         ];
         text.push_str(&compare_table(&rows));
     }
+    if args.out.is_some() {
+        write_output(args.out.as_deref(), &write_plan(&plan), "plan")?;
+    }
+    eprint!("{text}");
+    Ok(if report.is_valid() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// `baton mip` when HiGHS had not returned by [`answer_by`] the limit: the best plan known is
+/// the solve's warm start, the auction's plan without transfers (the solver's incumbent is
+/// never worse, but it is out of reach until HiGHS returns), reported and written as a plan
+/// stopped by the time limit.
+fn past_the_limit(sc: &Scenario, args: &MipArgs, started: Instant) -> Outcome {
+    let no_transfers = AuctionOptions {
+        transfers: false,
+        joint: false,
+        ..AuctionOptions::default()
+    };
+    let (sched, _) = auction(sc, no_transfers);
+    let plan = plan_file(sc, &sched);
+    let report = check(sc, &plan);
+    let mut text = format!(
+        "MIP without transfers: {} items, {} robots\n",
+        sc.items.len(),
+        sc.robots.len()
+    );
+    let why = "time limit: HiGHS had not returned (its presolve does not check the limit); \
+               the warm start is reported";
+    text.push_str(&row("status", why));
+    text.push('\n');
+    text.push_str(&row(
+        "solve time",
+        &format!("{:.3} s", started.elapsed().as_secs_f64()),
+    ));
+    text.push('\n');
+    text.push_str("plan (the auction's, without transfers; the MIP's warm start):\n");
+    text.push_str(&summary(&plan.summary));
+    text.push_str(&checked(report.is_valid(), &report.to_string()));
     if args.out.is_some() {
         write_output(args.out.as_deref(), &write_plan(&plan), "plan")?;
     }

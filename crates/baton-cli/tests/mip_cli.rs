@@ -65,3 +65,32 @@ fn a_bad_time_limit_is_refused_with_the_option_named() {
     let run = exec(&["mip", "no-such-file.json"]).expect(2);
     assert!(run.stderr.contains("no-such-file.json"), "{}", run.stderr);
 }
+
+/// A limit far too short for a 53-item Li & Lim instance: whether HiGHS returns in time or the
+/// command answers without it (its presolve does not check the limit), the answer is a plan
+/// stopped by the time limit that `baton check` accepts, and the solve's own report says so.
+#[test]
+fn a_short_time_limit_still_answers_with_a_valid_plan() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let lr101: PathBuf = [
+        env!("CARGO_MANIFEST_DIR"),
+        "..",
+        "..",
+        "bench/data/li-lim/pdp_100/lr101.txt",
+    ]
+    .iter()
+    .collect();
+    let sc = dir.path().join("lr101.json");
+    let sc = sc.to_string_lossy();
+    exec(&["import", "lilim", &lr101.to_string_lossy(), "-o", &sc]).expect(0);
+    let plan = dir.path().join("plan.json");
+    let plan = plan.to_string_lossy();
+    let run = exec(&["mip", &sc, "--time-limit", "0.3", "--out", &plan]).expect(0);
+    assert!(
+        run.stderr.contains("status       time limit"),
+        "{}",
+        run.stderr
+    );
+    assert!(run.stderr.contains("checker: valid"), "{}", run.stderr);
+    exec(&["check", &sc, &plan]).expect(0);
+}
