@@ -881,6 +881,46 @@ fn the_plan_index_changes_no_bid_on_the_paper_grid() {
     }
 }
 
+/// As `the_plan_index_changes_no_bid_on_the_paper_grid`, but with half the fleet changed
+/// before every request, as online where every robot that moved reports just before it: each
+/// even-numbered robot's Start moves to the request's release time (the robot waited there).
+/// Items held by the unchanged robots keep their blocks, and their pairs with the many changed
+/// robots are found through the plan index instead of the list of changed robots: the same
+/// plans and every counter equal.
+#[test]
+fn the_plan_index_changes_no_bid_when_many_robots_changed() {
+    use baton_sim::generate::{paper_grid, GridSpec};
+    let sc = paper_grid(&GridSpec::paper(120, 60), 1);
+    let mut order: Vec<usize> = (0..sc.items.len()).collect();
+    order.sort_by(|&a, &b| sc.items[a].release.0.total_cmp(&sc.items[b].release.0));
+    let run = |scan_all: bool| {
+        let mut auction = Auction::new(AuctionOptions::default());
+        auction.scan_all_pairs = scan_all;
+        let mut sched = Schedule::empty(&sc);
+        baton::stn::refresh_all(&sc, &mut sched, auction.stn()).unwrap();
+        let mut moved = 0;
+        for &m in &order {
+            let now = sc.items[m].release;
+            for p in sched.plans.iter_mut().filter(|p| p.robot % 2 == 0) {
+                if p.start_time < now {
+                    p.start_time = now;
+                    p.start_dirty = true;
+                    moved += 1;
+                }
+            }
+            baton::stn::refresh_all(&sc, &mut sched, auction.stn()).unwrap();
+            auction.run(&sc, &mut sched, &mut vec![m]);
+        }
+        // Not checked against the scenario: the robots' Starts are no longer its own.
+        (sched, auction.stats, moved)
+    };
+    let ((indexed, with, moved), (scanned, without, _)) = (run(false), run(true));
+    assert!(moved > 17 * order.len(), "few robots moved: {moved}");
+    assert_eq!(with, without);
+    assert_eq!(describe(&sc, &indexed), describe(&sc, &scanned));
+    assert!(with.transfers > 0, "the grid should make hand-overs");
+}
+
 /// The issue that asked for it: on the paper's grid (240 items, seed 3, offline) item m25 went
 /// r51 → r79 → r48 with both hand-overs at node 17,17 at the same moment. The auction now
 /// collapses such relays: none is left, and some were collapsed.

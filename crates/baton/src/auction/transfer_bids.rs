@@ -21,6 +21,10 @@ use std::sync::Arc;
 /// Fewest bids to compute before the work is spread over threads.
 const PARALLEL_MIN: usize = 64;
 
+/// Most changed robots whose pairs with a kept item are looked at one by one; past it they are
+/// found through the plan index (a query costs about as much as filtering this many robots).
+const CHANGED_SCAN_MAX: usize = 16;
+
 impl Auction {
     /// Places this round's transfer bids into `round.best`; returns whether it looked at any
     /// (transfers on and the run's budget not spent), so the book's blocks are this round's.
@@ -148,8 +152,21 @@ impl Auction {
                 hits += job.keep_holding(sched, moved);
                 true
             });
-            for &s in &round.changed_list {
-                look(s, &mut jobs, &mut hits);
+            if indexed && round.changed_list.len() > CHANGED_SCAN_MAX {
+                // Many robots changed (every robot that moved reports before a request): the
+                // changed robots the index finds near the item, the same ones in the same
+                // order as those of the changed list that pass the filters (the index returns
+                // a superset of the robots the budget admits, in robot order).
+                let mut near = std::mem::take(&mut self.near);
+                self.legs.near(&pts, &mut near);
+                for &s in near.iter().filter(|&&s| round.changed[s]) {
+                    look(s, &mut jobs, &mut hits);
+                }
+                self.near = near;
+            } else {
+                for &s in &round.changed_list {
+                    look(s, &mut jobs, &mut hits);
+                }
             }
         }
         self.stats.cache_hits += hits;
