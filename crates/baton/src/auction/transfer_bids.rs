@@ -11,7 +11,7 @@ use super::book::JobRef;
 use super::cache::{holding_parts, robot_mask, ByPart, PartBid, PartKind, PlanRead, TransferJob};
 use super::filters::{HeldPortion, PairFilter};
 use super::{Auction, Round, TransferScope};
-use crate::model::Scenario;
+use crate::model::{RobotIdx, Scenario};
 use crate::moves::{custody, Evaluator};
 use crate::schedule::Schedule;
 use crate::transfer::{best_transfer_parts, Holder, TransferScratch};
@@ -120,30 +120,23 @@ impl Auction {
                 .as_ref()
                 .as_ref()
                 .is_some_and(|h| h.reads().iter().any(|&x| round.changed[x]));
+        let afresh = round.first || fresh || !cache;
+        // The joining robots to look at: every one the index finds near the item (or the whole
+        // fleet), or, for a kept block, the changed ones.
+        let mut to_look = std::mem::take(&mut self.near);
+        self.robots_to_look(
+            &pts,
+            round,
+            (afresh, indexed),
+            sched.plans.len(),
+            &mut to_look,
+        );
         let k = super::cache::key(m, r);
         let mut jobs = self.book.take_old_jobs(i, k);
         let row = if cache { self.book.parts.get(&k) } else { None };
         let mut hits = 0;
-        let look = |s, jobs: &mut Vec<TransferJob>, hits: &mut u64| {
-            if filter.passes(&held, s) {
-                let parts = holding_parts(sched, row.and_then(|row| row.get(s)), hits);
-                jobs.push(TransferJob::new(m, r, s, parts));
-            }
-        };
-        if round.first || fresh || !cache {
+        if afresh {
             jobs.clear();
-            if indexed {
-                let mut near = std::mem::take(&mut self.near);
-                self.legs.near(&pts, &mut near);
-                for &s in &near {
-                    look(s, &mut jobs, &mut hits);
-                }
-                self.near = near;
-            } else {
-                for s in 0..sched.plans.len() {
-                    look(s, &mut jobs, &mut hits);
-                }
-            }
         } else {
             jobs.retain_mut(|job| {
                 if round.stale[job.s] || !filter.tied_ok(r, job.s) {
@@ -152,23 +145,14 @@ impl Auction {
                 hits += job.keep_holding(sched, moved);
                 true
             });
-            if indexed && round.changed_list.len() > CHANGED_SCAN_MAX {
-                // Many robots changed (every robot that moved reports before a request): the
-                // changed robots the index finds near the item, the same ones in the same
-                // order as those of the changed list that pass the filters (the index returns
-                // a superset of the robots the budget admits, in robot order).
-                let mut near = std::mem::take(&mut self.near);
-                self.legs.near(&pts, &mut near);
-                for &s in near.iter().filter(|&&s| round.changed[s]) {
-                    look(s, &mut jobs, &mut hits);
-                }
-                self.near = near;
-            } else {
-                for &s in &round.changed_list {
-                    look(s, &mut jobs, &mut hits);
-                }
+        }
+        for &s in &to_look {
+            if filter.passes(&held, s) {
+                let parts = holding_parts(sched, row.and_then(|row| row.get(s)), &mut hits);
+                jobs.push(TransferJob::new(m, r, s, parts));
             }
         }
+        self.near = to_look;
         self.stats.cache_hits += hits;
         let block = super::book::JobBlock {
             key: k,
@@ -176,6 +160,33 @@ impl Auction {
             jobs,
         };
         self.book.blocks.push(block);
+    }
+
+    /// The joining robots [`Auction::block_for`] looks at for an item at `pts`, in robot order,
+    /// into `out`. A block made `afresh`: the robots the plan index finds near the item
+    /// (`indexed`), else all `robots`. A kept block: the robots that changed since the last
+    /// round; when more than [`CHANGED_SCAN_MAX`] did (every moving robot reports before a
+    /// request), the changed ones the index finds near the item instead, the same ones once
+    /// the filters have passed them (the index returns a superset of the robots the budget
+    /// admits).
+    fn robots_to_look(
+        &mut self,
+        pts: &[Option<(f64, f64)>; 2],
+        round: &Round,
+        (afresh, indexed): (bool, bool),
+        robots: usize,
+        out: &mut Vec<RobotIdx>,
+    ) {
+        out.clear();
+        match (afresh, indexed) {
+            (true, true) => self.legs.near(pts, out),
+            (true, false) => out.extend(0..robots),
+            (false, true) if round.changed_list.len() > CHANGED_SCAN_MAX => {
+                self.legs.near(pts, out);
+                out.retain(|&s| round.changed[s]);
+            }
+            (false, _) => out.extend_from_slice(&round.changed_list),
+        }
     }
 
     /// Computes the parts of this round's transfer bids that the cache did not answer, on the
