@@ -68,13 +68,15 @@ pub fn run(args: SolveArgs) -> Outcome {
             row(
                 "improver",
                 &format!(
-                    "{} iterations ({} cut short), {} improvements, cost {} -> {}, {:.3} s",
+                    "{} iterations ({} cut short), {} improvements, cost {} -> {}, {:.3} s \
+                     (best after {:.3} s)",
                     st.iterations,
                     st.cut_short,
                     st.improvements,
                     num(auction_cost.0),
                     num(sched.cost().0),
-                    spent.as_secs_f64()
+                    spent.as_secs_f64(),
+                    st.best_after.as_secs_f64()
                 )
             )
         );

@@ -102,6 +102,9 @@ pub struct ImproveStats {
     pub routes_emptied: u64,
     /// Iterations the deadline cut short (thrown away).
     pub cut_short: u64,
+    /// Wall time from the start of the latest call to the best schedule it found (zero when
+    /// it found none better than the one it was given).
+    pub best_after: Duration,
 }
 
 /// Ordering key of a schedule: fewer items unserved first, then cost.
@@ -229,6 +232,7 @@ impl Improver {
         };
         let t0 = (0.02 * plain(sched) / std::f64::consts::LN_2).max(MIN_TEMPERATURE);
         let mut i: u64 = 0;
+        self.stats.best_after = Duration::ZERO;
         while let Some(frac) = budget_fraction(budget, i, started) {
             if self.deadline.passed() {
                 break;
@@ -262,6 +266,7 @@ impl Improver {
             let best_key = best.as_ref().map_or(base_key, |b| b.1);
             if k.better(best_key) {
                 self.stats.improvements += 1;
+                self.stats.best_after = started.elapsed();
                 best = Some((cand.clone(), k));
             }
             cur = cand;
