@@ -69,14 +69,18 @@ pub fn run(args: SolveArgs) -> Outcome {
                 "improver",
                 &format!(
                     "{} iterations ({} cut short), {} improvements, cost {} -> {}, {:.3} s \
-                     (best after {:.3} s)",
+                     (best after {:.3} s); ejection pool: {} of {} attempts emptied a robot, \
+                     {} steps",
                     st.iterations,
                     st.cut_short,
                     st.improvements,
                     num(auction_cost.0),
                     num(sched.cost().0),
                     spent.as_secs_f64(),
-                    st.best_after.as_secs_f64()
+                    st.best_after.as_secs_f64(),
+                    st.ejection_successes,
+                    st.ejection_attempts,
+                    st.ejection_steps
                 )
             )
         );

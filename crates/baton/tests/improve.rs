@@ -191,3 +191,64 @@ fn a_wait_for_a_hand_over_never_breaks_a_later_hard_window() {
         );
     }
 }
+
+#[test]
+fn the_ejection_pool_empties_a_route_no_single_insertion_can() {
+    // Three robots of capacity 1 at 0 on the line 0..12, 100 per robot used, hard windows:
+    // x 2 → 3 and z 8 → 9 from 10 (by 11.5), w 3 → 2 from 13 (by 14.5), y 6 → 7 from 14 (by
+    // 15.5). x and z exclude each other (one robot cannot serve both in time), so do w and y,
+    // and w and z. Given A: x, y; B: z; C: w, no robot can take another's whole route by plain
+    // insertions (w fits neither after y nor after z; x and z fit nowhere but their own
+    // robots), but two robots suffice: x, w and z, y. The first iteration is an ejection-pool
+    // attempt, whichever route it picks.
+    let b = ScenarioBuilder::grid(13, 0)
+        .hard()
+        .params(|p| p.robot_fixed_cost = 100.0);
+    let n: Vec<_> = (0..13).map(|x| b.at(x, 0)).collect();
+    let sc = ["A", "B", "C"]
+        .iter()
+        .fold(b, |b, id| b.robot(robot(id, n[0]).ends(n[0]).cap(1)))
+        .item(item("x", n[2], n[3], 10.0, 11.5))
+        .item(item("z", n[8], n[9], 10.0, 11.5))
+        .item(item("w", n[3], n[2], 13.0, 14.5))
+        .item(item("y", n[6], n[7], 14.0, 15.5))
+        .build();
+    let start = hand_schedule(
+        &sc,
+        &[
+            vec![Step::Get(0), Step::Put(0), Step::Get(3), Step::Put(3)],
+            vec![Step::Get(1), Step::Put(1)],
+            vec![Step::Get(2), Step::Put(2)],
+        ],
+    )
+    .expect("no deadlock");
+    let rep = report(&sc, &start);
+    assert!(rep.is_valid(), "{rep}");
+    assert_eq!(rep.summary.robots_used, 3);
+    for seed in 0..20 {
+        let mut sched = start.clone();
+        let stats = improve(
+            &sc,
+            &mut sched,
+            Budget::Iterations(1),
+            ImproveOptions {
+                transfers: false,
+                seed,
+            },
+        );
+        let rep = report(&sc, &sched);
+        assert!(rep.is_valid(), "seed {seed}: {rep}");
+        assert_eq!(rep.summary.delivered, 4);
+        assert_eq!(
+            (stats.ejection_attempts, stats.ejection_successes),
+            (1, 1),
+            "seed {seed}"
+        );
+        assert_eq!(
+            rep.summary.robots_used,
+            2,
+            "seed {seed}: {}",
+            describe(&sc, &sched)
+        );
+    }
+}

@@ -11,6 +11,12 @@
 //! - **route elimination** (when robots have a fixed cost): every item of the robot serving the
 //!   fewest, which may not take them back; success saves a robot.
 //!
+//! With a fixed cost per robot, some iterations instead try to empty a robot through an
+//! **ejection pool** (`eject.rs`): its items are placed one at a time, each taking the place of
+//! an item of another robot when it fits nowhere, the displaced item going into the pool, until
+//! the pool empties or the attempt gives up. They get about half the iterations while they
+//! succeed, less as they keep failing (`EjectionShare`).
+//!
 //! A candidate that leaves a removed item unplanned is dropped. Candidates are accepted by
 //! simulated annealing on (items unserved, cost), the temperature cooling over the budget, and
 //! the best schedule seen is kept: [`Improver::improve`] never returns a worse schedule than it
@@ -25,6 +31,7 @@
 //! ruin and recreate) → `ruin.rs` (which items to take out) → `recreate.rs` (how to put them
 //! back).
 
+mod eject;
 mod recreate;
 mod ruin;
 
@@ -102,9 +109,47 @@ pub struct ImproveStats {
     pub routes_emptied: u64,
     /// Iterations the deadline cut short (thrown away).
     pub cut_short: u64,
+    /// Route eliminations tried through the ejection pool (each one iteration).
+    pub ejection_attempts: u64,
+    /// Of those, the ones that emptied their robot.
+    pub ejection_successes: u64,
+    /// Items taken from the ejection pool, over every attempt.
+    pub ejection_steps: u64,
     /// Wall time from the start of the latest call to the best schedule it found (zero when
     /// it found none better than the one it was given).
     pub best_after: Duration,
+}
+
+/// How the improver shares its iterations between route elimination by the ejection pool and
+/// the other ruins: an attempt is due when its debt — each attempt's pool steps, weighted by
+/// one more than the number of attempts that had failed in a row before it (at most
+/// [`MAX_BACKOFF`]) — does not exceed the other iterations. A step and an iteration cost about
+/// the same (each prices an item or a few into every robot), so while attempts succeed they
+/// get about half the time, and less once they keep failing (the fleet is then at the smallest
+/// the search reaches).
+#[derive(Default)]
+struct EjectionShare {
+    debt: u64,
+    other: u64,
+    failures: u64,
+}
+
+/// The most weight failed attempts put on the ejection pool's steps.
+const MAX_BACKOFF: u64 = 8;
+
+impl EjectionShare {
+    fn due(&self) -> bool {
+        self.debt <= self.other
+    }
+
+    fn attempted(&mut self, steps: u64, emptied: bool) {
+        self.debt += steps.max(1) * (1 + self.failures);
+        self.failures = if emptied {
+            0
+        } else {
+            (self.failures + 1).min(MAX_BACKOFF)
+        };
+    }
 }
 
 /// Ordering key of a schedule: fewer items unserved first, then cost.
@@ -233,6 +278,7 @@ impl Improver {
         let t0 = (0.02 * plain(sched) / std::f64::consts::LN_2).max(MIN_TEMPERATURE);
         let mut i: u64 = 0;
         self.stats.best_after = Duration::ZERO;
+        let mut share = EjectionShare::default();
         while let Some(frac) = budget_fraction(budget, i, started) {
             if self.deadline.passed() {
                 break;
@@ -246,7 +292,7 @@ impl Improver {
             let mut cand = cur.clone();
             cand.next_id = next_id;
             cand.next_version = next_version;
-            let ok = self.iteration(sc, &mut cand, &lay, extra);
+            let ok = self.step(sc, &mut cand, &lay, extra, &mut share);
             next_id = next_id.max(cand.next_id);
             next_version = next_version.max(cand.next_version);
             if ok == Some(false) {
@@ -274,6 +320,35 @@ impl Improver {
         }
         self.deadline = Deadline::never();
         install_best(sched, best.map(|b| b.0), next_id, next_version)
+    }
+
+    /// One iteration on `cand`: a route elimination by the ejection pool when one is due
+    /// ([`EjectionShare`]) and some robot can be emptied, else a ruin and recreate. As
+    /// `Improver::iteration`: false when it failed, `None` when the deadline cut it short.
+    fn step(
+        &mut self,
+        sc: &Scenario,
+        cand: &mut Schedule,
+        lay: &Layout,
+        extra: &[ItemIdx],
+        share: &mut EjectionShare,
+    ) -> Option<bool> {
+        let eject = (sc.params.robot_fixed_cost > 0.0 && share.due())
+            .then(|| self.route_to_eject(cand, lay))
+            .flatten();
+        let Some(r) = eject else {
+            share.other += 1;
+            return self.iteration(sc, cand, lay, extra);
+        };
+        let steps = self.stats.ejection_steps;
+        self.stats.ejection_attempts += 1;
+        let ok = self.eject_route(sc, cand, lay, r);
+        share.attempted(self.stats.ejection_steps - steps, ok == Some(true));
+        if ok == Some(true) {
+            self.stats.ejection_successes += 1;
+            self.stats.routes_emptied += 1;
+        }
+        ok
     }
 
     /// Simulated annealing: a candidate with fewer items unserved is taken, one with more is
