@@ -8,7 +8,9 @@
 mod common;
 
 use baton::auction::{solve, AuctionOptions};
+use baton::delta::Evaluator;
 use baton::improve::{improve, Budget, ImproveOptions};
+use baton::insert::best_insertion;
 use baton::model::{Item, ItemIdx, Scenario};
 use baton::online::{Planner, PlannerConfig};
 use baton::schedule::Schedule;
@@ -225,6 +227,14 @@ fn the_ejection_pool_empties_a_route_no_single_insertion_can() {
     let rep = report(&sc, &start);
     assert!(rep.is_valid(), "{rep}");
     assert_eq!(rep.summary.robots_used, 3);
+    // No plain insertion empties C (w fits neither A nor B), nor B (z fits neither A nor C).
+    let (mut ev, mut scratch) = (Evaluator::default(), Vec::new());
+    for (m, robots) in [(2, [0, 1]), (1, [0, 2])] {
+        for r in robots {
+            let ins = best_insertion(&sc, &start, r, m, &mut ev, &mut scratch);
+            assert!(ins.is_none(), "item {m} fits robot {r}");
+        }
+    }
     for seed in 0..20 {
         let mut sched = start.clone();
         let stats = improve(

@@ -5,8 +5,9 @@
 //! *ejection*), the ejected item joining the pool. Which item to eject: the one ejected least
 //! often so far in this attempt, whose removal lets the pooled item in cheapest — every item
 //! that fits nowhere earns a penalty, so items that are hard to place stay in and the easy ones
-//! move around them. The attempt succeeds when the pool empties (the schedule has one robot
-//! fewer) and fails after a number of steps, or when an item fits nowhere even by ejecting one.
+//! move around them; an item that fits nowhere even by ejecting one waits at the bottom of the
+//! pool. The attempt succeeds when the pool empties (the schedule has one robot fewer) and
+//! fails after a number of steps, or when every pooled item has failed since the last placed.
 //!
 //! **Cost of a step.** A plain insertion prices every robot once; an ejection prices each
 //! movable item of each robot once (the robot's plan without it, then the pooled item's best
@@ -74,11 +75,14 @@ impl Improver {
         let was_active = cand.plans[r].active;
         cand.plans[r].active = false;
         let mut steps = 0;
+        // Items that fit nowhere, even by an ejection, since the last one placed: they wait at
+        // the bottom of the pool, and the attempt gives up once every pooled item has.
+        let mut stuck = 0;
         let outcome = loop {
             let Some(m) = pool.pop() else {
                 break Some(true);
             };
-            if steps >= max_steps {
+            if steps >= max_steps || stuck > pool.len() {
                 break Some(false);
             }
             if self.deadline.passed() {
@@ -90,11 +94,14 @@ impl Improver {
                 if apply(sc, cand, &mv, &mut self.stn).is_err() {
                     break Some(false);
                 }
+                stuck = 0;
                 continue;
             }
             penalty[m] += 1;
             let Some((to, out)) = self.best_ejection(sc, cand, m, &movable, &penalty)? else {
-                break Some(false);
+                pool.insert(0, m);
+                stuck += 1;
+                continue;
             };
             if !remove_items(sc, cand, &[out], &mut self.stn) {
                 break Some(false);
@@ -107,6 +114,7 @@ impl Improver {
                 break Some(false);
             }
             pool.push(out);
+            stuck = 0;
         };
         cand.plans[r].active = was_active;
         self.stats.ejection_steps += steps as u64;

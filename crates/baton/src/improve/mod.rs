@@ -14,8 +14,8 @@
 //! With a fixed cost per robot, some iterations instead try to empty a robot through an
 //! **ejection pool** (`eject.rs`): its items are placed one at a time, each taking the place of
 //! an item of another robot when it fits nowhere, the displaced item going into the pool, until
-//! the pool empties or the attempt gives up. They get about half the iterations while they
-//! succeed, less as they keep failing (`EjectionShare`).
+//! the pool empties or the attempt gives up. They get about half the work while they succeed,
+//! less as they keep failing (`EjectionShare`).
 //!
 //! A candidate that leaves a removed item unplanned is dropped. Candidates are accepted by
 //! simulated annealing on (items unserved, cost), the temperature cooling over the budget, and
@@ -120,13 +120,13 @@ pub struct ImproveStats {
     pub best_after: Duration,
 }
 
-/// How the improver shares its iterations between route elimination by the ejection pool and
-/// the other ruins: an attempt is due when its debt — each attempt's pool steps, weighted by
+/// How the improver shares its work between route elimination by the ejection pool and the
+/// other ruins, work counted in insertions priced ([`Evaluator`]'s `evaluations`, so the share
+/// is reproducible): an attempt is due when its debt — each attempt's insertions, weighted by
 /// one more than the number of attempts that had failed in a row before it (at most
-/// [`MAX_BACKOFF`]) — does not exceed the other iterations. A step and an iteration cost about
-/// the same (each prices an item or a few into every robot), so while attempts succeed they
-/// get about half the time, and less once they keep failing (the fleet is then at the smallest
-/// the search reaches).
+/// [`MAX_BACKOFF`]) — does not exceed the insertions the other iterations priced. While
+/// attempts succeed they get about half the work, less once they keep failing (the fleet is
+/// then at the smallest the search reaches).
 #[derive(Default)]
 struct EjectionShare {
     debt: u64,
@@ -142,8 +142,8 @@ impl EjectionShare {
         self.debt <= self.other
     }
 
-    fn attempted(&mut self, steps: u64, emptied: bool) {
-        self.debt += steps.max(1) * (1 + self.failures);
+    fn attempted(&mut self, work: u64, emptied: bool) {
+        self.debt += work.max(1) * (1 + self.failures);
         self.failures = if emptied {
             0
         } else {
@@ -336,14 +336,15 @@ impl Improver {
         let eject = (sc.params.robot_fixed_cost > 0.0 && share.due())
             .then(|| self.route_to_eject(cand, lay))
             .flatten();
+        let work = self.ev.evaluations;
         let Some(r) = eject else {
-            share.other += 1;
-            return self.iteration(sc, cand, lay, extra);
+            let ok = self.iteration(sc, cand, lay, extra);
+            share.other += (self.ev.evaluations - work).max(1);
+            return ok;
         };
-        let steps = self.stats.ejection_steps;
         self.stats.ejection_attempts += 1;
         let ok = self.eject_route(sc, cand, lay, r);
-        share.attempted(self.stats.ejection_steps - steps, ok == Some(true));
+        share.attempted(self.ev.evaluations - work, ok == Some(true));
         if ok == Some(true) {
             self.stats.ejection_successes += 1;
             self.stats.routes_emptied += 1;
