@@ -27,9 +27,12 @@ use crate::stn::refresh;
 use rand::seq::SliceRandom;
 use rand::Rng;
 
-/// The most pool steps of one attempt per item of the route it empties, plus a floor.
-const STEPS_PER_ITEM: usize = 40;
-const MIN_STEPS: usize = 200;
+/// The most pool steps of one attempt per item of the route it empties, plus a floor. Kept
+/// small: a step prices about every planned item, so one attempt on long routes costs many
+/// ordinary iterations, and the share of work ([`super::EjectionShare`]) is only checked
+/// between iterations.
+const STEPS_PER_ITEM: usize = 10;
+const MIN_STEPS: usize = 100;
 
 /// Relative noise on an ejection's delta when two candidates of equal penalty are compared.
 const NOISE: f64 = 0.2;

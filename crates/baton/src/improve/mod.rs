@@ -123,10 +123,10 @@ pub struct ImproveStats {
 /// How the improver shares its work between route elimination by the ejection pool and the
 /// other ruins, work counted in insertions priced ([`Evaluator`]'s `evaluations`, so the share
 /// is reproducible): an attempt is due when its debt — each attempt's insertions, weighted by
-/// one more than the number of attempts that had failed in a row before it (at most
-/// [`MAX_BACKOFF`]) — does not exceed the insertions the other iterations priced. While
-/// attempts succeed they get about half the work, less once they keep failing (the fleet is
-/// then at the smallest the search reaches).
+/// 2^f for the f attempts that had failed in a row before it (at most [`MAX_BACKOFF`]) — does
+/// not exceed the insertions the other iterations priced. While attempts succeed they get
+/// about half the work, much less once they keep failing (the fleet is then at the smallest
+/// the search reaches, and the work is better spent on distance).
 #[derive(Default)]
 struct EjectionShare {
     debt: u64,
@@ -134,8 +134,8 @@ struct EjectionShare {
     failures: u64,
 }
 
-/// The most weight failed attempts put on the ejection pool's steps.
-const MAX_BACKOFF: u64 = 8;
+/// The most weight failed attempts put on the ejection pool's work.
+const MAX_BACKOFF: u64 = 64;
 
 impl EjectionShare {
     fn due(&self) -> bool {
@@ -143,11 +143,11 @@ impl EjectionShare {
     }
 
     fn attempted(&mut self, work: u64, emptied: bool) {
-        self.debt += work.max(1) * (1 + self.failures);
+        self.debt += work.max(1) * (1u64 << self.failures).min(MAX_BACKOFF);
         self.failures = if emptied {
             0
         } else {
-            (self.failures + 1).min(MAX_BACKOFF)
+            (self.failures + 1).min(MAX_BACKOFF.ilog2() as u64)
         };
     }
 }
