@@ -6,7 +6,7 @@ use crate::show::{num, row, summary};
 use crate::Outcome;
 use baton::auction::{solve, AuctionOptions, AuctionStats};
 use baton::format::{plan_file, write_plan, PlanFile};
-use baton::improve::{improve, Budget, ImproveOptions};
+use baton::improve::{Budget, ImproveOptions, Improver};
 use baton::model::Scenario;
 use baton::schedule::Schedule;
 use baton_sim::generate::lower_bound;
@@ -56,13 +56,17 @@ pub fn run(args: SolveArgs) -> Outcome {
             seed: args.seed,
         };
         let at = Instant::now();
-        (improve(&sc, &mut sched, b, io), at.elapsed())
+        // As `baton::improve::improve`, keeping the improver to read its time to best.
+        let extra: Vec<_> = sched.rejected.iter().map(|r| r.item).collect();
+        let mut imp = Improver::new(io);
+        imp.improve(&sc, &mut sched, b, &|_| true, &extra);
+        (imp.stats, imp.best_after, at.elapsed())
     });
     let took = started.elapsed();
     let plan = plan_file(&sc, &sched);
     write_output(args.out.as_deref(), &write_plan(&plan), "plan")?;
     eprint!("{}", report(&sc, &sched, &plan, &stats, opts, took));
-    if let Some((st, spent)) = improved {
+    if let Some((st, best_after, spent)) = improved {
         eprintln!(
             "{}",
             row(
@@ -77,7 +81,7 @@ pub fn run(args: SolveArgs) -> Outcome {
                     num(auction_cost.0),
                     num(sched.cost().0),
                     spent.as_secs_f64(),
-                    st.best_after.as_secs_f64(),
+                    best_after.as_secs_f64(),
                     st.ejection_successes,
                     st.ejection_attempts,
                     st.ejection_steps

@@ -115,9 +115,6 @@ pub struct ImproveStats {
     pub ejection_successes: u64,
     /// Items taken from the ejection pool, over every attempt.
     pub ejection_steps: u64,
-    /// Wall time from the start of the latest call to the best schedule it found (zero when
-    /// it found none better than the one it was given).
-    pub best_after: Duration,
 }
 
 /// How the improver shares its work between route elimination by the ejection pool and the
@@ -174,6 +171,10 @@ pub struct Improver {
     pub opts: ImproveOptions,
     /// Counters.
     pub stats: ImproveStats,
+    /// Wall time from the start of the latest call to the best schedule it found (zero when
+    /// it found none better than the one it was given). A time, not a counter: kept out of
+    /// [`ImproveStats`], which two runs from one seed and iteration budget share.
+    pub best_after: Duration,
     rng: ChaCha8Rng,
     auction: Auction,
     ev: Evaluator,
@@ -218,6 +219,7 @@ impl Improver {
         Improver {
             opts,
             stats: ImproveStats::default(),
+            best_after: Duration::ZERO,
             rng: ChaCha8Rng::seed_from_u64(opts.seed),
             auction,
             ev: Evaluator::default(),
@@ -277,7 +279,7 @@ impl Improver {
         };
         let t0 = (0.02 * plain(sched) / std::f64::consts::LN_2).max(MIN_TEMPERATURE);
         let mut i: u64 = 0;
-        self.stats.best_after = Duration::ZERO;
+        self.best_after = Duration::ZERO;
         let mut share = EjectionShare::default();
         while let Some(frac) = budget_fraction(budget, i, started) {
             if self.deadline.passed() {
@@ -312,7 +314,7 @@ impl Improver {
             let best_key = best.as_ref().map_or(base_key, |b| b.1);
             if k.better(best_key) {
                 self.stats.improvements += 1;
-                self.stats.best_after = started.elapsed();
+                self.best_after = started.elapsed();
                 best = Some((cand.clone(), k));
             }
             cur = cand;
