@@ -9,8 +9,9 @@
 //!
 //! The export adds what the log implies: `died_at` for robots declared dead, `lost`, `rejected`
 //! and `cancelled` items from their states, and an End for every live robot — at its station at
-//! the time it reported standing there, or, for a robot still on its way, the earliest time it
-//! can get there (a projection).
+//! the time it reported standing there (but no sooner than it could drive there from its last
+//! recorded action, which may have been recorded late), or, for a robot still on its way, the
+//! earliest time it can get there (a projection).
 
 use baton::format::plan::{ActionEntry, ActionKindWire, PlanFile, RobotPlan, Summary, PLAN_FORMAT};
 use baton::map::{leg, Map, NodeId};
@@ -134,13 +135,16 @@ impl History {
                     .and_then(|n| base.node(n));
                 let t = match robot.end {
                     None => free,
-                    Some(st) => match standing.get(r).copied().flatten() {
-                        Some((n, since)) if n == st => since.max(free),
-                        _ => {
-                            let drive = leg(base, last_loc, Some(st)).over(robot.speed).0;
-                            (free + drive).max(now)
+                    Some(st) => {
+                        // No sooner than it could drive there from its last action: that
+                        // action is recorded when its report arrived, which can be later than
+                        // it happened, and the history must still be one a robot could drive.
+                        let reach = free + leg(base, last_loc, Some(st)).over(robot.speed).0;
+                        match standing.get(r).copied().flatten() {
+                            Some((n, since)) if n == st => since.max(reach),
+                            _ => reach.max(now),
                         }
-                    },
+                    }
                 };
                 actions.push(entry(
                     ActionKindWire::End,
@@ -176,5 +180,67 @@ impl History {
         };
         plan.summary = baton::format::summary::summarize(sc, &plan);
         plan
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use baton::online::ItemState;
+
+    /// A robot whose last action was recorded late (its report arrived after it had driven on)
+    /// and that reports standing at its station sooner than it could have driven there from
+    /// that action: its End is put where the drive allows, and the history checks.
+    #[test]
+    fn an_end_reported_sooner_than_the_drive_allows_is_put_where_it_allows() {
+        let sc = baton::format::read_scenario(
+            r#"{
+              "format": "baton-scenario/1",
+              "map": { "kind": "grid", "width": 4, "height": 1, "block": 1 },
+              "robots": [ { "id": "a", "start": "0,0", "end": "3,0", "capacity": 1, "speed": 1 } ],
+              "items": [ { "id": "m", "pickup": "1,0", "dropoff": "2,0", "earliest": 0, "latest": 100 } ]
+            }"#,
+        )
+        .expect("scenario");
+        let base = &*sc.map;
+        let mut h = History::default();
+        h.add_robot(&sc, 0);
+        let node = |name: &str| base.node(name).expect("node");
+        let act = |kind, loc: &str, id| Action {
+            id,
+            kind,
+            item: Some(0),
+            partner: None,
+            link: 0,
+            loc: Some(node(loc)),
+            dur: baton::units::Time(0.0),
+            carried: false,
+        };
+        h.record(&sc, 0, &act(ActionKind::Retrieve, "1,0", 1), 1.0);
+        // Recorded at 10, although the robot reached 3,0 (one block on) at 10.5.
+        h.record(&sc, 0, &act(ActionKind::Deliver, "2,0", 2), 10.0);
+        let standing = [Some((node("3,0"), 10.5))];
+        let plan = h.export(
+            &sc,
+            base,
+            &standing,
+            |_| ItemState::Delivered(baton::units::Time(10.0)),
+            10.5,
+        );
+        let end = plan.robots[0].actions.last().expect("an End");
+        assert_eq!(end.kind, ActionKindWire::End);
+        assert_eq!(end.time, 11.0);
+        let report = baton::check::check_history(&sc, &plan);
+        assert!(report.is_valid(), "{report}");
+        // Reported standing there later than the drive allows: that time stands.
+        let standing = [Some((node("3,0"), 12.5))];
+        let plan = h.export(
+            &sc,
+            base,
+            &standing,
+            |_| ItemState::Delivered(baton::units::Time(10.0)),
+            12.5,
+        );
+        assert_eq!(plan.robots[0].actions.last().map(|e| e.time), Some(12.5));
     }
 }
