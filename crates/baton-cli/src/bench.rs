@@ -167,12 +167,10 @@ fn bench_pdpt(args: PdptArgs) -> Outcome {
 
 /// Exit 1 when the checker rejected any plan (a planner bug, not a hard instance).
 fn verdict(broken: usize) -> ExitCode {
-    if broken == 0 {
-        ExitCode::SUCCESS
-    } else {
+    if broken > 0 {
         eprintln!("{broken} instance(s) with plans the checker rejects");
-        ExitCode::from(1)
     }
+    crate::exit_code(broken == 0)
 }
 
 fn progress(n: usize) -> ProgressBar {

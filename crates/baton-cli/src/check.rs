@@ -10,7 +10,6 @@ use baton::check::{check_history, check_with, CheckOptions, Report};
 use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 /// Arguments of `baton check`.
 #[derive(Debug, Args)]
@@ -50,11 +49,7 @@ pub fn run(args: CheckArgs) -> Outcome {
         .lock()
         .write_all(render(&report, what).as_bytes())
         .context("cannot write the report to standard output")?;
-    Ok(if report.is_valid() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(crate::exit_code(report.is_valid()))
 }
 
 /// The verdict, the recomputed summary, then every violation, one per line.

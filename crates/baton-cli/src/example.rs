@@ -30,7 +30,6 @@ use baton_sim::sim::{simulate, simulate_with, snapshot_before, SimConfig, SimOut
 use clap::{Args, Subcommand};
 use std::fmt::Write;
 use std::path::PathBuf;
-use std::process::ExitCode;
 use std::sync::Arc;
 
 /// The scenario of example (a), as shipped in `examples/cobot/`.
@@ -90,11 +89,7 @@ fn finish(text: String, doc: String, a: &ExampleArgs, ok: bool) -> Outcome {
         write_output(Some(p), &doc, "timeline")?;
         println!("timeline written to {}", p.display());
     }
-    Ok(if ok {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(crate::exit_code(ok))
 }
 
 /// When the last action of a history ends (its completion time).

@@ -17,7 +17,6 @@ use baton_sim::plot::{draw_pngs, draw_svgs};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The experiments.
@@ -160,11 +159,7 @@ fn fig6(args: Fig6Args) -> Outcome {
         eprintln!("  {b}");
     }
     write_figures(&summaries, &args.out)?;
-    Ok(if bad.is_empty() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(crate::exit_code(bad.is_empty()))
 }
 
 /// The experiment the arguments ask for.

@@ -159,11 +159,7 @@ fn report(results: &[RunResult], header: String, out: &Path, csv_too: bool) -> O
     );
     eprintln!("wrote {} into {}", names.join(", "), out.display());
     png?;
-    Ok(if bad.is_empty() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(crate::exit_code(bad.is_empty()))
 }
 
 /// The study the arguments ask for.

@@ -243,11 +243,9 @@ async fn load(a: FleetSimArgs) -> Outcome {
             t.seconds
         );
     }
-    Ok(if r.durable == r.acknowledged && r.errors == 0 {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(crate::exit_code(
+        r.durable == r.acknowledged && r.errors == 0,
+    ))
 }
 
 #[cfg(test)]

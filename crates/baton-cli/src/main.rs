@@ -126,6 +126,17 @@ enum Command {
 /// always exit 2.
 pub(crate) type Outcome = anyhow::Result<ExitCode>;
 
+/// The exit code of a command that ran to the end: 0 when its verdict holds (`ok`: the
+/// checker accepted every plan or history it made, every acknowledged request was durable),
+/// 1 when not. Bad input exits 2 through the error path instead.
+pub(crate) fn exit_code(ok: bool) -> ExitCode {
+    if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,

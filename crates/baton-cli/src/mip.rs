@@ -170,11 +170,7 @@ fn offline(sc: &Scenario, args: &MipArgs, opts: MipOptions) -> Outcome {
         write_output(args.out.as_deref(), &write_plan(&plan), "plan")?;
     }
     eprint!("{text}");
-    Ok(if report.is_valid() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(crate::exit_code(report.is_valid()))
 }
 
 /// `baton mip` when HiGHS had not returned by [`answer_by`] the limit: the best plan known is
@@ -211,11 +207,7 @@ fn past_the_limit(sc: &Scenario, args: &MipArgs, started: Instant) -> Outcome {
         write_output(args.out.as_deref(), &write_plan(&plan), "plan")?;
     }
     eprint!("{text}");
-    Ok(if report.is_valid() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(crate::exit_code(report.is_valid()))
 }
 
 fn checked(valid: bool, report: &str) -> String {
@@ -315,9 +307,5 @@ fn online(sc: &Scenario, args: &MipArgs, opts: MipOptions) -> Outcome {
         write_output(args.out.as_deref(), &write_plan(&out.history), "history")?;
     }
     eprint!("{text}");
-    Ok(if report.is_valid() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(crate::exit_code(report.is_valid()))
 }

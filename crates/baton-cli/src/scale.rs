@@ -12,7 +12,6 @@ use baton_sim::experiment::scale::{
 use baton_sim::plot::{draw_scale_png, draw_scale_svg};
 use clap::Args;
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 /// Most robots one run may have (the generator and the simulator hold the whole fleet).
 const MAX_ROBOTS: u32 = 20_000;
@@ -169,11 +168,7 @@ pub fn run(args: ScaleArgs) -> Outcome {
     }
     eprintln!("wrote {} into {}", names.join(", "), args.out.display());
     png?;
-    Ok(if bad == 0 {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(crate::exit_code(bad == 0))
 }
 
 fn file_name(p: &std::path::Path) -> String {

@@ -14,7 +14,6 @@ use baton_sim::faults::parse_faults;
 use baton_sim::sim::{simulate, SimConfig, SimOutcome};
 use clap::Args;
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 use std::time::Instant;
 
 /// Arguments of `baton simulate`.
@@ -140,11 +139,7 @@ pub fn run(args: SimulateArgs) -> Outcome {
     } else {
         print!("{text}");
     }
-    Ok(if report.is_valid() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(crate::exit_code(report.is_valid()))
 }
 
 /// The spec's JSON: inline when it starts with `{`, else the file it names.
