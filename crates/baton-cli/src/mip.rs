@@ -10,7 +10,7 @@ use crate::Outcome;
 use anyhow::{anyhow, bail};
 use baton::auction::{solve as auction, AuctionOptions};
 use baton::check::{check, check_history};
-use baton::format::{plan_file, write_plan, Summary};
+use baton::format::{plan_file, write_plan, PlanFile, Summary};
 use baton::model::Scenario;
 use baton_mip::model::Stage;
 use baton_mip::{solve, MipOptions, MipPlan, MipReplanner, SolveRecord, Solved, Status};
@@ -161,16 +161,12 @@ fn offline(sc: &Scenario, args: &MipArgs, opts: MipOptions) -> Outcome {
     if args.compare {
         let rows = [
             ("MIP, no transfers", plan.summary.clone()),
-            ("auction, no transfers", auction_summary(sc, false)),
-            ("auction, transfers", auction_summary(sc, true)),
+            ("auction, no transfers", auction_plan(sc, false).summary),
+            ("auction, transfers", auction_plan(sc, true).summary),
         ];
         text.push_str(&compare_table(&rows));
     }
-    if args.out.is_some() {
-        write_output(args.out.as_deref(), &write_plan(&plan), "plan")?;
-    }
-    eprint!("{text}");
-    Ok(crate::exit_code(report.is_valid()))
+    answer(&text, args, &plan, "plan", report.is_valid())
 }
 
 /// `baton mip` when HiGHS had not returned by [`answer_by`] the limit: the best plan known is
@@ -178,13 +174,7 @@ fn offline(sc: &Scenario, args: &MipArgs, opts: MipOptions) -> Outcome {
 /// never worse, but it is out of reach until HiGHS returns), reported and written as a plan
 /// stopped by the time limit.
 fn past_the_limit(sc: &Scenario, args: &MipArgs, started: Instant) -> Outcome {
-    let no_transfers = AuctionOptions {
-        transfers: false,
-        joint: false,
-        ..AuctionOptions::default()
-    };
-    let (sched, _) = auction(sc, no_transfers);
-    let plan = plan_file(sc, &sched);
+    let plan = auction_plan(sc, false);
     let report = check(sc, &plan);
     let mut text = format!(
         "MIP without transfers: {} items, {} robots\n",
@@ -203,11 +193,7 @@ fn past_the_limit(sc: &Scenario, args: &MipArgs, started: Instant) -> Outcome {
     text.push_str("plan (the auction's, without transfers; the MIP's warm start):\n");
     text.push_str(&summary(&plan.summary));
     text.push_str(&checked(report.is_valid(), &report.to_string()));
-    if args.out.is_some() {
-        write_output(args.out.as_deref(), &write_plan(&plan), "plan")?;
-    }
-    eprint!("{text}");
-    Ok(crate::exit_code(report.is_valid()))
+    answer(&text, args, &plan, "plan", report.is_valid())
 }
 
 fn checked(valid: bool, report: &str) -> String {
@@ -218,14 +204,25 @@ fn checked(valid: bool, report: &str) -> String {
     }
 }
 
-fn auction_summary(sc: &Scenario, transfers: bool) -> Summary {
+/// The auction's plan of `sc`, with or without transfers.
+fn auction_plan(sc: &Scenario, transfers: bool) -> PlanFile {
     let opts = AuctionOptions {
         transfers,
         joint: transfers,
         ..AuctionOptions::default()
     };
     let (sched, _) = auction(sc, opts);
-    plan_file(sc, &sched).summary
+    plan_file(sc, &sched)
+}
+
+/// The end of every `baton mip` run: `file` written where `--out` says (`what` names it in
+/// errors), the report on standard error, and the exit code of the check.
+fn answer(text: &str, args: &MipArgs, file: &PlanFile, what: &str, valid: bool) -> Outcome {
+    if args.out.is_some() {
+        write_output(args.out.as_deref(), &write_plan(file), what)?;
+    }
+    eprint!("{text}");
+    Ok(crate::exit_code(valid))
 }
 
 /// Cost, distance, transfers, delivered and rejected of each plan, one line each.
@@ -303,9 +300,5 @@ fn online(sc: &Scenario, args: &MipArgs, opts: MipOptions) -> Outcome {
         }
         text.push_str(&compare_table(&rows));
     }
-    if args.out.is_some() {
-        write_output(args.out.as_deref(), &write_plan(&out.history), "history")?;
-    }
-    eprint!("{text}");
-    Ok(crate::exit_code(report.is_valid()))
+    answer(&text, args, &out.history, "history", report.is_valid())
 }
