@@ -159,12 +159,7 @@ fn offline(sc: &Scenario, args: &MipArgs, opts: MipOptions) -> Outcome {
     }
     text.push_str(&checked(report.is_valid(), &report.to_string()));
     if args.compare {
-        let rows = [
-            ("MIP, no transfers", plan.summary.clone()),
-            ("auction, no transfers", auction_plan(sc, false).summary),
-            ("auction, transfers", auction_plan(sc, true).summary),
-        ];
-        text.push_str(&compare_table(&rows));
+        text.push_str(&compare_offline(sc, "MIP, no transfers", &plan.summary));
     }
     answer(&text, args, &plan, "plan", report.is_valid())
 }
@@ -193,7 +188,24 @@ fn past_the_limit(sc: &Scenario, args: &MipArgs, started: Instant) -> Outcome {
     text.push_str("plan (the auction's, without transfers; the MIP's warm start):\n");
     text.push_str(&summary(&plan.summary));
     text.push_str(&checked(report.is_valid(), &report.to_string()));
+    if args.compare {
+        text.push_str(&compare_offline(
+            sc,
+            "MIP warm start, no transfers",
+            &plan.summary,
+        ));
+    }
     answer(&text, args, &plan, "plan", report.is_valid())
+}
+
+/// `--compare` offline: the MIP's plan (`name`) beside the auction's with and without transfers.
+fn compare_offline(sc: &Scenario, name: &str, mip: &Summary) -> String {
+    let rows = [
+        (name, mip.clone()),
+        ("auction, no transfers", auction_plan(sc, false).summary),
+        ("auction, transfers", auction_plan(sc, true).summary),
+    ];
+    compare_table(&rows)
 }
 
 fn checked(valid: bool, report: &str) -> String {
