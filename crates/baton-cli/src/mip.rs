@@ -305,9 +305,7 @@ fn online(sc: &Scenario, args: &MipArgs, opts: MipOptions) -> Outcome {
             ("online auction, no transfers", false),
             ("online auction, transfers", true),
         ] {
-            let mut c = SimConfig::default();
-            c.planner.auction.transfers = transfers;
-            c.planner.auction.joint = transfers;
+            let c = cfg.for_run(cfg.seed, transfers);
             rows.push((name, simulate(sc, &c).history.summary));
         }
         text.push_str(&compare_table(&rows));

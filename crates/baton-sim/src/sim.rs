@@ -59,6 +59,18 @@ impl Default for SimConfig {
     }
 }
 
+impl SimConfig {
+    /// This configuration for one run of an experiment: seeded with `seed`, and planning with
+    /// transfers (and the joint bids that go with them) or without.
+    pub fn for_run(&self, seed: u64, transfers: bool) -> SimConfig {
+        let mut cfg = self.clone();
+        cfg.seed = seed;
+        cfg.planner.auction.transfers = transfers;
+        cfg.planner.auction.joint = transfers;
+        cfg
+    }
+}
+
 /// What one run produced.
 #[derive(Clone, Debug)]
 pub struct SimOutcome {

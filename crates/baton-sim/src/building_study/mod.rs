@@ -318,11 +318,7 @@ pub fn run_one(spec: RunSpec, study: &Study) -> RunResult {
 }
 
 fn run_on(spec: RunSpec, sc: &Scenario, sim: &SimConfig) -> RunResult {
-    let mut cfg = sim.clone();
-    cfg.seed = spec.seed;
-    cfg.planner.auction.transfers = spec.transfers;
-    cfg.planner.auction.joint = spec.transfers;
-    let out = simulate(sc, &cfg);
+    let out = simulate(sc, &sim.for_run(spec.seed, spec.transfers));
     let report = check_history(sc, &out.history);
     let s = &report.summary;
     let (need_handover, unbridgeable) = handover_needs(sc);

@@ -274,11 +274,7 @@ pub fn run_one(spec: RunSpec, exp: &Fig6) -> RunResult {
 
 /// Simulates one online run on `sc` and checks its history.
 fn run_online(spec: RunSpec, sc: &Scenario, sim: &SimConfig) -> RunResult {
-    let mut cfg = sim.clone();
-    cfg.seed = spec.seed;
-    cfg.planner.auction.transfers = spec.transfers;
-    cfg.planner.auction.joint = spec.transfers;
-    let out = simulate(sc, &cfg);
+    let out = simulate(sc, &sim.for_run(spec.seed, spec.transfers));
     let report = check_history(sc, &out.history);
     // The checker's totals, never the simulator's own: they are the ones that were verified.
     let s = &report.summary;

@@ -197,10 +197,7 @@ pub fn run_scale(exp: &Scale, done: &dyn Fn(&ScaleResult)) -> Result<Vec<ScaleRe
                 why,
             });
         }
-        let mut cfg = exp.sim.clone();
-        cfg.seed = spec.seed;
-        cfg.planner.auction.transfers = spec.transfers;
-        cfg.planner.auction.joint = spec.transfers;
+        let cfg = exp.sim.for_run(spec.seed, spec.transfers);
         let started = Instant::now();
         let sim = simulate(&sc, &cfg);
         let wall_seconds = started.elapsed().as_secs_f64();
