@@ -70,13 +70,8 @@ pub fn table(summaries: &[CellSummary]) -> String {
          cost nothing, so compare cost only beside delivered %. Latency: wall-clock planning \
          time per request, mean over a run's requests."
     );
-    let invalid: usize = summaries.iter().map(|s| s.invalid).sum();
-    let timed_out: usize = summaries.iter().map(|s| s.timed_out).sum();
-    if invalid + timed_out > 0 {
-        let _ = writeln!(
-            out,
-            "\n**{invalid} runs had an invalid history and {timed_out} timed out.**"
-        );
-    }
+    let invalid = summaries.iter().map(|s| s.invalid).sum();
+    let timed_out = summaries.iter().map(|s| s.timed_out).sum();
+    out.push_str(&crate::experiment::failed_runs_line(invalid, timed_out));
     out
 }

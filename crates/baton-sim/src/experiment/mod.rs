@@ -40,6 +40,7 @@ mod table;
 pub use csv::{csv, csv_row, CSV_HEADER};
 pub use stats::{latency_text, mean, percentile, std_dev, Estimate, Latency};
 pub use summary::{summarize, ArmSummary, OfflineSummary, SizeSummary};
+pub(crate) use table::failed_runs_line;
 pub use table::{offline_table, table};
 
 use crate::generate::{lower_bound, paper_grid, GridSpec, WindowReading};

@@ -46,15 +46,19 @@ pub fn table(summaries: &[SizeSummary]) -> String {
          per trial on the same scenario, \"bound\" the lower bound of baton_sim::bound. \
          Latency: wall-clock time of the planner per request, pooled over the runs."
     );
-    let invalid: usize = summaries.iter().map(|s| s.invalid).sum();
-    let timed_out: usize = summaries.iter().map(|s| s.timed_out).sum();
-    if invalid + timed_out > 0 {
-        let _ = writeln!(
-            out,
-            "\n**{invalid} runs had an invalid history and {timed_out} timed out.**"
-        );
-    }
+    let invalid = summaries.iter().map(|s| s.invalid).sum();
+    let timed_out = summaries.iter().map(|s| s.timed_out).sum();
+    out.push_str(&failed_runs_line(invalid, timed_out));
     out
+}
+
+/// The line under a results table that says how many runs had an invalid history or timed
+/// out; empty when none did.
+pub(crate) fn failed_runs_line(invalid: usize, timed_out: usize) -> String {
+    if invalid + timed_out == 0 {
+        return String::new();
+    }
+    format!("\n**{invalid} runs had an invalid history and {timed_out} timed out.**\n")
 }
 
 /// A cost cell: mean, and its ratio to the lower bound per trial.
