@@ -128,18 +128,14 @@ impl History {
             let mut actions = h.entries.clone();
             if h.died_at.is_none() {
                 let robot = &sc.robots[r];
-                let last = actions.last();
-                let free = last.map_or(0.0, |e| e.time + e.duration);
-                let last_loc = last
-                    .and_then(|e| e.location.as_deref())
-                    .and_then(|n| base.node(n));
+                let free = actions.last().map_or(0.0, |e| e.time + e.duration);
                 let t = match robot.end {
                     None => free,
                     Some(st) => {
-                        // No sooner than it could drive there from its last action: that
-                        // action is recorded when its report arrived, which can be later than
-                        // it happened, and the history must still be one a robot could drive.
-                        let reach = free + leg(base, last_loc, Some(st)).over(robot.speed).0;
+                        // No sooner than it could drive there from its last action, as a
+                        // begun action: that action is recorded when its report arrived,
+                        // which can be later than it happened.
+                        let reach = self.ready_at(sc, base, r, Some(st));
                         match standing.get(r).copied().flatten() {
                             Some((n, since)) if n == st => since.max(reach),
                             _ => reach.max(now),
