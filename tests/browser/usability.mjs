@@ -464,6 +464,10 @@ try {
 
   say('routes start at the robot, along the edge it drives');
   // Wait for a robot that is driving and has a route: a check of none would assert nothing.
+  // The requests above may all be delivered by now on a slow machine, so give the fleet a
+  // new one that some robot must drive to.
+  const drive = await api('POST', '/api/v1/requests', operatorToken, { pickup: 'lab', dropoff: 'R101', window: 'soft' });
+  expect(drive.status === 201 || drive.status === 200, `a request to drive for answered (got ${drive.status})`);
   await waitFor(page, 'a driving robot with a route on the map', () => {
     window.baton.frame();
     const v = window.baton._views.mapView, m = window.baton.model;
