@@ -283,6 +283,34 @@ pub fn component(sched: &Schedule, seed: RobotIdx, out: &mut Vec<RobotIdx>) {
     }
 }
 
+/// The robots linked to any of `seeds` through transfer ties (the seeds included), sorted.
+/// [`component`] for many seeds at once: membership is a flag per robot, so refreshing the
+/// whole fleet costs its plans' length, not the square of its size.
+pub fn components(sched: &Schedule, seeds: &[RobotIdx]) -> Vec<RobotIdx> {
+    let mut seen = vec![false; sched.plans.len()];
+    let mut out = Vec::with_capacity(seeds.len() * 2);
+    for &seed in seeds {
+        if std::mem::replace(&mut seen[seed], true) {
+            continue;
+        }
+        let first = out.len();
+        out.push(seed);
+        let mut i = first;
+        while i < out.len() {
+            for a in &sched.plans[out[i]].actions {
+                if let Some(p) = a.partner {
+                    if a.kind.is_transfer() && !std::mem::replace(&mut seen[p], true) {
+                        out.push(p);
+                    }
+                }
+            }
+            i += 1;
+        }
+    }
+    out.sort_unstable();
+    out
+}
+
 /// Recomputes times, latest times, loads and costs of the plans of `robots` and everything
 /// linked to them. A plan's version is bumped when its actions were replaced (`dirty`) or any
 /// computed value changed; the robots so bumped are returned. Times are computed even when a hard
@@ -294,11 +322,7 @@ pub fn refresh(
     robots: &[RobotIdx],
     stn: &mut Stn,
 ) -> Result<Vec<RobotIdx>, StnError> {
-    let mut set = Vec::with_capacity(robots.len() * 2);
-    for &r in robots {
-        component(sched, r, &mut set);
-    }
-    set.sort_unstable();
+    let set = components(sched, robots);
     let seqs: Vec<Seq<'_>> = set
         .iter()
         .map(|&r| Seq {

@@ -22,7 +22,7 @@ fn floors_hold(sc: &Scenario, sched: &Schedule, todo: &[ItemIdx]) -> Result<(), 
     let mut seq = Vec::new();
     for &m in todo {
         for (r, plan) in sched.plans.iter().enumerate() {
-            let floor = insertion_floor(sc, r, &PlanSummary::of(sc, plan), m);
+            let floor = insertion_floor(sc, &PlanSummary::of(sc, plan), m);
             if let Some(bid) = best_insertion(sc, sched, r, m, &mut ev, &mut seq) {
                 prop_assert!(
                     bid.delta.0 >= floor,

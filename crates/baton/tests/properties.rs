@@ -27,7 +27,7 @@ use baton::insert::{
 use baton::model::{ItemIdx, Scenario, WindowKind};
 use baton::moves::{apply, capacity_ok, custody, Move};
 use baton::schedule::{Action, Rejection, Schedule};
-use baton::stn::{refresh_all, Stn};
+use baton::stn::{component, components, refresh_all, Stn};
 use baton::transfer::{best_joint, best_transfer, holder_side, Part, TransferScratch};
 use baton::units::Cost;
 use common::{close, describe, handover_waits, no_transfers, report, scenarios, GenOpts, Windows};
@@ -435,6 +435,21 @@ proptest! {
         valid(&sc, &sched, "after transfer rounds")?;
         let checked = report(&sc, &sched).summary.cost;
         prop_assert!(close(after, checked, 1e-9), "planner {after}, checker {checked}");
+    }
+
+    #[test]
+    fn tied_components_are_each_seeds_component(sc in scenarios(GenOpts::busy()), pick in any::<u64>()) {
+        let (sched, _) = solve(&sc, AuctionOptions::default());
+        let n = sched.plans.len();
+        let seeds: Vec<usize> = (0..n).filter(|r| pick >> (r % 64) & 1 == 1).collect();
+        let mut expected = Vec::new();
+        for &r in &seeds {
+            component(&sched, r, &mut expected);
+        }
+        expected.sort_unstable();
+        prop_assert_eq!(components(&sched, &seeds), expected);
+        let all: Vec<usize> = (0..n).collect();
+        prop_assert_eq!(components(&sched, &all), all);
     }
 
     #[test]

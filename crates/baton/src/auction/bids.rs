@@ -205,10 +205,12 @@ impl Auction {
         pending: &[ItemIdx],
         round: &mut Round,
     ) {
-        let spread = self.opts.parallel
+        // Asked cheapest floor first, the few robots that could win need no spreading.
+        let nearest = self.insertions_nearest_first(sc, pending, round);
+        let spread = !nearest
+            && self.opts.parallel
             && rayon::current_num_threads() > 1
             && sched.plans.iter().filter(|p| p.active && p.linked).count() >= PARALLEL_INSERT_MIN;
-        let nearest = self.insertions_nearest_first(sc, pending, round);
         for &m in pending {
             if self.stop() {
                 return;

@@ -60,6 +60,7 @@ pub use solve::{solve, FEWER_ROUTES_TRIED};
 
 use crate::deadline::Deadline;
 use crate::insert::carried_delivery_move;
+use crate::map::MapKind;
 use crate::model::{ItemIdx, RobotIdx, Scenario};
 use crate::moves::{apply, Evaluator};
 use crate::schedule::{Action, ActionKind, Rejection, Schedule};
@@ -239,6 +240,18 @@ impl Auction {
     pub fn clear_cache(&mut self) {
         self.book.clear();
         self.summaries = nearest::Summaries::default();
+    }
+
+    /// Brings what the auction keeps of each plan up to date after robots reported (the
+    /// plans' Starts moved): the summaries behind the insertion floors of a run without
+    /// transfers ([`nearest`]). Only where they are read and only an optimisation: a run reads
+    /// a summary afresh wherever its plan's version moved, so skipping this call changes no
+    /// bid; making it while the reported plans are fresh in memory saves the next request
+    /// from reading every plan.
+    pub fn plans_reported(&mut self, sc: &Scenario, sched: &Schedule) {
+        if !self.opts.transfers && !self.scan_all_pairs && sc.map.kind() == MapKind::Grid {
+            self.summaries.update(sc, sched);
+        }
     }
 
     /// [`Auction::run`] that stops soon after `deadline` passes: it is checked before each

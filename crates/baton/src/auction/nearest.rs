@@ -42,6 +42,10 @@ pub struct PlanSummary {
     start: Option<(f64, f64)>,
     /// When the Start happens.
     start_time: f64,
+    /// The robot's speed, and whether it is bound to a zone (read here so that the floors of
+    /// a fleet read one summary per robot).
+    speed: f64,
+    zoned: bool,
 }
 
 /// The part of a [`PlanSummary`] past the Start, with the tail version it was made from.
@@ -82,11 +86,14 @@ impl TailSummary {
             .times
             .first()
             .map_or(plan.start_time.0, |t| t.0.min(plan.start_time.0));
+        let robot = &sc.robots[plan.robot];
         PlanSummary {
             bbox: start.map_or(self.bbox, |p| grow(self.bbox, p)),
             closed: self.closed && start.is_some(),
             start,
             start_time,
+            speed: robot.speed,
+            zoned: robot.zone.is_some(),
         }
     }
 }
@@ -106,25 +113,62 @@ fn grow(b: Option<(f64, f64, f64, f64)>, (x, y): (f64, f64)) -> Option<(f64, f64
     })
 }
 
-/// Every robot's tail summary, refreshed where the plan's tail version moved.
+/// Every robot's summary, each with the plan versions it was made from: the part past the
+/// Start kept while the tail version holds, the whole while the version holds.
+///
+/// A summary is read afresh when its plan's version moved, so keeping them is never wrong;
+/// [`Summaries::update`] brings them up to date when robots report (the online planner calls
+/// it after each batch of reports, while their plans are still in cache), so the floors of a
+/// request read one compact entry per robot and not three parts of every plan.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Summaries {
-    tails: Vec<Option<TailSummary>>,
+    entries: Vec<Option<Entry>>,
+}
+
+/// One robot's summaries and the versions they hold for.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    /// The plan version `whole` was made from.
+    version: u64,
+    tail: TailSummary,
+    whole: PlanSummary,
 }
 
 impl Summaries {
-    /// Robot `r`'s summary for `sched` as it is now (its tail recomputed when it changed).
+    /// Robot `r`'s summary for `sched` as it is now (recomputed where its plan changed).
     fn get(&mut self, sc: &Scenario, sched: &Schedule, r: RobotIdx) -> PlanSummary {
-        if self.tails.len() < sched.plans.len() {
-            self.tails.resize(sched.plans.len(), None);
+        if self.entries.len() < sched.plans.len() {
+            self.entries.resize(sched.plans.len(), None);
         }
         let plan = &sched.plans[r];
-        let slot = &mut self.tails[r];
-        let tail = match slot {
-            Some(t) if t.tail_version == plan.tail_version => *t,
-            _ => *slot.insert(TailSummary::of(sc, plan)),
-        };
-        tail.with_start(sc, plan)
+        let slot = &mut self.entries[r];
+        match slot {
+            Some(e) if e.version == plan.version && e.tail.tail_version == plan.tail_version => {
+                e.whole
+            }
+            _ => {
+                let tail = match slot {
+                    Some(e) if e.tail.tail_version == plan.tail_version => e.tail,
+                    _ => TailSummary::of(sc, plan),
+                };
+                let whole = tail.with_start(sc, plan);
+                *slot = Some(Entry {
+                    version: plan.version,
+                    tail,
+                    whole,
+                });
+                whole
+            }
+        }
+    }
+
+    /// Brings every active robot's summary up to date with `sched`.
+    pub(super) fn update(&mut self, sc: &Scenario, sched: &Schedule) {
+        for r in 0..sched.plans.len() {
+            if sched.plans[r].active {
+                self.get(sc, sched, r);
+            }
+        }
     }
 }
 
@@ -166,8 +210,8 @@ fn l1_to_box((x, y): (f64, f64), (x0, x1, y0, y1): (f64, f64, f64, f64)) -> f64 
 /// Guarded by `properties::insertion_floor_bounds_every_bid` (the floor of every robot against
 /// its bid) and `properties::the_plan_index_changes_no_bid` (the same plans as asking every
 /// robot).
-pub fn insertion_floor(sc: &Scenario, r: RobotIdx, s: &PlanSummary, m: ItemIdx) -> f64 {
-    insertion_floor_at(sc, r, s, &ItemEnds::of(sc, m))
+pub fn insertion_floor(sc: &Scenario, s: &PlanSummary, m: ItemIdx) -> f64 {
+    insertion_floor_at(s, &ItemEnds::of(sc, m))
 }
 
 /// What every robot's floor reads of the item and the prices, read once per item.
@@ -210,11 +254,10 @@ impl ItemEnds {
 }
 
 /// [`insertion_floor`] with the item's part already read.
-fn insertion_floor_at(sc: &Scenario, r: RobotIdx, s: &PlanSummary, it: &ItemEnds) -> f64 {
-    let robot = &sc.robots[r];
+fn insertion_floor_at(s: &PlanSummary, it: &ItemEnds) -> f64 {
     let (p, q) = (it.p, it.q);
     let detour = match s.bbox {
-        Some(b) if robot.zone.is_none() => {
+        Some(b) if !s.zoned => {
             let far = l1_to_box(p, b).max(l1_to_box(q, b));
             if s.closed {
                 2.0 * far
@@ -225,13 +268,13 @@ fn insertion_floor_at(sc: &Scenario, r: RobotIdx, s: &PlanSummary, it: &ItemEnds
         _ => 0.0,
     };
     let mut late = 0.0;
-    if it.soft && robot.speed > 0.0 {
+    if it.soft && s.speed > 0.0 {
         let approach = match (s.start, s.closed) {
             (Some(st), true) => (st.0 - p.0).abs() + (st.1 - p.1).abs(),
             _ => 0.0,
         };
-        let retrieved = (s.start_time + approach / robot.speed).max(it.earliest);
-        let delivered = (retrieved + it.retrieve + it.trip / robot.speed).max(it.dropoff_earliest);
+        let retrieved = (s.start_time + approach / s.speed).max(it.earliest);
+        let delivered = (retrieved + it.retrieve + it.trip / s.speed).max(it.dropoff_earliest);
         late = (delivered - it.latest).max(0.0);
     }
     let floor = it.distance_cost * detour + it.k_late * late;
@@ -275,7 +318,7 @@ impl Auction {
         let ends = ItemEnds::of(sc, m);
         for r in (0..sched.plans.len()).filter(|&r| sched.plans[r].active) {
             let s = self.summaries.get(sc, sched, r);
-            floors.push((insertion_floor_at(sc, r, &s, &ends), r));
+            floors.push((insertion_floor_at(&s, &ends), r));
         }
         let order =
             |a: &(f64, RobotIdx), b: &(f64, RobotIdx)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));

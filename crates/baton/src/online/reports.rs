@@ -78,6 +78,7 @@ impl Planner {
             }
         }
         self.note_new_ids();
+        self.auction.plans_reported(&self.sc, &self.sched);
         let revised = self.changed_since(&before);
         if !revised.is_empty() {
             events.push(Event::Revised { robots: revised });
