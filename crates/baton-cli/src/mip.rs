@@ -13,13 +13,14 @@ use baton::check::{check, check_history};
 use baton::format::{plan_file, write_plan, PlanFile, Summary};
 use baton::model::Scenario;
 use baton_mip::model::Stage;
-use baton_mip::{solve, MipOptions, MipPlan, MipReplanner, SolveRecord, Solved, Status};
+use baton_mip::online::{PAST_LIMIT, PAST_LIMIT_RUNNING};
+use baton_mip::{solve_within_limit, MipOptions, MipReplanner, SolveRecord, Solved, Status};
 use baton_sim::sim::{simulate, simulate_with, SimConfig};
 use clap::Args;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::{mpsc, Arc};
-use std::time::{Duration, Instant};
+use std::sync::Arc;
+use std::time::Instant;
 
 /// Arguments of `baton mip`.
 #[derive(Debug, Args)]
@@ -91,39 +92,9 @@ fn percent(g: f64) -> String {
     }
 }
 
-/// When a solve with a time limit of `s` seconds must have answered: within the budget
-/// guarantee of docs/benchmarks.md (max(1.1·S, S + 0.2 s)), less a margin for checking and
-/// writing the plan.
-fn answer_by(s: f64) -> Duration {
-    Duration::from_secs_f64((1.05 * s).max(s + 0.1))
-}
-
-/// [`solve`] on a worker thread, waited for until [`answer_by`] the time limit; `None` when it
-/// had not returned by then. HiGHS checks its limit only between steps and its presolve can
-/// run for seconds past it (docs/mip.md), so the command answers without it; the worker is
-/// left to the process's exit, which follows the answer.
-fn solve_within_limit(sc: &Scenario, opts: &MipOptions) -> anyhow::Result<Option<MipPlan>> {
-    let Some(limit) = opts.time_limit else {
-        return Ok(Some(solve(sc, opts).map_err(|e| anyhow!("{e}"))?));
-    };
-    let (tx, rx) = mpsc::channel();
-    let (sc2, opts2) = (sc.clone(), *opts);
-    std::thread::spawn(move || {
-        // The receiver may be gone (the command answered without this solve).
-        let _ = tx.send(solve(&sc2, &opts2));
-    });
-    match rx.recv_timeout(answer_by(limit)) {
-        Ok(out) => Ok(Some(out.map_err(|e| anyhow!("{e}"))?)),
-        Err(mpsc::RecvTimeoutError::Timeout) => Ok(None),
-        Err(mpsc::RecvTimeoutError::Disconnected) => {
-            bail!("the MIP solve stopped without an answer")
-        }
-    }
-}
-
 fn offline(sc: &Scenario, args: &MipArgs, opts: MipOptions) -> Outcome {
     let started = Instant::now();
-    let Some(out) = solve_within_limit(sc, &opts)? else {
+    let Some(out) = solve_within_limit(sc, &opts).map_err(|e| anyhow!("{e}"))? else {
         return past_the_limit(sc, args, started);
     };
     let s = &out.solved;
@@ -164,7 +135,7 @@ fn offline(sc: &Scenario, args: &MipArgs, opts: MipOptions) -> Outcome {
     answer(&text, args, &plan, "plan", report.is_valid())
 }
 
-/// `baton mip` when HiGHS had not returned by [`answer_by`] the limit: the best plan known is
+/// `baton mip` when HiGHS had not returned by [`baton_mip::held::answer_by`] the limit: the best plan known is
 /// the solve's warm start, the auction's plan without transfers (the solver's incumbent is
 /// never worse, but it is out of reach until HiGHS returns), reported and written as a plan
 /// stopped by the time limit.
@@ -265,12 +236,29 @@ pub fn solves_line(records: &[SolveRecord]) -> String {
         .count();
     let worst = solved.iter().filter_map(|r| r.gap).fold(0.0_f64, f64::max);
     let secs: f64 = solved.iter().map(|r| r.seconds).sum();
-    let declined = records.len() - solved.len();
+    let past = |r: &&SolveRecord| {
+        r.declined
+            .as_deref()
+            .is_some_and(|w| w == PAST_LIMIT || w == PAST_LIMIT_RUNNING)
+    };
+    let timed_out = records.iter().filter(past).count();
+    let declined = records.len() - solved.len() - timed_out;
     let mut s = format!(
         "{} re-solves, {optimal} optimal, largest gap {}, {secs:.3} s in all",
         solved.len(),
         percent(worst)
     );
+    let slowest = records
+        .iter()
+        .map(|r| r.answered_in)
+        .fold(0.0_f64, f64::max);
+    s.push_str(&format!("; slowest request {slowest:.3} s"));
+    if timed_out > 0 {
+        s.push_str(&format!(
+            "; {timed_out} request(s) left to the auction past the time limit (HiGHS had not \
+             returned, or an earlier solve still ran)"
+        ));
+    }
     if declined > 0 {
         s.push_str(&format!(
             "; {declined} request(s) left to the auction (schedule held a transfer or return)"

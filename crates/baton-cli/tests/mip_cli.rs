@@ -94,3 +94,54 @@ fn a_short_time_limit_still_answers_with_a_valid_plan() {
     assert!(run.stderr.contains("checker: valid"), "{}", run.stderr);
     exec(&["check", &sc, &plan]).expect(0);
 }
+
+/// Online, the limit holds per request: each solve that HiGHS had not finished by the limit
+/// leaves its request to the auction (and so does every request while such a solve still
+/// runs), so on lr101 with a limit far below what the model needs the run still serves every
+/// item, the executed history passes the checker, and the solves line accounts for every
+/// request: re-solved, or left to the auction past the limit. (How many of each depends on the
+/// machine; `held`'s unit tests pin the mechanism down.)
+#[test]
+fn online_a_short_time_limit_leaves_requests_to_the_auction_and_serves_all() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let lr101: PathBuf = [
+        env!("CARGO_MANIFEST_DIR"),
+        "..",
+        "..",
+        "bench/data/li-lim/pdp_100/lr101.txt",
+    ]
+    .iter()
+    .collect();
+    let sc = dir.path().join("lr101.json");
+    let sc = sc.to_string_lossy();
+    exec(&["import", "lilim", &lr101.to_string_lossy(), "-o", &sc]).expect(0);
+    let hist = dir.path().join("history.json");
+    let hist = hist.to_string_lossy();
+    let run = exec(&[
+        "mip",
+        &sc,
+        "--online",
+        "--time-limit",
+        "0.3",
+        "--out",
+        &hist,
+    ])
+    .expect(0);
+    assert!(run.stderr.contains("delivered    53"), "{}", run.stderr);
+    assert!(run.stderr.contains("checker: valid"), "{}", run.stderr);
+    let line = run
+        .stderr
+        .lines()
+        .find(|l| l.contains("re-solves"))
+        .unwrap_or_else(|| panic!("no solves line in {}", run.stderr));
+    let count = |after: &str| -> usize {
+        line.split("; ")
+            .find(|part| part.contains(after))
+            .and_then(|part| part.split_whitespace().find_map(|w| w.parse().ok()))
+            .unwrap_or(0)
+    };
+    let solved = count("re-solves");
+    let past = count("past the time limit");
+    assert_eq!(solved + past, 53, "every request accounted for: {line}");
+    assert!(line.contains("slowest request"), "{line}");
+}

@@ -30,6 +30,8 @@
 //! - [`plan`]: routes into a Baton [`Schedule`], timed by Baton's network.
 //! - [`online`]: [`MipReplanner`], re-solving at every request inside Baton's online planner
 //!   (and so inside the simulator), as the paper's earlier system did.
+//! - [`held`]: time limits held by the caller, since HiGHS overruns short ones
+//!   ([`solve_within_limit`], and the replanner's solves).
 //!
 //! ## Example
 //! ```
@@ -59,6 +61,7 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod held;
 pub mod instance;
 pub mod model;
 pub mod online;
@@ -148,4 +151,22 @@ pub fn solve(sc: &Scenario, opts: &MipOptions) -> Result<MipPlan, MipError> {
         None => None,
     };
     Ok(MipPlan { solved, schedule })
+}
+
+/// [`solve`] with its time limit held: the solve runs on a worker thread (see [`held`]) and
+/// this returns by [`held::answer_by`] the limit, `Ok(None)` when HiGHS had not returned by
+/// then (the worker runs on until it does, its result dropped). Without a limit it is
+/// [`solve`]. A caller answering without the solve has the warm start to fall back on: the
+/// auction's transfer-free plan, which the solve would never have returned worse.
+///
+/// # Errors
+/// Those of [`solve`], when it returned in time.
+pub fn solve_within_limit(sc: &Scenario, opts: &MipOptions) -> Result<Option<MipPlan>, MipError> {
+    let (sc2, opts2) = (sc.clone(), *opts);
+    match held::within_limit(opts.time_limit, &held::Busy::new(), move || {
+        solve(&sc2, &opts2)
+    }) {
+        Some(out) => out.map(Some),
+        None => Ok(None),
+    }
 }

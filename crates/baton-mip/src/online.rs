@@ -8,7 +8,14 @@
 //! auction's, and the executed history is checked the same way. A schedule the MIP cannot model
 //! (a transfer or a return left by the auction's fault handling) is declined, and the auction
 //! plans that request instead.
+//!
+//! **The time limit holds per request.** Each solve runs on a worker thread and is waited for
+//! until [`crate::held::answer_by`] the limit; past it the request is declined (the auction
+//! plans it, so the answer comes within the budget) and the worker is left to finish, its
+//! result dropped. While it runs, later requests are declined at once rather than start a
+//! second solve beside it ([`crate::held`]: no pile-up). Both show in the run's records.
 
+use crate::held::{within_limit, Busy};
 use crate::instance::{Instance, ItemTask, RobotView};
 use crate::plan::{apply_routes, routes_of};
 use crate::solve::{solve_instance, MipOptions, Status};
@@ -18,7 +25,8 @@ use baton::model::{ItemIdx, Scenario, WindowKind};
 use baton::online::Replanner;
 use baton::schedule::{ActionKind, Rejection, Schedule};
 use baton::units::Time;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
 /// One re-solve, for the run's report.
 #[derive(Clone, Debug, PartialEq)]
@@ -29,12 +37,19 @@ pub struct SolveRecord {
     pub at: Time,
     /// Items placed in the solve (the new one and those not yet picked up).
     pub items: usize,
-    /// How the solve ended; `None` when the schedule was declined (see the module docs).
+    /// How the solve ended; `None` when the request was declined (see the module docs, and
+    /// `declined`).
     pub status: Option<Status>,
+    /// Why the request was declined (the auction planned it), when it was.
+    pub declined: Option<String>,
     /// Relative gap of the plan used.
     pub gap: Option<f64>,
-    /// Wall-clock seconds.
+    /// Wall-clock seconds of the solve (of waiting for it, when it had not returned).
     pub seconds: f64,
+    /// Wall-clock seconds from the request to the replanner's answer (the model built, the
+    /// warm start planned, the solve, its routes applied; the auction's own planning of a
+    /// declined request comes after).
+    pub answered_in: f64,
 }
 
 /// Re-solves the MIP at every request (see the module docs).
@@ -42,6 +57,8 @@ pub struct SolveRecord {
 pub struct MipReplanner {
     opts: MipOptions,
     log: Mutex<Vec<SolveRecord>>,
+    /// Held by a solve still running past its limit (see the module docs).
+    busy: Busy,
 }
 
 impl MipReplanner {
@@ -50,6 +67,7 @@ impl MipReplanner {
         MipReplanner {
             opts,
             log: Mutex::new(Vec::new()),
+            busy: Busy::new(),
         }
     }
 
@@ -78,17 +96,23 @@ impl Replanner for MipReplanner {
             .filter(|p| p.active)
             .map(|p| p.start_time)
             .fold(Time::INFINITY, Time::min);
+        let started = Instant::now();
         let declined = |why: String| {
             self.record(SolveRecord {
                 item: m,
                 at,
                 items: 0,
                 status: None,
+                declined: Some(why.clone()),
                 gap: None,
-                seconds: 0.0,
+                seconds: started.elapsed().as_secs_f64(),
+                answered_in: started.elapsed().as_secs_f64(),
             });
             Err(why)
         };
+        if self.busy.held() {
+            return declined(PAST_LIMIT_RUNNING.to_string());
+        }
         let mut robots = Vec::new();
         let mut tasks = Vec::new();
         for p in &sched.plans {
@@ -153,22 +177,39 @@ impl Replanner for MipReplanner {
             .map(|(s, _)| active_cost(s));
         let inst = Instance::new(sc, robots, tasks, upper).map_err(|e| e.to_string())?;
         let start = start.as_ref().and_then(|(s, _)| routes_of(&inst, s));
-        let solved =
-            solve_instance(sc, &inst, &self.opts, start.as_deref()).map_err(|e| e.to_string())?;
+        let inst = Arc::new(inst);
+        let (sc2, inst2, opts) = (sc.clone(), inst.clone(), self.opts);
+        let solve = move || solve_instance(&sc2, &inst2, &opts, start.as_deref());
+        let Some(solved) = within_limit(self.opts.time_limit, &self.busy, solve) else {
+            return declined(PAST_LIMIT.to_string());
+        };
+        let solved = solved.map_err(|e| e.to_string())?;
+        let out = match solved.routes {
+            None => Err(format!("no plan: {}", solved.status)),
+            Some(_) => apply_routes(sc, sched, &inst, &solved, REJECTED).map_err(|e| e.to_string()),
+        };
         self.record(SolveRecord {
             item: m,
             at,
             items: n,
             status: Some(solved.status),
+            declined: None,
             gap: solved.gap,
             seconds: solved.seconds,
+            answered_in: started.elapsed().as_secs_f64(),
         });
-        if solved.routes.is_none() {
-            return Err(format!("no plan: {}", solved.status));
-        }
-        apply_routes(sc, sched, &inst, &solved, REJECTED).map_err(|e| e.to_string())
+        out
     }
 }
+
+/// Why a request was declined when its solve had not returned by the limit.
+pub const PAST_LIMIT: &str =
+    "time limit: HiGHS had not returned (it checks its limit only between steps); the auction \
+     planned this request";
+
+/// Why a request was declined while an earlier solve still ran past its limit.
+pub const PAST_LIMIT_RUNNING: &str =
+    "an earlier solve is still running past its time limit; the auction planned this request";
 
 /// Cost of the active robots' plans (the ones the MIP re-plans).
 fn active_cost(s: &Schedule) -> f64 {
