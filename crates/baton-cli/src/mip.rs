@@ -210,19 +210,35 @@ fn answer(text: &str, args: &MipArgs, file: &PlanFile, what: &str, valid: bool) 
 
 /// Cost, distance, transfers, delivered and rejected of each plan, one line each.
 pub fn compare_table(rows: &[(&str, Summary)]) -> String {
-    let mut t = format!(
-        "{:<28}{:>10}{:>10}{:>10}{:>10}{:>10}\n",
-        "", "cost", "distance", "transfers", "delivered", "rejected"
-    );
-    for (name, s) in rows {
-        t.push_str(&format!(
-            "{name:<28}{:>10}{:>10}{:>10}{:>10}{:>10}\n",
-            num(s.cost),
-            num(s.distance),
-            s.transfers,
-            s.delivered,
-            s.rejected
-        ));
+    let head = ["", "cost", "distance", "transfers", "delivered", "rejected"].map(String::from);
+    let body: Vec<[String; 6]> = rows
+        .iter()
+        .map(|(name, s)| {
+            [
+                name.to_string(),
+                num(s.cost),
+                num(s.distance),
+                s.transfers.to_string(),
+                s.delivered.to_string(),
+                s.rejected.to_string(),
+            ]
+        })
+        .collect();
+    // Each column as wide as its widest cell, two spaces apart: costs run to a dozen digits.
+    let mut width = head.clone().map(|h| h.chars().count());
+    for cells in &body {
+        for (w, c) in width.iter_mut().zip(cells) {
+            *w = (*w).max(c.chars().count());
+        }
+    }
+    let mut t = String::new();
+    for cells in std::iter::once(&head).chain(&body) {
+        let mut line = format!("{:<w$}", cells[0], w = width[0]);
+        for (c, w) in cells.iter().zip(width).skip(1) {
+            line.push_str(&format!("  {c:>w$}"));
+        }
+        t.push_str(line.trim_end());
+        t.push('\n');
     }
     t
 }
@@ -299,4 +315,36 @@ fn online(sc: &Scenario, args: &MipArgs, opts: MipOptions) -> Outcome {
         text.push_str(&compare_table(&rows));
     }
     answer(&text, args, &out.history, "history", report.is_valid())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn compare_columns_stay_apart_whatever_the_cost() {
+        let big = Summary {
+            cost: 221936.290988,
+            distance: 1936.290988,
+            delivered: 53,
+            ..Summary::default()
+        };
+        let small = Summary {
+            cost: 6.0,
+            distance: 6.0,
+            delivered: 2,
+            ..Summary::default()
+        };
+        let t = compare_table(&[("MIP (optimal, no transfers)", big), ("auction", small)]);
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines.len(), 3, "{t}");
+        // Every number is its own word after the name, the cost whole.
+        let words: Vec<&str> = lines[1].split_whitespace().collect();
+        let cells = &words[words.len() - 5..];
+        assert_eq!(cells[0], num(221936.290988), "{t}");
+        assert_eq!(cells[1..], ["1936.290988", "0", "53", "0"], "{t}");
+        // Right-aligned: every line ends at the same column.
+        let ends: Vec<usize> = lines.iter().map(|l| l.chars().count()).collect();
+        assert!(ends.iter().all(|&e| e == ends[0]), "{t}");
+    }
 }
