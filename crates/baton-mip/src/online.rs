@@ -113,64 +113,12 @@ impl Replanner for MipReplanner {
         if self.busy.held() {
             return declined(PAST_LIMIT_RUNNING.to_string());
         }
-        let mut robots = Vec::new();
-        let mut tasks = Vec::new();
-        for p in &sched.plans {
-            for a in &p.actions {
-                if a.kind.is_transfer() || a.kind == ActionKind::Return {
-                    return declined(format!("robot {} has a {:?}", p.robot, a.kind));
-                }
-                if a.kind == ActionKind::Retrieve && !a.carried {
-                    if !p.active {
-                        return declined(format!("an inactive robot plans item {:?}", a.item));
-                    }
-                    if let Some(i) = a.item {
-                        tasks.push(ItemTask {
-                            item: i,
-                            optional: false,
-                        });
-                    }
-                }
-            }
-            if !p.active {
-                continue;
-            }
-            let Some(start) = p.actions.first().and_then(|a| a.loc) else {
-                return declined(format!("robot {}'s plan has no Start", p.robot));
-            };
-            robots.push(RobotView {
-                robot: p.robot,
-                start,
-                start_time: p.start_time,
-                carried: p
-                    .actions
-                    .iter()
-                    .filter(|a| a.carried)
-                    .filter_map(|a| a.item)
-                    .collect(),
-            });
-        }
-        let max_cap = robots
-            .iter()
-            .map(|r| sc.robots[r.robot].capacity)
-            .max()
-            .unwrap_or(0);
-        tasks.push(ItemTask {
-            item: m,
-            optional: sc.window_kind(m) == WindowKind::Hard || sc.items[m].size > max_cap,
-        });
+        let (robots, tasks) = match what_the_mip_sees(sc, sched, m) {
+            Ok(seen) => seen,
+            Err(why) => return declined(why),
+        };
         let n = tasks.len();
-        // Start from the schedule as it stands with the new item inserted by the auction.
-        let start = self.opts.warm_start.then(|| {
-            let mut s = sched.clone();
-            let mut auction = Auction::new(AuctionOptions {
-                transfers: false,
-                joint: false,
-                ..AuctionOptions::default()
-            });
-            let rejected = auction.run(sc, &mut s, &mut vec![m]);
-            (s, rejected.is_empty())
-        });
+        let start = self.opts.warm_start.then(|| warm_start(sc, sched, m));
         let upper = start
             .as_ref()
             .filter(|(_, all)| *all)
@@ -200,6 +148,78 @@ impl Replanner for MipReplanner {
         });
         out
     }
+}
+
+/// The robots (active ones, as they stand) and the items (every one planned and not yet
+/// picked up, then `m`) of one re-solve; why the schedule is declined when the MIP cannot
+/// model it (a transfer or a return, an inactive robot still planning an item, a plan
+/// without a Start).
+fn what_the_mip_sees(
+    sc: &Scenario,
+    sched: &Schedule,
+    m: ItemIdx,
+) -> Result<(Vec<RobotView>, Vec<ItemTask>), String> {
+    let mut robots = Vec::new();
+    let mut tasks = Vec::new();
+    for p in &sched.plans {
+        for a in &p.actions {
+            if a.kind.is_transfer() || a.kind == ActionKind::Return {
+                return Err(format!("robot {} has a {:?}", p.robot, a.kind));
+            }
+            if a.kind == ActionKind::Retrieve && !a.carried {
+                if !p.active {
+                    return Err(format!("an inactive robot plans item {:?}", a.item));
+                }
+                if let Some(i) = a.item {
+                    tasks.push(ItemTask {
+                        item: i,
+                        optional: false,
+                    });
+                }
+            }
+        }
+        if !p.active {
+            continue;
+        }
+        let Some(start) = p.actions.first().and_then(|a| a.loc) else {
+            return Err(format!("robot {}'s plan has no Start", p.robot));
+        };
+        robots.push(RobotView {
+            robot: p.robot,
+            start,
+            start_time: p.start_time,
+            carried: p
+                .actions
+                .iter()
+                .filter(|a| a.carried)
+                .filter_map(|a| a.item)
+                .collect(),
+        });
+    }
+    let max_cap = robots
+        .iter()
+        .map(|r| sc.robots[r.robot].capacity)
+        .max()
+        .unwrap_or(0);
+    tasks.push(ItemTask {
+        item: m,
+        optional: sc.window_kind(m) == WindowKind::Hard || sc.items[m].size > max_cap,
+    });
+    Ok((robots, tasks))
+}
+
+/// The solve's start: the schedule as it stands with `m` inserted by the transfer-free
+/// auction, and whether every item is served in it (only then does its cost bound the
+/// optimum).
+fn warm_start(sc: &Scenario, sched: &Schedule, m: ItemIdx) -> (Schedule, bool) {
+    let mut s = sched.clone();
+    let mut auction = Auction::new(AuctionOptions {
+        transfers: false,
+        joint: false,
+        ..AuctionOptions::default()
+    });
+    let rejected = auction.run(sc, &mut s, &mut vec![m]);
+    (s, rejected.is_empty())
 }
 
 /// Why a request was declined when its solve had not returned by the limit.
