@@ -45,7 +45,8 @@ impl Busy {
 /// Runs `work` on a worker thread and waits for its result until [`answer_by`] `limit`
 /// seconds (for ever when `limit` is `None`, on the calling thread then). `None` when the
 /// worker had not returned by then, or stopped without a result (it panicked); the worker
-/// then runs on, holding `busy` until it returns.
+/// then runs on, holding `busy` until it returns. A worker that answered in time has let go
+/// of `busy` before this returns.
 pub fn within_limit<T, F>(limit: Option<f64>, busy: &Busy, work: F) -> Option<T>
 where
     T: Send + 'static,
@@ -67,9 +68,13 @@ where
                     self.0.store(false, Ordering::Release);
                 }
             }
-            let _clear = Clear(flag);
+            let clear = Clear(flag);
+            let out = work();
+            // Cleared before the result is sent, so a caller that has it never sees the flag
+            // still held (its next request would be declined for nothing).
+            drop(clear);
             // The receiver may be gone (the caller answered without this result).
-            let _ = tx.send(work());
+            let _ = tx.send(out);
         });
     if spawned.is_err() {
         busy.0.store(false, Ordering::Release);
@@ -119,7 +124,13 @@ mod tests {
     #[test]
     fn a_worker_within_the_limit_answers_and_a_panicking_one_releases_the_flag() {
         let busy = Busy::new();
-        assert_eq!(within_limit(Some(5.0), &busy, || 3), Some(3));
+        for k in 0..200 {
+            assert_eq!(within_limit(Some(5.0), &busy, move || k), Some(k));
+            assert!(
+                !busy.held(),
+                "a worker that answered no longer holds the flag"
+            );
+        }
         assert_eq!(within_limit(None, &busy, || 4), Some(4));
         let out: Option<u32> = within_limit(Some(5.0), &busy, || panic!("solver failed"));
         assert_eq!(out, None);
