@@ -242,15 +242,15 @@ impl Auction {
         self.summaries = nearest::Summaries::default();
     }
 
-    /// Brings what the auction keeps of each plan up to date after robots reported (the
-    /// plans' Starts moved): the summaries behind the insertion floors of a run without
-    /// transfers ([`nearest`]). Only where they are read and only an optimisation: a run reads
-    /// a summary afresh wherever its plan's version moved, so skipping this call changes no
-    /// bid; making it while the reported plans are fresh in memory saves the next request
-    /// from reading every plan.
-    pub fn plans_reported(&mut self, sc: &Scenario, sched: &Schedule) {
+    /// Brings what the auction keeps of the plans of `robots` (those whose versions moved)
+    /// up to date after robots reported: the summaries behind the insertion floors of a run
+    /// without transfers ([`nearest`]). Only where they are read and only an optimisation: a
+    /// run reads a summary afresh wherever its plan's version moved, so skipping this call
+    /// changes no bid; making it while the reported plans are fresh in memory saves the next
+    /// request from reading every plan.
+    pub fn plans_reported(&mut self, sc: &Scenario, sched: &Schedule, robots: &[RobotIdx]) {
         if !self.opts.transfers && !self.scan_all_pairs && sc.map.kind() == MapKind::Grid {
-            self.summaries.update(sc, sched);
+            self.summaries.update(sc, sched, robots);
         }
     }
 

@@ -162,10 +162,10 @@ impl Summaries {
         }
     }
 
-    /// Brings every active robot's summary up to date with `sched`.
-    pub(super) fn update(&mut self, sc: &Scenario, sched: &Schedule) {
-        for r in 0..sched.plans.len() {
-            if sched.plans[r].active {
+    /// Brings the summaries of `robots` (those whose plans changed) up to date with `sched`.
+    pub(super) fn update(&mut self, sc: &Scenario, sched: &Schedule, robots: &[RobotIdx]) {
+        for &r in robots {
+            if sched.plans.get(r).is_some_and(|p| p.active) {
                 self.get(sc, sched, r);
             }
         }

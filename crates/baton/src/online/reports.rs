@@ -78,8 +78,8 @@ impl Planner {
             }
         }
         self.note_new_ids();
-        self.auction.plans_reported(&self.sc, &self.sched);
         let revised = self.changed_since(&before);
+        self.auction.plans_reported(&self.sc, &self.sched, &revised);
         if !revised.is_empty() {
             events.push(Event::Revised { robots: revised });
         }
