@@ -72,17 +72,7 @@ fn a_bad_time_limit_is_refused_with_the_option_named() {
 #[test]
 fn a_short_time_limit_still_answers_with_a_valid_plan() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let lr101: PathBuf = [
-        env!("CARGO_MANIFEST_DIR"),
-        "..",
-        "..",
-        "bench/data/li-lim/pdp_100/lr101.txt",
-    ]
-    .iter()
-    .collect();
-    let sc = dir.path().join("lr101.json");
-    let sc = sc.to_string_lossy();
-    exec(&["import", "lilim", &lr101.to_string_lossy(), "-o", &sc]).expect(0);
+    let sc = lr101_in(dir.path());
     let plan = dir.path().join("plan.json");
     let plan = plan.to_string_lossy();
     let run = exec(&["mip", &sc, "--time-limit", "0.3", "--out", &plan]).expect(0);
@@ -104,17 +94,7 @@ fn a_short_time_limit_still_answers_with_a_valid_plan() {
 #[test]
 fn online_a_short_time_limit_leaves_requests_to_the_auction_and_serves_all() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let lr101: PathBuf = [
-        env!("CARGO_MANIFEST_DIR"),
-        "..",
-        "..",
-        "bench/data/li-lim/pdp_100/lr101.txt",
-    ]
-    .iter()
-    .collect();
-    let sc = dir.path().join("lr101.json");
-    let sc = sc.to_string_lossy();
-    exec(&["import", "lilim", &lr101.to_string_lossy(), "-o", &sc]).expect(0);
+    let sc = lr101_in(dir.path());
     let hist = dir.path().join("history.json");
     let hist = hist.to_string_lossy();
     let run = exec(&[
@@ -144,4 +124,19 @@ fn online_a_short_time_limit_leaves_requests_to_the_auction_and_serves_all() {
     let past = count("past the time limit");
     assert_eq!(solved + past, 53, "every request accounted for: {line}");
     assert!(line.contains("slowest request"), "{line}");
+}
+
+/// Li & Lim lr101 imported as a scenario into `dir`; its path.
+fn lr101_in(dir: &std::path::Path) -> String {
+    let lr101: PathBuf = [
+        env!("CARGO_MANIFEST_DIR"),
+        "..",
+        "..",
+        "bench/data/li-lim/pdp_100/lr101.txt",
+    ]
+    .iter()
+    .collect();
+    let sc = dir.join("lr101.json").to_string_lossy().into_owned();
+    exec(&["import", "lilim", &lr101.to_string_lossy(), "-o", &sc]).expect(0);
+    sc
 }
