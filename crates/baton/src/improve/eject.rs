@@ -7,7 +7,19 @@
 //! that fits nowhere earns a penalty, so items that are hard to place stay in and the easy ones
 //! move around them; an item that fits nowhere even by ejecting one waits at the bottom of the
 //! pool. The attempt succeeds when the pool empties (the schedule has one robot fewer) and
-//! fails after a number of steps, or when every pooled item has failed since the last placed.
+//! fails after a stretch of steps that did not bring the pool below its smallest so far (or a
+//! cap of a few stretches in all; [`StepLimit`]), or when every pooled item has failed since the
+//! last placed.
+//!
+//! **Shake.** Every [`SHAKE_EVERY`] steps without a new smallest pool, a few planned items
+//! related to the pooled item on top (Shaw: near in pickup, dropoff and window) are taken out
+//! and put at the bottom of the pool, so the pooled items get the room they leave first and
+//! the taken ones must find a place again (by insertion or ejection). Single ejections tend to
+//! cycle through the same few items when the pool is down to its last ones; taking out a
+//! related group changes the routes near the hard item more than one ejection can, a cheap
+//! stand-in for Nagata & Kobayashi's multiple ejections and perturbation. The shake never
+//! takes a robot's last item (the attempt may not empty a second robot: it only inserts into
+//! robots in use).
 //!
 //! **Cost of a step.** A plain insertion prices every robot once; an ejection prices each
 //! movable item of each robot once (the robot's plan without it, then the pooled item's best
@@ -27,12 +39,89 @@ use crate::stn::refresh;
 use rand::seq::SliceRandom;
 use rand::Rng;
 
-/// The most pool steps of one attempt per item of the route it empties, plus a floor. Kept
-/// small: a step prices about every planned item, so one attempt on long routes costs many
-/// ordinary iterations, and the share of work ([`super::EjectionShare`]) is only checked
-/// between iterations.
+/// The steps of a stretch, per item of the route an attempt empties, plus a floor: the attempt
+/// gives up after a stretch of steps in a row that did not bring the pool below the smallest it
+/// has been in this attempt. Kept small: a step prices about every planned item, so one attempt
+/// on long routes costs many ordinary iterations, and the share of work
+/// ([`super::EjectionShare`]) is only checked between iterations.
+///
+/// **Why progress, not a fixed count.** With a fixed count of one stretch, attempts on Li &
+/// Lim's wide-window lr211 (3 routes of 8–23 items, 2 possible) kept ending with one to three
+/// items left in the pool, still moving down: a new smallest pool is evidence the attempt is
+/// getting somewhere, so it earns another stretch. An attempt that cannot succeed (one robot
+/// fewer than the windows allow) reaches its smallest pool early and stops after one stretch,
+/// as before.
 const STEPS_PER_ITEM: usize = 10;
 const MIN_STEPS: usize = 100;
+
+/// The most stretches one attempt may use in all, progress or not: a hard cap on an attempt's
+/// steps (the deadline aside), so its cost stays within a few times that of a stretch.
+const MAX_STRETCHES: usize = 4;
+
+/// Steps without a new smallest pool between two shakes (see the module documentation). Well
+/// below a stretch (at least [`MIN_STEPS`]), so a stalled attempt is shaken a few times before
+/// it gives up.
+const SHAKE_EVERY: usize = 20;
+
+/// The fewest and most planned items one shake takes out (drawn uniformly).
+const SHAKE_ITEMS: (usize, usize) = (2, 5);
+
+/// An attempt is a *near miss* when its smallest pool held at most this many items, or a third
+/// of the route it tried to empty if that is more ([`near_miss`]).
+const NEAR_MISS: usize = 2;
+
+/// Whether an attempt on a route of `route` items whose pool got down to `smallest` came near
+/// to emptying it: [`super::EjectionShare`] then backs off less after its failure. Absolute for
+/// short routes (two items left of six is near), relative for long ones.
+pub(super) fn near_miss(smallest: usize, route: usize) -> bool {
+    smallest <= NEAR_MISS.max(route / 3)
+}
+
+/// When an attempt gives up on its steps: after a stretch ([`STEPS_PER_ITEM`]) without a new
+/// smallest pool, or [`MAX_STRETCHES`] stretches in all.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct StepLimit {
+    stretch: usize,
+    max: usize,
+    /// The smallest pool so far, and the step that reached it.
+    smallest: usize,
+    reached: usize,
+}
+
+impl StepLimit {
+    /// The limit of an attempt on a route of `items` items (the pool's size at step 0).
+    pub(super) fn new(items: usize) -> Self {
+        let stretch = MIN_STEPS + STEPS_PER_ITEM * items;
+        StepLimit {
+            stretch,
+            max: MAX_STRETCHES * stretch,
+            smallest: items,
+            reached: 0,
+        }
+    }
+
+    /// Notes the pool's size before step `steps` (counted from 0).
+    pub(super) fn note(&mut self, pool: usize, steps: usize) {
+        if pool < self.smallest {
+            (self.smallest, self.reached) = (pool, steps);
+        }
+    }
+
+    /// Steps since the smallest pool was reached.
+    pub(super) fn idle(&self, steps: usize) -> usize {
+        steps - self.reached
+    }
+
+    /// Whether the attempt is to give up before step `steps`.
+    pub(super) fn spent(&self, steps: usize) -> bool {
+        steps >= self.max || self.idle(steps) >= self.stretch
+    }
+
+    /// The smallest pool so far.
+    pub(super) fn smallest(&self) -> usize {
+        self.smallest
+    }
+}
 
 /// Relative noise on an ejection's delta when two candidates of equal penalty are compared.
 const NOISE: f64 = 0.2;
@@ -56,19 +145,20 @@ impl Improver {
     /// One attempt to empty robot `r` of `cand` through the ejection pool (see the module
     /// documentation). True when every item of its route found a place elsewhere, false when
     /// the attempt gave up (`cand` is then to be thrown away), `None` when the deadline passed
-    /// (checked before each step and each robot's ejections).
+    /// (checked before each step and each robot's ejections). With it, the smallest the pool
+    /// got (for [`near_miss`]).
     pub(super) fn eject_route(
         &mut self,
         sc: &Scenario,
         cand: &mut Schedule,
         lay: &Layout,
         r: RobotIdx,
-    ) -> Option<bool> {
+    ) -> (Option<bool>, usize) {
         let mut pool: Vec<ItemIdx> = lay.routes[r].0.clone();
         if !remove_items(sc, cand, &pool, &mut self.stn) {
-            return Some(false);
+            return (Some(false), pool.len());
         }
-        let max_steps = MIN_STEPS + STEPS_PER_ITEM * pool.len();
+        let mut limit = StepLimit::new(pool.len());
         let mut movable = vec![false; sc.items.len()];
         for &m in &lay.movable {
             movable[m] = true;
@@ -81,11 +171,24 @@ impl Improver {
         // Items that fit nowhere, even by an ejection, since the last one placed: they wait at
         // the bottom of the pool, and the attempt gives up once every pooled item has.
         let mut stuck = 0;
+        let mut last_shake = None;
         let outcome = loop {
+            limit.note(pool.len(), steps);
+            let idle = limit.idle(steps);
+            if idle > 0
+                && idle.is_multiple_of(SHAKE_EVERY)
+                && last_shake != Some(steps)
+                && !pool.is_empty()
+            {
+                last_shake = Some(steps);
+                if !self.shake(sc, cand, &mut pool, &movable) {
+                    break Some(false);
+                }
+            }
             let Some(m) = pool.pop() else {
                 break Some(true);
             };
-            if steps >= max_steps || stuck > pool.len() {
+            if limit.spent(steps) || stuck > pool.len() {
                 break Some(false);
             }
             if self.deadline.passed() {
@@ -101,7 +204,10 @@ impl Improver {
                 continue;
             }
             penalty[m] += 1;
-            let Some((to, out)) = self.best_ejection(sc, cand, m, &movable, &penalty)? else {
+            let Some(ejection) = self.best_ejection(sc, cand, m, &movable, &penalty) else {
+                break None;
+            };
+            let Some((to, out)) = ejection else {
                 pool.insert(0, m);
                 stuck += 1;
                 continue;
@@ -121,7 +227,62 @@ impl Improver {
         };
         cand.plans[r].active = was_active;
         self.stats.ejection_steps += steps as u64;
-        outcome
+        (outcome, limit.smallest())
+    }
+
+    /// Shake (see the module documentation): takes out a few planned movable items of active
+    /// unlinked robots related to the pooled item on top, never a robot's last, and puts them
+    /// at the bottom of the pool. False when their removal failed (the attempt then gives up).
+    fn shake(
+        &mut self,
+        sc: &Scenario,
+        cand: &mut Schedule,
+        pool: &mut Vec<ItemIdx>,
+        movable: &[bool],
+    ) -> bool {
+        let Some(&seed) = pool.last() else {
+            return true;
+        };
+        let mut owner: Vec<Option<RobotIdx>> = vec![None; sc.items.len()];
+        let mut left = vec![0usize; cand.plans.len()];
+        let mut candidates = Vec::new();
+        for (r, plan) in cand.plans.iter().enumerate() {
+            if !plan.active || plan.linked || !plan.is_used() {
+                continue;
+            }
+            let retrieved = plan
+                .actions
+                .iter()
+                .filter(|a| a.kind == ActionKind::Retrieve && !a.carried)
+                .filter_map(|a| a.item)
+                .filter(|&j| movable[j]);
+            for j in retrieved {
+                owner[j] = Some(r);
+                left[r] += 1;
+                candidates.push(j);
+            }
+        }
+        let k = self.rng.gen_range(SHAKE_ITEMS.0..=SHAKE_ITEMS.1);
+        let mut related = Vec::new();
+        self.related(sc, &candidates, seed, k + 1, &mut related);
+        let mut gone = Vec::new();
+        for &j in related.iter().filter(|&&j| j != seed) {
+            let Some(r) = owner[j] else { continue };
+            if left[r] > 1 {
+                left[r] -= 1;
+                gone.push(j);
+            }
+        }
+        if gone.is_empty() {
+            return true;
+        }
+        if !remove_items(sc, cand, &gone, &mut self.stn) {
+            return false;
+        }
+        for j in gone {
+            pool.insert(0, j);
+        }
+        true
     }
 
     /// The cheapest feasible insertion of `m` into an active robot already in use (the first on
@@ -202,5 +363,67 @@ impl Improver {
             }
         }
         Some(best.map(|b| (b.2, b.3)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_attempt_without_progress_gives_up_after_one_stretch() {
+        let items = 8;
+        let stretch = MIN_STEPS + STEPS_PER_ITEM * items;
+        let mut limit = StepLimit::new(items);
+        // The pool never drops below its first size.
+        for steps in 0..stretch {
+            limit.note(items, steps);
+            assert!(!limit.spent(steps), "step {steps}");
+        }
+        limit.note(items, stretch);
+        assert!(limit.spent(stretch));
+        assert_eq!(limit.smallest(), items);
+    }
+
+    #[test]
+    fn a_new_smallest_pool_earns_another_stretch() {
+        let items = 8;
+        let stretch = MIN_STEPS + STEPS_PER_ITEM * items;
+        let mut limit = StepLimit::new(items);
+        limit.note(3, 50);
+        assert_eq!(limit.idle(60), 10);
+        assert!(!limit.spent(50 + stretch - 1));
+        assert!(limit.spent(50 + stretch));
+        // A pool back up to a larger size is no progress.
+        limit.note(5, 60);
+        assert_eq!(limit.smallest(), 3);
+        assert!(limit.spent(50 + stretch));
+    }
+
+    #[test]
+    fn progress_or_not_an_attempt_stops_after_max_stretches() {
+        let items = 8;
+        let stretch = MIN_STEPS + STEPS_PER_ITEM * items;
+        let mut limit = StepLimit::new(items);
+        let mut steps = 0;
+        // A pool shrinking by one just before each stretch runs out never idles a whole one.
+        while !limit.spent(steps) {
+            limit.note(items.saturating_sub(steps / (stretch - 1)), steps);
+            steps += 1;
+        }
+        assert!(limit.smallest() > 0);
+        assert_eq!(steps, MAX_STRETCHES * stretch);
+        // A stalled attempt is shaken before it gives up.
+        const { assert!(SHAKE_EVERY < MIN_STEPS) };
+    }
+
+    #[test]
+    fn near_misses_are_a_few_items_or_a_third_of_the_route() {
+        assert!(near_miss(0, 1));
+        assert!(near_miss(2, 6));
+        assert!(!near_miss(3, 6));
+        assert!(near_miss(7, 21));
+        assert!(!near_miss(8, 21));
+        assert!(!near_miss(24, 25));
     }
 }

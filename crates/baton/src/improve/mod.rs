@@ -14,8 +14,10 @@
 //! With a fixed cost per robot, some iterations instead try to empty a robot through an
 //! **ejection pool** (`eject.rs`): its items are placed one at a time, each taking the place of
 //! an item of another robot when it fits nowhere, the displaced item going into the pool, until
-//! the pool empties or the attempt gives up. They get about half the work while they succeed,
-//! less as they keep failing (`EjectionShare`).
+//! the pool empties or the attempt gives up (after a stretch of steps without progress, with a
+//! shake of related items now and then). They get about half the work while they succeed,
+//! less as they keep failing, but at least about a fifth while failures are near misses
+//! (`EjectionShare`).
 //!
 //! A candidate that leaves a removed item unplanned is dropped. Candidates are accepted by
 //! simulated annealing on (items unserved, cost), the temperature cooling over the budget, and
@@ -124,6 +126,16 @@ pub struct ImproveStats {
 /// not exceed the insertions the other iterations priced. While attempts succeed they get
 /// about half the work, much less once they keep failing (the fleet is then at the smallest
 /// the search reaches, and the work is better spent on distance).
+///
+/// **Near misses.** A failed attempt whose pool got down to a few items (`eject::near_miss`)
+/// raises the weight to at most [`NEAR_BACKOFF`], not [`MAX_BACKOFF`]: the fleet is likely not
+/// at its smallest yet, and more attempts are the way there. Measured on Li & Lim's lr211
+/// (`--improve 10`, seeds 1–7): with every failure backing off to 1/64, 3 vehicles where 2 are
+/// best known on most seeds, the attempts nearly all near misses; with this rule (and the
+/// longer attempts and shakes of `eject.rs`) 2 vehicles on 5 of 7 seeds. An attempt that
+/// cannot succeed (one robot fewer than the windows allow) leaves most of its route in the
+/// pool and backs off as before, so once the fleet is at its smallest the work goes back to
+/// distance.
 #[derive(Default)]
 struct EjectionShare {
     debt: u64,
@@ -134,17 +146,24 @@ struct EjectionShare {
 /// The most weight failed attempts put on the ejection pool's work.
 const MAX_BACKOFF: u64 = 64;
 
+/// The most weight after a failed attempt that was a near miss (see [`EjectionShare`]): the
+/// attempts then get at least about a fifth of the work.
+const NEAR_BACKOFF: u64 = 4;
+
 impl EjectionShare {
     fn due(&self) -> bool {
         self.debt <= self.other
     }
 
-    fn attempted(&mut self, work: u64, emptied: bool) {
+    /// Books an attempt that priced `work` insertions: whether it `emptied` its robot, and
+    /// whether it failed `near` to doing so.
+    fn attempted(&mut self, work: u64, emptied: bool, near: bool) {
         self.debt += work.max(1) * (1u64 << self.failures).min(MAX_BACKOFF);
+        let most = if near { NEAR_BACKOFF } else { MAX_BACKOFF };
         self.failures = if emptied {
             0
         } else {
-            (self.failures + 1).min(MAX_BACKOFF.ilog2() as u64)
+            (self.failures + 1).min(most.ilog2() as u64)
         };
     }
 }
@@ -345,8 +364,9 @@ impl Improver {
             return ok;
         };
         self.stats.ejection_attempts += 1;
-        let ok = self.eject_route(sc, cand, lay, r);
-        share.attempted(self.ev.evaluations - work, ok == Some(true));
+        let (ok, smallest) = self.eject_route(sc, cand, lay, r);
+        let near = eject::near_miss(smallest, lay.routes[r].0.len());
+        share.attempted(self.ev.evaluations - work, ok == Some(true), near);
         if ok == Some(true) {
             self.stats.ejection_successes += 1;
             self.stats.routes_emptied += 1;
@@ -445,4 +465,32 @@ fn install_best(
     sched.next_id = sched.next_id.max(next_id);
     sched.next_version = sched.next_version.max(next_version);
     changed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The debt one more attempt of `work` insertions adds.
+    fn weight(share: &mut EjectionShare, emptied: bool, near: bool) -> u64 {
+        let before = share.debt;
+        share.attempted(10, emptied, near);
+        (share.debt - before) / 10
+    }
+
+    #[test]
+    fn failures_back_off_to_max_near_misses_to_near_backoff() {
+        let mut share = EjectionShare::default();
+        let far: Vec<u64> = (0..9).map(|_| weight(&mut share, false, false)).collect();
+        assert_eq!(far, [1, 2, 4, 8, 16, 32, 64, 64, 64]);
+        // After a run of far misses, a near miss brings the weight down to NEAR_BACKOFF.
+        let near: Vec<u64> = (0..4).map(|_| weight(&mut share, false, true)).collect();
+        assert_eq!(
+            near,
+            [MAX_BACKOFF, NEAR_BACKOFF, NEAR_BACKOFF, NEAR_BACKOFF]
+        );
+        // A success resets it.
+        assert_eq!(weight(&mut share, true, false), NEAR_BACKOFF);
+        assert_eq!(weight(&mut share, false, false), 1);
+    }
 }

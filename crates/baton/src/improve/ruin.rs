@@ -137,7 +137,7 @@ impl Improver {
 
     /// Appends to `out` items related to `seed` (Shaw: near in pickup, dropoff and window),
     /// randomised toward the most related, until it holds `k`.
-    fn related(
+    pub(super) fn related(
         &mut self,
         sc: &Scenario,
         pool: &[ItemIdx],
