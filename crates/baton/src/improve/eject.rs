@@ -212,14 +212,7 @@ impl Improver {
                 stuck += 1;
                 continue;
             };
-            if !remove_items(sc, cand, &[out], &mut self.stn) {
-                break Some(false);
-            }
-            let Some(ins) = best_insertion(sc, cand, to, m, &mut self.ev, &mut self.scratch) else {
-                break Some(false);
-            };
-            let mv = insertion_move(sc, cand, to, m, &ins);
-            if apply(sc, cand, &mv, &mut self.stn).is_err() {
+            if !self.swap_in(sc, cand, m, to, out) {
                 break Some(false);
             }
             pool.push(out);
@@ -228,6 +221,27 @@ impl Improver {
         cand.plans[r].active = was_active;
         self.stats.ejection_steps += steps as u64;
         (outcome, limit.smallest())
+    }
+
+    /// The ejection chosen for pooled item `m`: item `out` leaves robot `to`'s plan and `m`
+    /// takes its cheapest place there. False when either step failed (the attempt then gives
+    /// up; `cand` is thrown away).
+    fn swap_in(
+        &mut self,
+        sc: &Scenario,
+        cand: &mut Schedule,
+        m: ItemIdx,
+        to: RobotIdx,
+        out: ItemIdx,
+    ) -> bool {
+        if !remove_items(sc, cand, &[out], &mut self.stn) {
+            return false;
+        }
+        let Some(ins) = best_insertion(sc, cand, to, m, &mut self.ev, &mut self.scratch) else {
+            return false;
+        };
+        let mv = insertion_move(sc, cand, to, m, &ins);
+        apply(sc, cand, &mv, &mut self.stn).is_ok()
     }
 
     /// Shake (see the module documentation): takes out a few planned movable items of active
