@@ -215,28 +215,25 @@ mod tests {
         h.record(&sc, 0, &act(ActionKind::Retrieve, "1,0", 1), 1.0);
         // Recorded at 10, although the robot reached 3,0 (one block on) at 10.5.
         h.record(&sc, 0, &act(ActionKind::Deliver, "2,0", 2), 10.0);
-        let standing = [Some((node("3,0"), 10.5))];
-        let plan = h.export(
-            &sc,
-            base,
-            &standing,
-            |_| ItemState::Delivered(baton::units::Time(10.0)),
-            10.5,
-        );
+        // The history as exported when the robot reports standing at 3,0 since `t`.
+        let standing_since = |t: f64| {
+            let standing = [Some((node("3,0"), t))];
+            h.export(
+                &sc,
+                base,
+                &standing,
+                |_| ItemState::Delivered(baton::units::Time(10.0)),
+                t,
+            )
+        };
+        let plan = standing_since(10.5);
         let end = plan.robots[0].actions.last().expect("an End");
         assert_eq!(end.kind, ActionKindWire::End);
         assert_eq!(end.time, 11.0);
         let report = baton::check::check_history(&sc, &plan);
         assert!(report.is_valid(), "{report}");
         // Reported standing there later than the drive allows: that time stands.
-        let standing = [Some((node("3,0"), 12.5))];
-        let plan = h.export(
-            &sc,
-            base,
-            &standing,
-            |_| ItemState::Delivered(baton::units::Time(10.0)),
-            12.5,
-        );
+        let plan = standing_since(12.5);
         assert_eq!(plan.robots[0].actions.last().map(|e| e.time), Some(12.5));
     }
 }
