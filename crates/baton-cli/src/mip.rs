@@ -13,7 +13,6 @@ use baton::check::{check, check_history};
 use baton::format::{plan_file, write_plan, PlanFile, Summary};
 use baton::model::Scenario;
 use baton_mip::model::Stage;
-use baton_mip::online::{PAST_LIMIT, PAST_LIMIT_RUNNING};
 use baton_mip::{solve_within_limit, MipOptions, MipReplanner, SolveRecord, Solved, Status};
 use baton_sim::sim::{simulate, simulate_with, SimConfig};
 use clap::Args;
@@ -252,12 +251,7 @@ pub fn solves_line(records: &[SolveRecord]) -> String {
         .count();
     let worst = solved.iter().filter_map(|r| r.gap).fold(0.0_f64, f64::max);
     let secs: f64 = solved.iter().map(|r| r.seconds).sum();
-    let past = |r: &&SolveRecord| {
-        r.declined
-            .as_deref()
-            .is_some_and(|w| w == PAST_LIMIT || w == PAST_LIMIT_RUNNING)
-    };
-    let timed_out = records.iter().filter(past).count();
+    let timed_out = records.iter().filter(|r| r.past_limit()).count();
     let declined = records.len() - solved.len() - timed_out;
     let mut s = format!(
         "{} re-solves, {optimal} optimal, largest gap {}, {secs:.3} s in all",

@@ -61,6 +61,16 @@ pub struct MipReplanner {
     busy: Busy,
 }
 
+impl SolveRecord {
+    /// Whether the request was left to the auction because of the time limit: its solve had
+    /// not returned by then, or an earlier one still ran past it (see the module docs).
+    pub fn past_limit(&self) -> bool {
+        self.declined
+            .as_deref()
+            .is_some_and(|w| w == PAST_LIMIT || w == PAST_LIMIT_RUNNING)
+    }
+}
+
 impl MipReplanner {
     /// A replanner whose every solve has these options (the time limit is per request).
     pub fn new(opts: MipOptions) -> MipReplanner {
@@ -98,6 +108,7 @@ impl Replanner for MipReplanner {
             .fold(Time::INFINITY, Time::min);
         let started = Instant::now();
         let declined = |why: String| {
+            let waited = started.elapsed().as_secs_f64();
             self.record(SolveRecord {
                 item: m,
                 at,
@@ -105,8 +116,8 @@ impl Replanner for MipReplanner {
                 status: None,
                 declined: Some(why.clone()),
                 gap: None,
-                seconds: started.elapsed().as_secs_f64(),
-                answered_in: started.elapsed().as_secs_f64(),
+                seconds: waited,
+                answered_in: waited,
             });
             Err(why)
         };
