@@ -568,8 +568,8 @@ proptest! {
         transfers in any::<bool>(),
     ) {
         // One request at a time (each item placed before the next comes, as online), with the
-        // transfer round asking the robots the plan index finds near each item, or every robot.
-        // Same plans, and the same bids looked at, computed and cached: every counter equal.
+        // transfer round asking the robots the plan index finds near each item and the
+        // insertion bids asked cheapest floor first, or every robot for both. Same plans.
         // Items aboard come first.
         let aboard: Vec<ItemIdx> = sc.robots.iter().flat_map(|r| r.carrying.clone()).collect();
         let mut order = aboard.clone();
@@ -599,11 +599,13 @@ proptest! {
             describe(&sc, &runs[0].0),
             describe(&sc, &runs[1].0)
         );
-        // With transfers every bid is asked either way; without, the nearest-first insertion
-        // bids ask fewer robots (their counters differ) for the same winners.
-        if transfers {
-            prop_assert_eq!(runs[0].1, runs[1].1);
-        }
+        // The same transfer bids looked at and computed, the same rounds and winners; the
+        // nearest-first insertion bids ask fewer robots (the cache counters differ).
+        let (a, b) = (runs[0].1, runs[1].1);
+        prop_assert_eq!(
+            (a.rounds, a.transfer_parts, a.inserts, a.transfers, a.joints, a.relays_collapsed),
+            (b.rounds, b.transfer_parts, b.inserts, b.transfers, b.joints, b.relays_collapsed)
+        );
     }
 
     #[test]

@@ -834,9 +834,23 @@ fn a_bound_on_the_wait_at_a_hand_over_stops_a_longer_wait() {
     assert_cost(&one, 26.0, &sc);
 }
 
+/// The counters two runs that differ only in how many robots they ask for insertion bids
+/// must share: the rounds, the transfer bid parts computed and what was applied.
+fn same_bids(s: &baton::auction::AuctionStats) -> [u64; 6] {
+    [
+        s.rounds,
+        s.transfer_parts,
+        s.inserts,
+        s.transfers,
+        s.joints,
+        s.relays_collapsed,
+    ]
+}
+
 /// The paper's grid, one request at a time in release order, with the transfer rounds asking
-/// the robots the plan index finds near each item or every robot of the fleet: the same plans
-/// and the same bids looked at, computed and cached (every counter equal). The paper's budget
+/// the robots the plan index finds near each item or every robot of the fleet (and the
+/// insertion bids asked cheapest floor first or from every robot): the same plans and the same
+/// transfer bids computed. The paper's budget
 /// of 5 blocks on a 30 × 30 grid leaves most robots out of most items' queries, so the index
 /// is exercised, unlike on the property tests' small maps.
 #[test]
@@ -859,7 +873,12 @@ fn the_plan_index_changes_no_bid_on_the_paper_grid() {
         };
         let all = AuctionOptions::default();
         let ((indexed, with), (scanned, without)) = (run(false, all), run(true, all));
-        assert_eq!(with, without, "seed {seed}");
+        assert_eq!(same_bids(&with), same_bids(&without), "seed {seed}");
+        // The insertion bids are asked cheapest floor first with transfers too.
+        assert!(
+            with.cache_misses < without.cache_misses,
+            "seed {seed}: {with:?} vs {without:?}"
+        );
         assert_eq!(
             describe(&sc, &indexed),
             describe(&sc, &scanned),
@@ -886,7 +905,7 @@ fn the_plan_index_changes_no_bid_on_the_paper_grid() {
 /// even-numbered robot's Start moves to the request's release time (the robot waited there).
 /// Items held by the unchanged robots keep their blocks, and their pairs with the many changed
 /// robots are found through the plan index instead of the list of changed robots: the same
-/// plans and every counter equal.
+/// plans and transfer bids computed.
 #[test]
 fn the_plan_index_changes_no_bid_when_many_robots_changed() {
     use baton_sim::generate::{paper_grid, GridSpec};
@@ -916,7 +935,7 @@ fn the_plan_index_changes_no_bid_when_many_robots_changed() {
     };
     let ((indexed, with, moved), (scanned, without, _)) = (run(false), run(true));
     assert!(moved > 17 * order.len(), "few robots moved: {moved}");
-    assert_eq!(with, without);
+    assert_eq!(same_bids(&with), same_bids(&without));
     assert_eq!(describe(&sc, &indexed), describe(&sc, &scanned));
     assert!(with.transfers > 0, "the grid should make hand-overs");
 }

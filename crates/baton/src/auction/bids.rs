@@ -88,6 +88,22 @@ impl RobotBids {
         offer(&mut self.slots[r], bid);
     }
 
+    /// Whether robot `r` would keep a bid of cost `cost` ([`offer`]: cheaper than its bid so
+    /// far, or its first).
+    pub fn would_keep(&self, r: RobotIdx, cost: Cost) -> bool {
+        self.slots[r].as_ref().is_none_or(|b| cost < b.cost())
+    }
+
+    /// The robots whose bid is a transfer bid, with its cost and the plans it read.
+    pub fn transfers(&self) -> impl Iterator<Item = (RobotIdx, Cost, &Deps)> + '_ {
+        self.filled
+            .iter()
+            .filter_map(|&r| match self.slots[r].as_ref() {
+                Some(Bid::Transfer(mv, deps)) => Some((r, mv.delta, deps)),
+                _ => None,
+            })
+    }
+
     /// Every bid, taken out, in robot order.
     pub fn take_all(&mut self) -> Vec<Bid> {
         self.filled.sort_unstable();
@@ -221,7 +237,7 @@ impl Auction {
                 self.insertion_bids(sc, sched, m, &mut bids);
             } else if nearest {
                 // Asked cheapest floor first: every bid that could win (see `nearest.rs`).
-                self.nearest_insertions(sc, sched, m, &mut bids);
+                self.nearest_insertions(sc, sched, m, round, &mut bids);
             } else {
                 bids.clear();
                 for r in (0..sched.plans.len()).filter(|&r| sched.plans[r].active) {

@@ -8,7 +8,7 @@
 //! [`BidBook::cut_to_budget`], [`BidBook::store_parts`], [`BidBook::finish`] (end of a run).
 
 use super::cache::{
-    deps_hold, key, key_item, ByPart, Deps, FastMap, PartBid, PartKind, PlanRead, TrRow,
+    deps_hold, key, key_item, ByPart, Deps, FastMap, Moved, PartBid, PartKind, PlanRead, TrRow,
     TransferJob,
 };
 use crate::insert::Insertion;
@@ -201,17 +201,22 @@ impl BidBook {
     }
 
     /// Start of a transfer round: the robots whose plan (resp. plan tail) changed since the
-    /// kept blocks were made, as bit sets (all ones past robot 127 or without a record); the
-    /// kept blocks become `old_blocks`, and the versions now are recorded.
-    pub fn begin_round(&mut self, sched: &Schedule) -> ByPart<u128> {
-        let mut moved = ByPart([0u128; 2]);
-        for (x, p) in sched.plans.iter().enumerate().take(128) {
-            if let Some(v) = self.seen.get(x) {
-                moved[PartKind::Head] |= u128::from(p.version != v.plan) << x;
-                moved[PartKind::Tail] |= u128::from(p.tail_version != v.tail) << x;
-            } else {
-                moved = ByPart([u128::MAX; 2]);
+    /// kept blocks were made, into `moved` (every robot without a record); the kept blocks
+    /// become `old_blocks`, and the versions now are recorded.
+    pub fn begin_round(&mut self, sched: &Schedule, moved: &mut Moved) {
+        let robots = sched.plans.len();
+        if self.seen.len() == robots {
+            moved.clear(robots);
+            for (x, (p, v)) in sched.plans.iter().zip(&self.seen).enumerate() {
+                if p.version != v.plan {
+                    moved.mark(PartKind::Head, x);
+                }
+                if p.tail_version != v.tail {
+                    moved.mark(PartKind::Tail, x);
+                }
             }
+        } else {
+            moved.all(robots);
         }
         self.seen.clear();
         self.seen.extend(sched.plans.iter().map(|p| PlanVersions {
@@ -222,7 +227,6 @@ impl BidBook {
         self.blocks.clear();
         self.by_key.clear();
         self.round_holders.clear();
-        moved
     }
 
     /// End of making a round's blocks: what last round's bids this round did not take is not

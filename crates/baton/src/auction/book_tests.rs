@@ -116,7 +116,7 @@ fn resume_carries_only_a_complete_record_and_marks_what_moved() {
         !book.resume(&sched, true, &mut changed),
         "nothing recorded yet"
     );
-    book.begin_round(&sched);
+    book.begin_round(&sched, &mut Moved::default());
     book.end_blocks();
     assert!(book.resume(&sched, true, &mut changed));
     assert_eq!(changed, [false; 4]);
@@ -135,36 +135,90 @@ fn begin_round_sees_moved_plans_and_moved_tails_apart() {
     let sc = scenario();
     let mut sched = empty(&sc);
     let mut book = BidBook::default();
-    let first = book.begin_round(&sched);
-    assert_eq!(first, ByPart([u128::MAX; 2]), "no record: everything moved");
+    let mut moved = Moved::default();
+    book.begin_round(&sched, &mut moved);
+    for k in PartKind::BOTH {
+        assert!(
+            (0..3).all(|x| moved.has(k, x)),
+            "no record: everything moved"
+        );
+    }
     sched.plans[0].version += 1;
     sched.plans[2].tail_version += 1;
-    let moved = book.begin_round(&sched);
-    assert_eq!(moved[PartKind::Head], 0b001);
-    assert_eq!(moved[PartKind::Tail], 0b100);
-    assert_eq!(book.begin_round(&sched), ByPart([0, 0]), "recorded again");
+    book.begin_round(&sched, &mut moved);
+    let which = |k| (0..3).filter(|&x| moved.has(k, x)).collect::<Vec<_>>();
+    assert_eq!(which(PartKind::Head), [0]);
+    assert_eq!(which(PartKind::Tail), [2]);
+    assert_eq!(moved.folded(PartKind::Head), 0b001);
+    assert_eq!(moved.folded(PartKind::Tail), 0b100);
+    book.begin_round(&sched, &mut moved);
+    assert_eq!(
+        moved.folded(PartKind::Head) | moved.folded(PartKind::Tail),
+        0
+    );
+    assert!(!moved.has(PartKind::Head, 0), "recorded again");
+}
+
+/// A set of `robots` moved, for both kinds of part.
+fn moved_of(robots: &[RobotIdx]) -> Moved {
+    let mut moved = Moved::default();
+    moved.clear(300);
+    for &x in robots {
+        for k in PartKind::BOTH {
+            moved.mark(k, x);
+        }
+    }
+    moved
+}
+
+/// A job of robot `s` whose both parts read exactly `robots`.
+fn job_reading(s: RobotIdx, robots: &[RobotIdx]) -> TransferJob {
+    let deps: Deps = robots
+        .iter()
+        .map(|&robot| PlanRead { robot, version: 0 })
+        .collect();
+    let mask = super::super::cache::robot_mask(&deps);
+    let part = || {
+        Some(Arc::new(PartBid {
+            bid: None,
+            deps: deps.clone(),
+            mask,
+        }))
+    };
+    TransferJob::new(0, 0, s, ByPart([part(), part()]))
 }
 
 #[test]
 fn kept_parts_hold_while_their_robots_did_not_move() {
-    let sc = scenario();
-    let sched = empty(&sc);
-    let mut j = job(1, [0b011, 0b010]);
-    assert_eq!(j.keep_holding(&sched, &ByPart([0b100, 0b100])), 2);
-    assert_eq!(j.keep_holding(&sched, &ByPart([0b001, 0b001])), 1);
+    // The head part read robots 0 and 1, the tail part robot 1 alone.
+    let mut j = job_reading(1, &[0, 1]);
+    let tail = job_reading(1, &[1]).parts[PartKind::Tail].clone();
+    j.parts[PartKind::Tail] = tail;
+    j.masks[PartKind::Tail] = 0b010;
+    assert_eq!(j.keep_holding(&moved_of(&[2])), 2);
+    assert_eq!(j.keep_holding(&moved_of(&[0])), 1);
     assert!(j.parts[PartKind::Head].is_none() && j.parts[PartKind::Tail].is_some());
-    // Past robot 127 the versions decide: no deps read, so the part holds whatever moved.
-    let mut far = job(2, [u128::MAX, u128::MAX]);
-    assert_eq!(far.keep_holding(&sched, &ByPart([u128::MAX; 2])), 2);
 }
 
 #[test]
-fn a_robot_past_127_makes_the_mask_all_ones() {
+fn robots_that_share_a_folded_bit_are_told_apart() {
+    // Robots 5, 133 and 261 share bit 5 of the folded sets: a part that read 133 holds when
+    // only 5 and 261 moved (its robots are looked up), and falls when 133 moved.
+    let mut j = job_reading(1, &[0, 133]);
+    assert_eq!(j.keep_holding(&moved_of(&[5, 261])), 2);
+    assert_eq!(j.keep_holding(&moved_of(&[133])), 0);
+    // A part with no robots holds whatever moved.
+    let mut none = job_reading(2, &[]);
+    assert_eq!(none.keep_holding(&moved_of(&[0, 1, 2, 133])), 2);
+}
+
+#[test]
+fn the_folded_mask_sets_one_bit_per_robot_modulo_128() {
     let read = |robot| PlanRead { robot, version: 0 };
     let near: Deps = [read(0), read(127)].into_iter().collect();
     assert_eq!(super::super::cache::robot_mask(&near), 1 | 1 << 127);
-    let far: Deps = [read(3), read(128)].into_iter().collect();
-    assert_eq!(super::super::cache::robot_mask(&far), u128::MAX);
+    let far: Deps = [read(3), read(131)].into_iter().collect();
+    assert_eq!(super::super::cache::robot_mask(&far), 1 << 3);
 }
 
 #[test]
@@ -180,7 +234,7 @@ fn old_jobs_are_found_where_they_were_or_by_key() {
             jobs,
         });
     }
-    book.begin_round(&sched);
+    book.begin_round(&sched, &mut Moved::default());
     assert_eq!(book.take_old_jobs(0, 10)[0].s, 1, "in place");
     assert_eq!(book.take_old_jobs(0, 30)[0].s, 3, "moved up");
     assert!(book.take_old_jobs(1, 40).is_empty(), "new item");

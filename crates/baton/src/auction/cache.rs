@@ -117,12 +117,69 @@ pub(super) fn deps_hold(sched: &Schedule, deps: &Deps, kind: PartKind) -> bool {
         .all(|d| d.version == kind.version(&sched.plans[d.robot]))
 }
 
-/// The robots of `deps` as a bit set, or all ones when one of them is past bit 127 (then the
-/// versions are compared instead).
+/// The robots of `deps` folded into 128 bits: robot x sets bit `x % 128`. Two folded sets
+/// that share no bit share no robot, which is all [`TransferJob::keep_holding`] asks of them
+/// before it looks at the robots themselves.
 pub(super) fn robot_mask(deps: &Deps) -> u128 {
-    deps.iter()
-        .try_fold(0u128, |m, d| (d.robot < 128).then(|| m | 1 << d.robot))
-        .unwrap_or(u128::MAX)
+    deps.iter().fold(0, |m, d| m | fold(d.robot))
+}
+
+/// Robot `x`'s bit in a folded set (see [`robot_mask`]).
+#[inline]
+fn fold(x: RobotIdx) -> u128 {
+    1 << (x % 128)
+}
+
+/// The robots whose plan (for head parts) or plan tail (for tail parts) moved since the kept
+/// blocks were made: one bit per robot, and the same sets folded as [`robot_mask`] folds a
+/// part's robots. A part whose folded robots miss the folded moved set read no moved plan
+/// (the common case in the rounds after a request's first, when only the winners' robots
+/// moved); otherwise its robots are looked up one by one.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub(super) struct Moved {
+    bits: ByPart<Vec<u64>>,
+    folded: ByPart<u128>,
+}
+
+impl Moved {
+    /// Nothing moved, for a fleet of `robots` (the allocations kept).
+    pub fn clear(&mut self, robots: usize) {
+        for k in PartKind::BOTH {
+            self.bits[k].clear();
+            self.bits[k].resize(robots.div_ceil(64), 0);
+            self.folded[k] = 0;
+        }
+    }
+
+    /// Every robot of a fleet of `robots` moved.
+    pub fn all(&mut self, robots: usize) {
+        self.clear(robots);
+        for k in PartKind::BOTH {
+            for x in 0..robots {
+                self.mark(k, x);
+            }
+        }
+    }
+
+    /// Marks robot `x` as moved for parts of kind `k`.
+    pub fn mark(&mut self, k: PartKind, x: RobotIdx) {
+        self.bits[k][x / 64] |= 1 << (x % 64);
+        self.folded[k] |= fold(x);
+    }
+
+    /// Whether robot `x` moved for parts of kind `k`.
+    #[inline]
+    pub fn has(&self, k: PartKind, x: RobotIdx) -> bool {
+        self.bits[k]
+            .get(x / 64)
+            .is_some_and(|w| w & (1 << (x % 64)) != 0)
+    }
+
+    /// The folded set of the robots that moved for parts of kind `k`.
+    #[inline]
+    pub fn folded(&self, k: PartKind) -> u128 {
+        self.folded[k]
+    }
 }
 
 /// One part of a transfer bid: the best move of that part, shared since most are looked at and
@@ -134,7 +191,7 @@ pub(super) struct PartBid {
     pub bid: Option<Arc<Move>>,
     /// The plans it read.
     pub deps: Deps,
-    /// The robots of `deps` as a bit set (see [`robot_mask`]).
+    /// The robots of `deps`, folded (see [`robot_mask`]).
     pub mask: u128,
 }
 
@@ -157,7 +214,7 @@ pub(super) struct TransferJob {
     /// Both parts; `None` for a part still to compute.
     pub parts: Parts,
     /// Each part's [`PartBid::mask`] (0 for none), kept here so that checking a part kept from
-    /// the last round reads nothing behind its pointer.
+    /// the last round reads nothing behind its pointer while its robots did not move.
     pub masks: ByPart<u128>,
 }
 
@@ -174,19 +231,22 @@ impl TransferJob {
         }
     }
 
-    /// The better of the two parts (tail on a tie), with the plans both read.
-    pub fn result(&self, sched: &Schedule) -> Option<(Arc<Move>, Deps)> {
+    /// The better of the two parts' moves (tail on a tie), if either has one.
+    pub fn best(&self) -> Option<&Arc<Move>> {
         let ByPart([head, tail]) = &self.parts;
         let hb = head.as_ref().and_then(|p| p.bid.as_ref());
         let tb = tail.as_ref().and_then(|p| p.bid.as_ref());
-        let best = match (hb, tb) {
+        match (hb, tb) {
             (Some(h), Some(t)) => Some(if h.delta < t.delta { h } else { t }),
             (h, t) => h.or(t),
-        }?;
-        // The tail part's deps hold tail versions; conflicts are checked on robots changed in
-        // this round, so the robots are what matters here.
-        let deps = self
-            .parts
+        }
+    }
+
+    /// The plans both parts read, with their versions now. The tail part's deps hold tail
+    /// versions; conflicts are checked on robots changed in this round, so the robots are
+    /// what matters here.
+    pub fn deps(&self, sched: &Schedule) -> Deps {
+        self.parts
             .0
             .iter()
             .flatten()
@@ -195,23 +255,20 @@ impl TransferJob {
                 robot: d.robot,
                 version: sched.plans[d.robot].version,
             })
-            .collect();
-        Some((best.clone(), deps))
+            .collect()
     }
 
     /// Drops the parts of a job kept from the last round that read a plan which moved since
-    /// (`moved`: the robots whose plan, resp. plan tail, changed, as bit sets; robots past 127
-    /// compare versions); returns how many parts it keeps (cache hits).
-    pub fn keep_holding(&mut self, sched: &Schedule, moved: &ByPart<u128>) -> u64 {
+    /// (`moved`); returns how many parts it keeps (cache hits). A part's folded robots are
+    /// tested first, its robots one by one only when they share a bit with what moved.
+    pub fn keep_holding(&mut self, moved: &Moved) -> u64 {
         let mut hits = 0;
         for k in PartKind::BOTH {
-            let mask = self.masks[k];
+            let clear = self.masks[k] & moved.folded(k) == 0;
             let part = &mut self.parts[k];
-            let holds = if mask != u128::MAX {
-                part.is_some() && mask & moved[k] == 0
-            } else {
-                part.as_ref().is_some_and(|p| deps_hold(sched, &p.deps, k))
-            };
+            let holds = part
+                .as_ref()
+                .is_some_and(|p| clear || p.deps.iter().all(|d| !moved.has(k, d.robot)));
             if holds {
                 hits += 1;
             } else {

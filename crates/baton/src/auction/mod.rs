@@ -122,6 +122,8 @@ pub struct AuctionStats {
     pub cache_hits: u64,
     /// Bids computed.
     pub cache_misses: u64,
+    /// Transfer bid parts computed (counted in `cache_misses` too).
+    pub transfer_parts: u64,
     /// Insertions applied.
     pub inserts: u64,
     /// Transfers applied.
@@ -139,6 +141,7 @@ impl AuctionStats {
         self.evaluations += o.evaluations;
         self.cache_hits += o.cache_hits;
         self.cache_misses += o.cache_misses;
+        self.transfer_parts += o.transfer_parts;
         self.inserts += o.inserts;
         self.transfers += o.transfers;
         self.joints += o.joints;
@@ -192,10 +195,15 @@ pub struct Auction {
     legs: locality::LegIndex,
     /// The robots [`locality::LegIndex::near`] found for one item, kept between items.
     near: Vec<RobotIdx>,
+    /// The robots that moved since the kept transfer blocks were made, kept between rounds.
+    moved: cache::Moved,
     /// Every robot's plan summary for the insertion floors (see [`nearest`]).
     summaries: nearest::Summaries,
     /// The insertion floors of one item's robots, kept between items.
     floors: Vec<(f64, RobotIdx)>,
+    /// The robots a round's transfer bids may change, by flag (see [`nearest`]), kept between
+    /// rounds.
+    exposed: Vec<bool>,
     /// Empty relays not worth collapsing, as [`crate::relay::collapse_empty_relays`] keeps
     /// them between runs.
     relays_tried: Vec<(RobotIdx, u64, u64)>,
@@ -249,7 +257,7 @@ impl Auction {
     /// changes no bid; making it while the reported plans are fresh in memory saves the next
     /// request from reading every plan.
     pub fn plans_reported(&mut self, sc: &Scenario, sched: &Schedule, robots: &[RobotIdx]) {
-        if !self.opts.transfers && !self.scan_all_pairs && sc.map.kind() == MapKind::Grid {
+        if !self.scan_all_pairs && sc.map.kind() == MapKind::Grid {
             self.summaries.update(sc, sched, robots);
         }
     }
@@ -436,11 +444,12 @@ impl Auction {
             self.stats.rounds += 1;
             // Line 1: no robot has a bid yet.
             round.start();
-            // Lines 3–5: insertion bids for the unassigned items.
-            self.insertion_round(sc, sched, pending, &mut round);
-            // Lines 6–8: transfer bids for the planned items, owned by the joining robot.
+            // Lines 6–8: transfer bids for the planned items, owned by the joining robot. They
+            // come first so that the insertion bids can tell which robots they may change.
             looked = self.transfer_round(sc, sched, &mut round);
             round.first = false;
+            // Lines 3–5: insertion bids for the unassigned items.
+            self.insertion_round(sc, sched, pending, &mut round);
             if self.stop() {
                 break;
             }

@@ -287,18 +287,35 @@ fn insertion_floor_at(s: &PlanSummary, it: &ItemEnds) -> f64 {
 
 impl Auction {
     /// Whether this round's insertion bids are asked cheapest floor first (see the module
-    /// docs): one item pending, no transfer bids, no fleet rule, a grid map.
+    /// docs): one item pending, no fleet rule, a grid map.
     pub(super) fn insertions_nearest_first(
         &self,
         sc: &Scenario,
         pending: &[ItemIdx],
         round: &Round,
     ) -> bool {
-        !self.opts.transfers
-            && pending.len() == 1
-            && !round.fleet
-            && !self.scan_all_pairs
-            && sc.map.kind() == MapKind::Grid
+        pending.len() == 1 && !round.fleet && !self.scan_all_pairs && sc.map.kind() == MapKind::Grid
+    }
+
+    /// Marks in `self.exposed` the robots this round's transfer bids may change (see the
+    /// module docs, *With transfers*): every robot tied to a plan one of them read. Returns
+    /// the robots holding a transfer bid, with its cost.
+    fn expose_to_transfers(&mut self, sched: &Schedule, round: &Round) -> Vec<(RobotIdx, f64)> {
+        let nr = sched.plans.len();
+        self.exposed.clear();
+        self.exposed.resize(nr, false);
+        let mut owners = Vec::new();
+        let mut seeds = Vec::new();
+        for (r, cost, deps) in round.best.transfers() {
+            owners.push((r, cost.0));
+            seeds.extend(deps.iter().map(|d| d.robot));
+        }
+        if !seeds.is_empty() {
+            for x in crate::stn::components(sched, &seeds) {
+                self.exposed[x] = true;
+            }
+        }
+        owners
     }
 
     /// The insertion bids for `m` of the robots whose [`insertion_floor`] does not exceed the
@@ -310,6 +327,7 @@ impl Auction {
         sc: &Scenario,
         sched: &Schedule,
         m: ItemIdx,
+        round: &Round,
         out: &mut Vec<RobotInsertion>,
     ) {
         out.clear();
@@ -326,9 +344,22 @@ impl Auction {
         if first < floors.len() {
             floors.select_nth_unstable_by(first, order);
         }
+        // A robot holding a transfer bid keeps an insertion bid cheaper than it in its place:
+        // asked whenever its floor allows that (in practice never: transfer bids lower the
+        // cost, insertions do not).
+        let owners = self.expose_to_transfers(sched, round);
+        let mut asked = Vec::new();
+        for (r, cost) in owners {
+            if let Some(&(floor, _)) = floors.iter().find(|f| f.1 == r) {
+                if floor < cost {
+                    asked.push(r);
+                    self.ask_insertion(sc, sched, r, m, out);
+                }
+            }
+        }
         let mut best = f64::INFINITY;
         for &(_, r) in &floors[..first] {
-            best = best.min(self.ask_insertion(sc, sched, r, m, out));
+            best = best.min(self.ask_unless(sc, sched, r, m, &asked, out));
         }
         let rest = &mut floors[first..];
         let mut kept = 0;
@@ -345,10 +376,32 @@ impl Auction {
             if floor > best {
                 break;
             }
-            best = best.min(self.ask_insertion(sc, sched, r, m, out));
+            best = best.min(self.ask_unless(sc, sched, r, m, &asked, out));
         }
         self.floors = floors;
         out.sort_by_key(|b| b.robot());
+    }
+
+    /// [`Auction::ask_insertion`] for a robot not in `asked`; the cost it may stop the scan
+    /// on: ∞ for a robot a transfer bid of this round may change, whose bid may be dropped.
+    fn ask_unless(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        r: RobotIdx,
+        m: ItemIdx,
+        asked: &[RobotIdx],
+        out: &mut Vec<RobotInsertion>,
+    ) -> f64 {
+        if asked.contains(&r) {
+            return f64::INFINITY;
+        }
+        let cost = self.ask_insertion(sc, sched, r, m, out);
+        if self.exposed.get(r).copied().unwrap_or(false) {
+            f64::INFINITY
+        } else {
+            cost
+        }
     }
 
     /// Robot `r`'s insertion bid for `m` pushed onto `out`; its cost (∞ when it has none).

@@ -8,7 +8,9 @@
 
 use super::bids::{Bid, Worker};
 use super::book::JobRef;
-use super::cache::{holding_parts, robot_mask, ByPart, PartBid, PartKind, PlanRead, TransferJob};
+use super::cache::{
+    holding_parts, robot_mask, ByPart, Moved, PartBid, PartKind, PlanRead, TransferJob,
+};
 use super::filters::{HeldPortion, PairFilter};
 use super::{Auction, Round, TransferScope};
 use crate::model::{RobotIdx, Scenario};
@@ -47,7 +49,8 @@ impl Auction {
         if self.opts.cache {
             self.book.prune();
         }
-        let moved = self.book.begin_round(sched);
+        let mut moved = std::mem::take(&mut self.moved);
+        self.book.begin_round(sched, &mut moved);
         round.note_changes(sched);
         {
             let indexed = !self.scan_all_pairs && self.legs.update(sc, sched);
@@ -55,13 +58,16 @@ impl Auction {
             let filter = PairFilter::new(sc, sched, scoped, &round.touched, self.max_tied);
             for i in 0..self.book.custody.len() {
                 if self.stop() {
-                    self.book.end_blocks();
-                    return false;
+                    break;
                 }
                 self.block_for(sc, sched, i, (&filter, indexed), &moved, round);
             }
         }
+        self.moved = moved;
         self.book.end_blocks();
+        if self.interrupted {
+            return false;
+        }
         if let Some(b) = self.transfer_budget {
             self.book
                 .cut_to_budget(b.saturating_sub(self.run_jobs) as usize);
@@ -76,8 +82,13 @@ impl Auction {
             return false;
         }
         for job in self.book.jobs() {
-            if let Some((mv, deps)) = job.result(sched) {
-                round.best.offer(job.s, Bid::Transfer(mv, deps));
+            // Its plans are listed only for a bid its robot keeps.
+            if let Some(mv) = job
+                .best()
+                .filter(|mv| round.best.would_keep(job.s, mv.delta))
+            {
+                let bid = Bid::Transfer(Arc::clone(mv), job.deps(sched));
+                round.best.offer(job.s, bid);
             }
         }
         true
@@ -99,7 +110,7 @@ impl Auction {
         sched: &Schedule,
         i: usize,
         (filter, indexed): (&PairFilter, bool),
-        moved: &ByPart<u128>,
+        moved: &Moved,
         round: &Round,
     ) {
         let c = self.book.custody[i];
@@ -142,7 +153,7 @@ impl Auction {
                 if round.stale[job.s] || !filter.tied_ok(r, job.s) {
                     return false;
                 }
-                hits += job.keep_holding(sched, moved);
+                hits += job.keep_holding(moved);
                 true
             });
         }
@@ -203,6 +214,7 @@ impl Auction {
                     continue;
                 }
                 self.stats.cache_misses += missing as u64;
+                self.stats.transfer_parts += missing as u64;
                 todo.push(JobRef {
                     block: b,
                     job: i,

@@ -10,16 +10,28 @@ use crate::moves::{apply, Move, MoveKind};
 use crate::schedule::Schedule;
 
 impl Bid {
-    /// The move the bid makes on `sched` as it is now, with the plans the bid read.
-    fn into_move(self, sc: &Scenario, sched: &Schedule) -> (Move, Deps) {
+    /// The item the bid places or moves.
+    fn item(&self) -> ItemIdx {
+        match self {
+            Bid::Insert { item, .. } => *item,
+            Bid::Transfer(mv, _) => mv.item,
+        }
+    }
+
+    /// The plans the bid read.
+    fn deps(&self) -> &Deps {
+        match self {
+            Bid::Insert { deps, .. } | Bid::Transfer(_, deps) => deps,
+        }
+    }
+
+    /// The move the bid makes on `sched` as it is now.
+    fn into_move(self, sc: &Scenario, sched: &Schedule) -> Move {
         match self {
             Bid::Insert {
-                robot,
-                item,
-                ins,
-                deps,
-            } => (insertion_move(sc, sched, robot, item, &ins), deps),
-            Bid::Transfer(mv, deps) => {
+                robot, item, ins, ..
+            } => insertion_move(sc, sched, robot, item, &ins),
+            Bid::Transfer(mv, _) => {
                 // A cached tail move never read the Start (nor the Retrieves of what is
                 // aboard, which sit at Start), which may have moved since: use today's.
                 let mut mv = Move::clone(&mv);
@@ -28,7 +40,7 @@ impl Bid {
                     let n = fixed_prefix(cur) + 1;
                     seq[..n].copy_from_slice(&cur[..n]);
                 }
-                (mv, deps)
+                mv
             }
         }
     }
@@ -61,10 +73,13 @@ impl Auction {
         let mut items_done: Vec<ItemIdx> = Vec::new();
         let mut applied = 0;
         for bid in bids {
-            let (mv, deps) = bid.into_move(sc, sched);
-            if items_done.contains(&mv.item) || deps.iter().any(|d| round.changed[d.robot]) {
+            // Checked before the move is made: most of a round's bids lose (one item online,
+            // every robot's bid for it), and making a move copies the robot's plan.
+            if items_done.contains(&bid.item()) || bid.deps().iter().any(|d| round.changed[d.robot])
+            {
                 continue;
             }
+            let mv = bid.into_move(sc, sched);
             // Two hand-overs won in one round may each join two groups within the bound
             // and together exceed it: the bound holds against the schedule as it is now.
             if mv.kind == MoveKind::Transfer && self.joins_too_many(sched, &mv) {
