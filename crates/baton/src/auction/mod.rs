@@ -251,8 +251,8 @@ impl Auction {
     }
 
     /// Brings what the auction keeps of the plans of `robots` (those whose versions moved)
-    /// up to date after robots reported: the summaries behind the insertion floors of a run
-    /// without transfers ([`nearest`]). Only where they are read and only an optimisation: a
+    /// up to date after robots reported: the summaries behind the insertion floors
+    /// ([`nearest`]). Only where they are read and only an optimisation: a
     /// run reads a summary afresh wherever its plan's version moved, so skipping this call
     /// changes no bid; making it while the reported plans are fresh in memory saves the next
     /// request from reading every plan.

@@ -1,4 +1,4 @@
-//! Insertion bids cheapest floor first, for the one request of an online run without transfers.
+//! Insertion bids cheapest floor first, for the one request of an online run.
 //!
 //! Without transfer bids and with one item pending, a round's only bids are the robots'
 //! insertions of that item, and the cheapest one wins (the award takes bids cheapest first,
@@ -15,6 +15,26 @@
 //! runs compute them when they need them). `tests/properties.rs` compares the two
 //! (`the_plan_index_changes_no_bid`) and checks the floor against every robot's bid
 //! (`insertion_floor_bounds_every_bid`).
+//!
+//! **With transfers.** The round's transfer bids are made first, and the cheapest insertion
+//! found no longer settles the item by itself: the award applies winning transfer bids before
+//! (they lower the cost, insertions never do), and one of them may change the plan an
+//! insertion bid read, which then loses as a conflict and lets a dearer bid for the item win.
+//! So only a robot no transfer bid of the round can change may stop the scan: a robot is
+//! *exposed* ([`Auction::expose_to_transfers`]) when it is tied by hand-overs to a plan one of
+//! the round's transfer bids read (applying a move refreshes the robots tied to the ones it
+//! changes, and nothing else; `moves::apply`). An exposed robot is asked when its floor comes
+//! up, but its bid does not lower the cost the scan compares floors with. The scan stops at
+//! the first floor above the cheapest bid of an unexposed robot w. Then the item is placed by
+//! a bid no dearer than w's in the full round too: w holds no transfer bid, nothing applied
+//! before it can change a plan it read, so it applies unless the item was placed by an earlier
+//! (cheaper or tied, lower-numbered) bid; every such bid is among those asked, the same as in
+//! the full round, and every bid not asked would have lost to the item being placed. A robot
+//! holding a transfer bid keeps an insertion bid in its place only when the insertion is
+//! cheaper, so it is also asked whenever its floor is below its transfer bid (never seen: a
+//! floor is never negative and a transfer bid always is). The winners and the schedule are
+//! those of asking every robot; `the_plan_index_changes_no_bid` runs with transfers on and off,
+//! and `transfers::the_plan_index_changes_no_bid_on_the_paper_grid` on the paper's grid.
 
 use super::bids::RobotInsertion;
 use super::{Auction, Round};
