@@ -193,9 +193,11 @@ fn summary(out: &SimOutcome, wall: f64, transfers: bool, items: usize) -> String
         (
             "auction",
             format!(
-                "{} rounds, {} bid parts computed, {} from the cache, {} evaluations",
+                "{} rounds, {} bid parts computed ({} transfer parts), {} from the cache, {} \
+                 evaluations",
                 out.auction.rounds,
                 out.auction.cache_misses,
+                out.auction.transfer_parts,
                 out.auction.cache_hits,
                 out.auction.evaluations
             ),
