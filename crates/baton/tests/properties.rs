@@ -566,11 +566,15 @@ proptest! {
         sc in scenarios(GenOpts::busy()),
         touched in any::<bool>(),
         transfers in any::<bool>(),
+        waits in any::<bool>(),
     ) {
         // One request at a time (each item placed before the next comes, as online), with the
         // transfer round asking the robots the plan index finds near each item and the
         // insertion bids asked cheapest floor first, or every robot for both. Same plans.
-        // Items aboard come first.
+        // Items aboard come first. With `waits`, every other robot waits at its Start until
+        // the next request comes, as a robot that reported idle would: its plan changes under
+        // the kept bids, and transfer bids that now pay compete with the request's insertions
+        // in its first round (where a transfer won first may take an insertion bid's plan).
         let aboard: Vec<ItemIdx> = sc.robots.iter().flat_map(|r| r.carrying.clone()).collect();
         let mut order = aboard.clone();
         order.extend((0..sc.items.len()).filter(|m| !aboard.contains(m)));
@@ -585,9 +589,22 @@ proptest! {
             }
             refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans");
             for &m in &order {
+                if waits {
+                    let now = sc.items[m].release;
+                    for p in sched.plans.iter_mut().filter(|p| p.robot % 2 == 0) {
+                        if p.start_time < now {
+                            p.start_time = now;
+                            p.start_dirty = true;
+                        }
+                    }
+                    refresh_all(&sc, &mut sched, auction.stn()).expect("no new ties");
+                }
                 auction.run(&sc, &mut sched, &mut vec![m]);
             }
-            valid(&sc, &sched, "one request at a time")?;
+            // The robots' Starts are no longer the scenario's when they waited.
+            if !waits {
+                valid(&sc, &sched, "one request at a time")?;
+            }
             runs.push((sched, auction.stats));
         }
         let kinds = |s: &Schedule| -> Vec<Vec<_>> {

@@ -34,7 +34,11 @@
 //! cheaper, so it is also asked whenever its floor is below its transfer bid (never seen: a
 //! floor is never negative and a transfer bid always is). The winners and the schedule are
 //! those of asking every robot; `the_plan_index_changes_no_bid` runs with transfers on and off,
-//! and `transfers::the_plan_index_changes_no_bid_on_the_paper_grid` on the paper's grid.
+//! and `transfers::the_plan_index_changes_no_bid_on_the_paper_grid` on the paper's grid. The
+//! rule matters: letting exposed robots stop the scan makes
+//! `transfers::the_plan_index_changes_no_bid_when_many_robots_changed` fail (its plans differ
+//! from asking every robot; tried by disabling the rule, which the property tests' small
+//! scenarios did not catch in 3,000 cases).
 
 use super::bids::RobotInsertion;
 use super::{Auction, Round};
