@@ -30,7 +30,10 @@ use baton::schedule::{Action, Rejection, Schedule};
 use baton::stn::{component, components, refresh_all, Stn};
 use baton::transfer::{best_joint, best_transfer, holder_side, Part, TransferScratch};
 use baton::units::Cost;
-use common::{close, describe, handover_waits, no_transfers, report, scenarios, GenOpts, Windows};
+use common::{
+    close, describe, even_robots_wait_until, handover_waits, no_transfers, report, scenarios,
+    GenOpts, Windows,
+};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 use std::collections::HashSet;
@@ -590,13 +593,7 @@ proptest! {
             refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans");
             for &m in &order {
                 if waits {
-                    let now = sc.items[m].release;
-                    for p in sched.plans.iter_mut().filter(|p| p.robot % 2 == 0) {
-                        if p.start_time < now {
-                            p.start_time = now;
-                            p.start_dirty = true;
-                        }
-                    }
+                    even_robots_wait_until(&mut sched, sc.items[m].release);
                     refresh_all(&sc, &mut sched, auction.stn()).expect("no new ties");
                 }
                 auction.run(&sc, &mut sched, &mut vec![m]);

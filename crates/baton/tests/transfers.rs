@@ -15,8 +15,8 @@ use baton::stn::Stn;
 use baton::transfer::{best_transfer, Part, TransferScratch};
 use baton::units::Time;
 use common::{
-    assert_valid, close, describe, hand_schedule, handover_waits, item, no_transfers, robot,
-    transfer_count, transfers_of, ItemExt, RobotExt, ScenarioBuilder, Step,
+    assert_valid, close, describe, even_robots_wait_until, hand_schedule, handover_waits, item,
+    no_transfers, robot, transfer_count, transfers_of, ItemExt, RobotExt, ScenarioBuilder, Step,
 };
 
 fn assert_cost(sched: &Schedule, want: f64, sc: &Scenario) {
@@ -919,14 +919,7 @@ fn the_plan_index_changes_no_bid_when_many_robots_changed() {
         baton::stn::refresh_all(&sc, &mut sched, auction.stn()).unwrap();
         let mut moved = 0;
         for &m in &order {
-            let now = sc.items[m].release;
-            for p in sched.plans.iter_mut().filter(|p| p.robot % 2 == 0) {
-                if p.start_time < now {
-                    p.start_time = now;
-                    p.start_dirty = true;
-                    moved += 1;
-                }
-            }
+            moved += even_robots_wait_until(&mut sched, sc.items[m].release);
             baton::stn::refresh_all(&sc, &mut sched, auction.stn()).unwrap();
             auction.run(&sc, &mut sched, &mut vec![m]);
         }

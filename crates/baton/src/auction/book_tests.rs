@@ -1,7 +1,7 @@
 //! The bid book's invariant ([`BidBook`]), checked step by step and after real runs.
 
 use super::*;
-use crate::auction::cache::{PartBid, Parts};
+use crate::auction::cache::PartBid;
 use crate::auction::{Auction, AuctionOptions};
 use crate::map::GridMap;
 use crate::model::{Item, Params, Robot, Scenario};
@@ -65,17 +65,22 @@ fn planned(sc: &Scenario) -> (Auction, Schedule) {
     (auction, sched)
 }
 
-/// A job of robot `s` for item 0 held by robot 0, with both parts and the given masks.
-fn job(s: RobotIdx, masks: [u128; 2]) -> TransferJob {
-    let part = |mask| {
+/// A job of robot `s` for item 0 held by robot 0 whose head and tail parts read exactly
+/// `reads` (each part's mask made from them).
+fn job(s: RobotIdx, reads: [&[RobotIdx]; 2]) -> TransferJob {
+    let part = |robots: &[RobotIdx]| {
+        let deps: Deps = robots
+            .iter()
+            .map(|&robot| PlanRead { robot, version: 0 })
+            .collect();
+        let mask = super::super::cache::robot_mask(&deps);
         Some(Arc::new(PartBid {
             bid: None,
-            deps: Deps::new(),
+            deps,
             mask,
         }))
     };
-    let parts: Parts = ByPart([part(masks[0]), part(masks[1])]);
-    TransferJob::new(0, 0, s, parts)
+    TransferJob::new(0, 0, s, ByPart(reads.map(part)))
 }
 
 /// Asserts the invariant's points 2 and 3 on `book` for `sched`.
@@ -171,30 +176,10 @@ fn moved_of(robots: &[RobotIdx]) -> Moved {
     moved
 }
 
-/// A job of robot `s` whose both parts read exactly `robots`.
-fn job_reading(s: RobotIdx, robots: &[RobotIdx]) -> TransferJob {
-    let deps: Deps = robots
-        .iter()
-        .map(|&robot| PlanRead { robot, version: 0 })
-        .collect();
-    let mask = super::super::cache::robot_mask(&deps);
-    let part = || {
-        Some(Arc::new(PartBid {
-            bid: None,
-            deps: deps.clone(),
-            mask,
-        }))
-    };
-    TransferJob::new(0, 0, s, ByPart([part(), part()]))
-}
-
 #[test]
 fn kept_parts_hold_while_their_robots_did_not_move() {
     // The head part read robots 0 and 1, the tail part robot 1 alone.
-    let mut j = job_reading(1, &[0, 1]);
-    let tail = job_reading(1, &[1]).parts[PartKind::Tail].clone();
-    j.parts[PartKind::Tail] = tail;
-    j.masks[PartKind::Tail] = 0b010;
+    let mut j = job(1, [&[0, 1], &[1]]);
     assert_eq!(j.keep_holding(&moved_of(&[2])), 2);
     assert_eq!(j.keep_holding(&moved_of(&[0])), 1);
     assert!(j.parts[PartKind::Head].is_none() && j.parts[PartKind::Tail].is_some());
@@ -204,11 +189,11 @@ fn kept_parts_hold_while_their_robots_did_not_move() {
 fn robots_that_share_a_folded_bit_are_told_apart() {
     // Robots 5, 133 and 261 share bit 5 of the folded sets: a part that read 133 holds when
     // only 5 and 261 moved (its robots are looked up), and falls when 133 moved.
-    let mut j = job_reading(1, &[0, 133]);
+    let mut j = job(1, [&[0, 133], &[0, 133]]);
     assert_eq!(j.keep_holding(&moved_of(&[5, 261])), 2);
     assert_eq!(j.keep_holding(&moved_of(&[133])), 0);
     // A part with no robots holds whatever moved.
-    let mut none = job_reading(2, &[]);
+    let mut none = job(2, [&[], &[]]);
     assert_eq!(none.keep_holding(&moved_of(&[0, 1, 2, 133])), 2);
 }
 
@@ -227,7 +212,7 @@ fn old_jobs_are_found_where_they_were_or_by_key() {
     let sched = empty(&sc);
     let mut book = BidBook::default();
     for (k, s) in [(10, 1), (20, 2), (30, 3)] {
-        let jobs = vec![job(s, [0, 0])];
+        let jobs = vec![job(s, [&[], &[]])];
         book.blocks.push(JobBlock {
             key: k,
             holder: 0,
@@ -249,7 +234,7 @@ fn the_budget_keeps_the_first_jobs_by_joining_robot() {
     let block = |key, robots: &[RobotIdx]| JobBlock {
         key,
         holder: 0,
-        jobs: robots.iter().map(|&s| job(s, [0, 0])).collect(),
+        jobs: robots.iter().map(|&s| job(s, [&[], &[]])).collect(),
     };
     book.blocks = vec![block(1, &[3, 1, 2]), block(2, &[5, 0, 4]), block(3, &[1])];
     book.cut_to_budget(5);

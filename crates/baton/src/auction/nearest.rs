@@ -374,11 +374,11 @@ impl Auction {
         let owners = self.expose_to_transfers(sched, round);
         let mut asked = Vec::new();
         for (r, cost) in owners {
-            if let Some(&(floor, _)) = floors.iter().find(|f| f.1 == r) {
-                if floor < cost {
-                    asked.push(r);
-                    self.ask_insertion(sc, sched, r, m, out);
-                }
+            if sched.plans[r].active
+                && insertion_floor_at(&self.summaries.get(sc, sched, r), &ends) < cost
+            {
+                asked.push(r);
+                self.ask_insertion(sc, sched, r, m, out);
             }
         }
         let mut best = f64::INFINITY;

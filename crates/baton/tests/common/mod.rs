@@ -328,6 +328,20 @@ pub fn hand_schedule(sc: &Scenario, plans: &[Vec<Step>]) -> Result<Schedule, Stn
 // Checking
 // ---------------------------------------------------------------------------------------------
 
+/// Every even-numbered robot waits at its Start until `now` (as a robot that reported idle
+/// would), its Start marked moved; returns how many did. The caller refreshes the plans.
+pub fn even_robots_wait_until(sched: &mut Schedule, now: Time) -> usize {
+    let mut moved = 0;
+    for p in sched.plans.iter_mut().filter(|p| p.robot % 2 == 0) {
+        if p.start_time < now {
+            p.start_time = now;
+            p.start_dirty = true;
+            moved += 1;
+        }
+    }
+    moved
+}
+
 /// The auction with neither transfer nor joint bids (the CLI's `--no-transfers`).
 pub fn no_transfers() -> AuctionOptions {
     AuctionOptions {
