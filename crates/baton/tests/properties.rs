@@ -29,10 +29,10 @@ use baton::moves::{apply, capacity_ok, custody, Move};
 use baton::schedule::{Action, Rejection, Schedule};
 use baton::stn::{component, components, refresh_all, Stn};
 use baton::transfer::{best_joint, best_transfer, holder_side, Part, TransferScratch};
-use baton::units::Cost;
+use baton::units::{Cost, Time};
 use common::{
-    close, describe, even_robots_wait_until, handover_waits, no_transfers, report, scenarios,
-    GenOpts, Windows,
+    close, describe, even_robots_wait_until, handover_waits, no_transfers, report,
+    robots_progress_to, scenarios, GenOpts, Windows,
 };
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
@@ -619,6 +619,51 @@ proptest! {
         prop_assert_eq!(
             (a.rounds, a.transfer_parts, a.inserts, a.transfers, a.joints, a.relays_collapsed),
             (b.rounds, b.transfer_parts, b.inserts, b.transfers, b.joints, b.relays_collapsed)
+        );
+    }
+
+    #[test]
+    fn the_cache_changes_no_bid_as_robots_progress(
+        sc in scenarios(GenOpts::busy()),
+        touched in any::<bool>(),
+    ) {
+        // One request at a time, every 2 time units, the robots' progress reported before
+        // each: half of them drive their first leg on schedule (their Starts move, their plan
+        // tails do not, so the tail parts of transfer bids stay cached), half stand still and
+        // fall late. Cache on and off: the same plans, the same moves applied.
+        let aboard: Vec<ItemIdx> = sc.robots.iter().flat_map(|r| r.carrying.clone()).collect();
+        let mut order = aboard.clone();
+        order.extend((0..sc.items.len()).filter(|m| !aboard.contains(m)));
+        let mut runs = Vec::new();
+        for cache in [true, false] {
+            let mut sched = Schedule::empty(&sc);
+            let mut auction = Auction::new(with_cache(cache));
+            if touched {
+                auction.scope = baton::auction::TransferScope::Touched;
+            }
+            refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans");
+            for (i, &m) in order.iter().enumerate() {
+                // A request every 2 time units (or at its release, if later).
+                let now = Time(sc.items[m].release.0.max(2.0 * (i + 1) as f64));
+                robots_progress_to(&sc, &mut sched, now);
+                refresh_all(&sc, &mut sched, auction.stn()).expect("no new ties");
+                auction.run(&sc, &mut sched, &mut vec![m]);
+            }
+            runs.push((sched, auction.stats));
+        }
+        let kinds = |s: &Schedule| -> Vec<Vec<_>> {
+            s.plans.iter().map(|p| p.actions.iter().map(|a| (a.kind, a.item, a.loc)).collect()).collect()
+        };
+        prop_assert!(
+            kinds(&runs[0].0) == kinds(&runs[1].0),
+            "cache on:{}\noff:{}",
+            describe(&sc, &runs[0].0),
+            describe(&sc, &runs[1].0)
+        );
+        let (a, b) = (runs[0].1, runs[1].1);
+        prop_assert_eq!(
+            (a.rounds, a.inserts, a.transfers, a.joints, a.relays_collapsed),
+            (b.rounds, b.inserts, b.transfers, b.joints, b.relays_collapsed)
         );
     }
 

@@ -933,6 +933,64 @@ fn the_plan_index_changes_no_bid_when_many_robots_changed() {
     assert!(with.transfers > 0, "the grid should make hand-overs");
 }
 
+/// The bid cache online: the paper's grid simulated with every robot reporting every 2 time
+/// units, so that Starts move on schedule under the cached tail parts of transfer bids, on
+/// time and with random delays (robots late on their plans), cache on and off: the same
+/// history, events, rounds and applied moves.
+#[test]
+fn the_cache_changes_no_bid_online() {
+    use baton_sim::faults::{Delay, FaultSpec};
+    use baton_sim::generate::{paper_grid, GridSpec};
+    use baton_sim::sim::{simulate, SimConfig};
+    let delays = FaultSpec {
+        delay: Some(Delay {
+            probability: 0.1,
+            min: Time(1.0),
+            max: Time(5.0),
+            robots: None,
+        }),
+        ..FaultSpec::default()
+    };
+    for (seed, faults) in [(1, FaultSpec::default()), (2, delays)] {
+        let sc = paper_grid(&GridSpec::paper(150, 50), seed);
+        let run = |cache: bool| {
+            let mut cfg = SimConfig {
+                report_interval: Time(2.0),
+                seed,
+                faults: faults.clone(),
+                ..SimConfig::default()
+            };
+            cfg.planner.auction.cache = cache;
+            simulate(&sc, &cfg)
+        };
+        let (with, without) = (run(true), run(false));
+        // All but the transfer parts computed, which the cache saves.
+        let applied = |s: &baton::auction::AuctionStats| {
+            let [rounds, _, inserts, transfers, joints, relays] = same_bids(s);
+            [rounds, inserts, transfers, joints, relays]
+        };
+        assert_eq!(
+            applied(&with.auction),
+            applied(&without.auction),
+            "seed {seed}"
+        );
+        assert!(
+            with.history == without.history,
+            "seed {seed}: histories differ"
+        );
+        assert!(with.events == without.events, "seed {seed}: events differ");
+        let (on, off) = (with.auction, without.auction);
+        assert!(
+            on.transfers > 0,
+            "seed {seed}: the grid should make hand-overs"
+        );
+        assert!(
+            on.transfer_parts < off.transfer_parts,
+            "seed {seed}: {on:?} vs {off:?}"
+        );
+    }
+}
+
 /// The issue that asked for it: on the paper's grid (240 items, seed 3, offline) item m25 went
 /// r51 → r79 → r48 with both hand-overs at node 17,17 at the same moment. The auction now
 /// collapses such relays: none is left, and some were collapsed.

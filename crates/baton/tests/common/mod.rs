@@ -342,6 +342,52 @@ pub fn even_robots_wait_until(sched: &mut Schedule, now: Time) -> usize {
     moved
 }
 
+/// The robots' progress by `now`, as their reports would give it: each even-numbered robot
+/// drives its first leg on schedule, its Start (and what it carries) moved to the first node of
+/// the leg's path it reaches at or after `now`, ready there when it arrives (short of the leg's
+/// end); each odd-numbered robot stood still and is ready only at `now`, late on its plan.
+/// Robots whose prefix takes time (a duration) are left alone. Returns how many moved; the
+/// caller refreshes the plans.
+pub fn robots_progress_to(sc: &Scenario, sched: &mut Schedule, now: Time) -> usize {
+    let mut moved = 0;
+    for p in sched.plans.iter_mut() {
+        let fs = baton::insert::fixed_prefix(&p.actions);
+        let still = p.actions[..=fs].iter().all(|a| a.dur == Time::ZERO);
+        let leave = p.times.get(fs).map_or(f64::INFINITY, |t| t.0);
+        let next = p.actions.get(fs + 1).and_then(|a| a.loc);
+        let (Some(at), Some(next), true) = (p.actions[fs].loc, next, still) else {
+            continue;
+        };
+        if leave >= now.0 {
+            continue;
+        }
+        let target = if p.robot % 2 == 1 {
+            Some((at, now.0))
+        } else {
+            let map = sc.robot_map(p.robot);
+            let v = sc.robots[p.robot].speed;
+            let path = map.path(at, next);
+            let mut driven = 0.0;
+            path.windows(2)
+                .map(|w| {
+                    driven += map.dist(w[0], w[1]).0;
+                    (w[1], leave + driven / v)
+                })
+                .take_while(|&(n, _)| n != next)
+                .find(|&(_, t)| t >= now.0)
+        };
+        if let Some((node, t)) = target {
+            for a in p.actions[..=fs].iter_mut() {
+                a.loc = Some(node);
+            }
+            p.start_time = Time(t);
+            p.start_dirty = true;
+            moved += 1;
+        }
+    }
+    moved
+}
+
 /// The auction with neither transfer nor joint bids (the CLI's `--no-transfers`).
 pub fn no_transfers() -> AuctionOptions {
     AuctionOptions {
