@@ -24,9 +24,10 @@ use baton::insert::{
     best_insertion, carried_delivery_move, fixed_prefix, insertion_move, item_actions, materialize,
     Insertion,
 };
+use baton::map::NodeId;
 use baton::model::{ItemIdx, Scenario, WindowKind};
 use baton::moves::{apply, capacity_ok, custody, Move};
-use baton::schedule::{Action, Rejection, Schedule};
+use baton::schedule::{Action, ActionKind, Rejection, Schedule};
 use baton::stn::{component, components, refresh_all, Stn};
 use baton::transfer::{best_joint, best_transfer, holder_side, Part, TransferScratch};
 use baton::units::{Cost, Time};
@@ -347,6 +348,26 @@ fn with_cache(cache: bool) -> AuctionOptions {
     }
 }
 
+/// The items in the order an online planner meets them in the tests that place one request at
+/// a time: those aboard first, then the rest in index order.
+fn online_order(sc: &Scenario) -> Vec<ItemIdx> {
+    let aboard: Vec<ItemIdx> = sc.robots.iter().flat_map(|r| r.carrying.clone()).collect();
+    let mut order = aboard.clone();
+    order.extend((0..sc.items.len()).filter(|m| !aboard.contains(m)));
+    order
+}
+
+/// An action's kind, item and place.
+type ActionShape = (ActionKind, Option<ItemIdx>, Option<NodeId>);
+
+/// Each plan's actions as kind, item and place: what two runs that must agree are compared on.
+fn plan_shapes(s: &Schedule) -> Vec<Vec<ActionShape>> {
+    s.plans
+        .iter()
+        .map(|p| p.actions.iter().map(|a| (a.kind, a.item, a.loc)).collect())
+        .collect()
+}
+
 proptest! {
     #![proptest_config(common::proptest_config(CASES))]
 
@@ -536,9 +557,7 @@ proptest! {
         // The fleet server's rules: one run per request, transfers only among the robots the
         // request touched, a budget on the transfer bids looked at (small here, so that it
         // cuts rounds short), and at most two plans tied together. Items aboard come first.
-        let aboard: Vec<ItemIdx> = sc.robots.iter().flat_map(|r| r.carrying.clone()).collect();
-        let mut order = aboard.clone();
-        order.extend((0..sc.items.len()).filter(|m| !aboard.contains(m)));
+        let order = online_order(&sc);
         let mut plans = Vec::new();
         for cache in [true, false] {
             let mut sched = Schedule::empty(&sc);
@@ -578,9 +597,7 @@ proptest! {
         // the next request comes, as a robot that reported idle would: its plan changes under
         // the kept bids, and transfer bids that now pay compete with the request's insertions
         // in its first round (where a transfer won first may take an insertion bid's plan).
-        let aboard: Vec<ItemIdx> = sc.robots.iter().flat_map(|r| r.carrying.clone()).collect();
-        let mut order = aboard.clone();
-        order.extend((0..sc.items.len()).filter(|m| !aboard.contains(m)));
+        let order = online_order(&sc);
         let mut runs = Vec::new();
         for scan_all in [false, true] {
             let mut sched = Schedule::empty(&sc);
@@ -604,11 +621,8 @@ proptest! {
             }
             runs.push((sched, auction.stats));
         }
-        let kinds = |s: &Schedule| -> Vec<Vec<_>> {
-            s.plans.iter().map(|p| p.actions.iter().map(|a| (a.kind, a.item, a.loc)).collect()).collect()
-        };
         prop_assert!(
-            kinds(&runs[0].0) == kinds(&runs[1].0),
+            plan_shapes(&runs[0].0) == plan_shapes(&runs[1].0),
             "index:{}\nevery robot:{}",
             describe(&sc, &runs[0].0),
             describe(&sc, &runs[1].0)
@@ -631,9 +645,7 @@ proptest! {
         // each: half of them drive their first leg on schedule (their Starts move, their plan
         // tails do not, so the tail parts of transfer bids stay cached), half stand still and
         // fall late. Cache on and off: the same plans, the same moves applied.
-        let aboard: Vec<ItemIdx> = sc.robots.iter().flat_map(|r| r.carrying.clone()).collect();
-        let mut order = aboard.clone();
-        order.extend((0..sc.items.len()).filter(|m| !aboard.contains(m)));
+        let order = online_order(&sc);
         let mut runs = Vec::new();
         for cache in [true, false] {
             let mut sched = Schedule::empty(&sc);
@@ -651,11 +663,8 @@ proptest! {
             }
             runs.push((sched, auction.stats));
         }
-        let kinds = |s: &Schedule| -> Vec<Vec<_>> {
-            s.plans.iter().map(|p| p.actions.iter().map(|a| (a.kind, a.item, a.loc)).collect()).collect()
-        };
         prop_assert!(
-            kinds(&runs[0].0) == kinds(&runs[1].0),
+            plan_shapes(&runs[0].0) == plan_shapes(&runs[1].0),
             "cache on:{}\noff:{}",
             describe(&sc, &runs[0].0),
             describe(&sc, &runs[1].0)
@@ -676,9 +685,7 @@ proptest! {
         let mut sched = Schedule::empty(&sc);
         let mut auction = Auction::new(AuctionOptions::default());
         refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans");
-        let aboard: Vec<ItemIdx> = sc.robots.iter().flat_map(|r| r.carrying.clone()).collect();
-        let mut order = aboard.clone();
-        order.extend((0..sc.items.len()).filter(|m| !aboard.contains(m)));
+        let order = online_order(&sc);
         for &m in &order {
             auction.run(&sc, &mut sched, &mut vec![m]);
         }
