@@ -344,10 +344,11 @@ pub fn even_robots_wait_until(sched: &mut Schedule, now: Time) -> usize {
 
 /// The robots' progress by `now`, as their reports would give it: each even-numbered robot
 /// drives its first leg on schedule, its Start (and what it carries) moved to the first node of
-/// the leg's path it reaches at or after `now`, ready there when it arrives (short of the leg's
-/// end); each odd-numbered robot stood still and is ready only at `now`, late on its plan.
-/// Robots whose prefix takes time (a duration) are left alone. Returns how many moved; the
-/// caller refreshes the plans.
+/// the leg's path it reaches at or after `now`, ready there when it arrives (one that would
+/// reach the leg's end by then is left where it was); each odd-numbered robot stood still and
+/// is ready only at `now`, late on its plan. Robots not yet due to leave, and those whose
+/// prefix takes time (a duration), are left alone. Returns how many moved; the caller
+/// refreshes the plans.
 pub fn robots_progress_to(sc: &Scenario, sched: &mut Schedule, now: Time) -> usize {
     let mut moved = 0;
     for p in sched.plans.iter_mut() {
