@@ -33,7 +33,7 @@ use baton::transfer::{best_joint, best_transfer, holder_side, Part, TransferScra
 use baton::units::{Cost, Time};
 use common::{
     close, describe, even_robots_wait_until, handover_waits, no_transfers, report,
-    robots_progress_to, scenarios, GenOpts, Windows,
+    robots_progress_to, rounds_and_moves, scenarios, GenOpts, Windows,
 };
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
@@ -631,8 +631,8 @@ proptest! {
         // nearest-first insertion bids ask fewer robots (the cache counters differ).
         let (a, b) = (runs[0].1, runs[1].1);
         prop_assert_eq!(
-            (a.rounds, a.transfer_parts, a.inserts, a.transfers, a.joints, a.relays_collapsed),
-            (b.rounds, b.transfer_parts, b.inserts, b.transfers, b.joints, b.relays_collapsed)
+            (rounds_and_moves(&a), a.transfer_parts),
+            (rounds_and_moves(&b), b.transfer_parts)
         );
     }
 
@@ -670,10 +670,7 @@ proptest! {
             describe(&sc, &runs[1].0)
         );
         let (a, b) = (runs[0].1, runs[1].1);
-        prop_assert_eq!(
-            (a.rounds, a.inserts, a.transfers, a.joints, a.relays_collapsed),
-            (b.rounds, b.inserts, b.transfers, b.joints, b.relays_collapsed)
-        );
+        prop_assert_eq!(rounds_and_moves(&a), rounds_and_moves(&b));
     }
 
     #[test]

@@ -16,7 +16,8 @@ use baton::transfer::{best_transfer, Part, TransferScratch};
 use baton::units::Time;
 use common::{
     assert_valid, close, describe, even_robots_wait_until, hand_schedule, handover_waits, item,
-    no_transfers, robot, transfer_count, transfers_of, ItemExt, RobotExt, ScenarioBuilder, Step,
+    no_transfers, robot, rounds_and_moves, transfer_count, transfers_of, ItemExt, RobotExt,
+    ScenarioBuilder, Step,
 };
 
 fn assert_cost(sched: &Schedule, want: f64, sc: &Scenario) {
@@ -835,16 +836,9 @@ fn a_bound_on_the_wait_at_a_hand_over_stops_a_longer_wait() {
 }
 
 /// The counters two runs that differ only in how many robots they ask for insertion bids
-/// must share: the rounds, the transfer bid parts computed and what was applied.
-fn same_bids(s: &baton::auction::AuctionStats) -> [u64; 6] {
-    [
-        s.rounds,
-        s.transfer_parts,
-        s.inserts,
-        s.transfers,
-        s.joints,
-        s.relays_collapsed,
-    ]
+/// must share: the rounds and what was applied, and the transfer bid parts computed.
+fn same_bids(s: &baton::auction::AuctionStats) -> ([u64; 5], u64) {
+    (rounds_and_moves(s), s.transfer_parts)
 }
 
 /// The paper's grid, one request at a time in release order, with the transfer rounds asking
@@ -965,13 +959,9 @@ fn the_cache_changes_no_bid_online() {
         };
         let (with, without) = (run(true), run(false));
         // All but the transfer parts computed, which the cache saves.
-        let applied = |s: &baton::auction::AuctionStats| {
-            let [rounds, _, inserts, transfers, joints, relays] = same_bids(s);
-            [rounds, inserts, transfers, joints, relays]
-        };
         assert_eq!(
-            applied(&with.auction),
-            applied(&without.auction),
+            rounds_and_moves(&with.auction),
+            rounds_and_moves(&without.auction),
             "seed {seed}"
         );
         assert!(

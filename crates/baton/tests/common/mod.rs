@@ -389,6 +389,19 @@ pub fn robots_progress_to(sc: &Scenario, sched: &mut Schedule, now: Time) -> usi
     moved
 }
 
+/// The counters two runs must share when they differ only in what they cache or how many
+/// robots they ask: the rounds, and the insertions, transfers, joint bids and relay collapses
+/// applied.
+pub fn rounds_and_moves(s: &baton::auction::AuctionStats) -> [u64; 5] {
+    [
+        s.rounds,
+        s.inserts,
+        s.transfers,
+        s.joints,
+        s.relays_collapsed,
+    ]
+}
+
 /// The auction with neither transfer nor joint bids (the CLI's `--no-transfers`).
 pub fn no_transfers() -> AuctionOptions {
     AuctionOptions {
