@@ -5,11 +5,10 @@
 //! book, in the order a round calls them: [`BidBook::resume`] (start of a run),
 //! [`BidBook::list_custody`], [`BidBook::prune`], [`BidBook::begin_round`],
 //! [`BidBook::holder_for`] and [`BidBook::take_old_jobs`] (per item and holder),
-//! [`BidBook::cut_to_budget`], [`BidBook::store_parts`], [`BidBook::finish`] (end of a run).
+//! [`BidBook::cut_to_budget`], [`BidBook::finish`] (end of a run).
 
 use super::cache::{
-    deps_hold, key, key_item, ByPart, Deps, FastMap, Moved, PartBid, PartKind, PlanRead, TrRow,
-    TransferJob,
+    deps_hold, key, key_item, Deps, FastMap, Moved, PartKind, PlanRead, TransferJob,
 };
 use crate::insert::Insertion;
 use crate::model::{ItemIdx, RobotIdx, Scenario};
@@ -55,8 +54,9 @@ pub(super) struct PlanVersions {
 }
 
 /// The transfer bids of one round for one item and holder, one per joining robot that passed
-/// the filters (in robot order, but for the robots that changed since the round before, which
-/// come last).
+/// the filters: those that had a job in the round before first, in their order there, then
+/// the others in robot order. The order does not change the outcome: each bid of a block goes
+/// to a different joining robot, and a cut to the budget sorts the block it falls in.
 #[derive(Clone, Debug)]
 pub(super) struct JobBlock {
     /// `key(item, holder)`.
@@ -70,15 +70,16 @@ pub(super) struct JobBlock {
 /// Every bid the auction keeps between rounds and between runs.
 ///
 /// **Invariant** (between two rounds, and between runs):
-/// 1. Each cache entry (`insertions`, `parts`, `holders`) is keyed by `key(item, robot)` and
-///    stores the plans it read with the versions it read ([`Deps`]; tail versions for a tail
-///    part). An entry is *used* only while [`deps_hold`]; a stale entry is never read, only
-///    overwritten or pruned.
+/// 1. Each cache entry (`insertions`, `holders`) is keyed by `key(item, robot)` and stores the
+///    plans it read with the versions it read ([`Deps`]). An entry is *used* only while
+///    [`deps_hold`]; a stale entry is never read, only overwritten or pruned.
 /// 2. `blocks` are the latest transfer round's bids: one [`JobBlock`] per entry of `custody`
 ///    that was not hopeless, in custody order, keys distinct; `block.holder` indexes
 ///    `round_holders`; every job of a block has the block's item and holder, a distinct joining
-///    robot, and `masks[k]` equal to its part's [`PartBid::mask`] (0 when the part is absent).
-///    After [`BidBook::store_parts`] every job has both parts.
+///    robot. Once the round's parts are computed every job has both parts, each computed for the plans'
+///    versions in `seen` (tail versions for a tail part): the kept blocks are the transfer
+///    bids' cache, and a kept part is used only while the plans it read have not moved since
+///    ([`TransferJob::keep_holding`]).
 /// 3. `seen` holds the plans' versions when `blocks` were made. Between runs it is empty unless
 ///    `blocks` are the final round of the last run (which changed nothing), so they still
 ///    stand for the schedule it left wherever those versions have not moved.
@@ -88,9 +89,6 @@ pub(super) struct JobBlock {
 pub(super) struct BidBook {
     /// Insertion bids by `key(item, robot)`.
     pub insertions: FastMap<u64, InsEntry>,
-    /// Transfer bids by `key(item, holder)`, one row per item and holder. Rows of pairs no
-    /// longer in custody are dropped at the start of each round, so it holds the live items only.
-    pub parts: FastMap<u64, TrRow>,
     /// Holder sides by `key(item, holder)`: recomputed only when a plan one read changed.
     pub holders: FastMap<u64, HolderEntry>,
     /// This round's items in custody, in plan order.
@@ -136,7 +134,6 @@ impl BidBook {
     /// Forgets every bid.
     pub fn clear(&mut self) {
         self.insertions.clear();
-        self.parts.clear();
         self.holders.clear();
         self.blocks.clear();
         self.seen.clear();
@@ -164,14 +161,13 @@ impl BidBook {
         }
     }
 
-    /// Drops the transfer rows and holder sides of items no longer in custody (delivered or
-    /// handed on): they are never read again.
+    /// Drops the holder sides of items no longer in custody (delivered or handed on): they are
+    /// never read again.
     pub fn prune(&mut self) {
         let n = self.custody.len();
-        if self.parts.len() > n || self.holders.len() > n {
+        if self.holders.len() > n {
             let mut live: Vec<u64> = self.custody.iter().map(|c| key(c.item, c.holder)).collect();
             live.sort_unstable();
-            self.parts.retain(|k, _| live.binary_search(k).is_ok());
             self.holders.retain(|k, _| live.binary_search(k).is_ok());
         }
     }
@@ -309,62 +305,6 @@ impl BidBook {
     pub fn jobs(&self) -> impl Iterator<Item = &TransferJob> {
         self.blocks.iter().flat_map(|b| &b.jobs)
     }
-
-    /// Puts the computed parts `results` of the jobs `todo` (block, job) into their jobs and,
-    /// with `cache`, into the transfer rows (reusing a stale part's allocation when nothing
-    /// else holds it).
-    pub fn store_parts(
-        &mut self,
-        todo: &[JobRef],
-        results: Vec<ByPart<Option<PartBid>>>,
-        cache: bool,
-        robots: usize,
-    ) {
-        // Jobs of one item and holder are contiguous: one row lookup each.
-        let mut row: Option<(u64, &mut TrRow)> = None;
-        for (at, res) in todo.iter().zip(results) {
-            let j = &mut self.blocks[at.block].jobs[at.job];
-            let k = key(j.m, j.r);
-            if cache && row.as_ref().is_none_or(|(rk, _)| *rk != k) {
-                let none = ByPart([None, None]);
-                row = Some((k, self.parts.entry(k).or_insert_with(|| vec![none; robots])));
-            }
-            for (c, part) in PartKind::BOTH.into_iter().zip(res.0) {
-                let Some(pb) = part else {
-                    continue;
-                };
-                j.masks[c] = pb.mask;
-                let pb = match row.as_mut() {
-                    Some((_, row)) => {
-                        if row.len() <= j.s {
-                            row.resize(robots, ByPart([None, None])); // a robot joined since
-                        }
-                        let slot = &mut row[j.s][c];
-                        // The stale part it replaces is usually held by nothing else: its
-                        // allocation is reused.
-                        match slot.as_mut().and_then(Arc::get_mut) {
-                            Some(old) => *old = pb,
-                            None => *slot = Some(Arc::new(pb)),
-                        }
-                        slot.clone()
-                    }
-                    None => Some(Arc::new(pb)),
-                };
-                j.parts[c] = pb;
-            }
-        }
-    }
-}
-
-/// Where a job to compute is: its block, its index in the block, and the block's holder side.
-#[derive(Clone, Copy, Debug)]
-pub(super) struct JobRef {
-    /// Index in [`BidBook::blocks`].
-    pub block: usize,
-    /// Index in the block's jobs.
-    pub job: usize,
-    /// The block's [`JobBlock::holder`].
-    pub holder: usize,
 }
 
 /// The plans `ev` read since its reads began, with their versions: a bid's dependencies.

@@ -66,21 +66,18 @@ fn planned(sc: &Scenario) -> (Auction, Schedule) {
 }
 
 /// A job of robot `s` for item 0 held by robot 0 whose head and tail parts read exactly
-/// `reads` (each part's mask made from them).
+/// `reads`.
 fn job(s: RobotIdx, reads: [&[RobotIdx]; 2]) -> TransferJob {
     let part = |robots: &[RobotIdx]| {
         let deps: Deps = robots
             .iter()
             .map(|&robot| PlanRead { robot, version: 0 })
             .collect();
-        let mask = super::super::cache::robot_mask(&deps);
-        Some(Arc::new(PartBid {
-            bid: None,
-            deps,
-            mask,
-        }))
+        Some(PartBid { bid: None, deps })
     };
-    TransferJob::new(0, 0, s, ByPart(reads.map(part)))
+    let mut job = TransferJob::new(0, s);
+    job.parts.0 = reads.map(part);
+    job
 }
 
 /// Asserts the invariant's points 2 and 3 on `book` for `sched`.
@@ -98,11 +95,8 @@ fn assert_invariant(book: &BidBook, sched: &Schedule) {
         robots.dedup();
         assert_eq!(robots.len(), b.jobs.len(), "two jobs of one joining robot");
         for j in &b.jobs {
-            assert_eq!(key(j.m, j.r), b.key);
-            for k in PartKind::BOTH {
-                let part = j.parts[k].as_ref().expect("both parts computed");
-                assert_eq!(j.masks[k], part.mask);
-            }
+            assert_eq!(key(key_item(b.key), j.r), b.key);
+            assert_eq!(j.missing(), 0, "both parts computed");
         }
     }
     assert!(book.old_blocks.is_empty());
@@ -151,17 +145,13 @@ fn begin_round_sees_moved_plans_and_moved_tails_apart() {
     sched.plans[0].version += 1;
     sched.plans[2].tail_version += 1;
     book.begin_round(&sched, &mut moved);
-    let which = |k| (0..3).filter(|&x| moved.has(k, x)).collect::<Vec<_>>();
-    assert_eq!(which(PartKind::Head), [0]);
-    assert_eq!(which(PartKind::Tail), [2]);
-    assert_eq!(moved.folded(PartKind::Head), 0b001);
-    assert_eq!(moved.folded(PartKind::Tail), 0b100);
+    let which = |moved: &Moved, k| (0..3).filter(|&x| moved.has(k, x)).collect::<Vec<_>>();
+    assert_eq!(which(&moved, PartKind::Head), [0]);
+    assert_eq!(which(&moved, PartKind::Tail), [2]);
     book.begin_round(&sched, &mut moved);
-    assert_eq!(
-        moved.folded(PartKind::Head) | moved.folded(PartKind::Tail),
-        0
-    );
-    assert!(!moved.has(PartKind::Head, 0), "recorded again");
+    for k in PartKind::BOTH {
+        assert!(which(&moved, k).is_empty(), "recorded again");
+    }
 }
 
 /// A set of `robots` moved, for both kinds of part.
@@ -186,24 +176,16 @@ fn kept_parts_hold_while_their_robots_did_not_move() {
 }
 
 #[test]
-fn robots_that_share_a_folded_bit_are_told_apart() {
-    // Robots 5, 133 and 261 share bit 5 of the folded sets: a part that read 133 holds when
-    // only 5 and 261 moved (its robots are looked up), and falls when 133 moved.
-    let mut j = job(1, [&[0, 133], &[0, 133]]);
-    assert_eq!(j.keep_holding(&moved_of(&[5, 261])), 2);
-    assert_eq!(j.keep_holding(&moved_of(&[133])), 0);
+fn a_part_falls_when_any_robot_it_read_moved() {
+    // The head part read five robots: it holds while others move, and falls when only the
+    // last it read moved; the tail part, which did not read robot 4, holds.
+    let mut wide = job(1, [&[0, 1, 2, 3, 4], &[0, 1, 2, 3]]);
+    assert_eq!(wide.keep_holding(&moved_of(&[5, 261])), 2);
+    assert_eq!(wide.keep_holding(&moved_of(&[4])), 1);
+    assert!(wide.parts[PartKind::Head].is_none() && wide.parts[PartKind::Tail].is_some());
     // A part with no robots holds whatever moved.
     let mut none = job(2, [&[], &[]]);
     assert_eq!(none.keep_holding(&moved_of(&[0, 1, 2, 133])), 2);
-}
-
-#[test]
-fn the_folded_mask_sets_one_bit_per_robot_modulo_128() {
-    let read = |robot| PlanRead { robot, version: 0 };
-    let near: Deps = [read(0), read(127)].into_iter().collect();
-    assert_eq!(super::super::cache::robot_mask(&near), 1 | 1 << 127);
-    let far: Deps = [read(3), read(131)].into_iter().collect();
-    assert_eq!(super::super::cache::robot_mask(&far), 1 << 3);
 }
 
 #[test]
@@ -275,10 +257,10 @@ fn list_custody_and_prune_follow_the_items_in_custody() {
     items.sort_unstable();
     items.dedup();
     assert_eq!(items, (0..sc.items.len()).collect::<Vec<_>>());
-    // With nothing in custody every transfer row and holder side goes.
+    // With nothing in custody every holder side goes.
     book.custody.clear();
     book.prune();
-    assert!(book.parts.is_empty() && book.holders.is_empty());
+    assert!(book.holders.is_empty());
     // Insertion bids of placed items go too.
     book.prune_insertions(&[], sched.plans.len());
     assert!(book.insertions.is_empty());

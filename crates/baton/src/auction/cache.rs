@@ -117,28 +117,11 @@ pub(super) fn deps_hold(sched: &Schedule, deps: &Deps, kind: PartKind) -> bool {
         .all(|d| d.version == kind.version(&sched.plans[d.robot]))
 }
 
-/// The robots of `deps` folded into 128 bits: robot x sets bit `x % 128`. Two folded sets
-/// that share no bit share no robot, which is all [`TransferJob::keep_holding`] asks of them
-/// before it looks at the robots themselves.
-pub(super) fn robot_mask(deps: &Deps) -> u128 {
-    deps.iter().fold(0, |m, d| m | fold(d.robot))
-}
-
-/// Robot `x`'s bit in a folded set (see [`robot_mask`]).
-#[inline]
-fn fold(x: RobotIdx) -> u128 {
-    1 << (x % 128)
-}
-
 /// The robots whose plan (for head parts) or plan tail (for tail parts) moved since the kept
-/// blocks were made: one bit per robot, and the same sets folded as [`robot_mask`] folds a
-/// part's robots. A part whose folded robots miss the folded moved set read no moved plan
-/// (the common case in the rounds after a request's first, when only the winners' robots
-/// moved); otherwise its robots are looked up one by one.
+/// blocks were made: one bit per robot.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub(super) struct Moved {
     bits: ByPart<Vec<u64>>,
-    folded: ByPart<u128>,
 }
 
 impl Moved {
@@ -147,7 +130,6 @@ impl Moved {
         for k in PartKind::BOTH {
             self.bits[k].clear();
             self.bits[k].resize(robots.div_ceil(64), 0);
-            self.folded[k] = 0;
         }
     }
 
@@ -164,7 +146,6 @@ impl Moved {
     /// Marks robot `x` as moved for parts of kind `k`.
     pub fn mark(&mut self, k: PartKind, x: RobotIdx) {
         self.bits[k][x / 64] |= 1 << (x % 64);
-        self.folded[k] |= fold(x);
     }
 
     /// Whether robot `x` moved for parts of kind `k`.
@@ -174,60 +155,43 @@ impl Moved {
             .get(x / 64)
             .is_some_and(|w| w & (1 << (x % 64)) != 0)
     }
-
-    /// The folded set of the robots that moved for parts of kind `k`.
-    #[inline]
-    pub fn folded(&self, k: PartKind) -> u128 {
-        self.folded[k]
-    }
 }
 
-/// One part of a transfer bid: the best move of that part, shared since most are looked at and
-/// not applied, and the plans it read (with their versions for the head part, their tail
-/// versions for the tail part).
+/// One part of a transfer bid: the best move of that part (shared with the round's bids,
+/// since most are looked at and not applied), and the plans it read (with their versions for
+/// the head part, their tail versions for the tail part).
 #[derive(Clone, Debug)]
 pub(super) struct PartBid {
     /// The part's best move, if any lowers the cost.
     pub bid: Option<Arc<Move>>,
     /// The plans it read.
     pub deps: Deps,
-    /// The robots of `deps`, folded (see [`robot_mask`]).
-    pub mask: u128,
 }
 
-/// A transfer bid's parts, shared with the round's jobs (a clone is a count).
-pub(super) type Parts = ByPart<Option<Arc<PartBid>>>;
+/// A transfer bid's parts, held in its job: checking a kept part reads nothing behind a
+/// pointer (in a request's first round every moving robot has moved, and a pointer per pair
+/// is a cache miss per pair).
+pub(super) type Parts = ByPart<Option<PartBid>>;
 
-/// The cached transfer bids of one item and its holder, by joining robot: one lookup serves
-/// the holder's whole row of pairs, which lie together in memory.
-pub(super) type TrRow = Vec<Parts>;
-
-/// One transfer bid to place: item `m` held by `r`, joining robot `s`, and its parts once known.
+/// One transfer bid to place: the block's item, held by `r`, joining robot `s`, and its parts
+/// once known.
 #[derive(Clone, Debug)]
 pub(super) struct TransferJob {
-    /// The item.
-    pub m: ItemIdx,
     /// The robot holding it.
     pub r: RobotIdx,
     /// The joining robot, who owns the bid.
     pub s: RobotIdx,
     /// Both parts; `None` for a part still to compute.
     pub parts: Parts,
-    /// Each part's [`PartBid::mask`] (0 for none), kept here so that checking a part kept from
-    /// the last round reads nothing behind its pointer while its robots did not move.
-    pub masks: ByPart<u128>,
 }
 
 impl TransferJob {
-    /// The job of the pair (`r`, `s`) for item `m`, with the parts already known.
-    pub fn new(m: ItemIdx, r: RobotIdx, s: RobotIdx, parts: Parts) -> Self {
-        let masks = ByPart(PartKind::BOTH.map(|k| parts[k].as_ref().map_or(0, |p| p.mask)));
+    /// The job of the pair (`r`, `s`), with no part known.
+    pub fn new(r: RobotIdx, s: RobotIdx) -> Self {
         TransferJob {
-            m,
             r,
             s,
-            parts,
-            masks,
+            parts: ByPart([None, None]),
         }
     }
 
@@ -240,6 +204,20 @@ impl TransferJob {
             (Some(h), Some(t)) => Some(if h.delta < t.delta { h } else { t }),
             (h, t) => h.or(t),
         }
+    }
+
+    /// Puts the computed parts of `out` (`None`: not computed) into the job.
+    pub fn fill(&mut self, out: ByPart<Option<PartBid>>) {
+        for (slot, part) in self.parts.0.iter_mut().zip(out.0) {
+            if part.is_some() {
+                *slot = part;
+            }
+        }
+    }
+
+    /// How many parts are still to compute.
+    pub fn missing(&self) -> usize {
+        self.parts.0.iter().filter(|p| p.is_none()).count()
     }
 
     /// The plans both parts read, with their versions now. The tail part's deps hold tail
@@ -259,16 +237,14 @@ impl TransferJob {
     }
 
     /// Drops the parts of a job kept from the last round that read a plan which moved since
-    /// (`moved`); returns how many parts it keeps (cache hits). A part's folded robots are
-    /// tested first, its robots one by one only when they share a bit with what moved.
+    /// (`moved`); returns how many parts it keeps (cache hits).
     pub fn keep_holding(&mut self, moved: &Moved) -> u64 {
         let mut hits = 0;
         for k in PartKind::BOTH {
-            let clear = self.masks[k] & moved.folded(k) == 0;
             let part = &mut self.parts[k];
             let holds = part
                 .as_ref()
-                .is_some_and(|p| clear || p.deps.iter().all(|d| !moved.has(k, d.robot)));
+                .is_some_and(|p| p.deps.iter().all(|d| !moved.has(k, d.robot)));
             if holds {
                 hits += 1;
             } else {
@@ -277,23 +253,4 @@ impl TransferJob {
         }
         hits
     }
-}
-
-/// The parts of a cached transfer bid that still hold (the tail part against tail versions),
-/// each counted in `hits`.
-pub(super) fn holding_parts(sched: &Schedule, cached: Option<&Parts>, hits: &mut u64) -> Parts {
-    let mut parts = ByPart([None, None]);
-    let Some(cached) = cached else {
-        return parts;
-    };
-    for k in PartKind::BOTH {
-        if let Some(pb) = cached[k]
-            .as_ref()
-            .filter(|pb| deps_hold(sched, &pb.deps, k))
-        {
-            *hits += 1;
-            parts[k] = Some(Arc::clone(pb));
-        }
-    }
-    parts
 }

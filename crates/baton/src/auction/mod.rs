@@ -197,6 +197,9 @@ pub struct Auction {
     near: Vec<RobotIdx>,
     /// The robots that moved since the kept transfer blocks were made, kept between rounds.
     moved: cache::Moved,
+    /// Last round's jobs of the block being made, by joining robot (see
+    /// [`transfer_bids::OldJobs`]).
+    old_jobs: transfer_bids::OldJobs,
     /// Every robot's plan summary for the insertion floors (see [`nearest`]).
     summaries: nearest::Summaries,
     /// The insertion floors of one item's robots, kept between items.

@@ -1,16 +1,13 @@
 //! Algorithm 1, line 7: the transfer bids of a round, owned by the joining robot.
 //!
 //! [`Auction::transfer_round`] is the outline: list the items in custody, make one block of
-//! jobs per item and holder ([`Auction::block_for`]: the cheap filters, then what the cache or
-//! last round still answers), compute the parts nothing answered
+//! jobs per item and holder ([`Auction::block_for`]: the cheap filters, then what last round's
+//! jobs still answer: with the cache on, the kept blocks are the transfer bids' cache), compute the parts nothing answered
 //! ([`Auction::compute_transfer_bids`], on the rayon pool when there are enough), and offer each
 //! job's better part to its joining robot. Results never depend on the cache or on threads.
 
 use super::bids::{Bid, Worker};
-use super::book::JobRef;
-use super::cache::{
-    holding_parts, robot_mask, ByPart, Moved, PartBid, PartKind, PlanRead, TransferJob,
-};
+use super::cache::{ByPart, Moved, PartBid, PartKind, PlanRead, TransferJob};
 use super::filters::{HeldPortion, PairFilter};
 use super::{Auction, Round, TransferScope};
 use crate::model::{RobotIdx, Scenario};
@@ -98,12 +95,15 @@ impl Auction {
     /// neither of which changed keeps last round's outcome in place (the filters read only
     /// their two plans); each part is checked against the versions it was cached under (the
     /// tail part's tail versions: a Start that moved leaves it): none of its robots moved
-    /// since last round's look (`moved`). A pair whose joining robot changed is looked at
-    /// afresh, and so is every pair of a holder side that read a changed plan (whether the
-    /// item had bids depended on it). The scope cannot have changed for a pair of robots
-    /// neither of which changed: a robot comes into it when its plan changes. With the plan
-    /// index (`indexed`), a pair looked at afresh is one of the robots the index finds near the
-    /// item (a superset of those the budget admits, see `locality.rs`), in robot order.
+    /// since last round's look (`moved`). A pair whose joining robot changed goes through the
+    /// filters again, and so does every pair of a holder side that read a changed plan
+    /// (whether the item had bids depended on it); a pair that passes and had a job last round
+    /// keeps that job's parts that still hold, and a pair new to the block has both parts
+    /// computed. The scope cannot have changed for a pair of robots neither of which changed: a
+    /// robot comes into it when its plan changes. With the plan index (`indexed`), a pair
+    /// looked at afresh is one of the robots the index finds near the item (a superset of
+    /// those the budget admits, see `locality.rs`), in robot order; a robot it does not find
+    /// fails the filters, so last round's jobs are filtered whether found or not.
     fn block_for(
         &mut self,
         sc: &Scenario,
@@ -144,23 +144,30 @@ impl Auction {
         );
         let k = super::cache::key(m, r);
         let mut jobs = self.book.take_old_jobs(i, k);
-        let row = if cache { self.book.parts.get(&k) } else { None };
-        let mut hits = 0;
-        if afresh {
+        if !cache {
             jobs.clear();
-        } else {
-            jobs.retain_mut(|job| {
-                if round.stale[job.s] || !filter.tied_ok(r, job.s) {
-                    return false;
-                }
-                hits += job.keep_holding(moved);
-                true
-            });
         }
+        let mut hits = 0;
+        // Last round's jobs first: each keeps its parts that read no plan moved since. A
+        // joining robot is filtered again where the filters' answer may have changed.
+        let had = &mut self.old_jobs;
+        had.begin(sched.plans.len());
+        jobs.retain_mut(|job| {
+            had.mark(job.s);
+            let pass = if afresh || round.stale[job.s] {
+                filter.passes(&held, job.s)
+            } else {
+                filter.tied_ok(r, job.s)
+            };
+            if pass {
+                hits += job.keep_holding(moved);
+            }
+            pass
+        });
+        // Then the robots to look at that had no job: both parts to compute.
         for &s in &to_look {
-            if filter.passes(&held, s) {
-                let parts = holding_parts(sched, row.and_then(|row| row.get(s)), &mut hits);
-                jobs.push(TransferJob::new(m, r, s, parts));
+            if !had.marked(s) && filter.passes(&held, s) {
+                jobs.push(TransferJob::new(r, s));
             }
         }
         self.near = to_look;
@@ -200,76 +207,97 @@ impl Auction {
         }
     }
 
-    /// Computes the parts of this round's transfer bids that the cache did not answer, on the
-    /// rayon pool when there are enough of them, and caches them. What a bid shares with every
-    /// other bid for the same item and holder ([`Holder`], computed once per round) is computed
-    /// once; both parts of a bid are searched in one pass. False (nothing stored, the run
-    /// interrupted) when the deadline passed before every part was computed.
+    /// Computes the parts of this round's transfer bids that last round's jobs did not answer,
+    /// on the rayon pool when there are enough of them, into their jobs. What a bid shares with
+    /// every other bid for the same item and holder ([`Holder`], computed once per round) is
+    /// computed once; both parts of a bid are searched in one pass. False (the run
+    /// interrupted: [`super::BidBook::finish`] drops the blocks) when the deadline passed
+    /// before every part was computed.
     fn compute_transfer_bids(&mut self, sc: &Scenario, sched: &Schedule) -> bool {
-        let mut todo: Vec<JobRef> = Vec::new();
-        for (b, block) in self.book.blocks.iter().enumerate() {
-            for (i, j) in block.jobs.iter().enumerate() {
-                let missing = j.parts.0.iter().filter(|p| p.is_none()).count();
-                if missing == 0 {
-                    continue;
+        let book = &mut self.book;
+        let holders = &book.round_holders;
+        let mut todo: Vec<(&mut TransferJob, &Option<Holder>)> = Vec::new();
+        for block in &mut book.blocks {
+            let h = &*holders[block.holder];
+            for j in &mut block.jobs {
+                let missing = j.missing() as u64;
+                if missing > 0 {
+                    self.stats.cache_misses += missing;
+                    self.stats.transfer_parts += missing;
+                    todo.push((j, h));
                 }
-                self.stats.cache_misses += missing as u64;
-                self.stats.transfer_parts += missing as u64;
-                todo.push(JobRef {
-                    block: b,
-                    job: i,
-                    holder: block.holder,
-                });
             }
         }
         // On a pool of one thread the split only costs.
         let parallel =
             self.opts.parallel && todo.len() >= PARALLEL_MIN && rayon::current_num_threads() > 1;
-        let book = &self.book;
         let deadline = &self.deadline;
-        let job = |at: &JobRef| {
-            (
-                &book.blocks[at.block].jobs[at.job],
-                &*book.round_holders[at.holder],
-            )
-        };
-        // `None`: not computed, the deadline had passed.
-        let results: Vec<Option<ByPart<Option<PartBid>>>> = if parallel {
+        let done = if parallel {
             let limit = self.max_handover_wait.map(|t| t.0);
-            let (results, evals): (Vec<_>, Vec<u64>) = todo
-                .par_iter()
+            let (evals, done) = todo
+                .par_iter_mut()
                 .map_init(
                     || Worker::take(limit),
-                    |w, at| {
+                    |w, (j, h)| {
                         if deadline.passed() {
-                            return (None, 0);
+                            return (0, false);
                         }
                         let before = w.ev.evaluations;
-                        let (j, h) = job(at);
                         let out = search_parts(sc, sched, &mut w.ev, &mut w.ws, j, h);
-                        (Some(out), w.ev.evaluations - before)
+                        j.fill(out);
+                        (w.ev.evaluations - before, true)
                     },
                 )
-                .unzip();
-            self.ev.evaluations += evals.iter().sum::<u64>();
-            results
+                .reduce(|| (0, true), |a, b| (a.0 + b.0, a.1 && b.1));
+            self.ev.evaluations += evals;
+            done
         } else {
             let (ev, ws) = (&mut self.ev, &mut self.ws);
-            todo.iter()
-                .map(|at| {
-                    let (j, h) = job(at);
-                    (!deadline.passed()).then(|| search_parts(sc, sched, ev, ws, j, h))
-                })
-                .collect()
+            todo.iter_mut().all(|(j, h)| {
+                if deadline.passed() {
+                    return false;
+                }
+                let out = search_parts(sc, sched, ev, ws, j, h);
+                j.fill(out);
+                true
+            })
         };
-        let Some(results) = results.into_iter().collect::<Option<Vec<_>>>() else {
+        if !done {
             self.interrupted = true;
-            return false;
-        };
-        let robots = sched.plans.len();
-        self.book
-            .store_parts(&todo, results, self.opts.cache, robots);
-        true
+        }
+        done
+    }
+}
+
+/// The joining robots that had a job in last round's block, for the block being made: one
+/// stamp per robot, so that starting a block costs nothing and a robot is looked up in O(1).
+#[derive(Clone, Debug, Default)]
+pub(super) struct OldJobs {
+    /// Per robot, the block it was last marked for.
+    stamp: Vec<u32>,
+    /// The block being made.
+    now: u32,
+}
+
+impl OldJobs {
+    /// Starts a block for a fleet of `robots`: no robot is marked.
+    fn begin(&mut self, robots: usize) {
+        self.stamp.resize(robots, 0);
+        self.now = self.now.wrapping_add(1);
+        if self.now == 0 {
+            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.now = 1;
+        }
+    }
+
+    /// Marks robot `s` as having had a job.
+    fn mark(&mut self, s: RobotIdx) {
+        self.stamp[s] = self.now;
+    }
+
+    /// Whether robot `s` had a job in this block.
+    fn marked(&self, s: RobotIdx) -> bool {
+        self.stamp[s] == self.now
     }
 }
 
@@ -303,11 +331,9 @@ fn search_parts(
                     version: k.version(&sched.plans[x]),
                 })
                 .collect();
-            let mask = robot_mask(&deps);
             out[k] = Some(PartBid {
                 bid: bid.map(Arc::new),
                 deps,
-                mask,
             });
         }
     }
