@@ -34,20 +34,37 @@ use crate::tol;
 const MAX_CELLS: usize = 1 << 16;
 
 /// Robots by the cells their plans' legs pass through (see the module docs).
+///
+/// A robot registered again leaves its old entries in place: each entry carries the
+/// generation of the registration that made it, a query skips entries of an older
+/// generation, and the stale entries are swept out of every cell once they outnumber the live
+/// ones ([`LegIndex::sweep`]). Re-registering a robot then costs its new cells only, not a
+/// search of every cell it was in (at 1000 robots a cell holds a few hundred of them). A
+/// robot's generation wraps only after 2³² registrations, and no stale entry lives through
+/// that many: a sweep comes first.
 #[derive(Clone, Debug, Default)]
 pub(super) struct LegIndex {
     /// The geometry it was built for; `None` until built, or on maps it cannot serve.
     grid: Option<Cells>,
-    /// Each cell's robots.
-    cells: Vec<Vec<RobotIdx>>,
-    /// Each robot's registration: what it came from ([`Key`]) and its cells.
-    reg: Vec<Option<(Key, Vec<u32>)>>,
+    /// Each cell's entries: a robot and the generation of the registration that put it there.
+    cells: Vec<Vec<(u32, u32)>>,
+    /// Each robot's registration: what it came from ([`Key`]).
+    reg: Vec<Option<Key>>,
+    /// Each robot's current generation.
+    gen: Vec<u32>,
+    /// How many cells each robot's current registration holds.
+    held: Vec<u32>,
+    /// Entries of current registrations, and entries left by older ones.
+    live: usize,
+    stale: usize,
     /// Each robot's plan version when last looked at (the key is not looked at again until
     /// it changes).
     looked: Vec<u64>,
     /// Per robot, the last query that returned it (to return each robot once).
     seen: Vec<u32>,
     query: u32,
+    /// A buffer of cells, kept between calls.
+    buf: Vec<u32>,
     /// The map's bounding box, with the map it was read from ([`MapExtent`]).
     extent: Option<MapExtent>,
 }
@@ -171,16 +188,17 @@ fn leg_boxes<'a>(
     sc: &'a Scenario,
     actions: &'a [Action],
 ) -> impl Iterator<Item = (f64, f64, f64, f64)> + 'a {
-    let legs: Vec<_> = actions
-        .windows(2)
-        .filter_map(|w| Some((w[0].loc?, w[1].loc?)))
-        .collect();
-    let lone = if legs.is_empty() {
+    let legs = || {
+        actions
+            .windows(2)
+            .filter_map(|w| Some((w[0].loc?, w[1].loc?)))
+    };
+    let lone = if legs().next().is_none() {
         actions.iter().find_map(|a| a.loc).map(|a| (a, a))
     } else {
         None
     };
-    legs.into_iter().chain(lone).map(|(a, b)| {
+    legs().chain(lone).map(|(a, b)| {
         let ((ax, ay), (bx, by)) = (sc.map.coords(a), sc.map.coords(b));
         (ax.min(bx), ax.max(bx), ay.min(by), ay.max(by))
     })
@@ -191,17 +209,21 @@ impl LegIndex {
     /// changed); returns whether it can answer queries on this scenario.
     pub fn update(&mut self, sc: &Scenario, sched: &Schedule) -> bool {
         let want = Cells::of(sc, &mut self.extent);
-        if want != self.grid || self.reg.len() != sched.plans.len() {
+        let robots = sched.plans.len();
+        if want != self.grid || self.reg.len() != robots {
             self.grid = want;
             self.cells = vec![Vec::new(); want.map_or(0, |g| g.nx * g.ny)];
-            self.reg = vec![None; sched.plans.len()];
-            self.seen = vec![0; sched.plans.len()];
-            self.looked = vec![u64::MAX; sched.plans.len()];
+            self.reg = vec![None; robots];
+            self.gen = vec![0; robots];
+            self.held = vec![0; robots];
+            (self.live, self.stale) = (0, 0);
+            self.seen = vec![0; robots];
+            self.looked = vec![u64::MAX; robots];
         }
         let Some(g) = self.grid else {
             return false;
         };
-        let mut cells = Vec::new();
+        let mut cells = std::mem::take(&mut self.buf);
         for (r, plan) in sched.plans.iter().enumerate() {
             if std::mem::replace(&mut self.looked[r], plan.version) == plan.version {
                 continue;
@@ -214,14 +236,13 @@ impl LegIndex {
                     .and_then(|a| a.loc)
                     .map(|n| g.cell_of(sc, n)),
             };
-            if self.reg[r].as_ref().is_some_and(|(k, _)| *k == key) {
+            if self.reg[r] == Some(key) {
                 continue;
             }
-            if let Some((_, old)) = self.reg[r].take() {
-                for c in old {
-                    self.cells[c as usize].retain(|&x| x != r);
-                }
-            }
+            // The old entries stay where they are, of an older generation now.
+            let old = std::mem::replace(&mut self.held[r], 0) as usize;
+            (self.live, self.stale) = (self.live - old, self.stale + old);
+            self.gen[r] = self.gen[r].wrapping_add(1);
             cells.clear();
             for b in leg_boxes(sc, &plan.actions) {
                 g.cover(b, &mut cells);
@@ -229,11 +250,26 @@ impl LegIndex {
             cells.sort_unstable();
             cells.dedup();
             for &c in &cells {
-                self.cells[c as usize].push(r);
+                self.cells[c as usize].push((r as u32, self.gen[r]));
             }
-            self.reg[r] = Some((key, cells.clone()));
+            self.held[r] = cells.len() as u32;
+            self.live += cells.len();
+            self.reg[r] = Some(key);
+        }
+        self.buf = cells;
+        if self.stale > self.live.max(1024) {
+            self.sweep();
         }
         true
+    }
+
+    /// Drops every entry of an older registration from the cells.
+    fn sweep(&mut self) {
+        let gen = &self.gen;
+        for cell in &mut self.cells {
+            cell.retain(|&(r, g)| gen[r as usize] == g);
+        }
+        self.stale = 0;
     }
 
     /// The robots whose plans may come within the largest budget of one of `pts`, in robot
@@ -255,18 +291,21 @@ impl LegIndex {
             self.seen.iter_mut().for_each(|s| *s = 0);
             self.query = 1;
         }
-        let mut cells = Vec::new();
+        let mut cells = std::mem::take(&mut self.buf);
+        cells.clear();
         for &(x, y) in pts.iter().flatten() {
             g.cover((x - rho, x + rho, y - rho, y + rho), &mut cells);
         }
-        for c in cells {
-            for &r in &self.cells[c as usize] {
-                if self.seen[r] != self.query {
+        for &c in &cells {
+            for &(r, gen) in &self.cells[c as usize] {
+                let r = r as usize;
+                if self.gen[r] == gen && self.seen[r] != self.query {
                     self.seen[r] = self.query;
                     out.push(r);
                 }
             }
         }
+        self.buf = cells;
         out.sort_unstable();
     }
 }
@@ -274,6 +313,72 @@ impl LegIndex {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn robots_registered_again_are_found_as_a_fresh_index_finds_them() {
+        // Robots jump about a 40 × 40 grid, one at a time, thousands of times: the kept index
+        // (old entries left in place, swept now and then) answers every query as an index
+        // built afresh on the same plans does, and its stale entries stay bounded.
+        use crate::map::GridMap;
+        use crate::model::{Params, Robot};
+        use crate::units::{Dist, Time};
+        let w = 40;
+        let robot = |i: usize| Robot {
+            id: format!("r{i}"),
+            start: (i * 97 % ((w + 1) * (w + 1))) as u32,
+            end: None,
+            capacity: 2,
+            speed: 1.0,
+            budget: Dist(2.0),
+            available_from: Time::ZERO,
+            end_latest: None,
+            carrying: Vec::new(),
+            zone: None,
+        };
+        let sc = Scenario {
+            map: std::sync::Arc::new(GridMap::new(w as u32, w as u32, 1.0)),
+            transfer_points: None,
+            stations: Vec::new(),
+            params: Params::default(),
+            robots: (0..6).map(robot).collect(),
+            items: Vec::new(),
+        };
+        let mut sched = Schedule::empty(&sc);
+        let mut kept = LegIndex::default();
+        let mut seed = 11u64;
+        let mut rnd = |n: usize| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as usize % n
+        };
+        let nodes = sc.map.len();
+        let mut swept = false;
+        for step in 0..4000 {
+            let r = rnd(sc.robots.len());
+            let plan = &mut sched.plans[r];
+            plan.actions[0].loc = Some(rnd(nodes) as u32);
+            plan.version += 1;
+            plan.tail_version += 1;
+            assert!(kept.update(&sc, &sched));
+            swept |= kept.stale == 0 && step > 0;
+            assert!(kept.stale <= kept.live.max(1024), "stale entries unbounded");
+            if step % 50 == 0 {
+                let mut fresh = LegIndex::default();
+                assert!(fresh.update(&sc, &sched));
+                for _ in 0..20 {
+                    let p = sc.map.coords(rnd(nodes) as u32);
+                    let q = sc.map.coords(rnd(nodes) as u32);
+                    let pts = [Some(p), Some(q)];
+                    let (mut a, mut b) = (Vec::new(), Vec::new());
+                    kept.near(&pts, &mut a);
+                    fresh.near(&pts, &mut b);
+                    assert_eq!(a, b, "step {step}, points {pts:?}");
+                }
+            }
+        }
+        assert!(swept, "no sweep ran");
+    }
 
     #[test]
     fn cells_cover_a_box_and_clamp_to_the_grid() {
