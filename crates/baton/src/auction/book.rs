@@ -75,11 +75,11 @@ pub(super) struct JobBlock {
 ///    [`deps_hold`]; a stale entry is never read, only overwritten or pruned.
 /// 2. `blocks` are the latest transfer round's bids: one [`JobBlock`] per entry of `custody`
 ///    that was not hopeless, in custody order, keys distinct; `block.holder` indexes
-///    `round_holders`; every job of a block has the block's item and holder, a distinct joining
-///    robot. Once the round's parts are computed every job has both parts, each computed for the plans'
-///    versions in `seen` (tail versions for a tail part): the kept blocks are the transfer
-///    bids' cache, and a kept part is used only while the plans it read have not moved since
-///    ([`TransferJob::keep_holding`]).
+///    `round_holders`; every job of a block has the block's item and holder and a distinct
+///    joining robot. Once the round's parts are computed every job has both parts, each
+///    computed for the plans' versions in `seen` (tail versions for a tail part): the kept
+///    blocks are the transfer bids' cache, and a kept part is used only while the plans it
+///    read have not moved since ([`TransferJob::keep_holding`]).
 /// 3. `seen` holds the plans' versions when `blocks` were made. Between runs it is empty unless
 ///    `blocks` are the final round of the last run (which changed nothing), so they still
 ///    stand for the schedule it left wherever those versions have not moved.

@@ -2,9 +2,9 @@
 //!
 //! [`Auction::transfer_round`] is the outline: list the items in custody, make one block of
 //! jobs per item and holder ([`Auction::block_for`]: the cheap filters, then what last round's
-//! jobs still answer: with the cache on, the kept blocks are the transfer bids' cache), compute the parts nothing answered
-//! ([`Auction::compute_transfer_bids`], on the rayon pool when there are enough), and offer each
-//! job's better part to its joining robot. Results never depend on the cache or on threads.
+//! jobs still answer: with the cache on, the kept blocks are the transfer bids' cache), compute
+//! the parts nothing answered ([`Auction::compute_transfer_bids`], on the rayon pool when there
+//! are enough), and offer each job's better part to its joining robot. Results never depend on the cache or on threads.
 
 use super::bids::{Bid, Worker};
 use super::cache::{ByPart, Moved, PartBid, PartKind, PlanRead, TransferJob};
@@ -211,7 +211,7 @@ impl Auction {
     /// on the rayon pool when there are enough of them, into their jobs. What a bid shares with
     /// every other bid for the same item and holder ([`Holder`], computed once per round) is
     /// computed once; both parts of a bid are searched in one pass. False (the run
-    /// interrupted: [`super::BidBook::finish`] drops the blocks) when the deadline passed
+    /// interrupted: [`super::book::BidBook::finish`] drops the blocks) when the deadline passed
     /// before every part was computed.
     fn compute_transfer_bids(&mut self, sc: &Scenario, sched: &Schedule) -> bool {
         let book = &mut self.book;
