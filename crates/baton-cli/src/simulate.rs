@@ -194,12 +194,13 @@ fn summary(out: &SimOutcome, wall: f64, transfers: bool, items: usize) -> String
             "auction",
             format!(
                 "{} rounds, {} bid parts computed ({} transfer parts), {} from the cache, {} \
-                 evaluations",
+                 evaluations{}",
                 out.auction.rounds,
                 out.auction.cache_misses,
                 out.auction.transfer_parts,
                 out.auction.cache_hits,
-                out.auction.evaluations
+                out.auction.evaluations,
+                transfers_cut_text(out.auction.transfers_cut),
             ),
         ),
     ];
@@ -214,4 +215,14 @@ fn summary(out: &SimOutcome, wall: f64, transfers: bool, items: usize) -> String
         );
     }
     text
+}
+
+/// What the auction line says of runs whose transfer bids were cut
+/// ([`baton::auction::IDLE_ROUND_CAP`]): nothing when none was, which is every correct run.
+pub(crate) fn transfers_cut_text(cut: u64) -> String {
+    if cut == 0 {
+        String::new()
+    } else {
+        format!(", transfer bids cut in {cut} runs (a wrong bid won over and over)")
+    }
 }

@@ -127,8 +127,10 @@ fn report(
     out.push_str(&row(
         "auction",
         &format!(
-            "{} rounds, {} evaluations, {hit_rate:.1}% of bids from the cache",
-            stats.rounds, stats.evaluations
+            "{} rounds, {} evaluations, {hit_rate:.1}% of bids from the cache{}",
+            stats.rounds,
+            stats.evaluations,
+            crate::simulate::transfers_cut_text(stats.transfers_cut)
         ),
     ));
     out.push('\n');

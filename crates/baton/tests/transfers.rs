@@ -970,6 +970,9 @@ fn the_cache_changes_no_bid_online() {
         );
         assert!(with.events == without.events, "seed {seed}: events differ");
         let (on, off) = (with.auction, without.auction);
+        // A stale bid that won over and over would trip the idle-round cap instead of
+        // hanging the run: none did.
+        assert_eq!((on.transfers_cut, off.transfers_cut), (0, 0), "seed {seed}");
         assert!(
             on.transfers > 0,
             "seed {seed}: the grid should make hand-overs"
@@ -1022,4 +1025,36 @@ fn relays_that_share_a_robot_are_not_retried_for_ever() {
             "{relay:?} should have gone"
         );
     }
+}
+
+/// The idle-round cap ([`baton::auction::IDLE_ROUND_CAP`]) ends a run that keeps applying
+/// transfers without placing an item, as a wrong bid winning over and over would. With the cap
+/// at 0 (every round after a request's item is placed that still applies a hand-over trips
+/// it), some runs are cut, and still every item of the paper's grid is placed and the plans
+/// are valid; with the default cap no run trips it.
+#[test]
+fn the_idle_round_cap_ends_transfer_rounds_and_places_every_item() {
+    use baton_sim::generate::{paper_grid, GridSpec};
+    let sc = paper_grid(&GridSpec::paper(90, 30), 1);
+    let mut order: Vec<usize> = (0..sc.items.len()).collect();
+    order.sort_by(|&a, &b| sc.items[a].release.0.total_cmp(&sc.items[b].release.0));
+    let run = |cap: Option<u64>| {
+        let mut auction = Auction::new(AuctionOptions::default());
+        auction.idle_round_cap = cap;
+        let mut sched = Schedule::empty(&sc);
+        baton::stn::refresh_all(&sc, &mut sched, auction.stn()).unwrap();
+        for &m in &order {
+            let mut pending = vec![m];
+            auction.run(&sc, &mut sched, &mut pending);
+            assert!(pending.is_empty());
+        }
+        assert_valid(&sc, &sched);
+        assert!(sched.rejected.is_empty(), "soft windows reject nothing");
+        auction.stats
+    };
+    let free = run(None);
+    assert_eq!(free.transfers_cut, 0);
+    assert!(free.transfers > 0, "the grid should make hand-overs");
+    let cut = run(Some(0));
+    assert!(cut.transfers_cut > 0, "{cut:?}");
 }

@@ -132,6 +132,9 @@ pub struct AuctionStats {
     pub joints: u64,
     /// Empty relays collapsed into one hand-over ([`crate::relay`]).
     pub relays_collapsed: u64,
+    /// Runs that stopped asking for transfer bids after [`Auction::idle_round_cap`] rounds in
+    /// a row that placed no item (0 unless a bid was wrong: see [`IDLE_ROUND_CAP`]).
+    pub transfers_cut: u64,
 }
 
 impl AuctionStats {
@@ -146,6 +149,7 @@ impl AuctionStats {
         self.transfers += o.transfers;
         self.joints += o.joints;
         self.relays_collapsed += o.relays_collapsed;
+        self.transfers_cut += o.transfers_cut;
     }
 }
 
@@ -189,6 +193,9 @@ pub struct Auction {
     /// insertion bid in a one-item run without transfers, instead of the cheapest floor first
     /// until no other can win ([`nearest`]): the same outcome, more work. Tests compare the two.
     pub scan_all_pairs: bool,
+    /// Most rounds in a row that apply bids but place no item, before the run stops asking for
+    /// transfer bids; `None`: [`IDLE_ROUND_CAP`].
+    pub idle_round_cap: Option<u64>,
     /// Counters.
     pub stats: AuctionStats,
     /// Where each robot's plan goes, for the transfer rounds (see [`locality`]).
@@ -231,7 +238,18 @@ pub struct Auction {
     deadline: Deadline,
     /// The deadline passed during this run: it stopped with work left.
     interrupted: bool,
+    /// This run asks for no more transfer bids ([`Auction::idle_round_cap`]).
+    no_more_transfers: bool,
 }
+
+/// Rounds in a row that apply bids and place no item, before a run stops asking for transfer
+/// bids. Such rounds apply transfers only, and each applied transfer lowers the schedule's cost
+/// by its bid's gain, so a run with exact bids cannot go on for ever; but a wrong bid (a stale
+/// cache entry, say) can win again and again. Past the cap the run goes on with insertion bids
+/// alone, each of which places an item, so it ends, with every pending item placed or
+/// refused as before and a valid schedule. [`AuctionStats::transfers_cut`] counts it, tests
+/// assert it stays 0, and `baton simulate` and `baton solve` say so when it is not.
+pub const IDLE_ROUND_CAP: u64 = 10_000;
 
 impl Auction {
     /// A new auction with the given options.
@@ -443,6 +461,9 @@ impl Auction {
         round.first = !self.book.resume(sched, carry, &mut round.changed);
         // Whether the book's transfer blocks are this run's latest round's.
         let mut looked;
+        // Rounds in a row that applied bids and placed no item.
+        let mut idle = 0;
+        let cap = self.idle_round_cap.unwrap_or(IDLE_ROUND_CAP);
         loop {
             self.stats.rounds += 1;
             // Line 1: no robot has a bid yet.
@@ -457,12 +478,19 @@ impl Auction {
                 break;
             }
             // Lines 11–18: winners cheapest first, conflicting bids dropped.
+            let before = pending.len();
             let applied = self.award(sc, sched, pending, &mut round, touched);
             // Lines 19–21: repeat while a bid won.
             if applied == 0 {
                 break;
             }
+            idle = if pending.len() < before { 0 } else { idle + 1 };
+            if idle > cap && !self.no_more_transfers {
+                self.no_more_transfers = true;
+                self.stats.transfers_cut += 1;
+            }
         }
+        self.no_more_transfers = false;
         // The final round changed nothing: its bids stand for the schedule as left.
         self.book.finish(looked);
         self.round_bufs = round.into_buffers();

@@ -37,9 +37,9 @@ impl Auction {
         sched: &Schedule,
         round: &mut Round,
     ) -> bool {
-        // Past the budget: no more transfer bids in this run.
+        // Past the budget or the idle-round cap: no more transfer bids in this run.
         let within = self.transfer_budget.is_none_or(|b| self.run_jobs < b);
-        if !self.opts.transfers || !within || self.stop() {
+        if !self.opts.transfers || !within || self.no_more_transfers || self.stop() {
             return false;
         }
         self.book.list_custody(sched);
