@@ -157,6 +157,40 @@ impl Moved {
     }
 }
 
+/// A set of robots cleared in O(1): one stamp per robot, and the stamp of the current set
+/// (the joining robots a block had jobs for; the robots a plan-index query has returned).
+#[derive(Clone, Debug, Default)]
+pub(super) struct RobotMarks {
+    /// Per robot, the set it was last marked in.
+    stamp: Vec<u32>,
+    /// The current set.
+    now: u32,
+}
+
+impl RobotMarks {
+    /// Starts an empty set over a fleet of `robots`.
+    pub fn begin(&mut self, robots: usize) {
+        self.stamp.resize(robots, 0);
+        self.now = self.now.wrapping_add(1);
+        if self.now == 0 {
+            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.now = 1;
+        }
+    }
+
+    /// Puts robot `s` in the set.
+    #[inline]
+    pub fn mark(&mut self, s: RobotIdx) {
+        self.stamp[s] = self.now;
+    }
+
+    /// Whether robot `s` is in the set.
+    #[inline]
+    pub fn marked(&self, s: RobotIdx) -> bool {
+        self.stamp[s] == self.now
+    }
+}
+
 /// One part of a transfer bid: the best move of that part (shared with the round's bids,
 /// since most are looked at and not applied), and the plans it read (with their versions for
 /// the head part, their tail versions for the tail part).

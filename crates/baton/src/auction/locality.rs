@@ -25,6 +25,7 @@
 //!
 //! [`within_budget`]: crate::transfer::within_budget
 
+use super::cache::RobotMarks;
 use crate::map::MapKind;
 use crate::model::{RobotIdx, Scenario};
 use crate::schedule::{Action, Schedule};
@@ -39,9 +40,9 @@ const MAX_CELLS: usize = 1 << 16;
 /// generation of the registration that made it, a query skips entries of an older
 /// generation, and the stale entries are swept out of every cell once they outnumber the live
 /// ones ([`LegIndex::sweep`]). Re-registering a robot then costs its new cells only, not a
-/// search of every cell it was in (at 1000 robots a cell holds a few hundred of them). A
-/// robot's generation wraps only after 2³² registrations, and no stale entry lives through
-/// that many: a sweep comes first.
+/// search of every cell it was in (at 1000 robots a cell holds a few hundred of them). Before
+/// a robot's generation wraps (after 2³² registrations), a sweep drops all its entries, so
+/// no stale entry ever carries a generation its robot has again.
 #[derive(Clone, Debug, Default)]
 pub(super) struct LegIndex {
     /// The geometry it was built for; `None` until built, or on maps it cannot serve.
@@ -60,9 +61,8 @@ pub(super) struct LegIndex {
     /// Each robot's plan version when last looked at (the key is not looked at again until
     /// it changes).
     looked: Vec<u64>,
-    /// Per robot, the last query that returned it (to return each robot once).
-    seen: Vec<u32>,
-    query: u32,
+    /// The robots the current query has returned (to return each robot once).
+    seen: RobotMarks,
     /// A buffer of cells, kept between calls.
     buf: Vec<u32>,
     /// The map's bounding box, with the map it was read from ([`MapExtent`]).
@@ -217,7 +217,6 @@ impl LegIndex {
             self.gen = vec![0; robots];
             self.held = vec![0; robots];
             (self.live, self.stale) = (0, 0);
-            self.seen = vec![0; robots];
             self.looked = vec![u64::MAX; robots];
         }
         let Some(g) = self.grid else {
@@ -242,6 +241,11 @@ impl LegIndex {
             // The old entries stay where they are, of an older generation now.
             let old = std::mem::replace(&mut self.held[r], 0) as usize;
             (self.live, self.stale) = (self.live - old, self.stale + old);
+            if self.gen[r] == u32::MAX {
+                // About to wrap: every entry of r goes, so that none carries a generation r
+                // will be given again.
+                self.sweep(Some(r));
+            }
             self.gen[r] = self.gen[r].wrapping_add(1);
             cells.clear();
             for b in leg_boxes(sc, &plan.actions) {
@@ -258,16 +262,17 @@ impl LegIndex {
         }
         self.buf = cells;
         if self.stale > self.live.max(1024) {
-            self.sweep();
+            self.sweep(None);
         }
         true
     }
 
-    /// Drops every entry of an older registration from the cells.
-    fn sweep(&mut self) {
+    /// Drops every entry of an older registration from the cells, and every entry of robot
+    /// `all_of` (whose current registration has just been counted stale).
+    fn sweep(&mut self, all_of: Option<RobotIdx>) {
         let gen = &self.gen;
         for cell in &mut self.cells {
-            cell.retain(|&(r, g)| gen[r as usize] == g);
+            cell.retain(|&(r, g)| gen[r as usize] == g && Some(r as usize) != all_of);
         }
         self.stale = 0;
     }
@@ -286,11 +291,7 @@ impl LegIndex {
     fn near_within(&mut self, pts: &[Option<(f64, f64)>; 2], rho: f64, out: &mut Vec<RobotIdx>) {
         out.clear();
         let Some(g) = self.grid else { return };
-        self.query = self.query.wrapping_add(1);
-        if self.query == 0 {
-            self.seen.iter_mut().for_each(|s| *s = 0);
-            self.query = 1;
-        }
+        self.seen.begin(self.gen.len());
         let mut cells = std::mem::take(&mut self.buf);
         cells.clear();
         for &(x, y) in pts.iter().flatten() {
@@ -299,8 +300,8 @@ impl LegIndex {
         for &c in &cells {
             for &(r, gen) in &self.cells[c as usize] {
                 let r = r as usize;
-                if self.gen[r] == gen && self.seen[r] != self.query {
-                    self.seen[r] = self.query;
+                if self.gen[r] == gen && !self.seen.marked(r) {
+                    self.seen.mark(r);
                     out.push(r);
                 }
             }
@@ -318,7 +319,8 @@ mod tests {
     fn robots_registered_again_are_found_as_a_fresh_index_finds_them() {
         // Robots jump about a 40 × 40 grid, one at a time, thousands of times: the kept index
         // (old entries left in place, swept now and then) answers every query as an index
-        // built afresh on the same plans does, and its stale entries stay bounded.
+        // built afresh on the same plans does, its stale entries stay bounded, and a robot
+        // whose generation wraps keeps no entry of an older one.
         use crate::map::GridMap;
         use crate::model::{Params, Robot};
         use crate::units::{Dist, Time};
@@ -353,7 +355,15 @@ mod tests {
             (seed >> 33) as usize % n
         };
         let nodes = sc.map.len();
-        let mut swept = false;
+        // Robot 0 starts near the end of its generations, so that they wrap during the test.
+        assert!(kept.update(&sc, &sched));
+        kept.gen[0] = u32::MAX - 2;
+        for cell in &mut kept.cells {
+            for e in cell.iter_mut().filter(|e| e.0 == 0) {
+                e.1 = u32::MAX - 2;
+            }
+        }
+        let (mut swept, mut wrapped) = (false, false);
         for step in 0..4000 {
             let r = rnd(sc.robots.len());
             let plan = &mut sched.plans[r];
@@ -362,6 +372,13 @@ mod tests {
             plan.tail_version += 1;
             assert!(kept.update(&sc, &sched));
             swept |= kept.stale == 0 && step > 0;
+            if r == 0 && kept.gen[0] == 0 {
+                // Wrapped: only the new registration's entries of robot 0 are left.
+                let left = kept.cells.iter().flatten().filter(|e| e.0 == 0);
+                assert!(left.clone().all(|e| e.1 == 0));
+                assert_eq!(left.count(), kept.held[0] as usize);
+                wrapped = true;
+            }
             assert!(kept.stale <= kept.live.max(1024), "stale entries unbounded");
             if step % 50 == 0 {
                 let mut fresh = LegIndex::default();
@@ -378,6 +395,7 @@ mod tests {
             }
         }
         assert!(swept, "no sweep ran");
+        assert!(wrapped, "robot 0's generation did not wrap");
     }
 
     #[test]

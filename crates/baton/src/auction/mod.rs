@@ -204,9 +204,8 @@ pub struct Auction {
     near: Vec<RobotIdx>,
     /// The robots that moved since the kept transfer blocks were made, kept between rounds.
     moved: cache::Moved,
-    /// Last round's jobs of the block being made, by joining robot (see
-    /// [`transfer_bids::OldJobs`]).
-    old_jobs: transfer_bids::OldJobs,
+    /// The joining robots that had a job in last round's block, for the block being made.
+    old_jobs: cache::RobotMarks,
     /// Every robot's plan summary for the insertion floors (see [`nearest`]).
     summaries: nearest::Summaries,
     /// The insertion floors of one item's robots, kept between items.
@@ -238,8 +237,6 @@ pub struct Auction {
     deadline: Deadline,
     /// The deadline passed during this run: it stopped with work left.
     interrupted: bool,
-    /// This run asks for no more transfer bids ([`Auction::idle_round_cap`]).
-    no_more_transfers: bool,
 }
 
 /// Rounds in a row that apply bids and place no item, before a run stops asking for transfer
@@ -485,12 +482,11 @@ impl Auction {
                 break;
             }
             idle = if pending.len() < before { 0 } else { idle + 1 };
-            if idle > cap && !self.no_more_transfers {
-                self.no_more_transfers = true;
+            if idle > cap && !round.transfers_cut {
+                round.transfers_cut = true;
                 self.stats.transfers_cut += 1;
             }
         }
-        self.no_more_transfers = false;
         // The final round changed nothing: its bids stand for the schedule as left.
         self.book.finish(looked);
         self.round_bufs = round.into_buffers();
@@ -523,6 +519,8 @@ struct Round {
     item_bids: Vec<ItemBids>,
     /// Whether no round of this run (nor a carried one) made the book's blocks yet.
     first: bool,
+    /// This run asks for no more transfer bids ([`Auction::idle_round_cap`]).
+    transfers_cut: bool,
     /// A fixed cost per robot: the fleet rule, which needs every item's bids.
     fleet: bool,
 }
@@ -558,6 +556,7 @@ impl Round {
             best,
             item_bids: Vec::new(),
             first: true,
+            transfers_cut: false,
             fleet: sc.params.robot_fixed_cost > 0.0,
         }
     }

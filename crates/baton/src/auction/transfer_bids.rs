@@ -4,7 +4,8 @@
 //! jobs per item and holder ([`Auction::block_for`]: the cheap filters, then what last round's
 //! jobs still answer: with the cache on, the kept blocks are the transfer bids' cache), compute
 //! the parts nothing answered ([`Auction::compute_transfer_bids`], on the rayon pool when there
-//! are enough), and offer each job's better part to its joining robot. Results never depend on the cache or on threads.
+//! are enough), and offer each job's better part to its joining robot. Results never depend
+//! on the cache or on threads.
 
 use super::bids::{Bid, Worker};
 use super::cache::{ByPart, Moved, PartBid, PartKind, PlanRead, TransferJob};
@@ -39,7 +40,7 @@ impl Auction {
     ) -> bool {
         // Past the budget or the idle-round cap: no more transfer bids in this run.
         let within = self.transfer_budget.is_none_or(|b| self.run_jobs < b);
-        if !self.opts.transfers || !within || self.no_more_transfers || self.stop() {
+        if !self.opts.transfers || !within || round.transfers_cut || self.stop() {
             return false;
         }
         self.book.list_custody(sched);
@@ -149,7 +150,8 @@ impl Auction {
         }
         let mut hits = 0;
         // Last round's jobs first: each keeps its parts that read no plan moved since. A
-        // joining robot is filtered again where the filters' answer may have changed.
+        // joining robot is filtered again where the filters' answer may have changed. `had`
+        // marks the joining robots that had a job.
         let had = &mut self.old_jobs;
         had.begin(sched.plans.len());
         jobs.retain_mut(|job| {
@@ -266,38 +268,6 @@ impl Auction {
             self.interrupted = true;
         }
         done
-    }
-}
-
-/// The joining robots that had a job in last round's block, for the block being made: one
-/// stamp per robot, so that starting a block costs nothing and a robot is looked up in O(1).
-#[derive(Clone, Debug, Default)]
-pub(super) struct OldJobs {
-    /// Per robot, the block it was last marked for.
-    stamp: Vec<u32>,
-    /// The block being made.
-    now: u32,
-}
-
-impl OldJobs {
-    /// Starts a block for a fleet of `robots`: no robot is marked.
-    fn begin(&mut self, robots: usize) {
-        self.stamp.resize(robots, 0);
-        self.now = self.now.wrapping_add(1);
-        if self.now == 0 {
-            self.stamp.iter_mut().for_each(|s| *s = 0);
-            self.now = 1;
-        }
-    }
-
-    /// Marks robot `s` as having had a job.
-    fn mark(&mut self, s: RobotIdx) {
-        self.stamp[s] = self.now;
-    }
-
-    /// Whether robot `s` had a job in this block.
-    fn marked(&self, s: RobotIdx) -> bool {
-        self.stamp[s] == self.now
     }
 }
 
