@@ -373,6 +373,9 @@ pub fn refresh(
         if !tail_same {
             plan.tail_version = sched.next_version;
         }
+        if plan.dirty {
+            plan.route_version = sched.next_version;
+        }
         plan.first_arrival = first_arrival;
         plan.late_run = late_run(sc, r, &plan.actions, times);
         std::mem::swap(&mut plan.times, times);

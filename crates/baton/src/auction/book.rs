@@ -4,13 +4,15 @@
 //! Read the invariant on [`BidBook`] first; the methods are the steps of a round that touch the
 //! book, in the order a round calls them: [`BidBook::resume`] (start of a run),
 //! [`BidBook::list_custody`], [`BidBook::prune`], [`BidBook::begin_round`],
-//! [`BidBook::holder_for`] and [`BidBook::take_old_jobs`] (per item and holder),
+//! [`BidBook::holder_for`] and [`BidBook::take_old_block`] (per item and holder),
 //! [`BidBook::cut_to_budget`], [`BidBook::finish`] (end of a run).
 
 use super::cache::{
     deps_hold, key, key_item, Deps, FastMap, Moved, PartKind, PlanRead, TransferJob,
 };
+use super::filters::{reach_shrank, start_place};
 use crate::insert::Insertion;
+use crate::map::NodeId;
 use crate::model::{ItemIdx, RobotIdx, Scenario};
 use crate::moves::{custody, Evaluator};
 use crate::schedule::{ActionKind, Schedule};
@@ -44,13 +46,18 @@ pub(super) struct Custody {
     pub holder: RobotIdx,
 }
 
-/// A plan's two versions when the kept transfer bids were last looked at.
+/// A plan's two versions, and the place of its Start, when the kept transfer bids were last
+/// looked at.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) struct PlanVersions {
     /// [`crate::schedule::Plan::version`].
     pub plan: u64,
     /// [`crate::schedule::Plan::tail_version`].
     pub tail: u64,
+    /// [`crate::schedule::Plan::route_version`].
+    pub route: u64,
+    /// Where its Start and the items it carried were ([`start_place`]).
+    pub start: Option<NodeId>,
 }
 
 /// The transfer bids of one round for one item and holder, one per joining robot that passed
@@ -61,9 +68,22 @@ pub(super) struct PlanVersions {
 pub(super) struct JobBlock {
     /// `key(item, holder)`.
     pub key: u64,
+    /// Where the holder acquires and releases the item (the filters' view of the holder).
+    pub ends: [Option<NodeId>; 2],
     /// Its holder side's index in [`BidBook::round_holders`].
     pub holder: usize,
     /// The bids, by joining robot.
+    pub jobs: Vec<TransferJob>,
+}
+
+/// The key an old block is left with once taken (no item and robot have it).
+const TAKEN: u64 = u64::MAX;
+
+/// What [`BidBook::take_old_block`] hands back of last round's block.
+pub(super) struct OldBlock {
+    /// [`JobBlock::ends`].
+    pub ends: [Option<NodeId>; 2],
+    /// Its jobs.
     pub jobs: Vec<TransferJob>,
 }
 
@@ -197,18 +217,27 @@ impl BidBook {
     }
 
     /// Start of a transfer round: the robots whose plan (resp. plan tail) changed since the
-    /// kept blocks were made, into `moved` (every robot without a record); the kept blocks
+    /// kept blocks were made, into `moved` (every robot without a record), with those of them
+    /// whose plan may pass a filter it failed then listed as grown (all but the robots whose
+    /// route is the same and whose Start stayed or moved within its first leg: see
+    /// [`reach_shrank`]); the kept blocks
     /// become `old_blocks`, and the versions now are recorded.
-    pub fn begin_round(&mut self, sched: &Schedule, moved: &mut Moved) {
+    pub fn begin_round(&mut self, sc: &Scenario, sched: &Schedule, moved: &mut Moved) {
         let robots = sched.plans.len();
         if self.seen.len() == robots {
             moved.clear(robots);
             for (x, (p, v)) in sched.plans.iter().zip(&self.seen).enumerate() {
-                if p.version != v.plan {
+                let head = p.version != v.plan;
+                let tail = p.tail_version != v.tail;
+                if head {
                     moved.mark(PartKind::Head, x);
                 }
-                if p.tail_version != v.tail {
+                if tail {
                     moved.mark(PartKind::Tail, x);
+                }
+                let same_reach = p.route_version == v.route && reach_shrank(sc, p, v.start);
+                if (head || tail) && !same_reach {
+                    moved.mark_grown(x);
                 }
             }
         } else {
@@ -218,6 +247,8 @@ impl BidBook {
         self.seen.extend(sched.plans.iter().map(|p| PlanVersions {
             plan: p.version,
             tail: p.tail_version,
+            route: p.route_version,
+            start: start_place(p),
         }));
         std::mem::swap(&mut self.old_blocks, &mut self.blocks);
         self.blocks.clear();
@@ -274,9 +305,9 @@ impl BidBook {
         Some(self.round_holders.len() - 1)
     }
 
-    /// Last round's jobs for custody entry `i` with key `k` (usually where it was; empty when
-    /// it had no block), taken out of `old_blocks`.
-    pub fn take_old_jobs(&mut self, i: usize, k: u64) -> Vec<TransferJob> {
+    /// Last round's block for custody entry `i` with key `k` (usually where it was; `None`
+    /// when it had none): its ends and its jobs, taken out of `old_blocks`.
+    pub fn take_old_block(&mut self, i: usize, k: u64) -> Option<OldBlock> {
         let found = if self.old_blocks.get(i).is_some_and(|b| b.key == k) {
             Some(i)
         } else {
@@ -284,9 +315,18 @@ impl BidBook {
                 let keys = self.old_blocks.iter().enumerate().map(|(j, b)| (b.key, j));
                 self.by_key.extend(keys);
             }
-            self.by_key.get(&k).copied()
+            let blocks = &self.old_blocks;
+            self.by_key.get(&k).copied().filter(|&j| blocks[j].key == k)
         };
-        found.map_or_else(Vec::new, |j| std::mem::take(&mut self.old_blocks[j].jobs))
+        found.map(|j| {
+            let b = &mut self.old_blocks[j];
+            // Taken once: a key found again finds nothing.
+            b.key = TAKEN;
+            OldBlock {
+                ends: b.ends,
+                jobs: std::mem::take(&mut b.jobs),
+            }
+        })
     }
 
     /// Keeps the first `left` jobs in block order (by joining robot within a block where the

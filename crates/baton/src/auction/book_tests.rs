@@ -3,7 +3,7 @@
 use super::*;
 use crate::auction::cache::PartBid;
 use crate::auction::{Auction, AuctionOptions};
-use crate::map::GridMap;
+use crate::map::{GridMap, NodeId};
 use crate::model::{Item, Params, Robot, Scenario};
 use crate::stn::{refresh_all, Stn};
 use crate::units::{Dist, Time};
@@ -115,7 +115,7 @@ fn resume_carries_only_a_complete_record_and_marks_what_moved() {
         !book.resume(&sched, true, &mut changed),
         "nothing recorded yet"
     );
-    book.begin_round(&sched, &mut Moved::default());
+    book.begin_round(&sc, &sched, &mut Moved::default());
     book.end_blocks();
     assert!(book.resume(&sched, true, &mut changed));
     assert_eq!(changed, [false; 4]);
@@ -135,23 +135,30 @@ fn begin_round_sees_moved_plans_and_moved_tails_apart() {
     let mut sched = empty(&sc);
     let mut book = BidBook::default();
     let mut moved = Moved::default();
-    book.begin_round(&sched, &mut moved);
+    book.begin_round(&sc, &sched, &mut moved);
     for k in PartKind::BOTH {
         assert!(
             (0..3).all(|x| moved.has(k, x)),
             "no record: everything moved"
         );
     }
+    assert_eq!(moved.grown(), [0, 1, 2, 3], "no record: every robot grew");
     sched.plans[0].version += 1;
     sched.plans[2].tail_version += 1;
-    book.begin_round(&sched, &mut moved);
-    let which = |moved: &Moved, k| (0..3).filter(|&x| moved.has(k, x)).collect::<Vec<_>>();
-    assert_eq!(which(&moved, PartKind::Head), [0]);
+    // Robot 3's route changed.
+    sched.plans[3].version += 1;
+    sched.plans[3].route_version += 1;
+    book.begin_round(&sc, &sched, &mut moved);
+    let which = |moved: &Moved, k| (0..4).filter(|&x| moved.has(k, x)).collect::<Vec<_>>();
+    assert_eq!(which(&moved, PartKind::Head), [0, 3]);
     assert_eq!(which(&moved, PartKind::Tail), [2]);
-    book.begin_round(&sched, &mut moved);
+    assert_eq!(moved.grown(), [3], "same route and Start: no new reach");
+    assert!(moved.has_grown(3) && !moved.has_grown(0) && !moved.has_grown(2));
+    book.begin_round(&sc, &sched, &mut moved);
     for k in PartKind::BOTH {
         assert!(which(&moved, k).is_empty(), "recorded again");
     }
+    assert!(moved.grown().is_empty());
 }
 
 /// A set of `robots` moved, for both kinds of part.
@@ -197,15 +204,17 @@ fn old_jobs_are_found_where_they_were_or_by_key() {
         let jobs = vec![job(s, [&[], &[]])];
         book.blocks.push(JobBlock {
             key: k,
+            ends: [Some(s as NodeId), None],
             holder: 0,
             jobs,
         });
     }
-    book.begin_round(&sched, &mut Moved::default());
-    assert_eq!(book.take_old_jobs(0, 10)[0].s, 1, "in place");
-    assert_eq!(book.take_old_jobs(0, 30)[0].s, 3, "moved up");
-    assert!(book.take_old_jobs(1, 40).is_empty(), "new item");
-    assert!(book.take_old_jobs(2, 30).is_empty(), "taken once");
+    book.begin_round(&sc, &sched, &mut Moved::default());
+    let mut take = |i, k| book.take_old_block(i, k).map(|b| (b.jobs[0].s, b.ends[0]));
+    assert_eq!(take(0, 10), Some((1, Some(1))), "in place");
+    assert_eq!(take(0, 30), Some((3, Some(3))), "moved up");
+    assert!(take(1, 40).is_none(), "new item");
+    assert!(book.take_old_block(2, 30).is_none(), "taken once");
     book.end_blocks();
     assert!(book.old_blocks.is_empty());
 }
@@ -215,6 +224,7 @@ fn the_budget_keeps_the_first_jobs_by_joining_robot() {
     let mut book = BidBook::default();
     let block = |key, robots: &[RobotIdx]| JobBlock {
         key,
+        ends: [None, None],
         holder: 0,
         jobs: robots.iter().map(|&s| job(s, [&[], &[]])).collect(),
     };

@@ -118,29 +118,58 @@ pub(super) fn deps_hold(sched: &Schedule, deps: &Deps, kind: PartKind) -> bool {
 }
 
 /// The robots whose plan (for head parts) or plan tail (for tail parts) moved since the kept
-/// blocks were made: one bit per robot.
+/// blocks were made: one bit per robot. Of the moved robots, those whose plan may now pass a
+/// pair filter it failed then are also listed as *grown* (see
+/// [`super::filters::reach_shrank`]: a robot moving on schedule on a grid is not).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub(super) struct Moved {
     bits: ByPart<Vec<u64>>,
+    /// The grown robots, in robot order.
+    grown: Vec<RobotIdx>,
+    /// `grown` as one bit per robot.
+    grown_bits: Vec<u64>,
 }
 
 impl Moved {
     /// Nothing moved, for a fleet of `robots` (the allocations kept).
     pub fn clear(&mut self, robots: usize) {
-        for k in PartKind::BOTH {
-            self.bits[k].clear();
-            self.bits[k].resize(robots.div_ceil(64), 0);
+        let [head, tail] = &mut self.bits.0;
+        for bits in [head, tail, &mut self.grown_bits] {
+            bits.clear();
+            bits.resize(robots.div_ceil(64), 0);
+        }
+        self.grown.clear();
+    }
+
+    /// Every robot of a fleet of `robots` moved, and grew.
+    pub fn all(&mut self, robots: usize) {
+        self.clear(robots);
+        for x in 0..robots {
+            for k in PartKind::BOTH {
+                self.mark(k, x);
+            }
+            self.mark_grown(x);
         }
     }
 
-    /// Every robot of a fleet of `robots` moved.
-    pub fn all(&mut self, robots: usize) {
-        self.clear(robots);
-        for k in PartKind::BOTH {
-            for x in 0..robots {
-                self.mark(k, x);
-            }
-        }
+    /// Lists robot `x` as grown; robots are listed in increasing order.
+    pub fn mark_grown(&mut self, x: RobotIdx) {
+        debug_assert!(self.grown.last().is_none_or(|&g| g < x));
+        self.grown.push(x);
+        self.grown_bits[x / 64] |= 1 << (x % 64);
+    }
+
+    /// The grown robots, in robot order.
+    pub fn grown(&self) -> &[RobotIdx] {
+        &self.grown
+    }
+
+    /// Whether robot `x` grew.
+    #[inline]
+    pub fn has_grown(&self, x: RobotIdx) -> bool {
+        self.grown_bits
+            .get(x / 64)
+            .is_some_and(|w| w & (1 << (x % 64)) != 0)
     }
 
     /// Marks robot `x` as moved for parts of kind `k`.

@@ -6,7 +6,7 @@ use super::Auction;
 use crate::map::{MapKind, NodeId};
 use crate::model::{RobotIdx, Scenario};
 use crate::moves::Move;
-use crate::schedule::Schedule;
+use crate::schedule::{Plan, Schedule};
 use crate::tol;
 use crate::transfer::within_budget;
 
@@ -130,6 +130,46 @@ impl PlanBoxes {
     }
 }
 
+/// Where `plan`'s Start is, when every item it carries is placed there too (the planner keeps
+/// carried items at the Start: they ride along); `None` otherwise.
+pub(super) fn start_place(plan: &Plan) -> Option<NodeId> {
+    let start = plan.actions.first()?.loc?;
+    let carried = plan.actions.iter().skip(1).take_while(|a| a.carried);
+    carried
+        .clone()
+        .all(|a| a.loc == Some(start))
+        .then_some(start)
+}
+
+/// Whether `plan` fails, as a joining robot, every pair filter it failed when its route was
+/// the same (the same [`Plan::route_version`]) and its Start and carried items were at `old`
+/// ([`start_place`]). The filters measure from an item's ends to the plan's box
+/// ([`PlanBoxes::far`]) and to its legs ([`within_budget`]). With the route the same, only the
+/// legs from the Start through the carried items to the first place after them changed. If
+/// the Start did not move, nothing did. Otherwise, on a grid, a leg is measured to the box of
+/// its two ends (`grid::to_box`): when the new Start lies in the box of the old one and that
+/// first place, every new leg's box lies within an old one, and so does the plan's box, so
+/// every distance the filters measure is no smaller than before. A robot moving along its
+/// plan on schedule is such a case. On other maps a leg is measured to the nodes of its path,
+/// and the new Start is a node it did not have: false.
+pub(super) fn reach_shrank(sc: &Scenario, plan: &Plan, old: Option<NodeId>) -> bool {
+    let (Some(old), Some(new)) = (old, start_place(plan)) else {
+        return false;
+    };
+    if old == new {
+        return true;
+    }
+    if sc.map.kind() != MapKind::Grid {
+        return false;
+    }
+    let after = plan.actions.iter().skip(1).find(|a| !a.carried);
+    let Some(next) = after.and_then(|a| a.loc) else {
+        return false;
+    };
+    let [(ox, oy), (nx, ny), (tx, ty)] = [old, new, next].map(|n| sc.map.coords(n));
+    (ox.min(tx)..=ox.max(tx)).contains(&nx) && (oy.min(ty)..=oy.max(ty)).contains(&ny)
+}
+
 /// An item in custody as the filters see it: its holder and the two ends of its portion there.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct HeldPortion {
@@ -185,6 +225,13 @@ impl<'a> PairFilter<'a> {
         }
     }
 
+    /// Whether a pair's answer may depend on more of the two plans than where they go: the
+    /// transfer scope (a robot comes into it when its plan changes, whether or not its route
+    /// did) and the bound on ties (a robot's group changes with the hand-overs of others).
+    pub fn reads_more_than_places(&self) -> bool {
+        self.scoped || self.ties.is_some()
+    }
+
     /// Whether a hand-over between r and s would keep the tie groups within bounds.
     pub fn tied_ok(&self, r: RobotIdx, s: RobotIdx) -> bool {
         self.ties.as_ref().is_none_or(|t| {
@@ -210,5 +257,158 @@ impl<'a> PairFilter<'a> {
             .as_ref()
             .is_some_and(|b| b.far(s, held.pts, budget));
         !far && within_budget(self.sc, self.sched, s, held.ends)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::{EuclideanMap, GridMap};
+    use crate::model::{Params, Robot};
+    use crate::schedule::{Action, ActionKind};
+    use crate::units::{Dist, Time};
+    use std::sync::Arc;
+
+    /// A scenario on `map` with one robot per budget of 0 to 3 (at node 0, nothing to do).
+    fn fleet(map: Arc<dyn crate::map::Map>) -> Scenario {
+        let robot = |b: usize| Robot {
+            id: format!("r{b}"),
+            start: 0,
+            end: None,
+            capacity: 2,
+            speed: 1.0,
+            budget: Dist(b as f64),
+            available_from: Time::ZERO,
+            end_latest: None,
+            carrying: Vec::new(),
+            zone: None,
+        };
+        Scenario {
+            map,
+            transfer_points: None,
+            stations: Vec::new(),
+            params: Params::default(),
+            robots: (0..4).map(robot).collect(),
+            items: Vec::new(),
+        }
+    }
+
+    /// An action of `kind` at `loc`.
+    fn at(kind: ActionKind, loc: NodeId, carried: bool) -> Action {
+        Action {
+            id: 0,
+            kind,
+            item: None,
+            partner: None,
+            link: 0,
+            loc: Some(loc),
+            dur: Time::ZERO,
+            carried,
+        }
+    }
+
+    #[test]
+    fn a_start_that_shrank_its_reach_passes_no_filter_it_failed() {
+        // Random plans on a 12 × 12 grid (a Start, up to two carried items there, one to four
+        // places after), each with its Start moved somewhere at random and the rest kept:
+        // whenever `reach_shrank` says so, no robot of any budget is now within budget of, or
+        // inside the box distance of, a node it was not, and both answers occur.
+        let w = 12;
+        let sc = fleet(Arc::new(GridMap::new(w, w, 1.0)));
+        let nodes = sc.map.len();
+        let mut seed = 7u64;
+        let mut rnd = |n: usize| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as usize % n
+        };
+        let (mut shrank, mut not) = (0, 0);
+        for _ in 0..3000 {
+            let start = rnd(nodes) as NodeId;
+            let mut actions = vec![at(ActionKind::Start, start, false)];
+            for _ in 0..rnd(3) {
+                actions.push(at(ActionKind::Retrieve, start, true));
+            }
+            for _ in 0..1 + rnd(4) {
+                actions.push(at(ActionKind::Deliver, rnd(nodes) as NodeId, false));
+            }
+            let mut old = Schedule::empty(&sc);
+            for p in &mut old.plans {
+                p.actions = actions.clone();
+            }
+            // A new Start half the time on the first leg's box, else anywhere.
+            let next = actions
+                .iter()
+                .find(|a| !a.carried && a.kind != ActionKind::Start);
+            let new = if rnd(2) == 0 {
+                let ((ox, oy), (tx, ty)) = (
+                    sc.map.coords(start),
+                    sc.map.coords(next.unwrap().loc.unwrap()),
+                );
+                let pick =
+                    |a: f64, b: f64, r: usize| a.min(b) as usize + r % (1 + (a - b).abs() as usize);
+                let (x, y) = (pick(ox, tx, rnd(nodes)), pick(oy, ty, rnd(nodes)));
+                (y * (w as usize + 1) + x) as NodeId
+            } else {
+                rnd(nodes) as NodeId
+            };
+            let mut moved = old.clone();
+            for p in &mut moved.plans {
+                for a in p
+                    .actions
+                    .iter_mut()
+                    .take_while(|a| a.kind == ActionKind::Start || a.carried)
+                {
+                    a.loc = Some(new);
+                }
+            }
+            if !reach_shrank(&sc, &moved.plans[0], start_place(&old.plans[0])) {
+                not += 1;
+                continue;
+            }
+            shrank += 1;
+            let (old_boxes, new_boxes) = (
+                PlanBoxes::of(&sc, &old).unwrap(),
+                PlanBoxes::of(&sc, &moved).unwrap(),
+            );
+            for x in 0..nodes as NodeId {
+                for s in 0..4 {
+                    let ends = [Some(x), None];
+                    if !within_budget(&sc, &old, s, ends) {
+                        assert!(!within_budget(&sc, &moved, s, ends), "budget {s}, node {x}");
+                    }
+                    let pts = [Some(sc.map.coords(x)), None];
+                    if old_boxes.far(s, pts, s as f64) {
+                        assert!(new_boxes.far(s, pts, s as f64), "box, budget {s}, node {x}");
+                    }
+                }
+            }
+        }
+        assert!(shrank > 1000 && not > 500, "{shrank} shrank, {not} did not");
+    }
+
+    #[test]
+    fn off_a_grid_only_a_start_that_stayed_keeps_its_reach() {
+        let pts = (0..4)
+            .map(|i| (format!("p{i}"), i as f64, (i * i) as f64))
+            .collect();
+        let sc = fleet(Arc::new(EuclideanMap::new(pts)));
+        let mut sched = Schedule::empty(&sc);
+        let plan = &mut sched.plans[0];
+        plan.actions = vec![
+            at(ActionKind::Start, 1, false),
+            at(ActionKind::Deliver, 3, false),
+        ];
+        assert!(reach_shrank(&sc, plan, Some(1)), "the Start stayed");
+        assert!(
+            !reach_shrank(&sc, plan, Some(0)),
+            "it moved along its leg's box"
+        );
+        assert!(!reach_shrank(&sc, plan, None), "no place recorded");
+        // An item carried but not at the Start: no place to compare.
+        plan.actions.insert(1, at(ActionKind::Retrieve, 2, true));
+        assert_eq!(start_place(plan), None);
+        assert!(!reach_shrank(&sc, plan, Some(1)));
     }
 }

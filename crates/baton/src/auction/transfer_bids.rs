@@ -48,7 +48,7 @@ impl Auction {
             self.book.prune();
         }
         let mut moved = std::mem::take(&mut self.moved);
-        self.book.begin_round(sched, &mut moved);
+        self.book.begin_round(sc, sched, &mut moved);
         round.note_changes(sched);
         {
             let indexed = !self.scan_all_pairs && self.legs.update(sc, sched);
@@ -92,19 +92,27 @@ impl Auction {
         true
     }
 
-    /// The block of jobs for custody entry `i`. After the first round, a pair of robots
-    /// neither of which changed keeps last round's outcome in place (the filters read only
-    /// their two plans); each part is checked against the versions it was cached under (the
-    /// tail part's tail versions: a Start that moved leaves it): none of its robots moved
-    /// since last round's look (`moved`). A pair whose joining robot changed goes through the
-    /// filters again, and so does every pair of a holder side that read a changed plan
-    /// (whether the item had bids depended on it); a pair that passes and had a job last round
-    /// keeps that job's parts that still hold, and a pair new to the block has both parts
-    /// computed. The scope cannot have changed for a pair of robots neither of which changed: a
-    /// robot comes into it when its plan changes. With the plan index (`indexed`), a pair
-    /// looked at afresh is one of the robots the index finds near the item (a superset of
-    /// those the budget admits, see `locality.rs`), in robot order; a robot it does not find
-    /// fails the filters, so last round's jobs are filtered whether found or not.
+    /// The block of jobs for custody entry `i`. After the first round, a pair of robots keeps
+    /// last round's outcome in place unless the filters' answer may have changed; each part is
+    /// checked against the versions it was cached under (the tail part's tail versions: a
+    /// Start that moved leaves it): none of its robots moved since last round's look
+    /// (`moved`).
+    ///
+    /// The filters read the joining robot's plan and, of the holder's, only the item's ends
+    /// there (with the scope or the bound on ties, more of both plans than where they go:
+    /// [`PairFilter::reads_more_than_places`]). So the block is made afresh (every robot near
+    /// the item filtered) only when it had no block last round or the ends moved (or, with
+    /// the scope or ties, the holder changed); otherwise the joining robots filtered again are
+    /// those that changed (for last round's jobs) and those that grew (for the others: a robot
+    /// with the same route whose Start stayed or moved within its first leg fails what it
+    /// failed, see [`super::filters::reach_shrank`]; with the scope or ties, every one that
+    /// changed). A pair that passes and had a job
+    /// last round keeps that job's parts that still hold, and a pair new to the block has both
+    /// parts computed. The scope cannot have changed for a pair of robots neither of which
+    /// changed: a robot comes into it when its plan changes. With the plan index (`indexed`),
+    /// a pair looked at afresh is one of the robots the index finds near the item (a superset
+    /// of those the budget admits, see `locality.rs`), in robot order; a robot it does not
+    /// find fails the filters, so last round's jobs are filtered whether found or not.
     fn block_for(
         &mut self,
         sc: &Scenario,
@@ -127,27 +135,25 @@ impl Auction {
         let Some(h) = self.book.holder_for(sc, sched, m, r, &mut self.ev, cache) else {
             return;
         };
-        let fresh = round.changed[r]
-            || self.book.round_holders[h]
-                .as_ref()
-                .as_ref()
-                .is_some_and(|h| h.reads().iter().any(|&x| round.changed[x]));
-        let afresh = round.first || fresh || !cache;
+        let k = super::cache::key(m, r);
+        let old = self.book.take_old_block(i, k).filter(|_| cache);
+        let afresh = round.first
+            || old.as_ref().is_none_or(|o| o.ends != ends)
+            || (filter.reads_more_than_places() && round.changed[r]);
         // The joining robots to look at: every one the index finds near the item (or the whole
-        // fleet), or, for a kept block, the changed ones.
+        // fleet), or, for a kept block, the grown ones.
         let mut to_look = std::mem::take(&mut self.near);
+        // Where the filters read only places, a robot that changed and did not grow fails what
+        // it failed.
+        let grown = (!filter.reads_more_than_places()).then_some(moved);
         self.robots_to_look(
             &pts,
-            round,
+            (round, grown),
             (afresh, indexed),
             sched.plans.len(),
             &mut to_look,
         );
-        let k = super::cache::key(m, r);
-        let mut jobs = self.book.take_old_jobs(i, k);
-        if !cache {
-            jobs.clear();
-        }
+        let mut jobs = old.map_or_else(Vec::new, |o| o.jobs);
         let mut hits = 0;
         // Last round's jobs first: each keeps its parts that read no plan moved since. A
         // joining robot is filtered again where the filters' answer may have changed. `had`
@@ -176,6 +182,7 @@ impl Auction {
         self.stats.cache_hits += hits;
         let block = super::book::JobBlock {
             key: k,
+            ends,
             holder: h,
             jobs,
         };
@@ -185,27 +192,32 @@ impl Auction {
     /// The joining robots [`Auction::block_for`] looks at for an item at `pts`, in robot order,
     /// into `out`. A block made `afresh`: the robots the plan index finds near the item
     /// (`indexed`), else all `robots`. A kept block: the robots that changed since the last
-    /// round; when more than [`CHANGED_SCAN_MAX`] did (every moving robot reports before a
-    /// request), the changed ones the index finds near the item instead, the same ones once
-    /// the filters have passed them (the index returns a superset of the robots the budget
-    /// admits).
+    /// round, or of them only those that grew when `grown` is given (see
+    /// [`Auction::block_for`]); when more than [`CHANGED_SCAN_MAX`] did (every moving robot
+    /// reports before a request), those the index finds near the item instead, the same ones
+    /// once the filters have passed them (the index returns a superset of the robots the
+    /// budget admits).
     fn robots_to_look(
         &mut self,
         pts: &[Option<(f64, f64)>; 2],
-        round: &Round,
+        (round, grown): (&Round, Option<&Moved>),
         (afresh, indexed): (bool, bool),
         robots: usize,
         out: &mut Vec<RobotIdx>,
     ) {
         out.clear();
+        let list = grown.map_or(&round.changed_list[..], |g| g.grown());
         match (afresh, indexed) {
             (true, true) => self.legs.near(pts, out),
             (true, false) => out.extend(0..robots),
-            (false, true) if round.changed_list.len() > CHANGED_SCAN_MAX => {
+            (false, true) if list.len() > CHANGED_SCAN_MAX => {
                 self.legs.near(pts, out);
-                out.retain(|&s| round.changed[s]);
+                match grown {
+                    Some(g) => out.retain(|&s| g.has_grown(s)),
+                    None => out.retain(|&s| round.changed[s]),
+                }
             }
-            (false, _) => out.extend_from_slice(&round.changed_list),
+            (false, _) => out.extend_from_slice(list),
         }
     }
 

@@ -106,6 +106,10 @@ pub struct Plan {
     /// Grows on every change except to the Start action and its time (a robot moving on
     /// schedule): keys the bids that never read the Start (see [`crate::transfer`]).
     pub tail_version: u64,
+    /// Grows whenever `actions` are replaced (a dirty plan refreshed): the same route version
+    /// means the same actions after the Start, but for the places of the items carried,
+    /// which ride along with the Start. Keys what depends only on where a plan goes.
+    pub route_version: u64,
     /// When the robot's second action could start at the earliest straight from Start (its
     /// arrival there, or its window's opening if later): with the times after Start, all that a
     /// tail-only bid can learn of the Start.
@@ -250,6 +254,7 @@ impl Schedule {
             linked: false,
             version: 0,
             tail_version: 0,
+            route_version: 0,
             first_arrival: Time(f64::NAN),
             dirty: true,
             start_dirty: true,

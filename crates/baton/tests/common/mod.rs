@@ -345,10 +345,12 @@ pub fn even_robots_wait_until(sched: &mut Schedule, now: Time) -> usize {
 /// The robots' progress by `now`, as their reports would give it: each even-numbered robot
 /// drives its first leg on schedule, its Start (and what it carries) moved to the first node of
 /// the leg's path it reaches at or after `now`, ready there when it arrives (one that would
-/// reach the leg's end by then is left where it was); each odd-numbered robot stood still and
-/// is ready only at `now`, late on its plan. Robots not yet due to leave, and those whose
-/// prefix takes time (a duration), are left alone. Returns how many moved; the caller
-/// refreshes the plans.
+/// reach the leg's end by then is left where it was); robots 1, 5, 9, … stood still and are
+/// ready only at `now`, late on their plans; robots 3, 7, 11, … strayed: they are reported,
+/// ready at `now`, at the node within two hops' distance of where they were that is furthest
+/// from where they were going (off the leg, where new hand-overs may open). Robots not yet due
+/// to leave, and those whose prefix takes time (a duration), are left alone. Returns how many
+/// moved; the caller refreshes the plans.
 pub fn robots_progress_to(sc: &Scenario, sched: &mut Schedule, now: Time) -> usize {
     let mut moved = 0;
     for p in sched.plans.iter_mut() {
@@ -362,8 +364,24 @@ pub fn robots_progress_to(sc: &Scenario, sched: &mut Schedule, now: Time) -> usi
         if leave >= now.0 {
             continue;
         }
-        let target = if p.robot % 2 == 1 {
+        let target = if p.robot % 4 == 1 {
             Some((at, now.0))
+        } else if p.robot % 4 == 3 {
+            let map = sc.robot_map(p.robot);
+            let hop = map
+                .path(at, next)
+                .windows(2)
+                .map(|w| map.dist(w[0], w[1]).0)
+                .fold(f64::INFINITY, f64::min);
+            (0..map.len() as NodeId)
+                .filter(|&n| map.dist(at, n).0 <= 2.0 * hop)
+                .max_by(|&a, &b| {
+                    map.dist(a, next)
+                        .0
+                        .total_cmp(&map.dist(b, next).0)
+                        .then(b.cmp(&a))
+                })
+                .map(|n| (n, now.0))
         } else {
             let map = sc.robot_map(p.robot);
             let v = sc.robots[p.robot].speed;
