@@ -9,6 +9,7 @@ use crate::moves::Move;
 use crate::schedule::{Plan, Schedule};
 use crate::tol;
 use crate::transfer::within_budget;
+use std::sync::Arc;
 
 /// The groups of robots whose plans are tied together by planned hand-overs (a transfer's two
 /// halves tie their robots; ties chain): for each robot the index of its group, and each
@@ -88,32 +89,52 @@ impl Bbox {
 /// Bounding boxes of every robot's planned path, on maps where a path stays in the box of its
 /// legs' ends and the distance to a box bounds the distance to anything in it: grids (L1) and
 /// point sets (L2). A robot whose box is further than its budget from both ends of an item's
-/// portion cannot be within budget of its path.
+/// portion cannot be within budget of its path. Kept between rounds: a box is made again only
+/// when its plan's version moved.
+#[derive(Clone, Debug, Default)]
 pub(super) struct PlanBoxes {
     l1: bool,
     boxes: Vec<Option<Bbox>>,
+    /// Each robot's plan version when its box was made.
+    versions: Vec<u64>,
+    /// The map (its address and node count) the boxes were made on.
+    map: Option<(usize, usize)>,
 }
 
 impl PlanBoxes {
     /// The boxes of `sched`'s plans, or `None` on a map where they bound nothing (graphs).
+    #[cfg(test)]
     pub fn of(sc: &Scenario, sched: &Schedule) -> Option<PlanBoxes> {
-        let l1 = match sc.map.kind() {
+        let mut b = PlanBoxes::default();
+        b.update(sc, sched).then_some(b)
+    }
+
+    /// Brings the boxes up to date with `sched` (every one, on another map or fleet); false on
+    /// a map where they bound nothing (graphs).
+    pub fn update(&mut self, sc: &Scenario, sched: &Schedule) -> bool {
+        self.l1 = match sc.map.kind() {
             MapKind::Grid => true,
             MapKind::Euclidean => false,
-            MapKind::Graph => return None,
+            MapKind::Graph => return false,
         };
-        let boxes = sched
-            .plans
-            .iter()
-            .map(|p| {
-                p.actions
+        let map = Some((Arc::as_ptr(&sc.map) as *const () as usize, sc.map.len()));
+        let robots = sched.plans.len();
+        if self.map != map || self.boxes.len() != robots {
+            self.map = map;
+            self.boxes = vec![None; robots];
+            self.versions = vec![u64::MAX; robots];
+        }
+        for (r, p) in sched.plans.iter().enumerate() {
+            if std::mem::replace(&mut self.versions[r], p.version) != p.version {
+                self.boxes[r] = p
+                    .actions
                     .iter()
                     .filter_map(|a| a.loc)
                     .map(|n| sc.map.coords(n))
-                    .fold(None, Bbox::grow)
-            })
-            .collect();
-        Some(PlanBoxes { l1, boxes })
+                    .fold(None, Bbox::grow);
+            }
+        }
+        true
     }
 
     /// Whether robot `s`'s box is further than `budget` from every point of `pts`.
@@ -200,7 +221,8 @@ pub(super) struct PairFilter<'a> {
     touched: &'a [bool],
     /// [`Auction::max_tied`] with the schedule's [`tie_groups`].
     ties: Option<TieCap>,
-    boxes: Option<PlanBoxes>,
+    /// The plans' boxes, on maps where they bound distances.
+    boxes: Option<&'a PlanBoxes>,
 }
 
 impl<'a> PairFilter<'a> {
@@ -211,6 +233,7 @@ impl<'a> PairFilter<'a> {
         scoped: bool,
         touched: &'a [bool],
         max_tied: Option<usize>,
+        boxes: Option<&'a PlanBoxes>,
     ) -> Self {
         PairFilter {
             sc,
@@ -221,7 +244,7 @@ impl<'a> PairFilter<'a> {
                 let (group, size) = tie_groups(sched);
                 TieCap { cap, group, size }
             }),
-            boxes: PlanBoxes::of(sc, sched),
+            boxes,
         }
     }
 
@@ -252,10 +275,7 @@ impl<'a> PairFilter<'a> {
             return false;
         }
         let budget = self.sc.robots[s].budget.0;
-        let far = self
-            .boxes
-            .as_ref()
-            .is_some_and(|b| b.far(s, held.pts, budget));
+        let far = self.boxes.is_some_and(|b| b.far(s, held.pts, budget));
         !far && within_budget(self.sc, self.sched, s, held.ends)
     }
 }

@@ -16,16 +16,19 @@
 //! filters then decide as before: the bids, their order and the outcome are those of the full
 //! scan (`tests/transfers.rs` compares the two on random scenarios).
 //!
-//! **Kept up to date by plan version.** Each robot's registration remembers the plan's tail
-//! version (it changes whenever anything but the Start does, as the bid cache relies on) and
-//! the cell its Start was in; a round re-registers only the robots where either changed. A
-//! robot driving on schedule moves its Start along its first leg, and the cells a box meets
-//! depend only on the cells of its corners, so while the Start stays in its cell the
-//! registration is exactly the one a fresh one would make.
+//! **Kept up to date by plan version.** Each robot's registration remembers the plan's route
+//! version (it changes whenever the actions after the Start do) and the cell its Start was in;
+//! a round re-registers only the robots where either changed. The items a robot carries ride
+//! along with its Start, so the legs that moved are those from the Start through them to the
+//! first place after, whose box meets the cells that the cells of its corners decide: while the
+//! Start stays in its cell the registration is exactly the one a fresh one would make (a robot
+//! driving on schedule, or standing still as the clock moves its times). A plan whose carried
+//! items are not at its Start ([`super::filters::start_place`]) is keyed by its version too.
 //!
 //! [`within_budget`]: crate::transfer::within_budget
 
 use super::cache::RobotMarks;
+use super::filters::start_place;
 use crate::map::MapKind;
 use crate::model::{RobotIdx, Scenario};
 use crate::schedule::{Action, Schedule};
@@ -102,13 +105,14 @@ impl MapExtent {
     }
 }
 
-/// What a registration depends on: the plan's tail version (everything but its Start) and
-/// the cell of its Start's place. The cells a box meets depend only on the cells of its
-/// corners, so a robot moving on schedule within one cell keeps its registration exactly.
+/// What a registration depends on: the plan's route version (everything after its Start and
+/// the items it carries) and the cell of its Start's place; with carried items elsewhere than
+/// the Start, the plan's version too (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Key {
-    tail_version: u64,
+    route_version: u64,
     start_cell: Option<u32>,
+    carried_apart: Option<u64>,
 }
 
 /// A uniform grid over the map's coordinates.
@@ -228,12 +232,13 @@ impl LegIndex {
                 continue;
             }
             let key = Key {
-                tail_version: plan.tail_version,
+                route_version: plan.route_version,
                 start_cell: plan
                     .actions
                     .first()
                     .and_then(|a| a.loc)
                     .map(|n| g.cell_of(sc, n)),
+                carried_apart: start_place(plan).is_none().then_some(plan.version),
             };
             if self.reg[r] == Some(key) {
                 continue;
@@ -317,10 +322,10 @@ mod tests {
 
     #[test]
     fn robots_registered_again_are_found_as_a_fresh_index_finds_them() {
-        // Robots jump about a 40 × 40 grid, one at a time, thousands of times: the kept index
-        // (old entries left in place, swept now and then) answers every query as an index
-        // built afresh on the same plans does, its stale entries stay bounded, and a robot
-        // whose generation wraps keeps no entry of an older one.
+        // Robots jump about a 40 × 40 grid and change routes, one at a time, thousands of
+        // times: the kept index (old entries left in place, swept now and then) answers every
+        // query as an index built afresh on the same plans does, its stale entries stay
+        // bounded, and a robot whose generation wraps keeps no entry of an older one.
         use crate::map::GridMap;
         use crate::model::{Params, Robot};
         use crate::units::{Dist, Time};
@@ -367,7 +372,15 @@ mod tests {
         for step in 0..4000 {
             let r = rnd(sc.robots.len());
             let plan = &mut sched.plans[r];
-            plan.actions[0].loc = Some(rnd(nodes) as u32);
+            if step % 3 == 0 {
+                // A new route: the plan's last place moves (a refreshed new plan's route
+                // version grows).
+                let last = plan.actions.len() - 1;
+                plan.actions[last].loc = Some(rnd(nodes) as u32);
+                plan.route_version += 1;
+            } else {
+                plan.actions[0].loc = Some(rnd(nodes) as u32);
+            }
             plan.version += 1;
             plan.tail_version += 1;
             assert!(kept.update(&sc, &sched));

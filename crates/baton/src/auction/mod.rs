@@ -204,6 +204,8 @@ pub struct Auction {
     near: Vec<RobotIdx>,
     /// The robots that moved since the kept transfer blocks were made, kept between rounds.
     moved: cache::Moved,
+    /// The plans' bounding boxes for the pair filters, kept between rounds.
+    boxes: filters::PlanBoxes,
     /// The joining robots that had a job in last round's block, for the block being made.
     old_jobs: cache::RobotMarks,
     /// Every robot's plan summary for the insertion floors (see [`nearest`]).
@@ -266,6 +268,8 @@ impl Auction {
     pub fn clear_cache(&mut self) {
         self.book.clear();
         self.summaries = nearest::Summaries::default();
+        self.legs = locality::LegIndex::default();
+        self.boxes = filters::PlanBoxes::default();
     }
 
     /// Brings what the auction keeps of the plans of `robots` (those whose versions moved)

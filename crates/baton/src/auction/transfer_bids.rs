@@ -48,12 +48,15 @@ impl Auction {
             self.book.prune();
         }
         let mut moved = std::mem::take(&mut self.moved);
+        let mut boxes = std::mem::take(&mut self.boxes);
         self.book.begin_round(sc, sched, &mut moved);
         round.note_changes(sched);
         {
             let indexed = !self.scan_all_pairs && self.legs.update(sc, sched);
             let scoped = self.scope == TransferScope::Touched;
-            let filter = PairFilter::new(sc, sched, scoped, &round.touched, self.max_tied);
+            let boxed = boxes.update(sc, sched);
+            let boxes = boxed.then_some(&boxes);
+            let filter = PairFilter::new(sc, sched, scoped, &round.touched, self.max_tied, boxes);
             for i in 0..self.book.custody.len() {
                 if self.stop() {
                     break;
@@ -62,6 +65,7 @@ impl Auction {
             }
         }
         self.moved = moved;
+        self.boxes = boxes;
         self.book.end_blocks();
         if self.interrupted {
             return false;
