@@ -218,9 +218,10 @@ impl BidBook {
 
     /// Start of a transfer round: the robots whose plan (resp. plan tail) changed since the
     /// kept blocks were made, into `moved` (every robot without a record), with those of them
-    /// whose plan may pass a filter it failed then listed as grown (all but the robots whose
-    /// route is the same and whose Start stayed or moved within its first leg: see
-    /// [`reach_shrank`]); the kept blocks
+    /// whose places moved marked relocated (another route, or the Start or what it carries
+    /// elsewhere) and those whose plan may pass a filter it failed then listed as grown (all
+    /// but the robots whose route is the same and whose Start stayed or moved within its first
+    /// leg: see [`reach_shrank`]); the kept blocks
     /// become `old_blocks`, and the versions now are recorded.
     pub fn begin_round(&mut self, sc: &Scenario, sched: &Schedule, moved: &mut Moved) {
         let robots = sched.plans.len();
@@ -235,8 +236,14 @@ impl BidBook {
                 if tail {
                     moved.mark(PartKind::Tail, x);
                 }
-                let same_reach = p.route_version == v.route && reach_shrank(sc, p, v.start);
-                if (head || tail) && !same_reach {
+                if !(head || tail) {
+                    continue;
+                }
+                let same_route = p.route_version == v.route;
+                if !same_route || v.start.is_none() || start_place(p) != v.start {
+                    moved.mark_relocated(x);
+                }
+                if !same_route || !reach_shrank(sc, p, v.start) {
                     moved.mark_grown(x);
                 }
             }

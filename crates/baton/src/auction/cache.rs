@@ -120,7 +120,9 @@ pub(super) fn deps_hold(sched: &Schedule, deps: &Deps, kind: PartKind) -> bool {
 /// The robots whose plan (for head parts) or plan tail (for tail parts) moved since the kept
 /// blocks were made: one bit per robot. Of the moved robots, those whose plan may now pass a
 /// pair filter it failed then are also listed as *grown* (see
-/// [`super::filters::reach_shrank`]: a robot moving on schedule on a grid is not).
+/// [`super::filters::reach_shrank`]: a robot moving on schedule on a grid is not), and those
+/// whose places moved at all (another route, or the Start elsewhere) are marked *relocated*:
+/// the filters' answers for the others are those of last round.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub(super) struct Moved {
     bits: ByPart<Vec<u64>>,
@@ -128,28 +130,44 @@ pub(super) struct Moved {
     grown: Vec<RobotIdx>,
     /// `grown` as one bit per robot.
     grown_bits: Vec<u64>,
+    /// The relocated robots, one bit per robot.
+    relocated_bits: Vec<u64>,
 }
 
 impl Moved {
     /// Nothing moved, for a fleet of `robots` (the allocations kept).
     pub fn clear(&mut self, robots: usize) {
         let [head, tail] = &mut self.bits.0;
-        for bits in [head, tail, &mut self.grown_bits] {
+        for bits in [head, tail, &mut self.grown_bits, &mut self.relocated_bits] {
             bits.clear();
             bits.resize(robots.div_ceil(64), 0);
         }
         self.grown.clear();
     }
 
-    /// Every robot of a fleet of `robots` moved, and grew.
+    /// Every robot of a fleet of `robots` moved, was relocated and grew.
     pub fn all(&mut self, robots: usize) {
         self.clear(robots);
         for x in 0..robots {
             for k in PartKind::BOTH {
                 self.mark(k, x);
             }
+            self.mark_relocated(x);
             self.mark_grown(x);
         }
+    }
+
+    /// Marks robot `x` as relocated.
+    pub fn mark_relocated(&mut self, x: RobotIdx) {
+        self.relocated_bits[x / 64] |= 1 << (x % 64);
+    }
+
+    /// Whether robot `x`'s places moved.
+    #[inline]
+    pub fn relocated(&self, x: RobotIdx) -> bool {
+        self.relocated_bits
+            .get(x / 64)
+            .is_some_and(|w| w & (1 << (x % 64)) != 0)
     }
 
     /// Lists robot `x` as grown; robots are listed in increasing order.

@@ -107,7 +107,8 @@ impl Auction {
     /// [`PairFilter::reads_more_than_places`]). So the block is made afresh (every robot near
     /// the item filtered) only when it had no block last round or the ends moved (or, with
     /// the scope or ties, the holder changed); otherwise the joining robots filtered again are
-    /// those that changed (for last round's jobs) and those that grew (for the others: a robot
+    /// those whose places moved (for last round's jobs: [`Moved::relocated`]; the tie bound is
+    /// checked for every job) and those that grew (for the others: a robot
     /// with the same route whose Start stayed or moved within its first leg fails what it
     /// failed, see [`super::filters::reach_shrank`]; with the scope or ties, every one that
     /// changed). A pair that passes and had a job
@@ -166,7 +167,11 @@ impl Auction {
         had.begin(sched.plans.len());
         jobs.retain_mut(|job| {
             had.mark(job.s);
-            let pass = if afresh || round.stale[job.s] {
+            // A joining robot whose places did not move passes as it did (its plan still
+            // active; the ties are checked again).
+            let refilter =
+                round.stale[job.s] && (moved.relocated(job.s) || !sched.plans[job.s].active);
+            let pass = if afresh || refilter {
                 filter.passes(&held, job.s)
             } else {
                 filter.tied_ok(r, job.s)
