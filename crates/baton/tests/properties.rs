@@ -643,8 +643,10 @@ proptest! {
     ) {
         // One request at a time, every 2 time units, the robots' progress reported before
         // each: half of them drive their first leg on schedule (their Starts move, their plan
-        // tails do not, so the tail parts of transfer bids stay cached), half stand still and
-        // fall late. Cache on and off: the same plans, the same moves applied.
+        // tails do not, so the tail parts of transfer bids stay cached), the others stand still
+        // and fall late or stray off their legs; now and then a robot with nothing to do goes
+        // out of service and comes back two requests later, its plan untouched. Cache on and
+        // off: the same plans, the same moves applied.
         let order = online_order(&sc);
         let mut runs = Vec::new();
         for cache in [true, false] {
@@ -658,6 +660,13 @@ proptest! {
                 // A request every 2 time units (or at its release, if later).
                 let now = Time(sc.items[m].release.0.max(2.0 * (i + 1) as f64));
                 robots_progress_to(&sc, &mut sched, now);
+                if i % 4 == 1 {
+                    if let Some(p) = sched.plans.iter_mut().find(|p| p.active && !p.is_used()) {
+                        p.active = false;
+                    }
+                } else if i % 4 == 3 {
+                    sched.plans.iter_mut().for_each(|p| p.active = true);
+                }
                 refresh_all(&sc, &mut sched, auction.stn()).expect("no new ties");
                 auction.run(&sc, &mut sched, &mut vec![m]);
             }

@@ -58,6 +58,8 @@ pub(super) struct PlanVersions {
     pub route: u64,
     /// Where its Start and the items it carried were ([`start_place`]).
     pub start: Option<NodeId>,
+    /// Whether the robot took bids ([`crate::schedule::Plan::active`]).
+    pub active: bool,
 }
 
 /// The transfer bids of one round for one item and holder, one per joining robot that passed
@@ -236,10 +238,12 @@ impl BidBook {
                 if tail {
                     moved.mark(PartKind::Tail, x);
                 }
-                if !(head || tail) {
+                // A robot back in service may pass every filter, its version unmoved or not.
+                let revived = p.active && !v.active;
+                if !(head || tail || revived) {
                     continue;
                 }
-                let same_route = p.route_version == v.route;
+                let same_route = p.route_version == v.route && !revived;
                 if !same_route || v.start.is_none() || start_place(p) != v.start {
                     moved.mark_relocated(x);
                 }
@@ -256,6 +260,7 @@ impl BidBook {
             tail: p.tail_version,
             route: p.route_version,
             start: start_place(p),
+            active: p.active,
         }));
         std::mem::swap(&mut self.old_blocks, &mut self.blocks);
         self.blocks.clear();

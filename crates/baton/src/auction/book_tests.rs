@@ -159,6 +159,17 @@ fn begin_round_sees_moved_plans_and_moved_tails_apart() {
         assert!(which(&moved, k).is_empty(), "recorded again");
     }
     assert!(moved.grown().is_empty());
+    // A robot taken out of service and put back, its version unmoved, grew.
+    sched.plans[1].active = false;
+    book.begin_round(&sc, &sched, &mut moved);
+    assert!(
+        moved.grown().is_empty(),
+        "out of service: nothing new to look at"
+    );
+    sched.plans[1].active = true;
+    book.begin_round(&sc, &sched, &mut moved);
+    assert_eq!(moved.grown(), [1], "back in service");
+    assert!(moved.relocated(1));
 }
 
 /// A set of `robots` moved, for both kinds of part.
