@@ -335,3 +335,15 @@ impl TransferJob {
         hits
     }
 }
+
+/// A small deterministic generator for the auction's unit tests: numbers below `n`, from a
+/// 64-bit linear congruential sequence started at `seed`.
+#[cfg(test)]
+pub(super) fn test_rng(mut seed: u64) -> impl FnMut(usize) -> usize {
+    move |n| {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 33) as usize % n
+    }
+}

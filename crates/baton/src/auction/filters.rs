@@ -336,13 +336,7 @@ mod tests {
         let w = 12;
         let sc = fleet(Arc::new(GridMap::new(w, w, 1.0)));
         let nodes = sc.map.len();
-        let mut seed = 7u64;
-        let mut rnd = |n: usize| {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 33) as usize % n
-        };
+        let mut rnd = crate::auction::cache::test_rng(7);
         let (mut shrank, mut not) = (0, 0);
         for _ in 0..3000 {
             let start = rnd(nodes) as NodeId;

@@ -352,13 +352,7 @@ mod tests {
         };
         let mut sched = Schedule::empty(&sc);
         let mut kept = LegIndex::default();
-        let mut seed = 11u64;
-        let mut rnd = |n: usize| {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 33) as usize % n
-        };
+        let mut rnd = crate::auction::cache::test_rng(11);
         let nodes = sc.map.len();
         // Robot 0 starts near the end of its generations, so that they wrap during the test.
         assert!(kept.update(&sc, &sched));
@@ -394,21 +388,33 @@ mod tests {
             }
             assert!(kept.stale <= kept.live.max(1024), "stale entries unbounded");
             if step % 50 == 0 {
-                let mut fresh = LegIndex::default();
-                assert!(fresh.update(&sc, &sched));
-                for _ in 0..20 {
-                    let p = sc.map.coords(rnd(nodes) as u32);
-                    let q = sc.map.coords(rnd(nodes) as u32);
-                    let pts = [Some(p), Some(q)];
-                    let (mut a, mut b) = (Vec::new(), Vec::new());
-                    kept.near(&pts, &mut a);
-                    fresh.near(&pts, &mut b);
-                    assert_eq!(a, b, "step {step}, points {pts:?}");
-                }
+                answers_as_a_fresh_index(&sc, &sched, &mut kept, &mut rnd);
             }
         }
         assert!(swept, "no sweep ran");
         assert!(wrapped, "robot 0's generation did not wrap");
+    }
+
+    /// Asserts that `kept` answers 20 queries at random pairs of nodes as an index built afresh
+    /// on `sched` does.
+    fn answers_as_a_fresh_index(
+        sc: &Scenario,
+        sched: &Schedule,
+        kept: &mut LegIndex,
+        rnd: &mut impl FnMut(usize) -> usize,
+    ) {
+        let mut fresh = LegIndex::default();
+        assert!(fresh.update(sc, sched));
+        let nodes = sc.map.len();
+        for _ in 0..20 {
+            let p = sc.map.coords(rnd(nodes) as u32);
+            let q = sc.map.coords(rnd(nodes) as u32);
+            let pts = [Some(p), Some(q)];
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            kept.near(&pts, &mut a);
+            fresh.near(&pts, &mut b);
+            assert_eq!(a, b, "points {pts:?}");
+        }
     }
 
     #[test]

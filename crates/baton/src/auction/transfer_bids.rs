@@ -102,21 +102,20 @@ impl Auction {
     /// Start that moved leaves it): none of its robots moved since last round's look
     /// (`moved`).
     ///
-    /// The filters read the joining robot's plan and, of the holder's, only the item's ends
-    /// there (with the scope or the bound on ties, more of both plans than where they go:
-    /// [`PairFilter::reads_more_than_places`]). So the block is made afresh (every robot near
-    /// the item filtered) only when it had no block last round or the ends moved (or, with
-    /// the scope or ties, the holder changed); otherwise the joining robots filtered again are
-    /// those whose places moved (for last round's jobs: [`Moved::relocated`]; the tie bound is
-    /// checked for every job) and those that grew (for the others: a robot
-    /// with the same route whose Start stayed or moved within its first leg fails what it
-    /// failed, see [`super::filters::reach_shrank`]; with the scope or ties, every one that
-    /// changed). A pair that passes and had a job
-    /// last round keeps that job's parts that still hold, and a pair new to the block has both
-    /// parts computed. The scope cannot have changed for a pair of robots neither of which
-    /// changed: a robot comes into it when its plan changes. With the plan index (`indexed`),
-    /// a pair looked at afresh is one of the robots the index finds near the item (a superset
-    /// of those the budget admits, see `locality.rs`), in robot order; a robot it does not
+    /// The filters read the joining robot's plan and, of the holder's, only the item's ends there
+    /// (with the scope or the bound on ties, more of both plans than where they go:
+    /// [`PairFilter::reads_more_than_places`]). So the block is made afresh (every robot near the
+    /// item filtered) only when it had no block last round or the ends moved (or, with the scope or
+    /// ties, the holder changed); otherwise the joining robots filtered again are those whose
+    /// places moved (for last round's jobs: [`Moved::relocated`]; the tie bound is checked for
+    /// every job) and those that grew (for the others: a robot with the same route whose Start
+    /// stayed or moved within its first leg fails what it failed, see
+    /// [`super::filters::reach_shrank`]; with the scope or ties, every one that changed). A pair
+    /// that passes and had a job last round keeps that job's parts that still hold, and a pair new
+    /// to the block has both parts computed. The scope cannot have changed for a pair of robots
+    /// neither of which changed: a robot comes into it when its plan changes. With the plan index
+    /// (`indexed`), a pair looked at afresh is one of the robots the index finds near the item (a
+    /// superset of those the budget admits, see `locality.rs`), in robot order; a robot it does not
     /// find fails the filters, so last round's jobs are filtered whether found or not.
     fn block_for(
         &mut self,
