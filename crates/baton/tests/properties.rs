@@ -640,13 +640,15 @@ proptest! {
     fn the_cache_changes_no_bid_as_robots_progress(
         sc in scenarios(GenOpts::busy()),
         touched in any::<bool>(),
+        ties in any::<bool>(),
     ) {
         // One request at a time, every 2 time units, the robots' progress reported before
         // each: half of them drive their first leg on schedule (their Starts move, their plan
         // tails do not, so the tail parts of transfer bids stay cached), the others stand still
         // and fall late or stray off their legs; now and then a robot with nothing to do goes
-        // out of service and comes back two requests later, its plan untouched. Cache on and
-        // off: the same plans, the same moves applied.
+        // out of service and comes back two requests later, its plan untouched. With the
+        // transfer scope or not, the bound on tied groups or not. Cache on and off: the same
+        // plans, the same moves applied.
         let order = online_order(&sc);
         let mut runs = Vec::new();
         for cache in [true, false] {
@@ -654,6 +656,9 @@ proptest! {
             let mut auction = Auction::new(with_cache(cache));
             if touched {
                 auction.scope = baton::auction::TransferScope::Touched;
+            }
+            if ties {
+                auction.max_tied = Some(2);
             }
             refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans");
             for (i, &m) in order.iter().enumerate() {

@@ -243,6 +243,7 @@ impl BidBook {
                 if !(head || tail || revived) {
                     continue;
                 }
+                moved.mark_changed(x);
                 let same_route = p.route_version == v.route && !revived;
                 if !same_route || v.start.is_none() || start_place(p) != v.start {
                     moved.mark_relocated(x);

@@ -153,6 +153,7 @@ fn begin_round_sees_moved_plans_and_moved_tails_apart() {
     assert_eq!(which(&moved, PartKind::Head), [0, 3]);
     assert_eq!(which(&moved, PartKind::Tail), [2]);
     assert_eq!(moved.grown(), [3], "same route and Start: no new reach");
+    assert_eq!(moved.changed(), [0, 2, 3]);
     assert!(moved.has_grown(3) && !moved.has_grown(0) && !moved.has_grown(2));
     book.begin_round(&sc, &sched, &mut moved);
     for k in PartKind::BOTH {
@@ -169,6 +170,7 @@ fn begin_round_sees_moved_plans_and_moved_tails_apart() {
     sched.plans[1].active = true;
     book.begin_round(&sc, &sched, &mut moved);
     assert_eq!(moved.grown(), [1], "back in service");
+    assert_eq!(moved.changed(), [1]);
     assert!(moved.relocated(1));
 }
 

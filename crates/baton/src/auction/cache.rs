@@ -122,7 +122,8 @@ pub(super) fn deps_hold(sched: &Schedule, deps: &Deps, kind: PartKind) -> bool {
 /// pair filter it failed then are also listed as *grown* (see
 /// [`super::filters::reach_shrank`]: a robot moving on schedule on a grid is not), and those
 /// whose places moved at all (another route, or the Start elsewhere) are marked *relocated*:
-/// the filters' answers for the others are those of last round.
+/// the filters' answers for the others are those of last round. The moved robots and those
+/// back in service (whose versions need not move) are listed as *changed*.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub(super) struct Moved {
     bits: ByPart<Vec<u64>>,
@@ -132,17 +133,28 @@ pub(super) struct Moved {
     grown_bits: Vec<u64>,
     /// The relocated robots, one bit per robot.
     relocated_bits: Vec<u64>,
+    /// The robots whose plan moved or that came back into service, in robot order.
+    changed: Vec<RobotIdx>,
+    /// `changed` as one bit per robot.
+    changed_bits: Vec<u64>,
 }
 
 impl Moved {
     /// Nothing moved, for a fleet of `robots` (the allocations kept).
     pub fn clear(&mut self, robots: usize) {
         let [head, tail] = &mut self.bits.0;
-        for bits in [head, tail, &mut self.grown_bits, &mut self.relocated_bits] {
+        for bits in [
+            head,
+            tail,
+            &mut self.grown_bits,
+            &mut self.relocated_bits,
+            &mut self.changed_bits,
+        ] {
             bits.clear();
             bits.resize(robots.div_ceil(64), 0);
         }
         self.grown.clear();
+        self.changed.clear();
     }
 
     /// Every robot of a fleet of `robots` moved, was relocated and grew.
@@ -152,9 +164,31 @@ impl Moved {
             for k in PartKind::BOTH {
                 self.mark(k, x);
             }
+            self.mark_changed(x);
             self.mark_relocated(x);
             self.mark_grown(x);
         }
+    }
+
+    /// Lists robot `x` as changed (its plan moved, or it came back into service); robots are
+    /// listed in increasing order.
+    pub fn mark_changed(&mut self, x: RobotIdx) {
+        debug_assert!(self.changed.last().is_none_or(|&c| c < x));
+        self.changed.push(x);
+        self.changed_bits[x / 64] |= 1 << (x % 64);
+    }
+
+    /// The changed robots, in robot order.
+    pub fn changed(&self) -> &[RobotIdx] {
+        &self.changed
+    }
+
+    /// Whether robot `x` changed.
+    #[inline]
+    pub fn has_changed(&self, x: RobotIdx) -> bool {
+        self.changed_bits
+            .get(x / 64)
+            .is_some_and(|w| w & (1 << (x % 64)) != 0)
     }
 
     /// Marks robot `x` as relocated.

@@ -503,7 +503,6 @@ struct RoundBuffers {
     best: RobotBids,
     touched: Vec<bool>,
     changed: Vec<bool>,
-    changed_list: Vec<RobotIdx>,
     stale: Vec<bool>,
 }
 
@@ -513,8 +512,6 @@ struct Round {
     touched: Vec<bool>,
     /// Robots whose plan the last round changed.
     changed: Vec<bool>,
-    /// The robots of `changed`, listed (made by [`Round::note_changes`]).
-    changed_list: Vec<RobotIdx>,
     /// Robots whose pairs kept from last round are looked at afresh: changed or inactive.
     stale: Vec<bool>,
     /// Each robot's cheapest bid this round.
@@ -539,7 +536,6 @@ impl Round {
             mut best,
             touched: mut in_scope,
             mut changed,
-            mut changed_list,
             mut stale,
         } = bufs;
         best.reset(nr);
@@ -550,12 +546,10 @@ impl Round {
         for &r in touched {
             in_scope[r] = true;
         }
-        changed_list.clear();
         stale.clear();
         Round {
             touched: in_scope,
             changed,
-            changed_list,
             stale,
             best,
             item_bids: Vec::new(),
@@ -571,7 +565,6 @@ impl Round {
             best: self.best,
             touched: self.touched,
             changed: self.changed,
-            changed_list: self.changed_list,
             stale: self.stale,
         }
     }
@@ -582,12 +575,9 @@ impl Round {
         self.item_bids.clear();
     }
 
-    /// Lists the changed robots, and those whose kept pairs are stale.
+    /// Marks the robots whose kept pairs are stale.
     fn note_changes(&mut self, sched: &Schedule) {
         let nr = sched.plans.len();
-        self.changed_list.clear();
-        self.changed_list
-            .extend((0..nr).filter(|&x| self.changed[x]));
         self.stale.clear();
         let stale = (0..nr).map(|x| self.changed[x] || !sched.plans[x].active);
         self.stale.extend(stale);

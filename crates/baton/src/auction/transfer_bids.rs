@@ -143,16 +143,16 @@ impl Auction {
         let old = self.book.take_old_block(i, k).filter(|_| cache);
         let afresh = round.first
             || old.as_ref().is_none_or(|o| o.ends != ends)
-            || (filter.reads_more_than_places() && round.changed[r]);
+            || (filter.reads_more_than_places() && moved.has_changed(r));
         // The joining robots to look at: every one the index finds near the item (or the whole
         // fleet), or, for a kept block, the grown ones.
         let mut to_look = std::mem::take(&mut self.near);
         // Where the filters read only places, a robot that changed and did not grow fails what
         // it failed.
-        let grown = (!filter.reads_more_than_places()).then_some(moved);
+        let places_only = !filter.reads_more_than_places();
         self.robots_to_look(
             &pts,
-            (round, grown),
+            (moved, places_only),
             (afresh, indexed),
             sched.plans.len(),
             &mut to_look,
@@ -200,7 +200,7 @@ impl Auction {
     /// The joining robots [`Auction::block_for`] looks at for an item at `pts`, in robot order,
     /// into `out`. A block made `afresh`: the robots the plan index finds near the item
     /// (`indexed`), else all `robots`. A kept block: the robots that changed since the last
-    /// round, or of them only those that grew when `grown` is given (see
+    /// round, or of them only those that grew when the filters read `places_only` (see
     /// [`Auction::block_for`]); when more than [`CHANGED_SCAN_MAX`] did (every moving robot
     /// reports before a request), those the index finds near the item instead, the same ones
     /// once the filters have passed them (the index returns a superset of the robots the
@@ -208,21 +208,26 @@ impl Auction {
     fn robots_to_look(
         &mut self,
         pts: &[Option<(f64, f64)>; 2],
-        (round, grown): (&Round, Option<&Moved>),
+        (moved, places_only): (&Moved, bool),
         (afresh, indexed): (bool, bool),
         robots: usize,
         out: &mut Vec<RobotIdx>,
     ) {
         out.clear();
-        let list = grown.map_or(&round.changed_list[..], |g| g.grown());
+        let list = if places_only {
+            moved.grown()
+        } else {
+            moved.changed()
+        };
         match (afresh, indexed) {
             (true, true) => self.legs.near(pts, out),
             (true, false) => out.extend(0..robots),
             (false, true) if list.len() > CHANGED_SCAN_MAX => {
                 self.legs.near(pts, out);
-                match grown {
-                    Some(g) => out.retain(|&s| g.has_grown(s)),
-                    None => out.retain(|&s| round.changed[s]),
+                if places_only {
+                    out.retain(|&s| moved.has_grown(s));
+                } else {
+                    out.retain(|&s| moved.has_changed(s));
                 }
             }
             (false, _) => out.extend_from_slice(list),
