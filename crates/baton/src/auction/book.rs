@@ -243,13 +243,13 @@ impl BidBook {
                 if !(head || tail || revived) {
                     continue;
                 }
-                moved.mark_changed(x);
+                moved.changed.push(x);
                 let same_route = p.route_version == v.route && !revived;
                 if !same_route || v.start.is_none() || start_place(p) != v.start {
-                    moved.mark_relocated(x);
+                    moved.relocated.push(x);
                 }
                 if !same_route || !reach_shrank(sc, p, v.start) {
-                    moved.mark_grown(x);
+                    moved.grown.push(x);
                 }
             }
         } else {

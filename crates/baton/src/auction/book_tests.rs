@@ -142,7 +142,11 @@ fn begin_round_sees_moved_plans_and_moved_tails_apart() {
             "no record: everything moved"
         );
     }
-    assert_eq!(moved.grown(), [0, 1, 2, 3], "no record: every robot grew");
+    assert_eq!(
+        moved.grown.list(),
+        [0, 1, 2, 3],
+        "no record: every robot grew"
+    );
     sched.plans[0].version += 1;
     sched.plans[2].tail_version += 1;
     // Robot 3's route changed.
@@ -152,26 +156,30 @@ fn begin_round_sees_moved_plans_and_moved_tails_apart() {
     let which = |moved: &Moved, k| (0..4).filter(|&x| moved.has(k, x)).collect::<Vec<_>>();
     assert_eq!(which(&moved, PartKind::Head), [0, 3]);
     assert_eq!(which(&moved, PartKind::Tail), [2]);
-    assert_eq!(moved.grown(), [3], "same route and Start: no new reach");
-    assert_eq!(moved.changed(), [0, 2, 3]);
-    assert!(moved.has_grown(3) && !moved.has_grown(0) && !moved.has_grown(2));
+    assert_eq!(
+        moved.grown.list(),
+        [3],
+        "same route and Start: no new reach"
+    );
+    assert_eq!(moved.changed.list(), [0, 2, 3]);
+    assert!(moved.grown.has(3) && !moved.grown.has(0) && !moved.grown.has(2));
     book.begin_round(&sc, &sched, &mut moved);
     for k in PartKind::BOTH {
         assert!(which(&moved, k).is_empty(), "recorded again");
     }
-    assert!(moved.grown().is_empty());
+    assert!(moved.grown.list().is_empty());
     // A robot taken out of service and put back, its version unmoved, grew.
     sched.plans[1].active = false;
     book.begin_round(&sc, &sched, &mut moved);
     assert!(
-        moved.grown().is_empty(),
+        moved.grown.list().is_empty(),
         "out of service: nothing new to look at"
     );
     sched.plans[1].active = true;
     book.begin_round(&sc, &sched, &mut moved);
-    assert_eq!(moved.grown(), [1], "back in service");
-    assert_eq!(moved.changed(), [1]);
-    assert!(moved.relocated(1));
+    assert_eq!(moved.grown.list(), [1], "back in service");
+    assert_eq!(moved.changed.list(), [1]);
+    assert!(moved.relocated.has(1));
 }
 
 /// A set of `robots` moved, for both kinds of part.

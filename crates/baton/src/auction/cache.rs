@@ -117,6 +117,42 @@ pub(super) fn deps_hold(sched: &Schedule, deps: &Deps, kind: PartKind) -> bool {
         .all(|d| d.version == kind.version(&sched.plans[d.robot]))
 }
 
+/// A set of robots listed in robot order, with one bit per robot for lookups.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub(super) struct RobotList {
+    list: Vec<RobotIdx>,
+    bits: Vec<u64>,
+}
+
+impl RobotList {
+    /// Empty, for a fleet of `robots` (the allocations kept).
+    fn clear(&mut self, robots: usize) {
+        self.list.clear();
+        self.bits.clear();
+        self.bits.resize(robots.div_ceil(64), 0);
+    }
+
+    /// Adds robot `x`, above every robot already in.
+    pub fn push(&mut self, x: RobotIdx) {
+        debug_assert!(self.list.last().is_none_or(|&y| y < x));
+        self.list.push(x);
+        self.bits[x / 64] |= 1 << (x % 64);
+    }
+
+    /// The robots, in robot order.
+    pub fn list(&self) -> &[RobotIdx] {
+        &self.list
+    }
+
+    /// Whether robot `x` is in.
+    #[inline]
+    pub fn has(&self, x: RobotIdx) -> bool {
+        self.bits
+            .get(x / 64)
+            .is_some_and(|w| w & (1 << (x % 64)) != 0)
+    }
+}
+
 /// The robots whose plan (for head parts) or plan tail (for tail parts) moved since the kept
 /// blocks were made: one bit per robot. Of the moved robots, those whose plan may now pass a
 /// pair filter it failed then are also listed as *grown* (see
@@ -127,101 +163,37 @@ pub(super) fn deps_hold(sched: &Schedule, deps: &Deps, kind: PartKind) -> bool {
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub(super) struct Moved {
     bits: ByPart<Vec<u64>>,
-    /// The grown robots, in robot order.
-    grown: Vec<RobotIdx>,
-    /// `grown` as one bit per robot.
-    grown_bits: Vec<u64>,
-    /// The relocated robots, one bit per robot.
-    relocated_bits: Vec<u64>,
-    /// The robots whose plan moved or that came back into service, in robot order.
-    changed: Vec<RobotIdx>,
-    /// `changed` as one bit per robot.
-    changed_bits: Vec<u64>,
+    /// The robots whose plan moved or that came back into service.
+    pub changed: RobotList,
+    /// The changed robots whose places moved.
+    pub relocated: RobotList,
+    /// The changed robots that may pass a filter they failed.
+    pub grown: RobotList,
 }
 
 impl Moved {
     /// Nothing moved, for a fleet of `robots` (the allocations kept).
     pub fn clear(&mut self, robots: usize) {
-        let [head, tail] = &mut self.bits.0;
-        for bits in [
-            head,
-            tail,
-            &mut self.grown_bits,
-            &mut self.relocated_bits,
-            &mut self.changed_bits,
-        ] {
+        for bits in &mut self.bits.0 {
             bits.clear();
             bits.resize(robots.div_ceil(64), 0);
         }
-        self.grown.clear();
-        self.changed.clear();
+        for set in [&mut self.changed, &mut self.relocated, &mut self.grown] {
+            set.clear(robots);
+        }
     }
 
-    /// Every robot of a fleet of `robots` moved, was relocated and grew.
+    /// Every robot of a fleet of `robots` moved, changed, was relocated and grew.
     pub fn all(&mut self, robots: usize) {
         self.clear(robots);
         for x in 0..robots {
             for k in PartKind::BOTH {
                 self.mark(k, x);
             }
-            self.mark_changed(x);
-            self.mark_relocated(x);
-            self.mark_grown(x);
+            for set in [&mut self.changed, &mut self.relocated, &mut self.grown] {
+                set.push(x);
+            }
         }
-    }
-
-    /// Lists robot `x` as changed (its plan moved, or it came back into service); robots are
-    /// listed in increasing order.
-    pub fn mark_changed(&mut self, x: RobotIdx) {
-        debug_assert!(self.changed.last().is_none_or(|&c| c < x));
-        self.changed.push(x);
-        self.changed_bits[x / 64] |= 1 << (x % 64);
-    }
-
-    /// The changed robots, in robot order.
-    pub fn changed(&self) -> &[RobotIdx] {
-        &self.changed
-    }
-
-    /// Whether robot `x` changed.
-    #[inline]
-    pub fn has_changed(&self, x: RobotIdx) -> bool {
-        self.changed_bits
-            .get(x / 64)
-            .is_some_and(|w| w & (1 << (x % 64)) != 0)
-    }
-
-    /// Marks robot `x` as relocated.
-    pub fn mark_relocated(&mut self, x: RobotIdx) {
-        self.relocated_bits[x / 64] |= 1 << (x % 64);
-    }
-
-    /// Whether robot `x`'s places moved.
-    #[inline]
-    pub fn relocated(&self, x: RobotIdx) -> bool {
-        self.relocated_bits
-            .get(x / 64)
-            .is_some_and(|w| w & (1 << (x % 64)) != 0)
-    }
-
-    /// Lists robot `x` as grown; robots are listed in increasing order.
-    pub fn mark_grown(&mut self, x: RobotIdx) {
-        debug_assert!(self.grown.last().is_none_or(|&g| g < x));
-        self.grown.push(x);
-        self.grown_bits[x / 64] |= 1 << (x % 64);
-    }
-
-    /// The grown robots, in robot order.
-    pub fn grown(&self) -> &[RobotIdx] {
-        &self.grown
-    }
-
-    /// Whether robot `x` grew.
-    #[inline]
-    pub fn has_grown(&self, x: RobotIdx) -> bool {
-        self.grown_bits
-            .get(x / 64)
-            .is_some_and(|w| w & (1 << (x % 64)) != 0)
     }
 
     /// Marks robot `x` as moved for parts of kind `k`.

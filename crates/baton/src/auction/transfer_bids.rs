@@ -143,7 +143,7 @@ impl Auction {
         let old = self.book.take_old_block(i, k).filter(|_| cache);
         let afresh = round.first
             || old.as_ref().is_none_or(|o| o.ends != ends)
-            || (filter.reads_more_than_places() && moved.has_changed(r));
+            || (filter.reads_more_than_places() && moved.changed.has(r));
         // The joining robots to look at: every one the index finds near the item (or the whole
         // fleet), or, for a kept block, the grown ones.
         let mut to_look = std::mem::take(&mut self.near);
@@ -169,7 +169,7 @@ impl Auction {
             // A joining robot whose places did not move passes as it did (its plan still
             // active; the ties are checked again).
             let refilter =
-                round.stale[job.s] && (moved.relocated(job.s) || !sched.plans[job.s].active);
+                round.stale[job.s] && (moved.relocated.has(job.s) || !sched.plans[job.s].active);
             let pass = if afresh || refilter {
                 filter.passes(&held, job.s)
             } else {
@@ -215,9 +215,9 @@ impl Auction {
     ) {
         out.clear();
         let list = if places_only {
-            moved.grown()
+            moved.grown.list()
         } else {
-            moved.changed()
+            moved.changed.list()
         };
         match (afresh, indexed) {
             (true, true) => self.legs.near(pts, out),
@@ -225,9 +225,9 @@ impl Auction {
             (false, true) if list.len() > CHANGED_SCAN_MAX => {
                 self.legs.near(pts, out);
                 if places_only {
-                    out.retain(|&s| moved.has_grown(s));
+                    out.retain(|&s| moved.grown.has(s));
                 } else {
-                    out.retain(|&s| moved.has_changed(s));
+                    out.retain(|&s| moved.changed.has(s));
                 }
             }
             (false, _) => out.extend_from_slice(list),
