@@ -503,7 +503,6 @@ struct RoundBuffers {
     best: RobotBids,
     touched: Vec<bool>,
     changed: Vec<bool>,
-    stale: Vec<bool>,
 }
 
 /// What one call of [`Auction::rounds`] tracks from round to round, beside the bid book.
@@ -512,8 +511,6 @@ struct Round {
     touched: Vec<bool>,
     /// Robots whose plan the last round changed.
     changed: Vec<bool>,
-    /// Robots whose pairs kept from last round are looked at afresh: changed or inactive.
-    stale: Vec<bool>,
     /// Each robot's cheapest bid this round.
     best: RobotBids,
     /// Under the fleet rule, each pending item's insertion bids this round.
@@ -536,7 +533,6 @@ impl Round {
             mut best,
             touched: mut in_scope,
             mut changed,
-            mut stale,
         } = bufs;
         best.reset(nr);
         for v in [&mut in_scope, &mut changed] {
@@ -546,11 +542,9 @@ impl Round {
         for &r in touched {
             in_scope[r] = true;
         }
-        stale.clear();
         Round {
             touched: in_scope,
             changed,
-            stale,
             best,
             item_bids: Vec::new(),
             first: true,
@@ -565,7 +559,6 @@ impl Round {
             best: self.best,
             touched: self.touched,
             changed: self.changed,
-            stale: self.stale,
         }
     }
 
@@ -573,13 +566,5 @@ impl Round {
     fn start(&mut self) {
         self.best.clear();
         self.item_bids.clear();
-    }
-
-    /// Marks the robots whose kept pairs are stale.
-    fn note_changes(&mut self, sched: &Schedule) {
-        let nr = sched.plans.len();
-        self.stale.clear();
-        let stale = (0..nr).map(|x| self.changed[x] || !sched.plans[x].active);
-        self.stale.extend(stale);
     }
 }

@@ -50,7 +50,6 @@ impl Auction {
         let mut moved = std::mem::take(&mut self.moved);
         let mut boxes = std::mem::take(&mut self.boxes);
         self.book.begin_round(sc, sched, &mut moved);
-        round.note_changes(sched);
         {
             let indexed = !self.scan_all_pairs && self.legs.update(sc, sched);
             let scoped = self.scope == TransferScope::Touched;
@@ -168,8 +167,7 @@ impl Auction {
             had.mark(job.s);
             // A joining robot whose places did not move passes as it did (its plan still
             // active; the ties are checked again).
-            let refilter =
-                round.stale[job.s] && (moved.relocated.has(job.s) || !sched.plans[job.s].active);
+            let refilter = moved.relocated.has(job.s) || !sched.plans[job.s].active;
             let pass = if afresh || refilter {
                 filter.passes(&held, job.s)
             } else {
