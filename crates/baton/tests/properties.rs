@@ -32,8 +32,8 @@ use baton::stn::{component, components, refresh_all, Stn};
 use baton::transfer::{best_joint, best_transfer, holder_side, Part, TransferScratch};
 use baton::units::{Cost, Time};
 use common::{
-    close, describe, even_robots_wait_until, handover_waits, no_transfers, report,
-    robots_progress_to, rounds_and_moves, scenarios, GenOpts, Windows,
+    cancel_a_handed_over_item, close, describe, even_robots_wait_until, handover_waits,
+    no_transfers, report, robots_progress_to, rounds_and_moves, scenarios, GenOpts, Windows,
 };
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
@@ -640,15 +640,16 @@ proptest! {
     fn the_cache_changes_no_bid_as_robots_progress(
         sc in scenarios(GenOpts::busy()),
         touched in any::<bool>(),
-        ties in any::<bool>(),
+        max_tied in proptest::option::of(2usize..=3),
     ) {
         // One request at a time, every 2 time units, the robots' progress reported before
         // each: half of them drive their first leg on schedule (their Starts move, their plan
         // tails do not, so the tail parts of transfer bids stay cached), the others stand still
         // and fall late or stray off their legs; now and then a robot with nothing to do goes
-        // out of service and comes back two requests later, its plan untouched. With the
-        // transfer scope or not, the bound on tied groups or not. Cache on and off: the same
-        // plans, the same moves applied.
+        // out of service and comes back two requests later, its plan untouched, and an item
+        // handed over is cancelled (which can shrink the tie group of a robot whose plan it
+        // leaves alone). With the transfer scope or not, with no bound on tied groups or a
+        // bound of 2 or 3. Cache on and off: the same plans, the same moves applied.
         let order = online_order(&sc);
         let mut runs = Vec::new();
         for cache in [true, false] {
@@ -657,9 +658,7 @@ proptest! {
             if touched {
                 auction.scope = baton::auction::TransferScope::Touched;
             }
-            if ties {
-                auction.max_tied = Some(2);
-            }
+            auction.max_tied = max_tied;
             refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans");
             for (i, &m) in order.iter().enumerate() {
                 // A request every 2 time units (or at its release, if later).
@@ -671,6 +670,9 @@ proptest! {
                     }
                 } else if i % 4 == 3 {
                     sched.plans.iter_mut().for_each(|p| p.active = true);
+                }
+                if i % 5 == 4 {
+                    cancel_a_handed_over_item(&sc, &mut sched, auction.stn());
                 }
                 refresh_all(&sc, &mut sched, auction.stn()).expect("no new ties");
                 auction.run(&sc, &mut sched, &mut vec![m]);

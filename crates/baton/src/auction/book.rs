@@ -10,7 +10,7 @@
 use super::cache::{
     deps_hold, key, key_item, Deps, FastMap, Moved, PartKind, PlanRead, TransferJob,
 };
-use super::filters::{reach_shrank, start_place};
+use super::filters::{reach_shrank, start_place, TieGroups};
 use crate::insert::Insertion;
 use crate::map::NodeId;
 use crate::model::{ItemIdx, RobotIdx, Scenario};
@@ -60,6 +60,9 @@ pub(super) struct PlanVersions {
     pub start: Option<NodeId>,
     /// Whether the robot took bids ([`crate::schedule::Plan::active`]).
     pub active: bool,
+    /// Its tie group and the group's size ([`TieGroups::tie`]) under the bound on ties, else
+    /// `None`.
+    pub tie: Option<(usize, usize)>,
 }
 
 /// The transfer bids of one round for one item and holder, one per joining robot that passed
@@ -223,9 +226,18 @@ impl BidBook {
     /// whose places moved marked relocated (another route, or the Start or what it carries
     /// elsewhere) and those whose plan may pass a filter it failed then listed as grown (all
     /// but the robots whose route is the same and whose Start stayed or moved within its first
-    /// leg: see [`reach_shrank`]); the kept blocks
-    /// become `old_blocks`, and the versions now are recorded.
-    pub fn begin_round(&mut self, sc: &Scenario, sched: &Schedule, moved: &mut Moved) {
+    /// leg: see [`reach_shrank`]); the kept blocks become `old_blocks`, and the versions now
+    /// are recorded. Under the bound on ties (`ties`, the schedule's groups now), a robot whose
+    /// group or its size changed is listed as changed too, its plan moved or not: a hand-over
+    /// made or undone between two other robots changes the groups of every robot tied to them.
+    pub fn begin_round(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        ties: Option<&TieGroups>,
+        moved: &mut Moved,
+    ) {
+        let tie_of = |x: RobotIdx| ties.map(|t| t.tie(x));
         let robots = sched.plans.len();
         if self.seen.len() == robots {
             moved.clear(robots);
@@ -240,7 +252,7 @@ impl BidBook {
                 }
                 // A robot back in service may pass every filter, its version unmoved or not.
                 let revived = p.active && !v.active;
-                if !(head || tail || revived) {
+                if !(head || tail || revived || tie_of(x) != v.tie) {
                     continue;
                 }
                 moved.changed.push(x);
@@ -256,13 +268,15 @@ impl BidBook {
             moved.all(robots);
         }
         self.seen.clear();
-        self.seen.extend(sched.plans.iter().map(|p| PlanVersions {
-            plan: p.version,
-            tail: p.tail_version,
-            route: p.route_version,
-            start: start_place(p),
-            active: p.active,
-        }));
+        self.seen
+            .extend(sched.plans.iter().enumerate().map(|(x, p)| PlanVersions {
+                plan: p.version,
+                tail: p.tail_version,
+                route: p.route_version,
+                start: start_place(p),
+                active: p.active,
+                tie: tie_of(x),
+            }));
         std::mem::swap(&mut self.old_blocks, &mut self.blocks);
         self.blocks.clear();
         self.by_key.clear();

@@ -115,7 +115,7 @@ fn resume_carries_only_a_complete_record_and_marks_what_moved() {
         !book.resume(&sched, true, &mut changed),
         "nothing recorded yet"
     );
-    book.begin_round(&sc, &sched, &mut Moved::default());
+    book.begin_round(&sc, &sched, None, &mut Moved::default());
     book.end_blocks();
     assert!(book.resume(&sched, true, &mut changed));
     assert_eq!(changed, [false; 4]);
@@ -135,7 +135,7 @@ fn begin_round_sees_moved_plans_and_moved_tails_apart() {
     let mut sched = empty(&sc);
     let mut book = BidBook::default();
     let mut moved = Moved::default();
-    book.begin_round(&sc, &sched, &mut moved);
+    book.begin_round(&sc, &sched, None, &mut moved);
     for k in PartKind::BOTH {
         assert!(
             (0..3).all(|x| moved.has(k, x)),
@@ -152,7 +152,7 @@ fn begin_round_sees_moved_plans_and_moved_tails_apart() {
     // Robot 3's route changed.
     sched.plans[3].version += 1;
     sched.plans[3].route_version += 1;
-    book.begin_round(&sc, &sched, &mut moved);
+    book.begin_round(&sc, &sched, None, &mut moved);
     let which = |moved: &Moved, k| (0..4).filter(|&x| moved.has(k, x)).collect::<Vec<_>>();
     assert_eq!(which(&moved, PartKind::Head), [0, 3]);
     assert_eq!(which(&moved, PartKind::Tail), [2]);
@@ -163,23 +163,76 @@ fn begin_round_sees_moved_plans_and_moved_tails_apart() {
     );
     assert_eq!(moved.changed.list(), [0, 2, 3]);
     assert!(moved.grown.has(3) && !moved.grown.has(0) && !moved.grown.has(2));
-    book.begin_round(&sc, &sched, &mut moved);
+    book.begin_round(&sc, &sched, None, &mut moved);
     for k in PartKind::BOTH {
         assert!(which(&moved, k).is_empty(), "recorded again");
     }
     assert!(moved.grown.list().is_empty());
     // A robot taken out of service and put back, its version unmoved, grew.
     sched.plans[1].active = false;
-    book.begin_round(&sc, &sched, &mut moved);
+    book.begin_round(&sc, &sched, None, &mut moved);
     assert!(
         moved.grown.list().is_empty(),
         "out of service: nothing new to look at"
     );
     sched.plans[1].active = true;
-    book.begin_round(&sc, &sched, &mut moved);
+    book.begin_round(&sc, &sched, None, &mut moved);
     assert_eq!(moved.grown.list(), [1], "back in service");
     assert_eq!(moved.changed.list(), [1]);
     assert!(moved.relocated.has(1));
+}
+
+#[test]
+fn under_the_tie_bound_a_robot_whose_group_shrank_changed() {
+    use crate::auction::filters::TieGroups;
+    use crate::schedule::ActionKind;
+    let sc = scenario();
+    let mut sched = empty(&sc);
+    // Hand-overs 0 → 1 and 1 → 2 tie robots 0, 1 and 2 into one group of 3.
+    let tie = |sched: &mut Schedule, from: RobotIdx, to: RobotIdx| {
+        for (x, kind, partner) in [
+            (from, ActionKind::TransferSend, to),
+            (to, ActionKind::TransferReceive, from),
+        ] {
+            let plan = &mut sched.plans[x];
+            let mut half = plan.actions[0];
+            half.kind = kind;
+            half.partner = Some(partner);
+            plan.actions.insert(1, half);
+            plan.version += 1;
+        }
+    };
+    tie(&mut sched, 0, 1);
+    tie(&mut sched, 1, 2);
+    let mut book = BidBook::default();
+    let mut moved = Moved::default();
+    book.begin_round(&sc, &sched, Some(&TieGroups::of(&sched)), &mut moved);
+    // The hand-over 1 → 2 undone (its item cancelled): robots 1 and 2 change, and robot 0's
+    // group falls to 2 with its plan as it was.
+    let mut untied = sched.clone();
+    for x in [1, 2] {
+        let plan = &mut untied.plans[x];
+        plan.actions
+            .retain(|a| a.partner.is_none_or(|y| y + x != 3));
+        plan.version += 1;
+    }
+    assert_eq!(TieGroups::of(&untied).tie(0), (0, 2));
+    let mut kept = book.clone();
+    kept.begin_round(&sc, &untied, Some(&TieGroups::of(&untied)), &mut moved);
+    assert_eq!(
+        moved.changed.list(),
+        [0, 1, 2],
+        "robot 0 may now pass the tie bound with robots it failed it with"
+    );
+    assert!(
+        !moved.relocated.has(0) && !moved.grown.has(0),
+        "nothing moved"
+    );
+    // Without the bound, only the plans that changed.
+    let mut untied_only = BidBook::default();
+    untied_only.begin_round(&sc, &sched, None, &mut moved);
+    untied_only.begin_round(&sc, &untied, None, &mut moved);
+    assert_eq!(moved.changed.list(), [1, 2]);
 }
 
 /// A set of `robots` moved, for both kinds of part.
@@ -230,7 +283,7 @@ fn old_jobs_are_found_where_they_were_or_by_key() {
             jobs,
         });
     }
-    book.begin_round(&sc, &sched, &mut Moved::default());
+    book.begin_round(&sc, &sched, None, &mut Moved::default());
     let mut take = |i, k| book.take_old_block(i, k).map(|b| (b.jobs[0].s, b.ends[0]));
     assert_eq!(take(0, 10), Some((1, Some(1))), "in place");
     assert_eq!(take(0, 30), Some((3, Some(3))), "moved up");

@@ -42,6 +42,28 @@ pub fn tie_groups(sched: &Schedule) -> (Vec<usize>, Vec<usize>) {
     (group, size)
 }
 
+/// The schedule's [`tie_groups`], as the bound on ties reads them.
+pub(super) struct TieGroups {
+    group: Vec<usize>,
+    size: Vec<usize>,
+}
+
+impl TieGroups {
+    /// The groups of `sched` as it is now.
+    pub fn of(sched: &Schedule) -> Self {
+        let (group, size) = tie_groups(sched);
+        TieGroups { group, size }
+    }
+
+    /// Robot `x`'s group (its smallest robot) and that group's size: all that the bound on ties
+    /// reads of x ([`PairFilter::tied_ok`]), so a pair of robots whose two ties are unchanged
+    /// gets the same answer.
+    pub fn tie(&self, x: RobotIdx) -> (usize, usize) {
+        let g = self.group[x];
+        (g, self.size[g])
+    }
+}
+
 impl Auction {
     /// Whether applying transfer `mv` would tie groups of plans into one larger than
     /// [`Auction::max_tied`].
@@ -203,13 +225,11 @@ pub(super) struct HeldPortion {
 }
 
 /// The bound on tied groups with the schedule's groups ([`tie_groups`]).
-struct TieCap {
+struct TieCap<'a> {
     /// [`Auction::max_tied`].
     cap: usize,
-    /// Each robot's group.
-    group: Vec<usize>,
-    /// Each group's size.
-    size: Vec<usize>,
+    /// The schedule's groups.
+    groups: &'a TieGroups,
 }
 
 /// The cheap filters of one transfer round, in the order they are cheapest.
@@ -220,19 +240,20 @@ pub(super) struct PairFilter<'a> {
     scoped: bool,
     touched: &'a [bool],
     /// [`Auction::max_tied`] with the schedule's [`tie_groups`].
-    ties: Option<TieCap>,
+    ties: Option<TieCap<'a>>,
     /// The plans' boxes, on maps where they bound distances.
     boxes: Option<&'a PlanBoxes>,
 }
 
 impl<'a> PairFilter<'a> {
-    /// The filters for `sched` as it is now.
+    /// The filters for `sched` as it is now; `ties`, the bound on ties with the schedule's
+    /// groups now.
     pub fn new(
         sc: &'a Scenario,
         sched: &'a Schedule,
         scoped: bool,
         touched: &'a [bool],
-        max_tied: Option<usize>,
+        ties: Option<(usize, &'a TieGroups)>,
         boxes: Option<&'a PlanBoxes>,
     ) -> Self {
         PairFilter {
@@ -240,10 +261,7 @@ impl<'a> PairFilter<'a> {
             sched,
             scoped,
             touched,
-            ties: max_tied.map(|cap| {
-                let (group, size) = tie_groups(sched);
-                TieCap { cap, group, size }
-            }),
+            ties: ties.map(|(cap, groups)| TieCap { cap, groups }),
             boxes,
         }
     }
@@ -258,8 +276,8 @@ impl<'a> PairFilter<'a> {
     /// Whether a hand-over between r and s would keep the tie groups within bounds.
     pub fn tied_ok(&self, r: RobotIdx, s: RobotIdx) -> bool {
         self.ties.as_ref().is_none_or(|t| {
-            let (a, b) = (t.group[r], t.group[s]);
-            a == b || t.size[a] + t.size[b] <= t.cap
+            let ((a, na), (b, nb)) = (t.groups.tie(r), t.groups.tie(s));
+            a == b || na + nb <= t.cap
         })
     }
 

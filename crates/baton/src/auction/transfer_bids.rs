@@ -9,7 +9,7 @@
 
 use super::bids::{Bid, Worker};
 use super::cache::{ByPart, Moved, PartBid, PartKind, PlanRead, TransferJob};
-use super::filters::{HeldPortion, PairFilter};
+use super::filters::{HeldPortion, PairFilter, TieGroups};
 use super::{Auction, Round, TransferScope};
 use crate::model::{RobotIdx, Scenario};
 use crate::moves::{custody, Evaluator};
@@ -49,13 +49,16 @@ impl Auction {
         }
         let mut moved = std::mem::take(&mut self.moved);
         let mut boxes = std::mem::take(&mut self.boxes);
-        self.book.begin_round(sc, sched, &mut moved);
+        let groups = self.max_tied.map(|_| TieGroups::of(sched));
+        self.book
+            .begin_round(sc, sched, groups.as_ref(), &mut moved);
         {
             let indexed = !self.scan_all_pairs && self.legs.update(sc, sched);
             let scoped = self.scope == TransferScope::Touched;
             let boxed = boxes.update(sc, sched);
             let boxes = boxed.then_some(&boxes);
-            let filter = PairFilter::new(sc, sched, scoped, &round.touched, self.max_tied, boxes);
+            let ties = self.max_tied.zip(groups.as_ref());
+            let filter = PairFilter::new(sc, sched, scoped, &round.touched, ties, boxes);
             for i in 0..self.book.custody.len() {
                 if self.stop() {
                     break;

@@ -407,6 +407,29 @@ pub fn robots_progress_to(sc: &Scenario, sched: &mut Schedule, now: Time) -> usi
     moved
 }
 
+/// Cancels the first item (in item order) that some plan hands over, as a cancelled request
+/// would: every action on it leaves the plans, and the plans it left are refreshed. The hand-over
+/// it undoes can split the tie group of robots whose plans it does not touch. Returns the item,
+/// if any was handed over.
+pub fn cancel_a_handed_over_item(
+    sc: &Scenario,
+    sched: &mut Schedule,
+    stn: &mut Stn,
+) -> Option<ItemIdx> {
+    let m = sched
+        .plans
+        .iter()
+        .flat_map(|p| &p.actions)
+        .filter(|a| a.kind == ActionKind::TransferSend)
+        .filter_map(|a| a.item)
+        .min()?;
+    assert!(
+        baton::moves::remove_items(sc, sched, &[m], stn),
+        "removing an item times"
+    );
+    Some(m)
+}
+
 /// The counters two runs must share when they differ only in what they cache or how many
 /// robots they ask: the rounds, and the insertions, transfers, joint bids and relay collapses
 /// applied.
