@@ -42,6 +42,16 @@ pub fn row(name: &str, value: &str) -> String {
     format!("  {name:<13}{value}")
 }
 
+/// What the auction line says of runs whose transfer bids were cut
+/// ([`baton::auction::IDLE_ROUND_CAP`]): nothing when none was, which is every correct run.
+pub fn transfers_cut_text(cut: u64) -> String {
+    if cut == 0 {
+        String::new()
+    } else {
+        format!(", transfer bids cut in {cut} runs (a wrong bid won over and over)")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

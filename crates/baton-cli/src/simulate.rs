@@ -3,7 +3,7 @@
 //! it with the independent checker. Exit 0 when the history is valid, 1 when not.
 
 use crate::files::{load_scenario, write_output};
-use crate::show::{num, row};
+use crate::show::{num, row, transfers_cut_text};
 use crate::Outcome;
 use anyhow::{anyhow, bail, Context};
 use baton::check::check_history;
@@ -215,14 +215,4 @@ fn summary(out: &SimOutcome, wall: f64, transfers: bool, items: usize) -> String
         );
     }
     text
-}
-
-/// What the auction line says of runs whose transfer bids were cut
-/// ([`baton::auction::IDLE_ROUND_CAP`]): nothing when none was, which is every correct run.
-pub(crate) fn transfers_cut_text(cut: u64) -> String {
-    if cut == 0 {
-        String::new()
-    } else {
-        format!(", transfer bids cut in {cut} runs (a wrong bid won over and over)")
-    }
 }

@@ -2,7 +2,7 @@
 //! auction, write the plan, and tell the user how good it is next to the lower bound.
 
 use crate::files::{load_scenario, write_output};
-use crate::show::{num, row, summary};
+use crate::show::{num, row, summary, transfers_cut_text};
 use crate::Outcome;
 use baton::auction::{solve, AuctionOptions, AuctionStats};
 use baton::format::{plan_file, write_plan, PlanFile};
@@ -130,7 +130,7 @@ fn report(
             "{} rounds, {} evaluations, {hit_rate:.1}% of bids from the cache{}",
             stats.rounds,
             stats.evaluations,
-            crate::simulate::transfers_cut_text(stats.transfers_cut)
+            transfers_cut_text(stats.transfers_cut)
         ),
     ));
     out.push('\n');
