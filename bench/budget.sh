@@ -39,7 +39,8 @@ for f in "${files[@]}"; do
     for arm in $arms; do
         flag=""; [ "$arm" = off ] && flag="--no-transfers"
         line="$("$baton" solve "$sc" $flag --improve "$budget" --out /dev/null 2>&1 | grep 'improver' || true)"
-        secs="$(sed -n 's/.*, \([0-9.]*\) s$/\1/p' <<<"$line")"
+        # The improver's time: "…, 1.000 s (best after …)" (the line may go on after it).
+        secs="$(grep -oE ', [0-9.]+ s( |;|$)' <<<"$line" | head -1 | grep -oE '[0-9.]+' || true)"
         iters="$(sed -n 's/.*improver[^0-9]*\([0-9]*\) iterations.*/\1/p' <<<"$line")"
         cut="$(sed -n 's/.*(\([0-9]*\) cut short).*/\1/p' <<<"$line")"
         ok="$(awk -v t="$secs" -v l="$limit" 'BEGIN { print (t != "" && t <= l) ? "yes" : "NO" }')"
