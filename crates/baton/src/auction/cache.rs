@@ -117,26 +117,49 @@ pub(super) fn deps_hold(sched: &Schedule, deps: &Deps, kind: PartKind) -> bool {
         .all(|d| d.version == kind.version(&sched.plans[d.robot]))
 }
 
+/// A set of robots as one bit per robot.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub(super) struct RobotBits(Vec<u64>);
+
+impl RobotBits {
+    /// Empty, for a fleet of `robots` (the allocation kept).
+    fn clear(&mut self, robots: usize) {
+        self.0.clear();
+        self.0.resize(robots.div_ceil(64), 0);
+    }
+
+    /// Adds robot `x`.
+    #[inline]
+    fn set(&mut self, x: RobotIdx) {
+        self.0[x / 64] |= 1 << (x % 64);
+    }
+
+    /// Whether robot `x` is in.
+    #[inline]
+    pub fn has(&self, x: RobotIdx) -> bool {
+        self.0.get(x / 64).is_some_and(|w| w & (1 << (x % 64)) != 0)
+    }
+}
+
 /// A set of robots listed in robot order, with one bit per robot for lookups.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub(super) struct RobotList {
     list: Vec<RobotIdx>,
-    bits: Vec<u64>,
+    bits: RobotBits,
 }
 
 impl RobotList {
     /// Empty, for a fleet of `robots` (the allocations kept).
     fn clear(&mut self, robots: usize) {
         self.list.clear();
-        self.bits.clear();
-        self.bits.resize(robots.div_ceil(64), 0);
+        self.bits.clear(robots);
     }
 
     /// Adds robot `x`, above every robot already in.
     pub fn push(&mut self, x: RobotIdx) {
         debug_assert!(self.list.last().is_none_or(|&y| y < x));
         self.list.push(x);
-        self.bits[x / 64] |= 1 << (x % 64);
+        self.bits.set(x);
     }
 
     /// The robots, in robot order.
@@ -147,9 +170,7 @@ impl RobotList {
     /// Whether robot `x` is in.
     #[inline]
     pub fn has(&self, x: RobotIdx) -> bool {
-        self.bits
-            .get(x / 64)
-            .is_some_and(|w| w & (1 << (x % 64)) != 0)
+        self.bits.has(x)
     }
 }
 
@@ -162,7 +183,7 @@ impl RobotList {
 /// back in service (whose versions need not move) are listed as *changed*.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub(super) struct Moved {
-    bits: ByPart<Vec<u64>>,
+    bits: ByPart<RobotBits>,
     /// The robots whose plan moved or that came back into service.
     pub changed: RobotList,
     /// The changed robots whose places moved.
@@ -175,8 +196,7 @@ impl Moved {
     /// Nothing moved, for a fleet of `robots` (the allocations kept).
     pub fn clear(&mut self, robots: usize) {
         for bits in &mut self.bits.0 {
-            bits.clear();
-            bits.resize(robots.div_ceil(64), 0);
+            bits.clear(robots);
         }
         for set in [&mut self.changed, &mut self.relocated, &mut self.grown] {
             set.clear(robots);
@@ -198,15 +218,13 @@ impl Moved {
 
     /// Marks robot `x` as moved for parts of kind `k`.
     pub fn mark(&mut self, k: PartKind, x: RobotIdx) {
-        self.bits[k][x / 64] |= 1 << (x % 64);
+        self.bits[k].set(x);
     }
 
     /// Whether robot `x` moved for parts of kind `k`.
     #[inline]
     pub fn has(&self, k: PartKind, x: RobotIdx) -> bool {
-        self.bits[k]
-            .get(x / 64)
-            .is_some_and(|w| w & (1 << (x % 64)) != 0)
+        self.bits[k].has(x)
     }
 }
 
