@@ -217,8 +217,7 @@ fn under_the_tie_bound_a_robot_whose_group_shrank_changed() {
         plan.version += 1;
     }
     assert_eq!(TieGroups::of(&untied).tie(0), (0, 2));
-    let mut kept = book.clone();
-    kept.begin_round(&sc, &untied, Some(&TieGroups::of(&untied)), &mut moved);
+    book.begin_round(&sc, &untied, Some(&TieGroups::of(&untied)), &mut moved);
     assert_eq!(
         moved.changed.list(),
         [0, 1, 2],

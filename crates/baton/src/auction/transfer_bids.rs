@@ -215,23 +215,19 @@ impl Auction {
         out: &mut Vec<RobotIdx>,
     ) {
         out.clear();
-        let list = if places_only {
-            moved.grown.list()
+        let kept = if places_only {
+            &moved.grown
         } else {
-            moved.changed.list()
+            &moved.changed
         };
         match (afresh, indexed) {
             (true, true) => self.legs.near(pts, out),
             (true, false) => out.extend(0..robots),
-            (false, true) if list.len() > CHANGED_SCAN_MAX => {
+            (false, true) if kept.list().len() > CHANGED_SCAN_MAX => {
                 self.legs.near(pts, out);
-                if places_only {
-                    out.retain(|&s| moved.grown.has(s));
-                } else {
-                    out.retain(|&s| moved.changed.has(s));
-                }
+                out.retain(|&s| kept.has(s));
             }
-            (false, _) => out.extend_from_slice(list),
+            (false, _) => out.extend_from_slice(kept.list()),
         }
     }
 
