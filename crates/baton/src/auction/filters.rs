@@ -139,7 +139,7 @@ impl PlanBoxes {
             MapKind::Euclidean => false,
             MapKind::Graph => return false,
         };
-        let map = Some((Arc::as_ptr(&sc.map) as *const () as usize, sc.map.len()));
+        let map = Some(map_identity(sc));
         let robots = sched.plans.len();
         if self.map != map || self.boxes.len() != robots {
             self.map = map;
@@ -171,6 +171,14 @@ impl PlanBoxes {
             d > budget * (1.0 + tol::TIGHT) + tol::TIGHT
         })
     }
+}
+
+/// Which map `sc` has, as what the auction keeps between rounds records it: its address and
+/// node count. A map replaced by another at the same address with as many nodes goes unseen:
+/// whoever swaps the map clears the auction's caches ([`Auction::clear_cache`], as
+/// `Planner::map_changed` does).
+pub(super) fn map_identity(sc: &Scenario) -> (usize, usize) {
+    (Arc::as_ptr(&sc.map) as *const () as usize, sc.map.len())
 }
 
 /// Where `plan`'s Start is, when every item it carries is placed there too (the planner keeps

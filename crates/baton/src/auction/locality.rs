@@ -28,7 +28,7 @@
 //! [`within_budget`]: crate::transfer::within_budget
 
 use super::cache::RobotMarks;
-use super::filters::start_place;
+use super::filters::{map_identity, start_place};
 use crate::map::MapKind;
 use crate::model::{RobotIdx, Scenario};
 use crate::schedule::{Action, Schedule};
@@ -87,8 +87,7 @@ struct MapExtent {
 impl MapExtent {
     /// `known` when it was read from `sc`'s map, else the map's box read afresh.
     fn of(sc: &Scenario, known: Option<MapExtent>) -> MapExtent {
-        let map = std::sync::Arc::as_ptr(&sc.map) as *const () as usize;
-        let nodes = sc.map.len();
+        let (map, nodes) = map_identity(sc);
         if let Some(k) = known.filter(|k| k.map == map && k.nodes == nodes) {
             return k;
         }
