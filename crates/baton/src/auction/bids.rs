@@ -4,7 +4,7 @@
 //! robot keeps its cheapest bid) and the per-thread scratch space ([`Worker`]).
 
 use super::book::{reads_of, InsEntry};
-use super::cache::{deps_hold, key, Deps, PartKind};
+use super::cache::{deps_hold, key, Deps};
 use super::fleet::ItemBids;
 use super::{Auction, Round};
 use crate::insert::{best_insertion, Insertion};
@@ -290,7 +290,7 @@ impl Auction {
     ) -> Option<(Option<Insertion>, Deps)> {
         if self.opts.cache {
             if let Some(e) = self.book.insertions.get(&key(m, r)) {
-                if deps_hold(sched, &e.deps, PartKind::Head) {
+                if deps_hold(sched, &e.deps) {
                     self.stats.cache_hits += 1;
                     return Some((e.bid, e.deps.clone()));
                 }

@@ -305,7 +305,7 @@ impl BidBook {
         let cached = self
             .holders
             .get(&key(m, r))
-            .filter(|e| cache && deps_hold(sched, &e.deps, PartKind::Head));
+            .filter(|e| cache && deps_hold(sched, &e.deps));
         let side = match cached {
             Some(e) => Arc::clone(&e.side),
             None => {

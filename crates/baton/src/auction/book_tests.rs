@@ -69,11 +69,10 @@ fn planned(sc: &Scenario) -> (Auction, Schedule) {
 /// `reads`.
 fn job(s: RobotIdx, reads: [&[RobotIdx]; 2]) -> TransferJob {
     let part = |robots: &[RobotIdx]| {
-        let deps: Deps = robots
-            .iter()
-            .map(|&robot| PlanRead { robot, version: 0 })
-            .collect();
-        Some(PartBid { bid: None, deps })
+        Some(PartBid {
+            bid: None,
+            reads: robots.iter().copied().collect(),
+        })
     };
     let mut job = TransferJob::new(0, s);
     job.parts.0 = reads.map(part);

@@ -7,7 +7,7 @@
 
 use crate::model::{ItemIdx, RobotIdx};
 use crate::moves::Move;
-use crate::schedule::{Plan, Schedule};
+use crate::schedule::Schedule;
 use smallvec::SmallVec;
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
@@ -57,7 +57,7 @@ pub(super) fn key_item(k: u64) -> ItemIdx {
 pub(super) struct PlanRead {
     /// The robot whose plan it is.
     pub robot: RobotIdx,
-    /// Its version (or tail version, for the tail part of a transfer bid) when read.
+    /// Its version when read.
     pub version: u64,
 }
 
@@ -79,15 +79,6 @@ pub(super) enum PartKind {
 impl PartKind {
     /// Both kinds, in the order of [`crate::transfer::best_transfer_parts`]' arrays.
     pub const BOTH: [PartKind; 2] = [PartKind::Head, PartKind::Tail];
-
-    /// The version of `plan` a part of this kind is checked against.
-    #[inline]
-    pub fn version(self, plan: &Plan) -> u64 {
-        match self {
-            PartKind::Head => plan.version,
-            PartKind::Tail => plan.tail_version,
-        }
-    }
 }
 
 /// One value per [`PartKind`], laid out as the `[head, tail]` arrays of
@@ -110,11 +101,10 @@ impl<T> IndexMut<PartKind> for ByPart<T> {
     }
 }
 
-/// Whether every plan a bid read still has the version it read (its tail version for the tail
-/// part of a transfer bid).
-pub(super) fn deps_hold(sched: &Schedule, deps: &Deps, kind: PartKind) -> bool {
+/// Whether every plan a bid read still has the version it read.
+pub(super) fn deps_hold(sched: &Schedule, deps: &Deps) -> bool {
     deps.iter()
-        .all(|d| d.version == kind.version(&sched.plans[d.robot]))
+        .all(|d| d.version == sched.plans[d.robot].version)
 }
 
 /// A set of robots as one bit per robot.
@@ -262,15 +252,20 @@ impl RobotMarks {
     }
 }
 
+/// The robots whose plans a part of a transfer bid read. Bids read two or three plans, so they
+/// are kept inline.
+pub(super) type Reads = SmallVec<[RobotIdx; 4]>;
+
 /// One part of a transfer bid: the best move of that part (shared with the round's bids,
-/// since most are looked at and not applied), and the plans it read (with their versions for
-/// the head part, their tail versions for the tail part).
+/// since most are looked at and not applied), and the robots whose plans it read. No version
+/// is kept: a kept part holds while none of those robots is in [`Moved`] for its kind (the
+/// book compares each plan's versions with last round's once per round, not once per part).
 #[derive(Clone, Debug)]
 pub(super) struct PartBid {
     /// The part's best move, if any lowers the cost.
     pub bid: Option<Arc<Move>>,
-    /// The plans it read.
-    pub deps: Deps,
+    /// The robots whose plans it read.
+    pub reads: Reads,
 }
 
 /// A transfer bid's parts, held in its job: checking a kept part reads nothing behind a
@@ -325,18 +320,17 @@ impl TransferJob {
         self.parts.0.iter().filter(|p| p.is_none()).count()
     }
 
-    /// The plans both parts read, with their versions now. The tail part's deps hold tail
-    /// versions; conflicts are checked on robots changed in this round, so the robots are
-    /// what matters here.
+    /// The plans both parts read, with their versions now (a bid's conflicts are checked on
+    /// the robots changed in this round, so the robots are what matters here).
     pub fn deps(&self, sched: &Schedule) -> Deps {
         self.parts
             .0
             .iter()
             .flatten()
-            .flat_map(|p| p.deps.iter())
-            .map(|d| PlanRead {
-                robot: d.robot,
-                version: sched.plans[d.robot].version,
+            .flat_map(|p| p.reads.iter())
+            .map(|&robot| PlanRead {
+                robot,
+                version: sched.plans[robot].version,
             })
             .collect()
     }
@@ -349,7 +343,7 @@ impl TransferJob {
             let part = &mut self.parts[k];
             let holds = part
                 .as_ref()
-                .is_some_and(|p| p.deps.iter().all(|d| !moved.has(k, d.robot)));
+                .is_some_and(|p| p.reads.iter().all(|&x| !moved.has(k, x)));
             if holds {
                 hits += 1;
             } else {

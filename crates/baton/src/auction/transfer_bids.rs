@@ -8,7 +8,7 @@
 //! on the cache or on threads.
 
 use super::bids::{Bid, Worker};
-use super::cache::{ByPart, Moved, PartBid, PartKind, PlanRead, TransferJob};
+use super::cache::{ByPart, Moved, PartBid, PartKind, Reads, TransferJob};
 use super::filters::{HeldPortion, PairFilter, TieGroups};
 use super::{Auction, Round, TransferScope};
 use crate::model::{RobotIdx, Scenario};
@@ -294,7 +294,7 @@ impl Auction {
 }
 
 /// The missing parts of job `j` (holder side `h`), searched in one pass with `ev` and `ws`,
-/// each with the plans it read (tail versions for the tail part).
+/// each with the robots whose plans it read.
 fn search_parts(
     sc: &Scenario,
     sched: &Schedule,
@@ -312,20 +312,14 @@ fn search_parts(
             [None, None]
         }
     };
+    // Both parts come from one pass, so they read the same plans.
+    let reads: Reads = ev.reads.iter().copied().collect();
     let mut out = ByPart([None, None]);
     for ((k, bid), wanted) in PartKind::BOTH.into_iter().zip(bids).zip(want) {
         if wanted {
-            let deps = ev
-                .reads
-                .iter()
-                .map(|&x| PlanRead {
-                    robot: x,
-                    version: k.version(&sched.plans[x]),
-                })
-                .collect();
             out[k] = Some(PartBid {
                 bid: bid.map(Arc::new),
-                deps,
+                reads: reads.clone(),
             });
         }
     }
