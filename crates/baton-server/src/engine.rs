@@ -9,6 +9,13 @@
 //!
 //! Between jobs the engine ticks the planner (`Op::Tick`) every `tick` of wall time, so robots
 //! that fall silent are declared dead even when nobody calls.
+//!
+//! A job runs at the server time it was sent to the engine ([`Ctx::now`]), not at the time the
+//! engine got to it: the planner sees every input at the time it arrived, in the order it
+//! arrived. So a report held up behind slow planning is judged as of when the robot sent it (not
+//! refused as late), and no op judges the silence of a robot whose report is waiting behind it.
+//! A tick runs at the batch's time, and only when no job sent before that time is still queued
+//! ([`Worker::may_tick`]).
 
 use crate::auth::{hash_secret, new_secret, Caller, Credentials};
 use crate::clock::Clock;
@@ -38,7 +45,8 @@ type Job = Box<dyn FnOnce(&mut Ctx<'_>) + Send>;
 type Deferred = Box<dyn FnOnce(bool) + Send>;
 
 enum Msg {
-    Run(Job),
+    /// A job, with the server time at which it was sent.
+    Run(Job, f64),
     /// Stop the clock: no more ticks (so nobody is declared dead or delayed while the server
     /// shuts down); jobs still run.
     Pause,
@@ -91,7 +99,8 @@ pub struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    /// Server time of this batch.
+    /// Server time of the job being run: when it was sent to the engine (or the batch's time,
+    /// for a tick), never before the last op applied.
     pub fn now(&self) -> f64 {
         self.now.max(self.core.last_time())
     }
@@ -493,6 +502,7 @@ impl Engine {
             )?;
             let p = &settings.planner;
             b.set_meta("transfer_budget", &bound_text(p.transfer_budget))?;
+            b.set_meta("transfer_work_budget", &bound_text(p.transfer_work_budget))?;
             b.set_meta(
                 "max_handover_wait",
                 &bound_text(p.max_handover_wait.map(|t| t.0)),
@@ -535,6 +545,7 @@ impl Engine {
         // The bounds a store was made with (stores from before a bound existed had none), so
         // a replay re-plans exactly as the live server did.
         planner.transfer_budget = meta_bound(&store, "transfer_budget")?;
+        planner.transfer_work_budget = meta_bound(&store, "transfer_work_budget")?;
         planner.max_tied = meta_bound(&store, "max_tied")?;
         planner.max_handover_wait =
             meta_bound::<f64>(&store, "max_handover_wait")?.map(baton::units::Time);
@@ -635,7 +646,8 @@ impl Engine {
                 "the server is shutting down",
             )
         };
-        self.tx.send(Msg::Run(job)).map_err(|_| stopped())?;
+        let sent = self.clock.now();
+        self.tx.send(Msg::Run(job, sent)).map_err(|_| stopped())?;
         match rx.await {
             Ok(Some(r)) => Ok(r),
             Ok(None) => Err(ApiError::store(
@@ -682,13 +694,13 @@ impl Worker {
 
     fn run(mut self, rx: mpsc::Receiver<Msg>) {
         let mut last_tick = Instant::now();
-        let mut jobs: std::collections::VecDeque<Job> = std::collections::VecDeque::new();
+        let mut jobs: std::collections::VecDeque<(f64, Job)> = std::collections::VecDeque::new();
         let mut stop = false;
         loop {
             let wait = self.tick.saturating_sub(last_tick.elapsed());
             if jobs.is_empty() && !stop {
                 match rx.recv_timeout(wait) {
-                    Ok(Msg::Run(j)) => jobs.push_back(j),
+                    Ok(Msg::Run(j, t)) => jobs.push_back((t, j)),
                     Ok(Msg::Pause) => self.pause(),
                     Ok(Msg::Stop) => stop = true,
                     Err(mpsc::RecvTimeoutError::Timeout) => {}
@@ -697,18 +709,18 @@ impl Worker {
             }
             while !stop && jobs.len() < MAX_BATCH {
                 match rx.try_recv() {
-                    Ok(Msg::Run(j)) => jobs.push_back(j),
+                    Ok(Msg::Run(j, t)) => jobs.push_back((t, j)),
                     Ok(Msg::Pause) => self.pause(),
                     Ok(Msg::Stop) => stop = true,
                     Err(_) => break,
                 }
             }
             let tick = self.frozen.is_none() && last_tick.elapsed() >= self.tick;
-            if tick {
+            // Jobs may still wait in the channel past a full queue: no tick then.
+            let backlog = jobs.len() >= MAX_BATCH;
+            let work = !jobs.is_empty() || tick;
+            if work && self.batch(&mut jobs, tick && !backlog) {
                 last_tick = Instant::now();
-            }
-            if !jobs.is_empty() || tick {
-                self.batch(&mut jobs, tick);
             }
             // Stop once every job queued before the stop has run.
             if stop && jobs.is_empty() {
@@ -718,26 +730,37 @@ impl Worker {
     }
 
     /// Runs queued jobs from the front in one transaction until [`BATCH_SLICE`] is spent (at
-    /// least one job), commits, and releases their answers.
-    fn batch(&mut self, jobs: &mut std::collections::VecDeque<Job>, tick: bool) {
+    /// least one job), then, with `tick`, ticks the planner unless a job sent before the batch
+    /// began is still queued (see [`Worker::may_tick`]); commits, and releases their answers.
+    /// Returns whether it ticked.
+    fn batch(&mut self, jobs: &mut std::collections::VecDeque<(f64, Job)>, tick: bool) -> bool {
         let started = Instant::now();
-        self.batch_inner(jobs, tick, started);
+        let ticked = self.batch_inner(jobs, tick, started);
         if let Ok(mut t) = self.times.lock() {
             t.batches.add(started.elapsed().as_secs_f64());
         }
+        ticked
+    }
+
+    /// Whether a tick at server time `now` may judge silence: only when every job sent before
+    /// `now` has run. A report still queued (held up behind slow planning) was heard before
+    /// `now`, and the tick would take its robot for silent; so the tick waits for the queue to
+    /// reach jobs sent after `now`, which every batch moves towards (it runs at least one job).
+    fn may_tick(jobs: &std::collections::VecDeque<(f64, Job)>, now: f64) -> bool {
+        jobs.front().is_none_or(|&(sent, _)| sent > now)
     }
 
     fn batch_inner(
         &mut self,
-        jobs: &mut std::collections::VecDeque<Job>,
+        jobs: &mut std::collections::VecDeque<(f64, Job)>,
         tick: bool,
         started: Instant,
-    ) {
+    ) -> bool {
         let now = self.frozen.unwrap_or_else(|| self.clock.now());
         let Ok(batch) = self.store.begin() else {
             // Cannot even start a transaction: run nothing, answer nothing (senders see 503).
             jobs.clear();
-            return;
+            return false;
         };
         let mut ctx = Ctx {
             core: &mut self.core,
@@ -750,13 +773,17 @@ impl Worker {
             failed: None,
             times: &self.times,
         };
-        while let Some(job) = jobs.pop_front() {
+        while let Some((sent, job)) = jobs.pop_front() {
+            // At the time it was sent (a shutdown's frozen clock caps it).
+            ctx.now = sent.min(now);
             job(&mut ctx);
             if started.elapsed() >= BATCH_SLICE {
                 break;
             }
         }
-        if tick {
+        ctx.now = now;
+        let ticked = tick && Self::may_tick(jobs, now);
+        if ticked {
             if let Err(e) = ctx.apply(Op::Tick) {
                 tracing::warn!("tick failed: {e}");
             }
@@ -814,5 +841,6 @@ impl Worker {
         for d in deferred {
             d(ok);
         }
+        ticked
     }
 }

@@ -683,3 +683,93 @@ async fn a_zoned_robot_reporting_outside_its_zone_is_refused() {
     ok_state(&s, "W", json!({"node": "1,0"})).await;
     s.shutdown().await;
 }
+
+/// Sends `body` as `robot`'s report on its own task, so it can wait in the engine's queue.
+fn report_later(s: &TestServer, robot: &str, body: Value) -> tokio::task::JoinHandle<u16> {
+    let req = s
+        .client
+        .put(s.url(&format!("/api/v1/robots/{robot}/state")))
+        .bearer_auth(s.robot_token(robot))
+        .json(&body);
+    tokio::spawn(async move { req.send().await.map_or(0, |r| r.status().as_u16()) })
+}
+
+#[tokio::test]
+async fn a_report_held_up_behind_slow_planning_is_judged_as_of_its_arrival() {
+    // Ticks as often as the engine can (the clock still moves only by hand).
+    let s = common::start_with(0.0, |o| o.tick = Duration::from_millis(1)).await;
+    heartbeat_all(&s, 0.0, "").await;
+    // The engine is held up by one job while the robots report at 30: bot-1 leaves the dock
+    // for cx (4 m at 0.7 m/s), the others stand at the dock. Behind the held job, a second one
+    // takes longer than a batch's slice, so the reports wait for the next batch after it.
+    let (release, wait) = std::sync::mpsc::channel::<()>();
+    let engine = s.engine.clone();
+    let held = tokio::spawn(async move {
+        engine
+            .call(move |_| {
+                let _ = wait.recv();
+            })
+            .await
+    });
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    let engine = s.engine.clone();
+    let slow = tokio::spawn(async move {
+        engine
+            .call(|_| std::thread::sleep(Duration::from_millis(20)))
+            .await
+    });
+    tokio::time::sleep(Duration::from_millis(20)).await;
+    at(&s, 30.0).await;
+    let arrival = 30.0 + length("dock", "cx") / 0.7;
+    let mut sent = vec![report_later(
+        &s,
+        "bot-1",
+        json!({"position": {"node": "dock", "next": "cx", "arrival": arrival}}),
+    )];
+    for b in ["bot-2", "bot-3", "bot-4"] {
+        sent.push(report_later(
+            &s,
+            b,
+            json!({"node": "dock", "busy_until": 30.0}),
+        ));
+    }
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    // The engine gets to them at 80: a drive that began at 80 could not reach cx by 35.7,
+    // and nobody heard since 0 would be past the 60 s dead timeout (heard at 30, nobody is).
+    at(&s, 80.0).await;
+    release.send(()).unwrap();
+    held.await.unwrap().unwrap();
+    slow.await.unwrap().unwrap();
+    for (b, h) in ["bot-1", "bot-2", "bot-3", "bot-4"].iter().zip(sent) {
+        assert_eq!(
+            h.await.unwrap(),
+            200,
+            "{b}'s report, true when sent, is taken"
+        );
+    }
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    let evs = events(&s).await;
+    assert_eq!(
+        count(&evs, "robot_dead"),
+        0,
+        "nobody whose report waited is dead: {evs:?}"
+    );
+    let robots = s.get("/api/v1/robots", &s.operator).await.body;
+    let bot1 = robots["robots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["id"] == "bot-1")
+        .unwrap()
+        .clone();
+    assert_eq!(
+        bot1["last_heard"],
+        json!(30.0),
+        "heard when its report arrived: {bot1}"
+    );
+    // The ticks were only put off: silent from then on, the robots are found dead.
+    at(&s, 200.0).await;
+    let st = s.wait_for(5.0, |st| st["robots_dead"] == 4).await;
+    assert_eq!(st["robots_dead"], 4, "{st}");
+    s.shutdown().await;
+}
