@@ -95,6 +95,15 @@ pub struct Options {
 /// 33 s and the run never finished its window; at 2,000, 3.9 requests/s; at 300, 19.3.
 pub const DEFAULT_TRANSFER_BUDGET: u64 = 300;
 
+/// Transfer-search work a request, report or re-plan may look at
+/// (`PlannerConfig::transfer_work_budget`; a bid weighs its holder's legs in the item's
+/// portion times the square of the joining robot's plan length). The bid count above does not
+/// see how long plans are: with four robots holding 25 items each, 300 bids held the engine up
+/// for 1–10 s a request and robots' reports waited behind them. 60,000 is about 300 bids of the
+/// paper's grid at 80 robots (3 legs against 8-action plans); there it seldom binds, while a
+/// bid over 50-action plans weighs some 7,500.
+pub const DEFAULT_TRANSFER_WORK_BUDGET: u64 = 60_000;
+
 /// Most robots a group of plans tied together by planned hand-overs may hold
 /// (`PlannerConfig::max_tied`): 2, so a transfer bid ties a robot to at most one partner at a
 /// time and does not plan a chain of hand-overs (joint and chain bids for an item no single
@@ -125,6 +134,7 @@ impl Options {
                     // Bounded work per request at large live sets (see `TransferScope`).
                     transfer_scope: baton::auction::TransferScope::Touched,
                     transfer_budget: Some(DEFAULT_TRANSFER_BUDGET),
+                    transfer_work_budget: Some(DEFAULT_TRANSFER_WORK_BUDGET),
                     max_tied: Some(DEFAULT_MAX_TIED),
                     max_handover_wait: Some(Time(DEFAULT_MAX_HANDOVER_WAIT)),
                     ..PlannerConfig::default()

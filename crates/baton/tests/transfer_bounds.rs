@@ -6,11 +6,12 @@
 
 mod common;
 
-use baton::auction::{solve, AuctionOptions};
+use baton::auction::{solve, Auction, AuctionOptions};
 use baton::delta::Evaluator;
-use baton::model::Scenario;
+use baton::model::{ItemIdx, Scenario, WindowKind};
 use baton::moves::{custody, Move};
 use baton::schedule::Schedule;
+use baton::stn::refresh_all;
 use baton::transfer::{best_joint, best_transfer, Bound, BoundSet, Part, TransferScratch};
 use common::{close, describe, no_transfers, scenarios, GenOpts};
 use proptest::prelude::*;
@@ -142,7 +143,32 @@ fn each_bound_alone_skips_nothing_better(sc: &Scenario) -> Result<(), TestCaseEr
             }
         }
     }
+    // The auction leaves unplaced only items no joint bid serves, so the bids above are
+    // mostly none whatever the bounds. Genuine joint bids: each of the first hard items, left
+    // out of a plan of all the others.
+    let hard = (0..sc.items.len()).filter(|&m| sc.window_kind(m) == WindowKind::Hard);
+    for m in hard.take(2) {
+        let sched = planned_without(sc, m);
+        for r in 0..nr {
+            for s in 0..nr {
+                let what = format!("joint bid for item {m} (left out) by {r} and {s}");
+                searches.agree(sc, &sched, &what, |ws| {
+                    best_joint(sc, &sched, m, r, s, &mut ev, ws)
+                })?;
+            }
+        }
+    }
     Ok(())
+}
+
+/// Every item of `sc` but `m`, planned by insertion alone.
+fn planned_without(sc: &Scenario, m: ItemIdx) -> Schedule {
+    let mut sched = Schedule::empty(sc);
+    let mut auction = Auction::new(no_transfers());
+    refresh_all(sc, &mut sched, auction.stn()).expect("empty plans have no cycles");
+    let mut pending: Vec<ItemIdx> = (0..sc.items.len()).filter(|&x| x != m).collect();
+    auction.run(sc, &mut sched, &mut pending);
+    sched
 }
 
 proptest! {

@@ -389,6 +389,13 @@ impl Auction {
 
     /// The cheapest joint bid (one robot retrieves, another delivers) for any pending item,
     /// hand-over waits unbounded (a joint bid decides whether a request is accepted at all).
+    ///
+    /// With [`Auction::transfer_work_budget`], the run's joint bids have an allowance of that
+    /// much work of their own, each pair weighed as a transfer bid over the retrieving robot's
+    /// whole plan ([`super::book::job_work`]); the pairs are then tried nearest first (the
+    /// retrieving robot's Start to the pickup, then the delivering one's to the dropoff), and
+    /// once the allowance is spent the best bid found so far stands. Deterministic, like the
+    /// budget itself.
     pub(super) fn best_joint_any(
         &mut self,
         sc: &Scenario,
@@ -398,13 +405,44 @@ impl Auction {
         let nr = sched.plans.len();
         let mut best: Option<Move> = None;
         let limit = self.ev.max_handover_wait.take();
+        let mut allowance = self.transfer_work_budget;
         for &m in pending {
-            for r in (0..nr).filter(|&r| sched.plans[r].active) {
-                for s in (0..nr).filter(|&s| sched.plans[s].active) {
+            let active = |x: &RobotIdx| sched.plans[*x].active;
+            let mut rs: Vec<RobotIdx> = (0..nr).filter(active).collect();
+            let mut ss = rs.clone();
+            if allowance.is_some() {
+                let it = &sc.items[m];
+                let from = |x: RobotIdx, to| {
+                    sc.map
+                        .dist(sched.plans[x].actions[0].loc.unwrap_or(to), to)
+                        .0
+                };
+                rs.sort_by(|&a, &b| {
+                    from(a, it.pickup)
+                        .total_cmp(&from(b, it.pickup))
+                        .then(a.cmp(&b))
+                });
+                ss.sort_by(|&a, &b| {
+                    from(a, it.dropoff)
+                        .total_cmp(&from(b, it.dropoff))
+                        .then(a.cmp(&b))
+                });
+            }
+            for &r in &rs {
+                for &s in &ss {
                     // One robot's bids over a large fleet take seconds: checked per pair.
                     if self.stop() {
                         self.ev.max_handover_wait = limit;
                         return None;
+                    }
+                    if let Some(left) = allowance.as_mut() {
+                        let len = |x: RobotIdx| sched.plans[x].actions.len();
+                        let w = super::book::job_work(len(r), len(s));
+                        if w > *left {
+                            self.ev.max_handover_wait = limit;
+                            return best;
+                        }
+                        *left -= w;
                     }
                     if let Some(mv) = best_joint(sc, sched, m, r, s, &mut self.ev, &mut self.ws) {
                         if best.as_ref().is_none_or(|b| mv.delta < b.delta) {

@@ -77,8 +77,20 @@ pub(super) struct JobBlock {
     pub ends: [Option<NodeId>; 2],
     /// Its holder side's index in [`BidBook::round_holders`].
     pub holder: usize,
+    /// The holder's legs from acquiring the item to releasing it (where a hand-over can go).
+    pub span: usize,
     /// The bids, by joining robot.
     pub jobs: Vec<TransferJob>,
+}
+
+/// The work of one transfer bid's search, for [`super::Auction::transfer_work_budget`]: the
+/// holder's legs in the item's portion (`span`) times the square of the joining robot's plan
+/// length (`s_len`). The search tries a hand-over on each such leg against each of the joining
+/// robot's legs, and for each the release (or pickup) positions on its plan after it, so this
+/// is the number of candidates it may price, up to a constant; the bounds skip most of them,
+/// but it is what grows when plans get long. At least 1, so no bid is free.
+pub(super) fn job_work(span: usize, s_len: usize) -> u64 {
+    ((span.max(1) as u64) * (s_len as u64).pow(2)).max(1)
 }
 
 /// The key an old block is left with once taken (no item and robot have it).
@@ -356,16 +368,36 @@ impl BidBook {
         })
     }
 
-    /// Keeps the first `left` jobs in block order (by joining robot within a block where the
-    /// cut falls), the same whatever the cache.
-    pub fn cut_to_budget(&mut self, mut left: usize) {
+    /// Keeps the first jobs in block order (by joining robot within a block where the cut
+    /// falls), the same whatever the cache: at most `left` of them, of at most `work` in all
+    /// ([`job_work`]). Returns the work kept.
+    pub fn cut_to_budget(&mut self, sched: &Schedule, mut left: usize, mut work: u64) -> u64 {
+        let mut kept = 0;
         for b in &mut self.blocks {
-            if b.jobs.len() > left {
+            let w = |j: &TransferJob| job_work(b.span, sched.plans[j.s].actions.len());
+            let all: u64 = b.jobs.iter().map(w).sum();
+            if b.jobs.len() > left || all > work {
                 b.jobs.sort_unstable_by_key(|j| j.s);
-                b.jobs.truncate(left);
+                let mut n = 0;
+                let mut sum = 0;
+                for j in &b.jobs {
+                    if n == left || sum + w(j) > work {
+                        break;
+                    }
+                    n += 1;
+                    sum += w(j);
+                }
+                b.jobs.truncate(n);
+                left = 0;
+                work = 0;
+                kept += sum;
+            } else {
+                left -= b.jobs.len();
+                work -= all;
+                kept += all;
             }
-            left -= b.jobs.len();
         }
+        kept
     }
 
     /// The jobs of this round's blocks, in block order.

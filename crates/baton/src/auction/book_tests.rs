@@ -278,6 +278,7 @@ fn old_jobs_are_found_where_they_were_or_by_key() {
             key: k,
             ends: [Some(s as NodeId), None],
             holder: 0,
+            span: 1,
             jobs,
         });
     }
@@ -291,23 +292,94 @@ fn old_jobs_are_found_where_they_were_or_by_key() {
     assert!(book.old_blocks.is_empty());
 }
 
-#[test]
-fn the_budget_keeps_the_first_jobs_by_joining_robot() {
-    let mut book = BidBook::default();
-    let block = |key, robots: &[RobotIdx]| JobBlock {
-        key,
-        ends: [None, None],
-        holder: 0,
-        jobs: robots.iter().map(|&s| job(s, [&[], &[]])).collect(),
-    };
-    book.blocks = vec![block(1, &[3, 1, 2]), block(2, &[5, 0, 4]), block(3, &[1])];
-    book.cut_to_budget(5);
-    let robots: Vec<Vec<RobotIdx>> = book
-        .blocks
+/// Blocks of jobs for the joining robots listed (the holders' spans 1, 2, 3, …).
+fn blocks(lists: &[&[RobotIdx]]) -> Vec<JobBlock> {
+    lists
+        .iter()
+        .enumerate()
+        .map(|(i, robots)| JobBlock {
+            key: i as u64 + 1,
+            ends: [None, None],
+            holder: 0,
+            span: i + 1,
+            jobs: robots.iter().map(|&s| job(s, [&[], &[]])).collect(),
+        })
+        .collect()
+}
+
+fn joining(book: &BidBook) -> Vec<Vec<RobotIdx>> {
+    book.blocks
         .iter()
         .map(|b| b.jobs.iter().map(|j| j.s).collect())
+        .collect()
+}
+
+#[test]
+fn the_budget_keeps_the_first_jobs_by_joining_robot() {
+    let sc = scenario();
+    let sched = empty(&sc);
+    let mut book = BidBook {
+        blocks: blocks(&[&[3, 1, 2], &[2, 0, 3], &[1]]),
+        ..BidBook::default()
+    };
+    book.cut_to_budget(&sched, 5, u64::MAX);
+    assert_eq!(joining(&book), [vec![3, 1, 2], vec![0, 2], vec![]]);
+}
+
+#[test]
+fn the_work_budget_keeps_the_first_jobs_whose_work_it_holds() {
+    // Plans of different lengths, so the jobs' work differs.
+    let sc = scenario();
+    let (_, sched) = planned(&sc);
+    let lens: Vec<usize> = sched.plans.iter().map(|p| p.actions.len()).collect();
+    assert!(
+        lens.iter().any(|&l| l != lens[0]),
+        "plans of one length: {lens:?}"
+    );
+    let lists: [&[RobotIdx]; 3] = [&[3, 1, 2], &[2, 0, 3], &[1, 0]];
+    // In block order, by joining robot within a block: each job's work.
+    let order: Vec<(usize, RobotIdx, u64)> = lists
+        .iter()
+        .enumerate()
+        .flat_map(|(i, l)| {
+            let mut l = l.to_vec();
+            l.sort_unstable();
+            l.into_iter().map(move |s| (i, s))
+        })
+        .map(|(i, s)| (i, s, job_work(i + 1, lens[s])))
         .collect();
-    assert_eq!(robots, [vec![3, 1, 2], vec![0, 4], vec![]]);
+    for k in 0..=order.len() {
+        // Exactly the work of the first k jobs, then one short of the next job's.
+        let first: u64 = order[..k].iter().map(|o| o.2).sum();
+        let next = order.get(k).map_or(0, |o| o.2 - 1);
+        for budget in [first, first + next] {
+            let mut book = BidBook {
+                blocks: blocks(&lists),
+                ..BidBook::default()
+            };
+            let kept = book.cut_to_budget(&sched, usize::MAX, budget);
+            assert_eq!(kept, first, "budget {budget}");
+            let mut want = vec![Vec::new(); lists.len()];
+            for &(i, s, _) in &order[..k] {
+                want[i].push(s);
+            }
+            let got: Vec<Vec<RobotIdx>> = joining(&book)
+                .into_iter()
+                .map(|mut g| {
+                    g.sort_unstable();
+                    g
+                })
+                .collect();
+            assert_eq!(got, want, "budget {budget}");
+        }
+    }
+}
+
+#[test]
+fn a_job_costs_its_span_times_the_square_of_the_joining_plan() {
+    assert_eq!(job_work(0, 0), 1, "no bid is free");
+    assert_eq!(job_work(0, 3), 9, "an empty span counts as one leg");
+    assert_eq!(job_work(2, 10), 200);
 }
 
 #[test]

@@ -169,6 +169,12 @@ pub struct Auction {
     /// request or report when the live set is large and plans are linked by many hand-overs;
     /// deterministic, so replaying a log gives the same schedule.
     pub transfer_budget: Option<u64>,
+    /// Most transfer-search work one run looks at, over all its rounds, in the units of
+    /// [`book::job_work`] (about the candidates a bid's search may price: it grows with the
+    /// square of the joining robot's plan). Cut like [`Auction::transfer_budget`], which counts
+    /// every bid as one whatever the plans: at 25 items per robot a single bid costs a thousand
+    /// short ones, and 300 of them held a server's engine up for seconds. `None`: no limit.
+    pub transfer_work_budget: Option<u64>,
     /// Most robots one group of plans tied together by planned hand-overs may hold after a
     /// transfer bid (see [`tie_groups`]): a transfer between two robots of different groups
     /// whose sizes add up to more is not bid. `None`: no limit, the paper's auction.
@@ -230,6 +236,8 @@ pub struct Auction {
     round_bufs: RoundBuffers,
     /// Transfer bids looked at in the current run (against `transfer_budget`).
     run_jobs: u64,
+    /// Their work (against `transfer_work_budget`).
+    run_work: u64,
     /// With a fixed cost per robot: how many robots to bring into use before any item is
     /// inserted into a route, each seeded like a robot joining the fleet (farthest from every
     /// route in use), so the regret rounds fill that many routes in parallel. 0: robots join one
@@ -348,6 +356,7 @@ impl Auction {
         // Robots this run changed (for `TransferScope::Touched`).
         let mut touched: Vec<RobotIdx> = Vec::new();
         self.run_jobs = 0;
+        self.run_work = 0;
         self.interrupted = false;
         self.book.prune_insertions(pending, sched.plans.len());
         self.deliver_carried_first(sc, sched, pending, &mut touched);
@@ -457,8 +466,10 @@ impl Auction {
     ) {
         let bufs = std::mem::take(&mut self.round_bufs);
         let mut round = Round::new(sc, sched, touched, bufs);
-        let carry =
-            self.opts.cache && self.scope == TransferScope::All && self.transfer_budget.is_none();
+        let carry = self.opts.cache
+            && self.scope == TransferScope::All
+            && self.transfer_budget.is_none()
+            && self.transfer_work_budget.is_none();
         round.first = !self.book.resume(sched, carry, &mut round.changed);
         // Whether the book's transfer blocks are this run's latest round's.
         let mut looked;

@@ -39,7 +39,8 @@ impl Auction {
         round: &mut Round,
     ) -> bool {
         // Past the budget or the idle-round cap: no more transfer bids in this run.
-        let within = self.transfer_budget.is_none_or(|b| self.run_jobs < b);
+        let within = self.transfer_budget.is_none_or(|b| self.run_jobs < b)
+            && self.transfer_work_budget.is_none_or(|b| self.run_work < b);
         if !self.opts.transfers || !within || round.transfers_cut || self.stop() {
             return false;
         }
@@ -72,9 +73,11 @@ impl Auction {
         if self.interrupted {
             return false;
         }
-        if let Some(b) = self.transfer_budget {
-            self.book
-                .cut_to_budget(b.saturating_sub(self.run_jobs) as usize);
+        if self.transfer_budget.is_some() || self.transfer_work_budget.is_some() {
+            let left = |b: Option<u64>, used: u64| b.map_or(u64::MAX, |b| b.saturating_sub(used));
+            let jobs = left(self.transfer_budget, self.run_jobs) as usize;
+            let work = left(self.transfer_work_budget, self.run_work);
+            self.run_work += self.book.cut_to_budget(sched, jobs, work);
         }
         self.run_jobs += self
             .book
@@ -193,6 +196,7 @@ impl Auction {
             key: k,
             ends,
             holder: h,
+            span: q - p,
             jobs,
         };
         self.book.blocks.push(block);

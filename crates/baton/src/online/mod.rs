@@ -74,6 +74,10 @@ pub struct PlannerConfig {
     /// Most transfer bids (item, holder, joining robot) one request, report or re-plan may
     /// look at, over all its rounds; `None`: no limit (see [`crate::auction::Auction::transfer_budget`]).
     pub transfer_budget: Option<u64>,
+    /// Most transfer-search work (bids weighed by their plans' lengths) one request, report or
+    /// re-plan may look at; `None`: no limit (see
+    /// [`crate::auction::Auction::transfer_work_budget`]).
+    pub transfer_work_budget: Option<u64>,
     /// Most robots a group of plans tied by hand-overs may grow to through a transfer bid;
     /// `None`: no limit (see [`crate::auction::Auction::max_tied`]).
     pub max_tied: Option<usize>,
@@ -92,6 +96,7 @@ impl Default for PlannerConfig {
             auction: AuctionOptions::default(),
             transfer_scope: TransferScope::All,
             transfer_budget: None,
+            transfer_work_budget: None,
             max_tied: None,
             max_handover_wait: None,
             delay_threshold: Time(5.0),
@@ -274,6 +279,7 @@ impl Planner {
         let mut auction = Auction::new(cfg.auction);
         auction.scope = cfg.transfer_scope;
         auction.transfer_budget = cfg.transfer_budget;
+        auction.transfer_work_budget = cfg.transfer_work_budget;
         auction.max_tied = cfg.max_tied;
         auction.max_handover_wait = cfg.max_handover_wait;
         refresh_all(&sc, &mut sched, auction.stn()).expect("empty plans have no cycles");

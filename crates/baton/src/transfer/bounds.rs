@@ -61,11 +61,14 @@ pub enum Bound {
     /// The region walk stops as soon as the candidate's cost reaches the best so far
     /// (`Evaluator::delta_below`'s cutoff).
     Cutoff,
+    /// A joint bid's pickup position from which m cannot reach its dropoff by its hard
+    /// deadline is skipped whole (`bounds::joint_misses_deadline`).
+    JointDeadline,
 }
 
 impl Bound {
     /// Every bound, in the order of `docs/transfer-bounds.md`.
-    pub const ALL: [Bound; 15] = [
+    pub const ALL: [Bound; 16] = [
         Bound::WholeBid,
         Bound::MDeadline,
         Bound::Candidate,
@@ -81,6 +84,7 @@ impl Bound {
         Bound::MLater,
         Bound::Floors,
         Bound::Cutoff,
+        Bound::JointDeadline,
     ];
 
     #[inline]
@@ -185,6 +189,22 @@ pub(super) fn m_gain(
     }
     let new = on.pick(Bound::MGain, || (t_del - latest).max(0.0) * k_late, 0.0);
     Some((m_now - new).max(0.0))
+}
+
+/// **JointDeadline** (docs/transfer-bounds.md): whether every joint bid in which r picks m
+/// up right after its action `i` misses m's hard deadline `latest`. r starts action `i` no
+/// earlier than its stored time `t_i` (a joint bid only adds actions and ties to the schedule,
+/// and neither makes a time earlier), so it is at the pickup no earlier than
+/// `t_i + dur_i + d(loc_i, pickup) / v_r` (`at_pickup`); m then takes at least the pickup's
+/// duration and the drive from pickup to dropoff at the faster robot's speed (`carry`: a
+/// hand-over point off the straight way only adds to it, by the triangle inequality). A hard
+/// deadline missed is infeasible, so no candidate of that position can be bid.
+///
+/// Guard: `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
+/// `Bound::JointDeadline`; its joint bids are those of items the auction left unplaced).
+#[inline]
+pub(super) fn joint_misses_deadline(hard: bool, at_pickup: f64, carry: f64, latest: f64) -> bool {
+    hard && tol::past(at_pickup + carry, latest)
 }
 
 /// **Hopeless** (docs/transfer-bounds.md): the least cost change of any transfer of the item,

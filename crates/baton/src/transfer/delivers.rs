@@ -104,7 +104,7 @@ impl Search<'_> {
         let ps = &self.sched.plans[self.s];
         let ss = &ps.actions;
         let (fr, fs) = (fixed_prefix(rs), fixed_prefix(ss));
-        for k in p..q {
+        for k in p..q.min(self.handover_end) {
             let next = if k + 1 == q { &rs[q + 1] } else { &rs[k + 1] };
             // No wait among r's actions between the hand-over and its release: a delay at the
             // hand-over reaches the release's place in full.

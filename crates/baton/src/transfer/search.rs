@@ -68,6 +68,9 @@ pub(super) struct Search<'a> {
     pub holder: Option<HolderBounds>,
     /// A joint bid: r's plan gains the Retrieve too, so r's capacity must be checked.
     pub joint: bool,
+    /// The first of r's actions after which no hand-over is tried ("s delivers"): a joint bid
+    /// whose r begins it past m's hard deadline (**JointDeadline**); otherwise `usize::MAX`.
+    pub handover_end: usize,
     /// Head and tail candidates are searched as two classes, each with its own best;
     /// otherwise every candidate is in [`Class::Head`].
     pub split: bool,
@@ -132,6 +135,7 @@ impl<'a> Search<'a> {
             max_removable: 0.0,
             holder: None,
             joint: false,
+            handover_end: usize::MAX,
             split: false,
             want: PerClass([true, false]),
             open: PerVariant([PerClass([true; 2]); 2]),
