@@ -237,6 +237,9 @@ async fn serve(a: ServeArgs) -> Outcome {
         server.replay_seconds,
         engine.clock.speedup()
     );
+    if server.secrets.operator.is_none() {
+        ignored_settings(&a, &engine);
+    }
     if !server.revision_mismatches.is_empty() {
         eprintln!(
             "  warning: replayed plans differ from the stored revisions for {:?}",
@@ -461,6 +464,35 @@ impl Signals {
 }
 
 const DEMO_KEY_FILE: &str = "demo-person-key";
+
+/// On a store that existed: says which of the settings given differ from those the store was
+/// made with and keeps (so an operator who restarts with another `--speedup` knows it had no
+/// effect). The map and fleet files are read only to make a new store.
+fn ignored_settings(a: &ServeArgs, engine: &baton_server::Engine) {
+    let stored = [
+        ("--speedup", a.speedup, engine.clock.speedup()),
+        (
+            "--dead-timeout",
+            Some(a.dead_timeout),
+            engine.planner.dead_timeout.0,
+        ),
+        (
+            "--delay-threshold",
+            Some(a.delay_threshold),
+            engine.planner.delay_threshold.0,
+        ),
+    ];
+    for (flag, given, kept) in stored {
+        if let Some(g) = given.filter(|g| (g - kept).abs() > 1e-9) {
+            eprintln!(
+                "  note: this store keeps the {flag} it was made with ({kept}); {g} is not used"
+            );
+        }
+    }
+    if a.map.is_some() || a.fleet.is_some() {
+        eprintln!("  note: the store keeps the map and fleet it was made with; the files given are not used");
+    }
+}
 
 /// A person the demo makes: id, name, and the file in the data folder that keeps their key.
 struct DemoPerson {

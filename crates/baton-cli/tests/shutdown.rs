@@ -301,3 +301,48 @@ async fn a_map_and_fleet_server_exits_on_sigterm_within_5_s_and_nobody_is_dead_a
     let (status, _) = wait_exit(&mut child).await;
     assert_eq!(status.and_then(|s| s.code()), Some(0));
 }
+
+/// A restart with other settings than the store was made with says which it does not use (the
+/// store keeps its own, so replayed ops keep their meaning).
+#[tokio::test]
+async fn a_restart_with_other_settings_says_the_store_keeps_its_own() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let c = reqwest::Client::new();
+    let files = |speedup: &str, dead: &str| -> Vec<String> {
+        let map = examples().join("office-map.json");
+        let fleet = examples().join("office-fleet.json");
+        [
+            "--map",
+            map.to_str().unwrap(),
+            "--fleet",
+            fleet.to_str().unwrap(),
+            "--speedup",
+            speedup,
+            "--dead-timeout",
+            dead,
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    for (speedup, dead) in [("10", "60"), ("50", "30")] {
+        let port = free_port();
+        let mut child = spawn(&data, port, &files(speedup, dead));
+        wait_up(&c, &format!("http://127.0.0.1:{port}")).await;
+        signal(&child, "TERM");
+        let (status, _) = wait_exit(&mut child).await;
+        assert!(status.is_some_and(|s| s.success()), "{}", log_of(&data));
+    }
+    let log = log_of(&data);
+    let notes: Vec<&str> = log.lines().filter(|l| l.contains("note:")).collect();
+    assert_eq!(notes.len(), 3, "{log}");
+    assert!(
+        notes[0].contains("--speedup it was made with (10); 50 is not used"),
+        "{log}"
+    );
+    assert!(
+        notes[1].contains("--dead-timeout it was made with (60); 30 is not used"),
+        "{log}"
+    );
+    assert!(notes[2].contains("map and fleet it was made with"), "{log}");
+}

@@ -750,6 +750,33 @@ async fn query_strings_and_path_ids_answer_json_errors() {
 }
 
 #[tokio::test]
+async fn a_malformed_idempotency_key_is_refused_at_its_header_and_changes_nothing() {
+    let s = start(0.0).await;
+    let ann = s.person("ann").await;
+    unchanged(&s, || async {
+        for key in ["x".repeat(201), String::new(), "a b".into(), "ü".into()] {
+            let r = s
+                .send(
+                    s.client
+                        .post(s.url("/api/v1/requests"))
+                        .bearer_auth(&ann)
+                        .header("Idempotency-Key", key.as_bytes())
+                        .json(&json!({"pickup": "R101", "dropoff": "R204", "window": "soft"})),
+                )
+                .await;
+            assert_eq!(
+                err(&r),
+                (422, "invalid_value", "Idempotency-Key"),
+                "{key:?}: {:?}",
+                r.body
+            );
+        }
+    })
+    .await;
+    s.shutdown().await;
+}
+
+#[tokio::test]
 async fn an_idempotency_key_compares_the_parsed_request_not_its_bytes() {
     let s = start(0.0).await;
     let ann = s.person("ann").await;

@@ -29,8 +29,7 @@ fn idempotency_key(h: &HeaderMap) -> Result<Option<String>, ApiError> {
         return Ok(None);
     };
     let bad = || {
-        ApiError::new(
-            StatusCode::BAD_REQUEST,
+        ApiError::invalid(
             code::INVALID_VALUE,
             "Idempotency-Key",
             "`Idempotency-Key` must be 1 to 200 visible ASCII characters",
