@@ -106,14 +106,7 @@ async fn a_robot_killed_mid_run_loses_what_it_holds_and_the_rest_is_replanned() 
     let ids = post_stream(&s, &key).await;
     let st = settle(&s).await;
     tokio::time::sleep(Duration::from_millis(300)).await;
-    let robots = s.get("/api/v1/robots", &s.operator).await.body;
-    let bot1 = robots["robots"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|r| r["id"] == "bot-1")
-        .unwrap()
-        .clone();
+    let bot1 = s.robot_view("bot-1").await;
     assert_eq!(bot1["status"], "dead", "{bot1}");
     let lost = st["lost"].as_u64().unwrap() as usize;
     let delivered = st["delivered"].as_u64().unwrap() as usize;

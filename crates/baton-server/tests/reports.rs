@@ -754,14 +754,7 @@ async fn a_report_held_up_behind_slow_planning_is_judged_as_of_its_arrival() {
         0,
         "nobody whose report waited is dead: {evs:?}"
     );
-    let robots = s.get("/api/v1/robots", &s.operator).await.body;
-    let bot1 = robots["robots"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|r| r["id"] == "bot-1")
-        .unwrap()
-        .clone();
+    let bot1 = s.robot_view("bot-1").await;
     assert_eq!(
         bot1["last_heard"],
         json!(30.0),

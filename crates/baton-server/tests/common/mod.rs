@@ -158,6 +158,16 @@ impl TestServer {
         self.get("/api/v1/stats", &self.operator).await.body
     }
 
+    /// Robot `id` as the operator's robot list shows it.
+    pub async fn robot_view(&self, id: &str) -> Value {
+        let list = self.get("/api/v1/robots", &self.operator).await.body;
+        list["robots"]
+            .as_array()
+            .and_then(|robots| robots.iter().find(|r| r["id"] == id))
+            .unwrap_or_else(|| panic!("no robot {id} in {list}"))
+            .clone()
+    }
+
     /// The executed history checked against the server's scenario.
     pub async fn check_history(&self) -> baton::check::Report {
         let sc = self.get("/api/v1/scenario", &self.operator).await.body;
