@@ -100,7 +100,8 @@ pub const DEFAULT_TRANSFER_BUDGET: u64 = 300;
 /// portion times the square of the joining robot's plan length). The bid count above does not
 /// see how long plans are: with four robots holding 25 items each, 300 bids held the engine up
 /// for 1–10 s a request and robots' reports waited behind them. 60,000 is about 300 bids of the
-/// paper's grid at 80 robots (3 legs against 8-action plans); there it seldom binds, while a
+/// paper's grid at 80 robots (3 legs against 8-action plans); there it binds on few requests
+/// (the load benchmark planned 952 hand-over halves in 30 s against 1,017 without it), while a
 /// bid over 50-action plans weighs some 7,500.
 pub const DEFAULT_TRANSFER_WORK_BUDGET: u64 = 60_000;
 
