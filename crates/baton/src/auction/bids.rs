@@ -402,44 +402,47 @@ impl Auction {
         sched: &Schedule,
         pending: &[ItemIdx],
     ) -> Option<Move> {
+        let limit = self.ev.max_handover_wait.take();
+        let best = self.joint_pairs(sc, sched, pending);
+        self.ev.max_handover_wait = limit;
+        best
+    }
+
+    /// [`Auction::best_joint_any`]'s search over the pairs of active robots, each item's in
+    /// turn; `None` when the run's deadline passed.
+    fn joint_pairs(
+        &mut self,
+        sc: &Scenario,
+        sched: &Schedule,
+        pending: &[ItemIdx],
+    ) -> Option<Move> {
         let nr = sched.plans.len();
         let mut best: Option<Move> = None;
-        let limit = self.ev.max_handover_wait.take();
         let mut allowance = self.transfer_work_budget;
         for &m in pending {
-            let active = |x: &RobotIdx| sched.plans[*x].active;
-            let mut rs: Vec<RobotIdx> = (0..nr).filter(active).collect();
+            let mut rs: Vec<RobotIdx> = (0..nr).filter(|&x| sched.plans[x].active).collect();
             let mut ss = rs.clone();
             if allowance.is_some() {
-                let it = &sc.items[m];
                 let from = |x: RobotIdx, to| {
-                    sc.map
-                        .dist(sched.plans[x].actions[0].loc.unwrap_or(to), to)
-                        .0
+                    let start = sched.plans[x].actions[0].loc.unwrap_or(to);
+                    sc.map.dist(start, to).0
                 };
-                rs.sort_by(|&a, &b| {
-                    from(a, it.pickup)
-                        .total_cmp(&from(b, it.pickup))
-                        .then(a.cmp(&b))
-                });
-                ss.sort_by(|&a, &b| {
-                    from(a, it.dropoff)
-                        .total_cmp(&from(b, it.dropoff))
-                        .then(a.cmp(&b))
-                });
+                let nearest_first = |list: &mut [RobotIdx], to| {
+                    list.sort_by(|&a, &b| from(a, to).total_cmp(&from(b, to)).then(a.cmp(&b)));
+                };
+                nearest_first(&mut rs, sc.items[m].pickup);
+                nearest_first(&mut ss, sc.items[m].dropoff);
             }
             for &r in &rs {
                 for &s in &ss {
                     // One robot's bids over a large fleet take seconds: checked per pair.
                     if self.stop() {
-                        self.ev.max_handover_wait = limit;
                         return None;
                     }
                     if let Some(left) = allowance.as_mut() {
                         let len = |x: RobotIdx| sched.plans[x].actions.len();
                         let w = super::book::job_work(len(r), len(s));
                         if w > *left {
-                            self.ev.max_handover_wait = limit;
                             return best;
                         }
                         *left -= w;
@@ -452,7 +455,6 @@ impl Auction {
                 }
             }
         }
-        self.ev.max_handover_wait = limit;
         best
     }
 

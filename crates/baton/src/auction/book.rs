@@ -380,12 +380,12 @@ impl BidBook {
                 b.jobs.sort_unstable_by_key(|j| j.s);
                 let mut n = 0;
                 let mut sum = 0;
-                for j in &b.jobs {
-                    if n == left || sum + w(j) > work {
+                for wj in b.jobs.iter().map(w) {
+                    if n == left || sum + wj > work {
                         break;
                     }
                     n += 1;
-                    sum += w(j);
+                    sum += wj;
                 }
                 b.jobs.truncate(n);
                 left = 0;

@@ -191,8 +191,8 @@ pub(super) fn m_gain(
     Some((m_now - new).max(0.0))
 }
 
-/// **JointDeadline** (docs/transfer-bounds.md): whether every joint bid in which r picks m
-/// up right after its action `i` misses m's hard deadline `latest`. r starts action `i` no
+/// **JointDeadline** (docs/transfer-bounds.md): whether every joint bid in which r picks a
+/// hard item m up right after its action `i` misses m's deadline `latest`. r starts action `i` no
 /// earlier than its stored time `t_i` (a joint bid only adds actions and ties to the schedule,
 /// and neither makes a time earlier), so it is at the pickup no earlier than
 /// `t_i + dur_i + d(loc_i, pickup) / v_r` (`at_pickup`); m then takes at least the pickup's
@@ -201,10 +201,10 @@ pub(super) fn m_gain(
 /// deadline missed is infeasible, so no candidate of that position can be bid.
 ///
 /// Guard: `tests/transfer_bounds.rs::no_single_bound_changes_the_best_transfer` (switch
-/// `Bound::JointDeadline`; its joint bids are those of items the auction left unplaced).
+/// `Bound::JointDeadline`; the joint bids of hard items left out of a plan of the others).
 #[inline]
-pub(super) fn joint_misses_deadline(hard: bool, at_pickup: f64, carry: f64, latest: f64) -> bool {
-    hard && tol::past(at_pickup + carry, latest)
+pub(super) fn joint_misses_deadline(at_pickup: f64, carry: f64, latest: f64) -> bool {
+    tol::past(at_pickup + carry, latest)
 }
 
 /// **Hopeless** (docs/transfer-bounds.md): the least cost change of any transfer of the item,

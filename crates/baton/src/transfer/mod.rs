@@ -302,24 +302,27 @@ pub fn best_joint(
     let n = rs.len();
     let vr = sc.robots[r].speed;
     let carry = pa.dur.0 + search.map.dist(it.pickup, it.dropoff).0 / vr.max(sc.robots[s].speed);
+    let (times, latest) = (&sched.plans[r].times, search.rates.latest);
+    let deadline = search.on(Bound::JointDeadline) && search.rates.m_hard;
+    if deadline {
+        // A hand-over after one of r's actions comes no sooner than r begins it, no earlier
+        // than its stored time, and m is delivered after the hand-over: from the first action
+        // begun past the deadline (in `base`, one further on: the pickup goes before it), none.
+        // Every position tried below has its own action before that one (else its pickup is
+        // past the deadline too, times only growing along a plan), so one cut serves them all.
+        search.handover_end = (fixed_prefix(rs)..n - 1)
+            .find(|&j| bounds::joint_misses_deadline(times[j].0, 0.0, latest))
+            .map_or(usize::MAX, |j| j + 1);
+    }
     let mut base = std::mem::take(&mut ws.base);
     let mut runs = std::mem::take(&mut ws.runs);
     runs.begin(s, r);
     for i in fixed_prefix(rs)..n - 1 {
-        let at_pickup =
-            crate::timing::arrival(search.map, vr, sched.plans[r].times[i].0, &rs[i], &pa);
-        let (hard, latest) = (search.rates.m_hard, search.rates.latest);
-        if search.on(Bound::JointDeadline) {
-            if bounds::joint_misses_deadline(hard, at_pickup, carry, latest) {
+        if deadline {
+            let at_pickup = crate::timing::arrival(search.map, vr, times[i].0, &rs[i], &pa);
+            if bounds::joint_misses_deadline(at_pickup, carry, latest) {
                 continue;
             }
-            // A hand-over after one of r's later actions comes no sooner than r begins it,
-            // no earlier than its stored time, and m is delivered after the hand-over: from
-            // the first one begun past the deadline, none (times only grow along a plan).
-            let times = &sched.plans[r].times;
-            search.handover_end = (i + 1..n - 1)
-                .find(|&j| bounds::joint_misses_deadline(hard, times[j].0, 0.0, latest))
-                .map_or(usize::MAX, |j| j + 1);
         }
         base.clear();
         base.extend_from_slice(&rs[..=i]);
