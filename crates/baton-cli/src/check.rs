@@ -27,6 +27,10 @@ pub struct CheckArgs {
     /// its zone (no plan without transfers can deliver it).
     #[arg(long, conflicts_with = "history")]
     no_transfers: bool,
+    /// The plan was made online under an admission limit (a `baton serve` store's plan, whose
+    /// `--max-waiting` may have refused any request): rejections are not judged.
+    #[arg(long, conflicts_with = "history")]
+    admission: bool,
 }
 
 /// Runs `baton check`.
@@ -41,6 +45,7 @@ pub fn run(args: CheckArgs) -> Outcome {
     } else {
         let opts = CheckOptions {
             transfers: !args.no_transfers,
+            admission: args.admission,
         };
         check_with(&sc, &plan, opts)
     };

@@ -46,6 +46,11 @@ pub struct ServeArgs {
     /// A robot silent this many server seconds is dead (new store).
     #[arg(long, default_value_t = 60.0)]
     pub dead_timeout: f64,
+    /// Admission limit (new store): a request is rejected at once while this many accepted
+    /// requests per working robot wait for their pickup, or `none` (default 25; see
+    /// docs/server.md, "Admission").
+    #[arg(long, value_name = "N|none")]
+    pub max_waiting: Option<String>,
     /// Commit durability: `full` survives power loss, `normal` survives a killed process.
     #[arg(long, default_value = "full", value_parser = ["full", "normal"])]
     pub sync: String,
@@ -200,6 +205,7 @@ async fn serve(a: ServeArgs) -> Outcome {
             bail!("{name} must be a number of seconds > 0");
         }
     }
+    let max_waiting = a.max_waiting.as_deref().map(max_waiting).transpose()?;
     let (net, rates) = limits(&a)?;
     // Signal handlers first: a signal that arrives while the store opens is not lost.
     let mut signals = Signals::new()?;
@@ -213,6 +219,9 @@ async fn serve(a: ServeArgs) -> Outcome {
     o.settings.planner.dead_timeout = Time(a.dead_timeout);
     o.settings.planner.auction.transfers = !a.no_transfers;
     o.settings.planner.transfer_scope = a.transfer_scope.into();
+    if let Some(limit) = max_waiting {
+        o.settings.planner.max_waiting_per_robot = limit;
+    }
     o.durability = if a.sync == "normal" {
         Durability::Normal
     } else {
@@ -489,8 +498,26 @@ fn ignored_settings(a: &ServeArgs, engine: &baton_server::Engine) {
             );
         }
     }
+    if let Some(given) = &a.max_waiting {
+        let kept = engine.planner.max_waiting_per_robot;
+        if max_waiting(given).ok() != Some(kept) {
+            let kept = kept.map_or_else(|| "none".to_string(), |n| n.to_string());
+            eprintln!("  note: this store keeps the --max-waiting it was made with ({kept}); {given} is not used");
+        }
+    }
     if a.map.is_some() || a.fleet.is_some() {
         eprintln!("  note: the store keeps the map and fleet it was made with; the files given are not used");
+    }
+}
+
+/// `--max-waiting`: a whole number of requests per robot, at least 1, or `none`.
+fn max_waiting(text: &str) -> anyhow::Result<Option<usize>> {
+    if text == "none" {
+        return Ok(None);
+    }
+    match text.parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(Some(n)),
+        _ => bail!("--max-waiting must be a whole number of requests per robot ≥ 1, or `none` (got {text:?})"),
     }
 }
 

@@ -508,6 +508,10 @@ impl Engine {
                 &bound_text(p.max_handover_wait.map(|t| t.0)),
             )?;
             b.set_meta("max_tied", &bound_text(p.max_tied))?;
+            b.set_meta(
+                "max_waiting_per_robot",
+                &bound_text(p.max_waiting_per_robot),
+            )?;
             b.credential(
                 &CredentialRow {
                     hash: hash_secret(&token),
@@ -547,6 +551,7 @@ impl Engine {
         planner.transfer_budget = meta_bound(&store, "transfer_budget")?;
         planner.transfer_work_budget = meta_bound(&store, "transfer_work_budget")?;
         planner.max_tied = meta_bound(&store, "max_tied")?;
+        planner.max_waiting_per_robot = meta_bound(&store, "max_waiting_per_robot")?;
         planner.max_handover_wait =
             meta_bound::<f64>(&store, "max_handover_wait")?.map(baton::units::Time);
         let clock = if manual_clock {

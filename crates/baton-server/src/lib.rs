@@ -105,6 +105,16 @@ pub const DEFAULT_TRANSFER_BUDGET: u64 = 300;
 /// bid over 50-action plans weighs some 7,500.
 pub const DEFAULT_TRANSFER_WORK_BUDGET: u64 = 60_000;
 
+/// Admission limit of a new store (`PlannerConfig::max_waiting_per_robot`): a request is
+/// rejected at once ("the fleet is saturated") while this many accepted requests per working
+/// robot wait for their pickup. Without it, clients that post faster than the robots deliver
+/// grow the backlog without end, and the paper's rule for a delayed robot (re-auction every
+/// item it has not picked up) then re-inserts hundreds of items into plans hundreds of actions
+/// long: on the office floor with four robots and four clients posting back to back, the engine
+/// was held for minutes by one delay after some 1,900 requests. 25 is hours of work for an
+/// office robot and above anything the load benchmark (3 live items per robot) comes near.
+pub const DEFAULT_MAX_WAITING: usize = 25;
+
 /// Most robots a group of plans tied together by planned hand-overs may hold
 /// (`PlannerConfig::max_tied`): 2, so a transfer bid ties a robot to at most one partner at a
 /// time and does not plan a chain of hand-overs (joint and chain bids for an item no single
@@ -138,6 +148,7 @@ impl Options {
                     transfer_work_budget: Some(DEFAULT_TRANSFER_WORK_BUDGET),
                     max_tied: Some(DEFAULT_MAX_TIED),
                     max_handover_wait: Some(Time(DEFAULT_MAX_HANDOVER_WAIT)),
+                    max_waiting_per_robot: Some(DEFAULT_MAX_WAITING),
                     ..PlannerConfig::default()
                 },
                 speedup: 1.0,

@@ -134,3 +134,69 @@ async fn a_restart_restores_everything_and_keeps_idempotent_answers() {
     );
     s2.shutdown().await;
 }
+
+/// Posts a soft request from `p` to `d` as `who`.
+async fn ask(s: &common::TestServer, who: &str, p: &str, d: &str) -> common::Resp {
+    s.post(
+        "/api/v1/requests",
+        who,
+        json!({"pickup": p, "dropoff": d, "window": "soft"}),
+    )
+    .await
+}
+
+#[tokio::test]
+async fn the_admission_limit_is_kept_by_the_store_and_replayed() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().to_path_buf();
+    let mut opts = common::office(&path, 0.0);
+    // Four robots, one waiting request each.
+    opts.settings.planner.max_waiting_per_robot = Some(1);
+    let s = serve(dir, opts).await;
+    let ann = s.person("ann").await;
+    let trips = [
+        ("mailroom", "R204"),
+        ("kitchen", "lab"),
+        ("R101", "R202"),
+        ("printer", "R103"),
+    ];
+    for (p, d) in trips {
+        assert_eq!(ask(&s, &ann, p, d).await.status, 201);
+    }
+    let r = ask(&s, &ann, "reception", "meeting").await;
+    assert_eq!(r.status, 200, "{:?}", r.body);
+    assert_eq!(r.body["status"], "rejected");
+    let reason = r.body["reason"].as_str().unwrap();
+    assert!(reason.contains("saturated"), "{reason}");
+    let reqs = s.get("/api/v1/requests", &ann).await.body;
+    let operator = s.operator.clone();
+    let dir = {
+        let _ = s.stop.send(true);
+        let _ = s.task.await;
+        s.engine.stop();
+        s.dir
+    };
+    tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+
+    // Reopened with other settings: the store keeps the limit it was made with.
+    let mut other = common::office(&path, 0.0);
+    other.settings.planner.max_waiting_per_robot = None;
+    let mut s2 = serve(dir, other).await;
+    s2.operator = operator;
+    assert_eq!(s2.engine.planner.max_waiting_per_robot, Some(1));
+    assert_eq!(s2.get("/api/v1/requests", &ann).await.body, reqs);
+    let r = ask(&s2, &ann, "reception", "meeting").await;
+    assert_eq!(r.body["status"], "rejected", "{:?}", r.body);
+    assert_eq!(s2.stats().await["accepted"], 4);
+    s2.shutdown().await;
+}
+
+#[tokio::test]
+async fn a_new_store_has_the_default_admission_limit() {
+    let s = common::start(0.0).await;
+    assert_eq!(
+        s.engine.planner.max_waiting_per_robot,
+        Some(baton_server::DEFAULT_MAX_WAITING)
+    );
+    s.shutdown().await;
+}

@@ -405,7 +405,10 @@ fn an_online_request_across_three_zones_is_accepted_through_a_chain() {
 fn without_transfers_a_soft_cross_zone_item_may_be_rejected_and_nothing_else() {
     use baton::check::{check, check_with, CheckOptions, Rule};
     use baton::format::plan_file;
-    let off = CheckOptions { transfers: false };
+    let off = CheckOptions {
+        transfers: false,
+        ..CheckOptions::default()
+    };
     // b → e: no single robot's zone holds both ends; w and e share c and d.
     let sc = scenario(&two_zone_fleet("soft", 50.0));
     let (plain, _) = solve(&sc, no_transfers());

@@ -112,11 +112,13 @@ fn check_item(
 
 /// A rejected item `m` may be rejected. Online, an item can also be refused because no working
 /// robot is left to carry it, whatever its windows; a plan may only reject hard-window items,
-/// and items no plan of its kind could deliver (`unservable`).
+/// and items no plan of its kind could deliver (`unservable`), unless it was made under an
+/// admission limit ([`super::CheckOptions::admission`]), which may have refused any item.
 fn check_rejection(ctx: &mut Ctx<'_>, m: ItemIdx, groups: &[RobotIdx]) {
     let sc = ctx.sc;
     if sc.window_kind(m) == WindowKind::Hard
         || ctx.history()
+        || ctx.admission
         || unservable::provably_unservable(ctx, groups, m)
     {
         return;

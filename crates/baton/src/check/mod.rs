@@ -106,11 +106,20 @@ pub struct CheckOptions {
     /// reject a soft-window item that no single robot can carry from pickup to dropoff inside
     /// its zone (a cross-zone item), which no plan without transfers can deliver.
     pub transfers: bool,
+    /// The plan was made online under an admission limit
+    /// ([`crate::online::PlannerConfig::max_waiting_per_robot`]; on by default in `baton
+    /// serve`): any item may have been refused when it was requested, whatever its windows,
+    /// because the fleet's backlog was full then, which the plan alone does not show. Its
+    /// rejections are not judged; every other rule is. Off by default.
+    pub admission: bool,
 }
 
 impl Default for CheckOptions {
     fn default() -> Self {
-        CheckOptions { transfers: true }
+        CheckOptions {
+            transfers: true,
+            admission: false,
+        }
     }
 }
 
@@ -240,6 +249,8 @@ struct Ctx<'a> {
     mode: Mode,
     /// [`CheckOptions::transfers`].
     transfers: bool,
+    /// [`CheckOptions::admission`].
+    admission: bool,
     /// Id → index, so resolving a large file stays linear.
     robot_ids: HashMap<&'a str, RobotIdx>,
     item_ids: HashMap<&'a str, ItemIdx>,
@@ -264,6 +275,7 @@ impl<'a> Ctx<'a> {
             plan,
             mode,
             transfers: opts.transfers,
+            admission: opts.admission,
             robot_ids,
             item_ids,
             zones: zone::ZoneDists::new(sc),

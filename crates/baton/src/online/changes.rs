@@ -56,8 +56,10 @@ impl Planner {
     pub(super) fn replan(&mut self, mut pending: Vec<ItemIdx>) {
         let rejected = self.auction.run(&self.sc, &mut self.sched, &mut pending);
         for rej in rejected {
-            self.items[rej.item] =
-                ItemState::Rejected(format!("no longer feasible: {}", rej.reason));
+            self.items.set(
+                rej.item,
+                ItemState::Rejected(format!("no longer feasible: {}", rej.reason)),
+            );
         }
         self.note_new_ids();
     }
@@ -77,7 +79,7 @@ impl Planner {
                 self.strip(m, Some(h));
                 let mv = self.return_move(h, m);
                 let _ = apply(&self.sc, &mut self.sched, &mv, self.auction.stn());
-                self.items[m] = ItemState::Returning(h);
+                self.items.set(m, ItemState::Returning(h));
                 self.note_new_ids();
                 return Ok(self.changed_since(&before));
             }
@@ -87,7 +89,7 @@ impl Planner {
                 })
             }
         }
-        self.items[m] = ItemState::Cancelled;
+        self.items.set(m, ItemState::Cancelled);
         self.note_new_ids();
         Ok(self.changed_since(&before))
     }
@@ -222,7 +224,7 @@ impl Planner {
         for m in items {
             if matches!(self.items[m], ItemState::Held(h) | ItemState::Returning(h) if h == r) {
                 self.strip(m, None);
-                self.items[m] = ItemState::Lost(r);
+                self.items.set(m, ItemState::Lost(r));
                 events.push(Event::Lost { item: m, robot: r });
             } else {
                 self.unplan(m, &mut pending);

@@ -55,11 +55,13 @@ use crate::schedule::{ActionId, ActionKind, Schedule};
 use crate::stn::refresh_all;
 use crate::units::Time;
 use lateness::Lateness;
+use states::ItemStates;
 use std::sync::Arc;
 
 mod changes;
 mod lateness;
 mod reports;
+mod states;
 pub mod validate;
 
 pub use validate::{Judge, RequestError};
@@ -88,6 +90,13 @@ pub struct PlannerConfig {
     pub delay_threshold: Time,
     /// A robot not heard from for this long is dead.
     pub dead_timeout: Time,
+    /// Admission limit: a request is rejected at once, without planning, while the items
+    /// accepted and not yet picked up number this many per working robot or more; `None`: no
+    /// limit. It bounds the backlog and with it the work of every re-plan: a delayed robot's
+    /// unheld items are all re-auctioned (the paper's rule), and each re-insertion searches
+    /// plans as long as the backlog, so a fleet with hundreds of items queued per robot spends
+    /// minutes on one delay.
+    pub max_waiting_per_robot: Option<usize>,
 }
 
 impl Default for PlannerConfig {
@@ -101,6 +110,7 @@ impl Default for PlannerConfig {
             max_handover_wait: None,
             delay_threshold: Time(5.0),
             dead_timeout: Time(10.0),
+            max_waiting_per_robot: None,
         }
     }
 }
@@ -246,7 +256,7 @@ pub struct Planner {
     ev: Evaluator,
     cfg: PlannerConfig,
     now: Time,
-    items: Vec<ItemState>,
+    items: ItemStates,
     alive: Vec<bool>,
     last_heard: Vec<Time>,
     /// Robots the planner cannot hear through no fault of their own (a broker outage):
@@ -306,7 +316,7 @@ impl Planner {
             ev: Evaluator::default(),
             cfg,
             now,
-            items,
+            items: ItemStates::new(items),
             alive: vec![true; nr],
             last_heard: vec![now; nr],
             unreachable: vec![false; nr],
@@ -374,6 +384,7 @@ impl Planner {
         if !self.ids.insert(item.id.clone()) {
             return Err(RequestError::DuplicateItem { id: item.id });
         }
+        let saturated = self.saturated();
         let m = self.sc.items.len();
         self.sc.items.push(item);
         self.items.push(ItemState::Planned);
@@ -386,7 +397,13 @@ impl Planner {
             .map(|r| self.sc.robots[r].capacity)
             .max()
             .unwrap_or(0);
-        let rejected = if self.sc.items[m].size > max_cap {
+        let rejected = if let Some(reason) = saturated {
+            self.sched.rejected.push(crate::schedule::Rejection {
+                item: m,
+                reason: reason.clone(),
+            });
+            Some(reason)
+        } else if self.sc.items[m].size > max_cap {
             let reason = format!(
                 "size {} exceeds the capacity of every working robot (largest {max_cap})",
                 self.sc.items[m].size
@@ -414,7 +431,7 @@ impl Planner {
         self.versions_buf = before;
         self.note_new_ids();
         if let Some(reason) = rejected {
-            self.items[m] = ItemState::Rejected(reason.clone());
+            self.items.set(m, ItemState::Rejected(reason.clone()));
             return Ok(Decision {
                 item: m,
                 accepted: false,
@@ -496,6 +513,28 @@ impl Planner {
             cur = next_of.iter().find(|(a, _)| *a == r).map(|(_, b)| *b);
         }
         (robots, pickup, delivery)
+    }
+
+    /// Why a new request is turned away before planning: the backlog has reached
+    /// [`PlannerConfig::max_waiting_per_robot`] per working robot. `None`: it may be planned.
+    fn saturated(&self) -> Option<String> {
+        let limit = self.cfg.max_waiting_per_robot?;
+        let working = self.active_robots().count();
+        let waiting = self.items.waiting();
+        (working > 0 && waiting >= limit.saturating_mul(working)).then(|| {
+            let s = if working == 1 { "" } else { "s" };
+            format!(
+                "the fleet is saturated: {waiting} accepted requests are waiting for pickup, \
+                 the limit for {working} working robot{s} ({limit} each); ask again once some \
+                 are picked up"
+            )
+        })
+    }
+
+    /// Items accepted and not yet picked up (what [`PlannerConfig::max_waiting_per_robot`]
+    /// limits).
+    pub fn waiting(&self) -> usize {
+        self.items.waiting()
     }
 
     fn active_robots(&self) -> impl Iterator<Item = RobotIdx> + '_ {

@@ -260,7 +260,7 @@ impl Planner {
         let Some(m) = a.item else { return };
         match a.kind {
             ActionKind::Retrieve => {
-                self.items[m] = ItemState::Held(r);
+                self.items.set(m, ItemState::Held(r));
                 events.push(Event::PickedUp { item: m, robot: r });
             }
             ActionKind::TransferSend | ActionKind::TransferReceive => {
@@ -275,12 +275,12 @@ impl Planner {
                 } else {
                     (p, r)
                 };
-                self.items[m] = ItemState::Held(to);
+                self.items.set(m, ItemState::Held(to));
                 events.push(Event::Transferred { item: m, from, to });
             }
             ActionKind::Deliver => {
                 let late = (self.now - self.sc.items[m].latest).max(Time::ZERO);
-                self.items[m] = ItemState::Delivered(self.now);
+                self.items.set(m, ItemState::Delivered(self.now));
                 events.push(Event::Delivered {
                     item: m,
                     robot: r,
@@ -288,7 +288,7 @@ impl Planner {
                 });
             }
             ActionKind::Return => {
-                self.items[m] = ItemState::Cancelled;
+                self.items.set(m, ItemState::Cancelled);
                 events.push(Event::Returned { item: m, robot: r });
             }
             _ => {}
