@@ -7,6 +7,7 @@ use anyhow::{bail, Context};
 use baton::units::Time;
 use baton_fleet::fleet::{run_fleet, FleetOptions, SimRobot};
 use baton_server::ratelimit::{Rate, RateLimiter};
+use baton_server::starting::StartGate;
 use baton_server::wire::{NewRequest, Window};
 use baton_server::{Durability, NetLimits, Options, RateLimits, Server};
 use clap::Args;
@@ -167,6 +168,27 @@ fn map_file(path: &Path) -> anyhow::Result<(String, String)> {
     Ok((text, fleet.to_string()))
 }
 
+/// With neither `--map` nor `--demo`: the scenario of the store already in the data folder, so
+/// a restart needs only `--data` (and `--db`); an error that says what to give when there is
+/// none. The scenario is only read here: the store keeps its own either way.
+fn stored_scenario(a: &ServeArgs) -> anyhow::Result<baton::model::Scenario> {
+    let db = a.db.clone().unwrap_or_else(|| a.data.join("baton.db"));
+    let missing = || {
+        anyhow::anyhow!(
+            "no store in {}: give --map FILE (and usually --fleet FILE) to make one, or --demo",
+            db.display()
+        )
+    };
+    if !db.exists() {
+        return Err(missing());
+    }
+    let store = baton_server::store::Store::open(&db, Durability::Normal)
+        .with_context(|| format!("cannot open the store {}", db.display()))?;
+    let text = store.meta("scenario")?.ok_or_else(missing)?;
+    baton::format::read_scenario(&text)
+        .map_err(|e| anyhow::anyhow!("the store {} holds a bad scenario: {e}", db.display()))
+}
+
 /// Runs `baton serve`.
 pub fn run(a: ServeArgs) -> Outcome {
     let rt = tokio::runtime::Builder::new_multi_thread()
@@ -195,7 +217,7 @@ async fn serve(a: ServeArgs) -> Outcome {
             baton_server::setup::scenario(baton_server::setup::OFFICE_MAP, &read(f)?)?
         }
         (None, None) if a.demo => baton_server::setup::demo_scenario(),
-        _ => bail!("give --map FILE (and usually --fleet FILE), or --demo"),
+        _ => stored_scenario(&a)?,
     };
     for (v, name) in [
         (a.delay_threshold, "--delay-threshold"),
@@ -230,14 +252,56 @@ async fn serve(a: ServeArgs) -> Outcome {
     // Tick often enough to notice a silent robot well within its timeout.
     let wall_timeout = a.dead_timeout / o.settings.speedup;
     o.tick = Duration::from_secs_f64((wall_timeout / 8.0).clamp(0.02, 1.0));
-    let server = Server::open(o.clone())
-        .with_context(|| format!("cannot open the store in {}", a.data.display()))?;
-    let engine = server.engine.clone();
+    // Listen first: while the store's log replays, calls get `503 starting` instead of a
+    // refused connection (baton_server::starting).
     let listener = tokio::net::TcpListener::bind(&a.addr)
         .await
         .with_context(|| format!("cannot listen on {}", a.addr))?;
     let addr = listener.local_addr()?;
     let base = format!("http://{addr}");
+    let gate = StartGate::new();
+    let (http_stop, http_stopped) = tokio::sync::oneshot::channel::<()>();
+    let grace = net.shutdown_grace;
+    let mut http = tokio::spawn(baton_server::net::serve(
+        listener,
+        gate.router(),
+        net,
+        async move {
+            let _ = http_stopped.await;
+        },
+    ));
+    eprintln!(
+        "baton serve: opening the store {} (calls to {base} get 503 `starting` until it is ready)",
+        o.db_path().display()
+    );
+    let opening = o.clone();
+    let open = tokio::task::spawn_blocking(move || Server::open(opening));
+    let server = tokio::select! {
+        r = open => r
+            .context("opening the store stopped")?
+            .with_context(|| format!("cannot open the store in {}", a.data.display()))?,
+        s = signals.first() => {
+            // The replay writes nothing until it is done; the store is as it was.
+            eprintln!("baton serve: {s} while the store was opening: stopped");
+            return Ok(ExitCode::SUCCESS);
+        }
+    };
+    let engine = server.engine.clone();
+    let bridge = crate::vda::start(
+        a.vda5050.as_deref(),
+        a.vda5050_credentials.as_deref(),
+        a.vda5050_ca.as_deref(),
+        fleet_text.as_deref(),
+        &engine,
+    )
+    .await?;
+    let limiter = RateLimiter::new(rates, engine.creds.clone());
+    let mut app = baton_server::api::app_with(engine.clone(), Arc::clone(&limiter));
+    let bridge = bridge.map(|(handle, routes)| {
+        app = routes.merge(app.clone());
+        handle
+    });
+    gate.open(app);
     eprintln!("baton serve: listening on {base} (API at {base}/api/v1, OpenAPI at {base}/api/v1/openapi.json)");
     eprintln!(
         "  store {} — {} ops replayed in {:.2} s; clock ×{}",
@@ -303,25 +367,6 @@ async fn serve(a: ServeArgs) -> Outcome {
         }
         tasks.push(tokio::spawn(print_events(engine.clone(), stop_rx.clone())));
     }
-    let bridge = crate::vda::start(
-        a.vda5050.as_deref(),
-        a.vda5050_credentials.as_deref(),
-        a.vda5050_ca.as_deref(),
-        fleet_text.as_deref(),
-        &engine,
-    )
-    .await?;
-    let limiter = RateLimiter::new(rates, engine.creds.clone());
-    let mut app = baton_server::api::app_with(engine.clone(), Arc::clone(&limiter));
-    let bridge = bridge.map(|(handle, routes)| {
-        app = routes.merge(app.clone());
-        handle
-    });
-    let (http_stop, http_stopped) = tokio::sync::oneshot::channel::<()>();
-    let grace = net.shutdown_grace;
-    let mut http = tokio::spawn(baton_server::net::serve(listener, app, net, async move {
-        let _ = http_stopped.await;
-    }));
     let signal = tokio::select! {
         s = signals.first() => s,
         r = &mut http => {

@@ -346,3 +346,97 @@ async fn a_restart_with_other_settings_says_the_store_keeps_its_own() {
     );
     assert!(notes[2].contains("map and fleet it was made with"), "{log}");
 }
+
+/// Waits until `data`'s log has `needle` (at most 60 s).
+async fn wait_log(data: &Path, needle: &str) {
+    let end = Instant::now() + Duration::from_secs(60);
+    while !log_of(data).contains(needle) {
+        assert!(Instant::now() < end, "no {needle:?} in\n{}", log_of(data));
+        tokio::time::sleep(Duration::from_millis(5)).await;
+    }
+}
+
+/// A restart needs only the data folder (the store keeps its map and fleet). From the moment it
+/// says it is opening the store, the port answers: `503 starting` with `Retry-After` while the
+/// log replays, then the app. A SIGTERM while the store opens ends the process with status 0
+/// and the store as it was. A folder with no store says what to give.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_restart_needs_only_the_data_folder_and_answers_while_it_replays() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let c = reqwest::Client::new();
+    let map = examples().join("office-map.json");
+    let fleet = examples().join("office-fleet.json");
+    // No admission limit: four robots and 400 waiting requests.
+    let files = [
+        "--map",
+        map.to_str().unwrap(),
+        "--fleet",
+        fleet.to_str().unwrap(),
+        "--max-waiting",
+        "none",
+    ]
+    .map(String::from)
+    .to_vec();
+    let port = free_port();
+    let base = format!("http://127.0.0.1:{port}");
+    let mut child = spawn(&data, port, &files);
+    wait_up(&c, &base).await;
+    let op = read_trim(&data.join("operator-token"));
+    // A log long enough that its replay takes a moment.
+    post_requests(&c, &base, &op, 400).await;
+    signal(&child, "TERM");
+    assert_eq!(
+        wait_exit(&mut child).await.0.and_then(|s| s.code()),
+        Some(0)
+    );
+
+    for round in 0..2 {
+        let port = free_port();
+        let base = format!("http://127.0.0.1:{port}");
+        let _ = std::fs::remove_file(data.with_extension("log"));
+        let mut child = spawn(&data, port, &[]);
+        wait_log(&data, "opening the store").await;
+        if round == 0 {
+            // Signalled while (most likely) still replaying.
+            signal(&child, "TERM");
+            let (status, took) = wait_exit(&mut child).await;
+            assert!(took <= EXIT_BOUND, "{}", log_of(&data));
+            assert_eq!(status.and_then(|s| s.code()), Some(0), "{}", log_of(&data));
+            continue;
+        }
+        let r = c.get(format!("{base}/healthz")).send().await;
+        let r = r.expect("the port answers once the server says it is opening the store");
+        if r.status() == 503 {
+            assert_eq!(r.headers()["retry-after"], "1");
+            let b: Value = r.json().await.unwrap();
+            assert_eq!(b["code"], "starting", "{b}");
+        } else {
+            assert_eq!(r.status(), 200);
+        }
+        wait_up(&c, &base).await;
+        let list = get(&c, &base, "/api/v1/requests", &op).await;
+        assert_eq!(list["requests"].as_array().unwrap().len(), 400);
+        signal(&child, "TERM");
+        assert_eq!(
+            wait_exit(&mut child).await.0.and_then(|s| s.code()),
+            Some(0)
+        );
+    }
+
+    let empty = dir.path().join("empty");
+    let out = Command::new(env!("CARGO_BIN_EXE_baton"))
+        .args(["serve", "--data", empty.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("no store in") && err.contains("--map"),
+        "{err}"
+    );
+    assert!(
+        !empty.join("baton.db").exists(),
+        "a refused start made a store"
+    );
+}

@@ -64,6 +64,9 @@ pub mod code {
     pub const STORE_UNAVAILABLE: &str = "store_unavailable";
     /// The server is shutting down (503).
     pub const SHUTTING_DOWN: &str = "shutting_down";
+    /// The server is starting (replaying its store) and answers nothing yet (503, with
+    /// `Retry-After`): send the call again.
+    pub const STARTING: &str = "starting";
     /// Too many calls with this credential (or from this address without one) (429): wait the
     /// `Retry-After` seconds.
     pub const RATE_LIMITED: &str = "rate_limited";

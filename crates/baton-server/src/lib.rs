@@ -52,6 +52,7 @@ pub mod net;
 pub mod ops;
 pub mod ratelimit;
 pub mod setup;
+pub mod starting;
 pub mod store;
 pub mod wire;
 
