@@ -102,6 +102,26 @@ async fn unknown_node_is_422_unknown_node() {
 }
 
 #[tokio::test]
+async fn a_dropoff_at_the_pickup_is_422_naming_the_dropoff() {
+    let s = start(0.0).await;
+    let key = s.person("ann").await;
+    unchanged(&s, || async {
+        // Also when typed in another case: "r101" is R101.
+        for (p, d) in [("R101", "R101"), ("R101", "r101")] {
+            let r = s.post("/api/v1/requests", &key, req(p, d)).await;
+            assert_eq!((r.status, code(&r)), (422, "invalid_value"), "{:?}", r.body);
+            assert_eq!(r.body["field"], "dropoff");
+            let msg = r.body["message"].as_str().unwrap();
+            assert!(msg.contains("the dropoff is the pickup (R101)"), "{msg}");
+        }
+    })
+    .await;
+    let r = s.post("/api/v1/requests", &key, req("R101", "R102")).await;
+    assert_eq!(r.status, 201);
+    s.shutdown().await;
+}
+
+#[tokio::test]
 async fn inverted_and_past_windows_are_refused() {
     let s = start(0.0).await;
     let key = s.person("ann").await;

@@ -202,8 +202,21 @@ impl Core {
     /// replay as it was answered.
     ///
     /// `earliest` no earlier than server time 0 and no later than now + [`Core::horizon`];
-    /// `latest` no later than now + horizon (both finite).
+    /// `latest` no later than now + horizon (both finite); and a dropoff that is not the pickup
+    /// (names as the map spells them, so two spellings of one place are one place): a request
+    /// to carry something to where it is is a mistake, which the planner would otherwise
+    /// "deliver" on the spot.
     pub fn admit_request(&self, t: f64, s: &ItemSpec) -> Result<(), ApiError> {
+        if s.pickup == s.dropoff {
+            return Err(ApiError::invalid(
+                code::INVALID_VALUE,
+                "dropoff",
+                format!(
+                    "the dropoff is the pickup ({}): there is nothing to carry; give another dropoff",
+                    s.pickup
+                ),
+            ));
+        }
         finite("earliest", s.earliest)?;
         finite("latest", s.latest)?;
         let horizon = self.horizon();
