@@ -695,6 +695,12 @@ async fn robot_reports_name_the_field_of_type_and_range_errors() {
                     "wrong_type",
                     "held",
                 ),
+                (
+                    r#"{"node": "dock", "held": ["m99"]}"#,
+                    422,
+                    "invalid_value",
+                    "held[0]",
+                ),
             ],
         )
         .await;
@@ -983,4 +989,37 @@ fn a_core_with_a_wall_clock_says_its_times() {
         "{}",
         e.message
     );
+}
+
+/// A report's `held` list is a claim: more items than the robot carries, an id that names no
+/// request, or one listed twice is refused at its entry and changes nothing; a known item the
+/// server believes elsewhere is not (custody comes from `done`).
+#[tokio::test]
+async fn a_held_list_that_cannot_be_true_is_refused_at_its_entry() {
+    let s = start(0.0).await;
+    let key = s.person("ann").await;
+    let r = s
+        .post("/api/v1/requests", &key, req("mailroom", "R204"))
+        .await;
+    assert_eq!(r.status, 201);
+    let t1 = s.robot_token("bot-1");
+    let many: Vec<String> = (1..=5000).map(|i| format!("m{i}")).collect();
+    unchanged(&s, || async {
+        for (held, field) in [
+            (json!(many), "held"),
+            (json!(["m1", "m1"]), "held[1]"),
+            (json!(["m1", "m2"]), "held[1]"),
+            (json!(["x"]), "held[0]"),
+        ] {
+            let body = json!({"node": "dock", "held": held});
+            let r = s.put("/api/v1/robots/bot-1/state", &t1, body).await;
+            assert_eq!((r.status, code(&r)), (422, "invalid_value"), "{:?}", r.body);
+            assert_eq!(r.body["field"], field, "{:?}", r.body);
+        }
+    })
+    .await;
+    let body = json!({"node": "dock", "held": ["m1"]});
+    let r = s.put("/api/v1/robots/bot-1/state", &t1, body).await;
+    assert_eq!(r.status, 200, "{:?}", r.body);
+    s.shutdown().await;
 }

@@ -766,3 +766,38 @@ async fn a_report_held_up_behind_slow_planning_is_judged_as_of_its_arrival() {
     assert_eq!(st["robots_dead"], 4, "{st}");
     s.shutdown().await;
 }
+
+#[tokio::test]
+async fn a_pickup_reported_before_its_item_is_ready_is_refused() {
+    let s = common::start(0.0).await;
+    let ann = s.person("ann").await;
+    let r = s
+        .post(
+            "/api/v1/requests",
+            &ann,
+            json!({"pickup": "kitchen", "dropoff": "R204", "window": "soft",
+                   "earliest": 1000.0, "latest": 1600.0}),
+        )
+        .await;
+    assert_eq!(r.status, 201, "{r:?}");
+    let bot = r.body["robots"][0].as_str().unwrap().to_string();
+    let plan = s
+        .get(&format!("/api/v1/robots/{bot}/plan"), &s.robot_token(&bot))
+        .await
+        .body;
+    let pick = action(&plan, "retrieve", "m1");
+    // At the pickup long before the item is ready, claiming to have picked it up.
+    at(&s, 900.0).await;
+    let early = json!({"node": "kitchen", "done": [{"action": pick, "time": 900.0}]});
+    refused(&s, &bot, early, 422, "time_out_of_range", "done[0].time").await;
+    // Once it is ready, the same pickup is taken.
+    at(&s, 1000.0).await;
+    let body = ok_state(
+        &s,
+        &bot,
+        json!({"node": "kitchen", "done": [{"action": pick, "time": 1000.0}]}),
+    )
+    .await;
+    assert_eq!(body["held"], json!(["m1"]), "{body}");
+    s.shutdown().await;
+}

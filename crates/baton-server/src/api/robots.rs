@@ -101,6 +101,7 @@ pub async fn put_state(
                 .ok_or_else(|| ApiError::not_found("id", format!("no robot {id:?}")))?;
             let now = ctx.now();
             let spec = report_spec(id, st, now)?;
+            ctx.core.admit_held(r, &spec.held)?;
             ctx.apply(Op::Report {
                 reports: vec![spec],
             })?;

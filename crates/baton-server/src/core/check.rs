@@ -5,6 +5,7 @@ use super::{status_of, Core};
 use crate::error::{code, ApiError};
 use crate::ops::{ItemSpec, Op, RobotSpec, OBSERVATION_KINDS};
 use baton::map::{MapKind, NodeId};
+use baton::model::RobotIdx;
 use baton::online::validate::{self, Judge, RequestError};
 use baton::online::ItemState;
 use baton::units::Time;
@@ -194,6 +195,44 @@ impl Core {
         edges
             .iter()
             .any(|e| (e.from, e.to) == (a, b) || (e.from, e.to) == (b, a))
+    }
+
+    /// Refuses a report's `held` list when it cannot be true, naming the entry: more items than
+    /// robot `r` can carry, an id that names no request, or one listed twice. Only new reports
+    /// are judged so (by the handler, before the report is logged), so reports an earlier
+    /// version logged replay as they were answered. The list stays informational otherwise
+    /// (custody comes from `done`): a known item the server believes elsewhere is not refused.
+    pub fn admit_held(&self, r: RobotIdx, held: &[String]) -> Result<(), ApiError> {
+        let robot = &self.sc().robots[r];
+        if held.len() > robot.capacity as usize {
+            return Err(ApiError::invalid(
+                code::INVALID_VALUE,
+                "held",
+                format!(
+                    "`held` lists {} items, but {} carries at most {}",
+                    held.len(),
+                    robot.id,
+                    robot.capacity
+                ),
+            ));
+        }
+        for (i, id) in held.iter().enumerate() {
+            if self.item_index(id).is_none() {
+                return Err(ApiError::invalid(
+                    code::INVALID_VALUE,
+                    format!("held[{i}]"),
+                    format!("{id:?} names no request: a robot can only hold items it was given"),
+                ));
+            }
+            if held[..i].contains(id) {
+                return Err(ApiError::invalid(
+                    code::INVALID_VALUE,
+                    format!("held[{i}]"),
+                    format!("{id:?} is listed twice"),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Refuses request times outside the horizon of the server clock, naming the field. Only

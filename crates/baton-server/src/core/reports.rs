@@ -316,6 +316,29 @@ impl Core {
         ))
     }
 
+    /// Refuses a pickup begun before its item is ready (its window's `earliest`, less the clock
+    /// tolerance): the planner never plans one so, the simulated robots and the VDA 5050
+    /// bridge hold a robot at a pickup until then, and the executed history would break the
+    /// item's window.
+    fn not_before_ready(&self, a: &Action, time: f64, field: &str) -> Result<(), ApiError> {
+        let (ActionKind::Retrieve, Some(m)) = (a.kind, a.item) else {
+            return Ok(());
+        };
+        let ready = self.sc().items[m].earliest.0;
+        let tol = self.rules.clock_tolerance;
+        if time >= ready - tol {
+            return Ok(());
+        }
+        Err(ApiError::invalid(
+            code::TIME_OUT_OF_RANGE,
+            field,
+            format!(
+                "`{field}` is {time:.1}, but {} is ready for pickup only from {ready:.1} on the server clock (± {tol} s; its window's earliest): wait at the pickup until then",
+                item_id(m)
+            ),
+        ))
+    }
+
     /// The clock and the map: times in their window, each place reachable in time, drives
     /// along edges no faster than the robot can go.
     fn physics(
@@ -339,6 +362,7 @@ impl Core {
                 t,
                 "an action's time (after the robot's previous report or action, not after now)",
             )?;
+            self.not_before_ready(&a, time, &field)?;
             if let Some(n) = a.loc {
                 let what = format!("begin action {} ({})", a.id, self.describe(&a));
                 self.reachable(r, w, n, time, &field, &what)?;
