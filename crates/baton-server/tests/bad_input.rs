@@ -858,13 +858,7 @@ async fn an_answer_stored_with_a_raw_body_hash_still_replays_the_same_bytes() {
     let first = post(&s, &ann, bytes).await;
     assert_eq!(first.status, 201);
     let (operator, robots) = (s.operator.clone(), s.robots.clone());
-    let dir = {
-        let _ = s.stop.send(true);
-        let _ = s.task.await;
-        s.engine.stop();
-        s.dir
-    };
-    tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    let dir = s.stop_keeping_dir().await;
     {
         let db = rusqlite::Connection::open(path.join("baton.db")).unwrap();
         let legacy = baton_server::auth::hash_secret(bytes);

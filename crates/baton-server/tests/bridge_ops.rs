@@ -367,13 +367,7 @@ async fn the_bridge_ops_run_through_the_engine_are_logged_and_replayed() {
     // reachable again (the bridge says again what it cannot hear once it is back).
     let robots_before = list;
     let operator = s.operator.clone();
-    let dir = {
-        let _ = s.stop.send(true);
-        let _ = s.task.await;
-        s.engine.stop();
-        s.dir
-    };
-    tokio::time::sleep(Duration::from_millis(100)).await;
+    let dir = s.stop_keeping_dir().await;
     let mut s2 = common::serve(dir, common::office(&path, 0.0)).await;
     s2.operator = operator;
     assert_eq!(events(&s2).await, evs);

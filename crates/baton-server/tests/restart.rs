@@ -65,13 +65,7 @@ async fn a_restart_restores_everything_and_keeps_idempotent_answers() {
     let history = s.get("/api/v1/history", &s.operator).await.body;
     let operator = s.operator.clone();
     let tokens = s.robots.clone();
-    let dir = {
-        let _ = s.stop.send(true);
-        let _ = s.task.await;
-        s.engine.stop();
-        s.dir
-    };
-    tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    let dir = s.stop_keeping_dir().await;
 
     // Same store, same secrets.
     let server = Server::open(Options { ..opts }).unwrap();
@@ -170,13 +164,7 @@ async fn the_admission_limit_is_kept_by_the_store_and_replayed() {
     assert!(reason.contains("saturated"), "{reason}");
     let reqs = s.get("/api/v1/requests", &ann).await.body;
     let operator = s.operator.clone();
-    let dir = {
-        let _ = s.stop.send(true);
-        let _ = s.task.await;
-        s.engine.stop();
-        s.dir
-    };
-    tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    let dir = s.stop_keeping_dir().await;
 
     // Reopened with other settings: the store keeps the limit it was made with.
     let mut other = common::office(&path, 0.0);

@@ -194,6 +194,15 @@ impl TestServer {
         let _ = self.task.await;
         self.engine.stop();
     }
+    /// Stops the server and hands back its data folder for a restart on the same store
+    /// (after a moment for the engine thread to let go of it).
+    pub async fn stop_keeping_dir(self) -> tempfile::TempDir {
+        let _ = self.stop.send(true);
+        let _ = self.task.await;
+        self.engine.stop();
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        self.dir
+    }
 }
 
 /// Every robot stands still at its node and is idle (no work left but End at its station).
