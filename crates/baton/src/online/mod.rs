@@ -8,7 +8,8 @@
 //!
 //! What the planner is told and what it does:
 //! - [`Planner::request`]: validate, insert by auction; accepted (with robots and planned times)
-//!   or rejected with the reason (hard windows, or an item no robot can carry).
+//!   or rejected with the reason (hard windows, an item no robot can carry, or, at once and
+//!   without planning, the admission limit [`PlannerConfig::max_waiting_per_robot`]).
 //! - [`Planner::advance`]: robots report where they are (the node they are at, or, when moving,
 //!   the node they are committed to and when they reach it), what they hold and which actions
 //!   they have begun. Begun actions leave the plans; held items become `carried` Retrieves at
@@ -46,6 +47,8 @@
 //!   [`Planner::add_robot`], [`Planner::decommission`], [`Planner::map_changed`],
 //!   [`Planner::improve`], and taking items out of plans to re-auction them.
 //! - `lateness`: how far each robot is behind its plan, for delay detection.
+//! - `states`: every item's [`ItemState`], with the count of items waiting for pickup that the
+//!   admission limit reads.
 
 use crate::auction::{Auction, AuctionOptions, TransferScope};
 use crate::map::NodeId;
