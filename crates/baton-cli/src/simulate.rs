@@ -50,6 +50,11 @@ pub struct SimulateArgs {
     /// A robot silent for this long is handled as dead.
     #[arg(long, value_name = "T", default_value_t = 10.0, value_parser = positive)]
     dead_timeout: f64,
+    /// Admission limit: a request is rejected at once, without planning, while this many
+    /// accepted requests per working robot wait for their pickup (`PlannerConfig::
+    /// max_waiting_per_robot`, as `baton serve --max-waiting`); default: no limit.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    max_waiting: Option<u32>,
     /// Idle-time schedule improvement between requests: ruin-and-recreate iterations per
     /// simulated minute (60 time units), spent at each report tick; 0 (default) is off.
     #[arg(long, value_name = "N", default_value_t = 0.0)]
@@ -108,6 +113,7 @@ pub fn run(args: SimulateArgs) -> Outcome {
     cfg.planner.transfer_scope = args.transfer_scope.into();
     cfg.planner.delay_threshold = Time(args.delay_threshold);
     cfg.planner.dead_timeout = Time(args.dead_timeout);
+    cfg.planner.max_waiting_per_robot = args.max_waiting.map(|n| n as usize);
     if let Some(spec) = &args.faults {
         let text = fault_text(spec)?;
         cfg.faults = parse_faults(&text, &sc).map_err(|e| anyhow!("{e}"))?;

@@ -360,3 +360,27 @@ fn bad_experiment_arguments_exit_2() {
     let help = exec(&["--help"]).expect(0);
     assert!(help.stdout.contains("simulate") && help.stdout.contains("experiment"));
 }
+
+#[test]
+fn an_admission_limit_rejects_requests_while_the_backlog_is_full() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = dir.path().join("few.json");
+    // Two robots, forty requests: far more waiting than one per robot.
+    let gen = [
+        "generate", "grid", "--items", "40", "--robots", "2", "--seed", "3", "--out",
+    ];
+    exec(&[&gen[..], &[s(&sc)]].concat()).expect(0);
+    let (free, _) = simulated(&sc, &dir.path().join("free.json"), &[]);
+    let (limited, out) = simulated(
+        &sc,
+        &dir.path().join("limited.json"),
+        &["--max-waiting", "1"],
+    );
+    let rejected = |f: &Value| f["rejected"].as_array().map_or(0, Vec::len);
+    assert_eq!(rejected(&free), 0, "no limit, soft windows: all accepted");
+    assert!(rejected(&limited) > 0, "{out}");
+    let delivered = limited["summary"]["delivered"].as_u64().unwrap() as usize;
+    assert_eq!(delivered + rejected(&limited), 40, "{out}");
+    let zero = exec(&["simulate", s(&sc), "--max-waiting", "0"]).expect(2);
+    assert!(zero.stderr.contains("--max-waiting"), "{}", zero.stderr);
+}

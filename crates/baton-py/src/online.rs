@@ -229,7 +229,7 @@ impl OnlinePlanner {
     #[new]
     #[pyo3(signature = (scenario, transfers = true, *, now = 0.0, plan_items = true,
                         delay_threshold = 5.0, dead_timeout = 10.0, transfer_scope = "all",
-                        parallel = true))]
+                        parallel = true, max_waiting_per_robot = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -241,6 +241,7 @@ impl OnlinePlanner {
         dead_timeout: f64,
         transfer_scope: &str,
         parallel: bool,
+        max_waiting_per_robot: Option<usize>,
     ) -> PyResult<OnlinePlanner> {
         let sc = scenario_arg(py, scenario)?;
         if !now.is_finite() {
@@ -271,6 +272,12 @@ impl OnlinePlanner {
         }
         cfg.delay_threshold = Time(delay_threshold);
         cfg.dead_timeout = Time(dead_timeout);
+        if max_waiting_per_robot == Some(0) {
+            return Err(PyValueError::new_err(
+                "`max_waiting_per_robot` must be at least 1 (None: no limit)",
+            ));
+        }
+        cfg.max_waiting_per_robot = max_waiting_per_robot;
         let probe = probe_of(&sc);
         let known = if plan_items {
             (*sc).clone()

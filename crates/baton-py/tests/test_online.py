@@ -50,6 +50,20 @@ def test_requests_are_answered_with_robots_and_times():
     assert planner.item_state("m0")["state"] == "planned"
 
 
+def test_an_admission_limit_rejects_at_once_while_the_backlog_is_full():
+    sc = baton.generate_grid(6, robots=2, seed=2)
+    items = sc.to_dict()["items"]
+    planner = baton.OnlinePlanner(sc, plan_items=False, max_waiting_per_robot=1)
+    answers = [planner.request(item) for item in items[:3]]
+    assert [a.accepted for a in answers] == [True, True, False]
+    assert "saturated" in answers[2].reason and not answers[2].revised
+    assert planner.item_state(items[2]["id"])["state"] == "rejected"
+    unlimited = baton.OnlinePlanner(sc, plan_items=False)
+    assert all(unlimited.request(item).accepted for item in items[:3])
+    with pytest.raises(ValueError):
+        baton.OnlinePlanner(sc, plan_items=False, max_waiting_per_robot=0)
+
+
 def test_bad_requests_raise_and_change_nothing():
     planner = baton.OnlinePlanner(office(), plan_items=False, now=100.0)
     before = planner.schedule().to_json()

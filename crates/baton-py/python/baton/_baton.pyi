@@ -240,9 +240,12 @@ class OnlinePlanner:
         dead_timeout: float = 10.0,
         transfer_scope: Literal["all", "touched"] = "all",
         parallel: bool = True,
+        max_waiting_per_robot: Optional[int] = None,
     ) -> None:
         """A planner at time ``now``; ``plan_items=False`` knows only the items aboard robots
-        at the start (as ``baton simulate`` starts)."""
+        at the start (as ``baton simulate`` starts). ``max_waiting_per_robot``: the admission
+        limit (a request is rejected at once while this many accepted requests per working
+        robot wait for pickup; ``None``: no limit)."""
     def request(self, item: Dict[str, Any]) -> Answer:
         """A new request (a dict as in ``items[]``)."""
     def advance(self, now: float, reports: List[Dict[str, Any]]) -> List[Dict[str, Any]]:
