@@ -387,7 +387,7 @@ impl Planner {
         if !self.ids.insert(item.id.clone()) {
             return Err(RequestError::DuplicateItem { id: item.id });
         }
-        let saturated = self.saturated();
+        let at_once = self.refused_at_once(item.size);
         let m = self.sc.items.len();
         self.sc.items.push(item);
         self.items.push(ItemState::Planned);
@@ -395,22 +395,7 @@ impl Planner {
         let mut before = std::mem::take(&mut self.versions_buf);
         before.clear();
         before.extend(self.sched.plans.iter().map(|p| p.version));
-        let max_cap = self
-            .active_robots()
-            .map(|r| self.sc.robots[r].capacity)
-            .max()
-            .unwrap_or(0);
-        let rejected = if let Some(reason) = saturated {
-            self.sched.rejected.push(crate::schedule::Rejection {
-                item: m,
-                reason: reason.clone(),
-            });
-            Some(reason)
-        } else if self.sc.items[m].size > max_cap {
-            let reason = format!(
-                "size {} exceeds the capacity of every working robot (largest {max_cap})",
-                self.sc.items[m].size
-            );
+        let rejected = if let Some(reason) = at_once {
             self.sched.rejected.push(crate::schedule::Rejection {
                 item: m,
                 reason: reason.clone(),
@@ -516,6 +501,23 @@ impl Planner {
             cur = next_of.iter().find(|(a, _)| *a == r).map(|(_, b)| *b);
         }
         (robots, pickup, delivery)
+    }
+
+    /// Why a new request of `size` is rejected at once, without planning: the admission limit
+    /// ([`Planner::saturated`]), or a size no working robot can carry. `None`: it is planned.
+    fn refused_at_once(&self, size: u32) -> Option<String> {
+        self.saturated().or_else(|| {
+            let max_cap = self
+                .active_robots()
+                .map(|r| self.sc.robots[r].capacity)
+                .max()
+                .unwrap_or(0);
+            (size > max_cap).then(|| {
+                format!(
+                    "size {size} exceeds the capacity of every working robot (largest {max_cap})"
+                )
+            })
+        })
     }
 
     /// Why a new request is turned away before planning: the backlog has reached
