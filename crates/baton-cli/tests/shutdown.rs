@@ -440,3 +440,75 @@ async fn a_restart_needs_only_the_data_folder_and_answers_while_it_replays() {
         "a refused start made a store"
     );
 }
+
+/// A second server on a data folder another server is using refuses to start: it exits with
+/// status 2 and a message naming the first one's process, appends nothing to the shared log,
+/// and the first serves on as before. Once the first has stopped, the same command starts.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_second_server_on_a_store_in_use_refuses_to_start() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let c = reqwest::Client::new();
+    let map = examples().join("office-map.json");
+    let fleet = examples().join("office-fleet.json");
+    let files = [
+        "--map",
+        map.to_str().unwrap(),
+        "--fleet",
+        fleet.to_str().unwrap(),
+    ]
+    .map(String::from)
+    .to_vec();
+    let port = free_port();
+    let base = format!("http://127.0.0.1:{port}");
+    let mut first = spawn(&data, port, &files);
+    wait_up(&c, &base).await;
+    let op = read_trim(&data.join("operator-token"));
+    post_requests(&c, &base, &op, 3).await;
+    let ops = || {
+        let db = data.join("baton.db");
+        let store = baton_server::store::Store::open(&db, baton_server::Durability::Normal);
+        store.unwrap().ops().unwrap().len()
+    };
+    let before = ops();
+
+    let second_port = free_port();
+    let second = || {
+        Command::new(env!("CARGO_BIN_EXE_baton"))
+            .args(["serve", "--data", data.to_str().unwrap()])
+            .args(["--addr", &format!("127.0.0.1:{second_port}")])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let out = second().wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!(
+            "is in use by another baton server (pid {})",
+            first.id()
+        )),
+        "{err}"
+    );
+    assert_eq!(ops(), before, "the refused server wrote to the log");
+    let list = get(&c, &base, "/api/v1/requests", &op).await;
+    assert_eq!(list["requests"].as_array().unwrap().len(), 3);
+
+    signal(&first, "TERM");
+    assert_eq!(
+        wait_exit(&mut first).await.0.and_then(|s| s.code()),
+        Some(0)
+    );
+    let mut again = second();
+    let second_base = format!("http://127.0.0.1:{second_port}");
+    wait_up(&c, &second_base).await;
+    let list = get(&c, &second_base, "/api/v1/requests", &op).await;
+    assert_eq!(list["requests"].as_array().unwrap().len(), 3);
+    signal(&again, "TERM");
+    assert_eq!(
+        wait_exit(&mut again).await.0.and_then(|s| s.code()),
+        Some(0)
+    );
+}

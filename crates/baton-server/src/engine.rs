@@ -464,7 +464,7 @@ impl Engine {
         tick: Duration,
         keep_secrets: &mut dyn FnMut(&crate::Secrets) -> std::io::Result<()>,
     ) -> Result<Opened, OpenError> {
-        let mut store = Store::open(db, durability)?;
+        let mut store = Store::open_exclusive(db, durability)?;
         let checkpoint_stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
         Store::checkpointer(db, Duration::from_secs(1), Arc::clone(&checkpoint_stop));
         let mut new_operator_token = None;

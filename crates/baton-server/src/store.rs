@@ -35,6 +35,17 @@ pub enum StoreError {
         /// Why.
         why: String,
     },
+    /// Another server holds the store ([`StoreLock`]).
+    #[error(
+        "store: {path} is in use by another baton server ({holder}); stop that one first, \
+         or give this one another --data folder"
+    )]
+    InUse {
+        /// The store file.
+        path: String,
+        /// Who holds it, as its lock file says (`pid N`), or `unknown pid`.
+        holder: String,
+    },
     /// The store was written by a newer server.
     #[error("store: schema version {found} is newer than this server's {known}")]
     TooNew {
@@ -79,6 +90,83 @@ pub enum Durability {
 #[derive(Debug)]
 pub struct Store {
     conn: Connection,
+    /// The server's claim on the store, when opened with [`Store::open_exclusive`]: released
+    /// with the store.
+    _lock: Option<StoreLock>,
+}
+
+/// One server's claim on a store: an exclusive advisory lock on the file `<store>.lock` beside
+/// it, held while the server's store is open.
+///
+/// Two servers on one store would each replay the log into their own planner and then append
+/// their own ops to the same log: requests one accepted would be unknown to the other, and the
+/// next replay would mix the two histories into plans neither gave. SQLite's own locks allow
+/// that (each commit is atomic; the interleaving is not), so the server takes this lock before
+/// it reads anything. The operating system releases it when the process ends, however it ends
+/// (`kill -9` included): a stale lock cannot keep a restarted server out. Tools that only
+/// read a store ([`Store::open`]) do not take it.
+#[derive(Debug)]
+pub struct StoreLock {
+    _file: std::fs::File,
+}
+
+/// How long [`StoreLock::acquire`] waits for another server to let go (one stopping as this
+/// one starts, e.g. a restart) before it gives up.
+const LOCK_WAIT: std::time::Duration = std::time::Duration::from_secs(3);
+
+impl StoreLock {
+    /// The lock file of the store at `db`.
+    pub fn path_of(db: &Path) -> std::path::PathBuf {
+        std::path::PathBuf::from(format!("{}.lock", db.display()))
+    }
+
+    /// Takes the lock of the store at `db`, waiting up to a few seconds for a server that is
+    /// stopping; writes this process's id into the lock file for the message another server
+    /// would give.
+    ///
+    /// # Errors
+    /// [`StoreError::InUse`] while another server holds it; [`StoreError::Io`] when the lock
+    /// file cannot be made (its folder missing, no permission).
+    pub fn acquire(db: &Path) -> Result<StoreLock, StoreError> {
+        use std::io::{Read, Seek, Write};
+        let path = StoreLock::path_of(db);
+        let io = |e: std::io::Error| StoreError::Io(format!("{}: {e}", path.display()));
+        let mut options = std::fs::OpenOptions::new();
+        options.read(true).write(true).create(true).truncate(false);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::OpenOptionsExt;
+            options.mode(0o600);
+        }
+        let mut file = options.open(&path).map_err(io)?;
+        let waited = std::time::Instant::now();
+        loop {
+            match file.try_lock() {
+                Ok(()) => break,
+                Err(std::fs::TryLockError::WouldBlock) if waited.elapsed() < LOCK_WAIT => {
+                    std::thread::sleep(std::time::Duration::from_millis(50));
+                }
+                Err(std::fs::TryLockError::WouldBlock) => {
+                    let mut text = String::new();
+                    let _ = file.read_to_string(&mut text);
+                    let holder = match text.trim().parse::<u32>() {
+                        Ok(pid) => format!("pid {pid}"),
+                        Err(_) => "unknown pid".to_string(),
+                    };
+                    return Err(StoreError::InUse {
+                        path: db.display().to_string(),
+                        holder,
+                    });
+                }
+                Err(std::fs::TryLockError::Error(e)) => return Err(io(e)),
+            }
+        }
+        file.set_len(0).map_err(io)?;
+        file.rewind().map_err(io)?;
+        writeln!(file, "{}", std::process::id()).map_err(io)?;
+        file.flush().map_err(io)?;
+        Ok(StoreLock { _file: file })
+    }
 }
 
 /// A credential row.
@@ -141,6 +229,24 @@ impl Store {
     /// # Errors
     /// SQLite errors, or a store written by a newer server.
     pub fn open(path: &Path, durability: Durability) -> Result<Store, StoreError> {
+        Store::open_with(path, durability, None)
+    }
+
+    /// [`Store::open`] for the server that will write it: first takes the store's
+    /// [`StoreLock`], held until the store is dropped.
+    ///
+    /// # Errors
+    /// As [`Store::open`], and [`StoreError::InUse`] while another server holds the store.
+    pub fn open_exclusive(path: &Path, durability: Durability) -> Result<Store, StoreError> {
+        let lock = StoreLock::acquire(path)?;
+        Store::open_with(path, durability, Some(lock))
+    }
+
+    fn open_with(
+        path: &Path,
+        durability: Durability,
+        lock: Option<StoreLock>,
+    ) -> Result<Store, StoreError> {
         owner_only(path)?;
         let conn = Connection::open(path)?;
         conn.pragma_update(None, "journal_mode", "WAL")?;
@@ -153,7 +259,7 @@ impl Store {
         // Checkpoints run on their own thread (see `checkpointer`), not in a commit.
         conn.pragma_update(None, "wal_autocheckpoint", 0)?;
         conn.busy_timeout(std::time::Duration::from_secs(5))?;
-        let mut store = Store { conn };
+        let mut store = Store { conn, _lock: lock };
         store.migrate()?;
         Ok(store)
     }

@@ -188,3 +188,44 @@ async fn a_new_store_has_the_default_admission_limit() {
     );
     s.shutdown().await;
 }
+
+/// While one server has a store open, a second `Server::open` on it fails with `InUse`, naming
+/// this process, and changes nothing in the store; once the first has stopped it opens.
+#[tokio::test]
+async fn a_store_in_use_is_refused_to_a_second_server() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().to_path_buf();
+    let opts = common::office(&path, 0.0);
+    let s = serve(dir, opts.clone()).await;
+    let ann = s.person("ann").await;
+    assert_eq!(ask(&s, &ann, "mailroom", "R204").await.status, 201);
+    let db = path.join("baton.db");
+    let ops = || {
+        baton_server::store::Store::open(&db, baton_server::Durability::Normal)
+            .unwrap()
+            .ops()
+            .unwrap()
+            .len()
+    };
+    let before = ops();
+
+    let err = match Server::open(opts.clone()) {
+        Ok(_) => panic!("a second server opened a store in use"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        err.contains(&format!(
+            "is in use by another baton server (pid {})",
+            std::process::id()
+        )),
+        "{err}"
+    );
+    assert_eq!(ops(), before);
+    let reqs = s.get("/api/v1/requests", &ann).await.body;
+    assert_eq!(reqs["requests"].as_array().unwrap().len(), 1);
+
+    let dir = s.stop_keeping_dir().await;
+    let server = Server::open(opts).expect("the store is free once its server stopped");
+    server.engine.stop();
+    drop(dir);
+}
