@@ -801,3 +801,66 @@ async fn a_pickup_reported_before_its_item_is_ready_is_refused() {
     assert_eq!(body["held"], json!(["m1"]), "{body}");
     s.shutdown().await;
 }
+
+/// A robot that reports each departure at the first moment the checks allow, and claims each
+/// arrival as early as they allow, still takes as long as its speed (with its tolerance) needs
+/// over the whole route, less the clock tolerance once: the tolerance is not granted again at
+/// every report. (Before, each edge gained it anew: a lying robot crossed the office floor
+/// several times faster than it can drive.)
+#[tokio::test]
+async fn a_robot_cannot_gain_the_clock_tolerance_once_per_edge() {
+    let s = start(0.0).await;
+    let route = ["dock", "cx", "cs3", "cs2", "kitchen"];
+    // 0.7 m/s with the speed tolerance of 10 %; 2 s of clock tolerance.
+    let (speed, tol) = (0.7 * 1.1, 2.0);
+    let total: f64 = route.windows(2).map(|w| length(w[0], w[1])).sum();
+    let mut t = 0.0;
+    let mut refused = 0;
+    // Sends `body(t)` at the first quarter second from `t` on that the server accepts.
+    async fn first_accepted(
+        s: &TestServer,
+        t: &mut f64,
+        refused: &mut usize,
+        body: impl Fn(f64) -> Value,
+    ) {
+        loop {
+            at(s, *t).await;
+            let r = put_state(s, "bot-1", body(*t)).await;
+            if r.status == 200 {
+                return;
+            }
+            assert!(
+                matches!(
+                    r.body["code"].as_str(),
+                    Some("unreachable") | Some("time_out_of_range")
+                ),
+                "{:?}",
+                r.body
+            );
+            *refused += 1;
+            *t += 0.25;
+            assert!(*t < 200.0, "never accepted");
+        }
+    }
+    for w in route.windows(2) {
+        let d = length(w[0], w[1]);
+        let (from, to) = (w[0], w[1]);
+        first_accepted(
+            &s,
+            &mut t,
+            &mut refused,
+            |now| json!({"position": {"node": from, "next": to, "arrival": now + d / speed - tol}}),
+        )
+        .await;
+        // It claims to be there as early as the arrival check allows.
+        t += d / speed - tol;
+    }
+    first_accepted(&s, &mut t, &mut refused, |_| json!({"node": "kitchen"})).await;
+    assert!(
+        t >= total / speed - tol - 0.25,
+        "at the kitchen at {t:.2}; the drive takes at least {:.2} s less {tol} s",
+        total / speed
+    );
+    assert!(refused > 0, "the lying robot was never held back");
+    s.shutdown().await;
+}

@@ -72,6 +72,11 @@ struct BotRec {
     standing_since: Option<(NodeId, f64)>,
     /// Driving: the node it left, when it left, when it reaches `at` (for drawing only).
     drive: Option<(NodeId, f64, f64)>,
+    /// Where the robot was last known to be and the earliest it can have been there: the node
+    /// it stands at, or the node a drive left and when it left, carried forward from report to
+    /// report at the robot's speed with the clock tolerance never added in (see
+    /// `Core::anchor_after` in `reports.rs`).
+    anchor: Option<(NodeId, f64)>,
     revision: u64,
     sig: Vec<(ActionId, bool)>,
     decommissioned: bool,
@@ -585,6 +590,7 @@ impl Core {
     fn record_report(&mut self, t: f64, rep: &ReportSpec) -> RobotState {
         let r = self.robot_index(&rep.robot).unwrap_or(0);
         let at = self.base.node(&rep.at).unwrap_or(0);
+        let mut w = self.last_known(r);
         let mut done = Vec::new();
         for &(id, time) in &rep.done {
             if self.done_ids.contains_key(&id) {
@@ -614,6 +620,9 @@ impl Core {
                 None
             };
             self.history.record(self.planner.scenario(), r, &a, when);
+            if let Some(n) = a.loc {
+                w = self.advance(r, w, n, when);
+            }
             if let Some((p, h)) = partner_half {
                 self.done_ids.insert(h.id, None);
                 self.history.record(self.planner.scenario(), p, &h, when);
@@ -626,7 +635,9 @@ impl Core {
             done.push(id);
         }
         let from = rep.from.as_deref().and_then(|f| self.base.node(f));
+        let anchor = self.anchor_after(r, w, t, (at, rep.moving), from);
         let bot = &mut self.bots[r];
+        bot.anchor = Some(anchor);
         bot.drive = match (rep.moving, from) {
             // The same edge as before (a heartbeat on a long edge) keeps its departure.
             (true, Some(f)) => match bot.drive {

@@ -37,9 +37,9 @@ use super::check::finite;
 
 /// Where a robot can be: at `node` from time `time` on (it may then drive on).
 #[derive(Clone, Copy, Debug)]
-struct Whereabouts {
-    node: NodeId,
-    time: f64,
+pub(super) struct Whereabouts {
+    pub node: NodeId,
+    pub time: f64,
 }
 
 impl Core {
@@ -231,27 +231,67 @@ impl Core {
         Ok(())
     }
 
-    /// Where robot `r` was last known to be (see the module docs): driving, at the node it
-    /// left when it left (it may turn back; from there it reaches anywhere no sooner than the
-    /// drive allows); standing, at its node when it last reported; never heard from, at its
+    /// Where robot `r` was last known to be (see the module docs) and the earliest it can have
+    /// been there: its anchor once it has reported (`BotRec::anchor`); never heard from, at its
     /// start from the time its plan starts.
-    fn last_known(&self, r: RobotIdx) -> Whereabouts {
+    pub(super) fn last_known(&self, r: RobotIdx) -> Whereabouts {
         let plan = &self.planner.schedule().plans[r];
-        let bot = &self.bots[r];
-        let node = plan.actions[0].loc.unwrap_or(self.sc().robots[r].start);
-        match (bot.at, bot.drive, bot.last_heard) {
-            (Some((_, true)), Some((from, dep, _)), _) => Whereabouts {
-                node: from,
-                time: dep,
-            },
-            (Some((at, _)), _, Some(heard)) => Whereabouts {
-                node: at,
-                time: heard,
-            },
-            _ => Whereabouts {
-                node,
+        match self.bots[r].anchor {
+            Some((node, time)) => Whereabouts { node, time },
+            None => Whereabouts {
+                node: plan.actions[0].loc.unwrap_or(self.sc().robots[r].start),
                 time: plan.start_time.0,
             },
+        }
+    }
+
+    /// Where robot `r`, last known at `w`, is known to be once it has been at `node` at `time`
+    /// (a claim the checks accepted): there, no sooner than it could have driven from `w`.
+    pub(super) fn advance(
+        &self,
+        r: RobotIdx,
+        w: Whereabouts,
+        node: NodeId,
+        time: f64,
+    ) -> Whereabouts {
+        Whereabouts {
+            node,
+            time: time.max(w.time + self.drive_time(r, w.node, node)),
+        }
+    }
+
+    /// The anchor a report leaves robot `r` with, `w` being where its begun actions left it
+    /// and `t` now: standing at `at`, there from now or from when it could first get there
+    /// if later; driving a new edge out of `from`, that node and its departure, now or when it
+    /// could first be there if later; still on the edge of its previous report, that edge's
+    /// anchor.
+    ///
+    /// Why no tolerance is taken off: the checks accept a claim up to `clock_tolerance` early
+    /// (clocks and networks are not exact), and an anchor set to the claim's time would let
+    /// the next claim be early by as much again — a robot reporting each departure at the
+    /// first moment the check allows gains the tolerance once per edge and covers a route
+    /// several times faster than it can drive (found 2026-12-25: 46 m in 12.4 s at 0.7 m/s on
+    /// the office floor). The anchor is the physical bound instead, so the tolerance is
+    /// granted once against it, however many reports follow.
+    pub(super) fn anchor_after(
+        &self,
+        r: RobotIdx,
+        w: Whereabouts,
+        t: f64,
+        (at, moving): (NodeId, bool),
+        from: Option<NodeId>,
+    ) -> (NodeId, f64) {
+        let bot = &self.bots[r];
+        match (moving, from) {
+            (true, Some(f)) => match (bot.drive, bot.anchor) {
+                (Some((f0, _, _)), Some(a))
+                    if f0 == f && a.0 == f && bot.at == Some((at, true)) =>
+                {
+                    a
+                }
+                _ => (f, self.advance(r, w, f, t).time),
+            },
+            _ => (at, self.advance(r, w, at, t).time),
         }
     }
 
@@ -366,10 +406,7 @@ impl Core {
             if let Some(n) = a.loc {
                 let what = format!("begin action {} ({})", a.id, self.describe(&a));
                 self.reachable(r, w, n, time, &field, &what)?;
-                w = Whereabouts {
-                    node: n,
-                    time: w.time.max(time),
-                };
+                w = self.advance(r, w, n, time);
             }
             since = since.max(time);
         }
@@ -390,15 +427,10 @@ impl Core {
                 }
                 self.reachable(r, w, f, t, "position.node", "be driving from")?;
                 // It reaches `at` no sooner than leaving `f` and driving the edge at its
-                // speed. A drive reported before (a heartbeat on a long edge) left when it
-                // said; a new one leaves now (robots report each departure), or when it could
-                // first be at `f` if that is later.
-                let left = match self.bots[r].drive {
-                    Some((f0, dep, _)) if f0 == f && self.bots[r].at == Some((at, true)) => dep,
-                    _ => (w.time + self.drive_time(r, w.node, f))
-                        .max(t - self.rules.clock_tolerance)
-                        .min(t),
-                };
+                // speed. A drive reported before (a heartbeat on a long edge) left when its
+                // anchor says; a new one leaves now (robots report each departure), or when it
+                // could first be at `f` if that is later (`anchor_after`).
+                let left = self.anchor_after(r, w, t, (at, true), Some(f)).1;
                 let soonest = left + self.drive_time(r, f, at);
                 self.time_window(
                     "position.arrival",
