@@ -189,6 +189,13 @@ fn stored_scenario(a: &ServeArgs) -> anyhow::Result<baton::model::Scenario> {
         .map_err(|e| anyhow::anyhow!("the store {} holds a bad scenario: {e}", db.display()))
 }
 
+/// Whether the data folder holds a store made with `--demo` (the demo writes its person's key
+/// beside the store on every start).
+fn is_demo_store(a: &ServeArgs) -> bool {
+    let db = a.db.clone().unwrap_or_else(|| a.data.join("baton.db"));
+    db.exists() && a.data.join(DEMO_KEY_FILE).exists()
+}
+
 /// Runs `baton serve`.
 pub fn run(a: ServeArgs) -> Outcome {
     let rt = tokio::runtime::Builder::new_multi_thread()
@@ -202,8 +209,17 @@ pub fn run(a: ServeArgs) -> Outcome {
     out
 }
 
-async fn serve(a: ServeArgs) -> Outcome {
+async fn serve(mut a: ServeArgs) -> Outcome {
     let fleet_text = a.fleet.as_deref().map(read).transpose()?;
+    if !a.demo && a.map.is_none() && a.fleet.is_none() && is_demo_store(&a) {
+        // Restarted with only `--data`: without its simulated fleet a demo store's robots
+        // fall silent, are declared dead and their items lost.
+        eprintln!(
+            "baton serve: note: {} is a demo store (it has {DEMO_KEY_FILE}): its simulated robots and requests run again, as with --demo",
+            a.data.display()
+        );
+        a.demo = true;
+    }
     let scenario = match (&a.map, &a.fleet) {
         (Some(m), f) => {
             let (map_text, own_fleet) = map_file(m)?;

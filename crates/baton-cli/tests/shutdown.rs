@@ -220,6 +220,21 @@ async fn demo_exits_on_sigint_within_5_s_and_nobody_is_dead_after_a_restart() {
     signal(&child, "INT");
     let (status, _) = wait_exit(&mut child).await;
     assert_eq!(status.and_then(|s| s.code()), Some(0));
+
+    // Restarted with only the data folder, a demo store runs its simulated fleet again: well
+    // past the silence that would make its robots dead (15 server s at ×5), nobody is.
+    let mut child = spawn(&data, port, &[]);
+    wait_up(&c, &base).await;
+    assert!(
+        log_of(&data).contains("is a demo store"),
+        "{}",
+        log_of(&data)
+    );
+    tokio::time::sleep(Duration::from_secs(6)).await;
+    check_after_restart(&c, &base, &op, &data).await;
+    signal(&child, "INT");
+    let (status, _) = wait_exit(&mut child).await;
+    assert_eq!(status.and_then(|s| s.code()), Some(0));
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
