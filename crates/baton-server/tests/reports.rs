@@ -864,3 +864,98 @@ async fn a_robot_cannot_gain_the_clock_tolerance_once_per_edge() {
     assert!(refused > 0, "the lying robot was never held back");
     s.shutdown().await;
 }
+
+/// A report that says several actions were begun, sent late and from the last action's place,
+/// is told as it happened: each item event at its action's place and time, the delivery's
+/// time and lateness by when it began (not by when the report came).
+#[tokio::test]
+async fn a_late_report_of_several_actions_is_told_at_their_places_and_times() {
+    let s = common::start_with(0.0, |o| {
+        o.settings.planner.delay_threshold = baton::units::Time(1000.0);
+        o.settings.planner.dead_timeout = baton::units::Time(1000.0);
+    })
+    .await;
+    let ann = s.person("ann").await;
+    // m1 due by 150; m2 with the default window.
+    let ask = |extra: Value| {
+        let mut body = json!({"pickup": "kitchen", "dropoff": "R204", "window": "soft"});
+        if let (Some(b), Some(e)) = (body.as_object_mut(), extra.as_object()) {
+            b.extend(e.clone());
+        }
+        body
+    };
+    let r = s
+        .post("/api/v1/requests", &ann, ask(json!({"latest": 150.0})))
+        .await;
+    assert_eq!(r.status, 201, "{r:?}");
+    let bot = r.body["robots"][0].as_str().unwrap().to_string();
+    for other in ["bot-1", "bot-2", "bot-3", "bot-4"] {
+        if other != bot {
+            let path = format!("/api/v1/robots/{other}/decommission");
+            assert_eq!(s.post(&path, &s.operator, json!({})).await.status, 200);
+        }
+    }
+    let r = s.post("/api/v1/requests", &ann, ask(json!({}))).await;
+    assert_eq!(r.status, 201, "{r:?}");
+    let arrived = drive(&s, &bot, &["dock", "cx", "cs3", "cs2", "kitchen"], 0.0).await;
+    assert!(arrived < 38.0);
+    at(&s, 38.0).await;
+    ok_state(&s, &bot, json!({"node": "kitchen"})).await;
+    // Both picked up at the kitchen, both delivered at R204 (54 m on, 77 s at 0.7 m/s), and
+    // all of it said in one report from R204 at 170: m1's delivery began at 140, on time.
+    let plan = s
+        .get(&format!("/api/v1/robots/{bot}/plan"), &s.robot_token(&bot))
+        .await
+        .body;
+    let mut picks = [40.0, 45.0].into_iter();
+    let mut drops = [140.0, 145.0].into_iter();
+    let mut done = Vec::new();
+    let mut m1_delivered = None;
+    for a in plan["actions"].as_array().unwrap() {
+        let time = match a["kind"].as_str() {
+            Some("retrieve") => picks.next().unwrap(),
+            Some("deliver") => drops.next().unwrap(),
+            _ => continue,
+        };
+        if a["kind"] == "deliver" && a["item"] == "m1" {
+            m1_delivered = Some(time);
+        }
+        done.push(json!({"action": a["id"], "time": time}));
+    }
+    assert_eq!(done.len(), 4, "{plan}");
+    let m1_delivered = m1_delivered.unwrap();
+    assert!(m1_delivered <= 150.0);
+    at(&s, 170.0).await;
+    ok_state(&s, &bot, json!({"node": "R204", "done": done})).await;
+
+    let v = s.get("/api/v1/requests/m1", &ann).await.body;
+    assert_eq!(v["status"], "delivered", "{v}");
+    let picked_at = v["pickup_time"].as_f64().unwrap();
+    assert!(picked_at == 40.0 || picked_at == 45.0, "{v}");
+    assert_eq!(v["delivery_time"].as_f64(), Some(m1_delivered), "{v}");
+    let story = s.get("/api/v1/requests/m1/story", &ann).await.body;
+    let steps = story["steps"].as_array().unwrap();
+    let step = |kind: &str| {
+        steps
+            .iter()
+            .find(|st| st["kind"] == kind)
+            .unwrap_or_else(|| panic!("no {kind} in {story}"))
+    };
+    let picked = step("item_picked_up");
+    assert_eq!(picked["place"], "kitchen", "{story}");
+    assert!(picked["time"].as_f64().unwrap() <= 45.0, "{story}");
+    let delivered = step("item_delivered");
+    assert_eq!(delivered["place"], "R204", "{story}");
+    assert_eq!(delivered["time"].as_f64(), Some(m1_delivered), "{story}");
+    assert!(
+        delivered["text"].as_str().unwrap().contains("on time"),
+        "{story}"
+    );
+    let evs = events(&s).await;
+    let ev = evs
+        .iter()
+        .find(|e| e["kind"] == "item_delivered" && e["item"] == "m1")
+        .unwrap();
+    assert!(ev["detail"].is_null(), "{ev}");
+    s.shutdown().await;
+}

@@ -54,6 +54,8 @@ struct ReqRec {
     body_hash: String,
     created: f64,
     picked_at: Option<f64>,
+    /// When its delivery began, as the robot reported it (the history's time).
+    delivered_at: Option<f64>,
     /// Hand-overs done so far.
     handovers: u32,
     /// The answer given when it was made.
@@ -129,6 +131,22 @@ pub struct Core {
     replaying: bool,
     /// How reports are judged ([`ReportRules`]).
     rules: ReportRules,
+    /// The item actions the op being applied recorded as begun, with their places and times
+    /// (the robot's report of several actions arrives at one time, from one place).
+    acted: Vec<Acted>,
+    /// Where and when the thing an item event of the op being applied tells happened, by event
+    /// number ([`Acted`]); read by the stories, cleared with each op.
+    event_acts: HashMap<u64, (Option<NodeId>, f64)>,
+}
+
+/// An item action a report recorded as begun: where and when it happened, which the event it
+/// causes tells (not the place the robot reports from, nor the time the report arrives).
+#[derive(Clone, Copy, Debug)]
+struct Acted {
+    item: ItemIdx,
+    kind: ActionKind,
+    place: Option<NodeId>,
+    time: f64,
 }
 
 /// How robot reports are judged (core/reports.rs). Times are server seconds.
@@ -210,6 +228,8 @@ impl Core {
             fates: fate::Fates::default(),
             replaying: false,
             rules: ReportRules::default(),
+            acted: Vec::new(),
+            event_acts: HashMap::new(),
         };
         for r in 0..n {
             core.bots[r].sig = core.signature(r).collect();
@@ -336,6 +356,7 @@ impl Core {
         let t = t.max(self.last_t);
         self.check(t, op)?;
         self.last_t = t;
+        self.acted.clear();
         let before: Vec<u64> = self.versions();
         let mut out = Applied {
             changed: true,
@@ -554,6 +575,7 @@ impl Core {
             body_hash: body_hash.to_string(),
             created: t,
             picked_at: None,
+            delivered_at: None,
             handovers: 0,
             answer: placeholder_view(m, s, t, person),
             story: Vec::new(),
@@ -627,10 +649,18 @@ impl Core {
                 self.done_ids.insert(h.id, None);
                 self.history.record(self.planner.scenario(), p, &h, when);
             }
-            if a.kind == ActionKind::Retrieve {
-                if let Some(m) = a.item {
-                    self.reqs[m].picked_at = Some(when);
+            if let Some(m) = a.item {
+                match a.kind {
+                    ActionKind::Retrieve => self.reqs[m].picked_at = Some(when),
+                    ActionKind::Deliver => self.reqs[m].delivered_at = Some(when),
+                    _ => {}
                 }
+                self.acted.push(Acted {
+                    item: m,
+                    kind: a.kind,
+                    place: a.loc,
+                    time: when,
+                });
             }
             done.push(id);
         }
@@ -700,7 +730,26 @@ impl Core {
 
     /// Turns planner events into API events and keeps the history's deaths.
     fn absorb(&mut self, t: f64, raw: Vec<Event>, out: &mut Applied) {
+        self.event_acts.clear();
         for e in raw {
+            // The action behind an item event, if a report of this op began it.
+            let acted = |item: ItemIdx, f: fn(ActionKind) -> bool| {
+                self.acted
+                    .iter()
+                    .rev()
+                    .find(|a| a.item == item && f(a.kind))
+                    .map(|a| (a.place, a.time))
+            };
+            let act = match e {
+                Event::PickedUp { item, .. } => acted(item, |k| k == ActionKind::Retrieve),
+                Event::Transferred { item, .. } => acted(item, ActionKind::is_transfer),
+                Event::Delivered { item, .. } => acted(item, |k| k == ActionKind::Deliver),
+                Event::Returned { item, .. } => acted(item, |k| k == ActionKind::Return),
+                _ => None,
+            };
+            if let Some(a) = act {
+                self.event_acts.insert(self.event_seq + 1, a);
+            }
             match e {
                 Event::PickedUp { item, robot } => {
                     self.push_event(out, t, "item_picked_up", Some(robot), Some(item), None)
@@ -723,6 +772,13 @@ impl Core {
                     robot,
                     lateness,
                 } => {
+                    // Late by when the delivery began, not by when the report came.
+                    let lateness = match act {
+                        Some((_, time)) => {
+                            Time((time - self.planner.scenario().items[item].latest.0).max(0.0))
+                        }
+                        None => lateness,
+                    };
                     let detail =
                         (lateness.0 > 0.0).then(|| format!("{} late", self.span_text(lateness.0)));
                     self.push_event(out, t, "item_delivered", Some(robot), Some(item), detail)

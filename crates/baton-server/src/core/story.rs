@@ -34,17 +34,25 @@ impl Core {
         }
     }
 
+    /// A step's place and time: where and when the action behind it happened, when a report
+    /// of this op began one (a report of several actions comes from one place at one time);
+    /// otherwise where its robot is, at the event's time.
     fn step_of(&self, m: ItemIdx, ev: &EventView) -> StoryStep {
-        let place = ev
-            .robot
-            .as_deref()
-            .and_then(|id| self.robot_index(id))
-            .and_then(|r| self.bots[r].at)
-            .map(|(n, _)| self.base.name(n))
-            .filter(|_| ev.kind.starts_with("item_") && ev.kind != "item_lost");
+        let item_event = ev.kind.starts_with("item_") && ev.kind != "item_lost";
+        let acted = self.event_acts.get(&ev.seq).filter(|_| item_event);
+        let place = match acted {
+            Some(&(place, _)) => place.map(|n| self.base.name(n)),
+            None => ev
+                .robot
+                .as_deref()
+                .and_then(|id| self.robot_index(id))
+                .and_then(|r| self.bots[r].at)
+                .map(|(n, _)| self.base.name(n))
+                .filter(|_| item_event),
+        };
         StoryStep {
             seq: ev.seq,
-            time: ev.time,
+            time: acted.map_or(ev.time, |&(_, time)| time),
             kind: ev.kind.clone(),
             robot: ev.robot.clone(),
             to_robot: ev.to_robot.clone(),

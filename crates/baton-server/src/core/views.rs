@@ -47,7 +47,7 @@ impl Core {
             }
         }
         let delivery_time = match state {
-            ItemState::Delivered(t) => Some(t.0),
+            ItemState::Delivered(t) => Some(rec.delivered_at.unwrap_or(t.0)),
             _ => delivery.map(|t| t.0),
         };
         RequestView {
