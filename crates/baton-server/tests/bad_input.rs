@@ -690,6 +690,12 @@ async fn robot_reports_name_the_field_of_type_and_range_errors() {
                     "position",
                 ),
                 (
+                    r#"{"position": {"node": "dock", "next": "cx", "arrival": 5}, "busy_until": 9}"#,
+                    422,
+                    "invalid_value",
+                    "busy_until",
+                ),
+                (
                     r#"{"node": "dock", "held": "m1"}"#,
                     400,
                     "wrong_type",

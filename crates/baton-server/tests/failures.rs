@@ -251,3 +251,28 @@ async fn an_operator_can_declare_a_robot_dead_and_block_an_edge() {
     );
     s.shutdown().await;
 }
+
+/// An accepted request whose robots all leave service is dropped with that reason, not with a
+/// reason about windows and capacity that no longer applies.
+#[tokio::test]
+async fn a_request_dropped_when_no_robot_is_left_says_so() {
+    let s = start(0.0).await;
+    let ann = s.person("ann").await;
+    let r = s
+        .post(
+            "/api/v1/requests",
+            &ann,
+            json!({"pickup": "kitchen", "dropoff": "R204", "window": "soft"}),
+        )
+        .await;
+    assert_eq!(r.status, 201, "{r:?}");
+    let id = r.body["id"].as_str().unwrap().to_string();
+    for b in ["bot-1", "bot-2", "bot-3", "bot-4"] {
+        let path = format!("/api/v1/robots/{b}/decommission");
+        assert_eq!(s.post(&path, &s.operator, json!({})).await.status, 200);
+    }
+    let v = s.get(&format!("/api/v1/requests/{id}"), &ann).await.body;
+    let reason = v["reason"].as_str().unwrap_or_default();
+    assert!(reason.contains("no working robot is left"), "{v}");
+    s.shutdown().await;
+}

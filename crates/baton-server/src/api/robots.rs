@@ -21,6 +21,14 @@ fn report_spec(id: String, st: StateReport, now: f64) -> Result<ReportSpec, ApiE
     let (at, moving, from, ready_at) = match (st.node, st.position) {
         (Some(n), None) => (n, false, None, st.busy_until.unwrap_or(now)),
         (None, Some(p)) => {
+            if st.busy_until.is_some() {
+                // It would pass silently: a drive's `arrival` says when the robot is free.
+                return Err(ApiError::invalid(
+                    code::INVALID_VALUE,
+                    "busy_until",
+                    "`busy_until` is for a robot standing at `node`; a driving robot is free at `position.arrival`: leave `busy_until` out",
+                ));
+            }
             if !p.arrival.is_finite() {
                 return Err(ApiError::invalid(
                     code::INVALID_VALUE,

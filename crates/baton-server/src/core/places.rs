@@ -116,6 +116,11 @@ fn unknown(field: &str, typed: &str, near: &[String]) -> ApiError {
     };
     let message = if t.is_empty() {
         format!("`{field}` is empty: give the name of a place{hint}")
+    } else if t != typed && near.iter().any(|n| n == t) {
+        // Only the spaces around it differ: say so, or the suggestion reads as the same name.
+        format!(
+            "`{field}`: “{typed}” has spaces around it; the place is called “{t}”, without them"
+        )
     } else {
         format!("`{field}`: there is no place called “{t}”{hint}")
     };
@@ -215,6 +220,12 @@ mod tests {
         assert_eq!(e.message, "`pickup`: there is no place called “attic”");
         let e = unknown("pickup", "  ", &[]);
         assert_eq!(e.message, "`pickup` is empty: give the name of a place");
+        // Spaces around an exact name: said as such, not as a suggestion of the same name.
+        let e = unknown("node", " mailroom ", &["mailroom".to_string()]);
+        assert_eq!(
+            e.message,
+            "`node`: “ mailroom ” has spaces around it; the place is called “mailroom”, without them"
+        );
     }
 
     #[test]

@@ -319,7 +319,7 @@ impl Core {
             code::UNREACHABLE,
             field,
             format!(
-                "robot {} cannot {what} at {} by server time {time:.1}: it was at {} at {:.1}, and the drive takes at least {:.1} s at its speed",
+                "robot {} cannot {what} {} by server time {time:.1}: it was at {} at {:.1}, and the drive takes at least {:.1} s at its speed",
                 self.robot_id(r),
                 self.base.name(node),
                 self.base.name(w.node),
@@ -404,7 +404,7 @@ impl Core {
             )?;
             self.not_before_ready(&a, time, &field)?;
             if let Some(n) = a.loc {
-                let what = format!("begin action {} ({})", a.id, self.describe(&a));
+                let what = format!("begin action {} ({}) at", a.id, self.describe(&a));
                 self.reachable(r, w, n, time, &field, &what)?;
                 w = self.advance(r, w, n, time);
             }
@@ -441,7 +441,7 @@ impl Core {
                 )?;
             }
             None => {
-                self.reachable(r, w, at, t, "node", "stand")?;
+                self.reachable(r, w, at, t, "node", "stand at")?;
                 self.time_window(
                     "busy_until",
                     rep.ready_at,

@@ -373,11 +373,16 @@ impl Auction {
             if self.interrupted {
                 break;
             }
+            // With every robot dead or decommissioned, that is the reason, whatever the map.
+            let none_working = sched.plans.iter().all(|p| !p.active);
             for m in pending.drain(..) {
-                let rej = Rejection {
-                    item: m,
-                    reason: rejection_reason(sc, m),
+                let reason = if none_working {
+                    "no working robot is left to carry it: every robot is dead or decommissioned"
+                        .to_string()
+                } else {
+                    rejection_reason(sc, m)
                 };
+                let rej = Rejection { item: m, reason };
                 sched.rejected.push(rej.clone());
                 rejected.push(rej);
             }
