@@ -41,12 +41,13 @@ pub struct ServeArgs {
     /// Server seconds per wall second, for a new store (default 1; 5 with --demo).
     #[arg(long)]
     pub speedup: Option<f64>,
-    /// A robot this many server seconds late on its next action is delayed (new store).
-    #[arg(long, default_value_t = 30.0)]
-    pub delay_threshold: f64,
-    /// A robot silent this many server seconds is dead (new store).
-    #[arg(long, default_value_t = 60.0)]
-    pub dead_timeout: f64,
+    /// A robot this many server seconds late on its next action is delayed (new store; default
+    /// 30).
+    #[arg(long)]
+    pub delay_threshold: Option<f64>,
+    /// A robot silent this many server seconds is dead (new store; default 60).
+    #[arg(long)]
+    pub dead_timeout: Option<f64>,
     /// Admission limit (new store): a request is rejected at once while this many accepted
     /// requests per working robot wait for their pickup, or `none` (default 25; see
     /// docs/server.md, "Admission").
@@ -189,6 +190,11 @@ fn stored_scenario(a: &ServeArgs) -> anyhow::Result<baton::model::Scenario> {
         .map_err(|e| anyhow::anyhow!("the store {} holds a bad scenario: {e}", db.display()))
 }
 
+/// `--delay-threshold` when not given, server seconds.
+const DEFAULT_DELAY_THRESHOLD: f64 = 30.0;
+/// `--dead-timeout` when not given, server seconds.
+const DEFAULT_DEAD_TIMEOUT: f64 = 60.0;
+
 /// Whether the data folder holds a store made with `--demo` (the demo writes its person's key
 /// beside the store on every start).
 fn is_demo_store(a: &ServeArgs) -> bool {
@@ -235,9 +241,12 @@ async fn serve(mut a: ServeArgs) -> Outcome {
         (None, None) if a.demo => baton_server::setup::demo_scenario(),
         _ => stored_scenario(&a)?,
     };
+    // Defaults for a new store; given on a restart, they only draw a note (`ignored_settings`).
+    let delay_threshold = a.delay_threshold.unwrap_or(DEFAULT_DELAY_THRESHOLD);
+    let dead_timeout = a.dead_timeout.unwrap_or(DEFAULT_DEAD_TIMEOUT);
     for (v, name) in [
-        (a.delay_threshold, "--delay-threshold"),
-        (a.dead_timeout, "--dead-timeout"),
+        (delay_threshold, "--delay-threshold"),
+        (dead_timeout, "--dead-timeout"),
     ] {
         if !(v.is_finite() && v > 0.0) {
             bail!("{name} must be a number of seconds > 0");
@@ -253,8 +262,8 @@ async fn serve(mut a: ServeArgs) -> Outcome {
     if !(o.settings.speedup.is_finite() && o.settings.speedup > 0.0) {
         bail!("--speedup must be a number > 0");
     }
-    o.settings.planner.delay_threshold = Time(a.delay_threshold);
-    o.settings.planner.dead_timeout = Time(a.dead_timeout);
+    o.settings.planner.delay_threshold = Time(delay_threshold);
+    o.settings.planner.dead_timeout = Time(dead_timeout);
     o.settings.planner.auction.transfers = !a.no_transfers;
     o.settings.planner.transfer_scope = a.transfer_scope.into();
     if let Some(limit) = max_waiting {
@@ -266,7 +275,7 @@ async fn serve(mut a: ServeArgs) -> Outcome {
         Durability::Full
     };
     // Tick often enough to notice a silent robot well within its timeout.
-    let wall_timeout = a.dead_timeout / o.settings.speedup;
+    let wall_timeout = dead_timeout / o.settings.speedup;
     o.tick = Duration::from_secs_f64((wall_timeout / 8.0).clamp(0.02, 1.0));
     // Listen first: while the store's log replays, calls get `503 starting` instead of a
     // refused connection (baton_server::starting).
@@ -543,12 +552,12 @@ fn ignored_settings(a: &ServeArgs, engine: &baton_server::Engine) {
         ("--speedup", a.speedup, engine.clock.speedup()),
         (
             "--dead-timeout",
-            Some(a.dead_timeout),
+            a.dead_timeout,
             engine.planner.dead_timeout.0,
         ),
         (
             "--delay-threshold",
-            Some(a.delay_threshold),
+            a.delay_threshold,
             engine.planner.delay_threshold.0,
         ),
     ];

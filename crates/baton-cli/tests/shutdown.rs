@@ -340,7 +340,9 @@ async fn a_restart_with_other_settings_says_the_store_keeps_its_own() {
         .map(String::from)
         .to_vec()
     };
-    for (speedup, dead) in [("10", "60"), ("50", "30")] {
+    // Made with a dead timeout other than the default (60), so a restart that gives none
+    // would show a default mistaken for a setting.
+    for (speedup, dead) in [("10", "90"), ("50", "30")] {
         let port = free_port();
         let mut child = spawn(&data, port, &files(speedup, dead));
         wait_up(&c, &format!("http://127.0.0.1:{port}")).await;
@@ -348,6 +350,14 @@ async fn a_restart_with_other_settings_says_the_store_keeps_its_own() {
         let (status, _) = wait_exit(&mut child).await;
         assert!(status.is_some_and(|s| s.success()), "{}", log_of(&data));
     }
+    // A restart with only the data folder gives no flag, so it draws no note (a flag's
+    // default is not a setting given).
+    let port = free_port();
+    let mut child = spawn(&data, port, &[]);
+    wait_up(&c, &format!("http://127.0.0.1:{port}")).await;
+    signal(&child, "TERM");
+    let (status, _) = wait_exit(&mut child).await;
+    assert!(status.is_some_and(|s| s.success()), "{}", log_of(&data));
     let log = log_of(&data);
     let notes: Vec<&str> = log.lines().filter(|l| l.contains("note:")).collect();
     assert_eq!(notes.len(), 3, "{log}");
@@ -356,7 +366,7 @@ async fn a_restart_with_other_settings_says_the_store_keeps_its_own() {
         "{log}"
     );
     assert!(
-        notes[1].contains("--dead-timeout it was made with (60); 30 is not used"),
+        notes[1].contains("--dead-timeout it was made with (90); 30 is not used"),
         "{log}"
     );
     assert!(notes[2].contains("map and fleet it was made with"), "{log}");
