@@ -103,7 +103,7 @@ enum Command {
     #[command(subcommand)]
     Bench(bench::Bench),
     /// Run the fleet server: HTTP API v1 with an embedded store (see docs/server.md).
-    Serve(serve::ServeArgs),
+    Serve(Box<serve::ServeArgs>),
     /// Simulated robots that drive against a server over its HTTP API; `--load` runs the load
     /// benchmark.
     FleetSim(fleet_sim::FleetSimArgs),
@@ -154,7 +154,7 @@ fn main() -> ExitCode {
         Command::Experiment(e) => experiment::run(e),
         Command::Import(i) => import::run(i),
         Command::Bench(b) => bench::run(b),
-        Command::Serve(a) => serve::run(a),
+        Command::Serve(a) => serve::run(*a),
         Command::FleetSim(a) => fleet_sim::run(a),
         #[cfg(feature = "mip")]
         Command::Mip(a) => mip::run(a),
