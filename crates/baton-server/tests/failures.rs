@@ -267,10 +267,7 @@ async fn a_request_dropped_when_no_robot_is_left_says_so() {
         .await;
     assert_eq!(r.status, 201, "{r:?}");
     let id = r.body["id"].as_str().unwrap().to_string();
-    for b in ["bot-1", "bot-2", "bot-3", "bot-4"] {
-        let path = format!("/api/v1/robots/{b}/decommission");
-        assert_eq!(s.post(&path, &s.operator, json!({})).await.status, 200);
-    }
+    s.decommission_all_but(None).await;
     let v = s.get(&format!("/api/v1/requests/{id}"), &ann).await.body;
     let reason = v["reason"].as_str().unwrap_or_default();
     assert!(reason.contains("no working robot is left"), "{v}");

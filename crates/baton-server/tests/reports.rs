@@ -98,18 +98,7 @@ async fn two_jobs(s: &TestServer) -> (String, Value, String, String) {
     assert_eq!(r.status, 201, "{r:?}");
     let first = r.body["id"].as_str().unwrap().to_string();
     let bot = r.body["robots"][0].as_str().unwrap().to_string();
-    for other in ["bot-1", "bot-2", "bot-3", "bot-4"] {
-        if other != bot {
-            let r = s
-                .post(
-                    &format!("/api/v1/robots/{other}/decommission"),
-                    &s.operator,
-                    json!({}),
-                )
-                .await;
-            assert_eq!(r.status, 200, "{:?}", r.body);
-        }
-    }
+    s.decommission_all_but(Some(&bot)).await;
     let r = s
         .post(
             "/api/v1/requests",
@@ -889,12 +878,7 @@ async fn a_late_report_of_several_actions_is_told_at_their_places_and_times() {
         .await;
     assert_eq!(r.status, 201, "{r:?}");
     let bot = r.body["robots"][0].as_str().unwrap().to_string();
-    for other in ["bot-1", "bot-2", "bot-3", "bot-4"] {
-        if other != bot {
-            let path = format!("/api/v1/robots/{other}/decommission");
-            assert_eq!(s.post(&path, &s.operator, json!({})).await.status, 200);
-        }
-    }
+    s.decommission_all_but(Some(&bot)).await;
     let r = s.post("/api/v1/requests", &ann, ask(json!({}))).await;
     assert_eq!(r.status, 201, "{r:?}");
     let arrived = drive(&s, &bot, &["dock", "cx", "cs3", "cs2", "kitchen"], 0.0).await;

@@ -145,6 +145,19 @@ impl TestServer {
         r.body["key"].as_str().unwrap().to_string()
     }
 
+    /// Takes the office robots other than `keep` out of service (the operator's decommission).
+    pub async fn decommission_all_but(&self, keep: Option<&str>) {
+        for b in ["bot-1", "bot-2", "bot-3", "bot-4"] {
+            if Some(b) != keep {
+                let path = format!("/api/v1/robots/{b}/decommission");
+                let r = self
+                    .post(&path, &self.operator, serde_json::json!({}))
+                    .await;
+                assert_eq!(r.status, 200, "{b}: {:?}", r.body);
+            }
+        }
+    }
+
     pub fn robot_token(&self, id: &str) -> String {
         self.robots
             .iter()
