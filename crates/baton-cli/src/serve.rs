@@ -171,7 +171,8 @@ fn map_file(path: &Path) -> anyhow::Result<(String, String)> {
 
 /// With neither `--map` nor `--demo`: the scenario of the store already in the data folder, so
 /// a restart needs only `--data` (and `--db`); an error that says what to give when there is
-/// none. The scenario is only read here: the store keeps its own either way.
+/// none. The scenario is only read here (read-only: no migration, no lock), and the store keeps
+/// its own either way.
 fn stored_scenario(a: &ServeArgs) -> anyhow::Result<baton::model::Scenario> {
     let db = a.db.clone().unwrap_or_else(|| a.data.join("baton.db"));
     let missing = || {
@@ -183,9 +184,10 @@ fn stored_scenario(a: &ServeArgs) -> anyhow::Result<baton::model::Scenario> {
     if !db.exists() {
         return Err(missing());
     }
-    let store = baton_server::store::Store::open(&db, Durability::Normal)
-        .with_context(|| format!("cannot open the store {}", db.display()))?;
-    let text = store.meta("scenario")?.ok_or_else(missing)?;
+    // Read only: the server opens it for writing (locked, migrated) once this has found it.
+    let text = baton_server::store::Store::peek_meta(&db, "scenario")
+        .with_context(|| format!("cannot read the store {}", db.display()))?
+        .ok_or_else(missing)?;
     baton::format::read_scenario(&text)
         .map_err(|e| anyhow::anyhow!("the store {} holds a bad scenario: {e}", db.display()))
 }

@@ -139,7 +139,8 @@ async fn post_requests(c: &reqwest::Client, base: &str, key: &str, n: usize) {
             .send()
             .await
             .unwrap();
-        assert_eq!(r.status(), 201);
+        let status = r.status();
+        assert_eq!(status, 201, "{}", r.text().await.unwrap_or_default());
     }
 }
 

@@ -339,6 +339,36 @@ impl Store {
             .optional()?)
     }
 
+    /// One `meta` value of the store at `path`, read without opening it for writing: no
+    /// migration, no lock, no file created. For a look before a server opens the store (which
+    /// another server may be using, perhaps an older one that a migration would surprise).
+    /// `None` when the store has no such value or no `meta` table yet (a store whose first
+    /// start was cut short).
+    ///
+    /// # Errors
+    /// SQLite errors (no file at `path` among them).
+    pub fn peek_meta(path: &Path, key: &str) -> Result<Option<String>, StoreError> {
+        use rusqlite::OpenFlags;
+        let conn = Connection::open_with_flags(
+            path,
+            OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+        )?;
+        conn.busy_timeout(std::time::Duration::from_secs(5))?;
+        let has_meta: bool = conn
+            .query_row(
+                "SELECT COUNT(*) FROM sqlite_master WHERE type = 'table' AND name = 'meta'",
+                [],
+                |r| r.get::<_, i64>(0),
+            )
+            .map(|n| n > 0)?;
+        if !has_meta {
+            return Ok(None);
+        }
+        Ok(conn
+            .query_row("SELECT value FROM meta WHERE key = ?1", [key], |r| r.get(0))
+            .optional()?)
+    }
+
     /// Every logged op in order, with its time.
     ///
     /// # Errors
@@ -582,6 +612,29 @@ mod tests {
         assert_eq!(s.schema_version().unwrap(), SCHEMA_VERSION);
         assert_eq!(s.ops().unwrap(), vec![(1.5, Op::Tick)]);
         assert_eq!(s.meta("k").unwrap().as_deref(), Some("v"));
+    }
+
+    #[test]
+    fn a_peek_reads_meta_without_writing_or_creating() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.db");
+        // No file: an error, and still no file.
+        assert!(Store::peek_meta(&path, "k").is_err());
+        assert!(!path.exists());
+        // An empty file (a first start cut short): no meta, and no schema made.
+        std::fs::write(&path, b"").unwrap();
+        assert_eq!(Store::peek_meta(&path, "k").unwrap(), None);
+        assert_eq!(std::fs::metadata(&path).unwrap().len(), 0);
+        // A store in use, with its WAL open: the committed value.
+        let mut s = Store::open_exclusive(&path, Durability::Normal).unwrap();
+        let b = s.begin().unwrap();
+        b.set_meta("k", "v").unwrap();
+        b.commit().unwrap();
+        assert_eq!(Store::peek_meta(&path, "k").unwrap().as_deref(), Some("v"));
+        assert_eq!(Store::peek_meta(&path, "other").unwrap(), None);
+        // And once closed.
+        drop(s);
+        assert_eq!(Store::peek_meta(&path, "k").unwrap().as_deref(), Some("v"));
     }
 
     #[test]
