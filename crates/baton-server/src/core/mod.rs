@@ -86,6 +86,14 @@ struct BotRec {
     paused: bool,
 }
 
+impl BotRec {
+    /// Whether its last report had it driving the edge from `from` to `to` (a report of the
+    /// same drive is a heartbeat on a long edge).
+    fn drives(&self, from: NodeId, to: NodeId) -> bool {
+        self.at == Some((to, true)) && self.drive.is_some_and(|(f0, _, _)| f0 == from)
+    }
+}
+
 /// What an accepted op did.
 #[derive(Clone, Debug, Default)]
 pub struct Applied {
@@ -132,11 +140,9 @@ pub struct Core {
     /// How reports are judged ([`ReportRules`]).
     rules: ReportRules,
     /// The item actions the op being applied recorded as begun, with their places and times
-    /// (the robot's report of several actions arrives at one time, from one place).
+    /// (the robot's report of several actions arrives at one time, from one place); read by
+    /// [`Core::action_behind`], cleared with each op.
     acted: Vec<Acted>,
-    /// Where and when the thing an item event of the op being applied tells happened, by event
-    /// number ([`Acted`]); read by the stories, cleared with each op.
-    event_acts: HashMap<u64, (Option<NodeId>, f64)>,
 }
 
 /// An item action a report recorded as begun: where and when it happened, which the event it
@@ -229,7 +235,6 @@ impl Core {
             replaying: false,
             rules: ReportRules::default(),
             acted: Vec::new(),
-            event_acts: HashMap::new(),
         };
         for r in 0..n {
             core.bots[r].sig = core.signature(r).collect();
@@ -670,12 +675,8 @@ impl Core {
         bot.anchor = Some(anchor);
         bot.drive = match (rep.moving, from) {
             // The same edge as before (a heartbeat on a long edge) keeps its departure.
-            (true, Some(f)) => match bot.drive {
-                Some((f0, dep, arr)) if f0 == f && bot.at == Some((at, true)) => {
-                    Some((f0, dep, arr))
-                }
-                _ => Some((f, t, rep.ready_at)),
-            },
+            (true, Some(f)) if bot.drives(f, at) => bot.drive,
+            (true, Some(f)) => Some((f, t, rep.ready_at)),
             _ => None,
         };
         bot.at = Some((at, rep.moving));
@@ -728,28 +729,26 @@ impl Core {
         out.events.push(ev);
     }
 
+    /// Where and when the action behind an item event of `kind` about `item` happened, if a
+    /// report of the op being applied began it ([`Acted`]).
+    fn action_behind(&self, kind: &str, item: ItemIdx) -> Option<(Option<NodeId>, f64)> {
+        let of_kind: fn(ActionKind) -> bool = match kind {
+            "item_picked_up" => |k| k == ActionKind::Retrieve,
+            "item_transferred" => ActionKind::is_transfer,
+            "item_delivered" => |k| k == ActionKind::Deliver,
+            "item_returned" => |k| k == ActionKind::Return,
+            _ => return None,
+        };
+        self.acted
+            .iter()
+            .rev()
+            .find(|a| a.item == item && of_kind(a.kind))
+            .map(|a| (a.place, a.time))
+    }
+
     /// Turns planner events into API events and keeps the history's deaths.
     fn absorb(&mut self, t: f64, raw: Vec<Event>, out: &mut Applied) {
-        self.event_acts.clear();
         for e in raw {
-            // The action behind an item event, if a report of this op began it.
-            let acted = |item: ItemIdx, f: fn(ActionKind) -> bool| {
-                self.acted
-                    .iter()
-                    .rev()
-                    .find(|a| a.item == item && f(a.kind))
-                    .map(|a| (a.place, a.time))
-            };
-            let act = match e {
-                Event::PickedUp { item, .. } => acted(item, |k| k == ActionKind::Retrieve),
-                Event::Transferred { item, .. } => acted(item, ActionKind::is_transfer),
-                Event::Delivered { item, .. } => acted(item, |k| k == ActionKind::Deliver),
-                Event::Returned { item, .. } => acted(item, |k| k == ActionKind::Return),
-                _ => None,
-            };
-            if let Some(a) = act {
-                self.event_acts.insert(self.event_seq + 1, a);
-            }
             match e {
                 Event::PickedUp { item, robot } => {
                     self.push_event(out, t, "item_picked_up", Some(robot), Some(item), None)
@@ -773,7 +772,7 @@ impl Core {
                     lateness,
                 } => {
                     // Late by when the delivery began, not by when the report came.
-                    let lateness = match act {
+                    let lateness = match self.action_behind("item_delivered", item) {
                         Some((_, time)) => {
                             Time((time - self.planner.scenario().items[item].latest.0).max(0.0))
                         }

@@ -283,12 +283,8 @@ impl Core {
     ) -> (NodeId, f64) {
         let bot = &self.bots[r];
         match (moving, from) {
-            (true, Some(f)) => match (bot.drive, bot.anchor) {
-                (Some((f0, _, _)), Some(a))
-                    if f0 == f && a.0 == f && bot.at == Some((at, true)) =>
-                {
-                    a
-                }
+            (true, Some(f)) => match bot.anchor {
+                Some(a) if a.0 == f && bot.drives(f, at) => a,
                 _ => (f, self.advance(r, w, f, t).time),
             },
             _ => (at, self.advance(r, w, at, t).time),

@@ -39,9 +39,9 @@ impl Core {
     /// otherwise where its robot is, at the event's time.
     fn step_of(&self, m: ItemIdx, ev: &EventView) -> StoryStep {
         let item_event = ev.kind.starts_with("item_") && ev.kind != "item_lost";
-        let acted = self.event_acts.get(&ev.seq).filter(|_| item_event);
+        let acted = self.action_behind(&ev.kind, m);
         let place = match acted {
-            Some(&(place, _)) => place.map(|n| self.base.name(n)),
+            Some((place, _)) => place.map(|n| self.base.name(n)),
             None => ev
                 .robot
                 .as_deref()
@@ -52,7 +52,7 @@ impl Core {
         };
         StoryStep {
             seq: ev.seq,
-            time: acted.map_or(ev.time, |&(_, time)| time),
+            time: acted.map_or(ev.time, |(_, time)| time),
             kind: ev.kind.clone(),
             robot: ev.robot.clone(),
             to_robot: ev.to_robot.clone(),
