@@ -169,12 +169,22 @@ fn map_file(path: &Path) -> anyhow::Result<(String, String)> {
     Ok((text, fleet.to_string()))
 }
 
+impl ServeArgs {
+    /// The store file: `--db`, or `baton.db` in the data folder (as [`Options::db_path`], read
+    /// before the options are made).
+    fn db_path(&self) -> PathBuf {
+        self.db
+            .clone()
+            .unwrap_or_else(|| self.data.join("baton.db"))
+    }
+}
+
 /// With neither `--map` nor `--demo`: the scenario of the store already in the data folder, so
 /// a restart needs only `--data` (and `--db`); an error that says what to give when there is
 /// none. The scenario is only read here (read-only: no migration, no lock), and the store keeps
 /// its own either way.
 fn stored_scenario(a: &ServeArgs) -> anyhow::Result<baton::model::Scenario> {
-    let db = a.db.clone().unwrap_or_else(|| a.data.join("baton.db"));
+    let db = a.db_path();
     let missing = || {
         anyhow::anyhow!(
             "no store in {}: give --map FILE (and usually --fleet FILE) to make one, or --demo",
@@ -200,8 +210,7 @@ const DEFAULT_DEAD_TIMEOUT: f64 = 60.0;
 /// Whether the data folder holds a store made with `--demo` (the demo writes its person's key
 /// beside the store on every start).
 fn is_demo_store(a: &ServeArgs) -> bool {
-    let db = a.db.clone().unwrap_or_else(|| a.data.join("baton.db"));
-    db.exists() && a.data.join(DEMO_KEY_FILE).exists()
+    a.db_path().exists() && a.data.join(DEMO_KEY_FILE).exists()
 }
 
 /// Runs `baton serve`.

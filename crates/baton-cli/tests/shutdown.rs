@@ -21,6 +21,19 @@ fn examples() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
 }
 
+/// `--map` and `--fleet` of the office floor's example files, then `extra`.
+fn office_args(extra: &[&str]) -> Vec<String> {
+    let ex = examples();
+    let mut args = vec![
+        "--map".to_string(),
+        ex.join("office-map.json").display().to_string(),
+        "--fleet".to_string(),
+        ex.join("office-fleet.json").display().to_string(),
+    ];
+    args.extend(extra.iter().map(|s| s.to_string()));
+    args
+}
+
 /// `baton serve` on `port` with `args`, its stderr appended to DIR/../serve.log.
 fn spawn(data: &Path, port: u16, args: &[String]) -> Child {
     let log = std::fs::OpenOptions::new()
@@ -244,27 +257,15 @@ async fn a_map_and_fleet_server_exits_on_sigterm_within_5_s_and_nobody_is_dead_a
     let data = dir.path().join("data");
     let port = free_port();
     let base = format!("http://127.0.0.1:{port}");
-    let ex = examples();
     // ×20: dead after 3 s of wall-clock silence.
-    let mut args: Vec<String> = vec![
-        "--map".into(),
-        ex.join("office-map.json").display().to_string(),
-    ];
-    args.extend([
-        "--fleet".into(),
-        ex.join("office-fleet.json").display().to_string(),
+    let args = office_args(&[
+        "--speedup",
+        "20",
+        "--dead-timeout",
+        "60",
+        "--delay-threshold",
+        "30",
     ]);
-    args.extend(
-        [
-            "--speedup",
-            "20",
-            "--dead-timeout",
-            "60",
-            "--delay-threshold",
-            "30",
-        ]
-        .map(String::from),
-    );
     let c = reqwest::Client::new();
     let mut child = spawn(&data, port, &args);
     wait_up(&c, &base).await;
@@ -326,20 +327,7 @@ async fn a_restart_with_other_settings_says_the_store_keeps_its_own() {
     let data = dir.path().join("data");
     let c = reqwest::Client::new();
     let files = |speedup: &str, dead: &str| -> Vec<String> {
-        let map = examples().join("office-map.json");
-        let fleet = examples().join("office-fleet.json");
-        [
-            "--map",
-            map.to_str().unwrap(),
-            "--fleet",
-            fleet.to_str().unwrap(),
-            "--speedup",
-            speedup,
-            "--dead-timeout",
-            dead,
-        ]
-        .map(String::from)
-        .to_vec()
+        office_args(&["--speedup", speedup, "--dead-timeout", dead])
     };
     // Made with a dead timeout other than the default (60), so a restart that gives none
     // would show a default mistaken for a setting.
@@ -391,19 +379,8 @@ async fn a_restart_needs_only_the_data_folder_and_answers_while_it_replays() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("data");
     let c = reqwest::Client::new();
-    let map = examples().join("office-map.json");
-    let fleet = examples().join("office-fleet.json");
     // No admission limit: four robots and 400 waiting requests.
-    let files = [
-        "--map",
-        map.to_str().unwrap(),
-        "--fleet",
-        fleet.to_str().unwrap(),
-        "--max-waiting",
-        "none",
-    ]
-    .map(String::from)
-    .to_vec();
+    let files = office_args(&["--max-waiting", "none"]);
     let port = free_port();
     let base = format!("http://127.0.0.1:{port}");
     let mut child = spawn(&data, port, &files);
@@ -475,16 +452,7 @@ async fn a_second_server_on_a_store_in_use_refuses_to_start() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("data");
     let c = reqwest::Client::new();
-    let map = examples().join("office-map.json");
-    let fleet = examples().join("office-fleet.json");
-    let files = [
-        "--map",
-        map.to_str().unwrap(),
-        "--fleet",
-        fleet.to_str().unwrap(),
-    ]
-    .map(String::from)
-    .to_vec();
+    let files = office_args(&[]);
     let port = free_port();
     let base = format!("http://127.0.0.1:{port}");
     let mut first = spawn(&data, port, &files);
